@@ -1,0 +1,115 @@
+"""Model coefficients of UBET with the paper's values as defaults, and the coefficient curves.
+
+Every constant of the force model is a field of :class:`Coefficients`, so that calibration can
+make any of them a random variable: a field may hold a PyTensor scalar instead of a float, and
+the curves below then build a graph (they are written against the :mod:`ubet.backend` shim).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .backend import is_symbolic
+from .errors import CoefficientError, real
+
+__all__ = ["Coefficients", "lift_drag", "pitching_coefficient", "rotational_coefficient",
+           "LIFT_DRAG_FIELDS"]
+
+DEG = np.pi / 180.0
+
+#: Fields of :class:`Coefficients` that define C_L(alpha) and C_D(alpha), in call order.
+LIFT_DRAG_FIELDS = ("cl0", "cl1", "cl_rate", "cl_shift_deg", "cd0", "cd1", "cd_rate",
+                    "cd_shift_deg")
+
+
+@dataclass(frozen=True)
+class Coefficients:
+    """All coefficients of the force and moment model.
+
+    Translational (Dickinson et al. 1999, alpha in degrees in the source):
+    ``C_L = cl0 + cl1 sin(cl_rate alpha - cl_shift_deg)``,
+    ``C_D = cd0 - cd1 cos(cd_rate alpha - cd_shift_deg)``.
+    Pitching moment about 0.195c (Han et al., Eq. 15): ``C_M = cm_a sin(t) cos(t) - cm_b sin(t)``.
+    ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
+    ``pi (0.75 - x_f / c)`` per span element. ``added_mass_factor`` multiplies the cylinder
+    added mass ``pi/4 rho c^2`` of Eq. (6). Centres of pressure are fractions of the chord from the
+    leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
+    """
+
+    cl0: float = 0.225
+    cl1: float = 1.58
+    cl_rate: float = 2.13
+    cl_shift_deg: float = 7.20
+    cd0: float = 1.92
+    cd1: float = 1.55
+    cd_rate: float = 2.04
+    cd_shift_deg: float = 9.82
+    cm_a: float = 1.451
+    cm_b: float = 1.256
+    c_rot: float | None = None
+    added_mass_factor: float = 1.0
+    x_cp_translational: float = 0.1946
+    x_cp_rotational: float = 0.5
+    x_cp_added_mass: float = 0.5
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if is_symbolic(v) or (f.name == "c_rot" and v is None):
+                continue
+            object.__setattr__(self, f.name, real(v, f"coefficient {f.name}", CoefficientError))
+        for name in ("x_cp_translational", "x_cp_rotational", "x_cp_added_mass"):
+            v = getattr(self, name)
+            if not is_symbolic(v) and not 0.0 <= v <= 1.0:
+                raise CoefficientError(
+                    f"{name} is a fraction of the chord from the leading edge and must lie in "
+                    f"[0, 1]; got {v!r}"
+                )
+        if not is_symbolic(self.added_mass_factor) and self.added_mass_factor < 0:
+            raise CoefficientError(
+                f"added_mass_factor must be >= 0 (1 is the paper's cylinder); got "
+                f"{self.added_mass_factor!r}"
+            )
+
+    @classmethod
+    def names(cls):
+        return [f.name for f in dataclasses.fields(cls)]
+
+    def replace(self, **changes) -> "Coefficients":
+        """A copy with some fields changed (unknown names are an error listing the valid ones)."""
+        from .errors import check_keys
+
+        check_keys(changes, self.names(), "coefficients", CoefficientError)
+        return dataclasses.replace(self, **changes)
+
+    def lift_drag_params(self):
+        return tuple(getattr(self, name) for name in LIFT_DRAG_FIELDS)
+
+
+def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shift_deg, xp):
+    """C_L, C_D [-] of Dickinson et al. (1999) and their derivatives d/d alpha [1/rad].
+
+    ``alpha`` is the effective angle of attack [rad] (the source's sines take degrees: the rate
+    multiplies alpha in either unit, the shift converts).
+    """
+    arg_l = cl_rate * alpha - cl_shift_deg * DEG
+    arg_d = cd_rate * alpha - cd_shift_deg * DEG
+    cl = cl0 + cl1 * xp.sin(arg_l)
+    cd = cd0 - cd1 * xp.cos(arg_d)
+    return cl, cd, cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
+
+
+def pitching_coefficient(sin_theta, cos_theta, co: Coefficients):
+    """Eq. (15): C_M,0.195c = cm_a sin(theta) cos(theta) - cm_b sin(theta) [-], positive
+    nose-up, theta the geometric angle of attack (given by its sine and cosine)."""
+    return (co.cm_a * cos_theta - co.cm_b) * sin_theta
+
+
+def rotational_coefficient(chord, x_f, co: Coefficients):
+    """Eq. (12): c_rot = pi (0.75 - x_f / c) [-] per element, unless ``co.c_rot`` is set."""
+    if co.c_rot is None:
+        return np.pi * (0.75 - x_f / chord)
+    return co.c_rot

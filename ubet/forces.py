@@ -1,0 +1,231 @@
+"""Force and moment terms of UBET per unit span, one small function per term (paper section 2.2).
+
+Arrays broadcast as (n_span, n_time): span quantities (r, c, x_f) are column vectors, time
+quantities (psi rates, stroke sign) row vectors. The array namespace comes from the arguments
+(:func:`ubet.backend.namespace`), so every function runs on NumPy, torch and PyTensor.
+
+Wing-frame components: ``zeta`` along the flapping axis (up), ``eta`` in the stroke plane normal
+to the feather axis, moments ``M_xi`` about the feather axis (positive about +xi). The section
+normal is ``n = sin(theta_r) e_eta - cos(theta_r) e_zeta``; a force F whose line of action crosses
+the chord a distance ``d`` behind the feather axis has ``M_xi = d (F . n)``. The sine and cosine
+of theta_r are computed once by the caller and passed in as ``sin_r``, ``cos_r``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .backend import NUMPY, ConvergenceError, _newton_bisect, namespace, solve_root
+from .coefficients import (Coefficients, lift_drag, pitching_coefficient,
+                           rotational_coefficient)
+from .errors import CoefficientError
+
+__all__ = [
+    "geometric_aoa",
+    "induced_velocity_factor",
+    "induced_angle",
+    "translational_force",
+    "translational_moment",
+    "added_mass_acceleration",
+    "added_mass_force",
+    "rotational_force",
+    "normal_force_moment",
+]
+
+
+def geometric_aoa(theta_r, stroke):
+    """Geometric angle of attack theta [rad] (section 2.2.1): theta_r on the upstroke
+    (``stroke = +1``), pi - theta_r on the downstroke (``stroke = -1``)."""
+    xp = namespace(theta_r, stroke)
+    return xp.where(stroke > 0, theta_r, np.pi - theta_r)
+
+
+def induced_velocity_factor(chord, r, flapping_amplitude):
+    """k = c / (4 Psi_F r) [-], the factor of Eq. (1)."""
+    return chord / (4.0 * flapping_amplitude * r)
+
+
+def _induced_residual(phi, theta, k, *lift_drag_params):
+    """Eq. (1) with Eq. (2) substituted, in the induced angle phi = atan(V_i / V_T).
+
+    Multiplying Eq. (1) by cos^2(phi) gives ``k (C_L cos phi - C_D sin phi) - sin^2 phi = 0``;
+    ``sin^2`` is written ``sin |sin|`` so that a section with negative lift gets an upwash rather
+    than no root (for V_i >= 0 this is Eq. (1) exactly). Scaled by 1/(1+k) so that it stays O(1)
+    near the root, where k -> infinity. Returns the residual and its derivative in phi.
+    """
+    xp = namespace(phi, theta, k, *lift_drag_params)
+    cl, cd, dcl, dcd = lift_drag(theta - phi, *lift_drag_params, xp=xp)
+    s, c = xp.sin(phi), xp.cos(phi)
+    a = xp.abs(s)
+    g = (k * (cl * c - cd * s) - s * a) / (1.0 + k)
+    dg = (k * ((dcd - cl) * s - (dcl + cd) * c) - 2.0 * a * c) / (1.0 + k)
+    return g, dg
+
+
+def induced_angle(theta, k, co: Coefficients, tol=1e-10):
+    """Induced angle phi = atan(V_i / V_T) [rad] from the coupled Eqs. (1)-(2), per element and
+    time step; ``theta`` geometric angle of attack [rad], ``k`` from
+    :func:`induced_velocity_factor`.
+
+    The ratio V_i / V_T depends on theta and k only, not on V_T, so it stays finite at stroke
+    reversal where V_T -> 0 (and V_i = V_T tan phi -> 0). The root is bracketed in (-pi/2, pi/2)
+    when C_D > -1/k at theta -+ 90 deg (true for any positive C_D); the Newton solve stops when
+    its last step is below ``tol`` [rad] everywhere.
+    """
+    params = co.lift_drag_params()
+    lo, hi = -0.5 * np.pi, 0.5 * np.pi
+
+    def solver(theta, k, *params):
+        return _solve_induced(theta, k, params, tol)
+
+    return solve_root(_induced_residual, lo, hi, solver, (theta, k, *params))
+
+
+def _solve_induced(theta, k, params, tol):
+    """Numerical root of Eq. (1)-(2) on NumPy arrays or torch tensors (no gradients)."""
+    xp = namespace(theta, k, *params)
+    theta = theta + 0.0 * k
+    _check_bracket(theta, k, params, xp)
+    x = _tabulated_guess(theta, k, params, xp)
+    for _ in range(2):  # the guess is good to ~1e-5 rad: two Newton steps give ~1e-18
+        g, dg = _induced_residual(x, theta, k, *params)
+        step = g / dg
+        x = x - step
+        if float(xp.abs(step).max()) < tol:
+            break
+    idx = xp.flatnonzero(~(xp.abs(step) < tol))  # also catches NaN
+    if idx.shape[0]:
+        # rare: elements whose tabulated guess was not close enough; safeguarded Newton there
+        kf = (k + 0.0 * theta).reshape(-1)
+        try:
+            xr = _newton_bisect(_induced_residual, -0.5 * np.pi, 0.5 * np.pi,
+                                xp.clip(x.reshape(-1)[idx], -1.5, 1.5),
+                                (theta.reshape(-1)[idx], kf[idx], *params), tol, 200)
+        except ConvergenceError as err:
+            raise ConvergenceError(f"induced-velocity equation (1)-(2): {err}") from None
+        x = x.reshape(-1)
+        x[idx] = xr
+        x = x.reshape(theta.shape)
+    return x
+
+
+def _check_bracket(theta, k, params, xp):
+    """g(-pi/2) > 0 > g(pi/2) needs k C_D(theta +- pi/2) + 1 > 0; always true if min C_D > 0."""
+    cl0, cl1, cl_rate, cl_shift, cd0, cd1, cd_rate, cd_shift = params
+    if float(cd0) - abs(float(cd1)) > 0:
+        return
+    _, cd_lo, _, _ = lift_drag(theta + 0.5 * np.pi, *params, xp=xp)
+    _, cd_hi, _, _ = lift_drag(theta - 0.5 * np.pi, *params, xp=xp)
+    bad = (k * cd_lo + 1.0 <= 0) | (k * cd_hi + 1.0 <= 0)
+    if bool(bad.any()):
+        th = float(theta[bad].reshape(-1)[0])
+        raise CoefficientError(
+            "the induced-velocity equation (1)-(2) has no root: C_D(alpha) must be positive for "
+            f"alpha in [theta - 90 deg, theta + 90 deg], and it is not near theta = "
+            f"{np.degrees(th):.1f} deg. For the Dickinson drag curve choose cd0 > |cd1|"
+        )
+
+
+def _tabulated_guess(theta, k, params, xp, n_grid=65):
+    """Starting values for the Newton solve, accurate to about 1e-5 rad.
+
+    For each span element k is constant in time and the root a smooth function of theta, so the
+    root is solved (safeguarded, with NumPy) on a grid of theta per element and interpolated by
+    cubic Hermite polynomials with the exact slope d phi / d theta = -g_theta / g_phi.
+    Falls back to the small-angle root of Eq. (1) when k varies in time or the grid is not
+    smaller than the data.
+    """
+    if k.shape[-1] != 1 or theta.shape[-1] <= 2 * n_grid:
+        cl, cd, _, _ = lift_drag(theta, *params, xp=xp)
+        return _small_angle_root(k, cl, cd, xp)
+    to_np = (lambda a: a.detach().cpu().numpy()) if xp.name == "torch" else np.asarray
+    t_lo, t_hi = float(theta.min()), float(theta.max()) + 1e-9
+    h = (t_hi - t_lo) / (n_grid - 1)
+    p = [float(v) for v in params]
+    kg = to_np(k) + np.zeros((1, n_grid))
+    grid = np.linspace(t_lo, t_hi, n_grid)[None, :] + 0.0 * kg
+    cl, cd, _, _ = lift_drag(grid, *p, xp=NUMPY)
+    phi = _newton_bisect(_induced_residual, -0.5 * np.pi, 0.5 * np.pi,
+                         _small_angle_root(kg, cl, cd, NUMPY), (grid, kg, *p), 1e-9, 200)
+    cl, cd, dcl, dcd = lift_drag(grid - phi, *p, xp=NUMPY)
+    g_theta = kg * (dcl * np.cos(phi) - dcd * np.sin(phi)) / (1.0 + kg)
+    _, g_phi = _induced_residual(phi, grid, kg, *p)
+    slope = -g_theta / g_phi * h
+    if xp.name == "torch":
+        import torch
+
+        phi, slope = torch.from_numpy(phi), torch.from_numpy(slope)
+    u = (theta - t_lo) * (1.0 / h)
+    i = xp.clip(xp.floor(u), 0, n_grid - 2)
+    w = u - i
+    i = xp.to_int(i)
+    j = i + 1
+    w2 = w * w
+    v = 1.0 - w
+    return (v * v * ((1.0 + 2.0 * w) * xp.take_along_axis(phi, i, 1)
+                     + w * xp.take_along_axis(slope, i, 1))
+            + w2 * ((3.0 - 2.0 * w) * xp.take_along_axis(phi, j, 1)
+                    - v * xp.take_along_axis(slope, j, 1)))
+
+
+def _small_angle_root(k, cl, cd, xp):
+    """Root of Eq. (1) with cos(phi) = 1 and the coefficients frozen at alpha = theta."""
+    kcd = xp.where(cd > 0, k * cd, 0.0 * cd)
+    s0 = 2.0 * k * cl / (kcd + xp.sqrt(kcd**2 + 4.0 * k * xp.abs(cl)) + 1e-300)
+    return xp.arcsin(xp.clip(s0, -0.9, 0.9))
+
+
+def translational_force(phi, theta, v_t, stroke, chord, rho, co: Coefficients):
+    """Eqs. (3)-(5): translational force per unit span (F_zeta, F_eta) [N/m].
+
+    ``q = rho/2 (V_i^2 + V_T^2) = rho/2 V_T^2 / cos^2 phi``, alpha = theta - phi (Eq. 2); the
+    eta component opposes the motion (sign -stroke).
+    """
+    xp = namespace(phi, theta, v_t, rho, *co.lift_drag_params())
+    cl, cd, _, _ = lift_drag(theta - phi, *co.lift_drag_params(), xp=xp)
+    s, c = xp.sin(phi), xp.cos(phi)
+    qc = (0.5 * rho * chord) * (v_t / c) ** 2
+    return qc * (cl * c - cd * s), -stroke * qc * (cl * s + cd * c)
+
+
+def translational_moment(f_zeta, f_eta, sin_r, cos_r, stroke, r_dpsi, chord, x_f, rho,
+                         co: Coefficients):
+    """Eqs. (16)-(17): translational moment about the feather axis per unit span [N m / m].
+
+    ``stroke C_M rho/2 (r dpsi)^2 c^2`` (C_M of Eq. 15 is positive nose-up, which is +M_xi on
+    the upstroke and -M_xi on the downstroke) plus the translational force acting at
+    ``x_cp_translational c`` from the leading edge (0.1946 c in the paper). The geometric angle
+    theta has sin(theta) = sin(theta_r) and cos(theta) = stroke cos(theta_r).
+    """
+    cm = pitching_coefficient(sin_r, stroke * cos_r, co)
+    arm = co.x_cp_translational * chord - x_f
+    return (stroke * cm) * (0.5 * rho) * (r_dpsi * chord) ** 2 + normal_force_moment(
+        f_zeta, f_eta, sin_r, cos_r, arm)
+
+
+def normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm):
+    """Moment about the feather axis of a force acting ``arm`` [m] behind it: arm (F . n)."""
+    return arm * (f_eta * sin_r - f_zeta * cos_r)
+
+
+def added_mass_acceleration(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r, ddtheta_r):
+    """Eq. (7): a_n, acceleration normal to the section at mid-chord [m/s^2].
+
+    ``a_n = r psi'' sin(theta_r) + (c/2 - x_f)(psi'^2 cos(theta_r) sin(theta_r) + theta_r'')``;
+    for the paper's wing (x_f = 0) this is Eq. (7) exactly.
+    """
+    return (r * ddpsi) * sin_r + (0.5 * chord - x_f) * (dpsi**2 * (cos_r * sin_r) + ddtheta_r)
+
+
+def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients):
+    """Eqs. (6), (8), (9): added-mass force per unit span (F_zeta, F_eta) [N/m] and the normal
+    force ``F . n`` [N/m], with mass ``added_mass_factor pi/4 rho c^2`` per unit span."""
+    f_n = (co.added_mass_factor * 0.25 * np.pi * rho * chord**2) * a_n
+    return f_n * cos_r, -f_n * sin_r, -f_n
+
+
+def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):
+    """Eqs. (10), (13), (14): rotational force per unit span (F_zeta, F_eta) [N/m] and the normal
+    force ``F . n`` [N/m]; ``F_rot = rho V_T c_rot theta_r' c^2`` with c_rot of Eq. (12)."""
+    f_rot = (rho * rotational_coefficient(chord, x_f, co) * chord**2) * (v_t * dtheta_r)
+    return f_rot * cos_r, -f_rot * sin_r, -f_rot

@@ -1,0 +1,242 @@
+"""From kinematics to forces: per-element terms -> span integration -> frames -> labelled result.
+
+:func:`wing_loads` is the whole model on any backend (NumPy or PyTensor coefficients);
+:func:`simulate` runs it with NumPy and returns an ``xarray.Dataset`` of one wingbeat.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from . import forces
+from .backend import namespace
+from .coefficients import Coefficients
+from .errors import ConditionsError, UBETError, positive, real
+from .frames import (lift_drag_feather, normalise, reference_velocity, stroke_sign,
+                     wing_to_body)
+from .geometry import SpanElements, WingGeometry
+from .kinematics import Kinematics, KinematicState
+
+__all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS"]
+
+COMPONENTS = ("translational", "rotational", "added_mass")
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """Flight conditions: flapping frequency f [Hz], air density rho [kg/m^3] and the centre of
+    gravity in the body's longitudinal plane (y backward, z up from the wing pivot) [m]."""
+
+    frequency: float
+    density: float = 1.225
+    cg_y: float = 0.0
+    cg_z: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "frequency",
+                           positive(self.frequency, "flapping frequency f [Hz]", ConditionsError))
+        object.__setattr__(self, "density",
+                           positive(self.density, "air density rho [kg/m^3]", ConditionsError))
+        for name in ("cg_y", "cg_z"):
+            object.__setattr__(self, name, real(getattr(self, name),
+                                                f"centre of gravity {name} [m]", ConditionsError))
+
+
+@dataclass(frozen=True)
+class Discretisation:
+    """Time steps per wingbeat and span elements (midpoint rule in both)."""
+
+    n_time: int = 1000
+    n_span: int = 100
+
+    def __post_init__(self):
+        for name in ("n_time", "n_span"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 2:
+                raise UBETError(f"{name} must be an integer >= 2, got {v!r}")
+
+
+@dataclass(frozen=True)
+class Case:
+    """Everything one simulation needs."""
+
+    kinematics: Kinematics
+    wing: WingGeometry
+    conditions: Conditions
+    coefficients: Coefficients = field(default_factory=Coefficients)
+    discretisation: Discretisation = field(default_factory=Discretisation)
+    name: str = "case"
+
+
+def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
+                  co: Coefficients):
+    """Per-unit-span (F_zeta, F_eta, M_xi) of each force term, arrays (n_span, n_time)."""
+    xp = namespace(state.theta_r, rho, *co.lift_drag_params())
+    r, c, x_f = el.r[:, None], el.chord[:, None], el.x_f[:, None]
+    theta_r = state.theta_r
+    sin_r, cos_r = xp.sin(theta_r), xp.cos(theta_r)
+    theta = forces.geometric_aoa(theta_r, stroke)
+    r_dpsi = r * state.dpsi
+    v_t = xp.abs(r_dpsi)
+
+    k = forces.induced_velocity_factor(c, r, flapping_amplitude)
+    phi = forces.induced_angle(theta, k, co)
+    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, c, rho, co)
+    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, r_dpsi, c, x_f, rho, co)
+
+    fz_r, fe_r, fn_r = forces.rotational_force(v_t, state.dtheta_r, sin_r, cos_r, c, x_f, rho,
+                                               co)
+    m_r = (co.x_cp_rotational * c - x_f) * fn_r
+
+    a_n = forces.added_mass_acceleration(r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r,
+                                         state.ddtheta_r)
+    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, c, rho, co)
+    m_a = (co.x_cp_added_mass * c - x_f) * fn_a
+    return {
+        "translational": (fz_t, fe_t, m_t),
+        "rotational": (fz_r, fe_r, m_r),
+        "added_mass": (fz_a, fe_a, m_a),
+        "phi": phi,
+        "theta": theta,
+    }
+
+
+def wing_loads(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
+               co: Coefficients):
+    """Span-integrated wing-frame loads per component: ``{name: (F_zeta, F_eta, M_xi, rF_zeta)}``
+    with F [N], M_xi [N m] about the feather axis and rF_zeta = int r dF_zeta [N m], each (n_time,).
+    """
+    terms = section_terms(state, el, stroke, flapping_amplitude, rho, co)
+    xp = namespace(*terms["translational"])
+    out = {}
+    for name in COMPONENTS:
+        fz, fe, m = terms[name]
+        out[name] = (xp.sum(fz, axis=0) * el.dr, xp.sum(fe, axis=0) * el.dr,
+                     xp.sum(m, axis=0) * el.dr, xp.sum(fz * el.r[:, None], axis=0) * el.dr)
+    return out
+
+
+def _engine(engine: str) -> str:
+    if engine not in ("auto", "numpy", "torch"):
+        raise UBETError(f"engine must be 'auto', 'numpy' or 'torch', got {engine!r}")
+    if engine == "numpy":
+        return engine
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        if engine == "torch":
+            raise UBETError("engine='torch' needs torch installed (pip install torch==2.13.0)")
+        return "numpy"
+    return "torch"
+
+
+def _on_torch(state: KinematicState, el: SpanElements, stroke):
+    """The same arrays as float64 torch tensors (the forward model is ~10x faster there, because
+    torch's vectorised sin/cos are; results agree with NumPy to rounding)."""
+    import torch
+
+    def t(a):
+        return torch.from_numpy(np.ascontiguousarray(a, dtype=float))
+
+    state = dataclasses.replace(state, **{f.name: t(getattr(state, f.name))
+                                          for f in dataclasses.fields(state)})
+    el = SpanElements(r=t(el.r), dr=el.dr, chord=t(el.chord), x_f=t(el.x_f))
+    return state, el, t(stroke)
+
+
+def loads_numpy(state, el, stroke, psi_f, rho, co, engine="auto"):
+    """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine``."""
+    if _engine(engine) == "numpy":
+        return wing_loads(state, el, stroke, psi_f, rho, co)
+    import torch
+
+    with torch.no_grad():
+        out = wing_loads(*_on_torch(state, el, stroke), psi_f, rho, co)
+    return {k: tuple(v.numpy() for v in vals) for k, vals in out.items()}
+
+
+def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
+    """One wingbeat of ``case`` with NumPy: forces, moments and coefficients per component.
+
+    Returns a Dataset on ``time`` and ``component`` (total, translational, rotational,
+    added_mass) with wing-frame F_zeta, F_eta, M_xi; lift L, drag D, M_f (Eqs. 18-20); body-frame
+    X, Y, Z and pitching moment M about the CG (section 3.2); and the normalised ``*_plus``
+    versions with U = 2 Psi_F r2 f. Units are in each variable's attrs. ``engine`` "torch"
+    runs the same equations on torch tensors (the default "auto" when torch is installed).
+    """
+    kin, wing, cond = case.kinematics, case.wing, case.conditions
+    n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
+    f, rho = cond.frequency, cond.density
+    t = np.arange(n_t) / (n_t * f)
+    el = wing.elements(n_s)
+    state = kin.evaluate(t, f, el.r / wing.span)
+    stroke = stroke_sign(state.dpsi, state.ddpsi)
+    psi_f = kin.flapping_amplitude(f)
+    if psi_f <= 0:
+        raise UBETError("the flapping angle psi does not vary: flapping amplitude is zero, so the "
+                        "reference velocity U = 2 Psi_F r2 f and the coefficients are undefined")
+    loads = loads_numpy(state, el, stroke, psi_f, rho, case.coefficients, engine)
+
+    comps = ["total", *COMPONENTS]
+    stacked = np.array([np.sum([loads[c] for c in COMPONENTS], axis=0)] +
+                       [loads[c] for c in COMPONENTS])  # (component, 4, n_t)
+    fz, fe, mxi, rfz = (stacked[:, i] for i in range(4))
+    L, D, Mf = lift_drag_feather(fz, fe, mxi, stroke)
+    X, Y, Z, M = wing_to_body(fz, fe, rfz, mxi, state.psi, cond.cg_y, cond.cg_z)
+
+    S, cbar, r2 = wing.area, wing.mean_chord, wing.r2
+    U = reference_velocity(psi_f, r2, f)
+    dims = ("component", "time")
+    forces_ = {"F_zeta": fz, "F_eta": fe, "L": L, "D": D, "X": X, "Y": Y, "Z": Z}
+    moments = {"M_xi": mxi, "M_f": Mf, "M": M}
+    long = {
+        "F_zeta": "wing-frame force along the flapping axis", "F_eta": "wing-frame force "
+        "normal to the feather axis in the stroke plane", "L": "lift (Eq. 18)",
+        "D": "drag (Eqs. 19-20)", "X": "body-frame lateral force (x, left)",
+        "Y": "body-frame horizontal force (y, backward)", "Z": "body-frame vertical force",
+        "M_xi": "moment about the feather axis (+xi)", "M_f": "pitching moment about the "
+        "feather axis, nose-up positive (Eqs. 19-20)", "M": "pitching moment about the centre "
+        "of gravity, nose-down positive (section 3.2)",
+    }
+    data = {}
+    for k, v in forces_.items():
+        data[k] = (dims, v, {"units": "N", "long_name": long[k]})
+    for k, v in moments.items():
+        data[k] = (dims, v, {"units": "N m", "long_name": long[k]})
+    for k in ("L", "D", "Y", "Z"):
+        data[k + "_plus"] = (dims, normalise(forces_[k], rho, U, S),
+                             {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S)"})
+    for k in ("M_f", "M"):
+        data[k + "_plus"] = (dims, normalise(moments[k], rho, U, S, cbar),
+                             {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S c_bar)"})
+    theta_mean = state.theta_r_stations.mean(axis=0)
+    data.update({
+        "psi": ("time", state.psi, {"units": "rad", "long_name": "flapping angle"}),
+        "dpsi": ("time", state.dpsi, {"units": "rad s-1"}),
+        "ddpsi": ("time", state.ddpsi, {"units": "rad s-2"}),
+        "stroke": ("time", stroke, {"units": "1", "long_name": "+1 upstroke, -1 downstroke"}),
+        "theta_r_stations": (("station", "time"), state.theta_r_stations,
+                             {"units": "rad", "long_name": "rotation angle at the stations"}),
+        "theta_r_mean": ("time", theta_mean, {"units": "rad", "long_name": "rotation angle, mean "
+                                              "of the stations (as in the paper's Fig. 13)"}),
+        "aoa_mean": ("time", np.where(stroke > 0, theta_mean, np.pi - theta_mean),
+                     {"units": "rad", "long_name": "geometric angle of attack of theta_r_mean"}),
+    })
+    ds = xr.Dataset(
+        data,
+        coords={"time": ("time", t, {"units": "s"}), "component": list(comps),
+                "t_over_T": ("time", t * f, {"units": "1"}),
+                "station": ("station", np.asarray(kin.stations), {"units": "1",
+                                                                  "long_name": "r/R"})},
+        attrs={
+            "case": case.name, "frequency_Hz": f, "density_kg_m3": rho, "span_m": wing.span,
+            "area_m2": S, "mean_chord_m": cbar, "r2_m": r2, "flapping_amplitude_rad": psi_f,
+            "U_m_s": U, "cg_y_m": cond.cg_y, "cg_z_m": cond.cg_z, "n_time": n_t, "n_span": n_s,
+            "model": "UBET (Truong et al.), one wing",
+        },
+    )
+    return ds
