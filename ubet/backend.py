@@ -18,7 +18,7 @@ import types
 
 import numpy as np
 
-__all__ = ["namespace", "is_symbolic", "solve_root", "NUMPY", "ConvergenceError"]
+__all__ = ["namespace", "is_symbolic", "is_backend_value", "solve_root", "NUMPY", "ConvergenceError"]
 
 
 class ConvergenceError(RuntimeError):
@@ -109,6 +109,11 @@ def _kind(x) -> str:
 def is_symbolic(x) -> bool:
     """True for a PyTensor variable (without importing pytensor when it is not loaded)."""
     return _kind(x) == "pytensor"
+
+
+def is_backend_value(x) -> bool:
+    """True for a PyTensor variable or a torch tensor (values a sampler or autograd traces)."""
+    return _kind(x) != "numpy"
 
 
 def namespace(*values):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .backend import is_symbolic
+from .backend import is_backend_value
 from .errors import CoefficientError, real
 
 __all__ = ["Coefficients", "lift_drag", "pitching_coefficient", "rotational_coefficient",
@@ -58,17 +58,17 @@ class Coefficients:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if is_symbolic(v) or (f.name == "c_rot" and v is None):
+            if is_backend_value(v) or (f.name == "c_rot" and v is None):
                 continue
             object.__setattr__(self, f.name, real(v, f"coefficient {f.name}", CoefficientError))
         for name in ("x_cp_translational", "x_cp_rotational", "x_cp_added_mass"):
             v = getattr(self, name)
-            if not is_symbolic(v) and not 0.0 <= v <= 1.0:
+            if not is_backend_value(v) and not 0.0 <= v <= 1.0:
                 raise CoefficientError(
                     f"{name} is a fraction of the chord from the leading edge and must lie in "
                     f"[0, 1]; got {v!r}"
                 )
-        if not is_symbolic(self.added_mass_factor) and self.added_mass_factor < 0:
+        if not is_backend_value(self.added_mass_factor) and self.added_mass_factor < 0:
             raise CoefficientError(
                 f"added_mass_factor must be >= 0 (1 is the paper's cylinder); got "
                 f"{self.added_mass_factor!r}"

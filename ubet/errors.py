@@ -19,6 +19,7 @@ __all__ = [
     "CoefficientError",
     "CaseFileError",
     "OutputExistsError",
+    "CFDDataError",
 ]
 
 
@@ -44,6 +45,10 @@ class CoefficientError(UBETError):
 
 class CaseFileError(UBETError):
     """A case file (TOML) that is malformed, incomplete or has unknown keys."""
+
+
+class CFDDataError(UBETError):
+    """Reference data (CFD or measurement) that is malformed, incomplete or inconsistent."""
 
 
 class OutputExistsError(UBETError):

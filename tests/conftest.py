@@ -1,0 +1,44 @@
+"""Shared fixtures: small cases built in code, and the bundled paper cases."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ubet import (Case, Conditions, Discretisation, FourierSeries, Kinematics, WingGeometry)
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_DATA = ROOT / "data" / "paper_kubeetle"
+REFDATA = ROOT.parent / "shared" / "refdata"
+
+
+def rectangle(span=0.05, chord=0.015, x_f=0.0):
+    return WingGeometry(span, (0.0, 1.0), (chord, chord), x_f)
+
+
+def quarter_ellipse(span=0.06, c0=0.028, n=41):
+    x = np.sin(0.5 * np.pi * np.linspace(0, 1, n))
+    return WingGeometry(span, x, c0 * np.sqrt(np.clip(1 - x**2, 0, None)))
+
+
+def symmetric_kinematics(amplitude_deg=50.0, pitch_deg=(24.0, 30.0, 36.0), harmonic3=4.0):
+    """psi = A cos(2 pi t f) (downstroke first), theta_r = 90 + d sin + h sin(3.), so that the
+    upstroke mirrors the downstroke exactly: theta_r(t + T/2) = 180 deg - theta_r(t)."""
+    psi = FourierSeries.from_degrees(0.0, [0.0], [amplitude_deg])
+    rot = tuple(FourierSeries.from_degrees(90.0, [d, 0.0, harmonic3], [0.0, 0.0, 0.0])
+                for d in pitch_deg)
+    return Kinematics(psi, (0.25, 0.5, 0.75), rot)
+
+
+def make_case(kinematics=None, wing=None, frequency=38.5, density=1.225, cg=(0.0, -0.0072),
+              n_time=200, n_span=40, **coefficients):
+    from ubet import Coefficients
+
+    return Case(kinematics or symmetric_kinematics(), wing or quarter_ellipse(),
+                Conditions(frequency, density, *cg), Coefficients(**coefficients),
+                Discretisation(n_time, n_span), name="test")
+
+
+@pytest.fixture
+def case():
+    return make_case()
