@@ -1,0 +1,1 @@
+"""Bayesian calibration of UBET coefficients (in progress; see the calibration issue)."""

@@ -1,0 +1,1 @@
+"""Neural residual surrogates for UBET (in progress; see the surrogate issue)."""

@@ -75,9 +75,10 @@ def test_torch_matches_numpy_and_has_gradients(setup):
     params = {n: torch.tensor(float(getattr(Coefficients(), n)), dtype=torch.float64,
                               requires_grad=True) for n in FREE}
     out = wing_loads(*_on_torch(st, el, sg), psi_f, 1.225, Coefficients(**params))
-    for a, b in zip(_flat(out), _flat(ref)):
+    for i, (a, b) in enumerate(zip(_flat(out), _flat(ref))):
         scale = max(np.max(np.abs(b)), 1e-300)
-        assert np.max(np.abs(a.detach().numpy() - b)) <= 1e-12 * scale
+        err = np.max(np.abs(a.detach().numpy() - b))
+        assert err <= 1e-12 * scale, (i, err, scale)
     # implicit-function gradient through the induced-velocity solve vs finite differences
     total = out["translational"][0].sum()
     total.backward()
@@ -87,7 +88,7 @@ def test_torch_matches_numpy_and_has_gradients(setup):
                  ["translational"][0])
           - np.sum(wing_loads(st, el, sg, psi_f, 1.225, base.replace(cd0=base.cd0 - h))
                    ["translational"][0])) / (2 * h)
-    assert float(params["cd0"].grad) == pytest.approx(fd, rel=1e-6)
+    assert float(params["cd0"].grad) == pytest.approx(fd, rel=1e-6), (params["cd0"].grad, fd)
 
 
 def test_simulate_engines_agree():
