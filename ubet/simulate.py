@@ -72,37 +72,46 @@ class Case:
     name: str = "case"
 
 
-def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
+def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
                   co: Coefficients):
-    """Per-unit-span (F_zeta, F_eta, M_xi) of each force term, arrays (n_span, n_time)."""
+    """The force and moment terms of one set of sections, in the hover frame of the paper.
+
+    ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
+    +1 when moving along +eta; ``v_t`` section speed [m/s]; ``dtheta_r`` pitch rate about +xi
+    [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2]; ``k`` the factor of
+    Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
+    general rigid-wing path (:mod:`ubet.rigid`) call this, so each term exists once.
+    Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
+    """
+    phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
+    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, chord, rho, co)
+    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
+                                      co)
+    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
+    m_r = (co.x_cp_rotational * chord - x_f) * fn_r
+    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co)
+    m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
+    return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
+            "added_mass": (fz_a, fe_a, m_a), "phi": phi}
+
+
+def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
+                  co: Coefficients, induced_velocity: bool = True):
+    """Per-unit-span (F_zeta, F_eta, M_xi) of each force term for the paper's hover kinematics,
+    arrays (n_span, n_time)."""
     xp = namespace(state.theta_r, rho, *co.lift_drag_params())
     r, c, x_f = el.r[:, None], el.chord[:, None], el.x_f[:, None]
     theta_r = state.theta_r
     sin_r, cos_r = xp.sin(theta_r), xp.cos(theta_r)
     theta = forces.geometric_aoa(theta_r, stroke)
-    r_dpsi = r * state.dpsi
-    v_t = xp.abs(r_dpsi)
-
-    k = forces.induced_velocity_factor(c, r, flapping_amplitude)
-    phi = forces.induced_angle(theta, k, co)
-    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, c, rho, co)
-    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, r_dpsi, c, x_f, rho, co)
-
-    fz_r, fe_r, fn_r = forces.rotational_force(v_t, state.dtheta_r, sin_r, cos_r, c, x_f, rho,
-                                               co)
-    m_r = (co.x_cp_rotational * c - x_f) * fn_r
-
+    v_t = xp.abs(r * state.dpsi)
+    k = forces.induced_velocity_factor(c, r, flapping_amplitude) if induced_velocity else None
     a_n = forces.added_mass_acceleration(r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r,
                                          state.ddtheta_r)
-    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, c, rho, co)
-    m_a = (co.x_cp_added_mass * c - x_f) * fn_a
-    return {
-        "translational": (fz_t, fe_t, m_t),
-        "rotational": (fz_r, fe_r, m_r),
-        "added_mass": (fz_a, fe_a, m_a),
-        "phi": phi,
-        "theta": theta,
-    }
+    out = section_loads(theta, sin_r, cos_r, stroke, v_t, state.dtheta_r, a_n, k, c, x_f, rho,
+                        co)
+    out["theta"] = theta
+    return out
 
 
 def wing_loads(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,

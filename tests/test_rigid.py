@@ -1,0 +1,110 @@
+"""General rigid-wing kinematics (FLUSI convention): the hover special case, a hand-computed
+pure-stroke motion, rotation-matrix derivatives."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ubet import Coefficients, FourierSeries, simulate
+from ubet.io import load_case
+from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulate_rigid
+
+from conftest import PAPER_DATA, make_case, rectangle
+
+
+def _hover_pair(case):
+    n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
+    a = simulate(case, engine="numpy")
+    b = simulate_rigid(HoverMotion(case.kinematics), case.wing, case.conditions.frequency,
+                       case.conditions.density, case.coefficients, n_time=n_t, n_span=n_s)
+    return a, b
+
+
+@pytest.mark.parametrize("source", ["symmetric", "chi_p20"])
+def test_hover_special_case_equals_the_hover_path(source):
+    case = make_case(n_time=200, n_span=40) if source == "symmetric" else dataclasses.replace(
+        load_case(PAPER_DATA / f"{source}.toml"),
+        discretisation=make_case(n_time=200, n_span=40).discretisation)
+    a, b = _hover_pair(case)
+    psi = a.psi.values
+    e_eta = np.stack([-np.sin(psi), np.cos(psi), 0 * psi], -1)
+    got = {"F_zeta": b.F_body.sel(axis="z").values,
+           "F_eta": np.einsum("cti,ti->ct", b.F_body.values, e_eta),
+           "M_xi": b.M_xi.values}
+    for name, value in got.items():
+        ref = a[name].values
+        assert np.max(np.abs(value - ref)) <= 1e-12 * np.max(np.abs(ref)), name
+    # pitching moment about the pivot from the body-frame vector = the hover path's M with the
+    # CG at the pivot
+    a0 = simulate(dataclasses.replace(case, conditions=dataclasses.replace(
+        case.conditions, cg_y=0.0, cg_z=0.0)), engine="numpy")
+    mx = b.M_body.sel(axis="x").values
+    assert np.max(np.abs(mx - a0.M.values)) <= 1e-12 * np.max(np.abs(a0.M.values))
+
+
+def test_pure_stroke_velocity_field_by_hand():
+    """Left wing, eta = 0, no deviation, constant feathering alpha: the span axis is
+    (0, cos phi, sin phi), the feather-axis point moves with r phi' (0, -sin phi, cos phi), and
+    the geometric AoA is 90 deg + sign(phi') alpha."""
+    f, alpha = 2.0, np.radians(25.0)
+    motion = WingAngleMotion(FourierSeries(0.1, [1.0], [0.2]), FourierSeries(alpha, [], []),
+                             FourierSeries(0.0, [], []), side="left")
+    t = np.linspace(0, 1 / f, 37, endpoint=False)
+    M, dM, ddM = motion.rotation(t, f)
+    phi, dphi, ddphi = motion.phi.evaluate(t, f)
+    r = np.array([0.01, 0.03])
+    sk = section_kinematics(M, dM, ddM, r, np.array([0.01, 0.01]), np.zeros(2), np.zeros(3))
+    span = np.stack([0 * phi, np.cos(phi), np.sin(phi)], -1)
+    np.testing.assert_allclose(sk["span"][0], span, atol=1e-15)
+    np.testing.assert_allclose(sk["v_t"], np.abs(r[:, None] * dphi), rtol=1e-13)
+    motion_dir = np.sign(dphi)[:, None] * np.stack([0 * phi, -np.sin(phi), np.cos(phi)], -1)
+    np.testing.assert_allclose(sk["e_eta"][1], motion_dir, atol=1e-14)
+    np.testing.assert_allclose(sk["theta"], np.broadcast_to(np.pi / 2 + np.sign(dphi) * alpha,
+                                                            (2, t.size)), atol=1e-13)
+    # no rotation about the span axis: no rotational force
+    np.testing.assert_allclose(sk["pitch_rate"], 0.0, atol=1e-12)
+    # mid-chord point p = r e_s + s d with d' = -sin(alpha) phi' e_s: its acceleration on the
+    # normal e_s x d = sin(alpha) x + cos(alpha) e_t is r phi'' cos(alpha) - s phi'^2 sin cos
+    s = 0.005
+    a_n_ref = r[:, None] * ddphi * np.cos(alpha) - s * dphi**2 * np.sin(alpha) * np.cos(alpha)
+    np.testing.assert_allclose(np.abs(sk["a_n"]), np.abs(a_n_ref), rtol=1e-10, atol=1e-12)
+
+
+def test_rotation_derivatives_match_finite_differences():
+    motion = WingAngleMotion(FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
+                             FourierSeries(0.2, [0.8], [0.1]), FourierSeries(-0.1, [0.1], [0.05]),
+                             side="right", stroke_plane=np.radians(-37.5),
+                             body_attitude=(0.0, np.radians(-24.5), np.pi))
+    t, h = np.linspace(0, 1, 11), 1e-6
+    M, dM, ddM = motion.rotation(t, 1.0)
+    Mp, dMp, _ = motion.rotation(t + h, 1.0)
+    Mm, dMm, _ = motion.rotation(t - h, 1.0)
+    np.testing.assert_allclose(dM, (Mp - Mm) / (2 * h), atol=1e-7)
+    np.testing.assert_allclose(ddM, (dMp - dMm) / (2 * h), atol=1e-5)
+    np.testing.assert_allclose(M @ np.swapaxes(M, 1, 2), np.broadcast_to(np.eye(3), M.shape),
+                               atol=1e-14)
+
+
+def test_free_stream_switches_off_the_induced_velocity():
+    wing = rectangle()
+    motion = WingAngleMotion(FourierSeries(0.0, [1.0], [0.0]), FourierSeries(0.3, [], []),
+                             FourierSeries(0.0, [], []), side="left",
+                             free_stream=(0.5, 0.0, 0.0))
+    ds = simulate_rigid(motion, wing, 20.0, n_time=50, n_span=10)
+    assert ds.attrs["induced_velocity"] == 0
+    assert np.all(np.isfinite(ds.F_body.values))
+    hover = dataclasses.replace(motion, free_stream=(0.0, 0.0, 0.0))
+    assert simulate_rigid(hover, wing, 20.0, n_time=50, n_span=10).attrs["induced_velocity"] == 1
+
+
+def test_bad_motion_input():
+    from ubet import KinematicsError
+
+    s = FourierSeries(0.0, [1.0], [0.0])
+    with pytest.raises(KinematicsError, match="side"):
+        WingAngleMotion(s, s, s, side="middle")
+    with pytest.raises(KinematicsError, match="3 components"):
+        WingAngleMotion(s, s, s, pivot=(0.0, 1.0))
+    with pytest.raises(KinematicsError, match="evaluate"):
+        WingAngleMotion(s, 0.3, s)

@@ -1,0 +1,350 @@
+"""General rigid-wing kinematics: three wing angles about a pivot, a stroke-plane angle, a body
+attitude and a free stream, in the convention of the FLUSI/WABBIT solvers; blade-element
+velocities, angles of attack and accelerations from the full rigid-body motion.
+
+The force terms are those of the hover path (:func:`ubet.simulate.section_loads`), evaluated in
+a per-element frame that makes every section look like the paper's upstroke: ``e_eta'`` along
+the section's motion through the air, ``e_zeta'`` normal to it in the section plane on the side
+away from the trailing edge, ``e_xi' = e_eta' x e_zeta'`` (+- the span axis). The paper's hover
+case is the special case with a horizontal stroke plane, no deviation and no free stream
+(:class:`HoverMotion`), and gives the hover path's results to rounding.
+
+Rotation matrices are FLUSI's *passive* ones (``x_wing = M x_body``):
+``M_wing_r = Ry(-alpha) Rz(theta) Rx(-phi) Rx(pi) Ry(eta)``,
+``M_wing_l = Ry(alpha) Rz(theta) Rx(phi) Ry(eta)``, ``M_body = Rx(psi) Ry(beta) Rz(gamma)``.
+In the wing frame the span is +y_w from the pivot, the leading edge toward +x_w, and a section
+twisted by delta about +y_w has its chord (leading to trailing edge) along
+``(-cos delta, 0, sin delta)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from .coefficients import Coefficients
+from .errors import KinematicsError, UBETError, positive, real_array
+from .forces import induced_velocity_factor
+from .geometry import WingGeometry
+from .kinematics import FourierSeries, Kinematics, PeriodicTable
+from .simulate import COMPONENTS, section_loads
+
+__all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
+           "section_kinematics", "simulate_rigid"]
+
+
+def _rot(axis, a):
+    """FLUSI's passive rotation matrices and their first two derivatives in the angle."""
+    a = np.asarray(a, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    if axis == "x":
+        R = [[o, z, z], [z, c, s], [z, -s, c]]
+        dR = [[z, z, z], [z, -s, c], [z, -c, -s]]
+        ddR = [[z, z, z], [z, -c, -s], [z, s, -c]]
+    elif axis == "y":
+        R = [[c, z, -s], [z, o, z], [s, z, c]]
+        dR = [[-s, z, -c], [z, z, z], [c, z, -s]]
+        ddR = [[-c, z, s], [z, z, z], [-s, z, -c]]
+    else:
+        R = [[c, s, z], [-s, c, z], [z, z, o]]
+        dR = [[-s, c, z], [-c, -s, z], [z, z, z]]
+        ddR = [[-c, -s, z], [s, -c, z], [z, z, z]]
+    return tuple(np.moveaxis(np.array(m), (0, 1), (-2, -1)) for m in (R, dR, ddR))
+
+
+def rot_x(a):
+    return _rot("x", a)[0]
+
+
+def rot_y(a):
+    return _rot("y", a)[0]
+
+
+def rot_z(a):
+    return _rot("z", a)[0]
+
+
+def _chain(factors):
+    """Value, first and second time derivative of a product of matrices, each given as
+    (R, dR/dt, d2R/dt2) over time (n_t, 3, 3)."""
+    M, dM, ddM = factors[0]
+    for R, dR, ddR in factors[1:]:
+        M, dM, ddM = M @ R, dM @ R + M @ dR, ddM @ R + 2.0 * dM @ dR + M @ ddR
+    return M, dM, ddM
+
+
+def _angle_factor(axis, sign, value, d1, d2):
+    R, dR, ddR = _rot(axis, sign * value)
+    return R, sign * d1[:, None, None] * dR, sign * d2[:, None, None] * dR + (
+        d1**2)[:, None, None] * ddR
+
+
+_SERIES = (FourierSeries, PeriodicTable)
+
+
+@dataclass(frozen=True)
+class WingAngleMotion:
+    """A rigid wing moved by FLUSI's three angles about its pivot on a tethered body.
+
+    Parameters
+    ----------
+    phi, alpha, theta : series with ``evaluate(t, f) -> (value, d/dt, d2/dt2)`` [rad]
+        Positional (stroke), feathering and deviation (elevation) angles.
+    side : "right" or "left"
+    stroke_plane : float
+        eta, stroke-plane angle [rad] (FLUSI ``eta0``).
+    body_attitude : (psi, beta, gamma)
+        Constant body roll, pitch, yaw [rad] (FLUSI ``yawpitchroll_0`` lists yaw, pitch, roll).
+    pivot : (3,)
+        Pivot position in the body frame [m].
+    free_stream : (3,)
+        Velocity of the air in the global frame [m/s] (WABBIT ``u_mean_set``; zero in hover).
+    """
+
+    phi: object
+    alpha: object
+    theta: object
+    side: str = "right"
+    stroke_plane: float = 0.0
+    body_attitude: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pivot: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    free_stream: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        if self.side not in ("right", "left"):
+            raise KinematicsError(f"side must be 'right' or 'left', got {self.side!r}")
+        for name in ("phi", "alpha", "theta"):
+            if not hasattr(getattr(self, name), "evaluate"):
+                raise KinematicsError(f"{name} must be a series with evaluate(t, f), such as "
+                                      "FourierSeries or PeriodicTable")
+        for name in ("body_attitude", "pivot", "free_stream"):
+            v = real_array(getattr(self, name), name, KinematicsError)
+            if v.shape != (3,):
+                raise KinematicsError(f"{name} must have 3 components, got {v.shape}")
+            object.__setattr__(self, name, tuple(v.tolist()))
+        object.__setattr__(self, "stroke_plane",
+                           float(real_array([self.stroke_plane], "stroke_plane",
+                                            KinematicsError)[0]))
+
+    def body_matrix(self):
+        """M_body = Rx(psi) Ry(beta) Rz(gamma) (global -> body, passive)."""
+        psi, beta, gamma = self.body_attitude
+        return rot_x(psi) @ rot_y(beta) @ rot_z(gamma)
+
+    def angles(self, t, frequency):
+        return {name: getattr(self, name).evaluate(t, frequency)
+                for name in ("phi", "alpha", "theta")}
+
+    def rotation(self, t, frequency):
+        """Body -> wing rotation M(t) and its first two time derivatives, (n_t, 3, 3) each."""
+        t = np.asarray(t, dtype=float)
+        ang = self.angles(t, frequency)
+        n = t.size
+        sign = -1.0 if self.side == "right" else 1.0
+        stroke = rot_y(self.stroke_plane)
+        if self.side == "right":
+            stroke = rot_x(np.pi) @ stroke
+        const = (np.broadcast_to(stroke, (n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)))
+        return _chain([_angle_factor("y", sign, *ang["alpha"]),
+                       _angle_factor("z", 1.0, *ang["theta"]),
+                       _angle_factor("x", sign, *ang["phi"]), const])
+
+    def free_stream_body(self):
+        return self.body_matrix() @ np.asarray(self.free_stream)
+
+    def stroke_amplitude(self, frequency, n=4096):
+        """Peak-to-peak positional angle Phi [rad] over one cycle."""
+        phi = self.phi.evaluate(np.arange(n) / (n * frequency), frequency)[0]
+        return float(phi.max() - phi.min())
+
+
+@dataclass(frozen=True)
+class HoverMotion:
+    """The paper's kinematics (section 2.1) as a rigid-body motion of the root section.
+
+    Wing axes in the body frame: x_w = z (up, toward the leading edge of the root section whose
+    theta_r = 90 deg), y_w = e_xi = (cos psi, sin psi, 0), z_w = e_eta. The spanwise rotation
+    angle enters as the twist delta = theta_r(r, t) - 90 deg (:meth:`twist`).
+    """
+
+    kinematics: Kinematics
+    free_stream: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    pivot: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def body_matrix(self):
+        return np.eye(3)
+
+    def free_stream_body(self):
+        return np.asarray(self.free_stream, dtype=float)
+
+    def rotation(self, t, frequency):
+        psi, d1, d2 = self.kinematics.psi.evaluate(np.asarray(t, dtype=float), frequency)
+        c, s, z, o = np.cos(psi), np.sin(psi), np.zeros_like(psi), np.ones_like(psi)
+        M = np.stack([np.stack([z, z, o], -1), np.stack([c, s, z], -1),
+                      np.stack([-s, c, z], -1)], 1)
+        dM = np.stack([np.stack([z, z, z], -1), np.stack([-s, c, z], -1),
+                       np.stack([-c, -s, z], -1)], 1)
+        ddM = (d2[:, None, None] * dM
+               + (d1**2)[:, None, None] * np.stack([np.stack([z, z, z], -1),
+                                                    np.stack([-c, -s, z], -1),
+                                                    np.stack([s, -c, z], -1)], 1))
+        return M, d1[:, None, None] * dM, ddM
+
+    def stroke_amplitude(self, frequency):
+        return self.kinematics.flapping_amplitude(frequency)
+
+    def twist(self, t, frequency, r_over_R):
+        st = self.kinematics.evaluate(t, frequency, r_over_R)
+        return Twist(st.theta_r - np.pi / 2, st.dtheta_r, st.ddtheta_r)
+
+
+@dataclass(frozen=True)
+class Twist:
+    """Spanwise twist delta(r, t) about +y_w and its time derivatives, arrays (n_span, n_t)."""
+
+    delta: np.ndarray
+    ddelta: np.ndarray
+    dddelta: np.ndarray
+
+
+def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | None = None):
+    """Per-element quantities for :func:`ubet.simulate.section_loads` from the rigid motion.
+
+    ``M, dM, ddM`` (n_t, 3, 3) body -> wing; ``r``, ``chord``, ``x_f`` (n_span,); ``u_inf_body``
+    the air velocity in the body frame. Returns a dict of (n_span, n_t) scalars (theta, sin,
+    cos, V_T, pitch rate, a_n) and (n_span, n_t, 3) vectors (e_eta', e_zeta', e_xi', point).
+    """
+    n_s, n_t = r.size, M.shape[0]
+    X, Y, Z = M[:, 0, :], M[:, 1, :], M[:, 2, :]
+    dX, dY, dZ = dM[:, 0, :], dM[:, 1, :], dM[:, 2, :]
+    ddX, ddY, ddZ = ddM[:, 0, :], ddM[:, 1, :], ddM[:, 2, :]
+    if twist is None:
+        zero = np.zeros((n_s, n_t))
+        twist = Twist(zero, zero, zero)
+    cd, sd = np.cos(twist.delta)[..., None], np.sin(twist.delta)[..., None]
+    w1, w2 = twist.ddelta[..., None], twist.dddelta[..., None]
+    d = -cd * X + sd * Z                                      # chord, leading -> trailing edge
+    ddd = (w2 * (sd * X + cd * Z) + w1**2 * (cd * X - sd * Z)
+           + 2.0 * w1 * (sd * dX + cd * dZ) - cd * ddX + sd * ddZ)
+    rr = r[:, None, None]
+    s_mid = (0.5 * chord - x_f)[:, None, None]
+    v = rr * dY - np.asarray(u_inf_body)                      # feather-axis point rel. to air
+    a_mid = rr * ddY + s_mid * ddd                            # mid-chord acceleration
+    span = np.broadcast_to(Y, (n_s, n_t, 3))
+    w_perp = v - np.sum(v * span, -1, keepdims=True) * span
+    v_t = np.linalg.norm(w_perp, axis=-1)
+    # direction of motion; where the section is at rest, the motion that is starting
+    a_axis = rr * ddY
+    a_perp = a_axis - np.sum(a_axis * span, -1, keepdims=True) * span
+    scale = max(float(v_t.max()), 1e-300)
+    at_rest = v_t <= 1e-12 * scale
+    fallback = np.where((np.linalg.norm(a_perp, axis=-1) > 0)[..., None], a_perp,
+                        np.broadcast_to(Z, (n_s, n_t, 3)))
+    m = np.where(at_rest[..., None], fallback, w_perp)
+    m = m / np.linalg.norm(m, axis=-1, keepdims=True)
+    v_t = np.where(at_rest, 0.0, v_t)
+    e0 = np.cross(span, m)
+    s_l = np.where(np.sum(d * e0, -1) > 0, -1.0, 1.0)
+    e_l = s_l[..., None] * e0
+    e_xi = s_l[..., None] * span
+    sin_t = np.clip(-np.sum(d * e_l, -1), 0.0, 1.0)
+    cos_t = -np.sum(d * m, -1)
+    # wing angular velocity: [omega_w]x = M dM^T, so omega . y_w = X . dZ = -Z . dX
+    omega_span = 0.5 * (np.sum(X * dZ, -1) - np.sum(Z * dX, -1))
+    pitch = s_l * (omega_span[None, :] + twist.ddelta)
+    n_vec = np.cross(e_xi, d)
+    return {
+        "theta": np.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
+        "pitch_rate": pitch, "a_n": np.sum(a_mid * n_vec, -1),
+        "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "point": rr * Y, "span": span,
+    }
+
+
+def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
+                   coefficients: Coefficients | None = None, t=None, n_time: int = 1000,
+                   n_span: int = 100, induced_velocity: bool | None = None, twist=None,
+                   name: str = "rigid") -> xr.Dataset:
+    """Loads of a rigid (optionally twisted) wing under ``motion`` at times ``t`` [s]
+    (default: ``n_time`` steps of one cycle).
+
+    ``induced_velocity`` None: Eq. (1)-(2) on when there is no free stream (hover, where its
+    momentum balance applies), off otherwise. ``twist``: a :class:`Twist` or a callable
+    ``(t, f, r_over_R) -> Twist``; a :class:`HoverMotion` brings its own.
+
+    Returns a Dataset on (component, axis, time): ``F_body``, ``M_body`` (about the pivot),
+    ``F_global``, ``M_global``, ``F_wing``, ``M_xi`` (about the span axis), plus
+    ``F_body_plus``/``F_global_plus`` = F / (rho/2 U^2 S), U = 2 Phi r2 f.
+    """
+    co = coefficients or Coefficients()
+    f = positive(frequency, "flapping frequency f [Hz]", UBETError)
+    rho = positive(density, "density rho [kg/m^3]", UBETError)
+    t = np.arange(n_time) / (n_time * f) if t is None else real_array(t, "times t [s]")
+    el = wing.elements(n_span)
+    M, dM, ddM = motion.rotation(t, f)
+    if twist is None and hasattr(motion, "twist"):
+        twist = motion.twist
+    if callable(twist):
+        twist = twist(t, f, el.r / wing.span)
+    u_inf = motion.free_stream_body()
+    if induced_velocity is None:
+        induced_velocity = bool(np.all(u_inf == 0))
+    amplitude = motion.stroke_amplitude(f)
+    if amplitude <= 0:
+        raise UBETError("the wing does not flap (stroke amplitude zero): the reference velocity "
+                        "U = 2 Phi r2 f and the induced-velocity factor are undefined")
+    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, twist)
+    c, x_f = el.chord[:, None], el.x_f[:, None]
+    k = induced_velocity_factor(c, el.r[:, None], amplitude) if induced_velocity else None
+    terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
+                          sk["a_n"], k, c, x_f, rho, co)
+    F_b, M_b, M_xi = [], [], []
+    for comp in COMPONENTS:
+        fz, fe, mx = terms[comp]
+        F = (fe[..., None] * sk["e_eta"] + fz[..., None] * sk["e_zeta"]) * el.dr
+        Mv = np.cross(sk["point"], F) + (mx * el.dr)[..., None] * sk["e_xi"]
+        F_b.append(F.sum(0))
+        M_b.append(Mv.sum(0))
+        M_xi.append(np.sum(Mv * sk["span"], -1).sum(0))
+    F_b = np.array([np.sum(F_b, 0), *F_b])       # (component, time, axis)
+    M_b = np.array([np.sum(M_b, 0), *M_b])
+    M_xi = np.array([np.sum(M_xi, 0), *M_xi])
+    Mg = motion.body_matrix().T
+    F_g = F_b @ Mg.T
+    M_g = M_b @ Mg.T
+    F_w = np.einsum("tij,ctj->cti", M, F_b)
+    U = 2.0 * amplitude * wing.r2 * f
+    q = 0.5 * rho * U**2 * wing.area
+    dims = ("component", "time", "axis")
+    data = {
+        "F_body": (dims, F_b, {"units": "N", "long_name": "force on the wing, body frame"}),
+        "M_body": (dims, M_b, {"units": "N m", "long_name": "moment about the pivot, body frame"}),
+        "F_global": (dims, F_g, {"units": "N", "long_name": "force, global frame"}),
+        "M_global": (dims, M_g, {"units": "N m", "long_name": "moment about the pivot, global"}),
+        "F_wing": (dims, F_w, {"units": "N", "long_name": "force, wing frame (x_w leading "
+                                                         "edge, y_w span)"}),
+        "M_xi": (("component", "time"), M_xi, {"units": "N m", "long_name": "moment about the "
+                                                "span (feather) axis +y_w"}),
+        "F_body_plus": (dims, F_b / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
+        "F_global_plus": (dims, F_g / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
+        "aoa_r2": ("time", _at_r2(sk["theta"], el.r, wing.r2), {"units": "rad",
+                                                                 "long_name": "geometric AoA "
+                                                                 "at r2"}),
+        "v_t_r2": ("time", _at_r2(sk["v_t"], el.r, wing.r2), {"units": "m s-1"}),
+    }
+    return xr.Dataset(
+        data,
+        coords={"time": ("time", t, {"units": "s"}), "t_over_T": ("time", t * f),
+                "component": ["total", *COMPONENTS], "axis": ["x", "y", "z"]},
+        attrs={"case": name, "frequency_Hz": f, "density_kg_m3": rho, "U_m_s": U,
+               "area_m2": wing.area, "mean_chord_m": wing.mean_chord, "r2_m": wing.r2,
+               "stroke_amplitude_rad": amplitude, "induced_velocity": int(induced_velocity),
+               "model": "UBET, general rigid-wing kinematics (FLUSI convention)"},
+    )
+
+
+def _at_r2(values, r, r2):
+    i = int(np.argmin(np.abs(r - r2)))
+    return values[i]
