@@ -1,0 +1,835 @@
+"""WABBIT / FLUSI run folders: parameter files, wing kinematics and planforms, ``.t`` logs.
+
+WABBIT (and FLUSI, whose insect module it shares) runs are non-dimensional: wing length R = 1,
+wingbeat frequency f = 1, fluid density rho = 1, so time is in wingbeat periods (``1/f``),
+forces in ``rho R^4 f^2`` and moments in ``rho R^5 f^2``.
+
+Angle conventions (checked against the solver's own ``kinematics.t``, see the tests)
+-------------------------------------------------------------------------------------
+* A kinematics ``.ini`` gives three angles per wing: ``alpha`` (feathering), ``phi``
+  (positional / stroke) and ``theta`` (deviation), on t in wingbeat periods.
+* ``type=fourier``: Q(t) = a0/2 + sum_i ai cos(2 pi i t) + bi sin(2 pi i t) (note a0/2).
+* ``type=hermite``: ``ai_*`` are values and ``bi_*`` time derivatives at n equidistant nodes
+  t_j = j/n, j = 0..n-1 (1 excluded), joined by cubic Hermite polynomials, periodic in t.
+* ``units=degree`` (default) or ``radiant``; ``convention=flusi`` (default) or ``sisc``, which
+  negates theta. The angles are then those of the solver; no further sign change is applied,
+  and both wings take the same angles from the same file (the bumblebee run logs
+  ``alpha_l = alpha_r`` etc.; the mirror image is made in the solver's rotation matrices).
+* The time derivatives fit the solver's logged wing-frame angular velocity omega as
+  |omega|^2 = alpha'^2 + phi'^2 + theta'^2 - 2 alpha' phi' sin(theta) (tests).
+* ``FlappingMotion_*=none`` holds the wing at phi = 0, alpha = 45 deg, theta = 0.
+* ``FlappingMotion_*=from_file`` reads ``[Insects] infile``; ``from_file::NAME.ini`` reads
+  NAME.ini.
+* The stroke-plane angle ``eta0``, the body attitude ``yawpitchroll_0`` and the pivots enter
+  only the frame transformations, not the three angles; they are kept in :class:`RunSetup`.
+
+Wing planform (``WingShape=from_file::X.ini`` with ``type=fourier``): polar radius
+R(theta) = a0/2 + sum_i ai cos(i theta) + bi sin(i theta) about (x0w, y0w) in the wing frame,
+with theta = atan2(y_w - y0w, x_w - x0w) + pi in [0, 2 pi) (WABBIT ``Radius_Fourier``); y_w runs
+along the span from the pivot (the wing-frame origin), x_w along the chord toward the leading
+edge.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CFDDataError
+from .geometry import WingGeometry
+from .kinematics import FourierSeries
+from .reference import TimeHistory, read_outline_csv
+
+__all__ = ["read_ini", "read_t_file", "RunSetup", "read_params", "PeriodicHermite",
+           "WingAngles", "read_kinematics_ini", "WingShape", "read_wing_shape_ini", "WabbitRun",
+           "read_run", "angle_errors_deg"]
+
+_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?")
+_FLAG = re.compile(r"0\d+")          # DoF=000000 and the like stay strings
+_COMMENT = (";", "#", "%", "!")
+
+
+# ---------------------------------------------------------------------------- INI files
+def _numbers(tokens):
+    """Floats for numeric tokens (Fortran ``1.0d-3`` allowed), None if any is not a number."""
+    if not tokens or any(not _NUMBER.fullmatch(t) or _FLAG.fullmatch(t) for t in tokens):
+        return None
+    return [float(t.replace("d", "e").replace("D", "e")) for t in tokens]
+
+
+def _value(text: str):
+    text = text.strip()
+    if not text:
+        return None
+    nums = _numbers(text.replace(",", " ").split())
+    if nums is None:
+        return text
+    return nums[0] if len(nums) == 1 else np.array(nums)
+
+
+def _matrix(body: str, where: str) -> np.ndarray:
+    rows = [line.replace(",", " ").split() for line in body.splitlines()
+            if line.strip() and not line.strip().startswith(_COMMENT)]
+    nums = [_numbers(r) for r in rows]
+    if not rows or any(n is None for n in nums):
+        bad = next((r for r, n in zip(rows, nums) if n is None), [])
+        raise CFDDataError(f"{where}: (/ ... /) must hold numbers only; found {' '.join(bad)!r}")
+    if len(nums) == 1 or all(len(n) == 1 for n in nums):
+        return np.array([x for n in nums for x in n])
+    if len({len(n) for n in nums}) != 1:
+        raise CFDDataError(f"{where}: the rows of the (/ ... /) matrix differ in length "
+                           f"({sorted({len(n) for n in nums})})")
+    return np.array(nums)
+
+
+def read_ini(path, duplicate_keys: str = "error") -> dict[str, dict]:
+    """A FLUSI/WABBIT INI file -> ``{section: {key: value}}``.
+
+    Dialect: ``[Section]`` headers; ``key=value;`` lines where the value ends at the first ``;``
+    (the rest of the line is a comment) or at the end of the line; lines starting with ``;``,
+    ``#``, ``%`` or ``!`` are comments. Values become floats (one number; Fortran ``d``
+    exponents allowed), 1-D numpy arrays (several numbers separated by blanks or commas),
+    ``None`` (empty) or strings (anything else, and flags with leading zeros such as
+    ``DoF=000000``). ``key=(/ ... /)`` may span lines: one row gives a 1-D array, several rows
+    of equal length a 2-D array. A key given twice in a section is an error, or with
+    ``duplicate_keys="first"`` the first value is kept, as the solver does.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CFDDataError(f"ini file {str(path)!r} does not exist")
+    if duplicate_keys not in ("error", "first"):
+        raise CFDDataError(f"duplicate_keys must be 'error' or 'first', got {duplicate_keys!r}")
+    lines = path.read_text(errors="replace").splitlines()
+    sections: dict[str, dict] = {}
+    current = None
+    i = 0
+    while i < len(lines):
+        s = lines[i].strip()
+        where = f"{path}: line {i + 1}"
+        i += 1
+        if not s or s.startswith(_COMMENT):
+            continue
+        if s.startswith("["):
+            m = re.fullmatch(r"\[([^\[\]]+)\]\s*(;.*)?", s)
+            if not m:
+                raise CFDDataError(f"{where}: malformed section header {s!r}; write [Name]")
+            current = m.group(1).strip()
+            sections.setdefault(current, {})
+            continue
+        if "=" not in s:
+            raise CFDDataError(f"{where}: {s!r} is neither a comment (; # % !), a section "
+                               "[Name] nor key=value")
+        key, rest = (part.strip() for part in s.split("=", 1))
+        if not key:
+            raise CFDDataError(f"{where}: {s!r} has no key before '='")
+        if current is None:
+            raise CFDDataError(f"{where}: key {key!r} comes before any [Section] header")
+        if rest.startswith("(/"):
+            content, start = rest[2:], where
+            while "/)" not in content:
+                if i >= len(lines):
+                    raise CFDDataError(f"{start}: '(/' opened for {key!r} is never closed by '/)'")
+                content += "\n" + lines[i]
+                i += 1
+            body, tail = content.split("/)", 1)
+            if tail.strip() and not tail.strip().startswith(";"):
+                raise CFDDataError(f"{start}: unexpected {tail.strip()!r} after '/)' of {key!r}")
+            value = _matrix(body, f"{start} ({key})")
+        else:
+            value = _value(rest.split(";", 1)[0])
+        table = sections[current]
+        if key in table:
+            if duplicate_keys == "error":
+                raise CFDDataError(f"{where}: key {key!r} is given twice in [{current}] (pass "
+                                   "duplicate_keys='first' to keep the first, as the solver does)")
+            continue
+        table[key] = value
+    if not sections:
+        raise CFDDataError(f"{path}: no [Section] found; this is not an ini file")
+    return sections
+
+
+def _get(ini, section, key, kind, default=..., where=""):
+    """``ini[section][key]`` as ``kind`` ('float', 'int', 'vector', 'str', 'bool')."""
+    sec = ini.get(section)
+    if sec is None or key not in sec or sec[key] is None:
+        if default is ...:
+            have = f"[{section}] has {', '.join(sec)}" if sec else \
+                   f"sections are {', '.join(ini)}"
+            raise CFDDataError(f"{where}missing {section}::{key}; {have}")
+        return default
+    v = sec[key]
+    name = f"{where}{section}::{key}"
+    if kind == "str":
+        return v if isinstance(v, str) else str(v)
+    if kind == "bool":
+        if isinstance(v, float):
+            return v != 0
+        if isinstance(v, str) and v.lower() in ("yes", "true", "no", "false"):
+            return v.lower() in ("yes", "true")
+        raise CFDDataError(f"{name} must be yes/no or 1/0, got {v!r}")
+    if kind == "vector":
+        arr = np.atleast_1d(np.asarray(v, dtype=float)) if not isinstance(v, str) else None
+        if arr is None:
+            raise CFDDataError(f"{name} must be numbers, got {v!r}")
+        return arr
+    if not isinstance(v, float):
+        raise CFDDataError(f"{name} must be a single number, got {v!r}")
+    if kind == "int":
+        if v != int(v) or v < 0:
+            raise CFDDataError(f"{name} must be a whole number >= 0, got {v!r}")
+        return int(v)
+    return v
+
+
+# ---------------------------------------------------------------------------- .t files
+_LAYOUTS = {
+    # file stem prefix: (column names after t, unit, frame)
+    "forces": (("Fx", "Fy", "Fz"), "rho R^4 f^2", "global"),
+    "moments": (("Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"), "rho R^5 f^2", "global"),
+    "meanflow": (("ux", "uy", "uz"), "R f", "global"),
+}
+_LAYOUT_NOTES = {
+    "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
+               "Mz_iw: WABBIT's second moment triple ('iwmoment'), reference point and frame "
+               "not documented",
+}
+_FORTRAN_EXP = re.compile(r"(?<=[0-9.])([+-]\d{3})$")
+
+
+def _kinematics_unit(name: str) -> str | None:
+    if name.startswith("xc_"):
+        return "R"
+    if name.startswith("rot_rel_"):
+        return "rad f"
+    if name.startswith("rot_dt_"):
+        return "rad f^2"
+    if re.fullmatch(r"(psi|beta|gamma|eta|eta_stroke|(alpha|phi|theta)_[lr]2?)", name):
+        return "rad"
+    return None
+
+
+def _header(line: str):
+    """``% time  psi (rad) ...`` -> names and the units in parentheses (or None)."""
+    pairs = re.findall(r"([^\s()]+)(?:\s*\(([^)]*)\))?", line.lstrip("%"))
+    return [p[0] for p in pairs], [p[1].strip() or None for p in pairs]
+
+
+def _supersede(t, data, names):
+    """Resolve WABBIT restarts: rows superseded by a restart and exact repeats of a time."""
+    kept, notes = [0], []
+    for i in range(1, t.size):
+        last = kept[-1]
+        if t[i] > t[last]:
+            kept.append(i)
+        elif t[i] == t[last]:
+            diff = np.abs(data[i] - data[last])
+            j = int(np.argmax(diff))
+            notes.append(f"dropped data row {i} (0-based): repeated t = {t[i]:g}; kept the first "
+                         f"row at that time (the dropped row differs by up to {diff[j]:.3g} in "
+                         f"{names[j]})")
+        else:
+            old = [j for j in kept if t[j] >= t[i]]
+            kept = [j for j in kept if t[j] < t[i]] + [i]
+            notes.append(f"solver restart at data row {i} (0-based): time goes back from "
+                         f"t = {t[i - 1]:g} to {t[i]:g}; dropped the {len(old)} earlier rows with "
+                         f"t >= {t[i]:g} (rows {old[0]}..{old[-1]}), superseded by the restarted "
+                         "run")
+    return np.array(kept), notes
+
+
+def read_t_file(path, names=None, units=None, frame: str | None = None,
+                restarts: str = "error", provenance: dict | None = None) -> TimeHistory:
+    """A WABBIT/FLUSI ``.t`` log -> :class:`~ubet.reference.TimeHistory` (time in ``1/f``).
+
+    Whitespace-separated numbers, one row per time step, the time first. Column names come from
+    ``names`` (the columns after the time), else from a header line starting with ``%`` (as in
+    ``kinematics.t``; ``psi (rad)`` gives channel ``psi``, ``eta_stroke`` is renamed ``eta``),
+    else from the file name: ``forces*.t`` -> Fx, Fy, Fz; ``moments*.t`` -> Mx, My, Mz and, in
+    the per-wing files, Mx_iw, My_iw, Mz_iw (the solver's second moment triple, whose reference
+    point is not documented); ``meanflow.t`` -> ux, uy, uz. ``units`` (one string, or a mapping)
+    overrides the non-dimensional units chosen from the layout.
+
+    A time that goes back (a run resumed from an earlier backup) or repeats is an error unless
+    ``restarts="supersede"``: then the rows a restart overwrites are dropped (the restarted
+    run's rows are kept) and of repeated times the first row is kept, each recorded in
+    ``provenance["trimmed"]``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CFDDataError(f".t file {str(path)!r} does not exist")
+    if restarts not in ("error", "supersede"):
+        raise CFDDataError(f"restarts must be 'error' or 'supersede', got {restarts!r}")
+    header, rows = None, []
+    for n, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
+        s = line.strip()
+        if not s:
+            continue
+        if s.startswith("%"):
+            if rows:
+                raise CFDDataError(f"{path}: line {n}: header line after data rows")
+            header = s
+            continue
+        rows.append((n, s.split()))
+    if not rows:
+        raise CFDDataError(f"{path}: no data rows")
+    n_cols = len(rows[0][1])
+    data = np.empty((len(rows), n_cols))
+    for k, (n, cells) in enumerate(rows):
+        if len(cells) != n_cols:
+            raise CFDDataError(f"{path}: line {n} has {len(cells)} columns, the first data line "
+                               f"has {n_cols}; all rows must have the same columns")
+        for j, c in enumerate(cells):
+            try:
+                data[k, j] = float(_FORTRAN_EXP.sub(r"E\1", c))
+            except ValueError:
+                raise CFDDataError(f"{path}: line {n}, column {j + 1}: {c!r} is not a "
+                                   "number") from None
+    stem = path.stem.lower()
+    layout = next((v for k, v in _LAYOUTS.items() if stem.startswith(k)), None)
+    head_units = [None] * n_cols
+    notes = []
+    if names is None and header is not None:
+        hn, hu = _header(header)
+        if len(hn) != n_cols:
+            raise CFDDataError(f"{path}: the header names {len(hn)} columns but the data have "
+                               f"{n_cols}")
+        if hn[0] not in ("time", "t"):
+            raise CFDDataError(f"{path}: the first header column must be the time, got {hn[0]!r}")
+        names = [("eta" if h == "eta_stroke" else h) for h in hn[1:]]
+        head_units = hu
+        if "eta_stroke" in hn:
+            notes.append("header column 'eta_stroke' read as channel 'eta' (stroke-plane angle)")
+    elif names is None and layout is not None:
+        names = list(layout[0][: n_cols - 1])
+        if len(names) != n_cols - 1 or (stem.startswith("moments") and n_cols not in (4, 7)):
+            raise CFDDataError(f"{path}: {n_cols} columns; a {stem.split('_')[0]}*.t file has t "
+                               f"and {len(layout[0])} (or, for moments.t, 3) values per row")
+    elif names is None:
+        raise CFDDataError(f"{path}: no '%' header and no known layout for this file name; "
+                           "pass names=[...] for the columns after the time")
+    names = list(names)
+    if len(names) != n_cols - 1:
+        raise CFDDataError(f"{path}: {len(names)} names given for {n_cols - 1} data columns")
+    chan_units = {}
+    for j, name in enumerate(names):
+        if isinstance(units, str):
+            u = units
+        elif isinstance(units, dict) and name in units:
+            u = units[name]
+        else:
+            u = head_units[j + 1] or (layout[1] if layout else _kinematics_unit(name))
+        if u is None:
+            raise CFDDataError(f"{path}: no unit known for column {name!r}; pass units=")
+        chan_units[name] = u
+    t = data[:, 0]
+    if not np.all(np.isfinite(t)):
+        k = int(np.argmax(~np.isfinite(t)))
+        raise CFDDataError(f"{path}: line {rows[k][0]}: the time is {float(t[k])}; times must be "
+                           "finite")
+    if restarts == "supersede":
+        keep, fixes = _supersede(t, data[:, 1:], names)
+        data, t = data[keep], data[keep, 0]
+        notes_trim = fixes
+    else:
+        notes_trim = []
+        step = np.diff(t)
+        if np.any(step <= 0):
+            k = int(np.argmax(step <= 0))
+            kind = "repeats" if step[k] == 0 else "goes back"
+            raise CFDDataError(
+                f"{path}: time {kind} at line {rows[k + 1][0]} (t = {float(t[k + 1]):.10g} "
+                f"after {float(t[k]):.10g}); if the run was resumed from a backup pass "
+                "restarts='supersede' to keep the restarted rows"
+            )
+    prov = {"source": str(path), "solver": "WABBIT/FLUSI",
+            "units": "non-dimensional: rho = R = f = 1", "trimmed": notes_trim}
+    key = next((k for k in _LAYOUT_NOTES if stem.startswith(k)), None)
+    notes += [_LAYOUT_NOTES[key]] if key and n_cols == 7 else []
+    if notes:
+        prov["notes"] = notes
+    prov.update(provenance or {})
+    fr = frame or (layout[2] if layout else "mixed")
+    try:
+        return TimeHistory(t, dict(zip(names, data[:, 1:].T)), chan_units, fr, "1/f", 1.0,
+                           provenance=prov)
+    except CFDDataError as err:
+        raise CFDDataError(f"{path}: {err}") from None
+
+
+# ---------------------------------------------------------------------------- run setup
+def _motion_file(motion: str, infile: str | None) -> str | None:
+    if motion == "from_file":
+        return infile
+    if motion.startswith("from_file::"):
+        return motion.split("::", 1)[1]
+    return None
+
+
+@dataclass(frozen=True)
+class RunSetup:
+    """The PARAMS.ini settings that fix the kinematics, frames and flow of a WABBIT run.
+
+    Lengths in R, velocities in R f, time in 1/f (``frequency`` = 1: the kinematics files
+    describe one wingbeat on t in [0, 1)). Angles as in the file, in degrees (``_deg``); the
+    radian values are properties.
+    """
+
+    time_max: float
+    nu: float | None
+    u_mean: tuple[float, float, float]
+    yawpitchroll_0_deg: tuple[float, float, float]
+    eta0_deg: float
+    x_pivot_r: tuple[float, float, float]
+    x_pivot_l: tuple[float, float, float]
+    body_type: str
+    body_motion: str
+    right_wing: bool
+    left_wing: bool
+    motion_right: str
+    motion_left: str
+    kinematics_file_right: str | None
+    kinematics_file_left: str | None
+    wing_shape: str
+    wing_thickness: float | None
+    read_from_files: bool
+    restart_time: float | None
+    frequency: float = 1.0
+
+    @property
+    def yawpitchroll_0(self) -> np.ndarray:
+        """Body yaw, pitch, roll [rad] (tethered or initial attitude)."""
+        return np.radians(self.yawpitchroll_0_deg)
+
+    @property
+    def eta0(self) -> float:
+        """Stroke-plane angle [rad]."""
+        return float(np.radians(self.eta0_deg))
+
+    @property
+    def wing_shape_file(self) -> str | None:
+        """File named by ``WingShape=from_file::NAME`` (None for built-in shapes)."""
+        return _motion_file(self.wing_shape, None)
+
+
+def _vec3(ini, key, where):
+    v = _get(ini, "Insects", key, "vector", np.zeros(3), where)
+    if v.size != 3:
+        raise CFDDataError(f"{where}Insects::{key} must have 3 values, got {v.tolist()}")
+    return tuple(float(x) for x in v)
+
+
+def read_params(path) -> RunSetup:
+    """A WABBIT PARAMS.ini -> :class:`RunSetup`.
+
+    ``restart_time`` is the time of the flow fields the run was started from
+    (``[Physics] read_from_files=1``, ``input_files=ux_000001896682.h5 ...``: WABBIT names its
+    field files after the time times 10^6), None for a start from the initial condition.
+    """
+    path = Path(path)
+    ini = read_ini(path)
+    where = f"{path}: "
+    if "Insects" not in ini:
+        raise CFDDataError(f"{where}no [Insects] section; sections are {', '.join(ini)}")
+    infile = _get(ini, "Insects", "infile", "str", None, where)
+    motion_r = _get(ini, "Insects", "FlappingMotion_right", "str", "none", where)
+    motion_l = _get(ini, "Insects", "FlappingMotion_left", "str", "none", where)
+    read_files = bool(_get(ini, "Physics", "read_from_files", "float", 0.0, where))
+    restart = None
+    files = _get(ini, "Physics", "input_files", "str", "", where)
+    m = re.search(r"_(\d{6,})\.h5", files)
+    if read_files and m:
+        restart = int(m.group(1)) / 1e6
+    u = _get(ini, "ACM-new", "u_mean_set", "vector", np.zeros(3), where)
+    if u.size != 3:
+        raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
+    return RunSetup(
+        time_max=_get(ini, "Time", "time_max", "float", where=where),
+        nu=_get(ini, "ACM-new", "nu", "float", None, where),
+        u_mean=tuple(float(x) for x in u),
+        yawpitchroll_0_deg=_vec3(ini, "yawpitchroll_0", where),
+        eta0_deg=_get(ini, "Insects", "eta0", "float", 0.0, where),
+        x_pivot_r=_vec3(ini, "x_pivot_r", where),
+        x_pivot_l=_vec3(ini, "x_pivot_l", where),
+        body_type=_get(ini, "Insects", "BodyType", "str", "nobody", where),
+        body_motion=_get(ini, "Insects", "BodyMotion", "str", "tethered", where),
+        right_wing=_get(ini, "Insects", "RightWing", "bool", True, where),
+        left_wing=_get(ini, "Insects", "LeftWing", "bool", True, where),
+        motion_right=motion_r, motion_left=motion_l,
+        kinematics_file_right=_motion_file(motion_r, infile),
+        kinematics_file_left=_motion_file(motion_l, infile),
+        wing_shape=_get(ini, "Insects", "WingShape", "str", "none", where),
+        wing_thickness=_get(ini, "Insects", "WingThickness", "float", None, where),
+        read_from_files=read_files, restart_time=restart)
+
+
+# ---------------------------------------------------------------------------- wing angles
+@dataclass(frozen=True)
+class PeriodicHermite:
+    """Periodic cubic Hermite interpolant (WABBIT ``hermite_eval``).
+
+    ``values`` [rad] and ``slopes`` [rad per wingbeat period] at the n nodes tau_j = j/n,
+    j = 0..n-1, of one period (tau = t f; tau = 1 is node 0 again). On [tau_j, tau_j+1] with
+    s = (tau - tau_j) n: Q = h00(s) Q_j + h10(s) Q'_j / n + h01(s) Q_j+1 + h11(s) Q'_j+1 / n,
+    h00 = 2s^3 - 3s^2 + 1, h10 = s^3 - 2s^2 + s, h01 = -2s^3 + 3s^2, h11 = s^3 - s^2.
+    The derivatives returned are those of this piecewise cubic (continuous first derivative,
+    piecewise-linear second derivative).
+    """
+
+    values: tuple[float, ...]
+    slopes: tuple[float, ...]
+
+    def __post_init__(self):
+        v = np.asarray(self.values, dtype=float)
+        d = np.asarray(self.slopes, dtype=float)
+        if v.ndim != 1 or v.shape != d.shape or v.size < 2:
+            raise CFDDataError(f"Hermite kinematics need as many values as slopes, at least 2; "
+                               f"got {v.size} values and {d.size} slopes")
+        for arr, what in ((v, "values"), (d, "slopes")):
+            if not np.all(np.isfinite(arr)):
+                raise CFDDataError(f"Hermite {what} must be finite; node "
+                                   f"{int(np.argmax(~np.isfinite(arr)))} is not")
+        object.__setattr__(self, "values", tuple(v.tolist()))
+        object.__setattr__(self, "slopes", tuple(d.tolist()))
+
+    def evaluate(self, t, frequency: float = 1.0):
+        """Value [rad], first and second time derivatives at times t (same interface as
+        :meth:`ubet.kinematics.FourierSeries.evaluate`)."""
+        v, d = np.asarray(self.values), np.asarray(self.slopes)
+        n = v.size
+        h = 1.0 / n
+        tau = np.mod(np.asarray(t, dtype=float) * frequency, 1.0)
+        j1 = np.minimum(np.floor(tau / h).astype(int), n - 1)
+        j2 = (j1 + 1) % n
+        s = (tau - j1 * h) / h
+        a1, a2, b1, b2 = v[j1], v[j2], h * d[j1], h * d[j2]
+        value = ((2 * s**3 - 3 * s**2 + 1) * a1 + (s**3 - 2 * s**2 + s) * b1
+                 + (-2 * s**3 + 3 * s**2) * a2 + (s**3 - s**2) * b2)
+        d1 = ((6 * s**2 - 6 * s) * a1 + (3 * s**2 - 4 * s + 1) * b1
+              + (-6 * s**2 + 6 * s) * a2 + (3 * s**2 - 2 * s) * b2) / h
+        d2 = ((12 * s - 6) * a1 + (6 * s - 4) * b1 + (-12 * s + 6) * a2 + (6 * s - 2) * b2) / h**2
+        return value, d1 * frequency, d2 * frequency**2
+
+
+Series = FourierSeries | PeriodicHermite
+
+
+@dataclass(frozen=True)
+class WingAngles:
+    """The three FLUSI/WABBIT angles of one wing: feathering ``alpha``, positional (stroke)
+    ``phi`` and deviation ``theta`` [rad], each a periodic function of t in wingbeat periods.
+
+    ``source`` names the file (or built-in motion), ``units`` and ``convention`` are those the
+    file declared (already applied: the series hold the solver's angles in radians).
+    """
+
+    alpha: Series
+    phi: Series
+    theta: Series
+    source: str = ""
+    units: str = "degree"
+    convention: str = "flusi"
+
+    def evaluate(self, t, derivative: int = 0):
+        """(alpha, phi, theta) at times t [1/f]: ``derivative`` 0 gives [rad], 1 [rad f],
+        2 [rad f^2] (analytic for Fourier, the Hermite interpolant's own for Hermite)."""
+        if derivative not in (0, 1, 2):
+            raise CFDDataError(f"derivative must be 0, 1 or 2, got {derivative!r}")
+        return tuple(s.evaluate(t, 1.0)[derivative] for s in (self.alpha, self.phi, self.theta))
+
+    @classmethod
+    def none(cls) -> WingAngles:
+        """WABBIT's ``FlappingMotion=none``: phi = 0, alpha = 45 deg, theta = 0, at rest."""
+        return cls(_constant(np.pi / 4), _constant(0.0), _constant(0.0),
+                   source="FlappingMotion=none", units="radiant")
+
+
+def _constant(value: float) -> FourierSeries:
+    """A constant angle [rad] as a Fourier series without harmonics."""
+    return FourierSeries(value, (), ())
+
+
+def read_kinematics_ini(path) -> WingAngles:
+    """A FLUSI/WABBIT kinematics ini (``[kinematics]``, ``type=fourier`` or ``hermite``).
+
+    See the module docstring for the conventions: Fourier Q = a0/2 + sum ai cos + bi sin in
+    t/T; Hermite values ``ai_*`` and derivatives ``bi_*`` at nodes j/n; ``units`` degree or
+    radiant; ``convention=sisc`` negates theta. ``nfft_*`` must equal the number of
+    coefficients given.
+    """
+    path = Path(path)
+    ini = read_ini(path)
+    where = f"{path}: "
+    if "kinematics" not in ini:
+        raise CFDDataError(f"{where}no [kinematics] section; sections are {', '.join(ini)}")
+    kind = _get(ini, "kinematics", "type", "str", where=where).lower()
+    units = _get(ini, "kinematics", "units", "str", "degree", where).lower()
+    conv = _get(ini, "kinematics", "convention", "str", "flusi", where).lower()
+    if kind not in ("fourier", "hermite"):
+        raise CFDDataError(f"{where}kinematics::type must be fourier or hermite, got {kind!r}")
+    if units not in ("degree", "radiant", "radian"):
+        raise CFDDataError(f"{where}kinematics::units must be degree or radiant, got {units!r}")
+    if conv not in ("flusi", "sisc", "siam-sisc"):
+        raise CFDDataError(f"{where}kinematics::convention must be flusi or sisc, got {conv!r}")
+    scale = np.pi / 180 if units == "degree" else 1.0
+    series = {}
+    for q in ("alpha", "phi", "theta"):
+        n = _get(ini, "kinematics", f"nfft_{q}", "int", 0, where)
+        coef = {}
+        for c in ("ai", "bi"):
+            arr = _get(ini, "kinematics", f"{c}_{q}", "vector", np.zeros(0), where)
+            if arr.size != n:
+                raise CFDDataError(f"{where}{c}_{q} has {arr.size} values but nfft_{q} = {n}")
+            if not np.all(np.isfinite(arr)):
+                raise CFDDataError(f"{where}{c}_{q} holds non-finite values")
+            coef[c] = arr * scale
+        sign = -1.0 if (q == "theta" and conv != "flusi") else 1.0
+        if kind == "fourier":
+            a0 = _get(ini, "kinematics", f"a0_{q}", "float", 0.0, where) * scale
+            # FLUSI: a0/2 + ai cos + bi sin;  ubet FourierSeries: a0 + a sin + b cos
+            series[q] = FourierSeries(sign * a0 / 2, tuple(sign * coef["bi"]),
+                                      tuple(sign * coef["ai"]))
+        else:
+            if n < 2:
+                raise CFDDataError(f"{where}Hermite kinematics need nfft_{q} >= 2 nodes, got {n}")
+            series[q] = PeriodicHermite(tuple(sign * coef["ai"]), tuple(sign * coef["bi"]))
+    return WingAngles(series["alpha"], series["phi"], series["theta"], source=str(path),
+                      units=units, convention=conv)
+
+
+# ---------------------------------------------------------------------------- wing shape
+@dataclass(frozen=True)
+class WingShape:
+    """Polar-Fourier planform of a FLUSI/WABBIT wing ini (lengths in R, wing frame).
+
+    Contour: x_w = x0 + R(theta) cos(theta - pi), y_w = y0 + R(theta) sin(theta - pi),
+    R(theta) = a0/2 + sum_i ai cos(i theta) + bi sin(i theta), theta in [0, 2 pi) (WABBIT's
+    angle is atan2 about the centre plus pi). y_w is spanwise from the pivot, x_w chordwise
+    toward the leading edge.
+    """
+
+    a0: float
+    ai: tuple[float, ...]
+    bi: tuple[float, ...]
+    x0: float
+    y0: float
+
+    def radius(self, theta):
+        theta = np.asarray(theta, dtype=float)
+        i = np.arange(1, len(self.ai) + 1)
+        return (self.a0 / 2 + np.cos(np.multiply.outer(theta, i)) @ np.asarray(self.ai)
+                + np.sin(np.multiply.outer(theta, i)) @ np.asarray(self.bi))
+
+    def contour(self, n: int = 8192):
+        """``n`` contour points (x_w, y_w), counter-clockwise, not closed."""
+        theta = 2 * np.pi * np.arange(n) / n
+        r = self.radius(theta)
+        if np.any(r <= 0):
+            raise CFDDataError("the polar wing shape has R(theta) <= 0 somewhere; the Fourier "
+                               "coefficients do not describe a star-shaped wing")
+        return self.x0 - r * np.cos(theta), self.y0 - r * np.sin(theta)
+
+    @property
+    def area(self) -> float:
+        """Exact area (1/2) int R^2 dtheta = pi [(a0/2)^2 + (1/2) sum (ai^2 + bi^2)] [R^2]."""
+        return float(np.pi * ((self.a0 / 2) ** 2
+                              + 0.5 * np.sum(np.square(self.ai) + np.square(self.bi))))
+
+    def to_geometry(self, n_stations: int = 201, span_scale: float = 1.0) -> WingGeometry:
+        """Chord table for ubet, span = the largest y_w (pivot to tip).
+
+        The leading edge is the +x_w side: in FLUSI's wing frame x_w points toward the leading
+        edge (in the bumblebee run of the tests the chordwise velocity of the span axis,
+        -omega_z y, is toward +x_w in 97 % of the samples and for all but 0.003 % of the
+        speed-weighted time). ubet measures x toward the trailing edge from the feather axis
+        (x_w = 0), so x_leading = -max x_w(y), x_trailing = -min x_w(y), x_f = max x_w(y).
+        Stations are cosine-spaced between the wing root (lowest contour point, y_min) and the
+        tip; the chord is the extreme extent of the contour at each y. If the root lies off the
+        pivot (y_min > 0) the table starts with chord 0 at r = 0 and the first station just
+        outside y_min; the linear ramp in between adds an area of about
+        y_1 c_1 / 2 (reported by the tests, under 0.1 % for the bumblebee).
+        Any part of the contour behind the pivot (y_w < 0) is left out. ``span_scale`` is R
+        [m] (1 for non-dimensional runs).
+        """
+        if isinstance(n_stations, bool) or not isinstance(n_stations, int) or n_stations < 3:
+            raise CFDDataError(f"n_stations must be an integer >= 3, got {n_stations!r}")
+        x, y = self.contour()
+        y_min, y_max = float(y.min()), float(y.max())
+        if y_max <= 0:
+            raise CFDDataError("the wing shape lies entirely at y_w <= 0 (behind the pivot)")
+        s = 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, n_stations)))[1:]
+        ys = max(y_min, 0.0) + (y_max - max(y_min, 0.0)) * s
+        xe, ye = np.roll(x, -1), np.roll(y, -1)
+        lead, trail = [], []
+        for yy in ys[:-1]:
+            cross = (y - yy) * (ye - yy) < 0
+            xc = x[cross] + (yy - y[cross]) * (xe[cross] - x[cross]) / (ye[cross] - y[cross])
+            lead.append(xc.max())
+            trail.append(xc.min())
+        tip = float(x[np.argmax(y)])
+        lead.append(tip)
+        trail.append(tip)
+        r = np.concatenate([[0.0], ys / y_max])
+        x_le = -np.concatenate([[0.0], lead])
+        x_te = -np.concatenate([[0.0], trail])
+        if y_min <= 0:
+            r, x_le, x_te = r[1:], x_le[1:], x_te[1:]
+            r[0] = 0.0
+        R = y_max * span_scale
+        return WingGeometry.from_outlines(R, r, x_le * span_scale, x_te * span_scale)
+
+
+def read_wing_shape_ini(path) -> WingShape:
+    """A FLUSI/WABBIT wing ini with ``[Wing] type=fourier`` -> :class:`WingShape`."""
+    path = Path(path)
+    ini = read_ini(path)
+    where = f"{path}: "
+    if "Wing" not in ini:
+        raise CFDDataError(f"{where}no [Wing] section; sections are {', '.join(ini)}")
+    kind = _get(ini, "Wing", "type", "str", where=where).lower()
+    if kind != "fourier":
+        raise CFDDataError(f"{where}only type=fourier wing shapes are read, got {kind!r}")
+    ai = _get(ini, "Wing", "ai_wings", "vector", where=where)
+    bi = _get(ini, "Wing", "bi_wings", "vector", where=where)
+    if ai.size != bi.size:
+        raise CFDDataError(f"{where}ai_wings has {ai.size} values, bi_wings {bi.size}")
+    n = _get(ini, "Wing", "nfft_wings", "int", ai.size, where)
+    if n != ai.size:
+        raise CFDDataError(f"{where}nfft_wings = {n} but {ai.size} coefficients are given")
+    vals = [_get(ini, "Wing", k, "float", where=where) for k in ("a0_wings", "x0w", "y0w")]
+    if not np.all(np.isfinite(np.r_[ai, bi, vals])):
+        raise CFDDataError(f"{where}wing shape coefficients must be finite")
+    return WingShape(vals[0], tuple(ai.tolist()), tuple(bi.tolist()), vals[1], vals[2])
+
+
+# ---------------------------------------------------------------------------- run folder
+@dataclass(frozen=True, eq=False)
+class WabbitRun:
+    """A WABBIT run folder: setup, wing angles, planform and the right-wing logs.
+
+    ``forces`` and ``moments`` are ``forces_rightwing.t`` and ``moments_rightwing.t`` (global
+    frame); ``kinematics`` is ``kinematics.t``. ``provenance["files"]`` names every file read,
+    ``provenance["notes"]`` every substitution made (a missing file replaced, ...).
+    """
+
+    folder: Path
+    setup: RunSetup
+    angles_right: WingAngles | None
+    angles_left: WingAngles | None
+    wing: WingGeometry | None
+    forces: TimeHistory
+    moments: TimeHistory
+    kinematics: TimeHistory
+    provenance: dict = field(default_factory=dict)
+
+
+def _angles_for(folder: Path, motion: str, name: str | None, override, files, notes):
+    if motion == "none":
+        notes.append("FlappingMotion=none: phi = 0, alpha = 45 deg, theta = 0 (WABBIT)")
+        return WingAngles.none()
+    if name is None:
+        notes.append(f"built-in motion {motion!r} is not reproduced; no angles")
+        return None
+    path = Path(override) if override is not None else folder / name
+    if not path.is_file():
+        cands = []
+        for p in sorted(folder.glob("*.ini")):
+            if p.name == "PARAMS.ini":
+                continue
+            try:
+                if "kinematics" in read_ini(p, duplicate_keys="first"):
+                    cands.append(p)
+            except CFDDataError:
+                continue
+        if len(cands) != 1:
+            raise CFDDataError(
+                f"{folder}: PARAMS.ini names kinematics file {name!r}, which is not there, and "
+                f"there is not exactly one other kinematics ini ({[p.name for p in cands]}); "
+                "pass kinematics_file="
+            )
+        notes.append(f"PARAMS.ini names kinematics file {name!r}, which is missing; used "
+                     f"{cands[0].name}, the only kinematics ini in the folder")
+        path = cands[0]
+    files.append(str(path))
+    return read_kinematics_ini(path)
+
+
+def read_run(folder, kinematics_file=None, restarts: str = "supersede") -> WabbitRun:
+    """Read a WABBIT run folder (PARAMS.ini, kinematics and wing inis, ``.t`` logs).
+
+    The kinematics file is the one PARAMS.ini names (``FlappingMotion_*`` and ``infile``); if it
+    is missing, ``kinematics_file`` or else the only other kinematics ini of the folder is used
+    and the substitution recorded. The planform comes from ``WingShape=from_file::X.ini``; if X
+    is missing, from ``X_outline_digitized.csv`` (see
+    :func:`ubet.reference.read_outline_csv`); else ``wing`` is None. ``restarts`` is passed to
+    :func:`read_t_file` (default: resolve solver restarts, recording each).
+    """
+    folder = Path(folder)
+    params = folder / "PARAMS.ini"
+    if not params.is_file():
+        raise CFDDataError(f"{folder}: no PARAMS.ini; not a WABBIT run folder")
+    setup = read_params(params)
+    files, notes = [str(params)], []
+    right = _angles_for(folder, setup.motion_right, setup.kinematics_file_right,
+                        kinematics_file, files, notes)
+    left = _angles_for(folder, setup.motion_left, setup.kinematics_file_left,
+                       kinematics_file, files, notes)
+    wing = None
+    shape = setup.wing_shape_file
+    if shape is None:
+        notes.append(f"built-in wing shape {setup.wing_shape!r} is not read; no planform")
+    elif (folder / shape).is_file():
+        files.append(str(folder / shape))
+        wing = read_wing_shape_ini(folder / shape).to_geometry()
+    else:
+        outline = folder / f"{Path(shape).stem}_outline_digitized.csv"
+        if outline.is_file():
+            files.append(str(outline))
+            notes.append(f"wing shape file {shape!r} is missing; planform from the digitised "
+                         f"outline {outline.name}")
+            wing = read_outline_csv(outline)
+        else:
+            notes.append(f"wing shape file {shape!r} is missing and there is no outline table; "
+                         "no planform")
+    logs = {}
+    for key, name in (("forces", "forces_rightwing.t"), ("moments", "moments_rightwing.t"),
+                      ("kinematics", "kinematics.t")):
+        path = folder / name
+        files.append(str(path))
+        logs[key] = read_t_file(path, restarts=restarts, provenance={
+            "run": str(folder), "params": str(params)})
+    attach = dict(kinematics=right, wing=wing)
+    forces = replace(logs["forces"], **attach)
+    moments = replace(logs["moments"], **attach)
+    prov = {"folder": str(folder), "solver": "WABBIT", "files": files, "notes": notes}
+    return WabbitRun(folder, setup, right, left, wing, forces, moments, logs["kinematics"], prov)
+
+
+def angle_errors_deg(run: WabbitRun, side: str = "right", t_min: float | None = None,
+                     t_max: float | None = None) -> dict[str, float]:
+    """Largest |angle rebuilt from the ini - angle logged in kinematics.t| [deg] per angle.
+
+    ``side`` is "right" or "left"; the comparison window is t_min <= t < t_max [1/f] (whole log
+    by default).
+    """
+    if side not in ("right", "left"):
+        raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
+    angles = run.angles_right if side == "right" else run.angles_left
+    if angles is None:
+        raise CFDDataError(f"the {side} wing of {run.folder} has no angles to compare")
+    log = run.kinematics
+    t = log.time
+    keep = np.ones(t.size, bool)
+    if t_min is not None:
+        keep &= t >= t_min
+    if t_max is not None:
+        keep &= t < t_max
+    if not keep.any():
+        raise CFDDataError(f"no kinematics.t samples in the window {t_min} .. {t_max}")
+    rebuilt = angles.evaluate(t[keep])
+    s = side[0]
+    return {q: float(np.degrees(np.max(np.abs(rebuilt[j] - log[f"{q}_{s}"][keep]))))
+            for j, q in enumerate(("alpha", "phi", "theta"))}
