@@ -60,3 +60,12 @@ def test_bad_chord_table_stations():
         WingGeometry(0.05, (0.1, 1.0), (0.01, 0.01))
     with pytest.raises(GeometryError, match="stations but"):
         WingGeometry(0.05, (0.0, 1.0), (0.01, 0.01, 0.01))
+
+
+def test_root_cut_out_is_allowed_but_not_a_gap():
+    w = WingGeometry(0.05, (0.0, 0.1, 0.2, 1.0), (0.0, 0.0, 0.01, 0.0))
+    assert w.area == pytest.approx(0.5 * 0.01 * 0.005 + 0.5 * 0.01 * 0.04)
+    with pytest.raises(GeometryError, match="root cut-out"):
+        WingGeometry(0.05, (0.0, 0.1, 0.2, 1.0), (0.0, 0.01, 0.0, 0.0))
+    with pytest.raises(GeometryError, match="zero everywhere"):
+        WingGeometry(0.05, (0.0, 1.0), (0.0, 0.0))

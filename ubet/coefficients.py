@@ -111,5 +111,10 @@ def pitching_coefficient(sin_theta, cos_theta, co: Coefficients):
 def rotational_coefficient(chord, x_f, co: Coefficients):
     """Eq. (12): c_rot = pi (0.75 - x_f / c) [-] per element, unless ``co.c_rot`` is set."""
     if co.c_rot is None:
-        return np.pi * (0.75 - x_f / chord)
+        # elements of a root cut-out have c = 0 and no rotational force whatever c_rot is
+        from .backend import namespace
+
+        xp = namespace(chord, x_f)
+        has = chord > 0
+        return np.pi * (0.75 - xp.where(has, x_f / xp.where(has, chord, 1.0), 0.0 * chord))
     return co.c_rot

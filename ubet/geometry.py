@@ -36,7 +36,8 @@ class WingGeometry:
     r_over_R : sequence of float
         Table stations r/R, strictly increasing from 0 to 1.
     chord : sequence of float
-        Chord c at each station [m]; > 0 inside the span (0 is allowed at r/R = 0 and 1).
+        Chord c at each station [m]; > 0 inside the span (0 is allowed at the tip and for a
+        root cut-out: leading zeros).
     feather_axis_offset : float or sequence of float
         x_f, distance from the leading edge back to the feather axis [m] (0: axis on the leading
         edge, as for the paper's wing); a scalar or one value per station.
@@ -61,12 +62,16 @@ class WingGeometry:
             raise GeometryError(
                 f"chord table must cover the span from r/R = 0 to r/R = 1; got {r[0]!r} to {r[-1]!r}"
             )
-        inner = c[1:-1]
+        # chord > 0 inside the span; zeros are allowed at the tip and in a root cut-out
+        # (leading zeros, e.g. a wing that starts some way out from the pivot)
+        first = int(np.argmax(c > 0)) if np.any(c > 0) else c.size
+        inner = c[max(first, 1):-1]
         if np.any(c < 0) or np.any(inner <= 0):
-            k = int(np.argmax((c < 0) | np.r_[False, inner <= 0, False]))
+            bad = np.flatnonzero(c < 0)
+            k = int(bad[0]) if bad.size else max(first, 1) + int(np.argmax(inner <= 0))
             raise GeometryError(
-                f"chord must be > 0 inside the span (0 is allowed only at the root and tip); "
-                f"c = {c[k]!r} m at r/R = {r[k]!r}"
+                f"chord must be > 0 inside the span (0 is allowed only in a root cut-out and at "
+                f"the tip); c = {c[k]!r} m at r/R = {r[k]!r}"
             )
         if np.all(c == 0):
             raise GeometryError("chord is zero everywhere; the wing has no area")

@@ -22,7 +22,7 @@ __all__ = ["load_case", "case_from_dict", "write_timeseries_csv", "write_summary
            "write_netcdf", "check_writable"]
 
 SECTIONS = {"case": False, "conditions": True, "wing": True, "kinematics": True,
-            "coefficients": False, "numerics": False}
+            "coefficients": False, "model": False, "numerics": False}
 CASE_KEYS = ("name", "description", "source")
 CONDITIONS_KEYS = ("frequency", "density", "cg_position")
 WING_KEYS = ("span", "r_over_R", "chord", "leading_edge", "trailing_edge",
@@ -31,6 +31,7 @@ KINEMATICS_KEYS = ("root_rotation_deg", "psi_deg", "rotation_deg")
 SERIES_KEYS = ("a0", "a", "b", "t_over_T", "value")
 ROTATION_KEYS = ("station", *SERIES_KEYS)
 NUMERICS_KEYS = ("n_time", "n_span")
+MODEL_KEYS = ("induced_velocity",)
 
 
 def load_case(path) -> Case:
@@ -138,8 +139,14 @@ def case_from_dict(data: dict, default_name: str = "case") -> Case:
     check_keys(coeffs, Coefficients.names(), "[coefficients]")
     numerics = data.get("numerics", {})
     check_keys(numerics, NUMERICS_KEYS, "[numerics]")
+    model = data.get("model", {})
+    check_keys(model, MODEL_KEYS, "[model]")
+    induced = model.get("induced_velocity", True)
+    if not isinstance(induced, bool):
+        raise CaseFileError(f"[model] induced_velocity must be true or false, got {induced!r}")
     return Case(kinematics, wing, conditions, Coefficients(**coeffs),
-                Discretisation(**numerics), name=meta.get("name", default_name))
+                Discretisation(**numerics), name=meta.get("name", default_name),
+                induced_velocity=induced)
 
 
 def check_writable(paths, overwrite: bool) -> None:

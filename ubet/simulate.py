@@ -70,6 +70,7 @@ class Case:
     coefficients: Coefficients = field(default_factory=Coefficients)
     discretisation: Discretisation = field(default_factory=Discretisation)
     name: str = "case"
+    induced_velocity: bool = True
 
 
 def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
@@ -115,11 +116,11 @@ def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_ampl
 
 
 def wing_loads(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
-               co: Coefficients):
+               co: Coefficients, induced_velocity: bool = True):
     """Span-integrated wing-frame loads per component: ``{name: (F_zeta, F_eta, M_xi, rF_zeta)}``
     with F [N], M_xi [N m] about the feather axis and rF_zeta = int r dF_zeta [N m], each (n_time,).
     """
-    terms = section_terms(state, el, stroke, flapping_amplitude, rho, co)
+    terms = section_terms(state, el, stroke, flapping_amplitude, rho, co, induced_velocity)
     xp = namespace(*terms["translational"])
     out = {}
     for name in COMPONENTS:
@@ -157,14 +158,14 @@ def _on_torch(state: KinematicState, el: SpanElements, stroke):
     return state, el, t(stroke)
 
 
-def loads_numpy(state, el, stroke, psi_f, rho, co, engine="auto"):
+def loads_numpy(state, el, stroke, psi_f, rho, co, engine="auto", induced_velocity=True):
     """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine``."""
     if _engine(engine) == "numpy":
-        return wing_loads(state, el, stroke, psi_f, rho, co)
+        return wing_loads(state, el, stroke, psi_f, rho, co, induced_velocity)
     import torch
 
     with torch.no_grad():
-        out = wing_loads(*_on_torch(state, el, stroke), psi_f, rho, co)
+        out = wing_loads(*_on_torch(state, el, stroke), psi_f, rho, co, induced_velocity)
     return {k: tuple(v.numpy() for v in vals) for k, vals in out.items()}
 
 
@@ -188,7 +189,8 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     if psi_f <= 0:
         raise UBETError("the flapping angle psi does not vary: flapping amplitude is zero, so the "
                         "reference velocity U = 2 Psi_F r2 f and the coefficients are undefined")
-    loads = loads_numpy(state, el, stroke, psi_f, rho, case.coefficients, engine)
+    loads = loads_numpy(state, el, stroke, psi_f, rho, case.coefficients, engine,
+                        case.induced_velocity)
 
     comps = ["total", *COMPONENTS]
     stacked = np.array([np.sum([loads[c] for c in COMPONENTS], axis=0)] +
@@ -246,6 +248,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
             "area_m2": S, "mean_chord_m": cbar, "r2_m": r2, "flapping_amplitude_rad": psi_f,
             "U_m_s": U, "cg_y_m": cond.cg_y, "cg_z_m": cond.cg_z, "n_time": n_t, "n_span": n_s,
             "model": "UBET (Truong et al.), one wing",
+            "induced_velocity": int(case.induced_velocity),
         },
     )
     return ds

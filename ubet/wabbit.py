@@ -45,7 +45,7 @@ from .reference import TimeHistory, read_outline_csv
 
 __all__ = ["read_ini", "read_t_file", "RunSetup", "read_params", "PeriodicHermite",
            "WingAngles", "read_kinematics_ini", "WingShape", "read_wing_shape_ini", "WabbitRun",
-           "read_run", "angle_errors_deg"]
+           "read_run", "angle_errors_deg", "wing_motion"]
 
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?")
 _FLAG = re.compile(r"0\d+")          # DoF=000000 and the like stay strings
@@ -833,3 +833,25 @@ def angle_errors_deg(run: WabbitRun, side: str = "right", t_min: float | None = 
     s = side[0]
     return {q: float(np.degrees(np.max(np.abs(rebuilt[j] - log[f"{q}_{s}"][keep]))))
             for j, q in enumerate(("alpha", "phi", "theta"))}
+
+
+def wing_motion(run: WabbitRun, side: str = "right"):
+    """The rigid-wing motion of one wing of ``run`` for :func:`ubet.rigid.simulate_rigid`:
+    its angles, FLUSI's stroke-plane angle ``eta0``, the tethered body attitude
+    (``yawpitchroll_0`` = yaw, pitch, roll -> FLUSI's gamma, beta, psi), its pivot and the mean
+    flow ``u_mean_set`` as free stream. Lengths in R, time in 1/f."""
+    from .rigid import WingAngleMotion
+
+    if side not in ("right", "left"):
+        raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
+    angles = run.angles_right if side == "right" else run.angles_left
+    if angles is None:
+        raise CFDDataError(f"the {side} wing of {run.folder} has no kinematics to rebuild")
+    if run.setup.body_motion != "tethered":
+        raise CFDDataError(f"{run.folder}: BodyMotion={run.setup.body_motion!r}; only tethered "
+                           "bodies (constant attitude) are modelled")
+    yaw, pitch, roll = run.setup.yawpitchroll_0
+    pivot = run.setup.x_pivot_r if side == "right" else run.setup.x_pivot_l
+    return WingAngleMotion(angles.phi, angles.alpha, angles.theta, side=side,
+                           stroke_plane=run.setup.eta0, body_attitude=(roll, pitch, yaw),
+                           pivot=pivot, free_stream=run.setup.u_mean)

@@ -1,0 +1,84 @@
+"""Every call into PyMC and ArviZ whose form differs between the Python 3.11 stack (PyMC 5.x,
+ArviZ 0.2x: ``InferenceData``) and PyMC 6 / ArviZ 1.x (``xarray.DataTree``) lives here, so that
+moving to the new stack changes this one file."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["pm", "az", "sample", "summary", "diagnostics", "loo", "compare", "save", "load",
+           "versions", "posterior_draws"]
+
+# PyTensor's graph rewrite local_greedy_distributor is super-linear on large gradients
+# (PITFALLS.md); our graphs are small, but keep the known-good setting.
+os.environ.setdefault("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distributor")
+
+import arviz as az  # noqa: E402
+import pymc as pm  # noqa: E402
+
+
+def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, progressbar):
+    """NUTS with PyMC's own sampler; returns ArviZ data with the log likelihood."""
+    with model:
+        idata = pm.sample(draws=draws, tune=tune, chains=chains, cores=cores,
+                          random_seed=random_seed, target_accept=target_accept,
+                          progressbar=progressbar, init="jitter+adapt_diag",
+                          idata_kwargs={"log_likelihood": True}, compute_convergence_checks=False)
+    return idata
+
+
+def summary(idata, var_names):
+    return az.summary(idata, var_names=var_names, hdi_prob=0.94)
+
+
+def diagnostics(idata, var_names) -> dict:
+    """R-hat, bulk and tail ESS, divergences after tuning, BFMI per chain."""
+    rhat = az.rhat(idata, var_names=var_names)
+    ess_bulk = az.ess(idata, var_names=var_names, method="bulk")
+    ess_tail = az.ess(idata, var_names=var_names, method="tail")
+    div = int(idata.sample_stats["diverging"].sum()) if "diverging" in idata.sample_stats else 0
+    bfmi = np.atleast_1d(az.bfmi(idata)).tolist()
+    return {
+        "rhat_max": float(max(float(rhat[v].max()) for v in rhat.data_vars)),
+        "ess_bulk_min": float(min(float(ess_bulk[v].min()) for v in ess_bulk.data_vars)),
+        "ess_tail_min": float(min(float(ess_tail[v].min()) for v in ess_tail.data_vars)),
+        "divergences": div,
+        "bfmi": [float(b) for b in bfmi],
+    }
+
+
+def loo(idata):
+    return az.loo(idata, pointwise=True)
+
+
+def compare(named_idata: dict):
+    return az.compare(named_idata, ic="loo")
+
+
+def save(idata, path):
+    path = Path(path)
+    idata.to_netcdf(str(path))
+    return path
+
+
+def load(path):
+    return az.from_netcdf(str(path))
+
+
+def posterior_draws(idata, name) -> np.ndarray:
+    """All draws of a scalar parameter, chains stacked: shape (n_draws,)."""
+    return idata.posterior[name].values.reshape(-1)
+
+
+def versions() -> dict:
+    import pytensor
+    import scipy
+
+    import ubet
+
+    return {"ubet": ubet.__version__, "pymc": pm.__version__, "arviz": az.__version__,
+            "pytensor": pytensor.__version__, "numpy": np.__version__,
+            "scipy": scipy.__version__}

@@ -1,0 +1,85 @@
+"""Cases for calibration: the forward model of a case as a function of the coefficients, on the
+time grid of its reference data, with the induced velocity off (see :mod:`calib.model`)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ubet import simulate
+from ubet.rigid import simulate_rigid
+
+from .model import CalibrationCase, CalibrationError
+
+__all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case",
+           "ar1_noise"]
+
+#: channels of a rigid-wing case: global-frame force, moment about the pivot, feather moment
+RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi")
+#: channels of a hover (paper) case: Eqs. (18)-(20) and section 3.2, dimensional or normalised
+HOVER_CHANNELS = ("L", "D", "M_f", "Y", "Z", "M", "L_plus", "D_plus", "M_f_plus", "Y_plus",
+                  "Z_plus", "M_plus")
+
+
+def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHANNELS):
+    """``run(Coefficients) -> {channel: (n_t,)}`` for a rigid wing at times ``t``."""
+    bad = [c for c in channels if c not in RIGID_CHANNELS]
+    if bad:
+        raise CalibrationError(f"unknown rigid-wing channel(s) {', '.join(bad)}; valid: "
+                               f"{', '.join(RIGID_CHANNELS)}")
+
+    def run(co):
+        ds = simulate_rigid(motion, wing, frequency, density, co, t=t, n_span=n_span,
+                            induced_velocity=False).sel(component="total")
+        out = {}
+        for ch in channels:
+            if ch == "M_xi":
+                out[ch] = ds.M_xi.values
+            else:
+                var = "F_global" if ch[0] == "F" else "M_global"
+                out[ch] = ds[var].sel(axis=ch[1].lower()).values
+        return out
+
+    return run
+
+
+def hover_run(case, channels=("L", "D", "M_f")):
+    """``run(Coefficients) -> {channel: (n_t,)}`` for a paper-style hover case (induced
+    velocity off)."""
+    bad = [c for c in channels if c not in HOVER_CHANNELS]
+    if bad:
+        raise CalibrationError(f"unknown hover channel(s) {', '.join(bad)}; valid: "
+                               f"{', '.join(HOVER_CHANNELS)}")
+    base = dataclasses.replace(case, induced_velocity=False)
+
+    def run(co):
+        ds = simulate(dataclasses.replace(base, coefficients=co), engine="numpy")
+        return {ch: ds[ch].sel(component="total").values for ch in channels}
+
+    return run
+
+
+def ar1_noise(rng, n, sigma, rho):
+    """A stationary AR(1) series with marginal sd ``sigma`` and lag-one correlation ``rho``."""
+    e = np.empty(n)
+    e[0] = rng.normal(0, sigma)
+    s = sigma * np.sqrt(1 - rho**2)
+    for i in range(1, n):
+        e[i] = rho * e[i - 1] + rng.normal(0, s)
+    return e
+
+
+def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None):
+    """Data simulated from known coefficient values ``truth`` (a dict of the model's
+    parameters) with AR(1) noise of sd ``sigma_frac`` times each channel's sd."""
+    from .model import mean_model, unit_responses
+
+    responses = unit_responses(run, family)
+    mu = mean_model(responses, truth, family)
+    observed = {ch: m + ar1_noise(rng, m.size, sigma_frac * float(np.std(m)), rho)
+                for ch, m in mu.items()}
+    case = CalibrationCase(name, np.asarray(t, float), observed, dict(units or {}), responses,
+                           run, {"synthetic": True, "truth": truth, "sigma_frac": sigma_frac,
+                                 "rho": rho})
+    return case

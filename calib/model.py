@@ -1,0 +1,383 @@
+"""Calibration of UBET coefficients against reference time histories: spec -> build -> fit ->
+predict.
+
+Structure that makes NUTS fast (PITFALLS.md): with the induced velocity off, every channel of
+the model is linear in the coefficient-curve factors, c_rot, the added-mass factor and the C_M
+constants, and linear in each centre of pressure given those. So each case is reduced once, by
+the physics code itself (:func:`ubet.rigid.simulate_rigid` or :func:`ubet.simulate`), to *unit
+responses*: the channel histories for one unit of each term with the centre of pressure at the
+leading edge and at the trailing edge. The model is then
+
+    mu(t) = sum_k  m_k(params) [R0_k(t) + x_k(params) (R1_k(t) - R0_k(t))]
+
+which is exact (tested against the direct physics to 1e-12) and costs a few vector operations.
+No equation is copied: the unit responses are computed by the forward model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time as _time
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from ubet.coefficients import Coefficients
+from ubet.errors import UBETError
+
+from .priors import FAMILIES, NOISE, Prior, PriorError, default_priors
+
+__all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
+           "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model"]
+
+
+class CalibrationError(UBETError):
+    """Data and model that do not fit together (channels, times, settings)."""
+
+
+ZERO = dict(cl0=0.0, cl1=0.0, cd0=0.0, cd1=0.0, cm_a=0.0, cm_b=0.0, c_rot=0.0,
+            added_mass_factor=0.0, x_cp_translational=0.0, x_cp_rotational=0.0,
+            x_cp_added_mass=0.0)
+LIT = Coefficients()
+
+
+@dataclass(frozen=True)
+class Term:
+    """One linear term: the coefficients that produce its unit response, the parameter that
+    multiplies it and the centre-of-pressure parameter (if any) it depends on."""
+
+    name: str
+    coefficients: dict
+    multiplier: str
+    cp: str | None
+
+
+def terms_for(family: str) -> list[Term]:
+    if family not in FAMILIES:
+        raise PriorError(f"unknown coefficient family {family!r}; allowed: {', '.join(FAMILIES)}")
+    xt, xr_, xa = "x_cp_translational", "x_cp_rotational", "x_cp_added_mass"
+    if family == "dickinson":
+        curves = [
+            Term("lift", dict(cl0=LIT.cl0, cl1=LIT.cl1), "lift_scale", xt),
+            Term("lift_one", dict(cl0=1.0), "lift_offset", xt),
+            Term("drag", dict(cd0=LIT.cd0, cd1=LIT.cd1), "drag_scale", xt),
+            Term("drag_one", dict(cd0=1.0), "drag_offset", xt),
+        ]
+    else:
+        curves = [
+            Term("lift_sin2", dict(cl1=1.0, cl_rate=2.0, cl_shift_deg=0.0), "lift_amplitude", xt),
+            Term("drag_one", dict(cd0=1.0), "drag_mean", xt),
+            Term("drag_cos2", dict(cd1=1.0, cd_rate=2.0, cd_shift_deg=0.0), "drag_amplitude", xt),
+        ]
+    return curves + [
+        Term("rotational", dict(c_rot=None), "rot_scale", xr_),
+        Term("added_mass", dict(added_mass_factor=1.0), "added_mass_factor", xa),
+        Term("cm_a", dict(cm_a=1.0), "cm_a", None),
+        Term("cm_b", dict(cm_b=1.0), "cm_b", None),
+    ]
+
+
+def unit_responses(run, family: str) -> dict:
+    """``{term: (R0, R1)}`` where ``run(Coefficients) -> {channel: (n_t,) array}`` is the forward
+    model of one case with the induced velocity off; R1 is None for terms without a centre of
+    pressure."""
+    out = {}
+    for term in terms_for(family):
+        base = {**ZERO, **term.coefficients}
+        r0 = run(Coefficients(**base))
+        r1 = run(Coefficients(**{**base, term.cp: 1.0})) if term.cp else None
+        out[term.name] = (r0, r1)
+    return out
+
+
+@dataclass(frozen=True)
+class CalibrationCase:
+    """One reference case reduced for calibration.
+
+    ``observed`` and every unit response are on the same time grid ``t``; ``run`` is kept so
+    that prediction on the case and checks against the direct physics are possible.
+    """
+
+    name: str
+    t: np.ndarray
+    observed: dict
+    units: dict
+    responses: dict
+    run: object = field(repr=False, compare=False)
+    provenance: dict = field(default_factory=dict)
+    cycle_means: dict = field(default_factory=dict)  # channel -> (mean, sd) extra likelihood
+
+    @classmethod
+    def from_run(cls, name, run, t, observed, units, family, provenance=None,
+                 cycle_means=None):
+        observed = {k: np.asarray(v, float) for k, v in observed.items()}
+        responses = unit_responses(run, family)
+        first = next(iter(responses.values()))[0]
+        missing = [c for c in observed if c not in first]
+        if missing:
+            raise CalibrationError(f"case {name!r}: the model has no channel "
+                                   f"{', '.join(missing)}; it has {', '.join(first)}")
+        for ch, y in observed.items():
+            if y.shape != (len(t),):
+                raise CalibrationError(
+                    f"case {name!r}: channel {ch} has {y.size} samples but the kinematics give "
+                    f"{len(t)} time steps; the data and kinematics do not match")
+            if not np.all(np.isfinite(y)):
+                raise CalibrationError(f"case {name!r}: channel {ch} has NaN or inf values")
+        return cls(name, np.asarray(t, float), observed, dict(units), responses, run,
+                   dict(provenance or {}), dict(cycle_means or {}))
+
+
+@dataclass(frozen=True)
+class CalibrationSpec:
+    """What to calibrate; holds no PyMC state."""
+
+    cases: tuple
+    family: str = "dickinson"
+    likelihood: str = "ar1"          # "ar1" or "iid"
+    priors: dict | None = None       # name -> Prior or float (fixed); None: defaults
+    draws: int = 1000
+    tune: int = 1000
+    chains: int = 4
+    cores: int = 2
+    target_accept: float = 0.9
+
+    def __post_init__(self):
+        if self.likelihood not in ("ar1", "iid"):
+            raise CalibrationError(f"likelihood must be 'ar1' or 'iid', got {self.likelihood!r}")
+        if not self.cases:
+            raise CalibrationError("a calibration needs at least one case")
+        names = [c.name for c in self.cases]
+        if len(set(names)) != len(names):
+            raise CalibrationError(f"case names must be unique, got {names}")
+        priors = dict(default_priors(self.family))
+        for k, v in (self.priors or {}).items():
+            if k not in priors:
+                raise PriorError(f"unknown parameter {k!r} for family {self.family!r}; valid: "
+                                 f"{', '.join(priors)}")
+            priors[k] = v
+        object.__setattr__(self, "priors", priors)
+
+    @property
+    def free(self):
+        return [k for k, v in self.priors.items() if isinstance(v, Prior)]
+
+
+def mean_model(responses, params, family, xp=np):
+    """``{channel: mu(t)}`` from unit responses and parameter values (floats, arrays of draws
+    with a trailing axis, or PyTensor scalars)."""
+    out = {}
+    for term in terms_for(family):
+        r0, r1 = responses[term.name]
+        m = params[term.multiplier]
+        x = params[term.cp] if term.cp else None
+        for ch, y0 in r0.items():
+            contrib = m * (y0 if x is None else y0 + x * (r1[ch] - y0))
+            out[ch] = contrib if ch not in out else out[ch] + contrib
+    return out
+
+
+def build(spec: CalibrationSpec):
+    """The PyMC model, with coords ``case``, ``channel``, ``time``."""
+    from .compat import pm
+
+    coords = {"case": [c.name for c in spec.cases]}
+    with pm.Model(coords=coords) as model:
+        params = {name: (p.build(name, pm) if isinstance(p, Prior) else p)
+                  for name, p in spec.priors.items()}
+        for case in spec.cases:
+            mu = mean_model(case.responses, params, spec.family)
+            for ch, y in case.observed.items():
+                scale = float(np.std(y)) or 1.0
+                tag = f"{case.name}:{ch}"
+                sigma = pm.HalfNormal(f"sigma[{tag}]", sigma=1.0)  # in units of std(y)
+                m = mu[ch] / scale
+                ys = y / scale
+                if spec.likelihood == "ar1":
+                    rho = NOISE["rho"].build(f"rho[{tag}]", pm)
+                    resid = ys - m
+                    innov = resid[1:] - rho * resid[:-1]
+                    s_in = sigma * pm.math.sqrt(1.0 - rho**2)
+                    pm.Potential(f"loglik[{tag}]",
+                                 pm.logp(pm.Normal.dist(0.0, sigma), resid[0])
+                                 + pm.math.sum(pm.logp(pm.Normal.dist(0.0, s_in), innov)))
+                else:
+                    pm.Potential(f"loglik[{tag}]",
+                                 pm.math.sum(pm.logp(pm.Normal.dist(0.0, sigma), ys - m)))
+            for ch, (mean, sd) in case.cycle_means.items():
+                pm.Potential(f"loglik_mean[{case.name}:{ch}]",
+                             pm.logp(pm.Normal.dist(mean, sd), pm.math.mean(mu[ch])))
+    return model
+
+
+def _noise_names(spec):
+    out = []
+    for case in spec.cases:
+        for ch in case.observed:
+            tag = f"{case.name}:{ch}"
+            out.append((case, ch, f"sigma[{tag}]", f"rho[{tag}]" if spec.likelihood == "ar1"
+                        else None))
+    return out
+
+
+def _draws(idata, spec):
+    from .compat import posterior_draws
+
+    params = {}
+    for name, p in spec.priors.items():
+        params[name] = posterior_draws(idata, name) if isinstance(p, Prior) else float(p)
+    return params
+
+
+def _pointwise_loglik(spec, idata):
+    """Pointwise log likelihood (conditional terms of the AR(1) factorisation), computed from
+    the draws with NumPy so that PSIS-LOO sees one observation per time sample."""
+    from scipy.stats import norm
+
+    from .compat import posterior_draws
+
+    params = _draws(idata, spec)
+    nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
+    blocks = {}
+    for case, ch, s_name, r_name in _noise_names(spec):
+        mu = mean_model(case.responses, {k: (v[:, None] if np.ndim(v) else v)
+                                         for k, v in params.items()}, spec.family)[ch]
+        y = case.observed[ch]
+        scale = float(np.std(y)) or 1.0
+        sigma = posterior_draws(idata, s_name)[:, None]
+        resid = (y[None, :] - mu) / scale
+        if r_name:
+            rho = posterior_draws(idata, r_name)[:, None]
+            innov = resid[:, 1:] - rho * resid[:, :-1]
+            ll = np.concatenate([norm.logpdf(resid[:, :1], 0, sigma),
+                                 norm.logpdf(innov, 0, sigma * np.sqrt(1 - rho**2))], axis=1)
+        else:
+            ll = norm.logpdf(resid, 0, sigma)
+        blocks[f"{case.name}:{ch}"] = (ll - np.log(scale)).reshape(nc, nd, -1)
+    return np.concatenate(list(blocks.values()), axis=-1)
+
+
+def _predictive(responses, params, noise, family, rng, n_t):
+    """Mean and predictive draws ``{channel: (n_draws, n_t)}``; ``noise`` maps channel to
+    (sigma draws in data units, rho draws or None)."""
+    mu = mean_model(responses, {k: (v[:, None] if np.ndim(v) else v) for k, v in params.items()},
+                    family)
+    pred = {}
+    for ch, m in mu.items():
+        m = np.broadcast_to(m, (m.shape[0] if m.ndim == 2 else 1, n_t))
+        if ch not in noise:
+            pred[ch] = m
+            continue
+        sigma, rho = noise[ch]
+        e = np.empty(m.shape)
+        e[:, 0] = rng.normal(0, sigma)
+        if rho is None:
+            e[:, 1:] = rng.normal(0, sigma[:, None], size=(m.shape[0], n_t - 1))
+        else:
+            s_in = sigma * np.sqrt(1 - rho**2)
+            for i in range(1, n_t):
+                e[:, i] = rho * e[:, i - 1] + rng.normal(0, s_in)
+        pred[ch] = m + e
+    return {ch: np.asarray(v) for ch, v in mu.items()}, pred
+
+
+def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
+    """Sample the posterior with PyMC's NUTS. Returns ArviZ data with posterior, sample
+    stats, log likelihood, posterior predictive and observed data; the provenance (sampler,
+    seed, versions, data files, timings, diagnostics) is in ``idata.attrs``."""
+    from .compat import diagnostics, sample, versions
+
+    t0 = _time.perf_counter()
+    model = build(spec)
+    idata = sample(model, draws=spec.draws, tune=spec.tune, chains=spec.chains,
+                   cores=spec.cores, random_seed=random_seed, target_accept=spec.target_accept,
+                   progressbar=progressbar)
+    wall = _time.perf_counter() - t0
+    ll = _pointwise_loglik(spec, idata)
+    idata.add_groups({"log_likelihood": xr.Dataset(
+        {"y": (("chain", "draw", "obs"), ll)},
+        coords={"chain": idata.posterior.chain, "draw": idata.posterior.draw})})
+    params = _draws(idata, spec)
+    rng = np.random.default_rng(random_seed)
+    pp, obs = {}, {}
+    for case in spec.cases:
+        noise = {}
+        for c, ch, s_name, r_name in _noise_names(spec):
+            if c is case:
+                scale = float(np.std(case.observed[ch])) or 1.0
+                noise[ch] = (idata.posterior[s_name].values.reshape(-1) * scale,
+                             idata.posterior[r_name].values.reshape(-1) if r_name else None)
+        _, pred = _predictive(case.responses, params, noise, spec.family, rng, case.t.size)
+        nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
+        for ch in case.observed:
+            pp[f"{case.name}:{ch}"] = (("chain", "draw", f"time_{case.name}"),
+                                       pred[ch].reshape(nc, nd, -1))
+            obs[f"{case.name}:{ch}"] = ((f"time_{case.name}",), case.observed[ch])
+    coords = {f"time_{c.name}": c.t for c in spec.cases}
+    idata.add_groups({
+        "posterior_predictive": xr.Dataset(pp, coords={"chain": idata.posterior.chain,
+                                                       "draw": idata.posterior.draw, **coords}),
+        "observed_data": xr.Dataset(obs, coords=coords),
+    })
+    diag = diagnostics(idata, spec.free)
+    idata.attrs.update({
+        "sampler": "pymc.sample NUTS", "random_seed": int(random_seed),
+        "family": spec.family, "likelihood": spec.likelihood,
+        "draws": spec.draws, "tune": spec.tune, "chains": spec.chains,
+        "versions": json.dumps(versions()), "wall_time_s": wall,
+        "diagnostics": json.dumps(diag),
+        "priors": json.dumps({k: (dataclasses.asdict(v) if isinstance(v, Prior) else v)
+                              for k, v in spec.priors.items()}),
+        "cases": json.dumps({c.name: c.provenance for c in spec.cases}),
+    })
+    return idata
+
+
+def predict(idata, responses, family, n_t, noise=None, random_seed=0, probs=(0.03, 0.25, 0.5,
+                                                                              0.75, 0.97)):
+    """Bands on new kinematics from a posterior: ``responses`` from :func:`unit_responses` of the
+    new case. Returns a Dataset of quantiles of the mean (``mu``) and, if ``noise`` (channel ->
+    (sigma, rho) draws) is given, of the predictive (``y``), plus cycle-mean quantiles."""
+    priors = json.loads(idata.attrs["priors"])
+    params = {}
+    for name, p in priors.items():
+        params[name] = (idata.posterior[name].values.reshape(-1) if isinstance(p, dict)
+                        else float(p))
+    rng = np.random.default_rng(random_seed)
+    mu, pred = _predictive(responses, params, noise or {}, family, rng, n_t)
+    q = np.asarray(probs)
+    data = {}
+    for ch in mu:
+        m = np.broadcast_to(mu[ch], (max(np.shape(mu[ch])[0], 1), n_t))
+        data[f"mu:{ch}"] = (("quantile", "time"), np.quantile(m, q, axis=0))
+        data[f"mean:{ch}"] = (("quantile",), np.quantile(m.mean(axis=1), q))
+        if noise and ch in noise:
+            data[f"y:{ch}"] = (("quantile", "time"), np.quantile(pred[ch], q, axis=0))
+    return xr.Dataset(data, coords={"quantile": q})
+
+
+def coefficient_curves(idata, family, alpha_deg=np.linspace(0, 90, 91)):
+    """Posterior C_L(alpha), C_D(alpha) draws, (n_draws, n_alpha) each."""
+    from ubet.coefficients import lift_drag
+    from ubet.backend import NUMPY
+
+    a = np.radians(alpha_deg)[None, :]
+    post = idata.posterior
+
+    def draws(name):
+        return post[name].values.reshape(-1)[:, None] if name in post else None
+
+    if family == "dickinson":
+        cl_lit, cd_lit, _, _ = lift_drag(a, *LIT.lift_drag_params(), xp=NUMPY)
+        cl = _or(draws("lift_scale"), 1.0) * cl_lit + _or(draws("lift_offset"), 0.0)
+        cd = _or(draws("drag_scale"), 1.0) * cd_lit + _or(draws("drag_offset"), 0.0)
+    else:
+        cl = _or(draws("lift_amplitude"), 1.2) * np.sin(2 * a)
+        cd = _or(draws("drag_mean"), 1.4) - _or(draws("drag_amplitude"), 1.0) * np.cos(2 * a)
+    return cl, cd
+
+
+def _or(v, default):
+    return default if v is None else v

@@ -1,0 +1,192 @@
+"""Priors of the calibrated coefficients: literature-centred defaults, each with its reason, and
+overrides from a TOML table. A spec holds no PyMC state; :meth:`Prior.build` makes the variable.
+
+Parametrisation: the translational coefficient curves are not calibrated through Dickinson's
+eight constants (strongly correlated, weakly identified by time histories: PITFALLS.md) but
+through standardised scale and offset factors about the literature curve of the chosen family,
+``C_L(alpha) = lift_scale C_L,lit(alpha) + lift_offset`` and likewise for C_D, which the data
+identify and NUTS samples well. The rotational coefficient is a scale on Eq. (12).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ubet.errors import UBETError, check_keys
+
+__all__ = ["PriorError", "Prior", "FAMILIES", "NOISE", "default_priors", "priors_from_toml"]
+
+
+class PriorError(UBETError):
+    """An invalid prior specification."""
+
+
+_DISTS = {
+    "normal": ("mu", "sigma"),
+    "truncated_normal": ("mu", "sigma", "lower", "upper"),
+    "lognormal": ("mu", "sigma"),
+    "halfnormal": ("sigma",),
+    "beta": ("alpha", "beta"),
+    "uniform": ("lower", "upper"),
+}
+
+
+@dataclass(frozen=True)
+class Prior:
+    """One prior: a distribution name, its parameters and why it was chosen."""
+
+    dist: str
+    params: dict
+    reason: str = ""
+
+    def __post_init__(self):
+        if self.dist not in _DISTS:
+            raise PriorError(f"unknown prior distribution {self.dist!r}; allowed: "
+                             f"{', '.join(_DISTS)}")
+        check_keys(self.params, _DISTS[self.dist], f"a {self.dist} prior", PriorError)
+        missing = [k for k in _DISTS[self.dist] if k not in self.params]
+        if missing:
+            raise PriorError(f"{self.dist} prior needs {', '.join(_DISTS[self.dist])}; missing "
+                             f"{', '.join(missing)}")
+        vals = {}
+        for k, v in self.params.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise PriorError(f"{self.dist} prior parameter {k} must be a finite number, "
+                                 f"got {v!r}")
+            vals[k] = float(v)
+        for k in ("sigma", "alpha", "beta"):
+            if k in vals and vals[k] <= 0:
+                raise PriorError(f"{self.dist} prior parameter {k} must be > 0, got {vals[k]}")
+        if "lower" in vals and vals["lower"] >= vals["upper"]:
+            raise PriorError(f"{self.dist} prior needs lower < upper, got {vals['lower']} and "
+                             f"{vals['upper']}")
+        object.__setattr__(self, "params", vals)
+
+    def build(self, name, pm):
+        p = self.params
+        if self.dist == "normal":
+            return pm.Normal(name, mu=p["mu"], sigma=p["sigma"])
+        if self.dist == "truncated_normal":
+            return pm.TruncatedNormal(name, mu=p["mu"], sigma=p["sigma"], lower=p["lower"],
+                                      upper=p["upper"])
+        if self.dist == "lognormal":
+            return pm.LogNormal(name, mu=p["mu"], sigma=p["sigma"])
+        if self.dist == "halfnormal":
+            return pm.HalfNormal(name, sigma=p["sigma"])
+        if self.dist == "beta":
+            return pm.Beta(name, alpha=p["alpha"], beta=p["beta"])
+        return pm.Uniform(name, lower=p["lower"], upper=p["upper"])
+
+    def mean(self) -> float:
+        p = self.params
+        if self.dist in ("normal",):
+            return p["mu"]
+        if self.dist == "truncated_normal":
+            from scipy.stats import truncnorm
+
+            a, b = (p["lower"] - p["mu"]) / p["sigma"], (p["upper"] - p["mu"]) / p["sigma"]
+            return float(truncnorm.mean(a, b, loc=p["mu"], scale=p["sigma"]))
+        if self.dist == "lognormal":
+            return float(np.exp(p["mu"] + 0.5 * p["sigma"] ** 2))
+        if self.dist == "halfnormal":
+            return p["sigma"] * np.sqrt(2 / np.pi)
+        if self.dist == "beta":
+            return p["alpha"] / (p["alpha"] + p["beta"])
+        return 0.5 * (p["lower"] + p["upper"])
+
+
+#: Coefficient-curve families: which parameters shape C_L and C_D.
+FAMILIES = {
+    # scale/offset about Dickinson et al. (1999)
+    "dickinson": ("lift_scale", "lift_offset", "drag_scale", "drag_offset"),
+    # C_L = lift_amplitude sin(2 alpha), C_D = drag_mean - drag_amplitude cos(2 alpha)
+    # (Wang, Birch & Dickinson 2004 form; literature values 1.2, 1.4, 1.0)
+    "sine": ("lift_amplitude", "drag_mean", "drag_amplitude"),
+}
+
+_COMMON = {
+    "cm_a": Prior("normal", {"mu": 1.451, "sigma": 0.5},
+                  "Han et al. hawkmoth fit, Eq. (15); sd about a third of the value: the wing "
+                  "shape and Reynolds number differ from the robotic hawkmoth"),
+    "cm_b": Prior("normal", {"mu": 1.256, "sigma": 0.5}, "as cm_a"),
+    "rot_scale": Prior("normal", {"mu": 1.0, "sigma": 0.4},
+                       "scale on c_rot = pi(0.75 - x_f/c) (Eq. 12); Sane & Dickinson measured "
+                       "values within about 40% of the theory over their range of rotation rates"),
+    "added_mass_factor": Prior("truncated_normal", {"mu": 1.0, "sigma": 0.3, "lower": 0.0,
+                                                    "upper": 3.0},
+                               "multiplies the cylinder added mass pi/4 rho c^2 (Eq. 6); the "
+                               "flat-plate potential-flow value is 1, real wings within ~30%"),
+    "x_cp_translational": Prior("truncated_normal", {"mu": 0.1946, "sigma": 0.1, "lower": 0.0,
+                                                     "upper": 1.0},
+                                "offset of Eqs. (16)-(17) in chords from the leading edge; "
+                                "translational centres of pressure lie in 0.1-0.5 c"),
+    "x_cp_rotational": Prior("truncated_normal", {"mu": 0.5, "sigma": 0.15, "lower": 0.0,
+                                                  "upper": 1.0},
+                             "the paper assumes mid-chord and names it a likely error source"),
+    "x_cp_added_mass": Prior("truncated_normal", {"mu": 0.5, "sigma": 0.15, "lower": 0.0,
+                                                  "upper": 1.0}, "as x_cp_rotational"),
+}
+
+_FAMILY = {
+    "dickinson": {
+        "lift_scale": Prior("normal", {"mu": 1.0, "sigma": 0.3},
+                            "Dickinson's C_L was measured on a Drosophila wing at Re ~ 200; "
+                            "other wings and Re differ by up to ~30% in peak C_L"),
+        "lift_offset": Prior("normal", {"mu": 0.0, "sigma": 0.2},
+                             "shift of the whole curve, of the order of the scatter between "
+                             "published C_L(alpha) fits"),
+        "drag_scale": Prior("normal", {"mu": 1.0, "sigma": 0.3}, "as lift_scale"),
+        "drag_offset": Prior("normal", {"mu": 0.0, "sigma": 0.2}, "as lift_offset"),
+    },
+    "sine": {
+        "lift_amplitude": Prior("normal", {"mu": 1.2, "sigma": 0.4},
+                                "Wang et al. (2004) quasi-steady fit, 1.2 sin(2 alpha)"),
+        "drag_mean": Prior("normal", {"mu": 1.4, "sigma": 0.4}, "Wang et al. (2004): 1.4"),
+        "drag_amplitude": Prior("normal", {"mu": 1.0, "sigma": 0.4}, "Wang et al. (2004): 1.0"),
+    },
+}
+
+NOISE = {
+    "sigma": "half-normal on each channel's noise scale with sd equal to the channel's own "
+             "standard deviation (weakly informative, in the data's units)",
+    "rho": Prior("beta", {"alpha": 8.0, "beta": 1.0},
+                 "AR(1) coefficient of the residual: blade-element residuals at 100+ samples "
+                 "per cycle are strongly autocorrelated (whole reversal events are missed), "
+                 "so the prior favours rho near 1 (mean 0.89)"),
+}
+
+
+def default_priors(family: str = "dickinson") -> dict[str, Prior]:
+    if family not in FAMILIES:
+        raise PriorError(f"unknown coefficient family {family!r}; allowed: "
+                         f"{', '.join(FAMILIES)}")
+    return {**_FAMILY[family], **_COMMON}
+
+
+def priors_from_toml(table: dict, family: str = "dickinson") -> dict[str, Prior]:
+    """Defaults with ``table`` overriding: ``{name: {dist = "...", <params>}}``; a parameter can
+    be fixed with ``{fixed = value}``."""
+    priors = dict(default_priors(family))
+    check_keys(table, list(priors), f"[priors] (family {family!r})", PriorError)
+    for name, spec in table.items():
+        if not isinstance(spec, dict):
+            raise PriorError(f"[priors.{name}] must be a table like {{dist = \"normal\", mu = 1, "
+                             f"sigma = 0.2}} or {{fixed = 1.0}}")
+        spec = dict(spec)
+        if "fixed" in spec:
+            if len(spec) != 1:
+                raise PriorError(f"[priors.{name}] fixed = value takes no other keys")
+            value = spec["fixed"]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not np.isfinite(value):
+                raise PriorError(f"[priors.{name}] fixed must be a finite number, got {value!r}")
+            priors[name] = float(value)
+            continue
+        if "dist" not in spec:
+            raise PriorError(f"[priors.{name}] needs dist = one of {', '.join(_DISTS)}")
+        dist = spec.pop("dist")
+        priors[name] = Prior(dist, spec, "user override")
+    return priors
+
