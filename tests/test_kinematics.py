@@ -119,3 +119,17 @@ def test_time_table_not_increasing():
 def test_time_table_not_one_period():
     with pytest.raises(KinematicsError, match="exactly one period"):
         PeriodicTable.from_degrees([0, 0.25, 0.5, 0.75, 0.9], [0, 10, 0, -10, 0])
+
+
+def test_free_root_one_station_is_untwisted_and_two_extrapolate():
+    s = FourierSeries.from_degrees(70.0, [10.0], [0.0])
+    kin = Kinematics(FourierSeries(0, [0], [0.5]), (0.7,), (s,), root_rotation=None)
+    st = kin.evaluate(np.linspace(0, 0.1, 5), 10.0, np.array([0.0, 0.3, 1.0]))
+    np.testing.assert_allclose(st.theta_r, np.broadcast_to(st.theta_r_stations[0], (3, 5)),
+                               atol=1e-14)
+    kin2 = Kinematics(FourierSeries(0, [0], [0.5]), (0.4, 0.8), (FourierSeries(1.0, [], []),
+                                                               FourierSeries(2.0, [], [])),
+                      root_rotation=None)
+    w_root, W = kin2.span_weights(np.array([0.0, 0.4, 0.8, 1.0]))
+    np.testing.assert_allclose(W @ [1.0, 2.0], [0.0, 1.0, 2.0, 2.5], atol=1e-13)
+    assert np.all(w_root == 0)

@@ -85,6 +85,10 @@ def _solve_induced(theta, k, params, tol):
     """Numerical root of Eq. (1)-(2) on NumPy arrays or torch tensors (no gradients)."""
     xp = namespace(theta, k, *params)
     theta = theta + 0.0 * k
+    if bool((k <= 0).any()):  # no chord (a root cut-out): no lift, no induced velocity
+        has = k > 0
+        phi = _solve_induced(theta, xp.where(has, k, 1.0 + 0.0 * k), params, tol)
+        return xp.where(has + 0.0 * theta > 0, phi, 0.0 * phi)
     _check_bracket(theta, k, params, xp)
     x = _tabulated_guess(theta, k, params, xp)
     for _ in range(2):  # the guess is good to ~1e-5 rad: two Newton steps give ~1e-18

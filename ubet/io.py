@@ -132,8 +132,14 @@ def case_from_dict(data: dict, default_name: str = "case") -> Case:
         check_keys(entry, ROTATION_KEYS, f"[{where}]")
         stations.append(_require(entry, "station", where))
         series.append(_series({k: v for k, v in entry.items() if k != "station"}, where))
+    root = kin.get("root_rotation_deg", 90.0)
+    if root == "free":
+        root = None
+    elif isinstance(root, str):
+        raise CaseFileError(f"[kinematics] root_rotation_deg must be a number or \"free\", got "
+                            f"{root!r}")
     kinematics = Kinematics(psi, tuple(stations), tuple(series),
-                            np.radians(kin.get("root_rotation_deg", 90.0)))
+                            None if root is None else np.radians(root))
 
     coeffs = data.get("coefficients", {})
     check_keys(coeffs, Coefficients.names(), "[coefficients]")

@@ -147,8 +147,10 @@ class Kinematics:
         Span stations r/R in (0, 1], strictly increasing, where theta_r is given.
     rotation : sequence of FourierSeries or PeriodicTable
         Rotation angle theta_r(t) [rad] at each station.
-    root_rotation : float
-        Rotation angle at the root r = 0 [rad] (the paper's mechanism: 90 deg, fixed).
+    root_rotation : float or None
+        Rotation angle at the root r = 0 [rad] (the paper's mechanism: 90 deg, fixed). None for
+        a wing whose root is not clamped: the root value is then extrapolated linearly from the
+        two innermost stations (with one station the wing is untwisted, theta_r uniform).
 
     Across the span theta_r is a not-a-knot cubic spline through the root, the stations and, if
     the last station is inside the span, a tip value extrapolated linearly from the two outermost
@@ -158,7 +160,7 @@ class Kinematics:
     psi: FourierSeries | PeriodicTable
     stations: tuple[float, ...]
     rotation: tuple[FourierSeries | PeriodicTable, ...]
-    root_rotation: float = np.pi / 2
+    root_rotation: float | None = np.pi / 2
 
     def __post_init__(self):
         s = real_array(self.stations, "span stations r/R", KinematicsError)
@@ -183,8 +185,9 @@ class Kinematics:
                 )
         object.__setattr__(self, "stations", tuple(s.tolist()))
         object.__setattr__(self, "rotation", tuple(self.rotation))
-        object.__setattr__(self, "root_rotation",
-                           real(self.root_rotation, "root rotation angle", KinematicsError))
+        if self.root_rotation is not None:
+            object.__setattr__(self, "root_rotation",
+                               real(self.root_rotation, "root rotation angle", KinematicsError))
 
     def flapping_amplitude(self, frequency: float = 1.0, n: int = 4096) -> float:
         """Psi_F = max(psi) - min(psi) over a cycle [rad] (peak to peak, as in U = 2 Psi_F r2 f)."""
@@ -199,17 +202,26 @@ class Kinematics:
         r_over_R = np.asarray(r_over_R, dtype=float)
         s = np.asarray(self.stations)
         n = s.size
-        # nodal values as a linear map of [root, station_1..n]
+        # nodal values as a linear map E of [root, station_1..n]
         nodes = [0.0, *s]
         E = np.eye(n + 1)
+        if self.root_rotation is None:  # root extrapolated from the innermost stations
+            if n == 1:
+                E[0] = E[1]
+            else:
+                p, q = s[0], s[1]
+                E[0] = (q * E[1] - p * E[2]) / (q - p)
         if s[-1] < 1.0:
-            p, q = (nodes[-2], nodes[-1])
-            slope = (1.0 - q) / (q - p)
-            tip = (1.0 + slope) * E[-1] - slope * E[-2]
+            if len(nodes) == 1 or (n == 1 and self.root_rotation is None):
+                tip = E[-1]
+            else:
+                p, q = nodes[-2], nodes[-1]
+                slope = (1.0 - q) / (q - p)
+                tip = (1.0 + slope) * E[-1] - slope * E[-2]
             nodes.append(1.0)
             E = np.vstack([E, tip])
         nodes = np.asarray(nodes)
-        if nodes.size == 2:  # root and one tip station: linear
+        if nodes.size == 2:  # two nodes: linear
             B = np.column_stack([np.interp(r_over_R, nodes, row) for row in np.eye(2)])
         else:
             B = CubicSpline(nodes, np.eye(nodes.size), bc_type="not-a-knot")(r_over_R)
@@ -222,7 +234,8 @@ class Kinematics:
         psi, dpsi, ddpsi = self.psi.evaluate(t, frequency)
         st = np.array([series.evaluate(t, frequency) for series in self.rotation])  # (n, 3, n_t)
         w_root, W = self.span_weights(r_over_R)
-        theta = w_root[:, None] * self.root_rotation + W @ st[:, 0]
+        root = 0.0 if self.root_rotation is None else self.root_rotation
+        theta = w_root[:, None] * root + W @ st[:, 0]
         return KinematicState(
             t=t, psi=psi, dpsi=dpsi, ddpsi=ddpsi,
             theta_r=theta, dtheta_r=W @ st[:, 1], ddtheta_r=W @ st[:, 2],

@@ -32,7 +32,7 @@ from .kinematics import FourierSeries, Kinematics, PeriodicTable
 from .simulate import COMPONENTS, section_loads
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
-           "section_kinematics", "simulate_rigid"]
+           "section_kinematics", "simulate_rigid", "stroke_plane_loads", "project"]
 
 
 def _rot(axis, a):
@@ -155,6 +155,14 @@ class WingAngleMotion:
     def free_stream_body(self):
         return self.body_matrix() @ np.asarray(self.free_stream)
 
+    def stroke_normal(self):
+        """Unit normal of the stroke plane in the body frame: x of FLUSI's stroke frame (the
+        positional angle phi turns the span about it)."""
+        stroke = rot_y(self.stroke_plane)
+        if self.side == "right":
+            stroke = rot_x(np.pi) @ stroke
+        return stroke[0]
+
     def stroke_amplitude(self, frequency, n=4096):
         """Peak-to-peak positional angle Phi [rad] over one cycle."""
         phi = self.phi.evaluate(np.arange(n) / (n * frequency), frequency)[0]
@@ -195,6 +203,9 @@ class HoverMotion:
 
     def stroke_amplitude(self, frequency):
         return self.kinematics.flapping_amplitude(frequency)
+
+    def stroke_normal(self):
+        return np.array([0.0, 0.0, 1.0])
 
     def twist(self, t, frequency, r_over_R):
         st = self.kinematics.evaluate(t, frequency, r_over_R)
@@ -343,6 +354,41 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
                "stroke_amplitude_rad": amplitude, "induced_velocity": int(induced_velocity),
                "model": "UBET, general rigid-wing kinematics (FLUSI convention)"},
     )
+
+
+def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):
+    """Lift, drag and feather moment in the sense of the paper's Eqs. (18)-(20) for any rigid
+    motion, applied the same way to model and reference: ``L`` = F . n (stroke-plane normal),
+    ``D`` = -F . e_m with e_m the direction in which the span axis moves in the stroke plane,
+    ``M_xi`` = M . e_span about the span axis through the pivot. Arrays (n_t, 3) in, (n_t,)
+    out."""
+    M, dM, _ = motion.rotation(np.asarray(t, float), frequency)
+    n = motion.stroke_normal()
+    e_m = dM[:, 1, :] - np.outer(dM[:, 1, :] @ n, n)
+    norm = np.linalg.norm(e_m, axis=1, keepdims=True)
+    e_m = np.divide(e_m, norm, out=np.zeros_like(e_m), where=norm > 0)
+    F_body, M_pivot_body = np.asarray(F_body), np.asarray(M_pivot_body)
+    return {"L": F_body @ n, "D": -np.sum(F_body * e_m, 1),
+            "M_xi": np.sum(M_pivot_body * M[:, 1, :], 1)}
+
+
+def project(vectors_global, motion, t, frequency, frame):
+    """Global-frame vectors (n_t, 3) in the ``body``, ``stroke`` or ``wing`` frame."""
+    v = np.asarray(vectors_global, float)
+    body = v @ motion.body_matrix().T
+    if frame == "body":
+        return body
+    if frame == "wing":
+        M, _, _ = motion.rotation(np.asarray(t, float), frequency)
+        return np.einsum("tij,tj->ti", M, body)
+    if frame == "stroke":
+        if not hasattr(motion, "stroke_plane"):
+            return body
+        S = rot_y(motion.stroke_plane)
+        if motion.side == "right":
+            S = rot_x(np.pi) @ S
+        return body @ S.T
+    raise UBETError(f"frame must be 'body', 'stroke' or 'wing', got {frame!r}")
 
 
 def _at_r2(values, r, r2):

@@ -1,0 +1,51 @@
+"""The reference cases set up for UBET (needs ../shared/refdata): frame conventions against the
+solver's own log, and the baseline's sanity."""
+
+import numpy as np
+import pytest
+
+from ubet import Coefficients
+from ubet.refcases import ALL, QSM
+from ubet.wabbit import read_run, wing_motion
+
+from conftest import REFDATA
+
+pytestmark = pytest.mark.skipif(not REFDATA.is_dir(), reason=f"reference data not found at "
+                                f"{REFDATA}: these tests need ../shared/refdata")
+
+
+@pytest.mark.parametrize("folder, t_min", [("example_CFD_data", 0.0),
+                                           ("phi120.00_phim20.00_dTau0.05", 1.8967)])
+def test_wing_angular_velocity_matches_the_solver_log(folder, t_min):
+    """FLUSI's rotation matrices rebuilt from the angles give the wing angular velocity the
+    solver logged (rot_rel_r_w, wing frame). For the housefly only after the restart at
+    t = 1.8967, before which the logged feathering angle differs from the ini (see VALIDATION)."""
+    run = read_run(REFDATA / QSM / folder)
+    k = run.kinematics
+    keep = (k.time >= t_min) & (k.time < run.setup.time_max)
+    t = k.time[keep]
+    M, dM, _ = wing_motion(run, "right").rotation(t, 1.0)
+    W = M @ np.swapaxes(dM, 1, 2)
+    omega = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1)
+    logged = np.stack([k.channel(f"rot_rel_r_w_{a}")[keep] for a in "xyz"], -1)
+    assert np.max(np.abs(omega - logged)) < 1e-5 * np.max(np.abs(logged))
+
+
+@pytest.mark.parametrize("name", list(ALL))
+def test_reference_cases_build_and_the_model_follows_the_data(name):
+    case = ALL[name](REFDATA, n_time=200) if name != "plate_EXP" else ALL[name](REFDATA,
+                                                                                 n_time=200)
+    model = case.model(Coefficients())
+    for ch, ref in case.reference.items():
+        assert np.all(np.isfinite(model[ch])) and np.all(np.isfinite(ref))
+        # forces: same sign convention and phase (a sign or frame error gives a negative
+        # correlation). Moments are not asserted: their reference point is undocumented and
+        # the feather moment is poorly modelled (VALIDATION.md reports them as they are).
+        if ch[0] in "FLDC":
+            assert np.corrcoef(model[ch], ref)[0, 1] > 0.5, ch
+
+
+def test_robofly_mean_vertical_force_supports_the_weight():
+    case = ALL["robofly"](REFDATA, n_time=200)
+    mean = float(np.mean(case.model(Coefficients())["F_vertical"]))
+    assert mean == pytest.approx(float(np.mean(case.reference["F_vertical"])), rel=0.1)
