@@ -52,6 +52,45 @@ def _predict(args):
     print(f"wrote {', '.join(str(f) for f in files)}")
 
 
+def _calibrate(args):
+    # the command line is the one place where ubet reaches into calib (lazily, on demand):
+    # the physics package itself never imports it
+    try:
+        from calib.config import load_config
+        from calib.report import predict_case_file, run_calibration
+    except ImportError as err:  # pragma: no cover - depends on the install
+        raise UBETError(f"calibration needs the calib extra (pip install -e '.[calib]'): {err}")
+    if args.predict:
+        if not args.posterior:
+            raise UBETError("--predict CASE.toml needs --posterior DIR/posterior.nc")
+        predict_case_file(args.posterior, args.predict, args.out, overwrite=args.overwrite,
+                          random_seed=args.seed)
+        print(f"wrote {args.out}/prediction.csv and prediction.png")
+        return
+    if not args.config:
+        raise UBETError("give a configuration file (or --predict CASE.toml --posterior FILE)")
+    spec = load_config(args.config)
+    idata, summary = run_calibration(spec, args.out, random_seed=args.seed,
+                                     progressbar=not args.no_progress, overwrite=args.overwrite)
+    d = summary["diagnostics"]
+    print(f"R-hat max {d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, tail min "
+          f"{d['ess_tail_min']:.0f}, divergences {d['divergences']}, BFMI "
+          f"{', '.join(f'{b:.2f}' for b in d['bfmi'])}")
+    for w in summary["warnings"]:
+        print(f"warning: {w}")
+    for row in summary["parameters"]:
+        if "post_mean" in row:
+            print(f"  {row['parameter']:20s} prior mean {row['prior_mean']:8.4f}   posterior "
+                  f"{row['post_mean']:8.4f} +- {row['post_sd']:.4f}")
+    for case, chans in summary["before_after"].items():
+        for ch, ba in chans.items():
+            cov = summary["coverage"][case][ch]["inside_94"]
+            print(f"  {case}:{ch}  NRMSE {ba['before']['nrmse']:.3f} -> {ba['after']['nrmse']:.3f}"
+                  f", mean error {ba['before']['mean_error']:+.4g} -> "
+                  f"{ba['after']['mean_error']:+.4g}, {100 * cov:.0f}% inside the 94% band")
+    print(f"wrote posterior.nc, summary.json and figures to {args.out}/")
+
+
 def build_parser():
     from .paper import DEFAULT_DATA
 
@@ -82,6 +121,19 @@ def build_parser():
     p.add_argument("--out", required=True, help="output folder")
     common(p)
     p.set_defaults(func=_predict)
+
+    p = sub.add_parser("calibrate", help="Bayesian calibration of the coefficients (PyMC NUTS)",
+                       description="Calibrate UBET's coefficients against reference time "
+                       "histories (CONFIG.toml, schema in calib/config.py), or with --predict "
+                       "give posterior bands on new kinematics.")
+    p.add_argument("config", nargs="?", help="calibration configuration (TOML)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    p.add_argument("--predict", metavar="CASE.toml", help="predict this case from --posterior")
+    p.add_argument("--posterior", metavar="FILE", help="posterior.nc of an earlier calibration")
+    p.set_defaults(func=_calibrate)
     return parser
 
 

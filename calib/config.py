@@ -1,0 +1,162 @@
+"""Calibration configuration files (TOML) -> :class:`calib.model.CalibrationSpec`.
+
+```toml
+[calibration]
+family = "dickinson"     # or "sine"
+likelihood = "ar1"       # or "iid"
+draws = 1000
+tune = 1000
+chains = 4
+cores = 2
+target_accept = 0.9
+
+[[case]]                 # one or more; coefficients are shared by all cases
+name = "housefly"
+reference = "housefly"   # a bundled reference case: bumblebee, housefly, robofly, plate_EXP
+refdata = "../shared/refdata"   # optional, where the public reference data are
+cycle = 1                # optional wingbeat (reference cases have a default)
+n_time = 200             # model time steps per wingbeat
+channels = ["Fx", "Fy", "Fz"]
+cycle_means = { Fz = [1.24, 0.05] }   # optional extra likelihood: mean and sd of a cycle mean
+
+[[case]]                 # or your own data: a case file and a CSV time history
+name = "my_wing"
+case_file = "my_wing.toml"        # schema in the README (hover kinematics)
+data = "my_wing_cfd.csv"          # header with units: t [s], L [N], D [N], ...
+channels = ["L", "D", "M_f"]
+
+[priors.lift_scale]      # optional overrides; see calib/priors.py for the defaults
+dist = "normal"
+mu = 1.0
+sigma = 0.3
+```
+Paths are relative to the configuration file.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from ubet.errors import check_keys
+
+from .model import CalibrationCase, CalibrationError, CalibrationSpec
+from .priors import priors_from_toml
+
+__all__ = ["load_config", "case_from_table"]
+
+TOP = ("calibration", "case", "priors")
+CALIBRATION = ("family", "likelihood", "draws", "tune", "chains", "cores", "target_accept")
+CASE = ("name", "reference", "refdata", "cycle", "n_time", "n_span", "channels", "case_file",
+        "data", "cycle_means")
+
+
+def load_config(path) -> CalibrationSpec:
+    path = Path(path)
+    if not path.is_file():
+        raise CalibrationError(f"configuration file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise CalibrationError(f"{path}: not valid TOML: {err}") from None
+    check_keys(data, TOP, f"{path} (sections)", CalibrationError)
+    cal = data.get("calibration", {})
+    check_keys(cal, CALIBRATION, "[calibration]", CalibrationError)
+    family = cal.get("family", "dickinson")
+    tables = data.get("case")
+    if not isinstance(tables, list) or not tables:
+        raise CalibrationError(f"{path}: needs one or more [[case]] tables")
+    cases = tuple(case_from_table(t, family, path.parent) for t in tables)
+    priors = priors_from_toml(data.get("priors", {}), family)
+    return CalibrationSpec(cases, family=family, likelihood=cal.get("likelihood", "ar1"),
+                           priors=priors, draws=int(cal.get("draws", 1000)),
+                           tune=int(cal.get("tune", 1000)), chains=int(cal.get("chains", 4)),
+                           cores=int(cal.get("cores", 2)),
+                           target_accept=float(cal.get("target_accept", 0.9)))
+
+
+def case_from_table(table: dict, family: str, base: Path) -> CalibrationCase:
+    check_keys(table, CASE, "[[case]]", CalibrationError)
+    name = table.get("name")
+    if not name:
+        raise CalibrationError("every [[case]] needs a name")
+    channels = table.get("channels")
+    if not isinstance(channels, list) or not channels:
+        raise CalibrationError(f"case {name!r}: channels = [...] is required")
+    means = {}
+    for ch, v in table.get("cycle_means", {}).items():
+        if not isinstance(v, list) or len(v) != 2 or not v[1] > 0:
+            raise CalibrationError(f"case {name!r}: cycle_means.{ch} must be [mean, sd > 0]")
+        means[ch] = (float(v[0]), float(v[1]))
+    if ("reference" in table) == ("case_file" in table):
+        raise CalibrationError(f"case {name!r}: give either reference = <bundled case> or "
+                               "case_file + data")
+    n_time = int(table.get("n_time", 200))
+    if "reference" in table:
+        from ubet.refcases import ALL, DEFAULT_REFDATA
+
+        key = table["reference"]
+        if key not in ALL:
+            raise CalibrationError(f"case {name!r}: unknown reference case {key!r}; valid: "
+                                   f"{', '.join(ALL)}")
+        kwargs = {"n_time": n_time}
+        if "cycle" in table:
+            kwargs["cycle"] = int(table["cycle"])
+        refdata = Path(table["refdata"]) if "refdata" in table else DEFAULT_REFDATA
+        if not refdata.is_absolute() and "refdata" in table:
+            refdata = base / refdata
+        if not refdata.is_dir():
+            raise CalibrationError(f"case {name!r}: reference data not found at {refdata}")
+        ref = ALL[key](refdata, **kwargs)
+        missing = [c for c in channels if c not in ref.reference]
+        if missing:
+            raise CalibrationError(f"case {name!r}: the reference data have no channel "
+                                   f"{', '.join(missing)}; available: {', '.join(ref.reference)}")
+        run = _select(ref.model, channels)
+        return CalibrationCase.from_run(
+            name, run, ref.t, {c: ref.reference[c] for c in channels},
+            {c: ref.units[c] for c in channels}, family,
+            provenance={"reference": key, "notes": list(ref.notes), **ref.provenance},
+            cycle_means=means)
+    return _user_case(name, table, channels, n_time, family, base, means)
+
+
+def _select(model, channels):
+    def run(co):
+        out = model(co, induced_velocity=False)
+        return {c: out[c] for c in channels}
+    return run
+
+
+def _user_case(name, table, channels, n_time, family, base, means):
+    import dataclasses
+
+    from ubet.io import load_case
+    from ubet.reference import read_csv
+    from ubet.simulate import Discretisation
+
+    from .data import hover_run
+
+    if "data" not in table:
+        raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
+    case = load_case(base / table["case_file"])
+    case = dataclasses.replace(case, discretisation=Discretisation(
+        n_time, int(table.get("n_span", case.discretisation.n_span))))
+    f = case.conditions.frequency
+    hist = read_csv(base / table["data"], frequency=f)
+    missing = [c for c in channels if c not in hist.channels]
+    if missing:
+        raise CalibrationError(f"case {name!r}: {table['data']} has no channel "
+                               f"{', '.join(missing)}; it has {', '.join(hist.channels)}")
+    cycle = int(table.get("cycle", hist.complete_cycles()[-1] if hist.complete_cycles() else 0))
+    t = np.arange(n_time) / (n_time * f)
+    one = hist.cycle(cycle)
+    one = one.resample(t + cycle / f, method="cubic") if one.time.size > 3 else one
+    observed = {c: one.channel(c) for c in channels}
+    return CalibrationCase.from_run(name, hover_run(case, tuple(channels)), t, observed,
+                                    {c: hist.units[c] for c in channels}, family,
+                                    provenance={"case_file": str(base / table["case_file"]),
+                                                "data": str(base / table["data"]),
+                                                "cycle": cycle}, cycle_means=means)

@@ -1,0 +1,254 @@
+"""What a calibration reports: bands per case and channel, coverage, before/after errors,
+posterior against prior, coefficient curves, pair plot; and the ``ubet calibrate`` job."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ubet.refcases import metrics  # noqa: E402
+
+from .model import (CalibrationSpec, LIT, coefficient_curves, fit, mean_model,  # noqa: E402
+                    terms_for)
+from .priors import Prior  # noqa: E402
+
+__all__ = ["bands", "coverage", "before_after", "prior_posterior", "band_figure",
+           "curves_figure", "pair_figure", "run_calibration", "literature_params"]
+
+
+def literature_params(family):
+    """Parameter values that reproduce the literature coefficients (the 'before')."""
+    p = {"cm_a": LIT.cm_a, "cm_b": LIT.cm_b, "rot_scale": 1.0, "added_mass_factor": 1.0,
+         "x_cp_translational": LIT.x_cp_translational, "x_cp_rotational": 0.5,
+         "x_cp_added_mass": 0.5}
+    if family == "dickinson":
+        p.update(lift_scale=1.0, lift_offset=0.0, drag_scale=1.0, drag_offset=0.0)
+    else:
+        p.update(lift_amplitude=1.2, drag_mean=1.4, drag_amplitude=1.0)
+    return p
+
+
+def _draws(idata, spec):
+    return {k: (idata.posterior[k].values.reshape(-1) if isinstance(v, Prior) else v)
+            for k, v in spec.priors.items()}
+
+
+def bands(idata, case, channel, probs=(0.03, 0.25, 0.75, 0.97)):
+    """Quantiles over time of the posterior predictive (``y``) and of the mean (``mu``)."""
+    y = idata.posterior_predictive[f"{case.name}:{channel}"].values
+    y = y.reshape(-1, y.shape[-1])
+    return {"y": np.quantile(y, probs, axis=0), "probs": probs}
+
+
+def coverage(idata, case, channel):
+    """Fraction of the reference samples inside the 94% and 50% predictive bands."""
+    q = bands(idata, case, channel)["y"]
+    obs = case.observed[channel]
+    return {"inside_94": float(np.mean((obs >= q[0]) & (obs <= q[3]))),
+            "inside_50": float(np.mean((obs >= q[1]) & (obs <= q[2])))}
+
+
+def before_after(spec: CalibrationSpec, idata, case=None, observed=None):
+    """Per case and channel: metrics with the literature coefficients and with the posterior
+    mean. ``case``/``observed`` evaluate another case (prediction) instead of the fitted ones."""
+    post = {k: float(np.mean(v)) if np.ndim(v) else v for k, v in _draws(idata, spec).items()}
+    lit = {**literature_params(spec.family), **{k: v for k, v in spec.priors.items()
+                                                 if not isinstance(v, Prior)}}
+    out = {}
+    for c in ([case] if case is not None else spec.cases):
+        obs = observed if observed is not None else c.observed
+        before = metrics(mean_model(c.responses, lit, spec.family), obs)
+        after = metrics(mean_model(c.responses, post, spec.family), obs)
+        out[c.name] = {ch: {"before": before[ch], "after": after[ch]} for ch in obs}
+    return out
+
+
+def prior_posterior(idata, spec):
+    rows = []
+    for name, p in spec.priors.items():
+        if not isinstance(p, Prior):
+            rows.append({"parameter": name, "fixed": p})
+            continue
+        d = idata.posterior[name].values.reshape(-1)
+        lo, hi = np.quantile(d, [0.03, 0.97])
+        rows.append({"parameter": name, "prior": f"{p.dist}{p.params}",
+                     "prior_mean": p.mean(), "post_mean": float(d.mean()),
+                     "post_sd": float(d.std()), "hdi94_lo": float(lo), "hdi94_hi": float(hi)})
+    return rows
+
+
+def band_figure(idata, case, channels=None):
+    channels = list(channels or case.observed)
+    fig, axes = plt.subplots(len(channels), 1, figsize=(6.5, 1.9 * len(channels) + 0.6),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    f = 1.0 / (case.t[-1] - case.t[0]) * (case.t.size - 1) / case.t.size if case.t.size > 1 \
+        else 1.0
+    tt = (case.t - case.t[0]) * f
+    for ax, ch in zip(axes[:, 0], channels):
+        q = bands(idata, case, ch)["y"]
+        ax.fill_between(tt, q[0], q[3], color="C0", alpha=0.25, lw=0, label="94% predictive")
+        ax.fill_between(tt, q[1], q[2], color="C0", alpha=0.5, lw=0, label="50% predictive")
+        ax.plot(tt, case.observed[ch], color="C1", lw=1.2, label="reference")
+        cov = coverage(idata, case, ch)["inside_94"]
+        ax.set_ylabel(f"{ch} [{case.units.get(ch, '')}]", fontsize=8)
+        ax.set_title(f"{ch}: {100 * cov:.0f}% of the reference inside the 94% band", fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("t/T")
+    fig.suptitle(f"{case.name}: posterior predictive", fontsize=10)
+    return fig
+
+
+def curves_figure(idata, family):
+    alpha = np.linspace(0, 90, 91)
+    cl, cd = coefficient_curves(idata, family, alpha)
+    fig, ax = plt.subplots(figsize=(5.5, 3.5), constrained_layout=True)
+    for c, name, color in ((cl, "C_L", "C0"), (cd, "C_D", "C3")):
+        q = np.quantile(c, [0.03, 0.25, 0.5, 0.75, 0.97], axis=0)
+        ax.fill_between(alpha, q[0], q[4], color=color, alpha=0.2, lw=0)
+        ax.fill_between(alpha, q[1], q[3], color=color, alpha=0.4, lw=0)
+        ax.plot(alpha, q[2], color=color, label=f"{name} posterior (50%, 94% bands)")
+    from ubet.backend import NUMPY
+    from ubet.coefficients import lift_drag
+
+    a = np.radians(alpha)
+    lcl, lcd, _, _ = lift_drag(a, *LIT.lift_drag_params(), xp=NUMPY)
+    ax.plot(alpha, lcl, "C0--", lw=1, label="C_L Dickinson et al. 1999")
+    ax.plot(alpha, lcd, "C3--", lw=1, label="C_D Dickinson et al. 1999")
+    ax.set_xlabel("angle of attack [deg]")
+    ax.set_ylabel("coefficient [-]")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def pair_figure(idata, var_names):
+    import arviz as az
+
+    axes = az.plot_pair(idata, var_names=var_names, kind="kde", marginals=True,
+                        figsize=(1.6 * len(var_names), 1.6 * len(var_names)))
+    return np.atleast_1d(axes).ravel()[0].figure
+
+
+def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
+                    overwrite=False):
+    """Fit and write posterior.nc, summary.json, diagnostics, figures to ``out``."""
+    from ubet.io import check_writable
+
+    from .compat import save
+
+    out = Path(out)
+    files = [out / "posterior.nc", out / "summary.json", out / "curves.png", out / "pair.png"]
+    files += [out / f"bands_{c.name}.png" for c in spec.cases]
+    check_writable(files, overwrite)
+    idata = fit(spec, random_seed=random_seed, progressbar=progressbar)
+    out.mkdir(parents=True, exist_ok=True)
+    if overwrite and (out / "posterior.nc").exists():
+        (out / "posterior.nc").unlink()
+    save(idata, out / "posterior.nc")
+    diag = json.loads(idata.attrs["diagnostics"])
+    summary = {
+        "diagnostics": diag,
+        "warnings": _warnings(diag),
+        "parameters": prior_posterior(idata, spec),
+        "before_after": before_after(spec, idata),
+        "coverage": {c.name: {ch: coverage(idata, c, ch) for ch in c.observed}
+                     for c in spec.cases},
+        "sampler": idata.attrs["sampler"], "random_seed": random_seed,
+        "versions": json.loads(idata.attrs["versions"]), "wall_time_s": idata.attrs[
+            "wall_time_s"],
+        "identified_by_channels": identified(spec),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    for c in spec.cases:
+        fig = band_figure(idata, c)
+        fig.savefig(out / f"bands_{c.name}.png", dpi=110)
+        plt.close(fig)
+    fig = curves_figure(idata, spec.family)
+    fig.savefig(out / "curves.png", dpi=110)
+    plt.close(fig)
+    fig = pair_figure(idata, [n for n in spec.free if n in identified(spec)][:6] or spec.free[:4])
+    fig.savefig(out / "pair.png", dpi=90)
+    plt.close(fig)
+    return idata, summary
+
+
+def identified(spec):
+    """Parameters that the chosen channels can inform at all: a parameter whose unit responses
+    are identically zero in every observed channel (e.g. C_M and centres of pressure for force
+    channels) keeps its prior."""
+    names = set()
+    for c in spec.cases:
+        for term in terms_for(spec.family):
+            r0, r1 = c.responses[term.name]
+            for ch in c.observed:
+                if np.any(r0[ch] != 0):
+                    names.add(term.multiplier)
+                if term.cp and np.max(np.abs(r1[ch] - r0[ch])) > 1e-12 * max(
+                        np.max(np.abs(r0[ch])), 1e-300):
+                    names.add(term.cp)
+    return sorted(n for n in names if n in spec.free)
+
+
+def _warnings(diag):
+    w = []
+    if diag["rhat_max"] > 1.01:
+        w.append(f"R-hat up to {diag['rhat_max']:.3f} (> 1.01): chains disagree")
+    if diag["ess_bulk_min"] < 400:
+        w.append(f"bulk ESS down to {diag['ess_bulk_min']:.0f} (< 400)")
+    if diag["ess_tail_min"] < 400:
+        w.append(f"tail ESS down to {diag['ess_tail_min']:.0f} (< 400)")
+    if diag["divergences"]:
+        w.append(f"{diag['divergences']} divergent transitions after tuning")
+    if min(diag["bfmi"]) < 0.3:
+        w.append(f"BFMI down to {min(diag['bfmi']):.2f} (< 0.3)")
+    return w
+
+
+def predict_case_file(posterior, case_file, out, channels=("L", "D", "M_f", "Y", "Z", "M"),
+                      overwrite=False, random_seed=0):
+    """Bands on new kinematics (a hover case file, no reference data) from a saved posterior:
+    writes ``prediction.csv`` (quantiles of each channel over time) and ``prediction.png``."""
+    from ubet.io import check_writable, load_case
+
+    from .compat import load
+    from .data import hover_run
+    from .model import predict, unit_responses
+
+    out = Path(out)
+    check_writable([out / "prediction.csv", out / "prediction.png"], overwrite)
+    idata = load(posterior)
+    family = idata.attrs["family"]
+    case = load_case(case_file)
+    responses = unit_responses(hover_run(case, tuple(channels)), family)
+    n_t = case.discretisation.n_time
+    ds = predict(idata, responses, family, n_t, random_seed=random_seed)
+    out.mkdir(parents=True, exist_ok=True)
+    t = np.arange(n_t) / n_t
+    cols = {"t/T [-]": t}
+    for ch in channels:
+        q = ds[f"mu:{ch}"].values
+        for qi, v in zip(ds["quantile"].values, q):
+            cols[f"{ch} q{qi:.2f}"] = v
+    np.savetxt(out / "prediction.csv", np.column_stack(list(cols.values())), delimiter=",",
+               header=",".join(cols), comments="", fmt="%.8g")
+    fig, axes = plt.subplots(len(channels), 1, figsize=(6, 1.8 * len(channels) + 0.5),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    for ax, ch in zip(axes[:, 0], channels):
+        q = ds[f"mu:{ch}"].values
+        ax.fill_between(t, q[0], q[4], alpha=0.25, color="C0", lw=0, label="94%")
+        ax.fill_between(t, q[1], q[3], alpha=0.5, color="C0", lw=0, label="50%")
+        ax.plot(t, q[2], color="C0")
+        m = ds[f"mean:{ch}"].values
+        ax.set_title(f"{ch}: cycle mean {m[2]:.4g} (94%: {m[0]:.4g} .. {m[4]:.4g})", fontsize=8)
+        ax.set_ylabel(ch)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("t/T")
+    fig.suptitle(f"{case.name}: calibrated UBET (posterior bands of the mean)", fontsize=9)
+    fig.savefig(out / "prediction.png", dpi=110)
+    plt.close(fig)
+    return ds
