@@ -20,13 +20,15 @@ import arviz as az  # noqa: E402
 import pymc as pm  # noqa: E402
 
 
-def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, progressbar):
-    """NUTS with PyMC's own sampler; returns ArviZ data with the log likelihood."""
+def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, progressbar,
+           init="jitter+adapt_full"):
+    """NUTS with PyMC's own sampler and a dense mass matrix (the coefficient factors are
+    correlated: it halves the tree depth and removed the divergences seen with a diagonal one)."""
     with model:
         idata = pm.sample(draws=draws, tune=tune, chains=chains, cores=cores,
                           random_seed=random_seed, target_accept=target_accept,
-                          progressbar=progressbar, init="jitter+adapt_diag",
-                          idata_kwargs={"log_likelihood": True}, compute_convergence_checks=False)
+                          progressbar=progressbar, init=init,
+                          compute_convergence_checks=False)
     return idata
 
 

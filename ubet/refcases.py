@@ -76,7 +76,7 @@ def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes):
         motion = dataclasses.replace(motion, **series)
         notes = notes + ("kinematics: the angles the solver logged (kinematics.t), splined",)
     forces_ = run.forces
-    t = cycle + np.arange(n_time) / n_time
+    t = cycle + (np.arange(n_time) + 0.5) / n_time  # mid-points: the logs start after t = 0
     if t[-1] >= forces_.time[-1] or t[0] < forces_.time[0]:
         raise CFDDataError(f"{folder}: wingbeat {cycle} is not covered by the logs "
                            f"(t = {forces_.time[0]:g} .. {forces_.time[-1]:g})")
@@ -110,7 +110,7 @@ def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes):
         "L, D, M_xi: force normal to the stroke plane, drag against the span axis' motion in "
         "it, moment about the span axis through the pivot (ubet.rigid.stroke_plane_loads), "
         "computed alike for model and reference",
-        f"wingbeat {cycle}, resampled (cubic) to {n_time} samples",
+        f"wingbeat {cycle}, resampled (cubic) to {n_time} samples at mid-points",
     )
     return ReferenceCase(name, t, t - cycle, reference, units, model, notes,
                          {"folder": str(folder), **run.provenance})

@@ -1,0 +1,205 @@
+"""Calibration: the unit-response model is the physics, priors and configs fail clearly,
+a small fit carries its provenance, and (slow) parameter recovery with honest coverage."""
+
+import json
+import textwrap
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pymc")
+
+from ubet import Coefficients  # noqa: E402
+from ubet.rigid import HoverMotion  # noqa: E402
+
+from calib.config import load_config  # noqa: E402
+from calib.data import hover_run, rigid_run, synthetic_case  # noqa: E402
+from calib.model import (CalibrationCase, CalibrationError, CalibrationSpec, fit,  # noqa: E402
+                         mean_model, predict, unit_responses)
+from calib.priors import Prior, PriorError, default_priors, priors_from_toml  # noqa: E402
+from calib.report import coverage, identified  # noqa: E402
+
+from conftest import REFDATA, make_case, quarter_ellipse, symmetric_kinematics  # noqa: E402
+
+T = np.arange(120) / (120 * 38.5)
+
+
+def rigid_case_run(channels=("Fx", "Fz", "M_xi")):
+    return rigid_run(HoverMotion(symmetric_kinematics()), quarter_ellipse(), 38.5, 1.225, T,
+                     n_span=20, channels=channels)
+
+
+PARAMS = dict(lift_scale=1.2, lift_offset=0.1, drag_scale=0.9, drag_offset=-0.05, cm_a=1.3,
+              cm_b=1.1, rot_scale=1.1, added_mass_factor=0.8, x_cp_translational=0.25,
+              x_cp_rotational=0.45, x_cp_added_mass=0.55)
+
+
+def direct_coefficients(p):
+    """The same parameters as ubet.Coefficients (possible because x_f = 0)."""
+    return Coefficients(cl0=0.225 * p["lift_scale"] + p["lift_offset"],
+                        cl1=1.58 * p["lift_scale"], cd0=1.92 * p["drag_scale"] + p["drag_offset"],
+                        cd1=1.55 * p["drag_scale"], cm_a=p["cm_a"], cm_b=p["cm_b"],
+                        c_rot=0.75 * np.pi * p["rot_scale"],
+                        added_mass_factor=p["added_mass_factor"],
+                        x_cp_translational=p["x_cp_translational"],
+                        x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])
+
+
+@pytest.mark.parametrize("runner", ["rigid", "hover"])
+def test_unit_response_model_is_the_physics(runner):
+    run = rigid_case_run() if runner == "rigid" else hover_run(
+        make_case(n_time=120, n_span=20), ("L", "D", "M_f", "M"))
+    mu = mean_model(unit_responses(run, "dickinson"), PARAMS, "dickinson")
+    direct = run(direct_coefficients(PARAMS))
+    for ch in direct:
+        assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch])), ch
+
+
+def test_sine_family_is_the_physics():
+    run = rigid_case_run()
+    p = dict(PARAMS, lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9)
+    mu = mean_model(unit_responses(run, "sine"), p, "sine")
+    co = Coefficients(cl0=0.0, cl1=1.1, cl_rate=2.0, cl_shift_deg=0.0, cd0=1.5, cd1=0.9,
+                      cd_rate=2.0, cd_shift_deg=0.0, cm_a=p["cm_a"], cm_b=p["cm_b"],
+                      c_rot=0.75 * np.pi * p["rot_scale"], added_mass_factor=0.8,
+                      x_cp_translational=0.25, x_cp_rotational=0.45, x_cp_added_mass=0.55)
+    direct = run(co)
+    for ch in direct:
+        assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch]))
+
+
+@pytest.mark.parametrize("spec, match", [
+    (("gamma", {"a": 1}), "unknown prior distribution 'gamma'"),
+    (("normal", {"mu": 1.0}), "missing sigma"),
+    (("normal", {"mu": 1.0, "sigma": -1.0}), "sigma must be > 0"),
+    (("normal", {"mu": np.nan, "sigma": 1.0}), "finite number"),
+    (("truncated_normal", {"mu": 0.5, "sigma": 0.1, "lower": 1.0, "upper": 0.0}), "lower < upper"),
+    (("normal", {"mu": 1.0, "sigma": 1.0, "sd": 2.0}), "unknown key 'sd'"),
+])
+def test_invalid_priors(spec, match):
+    with pytest.raises(PriorError, match=match):
+        Prior(*spec)
+
+
+def test_prior_overrides_from_toml():
+    p = priors_from_toml({"lift_scale": {"dist": "normal", "mu": 0.8, "sigma": 0.1},
+                          "cm_a": {"fixed": 1.0}})
+    assert p["lift_scale"].params == {"mu": 0.8, "sigma": 0.1} and p["cm_a"] == 1.0
+    with pytest.raises(PriorError, match="Did you mean 'lift_scale'"):
+        priors_from_toml({"lift_scal": {"dist": "normal", "mu": 1, "sigma": 1}})
+    with pytest.raises(PriorError, match="takes no other keys"):
+        priors_from_toml({"cm_a": {"fixed": 1.0, "mu": 2.0}})
+    with pytest.raises(PriorError, match="unknown coefficient family"):
+        default_priors("polynomial")
+
+
+def test_data_and_kinematics_must_match():
+    run = rigid_case_run(("Fx",))
+    with pytest.raises(CalibrationError, match="do not match"):
+        CalibrationCase.from_run("c", run, T, {"Fx": np.zeros(T.size - 3)}, {}, "dickinson")
+    with pytest.raises(CalibrationError, match="has no channel Fy"):
+        CalibrationCase.from_run("c", run, T, {"Fy": np.zeros(T.size)}, {}, "dickinson")
+    with pytest.raises(CalibrationError, match="NaN"):
+        CalibrationCase.from_run("c", run, T, {"Fx": np.full(T.size, np.nan)}, {}, "dickinson")
+
+
+CONFIG = textwrap.dedent("""
+    [calibration]
+    draws = 100
+    [[case]]
+    name = "hf"
+    reference = "housefly"
+    refdata = "REFDATA"
+    n_time = 60
+    channels = ["Fx", "Fz"]
+""")
+
+
+@pytest.mark.parametrize("old, new, match", [
+    ("draws = 100", "drawz = 100", "Did you mean 'draws'"),
+    ('channels = ["Fx", "Fz"]', 'channels = ["Fx", "Fw"]', "no channel Fw"),
+    ('reference = "housefly"', 'reference = "mosquito"', "unknown reference case"),
+    ('channels = ["Fx", "Fz"]', "", "channels = \\[...\\] is required"),
+    ('reference = "housefly"', 'reference = "housefly"\ncase_file = "x.toml"', "either"),
+])
+def test_bad_config(tmp_path, old, new, match):
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    text = CONFIG.replace("REFDATA", str(REFDATA)).replace(old, new)
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    with pytest.raises((CalibrationError, PriorError), match=match):
+        load_config(path)
+
+
+@pytest.mark.slow
+def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
+    import arviz as az
+
+    from calib.compat import load, save
+
+    rng = np.random.default_rng(0)
+    case = synthetic_case("syn", rigid_case_run(), T, PARAMS, "dickinson", 0.05, 0.8, rng)
+    spec = CalibrationSpec((case,), draws=150, tune=150, chains=2, cores=1)
+    idata = fit(spec, random_seed=11, progressbar=False)
+    for group in ("posterior", "posterior_predictive", "observed_data", "log_likelihood",
+                  "sample_stats"):
+        assert group in idata.groups()
+    assert idata.attrs["random_seed"] == 11 and "pymc" in json.loads(idata.attrs["versions"])
+    assert set(json.loads(idata.attrs["diagnostics"])) >= {"rhat_max", "ess_bulk_min",
+                                                           "ess_tail_min", "divergences", "bfmi"}
+    path = save(idata, tmp_path / "post.nc")
+    back = load(path)
+    np.testing.assert_allclose(back.posterior["lift_scale"].values,
+                               idata.posterior["lift_scale"].values)
+    assert np.isfinite(az.loo(idata).elpd_loo)
+    cov = coverage(idata, case, "Fx")
+    assert 0.0 <= cov["inside_50"] <= cov["inside_94"] <= 1.0
+    # prediction on new kinematics without data
+    new = rigid_run(HoverMotion(symmetric_kinematics(amplitude_deg=40.0)), quarter_ellipse(),
+                    30.0, 1.225, T, n_span=20, channels=("Fz",))
+    ds = predict(idata, unit_responses(new, "dickinson"), "dickinson", T.size)
+    q = ds["mu:Fz"].values
+    assert q.shape == (5, T.size) and np.all(q[0] <= q[4])
+
+
+@pytest.mark.slow
+def test_parameter_recovery_coverage():
+    """20 seeded replicates, coefficients drawn from their priors, AR(1) noise: the 94%
+    intervals of the identified parameters should cover the truth in about 94% of them."""
+    from scipy import stats
+
+    run = rigid_case_run()
+    priors = default_priors("dickinson")
+    names = identified(CalibrationSpec((synthetic_case(
+        "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)),)))
+    hits = {n: 0 for n in names}
+    n_rep = 20
+    for rep in range(n_rep):
+        rng = np.random.default_rng(1000 + rep)
+        truth = {}
+        for name, p in priors.items():
+            d = _scipy_prior(p, stats)
+            truth[name] = float(d.rvs(random_state=rng))
+        case = synthetic_case(f"r{rep}", run, T, truth, "dickinson", 0.05, 0.8, rng)
+        idata = fit(CalibrationSpec((case,), draws=300, tune=300, chains=2, cores=2),
+                    random_seed=rep, progressbar=False)
+        for n in names:
+            lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
+            hits[n] += int(lo <= truth[n] <= hi)
+    rates = {n: h / n_rep for n, h in hits.items()}
+    print("coverage of the 94% intervals:", rates)
+    pooled = sum(hits.values()) / (n_rep * len(names))
+    # binomial: 20 draws at p = 0.94 fall below 15 with probability < 0.5%
+    assert all(h >= 15 for h in hits.values()), rates
+    assert 0.85 <= pooled <= 1.0, pooled
+
+
+def _scipy_prior(p, stats):
+    q = p.params
+    if p.dist == "normal":
+        return stats.norm(q["mu"], q["sigma"])
+    if p.dist == "truncated_normal":
+        a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
+        return stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"])
+    raise AssertionError(p.dist)
