@@ -8,7 +8,7 @@ draws = 1000
 tune = 1000
 chains = 4
 cores = 2
-target_accept = 0.9
+target_accept = 0.95
 
 [[case]]                 # one or more; coefficients are shared by all cases
 name = "housefly"
@@ -74,7 +74,7 @@ def load_config(path) -> CalibrationSpec:
                            priors=priors, draws=int(cal.get("draws", 1000)),
                            tune=int(cal.get("tune", 1000)), chains=int(cal.get("chains", 4)),
                            cores=int(cal.get("cores", 2)),
-                           target_accept=float(cal.get("target_accept", 0.9)))
+                           target_accept=float(cal.get("target_accept", 0.95)))
 
 
 def case_from_table(table: dict, family: str, base: Path) -> CalibrationCase:

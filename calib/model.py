@@ -142,7 +142,7 @@ class CalibrationSpec:
     tune: int = 1000
     chains: int = 4
     cores: int = 2
-    target_accept: float = 0.9
+    target_accept: float = 0.95
 
     def __post_init__(self):
         if self.likelihood not in ("ar1", "iid"):

@@ -18,7 +18,7 @@ from .model import (CalibrationSpec, LIT, coefficient_curves, fit, mean_model,  
                     terms_for)
 from .priors import Prior  # noqa: E402
 
-__all__ = ["bands", "coverage", "before_after", "prior_posterior", "band_figure",
+__all__ = ["bands", "coverage", "cycle_mean_band", "before_after", "prior_posterior", "band_figure",
            "curves_figure", "pair_figure", "run_calibration", "literature_params"]
 
 
@@ -52,6 +52,15 @@ def coverage(idata, case, channel):
     obs = case.observed[channel]
     return {"inside_94": float(np.mean((obs >= q[0]) & (obs <= q[3]))),
             "inside_50": float(np.mean((obs >= q[1]) & (obs <= q[2])))}
+
+
+def cycle_mean_band(idata, case, channel):
+    """Reference cycle mean and the 3/25/50/75/97% quantiles of the predicted cycle mean."""
+    y = idata.posterior_predictive[f"{case.name}:{channel}"].values
+    m = y.reshape(-1, y.shape[-1]).mean(axis=1)
+    q = np.quantile(m, [0.03, 0.25, 0.5, 0.75, 0.97])
+    return {"reference": float(np.mean(case.observed[channel])),
+            "quantiles": [float(v) for v in q]}
 
 
 def before_after(spec: CalibrationSpec, idata, case=None, observed=None):
@@ -158,6 +167,8 @@ def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
         "before_after": before_after(spec, idata),
         "coverage": {c.name: {ch: coverage(idata, c, ch) for ch in c.observed}
                      for c in spec.cases},
+        "cycle_means": {c.name: {ch: cycle_mean_band(idata, c, ch) for ch in c.observed}
+                        for c in spec.cases},
         "sampler": idata.attrs["sampler"], "random_seed": random_seed,
         "versions": json.loads(idata.attrs["versions"]), "wall_time_s": idata.attrs[
             "wall_time_s"],
