@@ -30,7 +30,8 @@ from ubet.errors import UBETError
 from .priors import FAMILIES, NOISE, Prior, PriorError, default_priors
 
 __all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
-           "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model"]
+           "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model",
+           "to_coefficients", "posterior_mean_coefficients"]
 
 
 class CalibrationError(UBETError):
@@ -165,6 +166,31 @@ class CalibrationSpec:
         return [k for k, v in self.priors.items() if isinstance(v, Prior)]
 
 
+def to_coefficients(params, family) -> Coefficients:
+    """The ubet coefficients equivalent to calibration parameter values (floats)."""
+    p = dict(params)
+    common = dict(cm_a=p["cm_a"], cm_b=p["cm_b"], c_rot=None, c_rot_scale=p["rot_scale"],
+                  added_mass_factor=p["added_mass_factor"],
+                  x_cp_translational=p["x_cp_translational"],
+                  x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])
+    if family == "dickinson":
+        return Coefficients(cl0=LIT.cl0 * p["lift_scale"] + p["lift_offset"],
+                            cl1=LIT.cl1 * p["lift_scale"],
+                            cd0=LIT.cd0 * p["drag_scale"] + p["drag_offset"],
+                            cd1=LIT.cd1 * p["drag_scale"], **common)
+    return Coefficients(cl0=0.0, cl1=p["lift_amplitude"], cl_rate=2.0, cl_shift_deg=0.0,
+                        cd0=p["drag_mean"], cd1=p["drag_amplitude"], cd_rate=2.0,
+                        cd_shift_deg=0.0, **common)
+
+
+def posterior_mean_coefficients(idata) -> Coefficients:
+    """Coefficients at the posterior mean of a saved calibration."""
+    priors = json.loads(idata.attrs["priors"])
+    params = {k: (float(idata.posterior[k].mean()) if isinstance(v, dict) else float(v))
+              for k, v in priors.items()}
+    return to_coefficients(params, idata.attrs["family"])
+
+
 def mean_model(responses, params, family, xp=np):
     """``{channel: mu(t)}`` from unit responses and parameter values (floats, arrays of draws
     with a trailing axis, or PyTensor scalars)."""
@@ -193,8 +219,11 @@ def build(spec: CalibrationSpec):
                 scale = float(np.std(y)) or 1.0
                 tag = f"{case.name}:{ch}"
                 sigma = pm.HalfNormal(f"sigma[{tag}]", sigma=1.0)  # in units of std(y)
-                m = mu[ch] / scale
-                ys = y / scale
+                # data as shared variables, not constants: models that differ only in their
+                # data then share PyTensor's compiled C code (no recompilation per replicate)
+                inv = pm.Data(f"inv_scale[{tag}]", np.asarray(1.0 / scale))
+                ys = pm.Data(f"y[{tag}]", y / scale)
+                m = mu[ch] * inv
                 if spec.likelihood == "ar1":
                     rho = NOISE["rho"].build(f"rho[{tag}]", pm)
                     resid = ys - m

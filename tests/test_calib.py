@@ -203,3 +203,16 @@ def _scipy_prior(p, stats):
         a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
         return stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"])
     raise AssertionError(p.dist)
+
+
+def test_parameters_map_onto_coefficients():
+    from calib.model import to_coefficients
+
+    run = rigid_case_run()
+    for family, extra in (("dickinson", {}), ("sine", dict(lift_amplitude=1.1, drag_mean=1.5,
+                                                           drag_amplitude=0.9))):
+        p = dict(PARAMS, **extra)
+        mu = mean_model(unit_responses(run, family), p, family)
+        direct = run(to_coefficients(p, family))
+        for ch in direct:
+            assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch]))

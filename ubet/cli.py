@@ -21,6 +21,20 @@ def _paper(args):
     print(f"\nwrote comparison, netCDF and figures to {args.out}/")
 
 
+def _surrogate(args):
+    # like calibrate: the command line reaches into surrogates lazily, the physics never does
+    try:
+        from surrogates.train import train_from_config
+    except ImportError as err:  # pragma: no cover - depends on the install
+        raise UBETError(f"the surrogate needs torch (pip install torch==2.13.0): {err}")
+    sur, summary = train_from_config(args.config, args.out, overwrite=args.overwrite,
+                                     progress=not args.no_progress)
+    print(f"trained {sur.n_members} networks on {summary['samples']} samples of "
+          f"{', '.join(summary['cases'])}; validation scatter "
+          + ", ".join(f"{k} {v:.3g}" for k, v in summary["sigma_aleatoric"].items()))
+    print(f"wrote {args.out} and {args.out}.json")
+
+
 def _predict(args):
     from .io import check_writable, load_case, write_netcdf, write_summary_csv, \
         write_timeseries_csv
@@ -31,9 +45,25 @@ def _predict(args):
     files = [out / "timeseries.csv", out / "summary.csv", out / "result.nc"]
     if not args.no_figures:
         files += [out / "forces.png", out / "body.png"]
+    if args.surrogate:
+        files.append(out / "corrected.csv")
     check_writable(files, args.overwrite)
     ds = simulate(case, engine=args.engine)
     out.mkdir(parents=True, exist_ok=True)
+    if args.surrogate:
+        import numpy as np
+
+        from surrogates.model import ResidualSurrogate
+        from surrogates.train import corrected
+
+        cor = corrected(case, ResidualSurrogate.load(args.surrogate))
+        cols = {"t/T [-]": ds.t_over_T.values}
+        for ch, (base, value, sd) in cor.items():
+            name = ch.replace("_plus", "+")
+            cols.update({f"{name} ubet (induced velocity off) [-]": base,
+                         f"{name} corrected [-]": value, f"{name} corrected sd [-]": sd})
+        np.savetxt(out / "corrected.csv", np.column_stack(list(cols.values())), delimiter=",",
+                   header=",".join(cols), comments="", fmt="%.8g")
     write_timeseries_csv(ds, out / "timeseries.csv", overwrite=args.overwrite)
     write_summary_csv(ds, out / "summary.csv", overwrite=args.overwrite)
     write_netcdf(ds, out / "result.nc", overwrite=args.overwrite)
@@ -119,8 +149,20 @@ def build_parser():
                        "timeseries.csv, summary.csv, result.nc and figures to --out.")
     p.add_argument("case", help="case file (TOML; schema in the README)")
     p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--surrogate", metavar="FILE", help="also write corrected.csv: L+ and D+ "
+                   "corrected by a trained residual surrogate, with its standard deviation")
     common(p)
     p.set_defaults(func=_predict)
+
+    p = sub.add_parser("surrogate", help="train the neural residual surrogate",
+                       description="Train the residual surrogate (torch MLP ensemble) on the "
+                       "cases of CONFIG.toml (schema in surrogates/train.py).")
+    p.add_argument("action", choices=["train"], help="what to do")
+    p.add_argument("config", help="training configuration (TOML)")
+    p.add_argument("--out", required=True, help="surrogate file to write (.pt)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing file")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_surrogate)
 
     p = sub.add_parser("calibrate", help="Bayesian calibration of the coefficients (PyMC NUTS)",
                        description="Calibrate UBET's coefficients against reference time "

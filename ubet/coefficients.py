@@ -34,7 +34,8 @@ class Coefficients:
     ``C_D = cd0 - cd1 cos(cd_rate alpha - cd_shift_deg)``.
     Pitching moment about 0.195c (Han et al., Eq. 15): ``C_M = cm_a sin(t) cos(t) - cm_b sin(t)``.
     ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
-    ``pi (0.75 - x_f / c)`` per span element. ``added_mass_factor`` multiplies the cylinder
+    ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
+    factor on Eq. 12). ``added_mass_factor`` multiplies the cylinder
     added mass ``pi/4 rho c^2`` of Eq. (6). Centres of pressure are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     """
@@ -50,6 +51,7 @@ class Coefficients:
     cm_a: float = 1.451
     cm_b: float = 1.256
     c_rot: float | None = None
+    c_rot_scale: float = 1.0
     added_mass_factor: float = 1.0
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5
@@ -109,7 +111,12 @@ def pitching_coefficient(sin_theta, cos_theta, co: Coefficients):
 
 
 def rotational_coefficient(chord, x_f, co: Coefficients):
-    """Eq. (12): c_rot = pi (0.75 - x_f / c) [-] per element, unless ``co.c_rot`` is set."""
+    """Eq. (12): c_rot = pi (0.75 - x_f / c) [-] per element, unless ``co.c_rot`` is set; times
+    ``co.c_rot_scale``."""
+    return co.c_rot_scale * _rotational_base(chord, x_f, co)
+
+
+def _rotational_base(chord, x_f, co):
     if co.c_rot is None:
         # elements of a root cut-out have c = 0 and no rotational force whatever c_rot is
         from .backend import namespace

@@ -50,6 +50,7 @@ class ReferenceCase:
     model: object = field(repr=False)
     notes: tuple = ()
     provenance: dict = field(default_factory=dict)
+    setup: dict = field(default_factory=dict, repr=False)  # motion, wing, frequency, density
 
 
 class LoggedSeries:
@@ -113,7 +114,8 @@ def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes):
         f"wingbeat {cycle}, resampled (cubic) to {n_time} samples at mid-points",
     )
     return ReferenceCase(name, t, t - cycle, reference, units, model, notes,
-                         {"folder": str(folder), **run.provenance})
+                         {"folder": str(folder), **run.provenance},
+                         {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0})
 
 
 def bumblebee(refdata=DEFAULT_REFDATA, cycle=2, n_time=400, n_span=40):

@@ -1,0 +1,186 @@
+"""Residual data for the surrogate: per time sample, inputs built from the kinematics and from
+UBET's own force components (normalised so that cases of different size and frequency share one
+model), and the residual reference - UBET of the normalised lift and drag.
+
+Channels are the paper's L+ and D+ (lift normal to the stroke plane and drag against the
+motion, over rho/2 U^2 S with U = 2 Phi r2 f), available for hover case files and for the
+rigid-wing reference cases alike.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ubet.errors import UBETError
+
+__all__ = ["SurrogateError", "ResidualCase", "from_hover", "from_rigid", "features",
+           "FEATURE_NAMES", "CHANNELS", "reversal_windows", "LAGS"]
+
+CHANNELS = ("L_plus", "D_plus")
+LAGS = tuple(np.round(np.arange(1, 11) * 0.05, 2))  # t/T of the preceding half stroke
+
+
+class SurrogateError(UBETError):
+    """Invalid surrogate input, training data or model file."""
+
+
+@dataclass(frozen=True)
+class ResidualCase:
+    """One wingbeat on a uniform grid of ``t_over_T``.
+
+    ``kin``: normalised kinematic signals (n,); ``ubet``: component -> channel -> (n,) of the
+    (calibrated) model; ``reference``: channel -> (n,) or None for a case without data.
+    """
+
+    name: str
+    t_over_T: np.ndarray
+    stroke: np.ndarray
+    kin: dict
+    ubet: dict
+    reference: dict | None
+
+    @property
+    def residual(self):
+        if self.reference is None:
+            raise SurrogateError(f"case {self.name!r} has no reference data")
+        return {ch: self.reference[ch] - self.ubet["total"][ch] for ch in CHANNELS}
+
+
+def _kin_signals(t_over_T, stroke, angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
+    mean = 0.5 * (angle.max() + angle.min())
+    return {
+        "angle": (angle - mean) / (0.5 * amplitude),
+        "rate": dangle / (np.pi * f * amplitude),
+        "acceleration": ddangle / (2 * np.pi**2 * f**2 * amplitude),
+        "aoa": aoa,
+        "pitch_rate": pitch_rate / (2 * np.pi * f),
+        "speed": v_t / U,
+    }
+
+
+def from_hover(case, reference=None, name=None):
+    """A hover case (``ubet.simulate.Case``; its coefficients are the calibrated ones) and
+    optional reference ``{channel: values on the case's time grid}``."""
+    from ubet import simulate
+
+    ds = simulate(case, engine="numpy")
+    f = case.conditions.frequency
+    t = ds.t_over_T.values
+    r2 = case.wing.r2
+    i = int(np.argmin(np.abs(case.wing.elements(case.discretisation.n_span).r - r2)))
+    el = case.wing.elements(case.discretisation.n_span)
+    st = case.kinematics.evaluate(ds.time.values, f, el.r / case.wing.span)
+    stroke = ds.stroke.values
+    aoa = np.where(stroke > 0, st.theta_r[i], np.pi - st.theta_r[i])
+    pitch = stroke * st.dtheta_r[i]
+    kin = _kin_signals(t, stroke, ds.psi.values, ds.dpsi.values, ds.ddpsi.values,
+                       ds.attrs["flapping_amplitude_rad"], f, aoa, pitch,
+                       np.abs(r2 * ds.dpsi.values), ds.attrs["U_m_s"])
+    ubet = {str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS}
+            for c in ds.component.values}
+    return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(reference, t))
+
+
+def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None,
+               n_span=40):
+    """A rigid-wing case (:mod:`ubet.rigid`), induced velocity off; ``reference`` holds the
+    stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`)."""
+    from ubet.frames import stroke_sign
+    from ubet.rigid import simulate_rigid, stroke_plane_loads
+
+    ds = simulate_rigid(motion, wing, frequency, density, coefficients, t=t, n_span=n_span,
+                        induced_velocity=False)
+    q = 0.5 * density * ds.attrs["U_m_s"] ** 2 * wing.area
+    ubet = {}
+    for c in ds.component.values:
+        sp = stroke_plane_loads(motion, t, frequency, ds.F_body.sel(component=c).values,
+                                ds.M_body.sel(component=c).values)
+        ubet[str(c)] = {"L_plus": sp["L"] / q, "D_plus": sp["D"] / q}
+    phi, dphi, ddphi = motion.phi.evaluate(np.asarray(t), frequency)
+    stroke = stroke_sign(dphi, ddphi)
+    tt = np.asarray(t) * frequency
+    tt = tt - np.floor(tt[0])
+    aoa = ds.aoa_r2.values
+    kin = _kin_signals(tt, stroke, phi, dphi, ddphi, ds.attrs["stroke_amplitude_rad"],
+                       frequency, aoa, np.gradient(aoa, np.asarray(t)) * 1.0,
+                       ds.v_t_r2.values, ds.attrs["U_m_s"])
+    ref = None
+    if reference is not None:
+        ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
+    return ResidualCase(name, tt, stroke, kin, ubet, _check_ref(ref, tt))
+
+
+def _check_ref(reference, t):
+    if reference is None:
+        return None
+    out = {}
+    for ch in CHANNELS:
+        if ch not in reference:
+            raise SurrogateError(f"reference data need channel {ch}; got {', '.join(reference)}")
+        v = np.asarray(reference[ch], float)
+        if v.shape != t.shape:
+            raise SurrogateError(f"reference {ch} has {v.size} samples, the case {t.size}")
+        if not np.all(np.isfinite(v)):
+            raise SurrogateError(f"reference {ch} holds NaN or inf")
+        out[ch] = v
+    return out
+
+
+def _since_reversal(t, stroke):
+    """Time since the last reversal and phase within the half stroke (periodic cycle)."""
+    n = t.size
+    change = np.flatnonzero(stroke != np.roll(stroke, 1))
+    if change.size == 0:
+        return t - t[0], (t - t[0]) / (t[-1] - t[0] + t[1] - t[0])
+    dt = (t[-1] - t[0]) / (n - 1) if n > 1 else 1.0
+    since = np.empty(n)
+    phase = np.empty(n)
+    starts = np.sort(change)
+    for k, s in enumerate(starts):
+        e = starts[(k + 1) % starts.size]
+        length = ((e - s) % n) or n
+        idx = (s + np.arange(length)) % n
+        since[idx] = np.arange(length) * dt
+        phase[idx] = np.arange(length) / length
+    return since, phase
+
+
+FEATURE_NAMES = (
+    ("phase", "since_reversal", "stroke", "angle", "rate", "acceleration", "aoa", "pitch_rate",
+     "speed", "L_trans", "L_rot", "L_am", "D_trans", "D_rot", "D_am")
+    + tuple(f"L_lag{lag:.2f}" for lag in LAGS) + tuple(f"D_lag{lag:.2f}" for lag in LAGS)
+    + tuple(f"aoa_lag{lag:.2f}" for lag in LAGS))
+
+
+def features(case: ResidualCase) -> np.ndarray:
+    """Inputs (n, len(FEATURE_NAMES)); the history of the preceding half stroke is UBET's
+    L+, D+ and the AoA at lags of 0.05..0.5 T (the cycle is periodic)."""
+    t, n = case.t_over_T, case.t_over_T.size
+    since, phase = _since_reversal(t, case.stroke)
+    comp = case.ubet
+    cols = [phase, since, case.stroke] + [case.kin[k] for k in (
+        "angle", "rate", "acceleration", "aoa", "pitch_rate", "speed")]
+    for ch in ("L_plus", "D_plus"):
+        cols += [comp[c][ch] for c in ("translational", "rotational", "added_mass")]
+    for series in (comp["total"]["L_plus"], comp["total"]["D_plus"], case.kin["aoa"]):
+        for lag in LAGS:
+            cols.append(np.roll(series, int(round(lag * n))))
+    X = np.column_stack(cols)
+    if not np.all(np.isfinite(X)):
+        raise SurrogateError(f"case {case.name!r}: non-finite surrogate inputs")
+    return X
+
+
+def reversal_windows(case: ResidualCase, half_width=0.05):
+    """Boolean mask of the samples within ``half_width`` T of a stroke reversal (the 0.1 T
+    windows of the evaluation)."""
+    t = case.t_over_T
+    change = np.flatnonzero(case.stroke != np.roll(case.stroke, 1))
+    mask = np.zeros(t.size, bool)
+    for i in change:
+        d = np.abs(((t - t[i]) + 0.5) % 1.0 - 0.5)
+        mask |= d <= half_width
+    return mask
+
