@@ -35,12 +35,12 @@ Paths are relative to the configuration file.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from ubet.errors import check_keys
+from ubet.io import read_toml
 
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
 from .priors import priors_from_toml
@@ -55,12 +55,7 @@ CASE = ("name", "reference", "refdata", "cycle", "n_time", "n_span", "channels",
 
 def load_config(path) -> CalibrationSpec:
     path = Path(path)
-    if not path.is_file():
-        raise CalibrationError(f"configuration file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise CalibrationError(f"{path}: not valid TOML: {err}") from None
+    data = read_toml(path, CalibrationError, "configuration file")
     check_keys(data, TOP, f"{path} (sections)", CalibrationError)
     cal = data.get("calibration", {})
     check_keys(cal, CALIBRATION, "[calibration]", CalibrationError)

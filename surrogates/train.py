@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from ubet.errors import check_keys
+from ubet.io import read_toml
 
 from .features import CHANNELS, FEATURE_NAMES, SurrogateError, features, from_hover, from_rigid
 from .model import ResidualSurrogate
@@ -55,12 +55,7 @@ def _coefficients(posterior, base):
 
 def residual_cases_from_config(path):
     path = Path(path)
-    if not path.is_file():
-        raise SurrogateError(f"configuration file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise SurrogateError(f"{path}: not valid TOML: {err}") from None
+    data = read_toml(path, SurrogateError, "configuration file")
     check_keys(data, TOP, f"{path} (sections)", SurrogateError)
     opts = data.get("surrogate", {})
     check_keys(opts, SURROGATE, "[surrogate]", SurrogateError)

@@ -84,3 +84,39 @@ def test_bad_inputs_and_extrapolation_warning(data):
     far[:, FEATURE_NAMES.index("speed")] *= 10
     with pytest.warns(ExtrapolationWarning, match="outside its training inputs"):
         s.predict(far)
+
+
+@pytest.mark.slow
+def test_train_from_config_and_corrected_predict(tmp_path):
+    from conftest import PAPER_DATA, REFDATA
+
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    from ubet.io import load_case
+
+    from surrogates.train import corrected, train_from_config
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(f"""
+[surrogate]
+n_time = 100
+n_members = 2
+seed = 4
+[[case]]
+reference = "bumblebee"
+cycle = 2
+refdata = "{REFDATA}"
+[[case]]
+reference = "housefly"
+cycle = 1
+refdata = "{REFDATA}"
+""")
+    sur, summary = train_from_config(cfg, tmp_path / "s.pt", progress=False)
+    assert summary["samples"] == 200 and (tmp_path / "s.pt.json").is_file()
+    case = load_case(PAPER_DATA / "chi_0.toml")
+    with pytest.warns(ExtrapolationWarning):  # a KUBeetle is far from the WABBIT insects
+        out = corrected(case, sur)
+    base, value, sd = out["L_plus"]
+    assert base.shape == value.shape == sd.shape and np.all(sd > 0)
+    with pytest.raises(SurrogateError, match="exists"):
+        train_from_config(cfg, tmp_path / "s.pt", progress=False)

@@ -18,7 +18,7 @@ from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable
 from .simulate import Case, Conditions, Discretisation
 
-__all__ = ["load_case", "case_from_dict", "write_timeseries_csv", "write_summary_csv",
+__all__ = ["read_toml", "load_case", "case_from_dict", "write_timeseries_csv", "write_summary_csv",
            "write_netcdf", "check_writable"]
 
 SECTIONS = {"case": False, "conditions": True, "wing": True, "kinematics": True,
@@ -34,15 +34,21 @@ NUMERICS_KEYS = ("n_time", "n_span")
 MODEL_KEYS = ("induced_velocity",)
 
 
+def read_toml(path, error=CaseFileError, what="case file") -> dict:
+    """A TOML file as a dict, or ``error`` saying that it is missing or malformed."""
+    path = Path(path)
+    if not path.is_file():
+        raise error(f"{what} {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise error(f"{path}: not valid TOML: {err}") from None
+
+
 def load_case(path) -> Case:
     """Read a case file (TOML); see the README for the schema."""
     path = Path(path)
-    if not path.is_file():
-        raise CaseFileError(f"case file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise CaseFileError(f"{path}: not valid TOML: {err}") from None
+    data = read_toml(path)
     try:
         return case_from_dict(data, default_name=path.stem)
     except UBETError as err:
