@@ -24,7 +24,11 @@ def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, pro
            init="jitter+adapt_full"):
     """NUTS with PyMC's own sampler and a dense mass matrix (the coefficient factors are
     correlated: it halves the tree depth and removed the divergences seen with a diagonal one)."""
-    with model:
+    import warnings
+
+    with model, warnings.catch_warnings():
+        # PyMC labels its dense-mass-matrix adaptation "experimental"; it is what we use
+        warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
         idata = pm.sample(draws=draws, tune=tune, chains=chains, cores=cores,
                           random_seed=random_seed, target_accept=target_accept,
                           progressbar=progressbar, init=init,

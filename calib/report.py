@@ -96,9 +96,9 @@ def band_figure(idata, case, channels=None):
     channels = list(channels or case.observed)
     fig, axes = plt.subplots(len(channels), 1, figsize=(6.5, 1.9 * len(channels) + 0.6),
                              sharex=True, squeeze=False, constrained_layout=True)
-    f = 1.0 / (case.t[-1] - case.t[0]) * (case.t.size - 1) / case.t.size if case.t.size > 1 \
-        else 1.0
-    tt = (case.t - case.t[0]) * f
+    n = case.t.size
+    period = (case.t[-1] - case.t[0]) * n / (n - 1) if n > 1 else 1.0  # one wingbeat
+    tt = (case.t - case.t[0]) / period
     for ax, ch in zip(axes[:, 0], channels):
         q = bands(idata, case, ch)["y"]
         ax.fill_between(tt, q[0], q[3], color="C0", alpha=0.25, lw=0, label="94% predictive")

@@ -216,3 +216,18 @@ def test_parameters_map_onto_coefficients():
         direct = run(to_coefficients(p, family))
         for ch in direct:
             assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch]))
+
+
+def test_cycle_mean_likelihood_is_in_the_model():
+    from calib.model import build
+
+    rng = np.random.default_rng(0)
+    case = synthetic_case("syn", rigid_case_run(("Fz",)), T, PARAMS, "dickinson", 0.05, 0.8, rng)
+    case = CalibrationCase(case.name, case.t, case.observed, case.units, case.responses, case.run,
+                           case.provenance, {"Fz": (float(np.mean(case.observed["Fz"])), 1e-3)})
+    model = build(CalibrationSpec((case,)))
+    names = [p.name for p in model.potentials]
+    assert "loglik_mean[syn:Fz]" in names and "loglik[syn:Fz]" in names
+    # the cycle-mean term is centred on the data mean at the truth
+    point = {k: v for k, v in model.initial_point().items()}
+    assert np.isfinite(model.compile_logp()(point))

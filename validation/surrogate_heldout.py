@@ -70,9 +70,9 @@ def calib_case(item, family="dickinson"):
                                         {c: ref.reference[c] for c in ("L", "D")}, {}, family)
     from calib.data import hover_run
 
+    n, f = item["case"].discretisation.n_time, item["case"].conditions.frequency
     return CalibrationCase.from_run(item["name"], hover_run(item["case"], ("L", "D")),
-                                    np.arange(item["case"].discretisation.n_time),
-                                    item["obs"], {}, family)
+                                    np.arange(n) / (n * f), item["obs"], {}, family)
 
 
 def residual_case(item, co):
