@@ -140,6 +140,9 @@ def main():
     parser.add_argument("--uvlm", default="data/reference_uvlm")
     parser.add_argument("--n-time", type=int, default=200)
     parser.add_argument("--out", default="validation/out")
+    parser.add_argument("--heldout", nargs="*", default=["uvlm_del", "uvlm_mid",
+                                                          "uvlm_small_stroke"],
+                        help="UVLM cases held out (never seen in training)")
     args = parser.parse_args()
     wab = wabbit_items(args.refdata, args.n_time)
     uv = uvlm_items(args.uvlm, args.n_time) if Path(args.uvlm).is_dir() else []
@@ -147,8 +150,8 @@ def main():
         [w for w in wab if w["name"] in ("bumblebee_c2", "housefly_c1")],
         [w for w in wab if w["name"] in ("bumblebee_c1", "housefly_c0")])}
     if len(uv) >= 4:
-        k = max(2, len(uv) // 3)
-        splits["UVLM, held-out kinematics"] = (uv[:-k], uv[-k:])
+        test = [u for u in uv if u["name"] in args.heldout]
+        splits["UVLM, held-out kinematics"] = ([u for u in uv if u not in test], test)
     results = {}
     for label, (train, test) in splits.items():
         rows, train_s = evaluate(train, test)
