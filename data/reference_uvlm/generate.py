@@ -7,7 +7,8 @@ writes, per case NAME:
 
 * ``NAME.toml``: a ubet case file describing the same wing and kinematics (ubet's frames);
 * ``NAME.csv``: the UVLM loads of one wing over the last simulated wingbeat, in ubet's frames
-  and signs (``t [s], t/T [-], L [N], D [N], M_f [N m], psi [deg], theta_r [deg]``).
+  and signs (``t [s], t/T [-], L [N], D [N], M_f [N m], psi [deg], theta_r [deg]``);
+* ``NAME_all_cycles.csv``: the same columns for every simulated step, from the start.
 
 and ``summary.csv`` (one row per case: parameters, cycle means per simulated cycle, run time).
 
@@ -118,7 +119,7 @@ CASES = (
     CaseSpec("uvlm_small_stroke", 30.0, 80.0, 60.0, 0.00, 0.25, 3.0),
     CaseSpec("uvlm_large_stroke", 20.0, 140.0, 30.0, +0.05, 0.25, 3.5),
     CaseSpec("uvlm_low_aoa_del", 22.0, 100.0, 35.0, -0.05, 0.25, 3.5),
-    CaseSpec("uvlm_high_aoa_adv", 28.0, 130.0, 55.0, +0.08, 0.00, 3.0),
+    CaseSpec("uvlm_high_aoa_adv", 28.0, 130.0, 55.0, +0.05, 0.00, 3.0),   # +0.08 T: see README
     CaseSpec("uvlm_mid", 24.0, 90.0, 40.0, +0.02, 0.25, 4.0),
 )
 
@@ -287,11 +288,18 @@ def check_kinematics(spec: CaseSpec, loads: dict) -> float:
     return float(max(np.max(np.abs(d_psi)), np.max(np.abs(d_theta))))
 
 
-def write_csv(path: Path, spec: CaseSpec, loads: dict, settings: dict) -> None:
+def write_csv(path: Path, spec: CaseSpec, loads: dict, settings: dict,
+              last_cycle: bool = True) -> None:
+    """The loads of the last wingbeat (time from 0 to T) or, with ``last_cycle`` False, of
+    every simulated step (time from the start of the run)."""
     n, k = settings["steps_per_cycle"], settings["n_cycles"] - 1
-    sl = slice(k * n, (k + 1) * n)
     T = 1.0 / spec.frequency
-    t = loads["t"][sl] - k * T
+    if last_cycle:
+        sl = slice(k * n, (k + 1) * n)
+        t = loads["t"][sl] - k * T
+    else:
+        sl = slice(0, loads["t"].size)
+        t = loads["t"]
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t [s]", "t/T [-]", "L [N]", "D [N]", "M_f [N m]", "psi [deg]",
@@ -314,6 +322,48 @@ def cycle_means(loads: dict, settings: dict) -> dict:
         out["L_cycle_rms_change"] = float(np.sqrt(np.mean((L1 - L0) ** 2)) /
                                           np.sqrt(np.mean(L1 ** 2)))
     return out
+
+
+def sign_check(ps) -> None:
+    """Print the solver's loads for a flat plate translating at +10 deg AoA (static geometry,
+    unsteady solver, prescribed wake): lift must come out along G +z (up) and the induced drag
+    along the freestream (G +x), which checks that ``panel.forces_GP1`` are the forces on the
+    wing in geometry axes."""
+    def plate(pitch_deg, alpha_deg):
+        sections = [ps.geometry.wing_cross_section.WingCrossSection(
+                        airfoil=ps.geometry.airfoil.Airfoil(name=AIRFOIL), chord=0.0125,
+                        num_spanwise_panels=8, spanwise_spacing="uniform"),
+                    ps.geometry.wing_cross_section.WingCrossSection(
+                        airfoil=ps.geometry.airfoil.Airfoil(name=AIRFOIL), chord=0.0125,
+                        num_spanwise_panels=None, Lp_Wcsp_Lpp=(0.0, SPAN, 0.0))]
+        wing = ps.geometry.wing.Wing(wing_cross_sections=sections,
+                                     angles_Gs_to_Wn_ixyz=(0.0, pitch_deg, 0.0),
+                                     num_chordwise_panels=4, chordwise_spacing="uniform")
+        airplane = ps.geometry.airplane.Airplane(wings=[wing])
+        wm = ps.movements.wing_movement.WingMovement(
+            base_wing=airplane.wings[0], wing_cross_section_movements=[
+                ps.movements.wing_cross_section_movement.WingCrossSectionMovement(
+                    base_wing_cross_section=x) for x in airplane.wings[0].wing_cross_sections])
+        am = ps.movements.airplane_movement.AirplaneMovement(base_airplane=airplane,
+                                                             wing_movements=[wm])
+        op = ps.operating_point.OperatingPoint(rho=DENSITY, vCg__E=5.0, alpha=alpha_deg)
+        movement = ps.movements.movement.Movement(
+            airplane_movements=[am], num_chords=10,
+            operating_point_movement=ps.movements.operating_point_movement.
+            OperatingPointMovement(base_operating_point=op))
+        solver = ps.unsteady_ring_vortex_lattice_method.UnsteadyRingVortexLatticeMethodSolver(
+            unsteady_problem=ps.problems.UnsteadyProblem(movement=movement))
+        solver.run(prescribed_wake=True, calculate_streamlines=False, show_progress=False)
+        last = solver.steady_problems[-1].airplanes[0].wings[0]
+        force = sum(np.asarray(p.forces_GP1) for p in np.ravel(last.panels))
+        q = 0.5 * DENSITY * 5.0**2 * SPAN * 0.0125
+        chord_dir = np.round(np.asarray(last.WnX_G), 3)
+        print(f"plate pitch {pitch_deg:+g} deg, operating-point alpha {alpha_deg:+g} deg: "
+              f"freestream (G) {np.round(op.vInf_GP1__E, 3)}, chord LE->TE (G) {chord_dir}, "
+              f"force (G) {force} N, C_z = {force[2] / q:.4f}")
+    plate(10.0, 0.0)    # leading edge up: chord LE->TE points aft and down
+    plate(0.0, 10.0)    # the same AoA from the freestream direction
+    plate(-10.0, 0.0)   # negative AoA
 
 
 # ---------------------------------------------------------------------------------------------
@@ -342,6 +392,9 @@ def parse_args(argv=None):
                    help=f"solver freestream, downward through the stroke plane [m/s] "
                         f"(default {CLIMB_SPEED})")
     p.add_argument("--no-summary", action="store_true", help="do not write summary.csv")
+    p.add_argument("--sign-check", action="store_true",
+                   help="only print the solver's loads for a plate translating at +-10 deg AoA "
+                        "(the frame check of README.md) and exit")
     return p.parse_args(argv)
 
 
@@ -354,6 +407,9 @@ def main(argv=None) -> int:
         print("error: pterasoftware is not installed; install the optional extra: "
               "pip install 'ubet[reference]' (or pip install pterasoftware)", file=sys.stderr)
         return 2
+    if args.sign_check:
+        sign_check(ps)
+        return 0
     names = [c.name for c in CASES]
     if args.only:
         unknown = [n for n in args.only if n not in names]
@@ -371,7 +427,8 @@ def main(argv=None) -> int:
                 "n_cycles": args.cycles, "max_wake_cycles": args.max_wake_cycles,
                 "climb_speed": args.climb_speed}
     args.out.mkdir(parents=True, exist_ok=True)
-    targets = [args.out / f"{s.name}.{ext}" for s in specs for ext in ("toml", "csv")]
+    targets = [args.out / f"{s.name}{ext}" for s in specs
+               for ext in (".toml", ".csv", "_all_cycles.csv")]
     if not args.no_summary:
         targets.append(args.out / "summary.csv")
     existing = [str(p) for p in targets if p.exists()]
@@ -399,6 +456,8 @@ def main(argv=None) -> int:
             return 1
         (args.out / f"{spec.name}.toml").write_text(case_toml(spec, settings))
         write_csv(args.out / f"{spec.name}.csv", spec, loads, settings)
+        write_csv(args.out / f"{spec.name}_all_cycles.csv", spec, loads, settings,
+                  last_cycle=False)
         means = cycle_means(loads, settings)
         row = {"name": spec.name, "frequency [Hz]": spec.frequency,
                "Phi [deg]": spec.stroke_deg, "alpha_mid [deg]": spec.alpha_mid_deg,
@@ -417,11 +476,25 @@ def main(argv=None) -> int:
               f"{means['D'][-1]:.4g} N; last-two-cycle rms change of L "
               f"{means['L_cycle_rms_change']:.2%}", flush=True)
     if not args.no_summary and summary:
-        with (args.out / "summary.csv").open("w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(summary[0]))
-            w.writeheader()
-            w.writerows(summary)
+        write_summary(args.out / "summary.csv", summary)
     return 0
+
+
+def write_summary(path: Path, rows: list[dict]) -> None:
+    """Write ``rows`` to summary.csv, keeping the rows of other known cases already there (so
+    that ``--only`` updates just the cases it ran), in the order of CASES."""
+    known = {c.name: i for i, c in enumerate(CASES)}
+    merged = {}
+    if path.exists():
+        with path.open(newline="") as fh:
+            for old in csv.DictReader(fh):
+                if old.get("name") in known and list(old) == list(rows[0]):
+                    merged[old["name"]] = old
+    merged.update({r["name"]: r for r in rows})
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(merged[n] for n in sorted(merged, key=known.__getitem__))
 
 
 if __name__ == "__main__":
