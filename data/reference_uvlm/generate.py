@@ -36,7 +36,7 @@ import csv
 import math
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -239,13 +239,12 @@ def wing_state(wing, x_f: float):
     le_root = np.asarray(panels[0, 0].Flpp_G_Cg)
     le_tip = np.asarray(panels[0, -1].Frpp_G_Cg)
     te_tip = np.asarray(panels[-1, -1].Brpp_G_Cg)
-    le_tip_pt, te_tip_pt = le_tip, te_tip
     e_xi = (le_tip - le_root) / np.linalg.norm(le_tip - le_root)
     # ubet: e_xi = cos(psi) x + sin(psi) y -> G: (0, cos psi, -sin psi)
     psi = math.atan2(-e_xi[2], e_xi[1])
     e_zeta = np.array([-1.0, 0.0, 0.0])
     e_eta = np.cross(e_zeta, e_xi)
-    chord = (te_tip_pt - le_tip_pt) / np.linalg.norm(te_tip_pt - le_tip_pt)
+    chord = (te_tip - le_tip) / np.linalg.norm(te_tip - le_tip)
     # ubet: chord (LE -> TE) = -cos(theta_r) e_eta - sin(theta_r) e_zeta
     theta_r = math.atan2(-chord @ e_zeta, -chord @ e_eta)
     pivot = le_root + x_f * chord
