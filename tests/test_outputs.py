@@ -74,7 +74,8 @@ def test_cli_bad_case_file_is_one_clear_line(tmp_path, capsys):
     assert "missing section [wing]" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("args", [["--help"], ["paper", "--help"], ["predict", "--help"]])
+@pytest.mark.parametrize("args", [["--help"], ["paper", "--help"], ["predict", "--help"],
+                                  ["calibrate", "--help"], ["surrogate", "--help"]])
 def test_help_on_every_subcommand(args):
     proc = subprocess.run([sys.executable, "-m", "ubet.cli", *args], capture_output=True,
                           text=True)
