@@ -191,7 +191,7 @@ def posterior_mean_coefficients(idata) -> Coefficients:
     return to_coefficients(params, idata.attrs["family"])
 
 
-def mean_model(responses, params, family, xp=np):
+def mean_model(responses, params, family):
     """``{channel: mu(t)}`` from unit responses and parameter values (floats, arrays of draws
     with a trailing axis, or PyTensor scalars)."""
     out = {}

@@ -48,7 +48,7 @@ class ResidualCase:
         return {ch: self.reference[ch] - self.ubet["total"][ch] for ch in CHANNELS}
 
 
-def _kin_signals(t_over_T, stroke, angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
+def _kin_signals(angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
     mean = 0.5 * (angle.max() + angle.min())
     return {
         "angle": (angle - mean) / (0.5 * amplitude),
@@ -75,7 +75,7 @@ def from_hover(case, reference=None, name=None):
     stroke = ds.stroke.values
     aoa = np.where(stroke > 0, st.theta_r[i], np.pi - st.theta_r[i])
     pitch = stroke * st.dtheta_r[i]
-    kin = _kin_signals(t, stroke, ds.psi.values, ds.dpsi.values, ds.ddpsi.values,
+    kin = _kin_signals(ds.psi.values, ds.dpsi.values, ds.ddpsi.values,
                        ds.attrs["flapping_amplitude_rad"], f, aoa, pitch,
                        np.abs(r2 * ds.dpsi.values), ds.attrs["U_m_s"])
     ubet = {str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS}
@@ -103,8 +103,8 @@ def from_rigid(motion, wing, frequency, density, coefficients, t, name, referenc
     tt = np.asarray(t) * frequency
     tt = tt - np.floor(tt[0])
     aoa = ds.aoa_r2.values
-    kin = _kin_signals(tt, stroke, phi, dphi, ddphi, ds.attrs["stroke_amplitude_rad"],
-                       frequency, aoa, np.gradient(aoa, np.asarray(t)) * 1.0,
+    kin = _kin_signals(phi, dphi, ddphi, ds.attrs["stroke_amplitude_rad"],
+                       frequency, aoa, np.gradient(aoa, np.asarray(t)),
                        ds.v_t_r2.values, ds.attrs["U_m_s"])
     ref = None
     if reference is not None:
