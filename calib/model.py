@@ -74,6 +74,7 @@ def terms_for(family: str) -> list[Term]:
         ]
     return curves + [
         Term("rotational", dict(c_rot=None), "rot_scale", xr_),
+        Term("rotational_rate", dict(c_rot_omega=1.0), "rot_omega", xr_),
         Term("added_mass", dict(added_mass_factor=1.0), "added_mass_factor", xa),
         Term("cm_a", dict(cm_a=1.0), "cm_a", None),
         Term("cm_b", dict(cm_b=1.0), "cm_b", None),
@@ -170,6 +171,7 @@ def to_coefficients(params, family) -> Coefficients:
     """The ubet coefficients equivalent to calibration parameter values (floats)."""
     p = dict(params)
     common = dict(cm_a=p["cm_a"], cm_b=p["cm_b"], c_rot=None, c_rot_scale=p["rot_scale"],
+                  c_rot_omega=p.get("rot_omega", 0.0),
                   added_mass_factor=p["added_mass_factor"],
                   x_cp_translational=p["x_cp_translational"],
                   x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])

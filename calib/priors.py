@@ -114,6 +114,10 @@ _COMMON = {
     "rot_scale": Prior("normal", {"mu": 1.0, "sigma": 0.4},
                        "scale on c_rot = pi(0.75 - x_f/c) (Eq. 12); Sane & Dickinson measured "
                        "values within about 40% of the theory over their range of rotation rates"),
+    # slope of c_rot in the rotation rate of Eq. (11); fixed at the paper's 0 unless a prior is
+    # given, e.g. [priors.rot_omega] dist = "normal", mu = 0, sigma = 3 (Sane & Dickinson 2002
+    # saw c_rot rise by about 1 over omega_hat = 0.17-0.37)
+    "rot_omega": 0.0,
     "added_mass_factor": Prior("truncated_normal", {"mu": 1.0, "sigma": 0.3, "lower": 0.0,
                                                     "upper": 3.0},
                                "multiplies the cylinder added mass pi/4 rho c^2 (Eq. 6); the "

@@ -24,7 +24,8 @@ __all__ = ["bands", "coverage", "cycle_mean_band", "before_after", "prior_poster
 
 def literature_params(family):
     """Parameter values that reproduce the literature coefficients (the 'before')."""
-    p = {"cm_a": LIT.cm_a, "cm_b": LIT.cm_b, "rot_scale": 1.0, "added_mass_factor": 1.0,
+    p = {"cm_a": LIT.cm_a, "cm_b": LIT.cm_b, "rot_scale": 1.0, "rot_omega": 0.0,
+         "added_mass_factor": 1.0,
          "x_cp_translational": LIT.x_cp_translational, "x_cp_rotational": 0.5,
          "x_cp_added_mass": 0.5}
     if family == "dickinson":

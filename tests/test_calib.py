@@ -30,8 +30,8 @@ def rigid_case_run(channels=("Fx", "Fz", "M_xi")):
 
 
 PARAMS = dict(lift_scale=1.2, lift_offset=0.1, drag_scale=0.9, drag_offset=-0.05, cm_a=1.3,
-              cm_b=1.1, rot_scale=1.1, added_mass_factor=0.8, x_cp_translational=0.25,
-              x_cp_rotational=0.45, x_cp_added_mass=0.55)
+              cm_b=1.1, rot_scale=1.1, rot_omega=0.0, added_mass_factor=0.8,
+              x_cp_translational=0.25, x_cp_rotational=0.45, x_cp_added_mass=0.55)
 
 
 def direct_coefficients(p):
@@ -179,8 +179,10 @@ def test_parameter_recovery_coverage():
         rng = np.random.default_rng(1000 + rep)
         truth = {}
         for name, p in priors.items():
-            d = _scipy_prior(p, stats)
-            truth[name] = float(d.rvs(random_state=rng))
+            if not isinstance(p, Prior):  # a fixed parameter keeps its value
+                truth[name] = float(p)
+                continue
+            truth[name] = float(_scipy_prior(p, stats).rvs(random_state=rng))
         case = synthetic_case(f"r{rep}", run, T, truth, "dickinson", 0.05, 0.8, rng)
         idata = fit(CalibrationSpec((case,), draws=300, tune=300, chains=2, cores=2),
                     random_seed=rep, progressbar=False)
@@ -209,8 +211,8 @@ def test_parameters_map_onto_coefficients():
     from calib.model import to_coefficients
 
     run = rigid_case_run()
-    for family, extra in (("dickinson", {}), ("sine", dict(lift_amplitude=1.1, drag_mean=1.5,
-                                                           drag_amplitude=0.9))):
+    for family, extra in (("dickinson", {"rot_omega": 0.7}),
+                          ("sine", dict(lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9))):
         p = dict(PARAMS, **extra)
         mu = mean_model(unit_responses(run, family), p, family)
         direct = run(to_coefficients(p, family))

@@ -138,3 +138,16 @@ def test_added_mass_acceleration_is_equation_7():
     got = forces.added_mass_acceleration(r, c, 0.0, dpsi, ddpsi, np.sin(th), np.cos(th), ddth)
     ref = r * ddpsi * np.sin(th) + c / 2 * dpsi**2 * np.cos(th) * np.sin(th) + c / 2 * ddth
     assert got == pytest.approx(ref, rel=1e-14)
+
+
+def test_rotational_force_with_rate_dependent_coefficient():
+    """c_rot = c_rot_omega * omega_hat (Eq. 11): F_rot = rho c^2 theta' (r/R) c_bar |theta'|
+    c_rot_omega on a revolving, pitching rectangle; V_T omega_hat is finite at any speed."""
+    wing, omega, w = rectangle(0.05, 0.015), 60.0, 300.0
+    el = wing.elements(200)
+    co = CO.replace(c_rot=0.0, c_rot_omega=2.0)
+    for psi_rate in (omega, 0.0):  # at a reversal V_T = 0 but V_T omega_hat is not
+        loads = wing_loads(_state(200, 1, psi_rate, 0.0, np.pi / 2, dtheta_r=w), el,
+                           np.ones(1), 1.6, RHO, co)
+        ref = RHO * 2.0 * 0.015**3 * w * abs(w) * 0.05 / 2
+        assert loads["rotational"][1][0] == pytest.approx(-ref, rel=1e-4)

@@ -35,7 +35,8 @@ class Coefficients:
     Pitching moment about 0.195c (Han et al., Eq. 15): ``C_M = cm_a sin(t) cos(t) - cm_b sin(t)``.
     ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
     ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
-    factor on Eq. 12). ``added_mass_factor`` multiplies the cylinder
+    factor on Eq. 12); ``c_rot_omega`` adds ``c_rot_omega * omega_hat`` with the rotation rate
+    omega_hat = |theta_r'| c_bar / U_t of Eq. (11) (0: the paper's constant). ``added_mass_factor`` multiplies the cylinder
     added mass ``pi/4 rho c^2`` of Eq. (6). Centres of pressure are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     """
@@ -52,6 +53,7 @@ class Coefficients:
     cm_b: float = 1.256
     c_rot: float | None = None
     c_rot_scale: float = 1.0
+    c_rot_omega: float = 0.0
     added_mass_factor: float = 1.0
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5

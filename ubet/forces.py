@@ -228,8 +228,22 @@ def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients):
     return f_n * cos_r, -f_n * sin_r, -f_n
 
 
-def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):
+def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients,
+                     speed_ratio=None, mean_chord=None):
     """Eqs. (10), (13), (14): rotational force per unit span (F_zeta, F_eta) [N/m] and the normal
-    force ``F . n`` [N/m]; ``F_rot = rho V_T c_rot theta_r' c^2`` with c_rot of Eq. (12)."""
+    force ``F . n`` [N/m]; ``F_rot = rho V_T c_rot theta_r' c^2`` with c_rot of Eq. (12).
+
+    Optionally c_rot depends on the non-dimensional rotation rate of Eq. (11),
+    ``c_rot = c_rot(Eq. 12) + c_rot_omega omega_hat`` with ``omega_hat = |theta_r'| c_bar / U_t``.
+    ``V_T omega_hat = (V_T / U_t) |theta_r'| c_bar`` stays finite at reversal; ``speed_ratio`` is
+    V_T / U_t (r / R in hover) and ``mean_chord`` c_bar, needed only when c_rot_omega != 0.
+    """
     f_rot = (rho * rotational_coefficient(chord, x_f, co) * chord**2) * (v_t * dtheta_r)
+    if not (isinstance(co.c_rot_omega, float) and co.c_rot_omega == 0.0):
+        if speed_ratio is None or mean_chord is None:
+            raise CoefficientError("c_rot_omega needs the rotation rate of Eq. (11): pass "
+                                   "speed_ratio and mean_chord")
+        xp = namespace(dtheta_r)
+        f_rot = f_rot + (rho * co.c_rot_omega * chord**2) * (
+            speed_ratio * mean_chord * xp.abs(dtheta_r) * dtheta_r)
     return f_rot * cos_r, -f_rot * sin_r, -f_rot

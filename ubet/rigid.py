@@ -309,8 +309,15 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, twist)
     c, x_f = el.chord[:, None], el.x_f[:, None]
     k = induced_velocity_factor(c, el.r[:, None], amplitude) if induced_velocity else None
+    # U_t of Eq. (11): speed of the tip (r = R) through the air, normal to the span
+    w_tip = wing.span * dM[:, 1, :] - u_inf
+    w_tip = w_tip - np.sum(w_tip * M[:, 1, :], -1, keepdims=True) * M[:, 1, :]
+    v_tip = np.linalg.norm(w_tip, axis=-1)[None, :]
+    ratio = np.divide(sk["v_t"], v_tip, out=(el.r / wing.span)[:, None] + 0.0 * sk["v_t"],
+                      where=v_tip > 1e-12 * max(float(v_tip.max()), 1e-300))
     terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
-                          sk["a_n"], k, c, x_f, rho, co)
+                          sk["a_n"], k, c, x_f, rho, co, speed_ratio=ratio,
+                          mean_chord=float(np.mean(el.chord)))
     F_b, M_b, M_xi = [], [], []
     for comp in COMPONENTS:
         fz, fe, mx = terms[comp]

@@ -74,7 +74,7 @@ class Case:
 
 
 def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
-                  co: Coefficients):
+                  co: Coefficients, speed_ratio=None, mean_chord=None):
     """The force and moment terms of one set of sections, in the hover frame of the paper.
 
     ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
@@ -88,7 +88,8 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, chord, rho, co)
     m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
                                       co)
-    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
+    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
+                                               speed_ratio, mean_chord)
     m_r = (co.x_cp_rotational * chord - x_f) * fn_r
     fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co)
     m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
@@ -109,8 +110,9 @@ def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_ampl
     k = forces.induced_velocity_factor(c, r, flapping_amplitude) if induced_velocity else None
     a_n = forces.added_mass_acceleration(r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r,
                                          state.ddtheta_r)
+    R = el.r[-1] + 0.5 * el.dr
     out = section_loads(theta, sin_r, cos_r, stroke, v_t, state.dtheta_r, a_n, k, c, x_f, rho,
-                        co)
+                        co, speed_ratio=r / R, mean_chord=xp.sum(el.chord) / el.chord.shape[0])
     out["theta"] = theta
     return out
 
