@@ -31,7 +31,7 @@ from .priors import FAMILIES, NOISE, Prior, PriorError, default_priors
 
 __all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
            "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model",
-           "to_coefficients", "posterior_mean_coefficients"]
+           "to_coefficients", "posterior_params", "posterior_mean_coefficients"]
 
 
 class CalibrationError(UBETError):
@@ -185,11 +185,20 @@ def to_coefficients(params, family) -> Coefficients:
                         cd_shift_deg=0.0, **common)
 
 
+def posterior_params(idata, priors=None) -> dict:
+    """Every parameter: all posterior draws (chains stacked) of a free one, the value of a fixed
+    one. ``priors`` as in a spec (Prior or float); default: those saved in ``idata.attrs``."""
+    from .compat import posterior_draws
+
+    if priors is None:
+        priors = json.loads(idata.attrs["priors"])
+    return {name: (posterior_draws(idata, name) if isinstance(p, (Prior, dict)) else float(p))
+            for name, p in priors.items()}
+
+
 def posterior_mean_coefficients(idata) -> Coefficients:
     """Coefficients at the posterior mean of a saved calibration."""
-    priors = json.loads(idata.attrs["priors"])
-    params = {k: (float(idata.posterior[k].mean()) if isinstance(v, dict) else float(v))
-              for k, v in priors.items()}
+    params = {k: float(np.mean(v)) for k, v in posterior_params(idata).items()}
     return to_coefficients(params, idata.attrs["family"])
 
 
@@ -253,15 +262,6 @@ def _noise_names(spec):
     return out
 
 
-def _draws(idata, spec):
-    from .compat import posterior_draws
-
-    params = {}
-    for name, p in spec.priors.items():
-        params[name] = posterior_draws(idata, name) if isinstance(p, Prior) else float(p)
-    return params
-
-
 def _pointwise_loglik(spec, idata):
     """Pointwise log likelihood (conditional terms of the AR(1) factorisation), computed from
     the draws with NumPy so that PSIS-LOO sees one observation per time sample."""
@@ -269,7 +269,7 @@ def _pointwise_loglik(spec, idata):
 
     from .compat import posterior_draws
 
-    params = _draws(idata, spec)
+    params = posterior_params(idata, spec.priors)
     nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
     blocks = {}
     for case, ch, s_name, r_name in _noise_names(spec):
@@ -330,7 +330,7 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     idata.add_groups({"log_likelihood": xr.Dataset(
         {"y": (("chain", "draw", "obs"), ll)},
         coords={"chain": idata.posterior.chain, "draw": idata.posterior.draw})})
-    params = _draws(idata, spec)
+    params = posterior_params(idata, spec.priors)
     rng = np.random.default_rng(random_seed)
     pp, obs = {}, {}
     for case in spec.cases:
@@ -371,11 +371,7 @@ def predict(idata, responses, family, n_t, noise=None, random_seed=0, probs=(0.0
     """Bands on new kinematics from a posterior: ``responses`` from :func:`unit_responses` of the
     new case. Returns a Dataset of quantiles of the mean (``mu``) and, if ``noise`` (channel ->
     (sigma, rho) draws) is given, of the predictive (``y``), plus cycle-mean quantiles."""
-    priors = json.loads(idata.attrs["priors"])
-    params = {}
-    for name, p in priors.items():
-        params[name] = (idata.posterior[name].values.reshape(-1) if isinstance(p, dict)
-                        else float(p))
+    params = posterior_params(idata)
     rng = np.random.default_rng(random_seed)
     mu, pred = _predictive(responses, params, noise or {}, family, rng, n_t)
     q = np.asarray(probs)

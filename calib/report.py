@@ -15,7 +15,7 @@ import numpy as np  # noqa: E402
 from ubet.refcases import metrics  # noqa: E402
 
 from .model import (CalibrationSpec, LIT, coefficient_curves, fit, mean_model,  # noqa: E402
-                    terms_for)
+                    posterior_params, terms_for)
 from .priors import Prior  # noqa: E402
 
 __all__ = ["bands", "coverage", "cycle_mean_band", "before_after", "prior_posterior", "band_figure",
@@ -33,11 +33,6 @@ def literature_params(family):
     else:
         p.update(lift_amplitude=1.2, drag_mean=1.4, drag_amplitude=1.0)
     return p
-
-
-def _draws(idata, spec):
-    return {k: (idata.posterior[k].values.reshape(-1) if isinstance(v, Prior) else v)
-            for k, v in spec.priors.items()}
 
 
 def bands(idata, case, channel, probs=(0.03, 0.25, 0.75, 0.97)):
@@ -67,7 +62,7 @@ def cycle_mean_band(idata, case, channel):
 def before_after(spec: CalibrationSpec, idata, case=None, observed=None):
     """Per case and channel: metrics with the literature coefficients and with the posterior
     mean. ``case``/``observed`` evaluate another case (prediction) instead of the fitted ones."""
-    post = {k: float(np.mean(v)) if np.ndim(v) else v for k, v in _draws(idata, spec).items()}
+    post = {k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()}
     lit = {**literature_params(spec.family), **{k: v for k, v in spec.priors.items()
                                                  if not isinstance(v, Prior)}}
     out = {}
