@@ -61,16 +61,17 @@ def _kin_signals(angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
 
 
 def from_hover(case, reference=None, name=None):
-    """A hover case (``ubet.simulate.Case``; its coefficients are the calibrated ones) and
-    optional reference ``{channel: values on the case's time grid}``."""
+    """A hover case (``ubet.simulate.Case``; its coefficients are the calibrated ones) and an
+    optional reference ``{"L": ..., "D": ...}`` [N] on the case's time grid (normalised here,
+    like :func:`from_rigid`)."""
     from ubet import simulate
 
     ds = simulate(case, engine="numpy")
     f = case.conditions.frequency
     t = ds.t_over_T.values
     r2 = case.wing.r2
-    i = int(np.argmin(np.abs(case.wing.elements(case.discretisation.n_span).r - r2)))
     el = case.wing.elements(case.discretisation.n_span)
+    i = int(np.argmin(np.abs(el.r - r2)))
     st = case.kinematics.evaluate(ds.time.values, f, el.r / case.wing.span)
     stroke = ds.stroke.values
     aoa = np.where(stroke > 0, st.theta_r[i], np.pi - st.theta_r[i])
@@ -80,7 +81,11 @@ def from_hover(case, reference=None, name=None):
                        np.abs(r2 * ds.dpsi.values), ds.attrs["U_m_s"])
     ubet = {str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS}
             for c in ds.component.values}
-    return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(reference, t))
+    ref = None
+    if reference is not None:
+        q = 0.5 * case.conditions.density * ds.attrs["U_m_s"] ** 2 * case.wing.area
+        ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
+    return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(ref, t))
 
 
 def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None,

@@ -111,13 +111,8 @@ def _case(table, co, n_time, base):
     t = np.arange(n_time) / (n_time * f)
     k = int(np.floor(hist.time[0] * f + 1e-9))
     ref = hist.resample(t + k / f, method="cubic", periodic=True)
-    rc = from_hover(case, None, table.get("name", case.name))
-    from ubet import simulate
-
-    q = 0.5 * case.conditions.density * simulate(case, engine="numpy").attrs["U_m_s"] ** 2 \
-        * case.wing.area
-    return dataclasses.replace(rc, reference={"L_plus": ref.channel("L") / q,
-                                              "D_plus": ref.channel("D") / q})
+    return from_hover(case, {"L": ref.channel("L"), "D": ref.channel("D")},
+                      table.get("name", case.name))
 
 
 def train_from_config(path, out, overwrite=False, progress=True):

@@ -1,12 +1,11 @@
 """Invariants of the model: zero motion, scaling with density and frequency, added-mass mean,
 mirror symmetry of a symmetric stroke, frames."""
 
-import dataclasses
 
 import numpy as np
 import pytest
 
-from ubet import Conditions, FourierSeries, Kinematics, simulate
+from ubet import FourierSeries, Kinematics, simulate
 
 from conftest import make_case, symmetric_kinematics
 

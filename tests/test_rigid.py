@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ubet import Coefficients, FourierSeries, simulate
+from ubet import FourierSeries, simulate
 from ubet.io import load_case
 from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulate_rigid
 

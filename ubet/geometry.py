@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import GeometryError, positive, real, real_array
+from .errors import GeometryError, positive, real_array
 
 __all__ = ["WingGeometry", "SpanElements"]
 

@@ -19,7 +19,7 @@ twisted by delta about +y_w has its chord (leading to trailing edge) along
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from calib.compat import az
-from calib.model import CalibrationCase, CalibrationSpec, fit, predict, unit_responses
+from calib.model import CalibrationCase, CalibrationSpec, fit, predict
 from calib.report import (band_figure, before_after, coverage, curves_figure, identified,
                           prior_posterior)
 from ubet.refcases import DEFAULT_REFDATA, bumblebee, housefly, metrics

@@ -82,15 +82,8 @@ def residual_case(item, co):
                           item["name"], {"L": ref.reference["L"], "D": ref.reference["D"]})
     import dataclasses
 
-    case = dataclasses.replace(item["case"], coefficients=co)
-    ds_q = 0.5 * case.conditions.density * case.wing.area
-    rc = from_hover(case, None, item["name"])
-    from ubet import simulate
-
-    U = simulate(case, engine="numpy").attrs["U_m_s"]
-    q = ds_q * U**2
-    return type(rc)(rc.name, rc.t_over_T, rc.stroke, rc.kin, rc.ubet,
-                    {"L_plus": item["obs"]["L"] / q, "D_plus": item["obs"]["D"] / q})
+    return from_hover(dataclasses.replace(item["case"], coefficients=co), item["obs"],
+                      item["name"])
 
 
 def rms(x):
