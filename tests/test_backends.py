@@ -10,7 +10,7 @@ from ubet.simulate import wing_loads
 
 from conftest import make_case
 
-FREE = [n for n in Coefficients.names() if n != "c_rot"]
+FREE = [n for n in Coefficients.names() if n not in ("c_rot", "added_mass_pitch_factor")]
 
 
 @pytest.fixture(scope="module")

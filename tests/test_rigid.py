@@ -21,13 +21,17 @@ def _hover_pair(case):
     return a, b
 
 
-@pytest.mark.parametrize("source", ["symmetric", "chi_p20", "rate_dependent_c_rot"])
+@pytest.mark.parametrize("source", ["symmetric", "chi_p20", "rate_dependent_c_rot",
+                                    "general_terms"])
 def test_hover_special_case_equals_the_hover_path(source):
     case = make_case(n_time=200, n_span=40) if source != "chi_p20" else dataclasses.replace(
         load_case(PAPER_DATA / f"{source}.toml"),
         discretisation=make_case(n_time=200, n_span=40).discretisation)
     if source == "rate_dependent_c_rot":
         case = dataclasses.replace(case, coefficients=case.coefficients.replace(c_rot_omega=1.5))
+    if source == "general_terms":  # the library terms: split and tangential added mass, drag
+        case = dataclasses.replace(case, coefficients=case.coefficients.replace(
+            added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1))
     a, b = _hover_pair(case)
     psi = a.psi.values
     e_eta = np.stack([-np.sin(psi), np.cos(psi), 0 * psi], -1)

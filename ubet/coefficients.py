@@ -37,7 +37,11 @@ class Coefficients:
     ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
     factor on Eq. 12); ``c_rot_omega`` adds ``c_rot_omega * omega_hat`` with the rotation rate
     omega_hat = |theta_r'| c_bar / U_t of Eq. (11) (0: the paper's constant). ``added_mass_factor`` multiplies the cylinder
-    added mass ``pi/4 rho c^2`` of Eq. (6). Centres of pressure are fractions of the chord from the
+    added mass ``pi/4 rho c^2`` of Eq. (6). The general terms (all off or equal to the paper's
+    by default): ``added_mass_pitch_factor`` multiplies the added mass of the angular
+    acceleration separately (None: ``added_mass_factor``, the paper's single term),
+    ``added_mass_tangential`` a chordwise added-mass force, ``rotational_drag`` the rotational
+    drag coefficient C_rd (Cai et al. 2021). Centres of pressure are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     """
 
@@ -55,6 +59,9 @@ class Coefficients:
     c_rot_scale: float = 1.0
     c_rot_omega: float = 0.0
     added_mass_factor: float = 1.0
+    added_mass_pitch_factor: float | None = None
+    added_mass_tangential: float = 0.0
+    rotational_drag: float = 0.0
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5
     x_cp_added_mass: float = 0.5
@@ -62,7 +69,8 @@ class Coefficients:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if is_backend_value(v) or (f.name == "c_rot" and v is None):
+            if is_backend_value(v) or (f.name in ("c_rot", "added_mass_pitch_factor")
+                                       and v is None):
                 continue
             object.__setattr__(self, f.name, real(v, f"coefficient {f.name}", CoefficientError))
         for name in ("x_cp_translational", "x_cp_rotational", "x_cp_added_mass"):

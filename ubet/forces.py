@@ -29,6 +29,7 @@ __all__ = [
     "added_mass_acceleration",
     "added_mass_force",
     "rotational_force",
+    "rotational_drag",
     "normal_force_moment",
 ]
 
@@ -216,16 +217,84 @@ def added_mass_acceleration(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r, ddtheta_r)
     """Eq. (7): a_n, acceleration normal to the section at mid-chord [m/s^2].
 
     ``a_n = r psi'' sin(theta_r) + (c/2 - x_f)(psi'^2 cos(theta_r) sin(theta_r) + theta_r'')``;
-    for the paper's wing (x_f = 0) this is Eq. (7) exactly.
+    for the paper's wing (x_f = 0) this is Eq. (7) exactly. The sum of the two parts of
+    :func:`added_mass_acceleration_parts`.
     """
-    return (r * ddpsi) * sin_r + (0.5 * chord - x_f) * (dpsi**2 * (cos_r * sin_r) + ddtheta_r)
+    axis, pitch, _ = added_mass_acceleration_parts(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r,
+                                                   ddtheta_r)
+    return axis + pitch
 
 
-def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients):
-    """Eqs. (6), (8), (9): added-mass force per unit span (F_zeta, F_eta) [N/m] and the normal
-    force ``F . n`` [N/m], with mass ``added_mass_factor pi/4 rho c^2`` per unit span."""
-    f_n = (co.added_mass_factor * 0.25 * np.pi * rho * chord**2) * a_n
-    return f_n * cos_r, -f_n * sin_r, -f_n
+def added_mass_acceleration_parts(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r, ddtheta_r):
+    """The accelerations of the general added-mass terms for the paper's hover kinematics.
+
+    Returns ``(a_axis_n, a_pitch_n, a_axis_t)`` [m/s^2]: the normal acceleration of the feather
+    axis point ``r psi'' sin(theta_r)``, the normal acceleration of the mid-chord relative to
+    it ``(c/2 - x_f)(psi'^2 cos sin + theta_r'')``, and the chordwise (leading -> trailing edge)
+    acceleration of the feather-axis point ``-r psi'' cos(theta_r)``. The general rigid-wing
+    path computes the same three from the full motion (:func:`ubet.rigid.section_kinematics`).
+    """
+    return ((r * ddpsi) * sin_r, (0.5 * chord - x_f) * (dpsi**2 * (cos_r * sin_r) + ddtheta_r),
+            -(r * ddpsi) * cos_r)
+
+
+def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=None,
+                     a_t=None):
+    """Added-mass force per unit span (F_zeta, F_eta) [N/m] and its normal part ``F . n``
+    [N/m], with the mass ``pi/4 rho c^2`` per unit span of Eq. (6).
+
+    Without ``a_n_pitch`` this is the paper's Eqs. (6), (8), (9): ``a_n`` the mid-chord normal
+    acceleration of Eq. (7) times ``added_mass_factor``. With ``a_n_pitch`` the normal
+    acceleration is split as in Whitney & Wood (2010, J. Fluid Mech. 660, Eq. 2.40, without the
+    velocity-times-rotation products that duplicate the rotational term): ``a_n`` is then the
+    normal acceleration of the feather axis (factor ``added_mass_factor``) and ``a_n_pitch``
+    that of the mid-chord relative to it from the wing's angular acceleration (factor
+    ``added_mass_pitch_factor``, by default the same). ``a_t``: the chordwise acceleration of the
+    feather axis, giving a tangential added-mass force ``-added_mass_tangential m' a_t`` along
+    the chord (van Veen et al. 2022 keep such a term); it has no moment about the feather axis.
+    """
+    m = 0.25 * np.pi * rho * chord**2
+    if a_n_pitch is None:
+        if co.added_mass_pitch_factor is not None:
+            raise CoefficientError("added_mass_pitch_factor needs the split normal acceleration "
+                                   "(pass a_n_pitch)")
+        f_n = (co.added_mass_factor * m) * a_n
+    else:
+        pitch = (co.added_mass_factor if co.added_mass_pitch_factor is None
+                 else co.added_mass_pitch_factor)
+        f_n = m * (co.added_mass_factor * a_n + pitch * a_n_pitch)
+    f_zeta, f_eta = f_n * cos_r, -f_n * sin_r
+    if a_t is not None and not _is_zero(co.added_mass_tangential):
+        # force T d along the chord d = -(cos_r e_eta + sin_r e_zeta)
+        tang = -(co.added_mass_tangential * m) * a_t
+        f_zeta, f_eta = f_zeta - tang * sin_r, f_eta - tang * cos_r
+    elif a_t is None and not _is_zero(co.added_mass_tangential):
+        raise CoefficientError("added_mass_tangential needs the chordwise acceleration a_t")
+    return f_zeta, f_eta, -f_n
+
+
+def _is_zero(v):
+    return isinstance(v, float) and v == 0.0
+
+
+def rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):
+    """Rotational drag per unit span (Cai et al. 2021, J. Fluid Mech. 915, Eq. 2.13, written per
+    blade element): each chord point a distance ``x`` behind the feather axis moves normal to
+    the section at ``x theta_r'`` and meets a drag ``rho/2 C_rd (x theta_r')|x theta_r'|`` per
+    unit chord, so
+
+    ``F . n = -rho/2 C_rd theta_r'|theta_r'| int x|x| dx``,
+    ``M_xi  = -rho/2 C_rd theta_r'|theta_r'| int x^2|x| dx``, x from -x_f to c - x_f.
+
+    Returns (F_zeta, F_eta, M_xi) [N/m, N/m, N m/m]; ``C_rd`` is ``co.rotational_drag``.
+    """
+    xp = namespace(dtheta_r, chord)
+    a, b = -x_f, chord - x_f
+    i2 = (b * b * xp.abs(b) - a * a * xp.abs(a)) / 3.0
+    i3 = (b**3 * xp.abs(b) - a**3 * xp.abs(a)) / 4.0
+    q = (-0.5 * rho * co.rotational_drag) * dtheta_r * xp.abs(dtheta_r)
+    f_n = q * i2
+    return -f_n * cos_r, f_n * sin_r, q * i3
 
 
 def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients,

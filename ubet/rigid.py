@@ -267,9 +267,11 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     omega_span = 0.5 * (np.sum(X * dZ, -1) - np.sum(Z * dX, -1))
     pitch = s_l * (omega_span[None, :] + twist.ddelta)
     n_vec = np.cross(e_xi, d)
+    a_n_axis = np.sum(a_axis * n_vec, -1)
     return {
         "theta": np.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
-        "pitch_rate": pitch, "a_n": np.sum(a_mid * n_vec, -1),
+        "pitch_rate": pitch, "a_n": np.sum(a_mid * n_vec, -1), "a_n_axis": a_n_axis,
+        "a_n_pitch": np.sum((s_mid * ddd) * n_vec, -1), "a_t": np.sum(a_axis * d, -1),
         "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "point": rr * Y, "span": span,
     }
 
@@ -316,8 +318,9 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     ratio = np.divide(sk["v_t"], v_tip, out=(el.r / wing.span)[:, None] + 0.0 * sk["v_t"],
                       where=v_tip > 1e-12 * max(float(v_tip.max()), 1e-300))
     terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
-                          sk["a_n"], k, c, x_f, rho, co, speed_ratio=ratio,
-                          mean_chord=float(np.mean(el.chord)))
+                          sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
+                          mean_chord=float(np.mean(el.chord)), a_n_pitch=sk["a_n_pitch"],
+                          a_t=sk["a_t"])
     F_b, M_b, M_xi = [], [], []
     for comp in COMPONENTS:
         fz, fe, mx = terms[comp]

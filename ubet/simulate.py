@@ -74,13 +74,16 @@ class Case:
 
 
 def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
-                  co: Coefficients, speed_ratio=None, mean_chord=None):
+                  co: Coefficients, speed_ratio=None, mean_chord=None, a_n_pitch=None,
+                  a_t=None):
     """The force and moment terms of one set of sections, in the hover frame of the paper.
 
     ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
     +1 when moving along +eta; ``v_t`` section speed [m/s]; ``dtheta_r`` pitch rate about +xi
-    [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2]; ``k`` the factor of
-    Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
+    [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2], or with
+    ``a_n_pitch`` given the feather axis' normal acceleration (the split of
+    :func:`ubet.forces.added_mass_force`); ``a_t`` the chordwise acceleration of the feather
+    axis; ``k`` the factor of Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
     general rigid-wing path (:mod:`ubet.rigid`) call this, so each term exists once.
     Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
     """
@@ -91,7 +94,11 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
                                                speed_ratio, mean_chord)
     m_r = (co.x_cp_rotational * chord - x_f) * fn_r
-    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co)
+    if not (isinstance(co.rotational_drag, float) and co.rotational_drag == 0.0):
+        fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
+        fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
+    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
+                                               a_t)
     m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
     return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
             "added_mass": (fz_a, fe_a, m_a), "phi": phi}
@@ -108,11 +115,12 @@ def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_ampl
     theta = forces.geometric_aoa(theta_r, stroke)
     v_t = xp.abs(r * state.dpsi)
     k = forces.induced_velocity_factor(c, r, flapping_amplitude) if induced_velocity else None
-    a_n = forces.added_mass_acceleration(r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r,
-                                         state.ddtheta_r)
+    a_n, a_n_pitch, a_t = forces.added_mass_acceleration_parts(
+        r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r, state.ddtheta_r)
     R = el.r[-1] + 0.5 * el.dr
     out = section_loads(theta, sin_r, cos_r, stroke, v_t, state.dtheta_r, a_n, k, c, x_f, rho,
-                        co, speed_ratio=r / R, mean_chord=xp.sum(el.chord) / el.chord.shape[0])
+                        co, speed_ratio=r / R, mean_chord=xp.sum(el.chord) / el.chord.shape[0],
+                        a_n_pitch=a_n_pitch, a_t=a_t)
     out["theta"] = theta
     return out
 
