@@ -184,7 +184,8 @@ def test_t_file_rows_of_different_length_and_unknown_layout(tmp_path):
 def test_restarts_supersede_overwritten_rows_and_record_it(tmp_path):
     rows = forces_rows(n=30, dt=0.1)                    # t = 0 .. 2.9
     restart = forces_rows(n=30, dt=0.1)[12:] + [0.0, 10, 10, 10]
-    rows = np.vstack([rows[:25], restart, restart[-1:]])   # back to t = 1.2, repeat at the end
+    again = restart[-1:] + [0.0, 5, 0, 0]                 # t = 2.9 written again, other value
+    rows = np.vstack([rows[:25], restart, again])          # back to t = 1.2, repeat at the end
     path = write_t(tmp_path / "forces_rightwing.t", rows)
     th = read_t_file(path, restarts="supersede")
     np.testing.assert_allclose(th.time, np.arange(30) * 0.1, atol=1e-12)
@@ -192,7 +193,8 @@ def test_restarts_supersede_overwritten_rows_and_record_it(tmp_path):
     trimmed = th.provenance["trimmed"]
     assert trimmed[0].startswith("solver restart at data row 25 (0-based): time goes back from "
                                  "t = 2.4 to 1.2; dropped the 13 earlier rows")
-    assert trimmed[1].startswith("dropped data row 43 (0-based): repeated t = 2.9")
+    assert trimmed[1].startswith("dropped data row 42 (0-based): t = 2.9 written again in row 43")
+    assert th["Fx"][-1] == pytest.approx(again[0, 1])                     # the last one wins
 
 
 # ------------------------------------------------------------------ kinematics conventions

@@ -22,7 +22,10 @@ DEG = np.pi / 180.0
 
 #: Fields of :class:`Coefficients` that define C_L(alpha) and C_D(alpha), in call order.
 LIFT_DRAG_FIELDS = ("cl0", "cl1", "cl_rate", "cl_shift_deg", "cd0", "cd1", "cd_rate",
-                    "cd_shift_deg")
+                    "cd_shift_deg", "cl_h2", "cl_h4", "cl_h6", "cl_h8", "cd_h2", "cd_h4",
+                    "cd_h6", "cd_h8")
+#: the harmonics of the flexible curves: sin(k alpha) in C_L, cos(k alpha) in C_D
+HARMONICS = (2, 4, 6, 8)
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,9 @@ class Coefficients:
 
     Translational (Dickinson et al. 1999, alpha in degrees in the source):
     ``C_L = cl0 + cl1 sin(cl_rate alpha - cl_shift_deg)``,
-    ``C_D = cd0 - cd1 cos(cd_rate alpha - cd_shift_deg)``.
+    ``C_D = cd0 - cd1 cos(cd_rate alpha - cd_shift_deg)``; the flexible curves add
+    ``sum_k cl_hk sin(k alpha)`` and ``sum_k cd_hk cos(k alpha)``, k = 2, 4, 6, 8 (a plate's
+    symmetries: C_L(0) = C_L(90 deg) = 0, C_L(180 - a) = -C_L(a), C_D(180 - a) = C_D(a)).
     Pitching moment about 0.195c (Han et al., Eq. 15): ``C_M = cm_a sin(t) cos(t) - cm_b sin(t)``.
     ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
     ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
@@ -53,6 +58,14 @@ class Coefficients:
     cd1: float = 1.55
     cd_rate: float = 2.04
     cd_shift_deg: float = 9.82
+    cl_h2: float = 0.0
+    cl_h4: float = 0.0
+    cl_h6: float = 0.0
+    cl_h8: float = 0.0
+    cd_h2: float = 0.0
+    cd_h4: float = 0.0
+    cd_h6: float = 0.0
+    cd_h8: float = 0.0
     cm_a: float = 1.451
     cm_b: float = 1.256
     c_rot: float | None = None
@@ -101,8 +114,11 @@ class Coefficients:
         return tuple(getattr(self, name) for name in LIFT_DRAG_FIELDS)
 
 
-def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shift_deg, xp):
-    """C_L, C_D [-] of Dickinson et al. (1999) and their derivatives d/d alpha [1/rad].
+def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shift_deg, *harmonics,
+              xp):
+    """C_L, C_D [-] and their derivatives d/d alpha [1/rad]: Dickinson et al. (1999) plus the
+    harmonics of the flexible curves (``cl_h2 .. cl_h8, cd_h2 .. cd_h8`` in the order of
+    :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics cost nothing).
 
     ``alpha`` is the effective angle of attack [rad] (the source's sines take degrees: the rate
     multiplies alpha in either unit, the shift converts).
@@ -111,7 +127,19 @@ def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shif
     arg_d = cd_rate * alpha - cd_shift_deg * DEG
     cl = cl0 + cl1 * xp.sin(arg_l)
     cd = cd0 - cd1 * xp.cos(arg_d)
-    return cl, cd, cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
+    dcl, dcd = cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
+    n = len(HARMONICS)
+    for k, h in zip(HARMONICS, harmonics[:n]):
+        if not _zero(h):
+            cl, dcl = cl + h * xp.sin(k * alpha), dcl + (h * k) * xp.cos(k * alpha)
+    for k, h in zip(HARMONICS, harmonics[n:]):
+        if not _zero(h):
+            cd, dcd = cd + h * xp.cos(k * alpha), dcd - (h * k) * xp.sin(k * alpha)
+    return cl, cd, dcl, dcd
+
+
+def _zero(v):
+    return isinstance(v, (int, float)) and v == 0.0
 
 
 def pitching_coefficient(sin_theta, cos_theta, co: Coefficients):

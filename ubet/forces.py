@@ -116,8 +116,8 @@ def _solve_induced(theta, k, params, tol):
 
 def _check_bracket(theta, k, params, xp):
     """g(-pi/2) > 0 > g(pi/2) needs k C_D(theta +- pi/2) + 1 > 0; always true if min C_D > 0."""
-    cl0, cl1, cl_rate, cl_shift, cd0, cd1, cd_rate, cd_shift = params
-    if float(cd0) - abs(float(cd1)) > 0:
+    cd0, cd1, harmonics = params[4], params[5], params[8:]
+    if float(cd0) - abs(float(cd1)) - sum(abs(float(h)) for h in harmonics[4:]) > 0:
         return
     _, cd_lo, _, _ = lift_drag(theta + 0.5 * np.pi, *params, xp=xp)
     _, cd_hi, _, _ = lift_drag(theta - 0.5 * np.pi, *params, xp=xp)

@@ -22,7 +22,7 @@ from .frames import stroke_sign
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics
 from .reference import read_flapping_plate, read_robofly_csv
-from .rigid import simulate_rigid, stroke_plane_loads
+from .rigid import angular_velocity, simulate_rigid, stroke_plane_loads
 from .simulate import COMPONENTS, Case, Conditions, Discretisation, section_loads, simulate
 from .wabbit import read_run, wing_motion
 
@@ -66,7 +66,7 @@ class LoggedSeries:
         return self._s(t), self._s(t, 1), self._s(t, 2)
 
 
-def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes):
+def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes, grid="start"):
     run = read_run(folder)
     motion = wing_motion(run, "right")
     if kinematics == "log":
@@ -77,60 +77,72 @@ def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes):
         motion = dataclasses.replace(motion, **series)
         notes = notes + ("kinematics: the angles the solver logged (kinematics.t), splined",)
     forces_ = run.forces
-    t = cycle + (np.arange(n_time) + 0.5) / n_time  # mid-points: the logs start after t = 0
+    if grid == "start":   # the metric grid of the accuracy comparison: t = k + i/n
+        t = cycle + np.arange(n_time) / n_time
+    elif grid == "mid":
+        t = cycle + (np.arange(n_time) + 0.5) / n_time
+    else:
+        raise CFDDataError(f"grid must be 'start' or 'mid', got {grid!r}")
     if t[-1] >= forces_.time[-1] or t[0] < forces_.time[0]:
         raise CFDDataError(f"{folder}: wingbeat {cycle} is not covered by the logs "
                            f"(t = {forces_.time[0]:g} .. {forces_.time[-1]:g})")
-    ref_f = forces_.resample(t, method="cubic")
-    ref_m = run.moments.resample(t, method="cubic")
+    # linear interpolation of the raw logs (restarts resolved, the last written value kept): a
+    # spline would carry the spike of a solver's last row into the neighbouring samples
+    ref_f = forces_.resample(t, method="linear")
+    ref_m = run.moments.resample(t, method="linear")
     Fg = np.stack([ref_f.channel(c) for c in ("Fx", "Fy", "Fz")], -1)
     Mg = np.stack([ref_m.channel(c) for c in ("Mx", "My", "Mz")], -1)
-    lever = motion.body_matrix().T @ np.asarray(motion.pivot)  # body centre -> pivot, global
     Mb = motion.body_matrix()
+    M_, dM_, _ = motion.rotation(t, 1.0)
+    omega_g = angular_velocity(M_, dM_) @ Mb           # body -> global: v_g = Mb^T v_b
 
-    def channels(F, M_centre):
-        """Global force and moment about the body centre -> the compared channels."""
-        M_pivot = M_centre - np.cross(lever, F)
+    def channels(F, M_pivot):
+        """Global force and moment about the wing pivot -> the compared channels."""
         sp = stroke_plane_loads(motion, t, 1.0, F @ Mb.T, M_pivot @ Mb.T)
-        return {"Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2], "Mx": M_centre[:, 0],
-                "My": M_centre[:, 1], "Mz": M_centre[:, 2], **sp}
+        return {"Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2], "Mx": M_pivot[:, 0],
+                "My": M_pivot[:, 1], "Mz": M_pivot[:, 2], "P": -np.sum(M_pivot * omega_g, 1),
+                **sp}
 
     reference = channels(Fg, Mg)
 
     def model(co: Coefficients, induced_velocity=None):
         ds = simulate_rigid(motion, run.wing, 1.0, 1.0, co, t=t, n_span=n_span,
                             induced_velocity=induced_velocity).sel(component="total")
-        F = ds.F_global.values
-        return channels(F, ds.M_global.values + np.cross(lever, F))  # about the body centre
+        return channels(ds.F_global.values, ds.M_global.values)
 
-    units = {k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^2") for k in reference}
+    units = {k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^3" if k == "P"
+                 else "rho R^5 f^2") for k in reference}
     notes = notes + (
         "right wing, global frame, non-dimensional (rho = R = f = 1)",
-        "moments: the model's moment about the body centre xc_body_g; the reference point of "
-        "WABBIT's moments_rightwing.t is not documented (assumed the same)",
+        "moments Mx, My, Mz: about the right-wing pivot, global frame. WABBIT's "
+        "moments_rightwing.t columns 1-3 are about the pivot: -omega . M of both wings gives the "
+        "bumblebee's aero_power.t to 1e-5 (the housefly's to 3%), about the body centre not",
+        "P: aerodynamic power -omega . M_pivot, omega the wing's rotation relative to the body",
         "L, D, M_xi: force normal to the stroke plane, drag against the span axis' motion in "
         "it, moment about the span axis through the pivot (ubet.rigid.stroke_plane_loads), "
         "computed alike for model and reference",
-        f"wingbeat {cycle}, resampled (cubic) to {n_time} samples at mid-points",
+        f"wingbeat {cycle}, {n_time} samples at t = {cycle} + "
+        f"{'i' if grid == 'start' else '(i + 1/2)'}/{n_time}, linear interpolation",
     )
     return ReferenceCase(name, t, t - cycle, reference, units, model, notes,
                          {"folder": str(folder), **run.provenance},
                          {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0})
 
 
-def bumblebee(refdata=DEFAULT_REFDATA, cycle=2, n_time=400, n_span=40):
+def bumblebee(refdata=DEFAULT_REFDATA, cycle=2, n_time=200, n_span=40, grid="start"):
     """Refdata 1a: WABBIT bumblebee, tethered forward flight; the last full wingbeat."""
     return _wabbit_case("bumblebee", Path(refdata) / QSM / "example_CFD_data", cycle, n_time,
-                        n_span, "ini", ("kinematics: bumblebee_new_kinematics.ini (Fourier)",))
+                        n_span, "ini", ("kinematics: bumblebee_new_kinematics.ini (Fourier)",),
+                        grid)
 
 
-def housefly(refdata=DEFAULT_REFDATA, cycle=1, n_time=400, n_span=40):
+def housefly(refdata=DEFAULT_REFDATA, cycle=1, n_time=200, n_span=40, grid="start"):
     """Refdata 1b: WABBIT housefly single wing. The Hermite ini does not reproduce the logged
     feathering angle before the restart at t = 1.8967 (advanced there by 0.02 T), so the model
     is driven by the logged angles."""
     return _wabbit_case("housefly", Path(refdata) / QSM / "phi120.00_phim20.00_dTau0.05", cycle,
                         n_time, n_span, "log",
-                        ("the kinematics ini named in PARAMS.ini (kine.ini) is missing",))
+                        ("the kinematics ini named in PARAMS.ini (kine.ini) is missing",), grid)
 
 
 # Muijres et al. 2014 steady wingbeat, Ke et al.'s Fourier fits (refdata README F.1)

@@ -32,7 +32,8 @@ from .kinematics import FourierSeries, Kinematics, PeriodicTable
 from .simulate import COMPONENTS, section_loads
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
-           "section_kinematics", "simulate_rigid", "stroke_plane_loads", "project"]
+           "section_kinematics", "simulate_rigid", "angular_velocity", "stroke_plane_loads",
+           "project"]
 
 
 def _rot(axis, a):
@@ -321,7 +322,8 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
                           sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
                           mean_chord=float(np.mean(el.chord)), a_n_pitch=sk["a_n_pitch"],
                           a_t=sk["a_t"])
-    F_b, M_b, M_xi = [], [], []
+    F_b, M_b, M_xi, P = [], [], [], []
+    v_axis = el.r[:, None, None] * dM[None, :, 1, :]          # feather-axis points, body frame
     for comp in COMPONENTS:
         fz, fe, mx = terms[comp]
         F = (fe[..., None] * sk["e_eta"] + fz[..., None] * sk["e_zeta"]) * el.dr
@@ -329,9 +331,13 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
         F_b.append(F.sum(0))
         M_b.append(Mv.sum(0))
         M_xi.append(np.sum(Mv * sk["span"], -1).sum(0))
+        # power the wing gives the air: minus the aerodynamic load times the section velocity
+        # (relative to the body), the pitching couple times the section's rate about its span
+        P.append(-(np.sum(F * v_axis, -1) + mx * el.dr * sk["pitch_rate"]).sum(0))
     F_b = np.array([np.sum(F_b, 0), *F_b])       # (component, time, axis)
     M_b = np.array([np.sum(M_b, 0), *M_b])
     M_xi = np.array([np.sum(M_xi, 0), *M_xi])
+    P = np.array([np.sum(P, 0), *P])
     Mg = motion.body_matrix().T
     F_g = F_b @ Mg.T
     M_g = M_b @ Mg.T
@@ -348,6 +354,12 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
                                                          "edge, y_w span)"}),
         "M_xi": (("component", "time"), M_xi, {"units": "N m", "long_name": "moment about the "
                                                 "span (feather) axis +y_w"}),
+        "P_aero": (("component", "time"), P, {"units": "W", "long_name": "aerodynamic power, "
+                                               "-sum of load . velocity (= -omega . M_pivot "
+                                               "for an untwisted wing)"}),
+        "omega_body": (("time", "axis"), angular_velocity(M, dM),
+                       {"units": "rad s-1", "long_name": "wing angular velocity relative to "
+                        "the body, body frame"}),
         "F_body_plus": (dims, F_b / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
         "F_global_plus": (dims, F_g / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
         "aoa_r2": ("time", _at_r2(sk["theta"], el.r, wing.r2), {"units": "rad",
@@ -399,6 +411,13 @@ def project(vectors_global, motion, t, frequency, frame):
             S = rot_x(np.pi) @ S
         return body @ S.T
     raise UBETError(f"frame must be 'body', 'stroke' or 'wing', got {frame!r}")
+
+
+def angular_velocity(M, dM):
+    """Angular velocity (n_t, 3) in the body frame of a passive rotation ``x_wing = M x_body``:
+    a wing-fixed vector has ``x_body' = M'^T M x_body``, so ``[omega]x = M'^T M``."""
+    W = np.swapaxes(dM, 1, 2) @ M
+    return np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1)
 
 
 def _at_r2(values, r, r2):

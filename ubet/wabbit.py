@@ -228,9 +228,10 @@ def _supersede(t, data, names):
         elif t[i] == t[last]:
             diff = np.abs(data[i] - data[last])
             j = int(np.argmax(diff))
-            notes.append(f"dropped data row {i} (0-based): repeated t = {t[i]:g}; kept the first "
-                         f"row at that time (the dropped row differs by up to {diff[j]:.3g} in "
-                         f"{names[j]})")
+            kept[-1] = i  # the last value written for a time wins, as after a restart
+            notes.append(f"dropped data row {last} (0-based): t = {t[i]:g} written again in row "
+                         f"{i}; kept the last row at that time (they differ by up to "
+                         f"{diff[j]:.3g} in {names[j]})")
         else:
             old = [j for j in kept if t[j] >= t[i]]
             kept = [j for j in kept if t[j] < t[i]] + [i]
