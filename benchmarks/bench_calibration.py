@@ -1,6 +1,7 @@
 """Wall time of one calibration: 4 chains x 1000 tuning + 1000 draws (PyMC NUTS, 2 cores),
-one case (WABBIT housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, AR(1)
-likelihood; including model building and compilation.
+one case (WABBIT housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the
+default model (flexible curves, the term library, periodic discrepancy); including model
+building and compilation.
 
     python benchmarks/bench_calibration.py [--repeat 3]
 
@@ -21,9 +22,10 @@ import json, time
 t0 = time.perf_counter()
 from calib.model import CalibrationSpec, fit
 from ubet.refcases import housefly
-from validation.calibrate_reference import calib_case
-case = calib_case("housefly", __import__("ubet.refcases").refcases.DEFAULT_REFDATA, 1,
-                  "dickinson", n_time=200)
+from calib.priors import LIBRARY_TERMS
+from validation.accuracy import case as calib_case
+case = calib_case("housefly", 1, __import__("ubet.refcases").refcases.DEFAULT_REFDATA,
+                  "fourier", tuple(LIBRARY_TERMS))
 t1 = time.perf_counter()
 idata = fit(CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=2),
             random_seed=%d, progressbar=False)

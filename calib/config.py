@@ -2,8 +2,9 @@
 
 ```toml
 [calibration]
-family = "dickinson"     # or "sine"
-likelihood = "ar1"       # or "iid"
+family = "fourier"       # flexible curves; or "dickinson", "sine"
+likelihood = "periodic"  # zero-mean periodic discrepancy + white noise; or "ar1", "iid"
+terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential"]  # library terms on
 draws = 1000
 tune = 1000
 chains = 4
@@ -43,12 +44,13 @@ from ubet.errors import check_keys
 from ubet.io import read_toml
 
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
-from .priors import priors_from_toml
+from .priors import LIBRARY_TERMS, priors_from_toml
 
 __all__ = ["load_config", "case_from_table"]
 
 TOP = ("calibration", "case", "priors")
-CALIBRATION = ("family", "likelihood", "draws", "tune", "chains", "cores", "target_accept")
+CALIBRATION = ("family", "likelihood", "terms", "draws", "tune", "chains", "cores",
+               "target_accept")
 CASE = ("name", "reference", "refdata", "cycle", "n_time", "n_span", "channels", "case_file",
         "data", "cycle_means")
 
@@ -59,20 +61,29 @@ def load_config(path) -> CalibrationSpec:
     check_keys(data, TOP, f"{path} (sections)", CalibrationError)
     cal = data.get("calibration", {})
     check_keys(cal, CALIBRATION, "[calibration]", CalibrationError)
-    family = cal.get("family", "dickinson")
+    family = cal.get("family", "fourier")
+    terms = cal.get("terms", list(LIBRARY_TERMS))
+    if not isinstance(terms, list) or not all(isinstance(t, str) for t in terms):
+        raise CalibrationError(f"[calibration] terms must be a list of names from "
+                               f"{', '.join(LIBRARY_TERMS)}, got {terms!r}")
+    check_keys(dict.fromkeys(terms), list(LIBRARY_TERMS), "[calibration] terms",
+               CalibrationError)
+    terms = tuple(terms)
     tables = data.get("case")
     if not isinstance(tables, list) or not tables:
         raise CalibrationError(f"{path}: needs one or more [[case]] tables")
-    cases = tuple(case_from_table(t, family, path.parent) for t in tables)
-    priors = priors_from_toml(data.get("priors", {}), family)
-    return CalibrationSpec(cases, family=family, likelihood=cal.get("likelihood", "ar1"),
+    cases = tuple(case_from_table(t, family, path.parent, terms) for t in tables)
+    priors = priors_from_toml(data.get("priors", {}), family, terms)
+    return CalibrationSpec(cases, family=family, likelihood=cal.get("likelihood", "periodic"),
+                           terms=terms,
                            priors=priors, draws=int(cal.get("draws", 1000)),
                            tune=int(cal.get("tune", 1000)), chains=int(cal.get("chains", 4)),
                            cores=int(cal.get("cores", 2)),
                            target_accept=float(cal.get("target_accept", 0.95)))
 
 
-def case_from_table(table: dict, family: str, base: Path) -> CalibrationCase:
+def case_from_table(table: dict, family: str, base: Path,
+                    terms=tuple(LIBRARY_TERMS)) -> CalibrationCase:
     check_keys(table, CASE, "[[case]]", CalibrationError)
     name = table.get("name")
     if not name:
@@ -114,8 +125,8 @@ def case_from_table(table: dict, family: str, base: Path) -> CalibrationCase:
             name, run, ref.t, {c: ref.reference[c] for c in channels},
             {c: ref.units[c] for c in channels}, family,
             provenance={"reference": key, "notes": list(ref.notes), **ref.provenance},
-            cycle_means=means)
-    return _user_case(name, table, channels, n_time, family, base, means)
+            cycle_means=means, terms=terms)
+    return _user_case(name, table, channels, n_time, family, base, means, terms)
 
 
 def _select(model, channels):
@@ -125,7 +136,7 @@ def _select(model, channels):
     return run
 
 
-def _user_case(name, table, channels, n_time, family, base, means):
+def _user_case(name, table, channels, n_time, family, base, means, terms):
     import dataclasses
 
     from ubet.io import load_case
@@ -154,4 +165,5 @@ def _user_case(name, table, channels, n_time, family, base, means):
                                     {c: hist.units[c] for c in channels}, family,
                                     provenance={"case_file": str(base / table["case_file"]),
                                                 "data": str(base / table["data"]),
-                                                "cycle": cycle}, cycle_means=means)
+                                                "cycle": cycle}, cycle_means=means,
+                                    terms=terms, period=1.0 / f)

@@ -70,16 +70,18 @@ def ar1_noise(rng, n, sigma, rho):
     return e
 
 
-def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None):
+def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None,
+                   terms=()):
     """Data simulated from known coefficient values ``truth`` (a dict of the model's
-    parameters) with AR(1) noise of sd ``sigma_frac`` times each channel's sd."""
+    parameters) with AR(1) noise of sd ``sigma_frac`` times each channel's sd; ``terms`` the
+    library terms of the model (default: the paper's terms only)."""
     from .model import mean_model, unit_responses
 
-    responses = unit_responses(run, family)
+    responses = unit_responses(run, family, terms)
     mu = mean_model(responses, truth, family)
     observed = {ch: m + ar1_noise(rng, m.size, sigma_frac * float(np.std(m)), rho)
                 for ch, m in mu.items()}
     case = CalibrationCase(name, np.asarray(t, float), observed, dict(units or {}), responses,
                            run, {"synthetic": True, "truth": truth, "sigma_frac": sigma_frac,
-                                 "rho": rho})
+                                 "rho": rho, "terms": list(terms)})
     return case

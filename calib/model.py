@@ -27,11 +27,13 @@ import xarray as xr
 from ubet.coefficients import Coefficients
 from ubet.errors import UBETError
 
-from .priors import FAMILIES, NOISE, Prior, PriorError, default_priors
+from . import likelihood as lik
+from .priors import FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors
 
 __all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
            "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model",
-           "to_coefficients", "posterior_params", "posterior_mean_coefficients"]
+           "to_coefficients", "posterior_params", "posterior_mean_coefficients",
+           "posterior_terms", "channel_scale", "one_period"]
 
 
 class CalibrationError(UBETError):
@@ -41,6 +43,10 @@ class CalibrationError(UBETError):
 ZERO = dict(cl0=0.0, cl1=0.0, cd0=0.0, cd1=0.0, cm_a=0.0, cm_b=0.0, c_rot=0.0,
             added_mass_factor=0.0, x_cp_translational=0.0, x_cp_rotational=0.0,
             x_cp_added_mass=0.0)
+#: the basis functions of the flexible family, as ubet coefficients
+_FOURIER = {"cl_h2": dict(cl_h2=1.0), "cl_h4": dict(cl_h4=1.0), "cl_h6": dict(cl_h6=1.0),
+            "cd_h0": dict(cd0=1.0), "cd_h2": dict(cd_h2=1.0), "cd_h4": dict(cd_h4=1.0),
+            "cd_h6": dict(cd_h6=1.0)}
 LIT = Coefficients()
 
 
@@ -55,11 +61,14 @@ class Term:
     cp: str | None
 
 
-def terms_for(family: str) -> list[Term]:
+def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
+    """The linear terms of a coefficient family with the library ``terms`` switched on."""
     if family not in FAMILIES:
         raise PriorError(f"unknown coefficient family {family!r}; allowed: {', '.join(FAMILIES)}")
     xt, xr_, xa = "x_cp_translational", "x_cp_rotational", "x_cp_added_mass"
-    if family == "dickinson":
+    if family == "fourier":
+        curves = [Term(name, coefficients, name, xt) for name, coefficients in _FOURIER.items()]
+    elif family == "dickinson":
         curves = [
             Term("lift", dict(cl0=LIT.cl0, cl1=LIT.cl1), "lift_scale", xt),
             Term("lift_one", dict(cl0=1.0), "lift_offset", xt),
@@ -72,21 +81,32 @@ def terms_for(family: str) -> list[Term]:
             Term("drag_one", dict(cd0=1.0), "drag_mean", xt),
             Term("drag_cos2", dict(cd1=1.0, cd_rate=2.0, cd_shift_deg=0.0), "drag_amplitude", xt),
         ]
+    split = "added_mass_pitch" in terms
+    library = [Term("rotational_drag", dict(rotational_drag=1.0), "rotational_drag", None)
+               ] if "rotational_drag" in terms else []
+    if split:
+        library.append(Term("added_mass_pitch", dict(added_mass_factor=0.0,
+                                                     added_mass_pitch_factor=1.0),
+                            "added_mass_pitch_factor", xa))
+    if "added_mass_tangential" in terms:
+        library.append(Term("added_mass_tangential", dict(added_mass_tangential=1.0),
+                            "added_mass_tangential", None))
+    added_mass = dict(added_mass_factor=1.0, **({"added_mass_pitch_factor": 0.0} if split else {}))
     return curves + [
         Term("rotational", dict(c_rot=None), "rot_scale", xr_),
         Term("rotational_rate", dict(c_rot_omega=1.0), "rot_omega", xr_),
-        Term("added_mass", dict(added_mass_factor=1.0), "added_mass_factor", xa),
+        Term("added_mass", added_mass, "added_mass_factor", xa),
         Term("cm_a", dict(cm_a=1.0), "cm_a", None),
         Term("cm_b", dict(cm_b=1.0), "cm_b", None),
-    ]
+    ] + library
 
 
-def unit_responses(run, family: str) -> dict:
+def unit_responses(run, family: str, terms=tuple(LIBRARY_TERMS)) -> dict:
     """``{term: (R0, R1)}`` where ``run(Coefficients) -> {channel: (n_t,) array}`` is the forward
     model of one case with the induced velocity off; R1 is None for terms without a centre of
     pressure."""
     out = {}
-    for term in terms_for(family):
+    for term in terms_for(family, terms):
         base = {**ZERO, **term.coefficients}
         r0 = run(Coefficients(**base))
         r1 = run(Coefficients(**{**base, term.cp: 1.0})) if term.cp else None
@@ -110,12 +130,21 @@ class CalibrationCase:
     run: object = field(repr=False, compare=False)
     provenance: dict = field(default_factory=dict)
     cycle_means: dict = field(default_factory=dict)  # channel -> (mean, sd) extra likelihood
+    period: float = 0.0  # wingbeat period in the units of t (0: the span of a uniform t)
+
+    def __post_init__(self):
+        if not self.period > 0:
+            object.__setattr__(self, "period", one_period(self.t))
+
+    @property
+    def phase(self):
+        return (self.t - self.t[0]) / self.period
 
     @classmethod
     def from_run(cls, name, run, t, observed, units, family, provenance=None,
-                 cycle_means=None):
+                 cycle_means=None, terms=tuple(LIBRARY_TERMS), period=0.0):
         observed = {k: np.asarray(v, float) for k, v in observed.items()}
-        responses = unit_responses(run, family)
+        responses = unit_responses(run, family, terms)
         first = next(iter(responses.values()))[0]
         missing = [c for c in observed if c not in first]
         if missing:
@@ -129,7 +158,16 @@ class CalibrationCase:
             if not np.all(np.isfinite(y)):
                 raise CalibrationError(f"case {name!r}: channel {ch} has NaN or inf values")
         return cls(name, np.asarray(t, float), observed, dict(units), responses, run,
-                   dict(provenance or {}), dict(cycle_means or {}))
+                   {**dict(provenance or {}), "terms": list(terms)}, dict(cycle_means or {}),
+                   float(period))
+
+
+def one_period(t):
+    """The wingbeat period of samples that cover one wingbeat uniformly: n times the step."""
+    t = np.asarray(t, float)
+    if t.size < 2:
+        return 1.0
+    return float(t.size * np.median(np.diff(t)))
 
 
 @dataclass(frozen=True)
@@ -137,24 +175,33 @@ class CalibrationSpec:
     """What to calibrate; holds no PyMC state."""
 
     cases: tuple
-    family: str = "dickinson"
-    likelihood: str = "ar1"          # "ar1" or "iid"
+    family: str = "fourier"
+    likelihood: str = "periodic"     # "periodic", "ar1" or "iid" (calib.likelihood)
     priors: dict | None = None       # name -> Prior or float (fixed); None: defaults
     draws: int = 1000
     tune: int = 1000
     chains: int = 4
     cores: int = 2
     target_accept: float = 0.95
+    terms: tuple = tuple(LIBRARY_TERMS)  # library terms switched on (calib.priors.LIBRARY)
 
     def __post_init__(self):
-        if self.likelihood not in ("ar1", "iid"):
-            raise CalibrationError(f"likelihood must be 'ar1' or 'iid', got {self.likelihood!r}")
+        if self.likelihood not in lik.KINDS:
+            raise CalibrationError(f"likelihood must be one of {', '.join(lik.KINDS)}, got "
+                                   f"{self.likelihood!r}")
         if not self.cases:
             raise CalibrationError("a calibration needs at least one case")
         names = [c.name for c in self.cases]
         if len(set(names)) != len(names):
             raise CalibrationError(f"case names must be unique, got {names}")
-        priors = dict(default_priors(self.family))
+        object.__setattr__(self, "terms", tuple(self.terms))
+        for c in self.cases:
+            if tuple(c.provenance.get("terms", self.terms)) != self.terms:
+                raise CalibrationError(
+                    f"case {c.name!r} was reduced with the terms {c.provenance.get('terms')} "
+                    f"but the calibration uses {list(self.terms)}: build the case with the "
+                    "same terms")
+        priors = dict(default_priors(self.family, self.terms))
         for k, v in (self.priors or {}).items():
             if k not in priors:
                 raise PriorError(f"unknown parameter {k!r} for family {self.family!r}; valid: "
@@ -173,8 +220,14 @@ def to_coefficients(params, family) -> Coefficients:
     common = dict(cm_a=p["cm_a"], cm_b=p["cm_b"], c_rot=None, c_rot_scale=p["rot_scale"],
                   c_rot_omega=p.get("rot_omega", 0.0),
                   added_mass_factor=p["added_mass_factor"],
+                  added_mass_pitch_factor=p.get("added_mass_pitch_factor"),
+                  added_mass_tangential=p.get("added_mass_tangential", 0.0),
+                  rotational_drag=p.get("rotational_drag", 0.0),
                   x_cp_translational=p["x_cp_translational"],
                   x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])
+    if family == "fourier":
+        return Coefficients(cl0=0.0, cl1=0.0, cd0=p["cd_h0"], cd1=0.0,
+                            **{k: p[k] for k in _FOURIER if k != "cd_h0"}, **common)
     if family == "dickinson":
         return Coefficients(cl0=LIT.cl0 * p["lift_scale"] + p["lift_offset"],
                             cl1=LIT.cl1 * p["lift_scale"],
@@ -204,9 +257,12 @@ def posterior_mean_coefficients(idata) -> Coefficients:
 
 def mean_model(responses, params, family):
     """``{channel: mu(t)}`` from unit responses and parameter values (floats, arrays of draws
-    with a trailing axis, or PyTensor scalars)."""
+    with a trailing axis, or PyTensor scalars). The terms are those the responses were built
+    with."""
     out = {}
     for term in terms_for(family):
+        if term.name not in responses:
+            continue
         r0, r1 = responses[term.name]
         m = params[term.multiplier]
         x = params[term.cp] if term.cp else None
@@ -216,100 +272,90 @@ def mean_model(responses, params, family):
     return out
 
 
+def channel_scale(y):
+    """The unit in which a channel's residual and noise are modelled: its standard deviation."""
+    s = float(np.std(y))
+    return s if s > 0 else 1.0
+
+
+def _bases(spec):
+    if spec.likelihood != "periodic":
+        return {c.name: None for c in spec.cases}
+    return {c.name: lik.PeriodicBasis(c.phase) for c in spec.cases}
+
+
+#: angles at which the flexible family's C_D must be positive (a soft barrier, 0.01 wide)
+_CD_GRID = np.radians(np.linspace(0.0, 90.0, 19))
+
+
 def build(spec: CalibrationSpec):
     """The PyMC model, with coords ``case``, ``channel``, ``time``."""
     from .compat import pm
 
     coords = {"case": [c.name for c in spec.cases]}
+    bases = _bases(spec)
     with pm.Model(coords=coords) as model:
         params = {name: (p.build(name, pm) if isinstance(p, Prior) else p)
                   for name, p in spec.priors.items()}
+        if spec.family == "fourier":
+            cd = params["cd_h0"] + sum(params[f"cd_h{k}"] * np.cos(k * _CD_GRID)
+                                       for k in (2, 4, 6))
+            pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
         for case in spec.cases:
             mu = mean_model(case.responses, params, spec.family)
             for ch, y in case.observed.items():
-                scale = float(np.std(y)) or 1.0
+                scale = channel_scale(y)
                 tag = f"{case.name}:{ch}"
-                sigma = pm.HalfNormal(f"sigma[{tag}]", sigma=1.0)  # in units of std(y)
                 # data as shared variables, not constants: models that differ only in their
                 # data then share PyTensor's compiled C code (no recompilation per replicate)
                 inv = pm.Data(f"inv_scale[{tag}]", np.asarray(1.0 / scale))
                 ys = pm.Data(f"y[{tag}]", y / scale)
-                m = mu[ch] * inv
-                if spec.likelihood == "ar1":
-                    rho = NOISE["rho"].build(f"rho[{tag}]", pm)
-                    resid = ys - m
-                    innov = resid[1:] - rho * resid[:-1]
-                    s_in = sigma * pm.math.sqrt(1.0 - rho**2)
-                    pm.Potential(f"loglik[{tag}]",
-                                 pm.logp(pm.Normal.dist(0.0, sigma), resid[0])
-                                 + pm.math.sum(pm.logp(pm.Normal.dist(0.0, s_in), innov)))
-                else:
-                    pm.Potential(f"loglik[{tag}]",
-                                 pm.math.sum(pm.logp(pm.Normal.dist(0.0, sigma), ys - m)))
+                lik.add_likelihood(pm, spec.likelihood, tag, ys - mu[ch] * inv,
+                                   bases[case.name])
             for ch, (mean, sd) in case.cycle_means.items():
                 pm.Potential(f"loglik_mean[{case.name}:{ch}]",
                              pm.logp(pm.Normal.dist(mean, sd), pm.math.mean(mu[ch])))
     return model
 
 
-def _noise_names(spec):
-    out = []
-    for case in spec.cases:
-        for ch in case.observed:
-            tag = f"{case.name}:{ch}"
-            out.append((case, ch, f"sigma[{tag}]", f"rho[{tag}]" if spec.likelihood == "ar1"
-                        else None))
-    return out
+def _draws(params):
+    return {k: (v[:, None] if np.ndim(v) else v) for k, v in params.items()}
 
 
 def _pointwise_loglik(spec, idata):
-    """Pointwise log likelihood (conditional terms of the AR(1) factorisation), computed from
-    the draws with NumPy so that PSIS-LOO sees one observation per time sample."""
-    from scipy.stats import norm
-
+    """Pointwise log likelihood (:func:`calib.likelihood.pointwise`), computed from the draws
+    with NumPy."""
     from .compat import posterior_draws
 
-    params = posterior_params(idata, spec.priors)
+    params = _draws(posterior_params(idata, spec.priors))
     nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
-    blocks = {}
-    for case, ch, s_name, r_name in _noise_names(spec):
-        mu = mean_model(case.responses, {k: (v[:, None] if np.ndim(v) else v)
-                                         for k, v in params.items()}, spec.family)[ch]
-        y = case.observed[ch]
-        scale = float(np.std(y)) or 1.0
-        sigma = posterior_draws(idata, s_name)[:, None]
-        resid = (y[None, :] - mu) / scale
-        if r_name:
-            rho = posterior_draws(idata, r_name)[:, None]
-            innov = resid[:, 1:] - rho * resid[:, :-1]
-            ll = np.concatenate([norm.logpdf(resid[:, :1], 0, sigma),
-                                 norm.logpdf(innov, 0, sigma * np.sqrt(1 - rho**2))], axis=1)
-        else:
-            ll = norm.logpdf(resid, 0, sigma)
-        blocks[f"{case.name}:{ch}"] = (ll - np.log(scale)).reshape(nc, nd, -1)
-    return np.concatenate(list(blocks.values()), axis=-1)
+    bases = _bases(spec)
+    blocks = []
+    for case in spec.cases:
+        mu = mean_model(case.responses, params, spec.family)
+        for ch, y in case.observed.items():
+            scale = channel_scale(y)
+            tag = f"{case.name}:{ch}"
+            draws = {k: posterior_draws(idata, name)
+                     for k, name in lik.noise_names(spec.likelihood, tag).items()}
+            resid = (y[None, :] - np.broadcast_to(mu[ch], (nc * nd, y.size))) / scale
+            ll = lik.pointwise(spec.likelihood, resid, draws, bases[case.name])
+            blocks.append((ll - np.log(scale)).reshape(nc, nd, -1))
+    return np.concatenate(blocks, axis=-1)
 
 
-def _predictive(responses, params, noise, family, rng, n_t):
-    """Mean and predictive draws ``{channel: (n_draws, n_t)}``; ``noise`` maps channel to
-    (sigma draws in data units, rho draws or None)."""
-    mu = mean_model(responses, {k: (v[:, None] if np.ndim(v) else v) for k, v in params.items()},
-                    family)
+def _predictive(responses, params, noise, family, rng, phase):
+    """Mean and predictive draws ``{channel: (n_draws, n_t)}``; ``noise`` maps channel to the
+    noise draws of :func:`calib.likelihood.noise_draws` (data units)."""
+    n_t = len(phase)
+    mu = mean_model(responses, _draws(params), family)
     pred = {}
     for ch, m in mu.items():
-        m = np.broadcast_to(m, (m.shape[0] if m.ndim == 2 else 1, n_t))
+        m = np.broadcast_to(m, (m.shape[0] if np.ndim(m) == 2 else 1, n_t))
         if ch not in noise:
             pred[ch] = m
             continue
-        sigma, rho = noise[ch]
-        e = np.empty(m.shape)
-        e[:, 0] = rng.normal(0, sigma)
-        if rho is None:
-            e[:, 1:] = rng.normal(0, sigma[:, None], size=(m.shape[0], n_t - 1))
-        else:
-            s_in = sigma * np.sqrt(1 - rho**2)
-            for i in range(1, n_t):
-                e[:, i] = rho * e[:, i - 1] + rng.normal(0, s_in)
+        e = lik.simulate(noise[ch]["kind"], noise[ch], phase, rng)
         pred[ch] = m + e
     return {ch: np.asarray(v) for ch, v in mu.items()}, pred
 
@@ -326,6 +372,7 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
                    cores=spec.cores, random_seed=random_seed, target_accept=spec.target_accept,
                    progressbar=progressbar)
     wall = _time.perf_counter() - t0
+    idata.attrs["likelihood"] = spec.likelihood
     ll = _pointwise_loglik(spec, idata)
     idata.add_groups({"log_likelihood": xr.Dataset(
         {"y": (("chain", "draw", "obs"), ll)},
@@ -333,15 +380,11 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     params = posterior_params(idata, spec.priors)
     rng = np.random.default_rng(random_seed)
     pp, obs = {}, {}
+    nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
     for case in spec.cases:
-        noise = {}
-        for c, ch, s_name, r_name in _noise_names(spec):
-            if c is case:
-                scale = float(np.std(case.observed[ch])) or 1.0
-                noise[ch] = (idata.posterior[s_name].values.reshape(-1) * scale,
-                             idata.posterior[r_name].values.reshape(-1) if r_name else None)
-        _, pred = _predictive(case.responses, params, noise, spec.family, rng, case.t.size)
-        nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
+        noise = {ch: lik.noise_draws(idata, f"{case.name}:{ch}", channel_scale(y))
+                 for ch, y in case.observed.items()}
+        _, pred = _predictive(case.responses, params, noise, spec.family, rng, case.phase)
         for ch in case.observed:
             pp[f"{case.name}:{ch}"] = (("chain", "draw", f"time_{case.name}"),
                                        pred[ch].reshape(nc, nd, -1))
@@ -355,7 +398,9 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     diag = diagnostics(idata, spec.free)
     idata.attrs.update({
         "sampler": "pymc.sample NUTS", "random_seed": int(random_seed),
-        "family": spec.family, "likelihood": spec.likelihood,
+        "family": spec.family, "likelihood": spec.likelihood, "terms": json.dumps(spec.terms),
+        "n_harmonics": lik.N_HARMONICS,
+        "induced_velocity": 0,   # the unit-response reduction is exact with it off
         "draws": spec.draws, "tune": spec.tune, "chains": spec.chains,
         "versions": json.dumps(versions()), "wall_time_s": wall,
         "diagnostics": json.dumps(diag),
@@ -366,14 +411,24 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     return idata
 
 
-def predict(idata, responses, family, n_t, noise=None, random_seed=0, probs=(0.03, 0.25, 0.5,
-                                                                              0.75, 0.97)):
+def posterior_terms(idata):
+    """The library terms a saved posterior was fitted with (older files: none)."""
+    return tuple(json.loads(idata.attrs["terms"])) if "terms" in idata.attrs else ()
+
+
+def predict(idata, responses, family, phase, noise=None, random_seed=0,
+            probs=(0.03, 0.25, 0.5, 0.75, 0.97)):
     """Bands on new kinematics from a posterior: ``responses`` from :func:`unit_responses` of the
-    new case. Returns a Dataset of quantiles of the mean (``mu``) and, if ``noise`` (channel ->
-    (sigma, rho) draws) is given, of the predictive (``y``), plus cycle-mean quantiles."""
+    new case, ``phase`` its samples' t/T (or the number of samples of one wingbeat). Returns a
+    Dataset of quantiles of the mean (``mu``) and, if ``noise`` (channel -> noise draws of
+    :func:`calib.likelihood.noise_draws`) is given, of the predictive (``y``), plus cycle-mean
+    quantiles of both."""
+    if np.ndim(phase) == 0:
+        phase = np.arange(int(phase)) / int(phase)
+    n_t = len(phase)
     params = posterior_params(idata)
     rng = np.random.default_rng(random_seed)
-    mu, pred = _predictive(responses, params, noise or {}, family, rng, n_t)
+    mu, pred = _predictive(responses, params, noise or {}, family, rng, phase)
     q = np.asarray(probs)
     data = {}
     for ch in mu:
@@ -382,29 +437,27 @@ def predict(idata, responses, family, n_t, noise=None, random_seed=0, probs=(0.0
         data[f"mean:{ch}"] = (("quantile",), np.quantile(m.mean(axis=1), q))
         if noise and ch in noise:
             data[f"y:{ch}"] = (("quantile", "time"), np.quantile(pred[ch], q, axis=0))
+            data[f"ymean:{ch}"] = (("quantile",), np.quantile(pred[ch].mean(axis=1), q))
     return xr.Dataset(data, coords={"quantile": q})
 
 
 def coefficient_curves(idata, family, alpha_deg=np.linspace(0, 90, 91)):
-    """Posterior C_L(alpha), C_D(alpha) draws, (n_draws, n_alpha) each."""
-    from ubet.coefficients import lift_drag
+    """Posterior C_L(alpha), C_D(alpha) draws, (n_draws, n_alpha) each, from every parameter's
+    draws or fixed value (:func:`posterior_params`)."""
     from ubet.backend import NUMPY
+    from ubet.coefficients import lift_drag
 
     a = np.radians(alpha_deg)[None, :]
-    post = idata.posterior
-
-    def draws(name):
-        return post[name].values.reshape(-1)[:, None] if name in post else None
-
-    if family == "dickinson":
+    p = _draws(posterior_params(idata))
+    if family == "fourier":
+        cl = sum(p[f"cl_h{k}"] * np.sin(k * a) for k in (2, 4, 6))
+        cd = p["cd_h0"] + sum(p[f"cd_h{k}"] * np.cos(k * a) for k in (2, 4, 6))
+    elif family == "dickinson":
         cl_lit, cd_lit, _, _ = lift_drag(a, *LIT.lift_drag_params(), xp=NUMPY)
-        cl = _or(draws("lift_scale"), 1.0) * cl_lit + _or(draws("lift_offset"), 0.0)
-        cd = _or(draws("drag_scale"), 1.0) * cd_lit + _or(draws("drag_offset"), 0.0)
+        cl = p["lift_scale"] * cl_lit + p["lift_offset"]
+        cd = p["drag_scale"] * cd_lit + p["drag_offset"]
     else:
-        cl = _or(draws("lift_amplitude"), 1.2) * np.sin(2 * a)
-        cd = _or(draws("drag_mean"), 1.4) - _or(draws("drag_amplitude"), 1.0) * np.cos(2 * a)
-    return cl, cd
-
-
-def _or(v, default):
-    return default if v is None else v
+        cl = p["lift_amplitude"] * np.sin(2 * a)
+        cd = p["drag_mean"] - p["drag_amplitude"] * np.cos(2 * a)
+    shape = (max(np.shape(cl)[0], np.shape(cd)[0]), a.shape[1])
+    return np.broadcast_to(cl, shape), np.broadcast_to(cd, shape)

@@ -16,7 +16,8 @@ import numpy as np
 
 from ubet.errors import UBETError, check_keys
 
-__all__ = ["PriorError", "Prior", "FAMILIES", "NOISE", "default_priors", "priors_from_toml"]
+__all__ = ["PriorError", "Prior", "FAMILIES", "LIBRARY", "NOISE", "default_priors",
+           "priors_from_toml", "fourier_prior_means"]
 
 
 class PriorError(UBETError):
@@ -99,6 +100,10 @@ class Prior:
 
 #: Coefficient-curve families: which parameters shape C_L and C_D.
 FAMILIES = {
+    # flexible curves: C_L = sum cl_hk sin(k alpha), C_D = cd_h0 + sum cd_hk cos(k alpha),
+    # k = 2, 4, 6 (the plate's symmetries hold for any weights; a GP-like smoothness prior
+    # centred on Dickinson's curves, C_D > 0 enforced on a grid)
+    "fourier": ("cl_h2", "cl_h4", "cl_h6", "cd_h0", "cd_h2", "cd_h4", "cd_h6"),
     # scale/offset about Dickinson et al. (1999)
     "dickinson": ("lift_scale", "lift_offset", "drag_scale", "drag_offset"),
     # C_L = lift_amplitude sin(2 alpha), C_D = drag_mean - drag_amplitude cos(2 alpha)
@@ -152,6 +157,29 @@ _FAMILY = {
     },
 }
 
+#: The term library beyond the paper's three terms, each linear in its coefficient; a
+#: calibration switches them on by name (``terms = [...]`` in the config; default: all).
+LIBRARY = {
+    "rotational_drag": Prior("truncated_normal", {"mu": 3.46, "sigma": 1.5, "lower": 0.0,
+                                                  "upper": 10.0},
+                             "C_rd of the rotational drag (Cai et al. 2021): each chord point "
+                             "moving normal to the wing meets the drag of a plate broadside, "
+                             "Dickinson's C_D(90 deg) = 3.46; sd wide, the value of a rotating "
+                             "plate is not well known"),
+    "added_mass_pitch_factor": Prior("truncated_normal", {"mu": 1.0, "sigma": 0.5,
+                                                          "lower": 0.0, "upper": 3.0},
+                                     "added mass of the angular acceleration (Whitney & Wood "
+                                     "2010 Eq. 2.40), the flat-plate value is 1; wider than "
+                                     "added_mass_factor: fitted values of 0.3-0.7 are reported"),
+    "added_mass_tangential": Prior("normal", {"mu": 0.0, "sigma": 0.5},
+                                   "chordwise added mass (van Veen et al. 2022 keep such a "
+                                   "term); zero for a flat plate in potential flow, so centred "
+                                   "on 0"),
+}
+#: which library term each parameter switches on
+LIBRARY_TERMS = {"rotational_drag": "rotational_drag", "added_mass_pitch": "added_mass_pitch_factor",
+                 "added_mass_tangential": "added_mass_tangential"}
+
 NOISE = {
     "sigma": "half-normal on each channel's noise scale with sd equal to the channel's own "
              "standard deviation (weakly informative, in the data's units)",
@@ -162,17 +190,65 @@ NOISE = {
 }
 
 
-def default_priors(family: str = "dickinson") -> dict[str, Prior]:
+#: prior sd of the flexible curves' weights: a squared-exponential GP over alpha (variance
+#: 0.6^2, length-scale 25 deg) has spectral sd proportional to exp(-(k l)^2 / 4) at harmonic k
+_GP_SD, _GP_LENGTH = 0.6, np.radians(25.0)
+
+
+def _gp_sd(k):
+    return float(_GP_SD * np.exp(-((k * _GP_LENGTH) ** 2) / 4.0))
+
+
+def fourier_prior_means() -> dict[str, float]:
+    """Dickinson et al.'s curves projected (least squares over 0-90 deg) onto the flexible
+    basis: the centre of the flexible family's prior."""
+    from ubet.backend import NUMPY
+    from ubet.coefficients import Coefficients, lift_drag
+
+    a = np.radians(np.linspace(0.0, 90.0, 181))
+    cl, cd, _, _ = lift_drag(a, *Coefficients().lift_drag_params(), xp=NUMPY)
+    ks = (2, 4, 6)
+    wl = np.linalg.lstsq(np.column_stack([np.sin(k * a) for k in ks]), cl, rcond=None)[0]
+    wd = np.linalg.lstsq(np.column_stack([np.ones_like(a)] + [np.cos(k * a) for k in ks]), cd,
+                         rcond=None)[0]
+    out = {f"cl_h{k}": float(w) for k, w in zip(ks, wl)}
+    out.update({f"cd_h{k}": float(w) for k, w in zip((0, *ks), wd)})
+    return out
+
+
+def _fourier_family():
+    means = fourier_prior_means()
+    out = {}
+    for name, mu in means.items():
+        k = int(name.split("_h")[1])
+        sd = 0.6 if k == 0 else _gp_sd(k)
+        out[name] = Prior("normal", {"mu": mu, "sigma": sd},
+                          f"Dickinson et al. (1999) projected on the basis; sd {sd:.2f} from a "
+                          "squared-exponential GP over alpha (sd 0.6, length-scale 25 deg)")
+    return out
+
+
+_FAMILY["fourier"] = _fourier_family()
+
+
+def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
+    """The default priors of a family with the library ``terms`` switched on."""
     if family not in FAMILIES:
         raise PriorError(f"unknown coefficient family {family!r}; allowed: "
                          f"{', '.join(FAMILIES)}")
-    return {**_FAMILY[family], **_COMMON}
+    bad = [t for t in terms if t not in LIBRARY_TERMS]
+    if bad:
+        raise PriorError(f"unknown library term(s) {', '.join(map(repr, bad))}; allowed: "
+                         f"{', '.join(LIBRARY_TERMS)}")
+    return {**_FAMILY[family], **_COMMON, **{LIBRARY_TERMS[t]: LIBRARY[LIBRARY_TERMS[t]]
+                                             for t in terms}}
 
 
-def priors_from_toml(table: dict, family: str = "dickinson") -> dict[str, Prior]:
+def priors_from_toml(table: dict, family: str = "fourier",
+                     terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
     """Defaults with ``table`` overriding: ``{name: {dist = "...", <params>}}``; a parameter can
     be fixed with ``{fixed = value}``."""
-    priors = dict(default_priors(family))
+    priors = dict(default_priors(family, terms))
     check_keys(table, list(priors), f"[priors] (family {family!r})", PriorError)
     for name, spec in table.items():
         if not isinstance(spec, dict):

@@ -28,7 +28,13 @@ def literature_params(family):
          "added_mass_factor": 1.0,
          "x_cp_translational": LIT.x_cp_translational, "x_cp_rotational": 0.5,
          "x_cp_added_mass": 0.5}
-    if family == "dickinson":
+    # the paper's model: no rotational drag or tangential added mass, one added-mass factor
+    p.update(rotational_drag=0.0, added_mass_pitch_factor=1.0, added_mass_tangential=0.0)
+    if family == "fourier":
+        from .priors import fourier_prior_means
+
+        p.update(fourier_prior_means())
+    elif family == "dickinson":
         p.update(lift_scale=1.0, lift_offset=0.0, drag_scale=1.0, drag_offset=0.0)
     else:
         p.update(lift_amplitude=1.2, drag_mean=1.4, drag_amplitude=1.0)
@@ -190,7 +196,7 @@ def identified(spec):
     channels) keeps its prior."""
     names = set()
     for c in spec.cases:
-        for term in terms_for(spec.family):
+        for term in terms_for(spec.family, spec.terms):
             r0, r1 = c.responses[term.name]
             for ch in c.observed:
                 if np.any(r0[ch] != 0):
@@ -224,14 +230,14 @@ def predict_case_file(posterior, case_file, out, channels=("L", "D", "M_f", "Y",
 
     from .compat import load
     from .data import hover_run
-    from .model import predict, unit_responses
+    from .model import posterior_terms, predict, unit_responses
 
     out = Path(out)
     check_writable([out / "prediction.csv", out / "prediction.png"], overwrite)
     idata = load(posterior)
     family = idata.attrs["family"]
     case = load_case(case_file)
-    responses = unit_responses(hover_run(case, tuple(channels)), family)
+    responses = unit_responses(hover_run(case, tuple(channels)), family, posterior_terms(idata))
     n_t = case.discretisation.n_time
     ds = predict(idata, responses, family, n_t, random_seed=random_seed)
     out.mkdir(parents=True, exist_ok=True)

@@ -49,7 +49,7 @@ def direct_coefficients(p):
 def test_unit_response_model_is_the_physics(runner):
     run = rigid_case_run() if runner == "rigid" else hover_run(
         make_case(n_time=120, n_span=20), ("L", "D", "M_f", "M"))
-    mu = mean_model(unit_responses(run, "dickinson"), PARAMS, "dickinson")
+    mu = mean_model(unit_responses(run, "dickinson", ()), PARAMS, "dickinson")
     direct = run(direct_coefficients(PARAMS))
     for ch in direct:
         assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch])), ch
@@ -58,7 +58,7 @@ def test_unit_response_model_is_the_physics(runner):
 def test_sine_family_is_the_physics():
     run = rigid_case_run()
     p = dict(PARAMS, lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9)
-    mu = mean_model(unit_responses(run, "sine"), p, "sine")
+    mu = mean_model(unit_responses(run, "sine", ()), p, "sine")
     co = Coefficients(cl0=0.0, cl1=1.1, cl_rate=2.0, cl_shift_deg=0.0, cd0=1.5, cd1=0.9,
                       cd_rate=2.0, cd_shift_deg=0.0, cm_a=p["cm_a"], cm_b=p["cm_b"],
                       c_rot=0.75 * np.pi * p["rot_scale"], added_mass_factor=0.8,
@@ -83,10 +83,10 @@ def test_invalid_priors(spec, match):
 
 def test_prior_overrides_from_toml():
     p = priors_from_toml({"lift_scale": {"dist": "normal", "mu": 0.8, "sigma": 0.1},
-                          "cm_a": {"fixed": 1.0}})
+                          "cm_a": {"fixed": 1.0}}, "dickinson")
     assert p["lift_scale"].params == {"mu": 0.8, "sigma": 0.1} and p["cm_a"] == 1.0
     with pytest.raises(PriorError, match="Did you mean 'lift_scale'"):
-        priors_from_toml({"lift_scal": {"dist": "normal", "mu": 1, "sigma": 1}})
+        priors_from_toml({"lift_scal": {"dist": "normal", "mu": 1, "sigma": 1}}, "dickinson")
     with pytest.raises(PriorError, match="takes no other keys"):
         priors_from_toml({"cm_a": {"fixed": 1.0, "mu": 2.0}})
     with pytest.raises(PriorError, match="unknown coefficient family"):
@@ -140,7 +140,8 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
 
     rng = np.random.default_rng(0)
     case = synthetic_case("syn", rigid_case_run(), T, PARAMS, "dickinson", 0.05, 0.8, rng)
-    spec = CalibrationSpec((case,), draws=150, tune=150, chains=2, cores=1)
+    spec = CalibrationSpec((case,), family="dickinson", likelihood="ar1", terms=(), draws=150,
+                           tune=150, chains=2, cores=1)
     idata = fit(spec, random_seed=11, progressbar=False)
     for group in ("posterior", "posterior_predictive", "observed_data", "log_likelihood",
                   "sample_stats"):
@@ -158,7 +159,7 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
     # prediction on new kinematics without data
     new = rigid_run(HoverMotion(symmetric_kinematics(amplitude_deg=40.0)), quarter_ellipse(),
                     30.0, 1.225, T, n_span=20, channels=("Fz",))
-    ds = predict(idata, unit_responses(new, "dickinson"), "dickinson", T.size)
+    ds = predict(idata, unit_responses(new, "dickinson", ()), "dickinson", T.size)
     q = ds["mu:Fz"].values
     assert q.shape == (5, T.size) and np.all(q[0] <= q[4])
 
@@ -170,9 +171,10 @@ def test_parameter_recovery_coverage():
     from scipy import stats
 
     run = rigid_case_run()
-    priors = default_priors("dickinson")
+    priors = default_priors("dickinson", ())
     names = identified(CalibrationSpec((synthetic_case(
-        "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)),)))
+        "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)),),
+        family="dickinson", likelihood="ar1", terms=()))
     hits = {n: 0 for n in names}
     n_rep = 20
     for rep in range(n_rep):
@@ -184,7 +186,8 @@ def test_parameter_recovery_coverage():
                 continue
             truth[name] = float(_scipy_prior(p, stats).rvs(random_state=rng))
         case = synthetic_case(f"r{rep}", run, T, truth, "dickinson", 0.05, 0.8, rng)
-        idata = fit(CalibrationSpec((case,), draws=300, tune=300, chains=2, cores=2),
+        idata = fit(CalibrationSpec((case,), family="dickinson", likelihood="ar1", terms=(),
+                                    draws=300, tune=300, chains=2, cores=2),
                     random_seed=rep, progressbar=False)
         for n in names:
             lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
@@ -214,7 +217,7 @@ def test_parameters_map_onto_coefficients():
     for family, extra in (("dickinson", {"rot_omega": 0.7}),
                           ("sine", dict(lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9))):
         p = dict(PARAMS, **extra)
-        mu = mean_model(unit_responses(run, family), p, family)
+        mu = mean_model(unit_responses(run, family, ()), p, family)
         direct = run(to_coefficients(p, family))
         for ch in direct:
             assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch]))
@@ -227,9 +230,68 @@ def test_cycle_mean_likelihood_is_in_the_model():
     case = synthetic_case("syn", rigid_case_run(("Fz",)), T, PARAMS, "dickinson", 0.05, 0.8, rng)
     case = CalibrationCase(case.name, case.t, case.observed, case.units, case.responses, case.run,
                            case.provenance, {"Fz": (float(np.mean(case.observed["Fz"])), 1e-3)})
-    model = build(CalibrationSpec((case,)))
+    model = build(CalibrationSpec((case,), family="dickinson", terms=()))
     names = [p.name for p in model.potentials]
     assert "loglik_mean[syn:Fz]" in names and "loglik[syn:Fz]" in names
     # the cycle-mean term is centred on the data mean at the truth
     point = {k: v for k, v in model.initial_point().items()}
     assert np.isfinite(model.compile_logp()(point))
+
+
+def test_flexible_family_and_term_library_are_the_physics():
+    """Every library term and the flexible curves reduce exactly to unit responses."""
+    from calib.model import to_coefficients
+    from calib.priors import fourier_prior_means
+
+    run = rigid_case_run()
+    p = {**PARAMS, **fourier_prior_means(), "cl_h4": 0.2, "cd_h6": -0.1, "rotational_drag": 2.5,
+         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "rot_omega": 0.4}
+    mu = mean_model(unit_responses(run, "fourier"), p, "fourier")
+    direct = run(to_coefficients(p, "fourier"))
+    for ch in direct:
+        assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch])), ch
+    # with the pitch term off, added mass is the paper's single factor
+    mu0 = mean_model(unit_responses(run, "fourier", ("rotational_drag",)), p, "fourier")
+    direct0 = run(to_coefficients({k: v for k, v in p.items() if k not in (
+        "added_mass_pitch_factor", "added_mass_tangential")}, "fourier"))
+    for ch in direct0:
+        assert np.max(np.abs(mu0[ch] - direct0[ch])) <= 1e-12 * np.max(np.abs(direct0[ch]))
+
+
+def test_periodic_likelihood_is_the_gaussian_process_density():
+    """The analytic periodic-discrepancy log-likelihood equals the multivariate normal density
+    with covariance Phi S Phi^T + sigma^2 I, and its pointwise terms sum to it."""
+    import pytensor.tensor as pt
+    from scipy.stats import multivariate_normal
+
+    from calib import likelihood as lik
+    from calib.compat import pm
+
+    n = 64
+    phase = np.arange(n) / n
+    basis = lik.PeriodicBasis(phase)
+    r = np.random.default_rng(3).normal(size=n)
+    vals = {"sigma": 0.3, "tau": 0.7, "decay": 1.3}
+    with pm.Model() as model:
+        lik.add_likelihood(pm, "periodic", "c", pt.as_tensor_variable(r), basis)
+    point = {"sigma[c]_log__": np.log(vals["sigma"]), "tau[c]_log__": np.log(vals["tau"]),
+             "decay[c]_interval__": np.log(vals["decay"] / (4.0 - vals["decay"]))}
+    (graph,) = model.replace_rvs_by_values([model.potentials[0]])
+    pot = model.compile_fn(graph, inputs=model.value_vars, on_unused_input="ignore")(point)
+    K, k0 = basis.n_harmonics, lik.K_MIN
+    phi = lik.fourier(phase, K, k0)
+    s2 = (vals["tau"] * np.repeat(np.arange(k0, K + 1), 2) ** -vals["decay"]) ** 2
+    cov = phi @ np.diag(s2) @ phi.T + vals["sigma"] ** 2 * np.eye(n)
+    ref = multivariate_normal(np.zeros(n), cov).logpdf(r)
+    assert float(pot) == pytest.approx(ref, rel=1e-10)
+    pw = lik.pointwise("periodic", r[None, :], {k: np.array([v]) for k, v in vals.items()}, basis)
+    assert float(pw.sum()) == pytest.approx(ref, rel=1e-10)
+
+
+def test_periodic_discrepancy_has_zero_cycle_mean():
+    from calib import likelihood as lik
+
+    phase = np.arange(200) / 200
+    e = lik.simulate("periodic", {"sigma": np.zeros(50), "tau": np.full(50, 2.0),
+                                  "decay": np.full(50, 0.5)}, phase, np.random.default_rng(0))
+    assert np.std(e) > 0.5 and np.max(np.abs(e.mean(axis=1))) < 1e-12

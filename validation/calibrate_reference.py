@@ -38,20 +38,19 @@ def calib_case(name, refdata, cycle, family, n_time=200):
     return CalibrationCase.from_run(f"{name}_c{cycle}", run, ref.t,
                                     {c: ref.reference[c] for c in CHANNELS},
                                     {c: ref.units[c] for c in CHANNELS}, family,
-                                    provenance={"reference": name, "cycle": cycle})
+                                    provenance={"reference": name, "cycle": cycle}, terms=(),
+                                    period=1.0)
 
 
 def predicted(idata, spec, fitted, new, seed=0):
     """Posterior-mean metrics and 94%-band coverage on a case that was not fitted, with the
     fitted case's noise (sigma in the fitted channel's units, rho) carried over."""
-    noise = {}
-    for ch in CHANNELS:
-        tag = f"{fitted.name}:{ch}"
-        scale = float(np.std(fitted.observed[ch]))
-        rho = idata.posterior[f"rho[{tag}]"].values.reshape(-1) if spec.likelihood == "ar1" \
-            else None
-        noise[ch] = (idata.posterior[f"sigma[{tag}]"].values.reshape(-1) * scale, rho)
-    ds = predict(idata, new.responses, spec.family, new.t.size, noise=noise, random_seed=seed)
+    from calib.likelihood import noise_draws
+    from calib.model import channel_scale
+
+    noise = {ch: noise_draws(idata, f"{fitted.name}:{ch}", channel_scale(fitted.observed[ch]))
+             for ch in CHANNELS}
+    ds = predict(idata, new.responses, spec.family, new.phase, noise=noise, random_seed=seed)
     out = {}
     post = {k: float(idata.posterior[k].mean()) if k in idata.posterior else v
             for k, v in spec.priors.items()}
@@ -81,7 +80,7 @@ def main():
     fits = {}
     for insect in BUILD:
         case = calib_case(insect, args.refdata, FIT_CYCLE[insect], "dickinson")
-        spec = CalibrationSpec((case,))
+        spec = CalibrationSpec((case,), family="dickinson", likelihood="ar1", terms=())
         t0 = time.perf_counter()
         idata = fit(spec, random_seed=args.seed, progressbar=False)
         wall = time.perf_counter() - t0
@@ -108,7 +107,7 @@ def main():
     for family in ("dickinson", "sine"):
         for lik in ("ar1", "iid"):
             case = calib_case("housefly", args.refdata, 1, family)
-            idata = fit(CalibrationSpec((case,), family=family, likelihood=lik),
+            idata = fit(CalibrationSpec((case,), family=family, likelihood=lik, terms=()),
                         random_seed=args.seed, progressbar=False)
             loo[f"{family}/{lik}"] = idata
     cmp = az.compare(loo, ic="loo")

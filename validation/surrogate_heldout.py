@@ -59,7 +59,7 @@ def uvlm_items(folder, n_time):
     return items
 
 
-def calib_case(item, family="dickinson"):
+def calib_case(item, family="fourier"):
     if item["kind"] == "rigid":
         ref = item["ref"]
 
@@ -108,7 +108,7 @@ def evaluate(train, test, seed=0, draws=500):
         win = reversal_windows(rc)
         # posterior spread of calibrated UBET on this case (mean band, no data needed)
         cc = calib_case(item)
-        band = predict(idata, unit_responses(cc.run, "dickinson"), "dickinson", rc.t_over_T.size)
+        band = predict(idata, unit_responses(cc.run, "fourier"), "fourier", rc.t_over_T.size)
         for j, ch in enumerate(CHANNELS):
             r0 = rc.residual[ch]
             r1 = r0 - mean[:, j]

@@ -1,0 +1,175 @@
+"""Accuracy of calibrated UBET on the WABBIT runs, on the metric definitions of the accuracy
+comparison with the least-squares quasi-steady peer (adaptive-cfd/QSM-insects):
+
+right wing, global-frame forces, wingbeat [k, k+1) on 200 samples t = k + i/200 (wingbeat 0 at
+mid-points: the logs start after t = 0), CFD read raw with restarts resolved (the last written
+value kept) and linearly interpolated; NRMSE = RMS(model - CFD) / RMS(CFD); mean error =
+(mean model - mean CFD) / |mean CFD|; posterior mean of the coefficients.
+
+    python validation/accuracy.py [--refdata ../shared/refdata] [--out validation/out]
+        [--draws 1000] [--compare]
+
+Prints Markdown tables (VALIDATION.md section 7) and writes accuracy.json to --out. With
+--compare it also fits the i.i.d., AR(1) and periodic likelihoods and the paper's term set and
+scores each on the wingbeat it was not fitted on.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from calib import likelihood as lik
+from calib.model import (CalibrationCase, CalibrationSpec, channel_scale, fit, mean_model,
+                         posterior_params, predict)
+from calib.priors import LIBRARY_TERMS
+from ubet.refcases import DEFAULT_REFDATA, bumblebee, housefly, metrics
+
+CHANNELS = ("Fx", "Fy", "Fz")
+BUILD = {"housefly": housefly, "bumblebee": bumblebee}
+FIT = {"housefly": 1, "bumblebee": 2}
+OTHER = {"housefly": 0, "bumblebee": 1}
+PEER = {"housefly": (0.098, 0.250, 0.115), "bumblebee": (0.135, 0.212, 0.137)}
+BEFORE = {"housefly": (0.149, 0.372, 0.260), "bumblebee": (0.310, 0.359, 0.239)}
+
+
+def case(insect, cycle, refdata, family, terms, channels=CHANNELS):
+    ref = BUILD[insect](refdata, cycle=cycle, grid="start" if cycle > 0 else "mid")
+
+    def run(co):
+        out = ref.model(co, induced_velocity=False)
+        return {c: out[c] for c in channels}
+
+    return CalibrationCase.from_run(f"{insect}_wb{cycle}", run, ref.t,
+                                    {c: ref.reference[c] for c in channels},
+                                    {c: ref.units[c] for c in channels}, family,
+                                    provenance={"reference": insect, "cycle": cycle},
+                                    terms=terms, period=1.0)
+
+
+def score(idata, spec, fitted, target, seed=0):
+    """Posterior-mean metrics and 94% predictive band coverage and width on ``target``, with
+    the noise model of the fitted case."""
+    post = {k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()}
+    mu = mean_model(target.responses, post, spec.family)
+    m = metrics(mu, target.observed)
+    noise = {ch: lik.noise_draws(idata, f"{fitted.name}:{ch}", channel_scale(fitted.observed[ch]))
+             for ch in target.observed}
+    ds = predict(idata, target.responses, spec.family, target.phase, noise=noise,
+                 random_seed=seed)
+    out = {}
+    for ch, y in target.observed.items():
+        q = ds[f"y:{ch}"].values
+        rms = float(np.sqrt(np.mean(y**2)))
+        out[ch] = {"nrmse": m[ch]["nrmse"], "mean_error_rel": m[ch]["mean_error"]
+                   / abs(m[ch]["mean_ref"]), "mean_over_rms": abs(m[ch]["mean_ref"]) / rms,
+                   "inside_94": float(np.mean((y >= q[0]) & (y <= q[-1]))),
+                   "width_94_over_rms": float(np.mean(q[-1] - q[0]) / rms)}
+    return out
+
+
+def calibrate(insect, refdata, family, terms, likelihood, draws, seed):
+    fitted = case(insect, FIT[insect], refdata, family, terms)
+    spec = CalibrationSpec((fitted,), family=family, likelihood=likelihood, terms=terms,
+                           draws=draws, tune=draws)
+    t0 = time.perf_counter()
+    idata = fit(spec, random_seed=seed, progressbar=False)
+    return spec, idata, fitted, time.perf_counter() - t0
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
+    parser.add_argument("--out", default="validation/out")
+    parser.add_argument("--draws", type=int, default=1000)
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--compare", action="store_true")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    terms = tuple(LIBRARY_TERMS)
+    res = {"default": {}, "compare": {}}
+    fits = {}
+    for insect in BUILD:
+        spec, idata, fitted, wall = calibrate(insect, args.refdata, "fourier", terms,
+                                              "periodic", args.draws, args.seed)
+        fits[insect] = (spec, idata, fitted)
+        r = {"wall_s": wall, "diagnostics": json.loads(idata.attrs["diagnostics"]),
+             "in_sample": score(idata, spec, fitted, fitted),
+             "other_wingbeat": score(idata, spec, fitted,
+                                     case(insect, OTHER[insect], args.refdata, "fourier", terms)),
+             "posterior_mean": {k: float(np.mean(v)) for k, v in
+                                posterior_params(idata, spec.priors).items()}}
+        res["default"][insect] = r
+    for insect in BUILD:
+        spec, idata, fitted = fits[insect]
+        other = next(k for k in BUILD if k != insect)
+        res["default"][insect]["cross_insect"] = score(idata, spec, fitted, fits[other][2])
+    if args.compare:
+        for insect in BUILD:
+            held = {}
+            for label, family, t, likelihood in (
+                    ("paper terms, dickinson, ar1 (before)", "dickinson", (), "ar1"),
+                    ("library, fourier, iid", "fourier", terms, "iid"),
+                    ("library, fourier, ar1", "fourier", terms, "ar1"),
+                    ("library, dickinson, periodic", "dickinson", terms, "periodic"),
+                    ("library, fourier, periodic", "fourier", terms, "periodic")):
+                spec, idata, fitted, wall = calibrate(insect, args.refdata, family, t,
+                                                      likelihood, min(args.draws, 500),
+                                                      args.seed)
+                target = case(insect, OTHER[insect], args.refdata, family, t)
+                held[label] = {"in_sample": score(idata, spec, fitted, fitted),
+                               "other_wingbeat": score(idata, spec, fitted, target),
+                               "wall_s": wall}
+            res["compare"][insect] = held
+    (out / "accuracy.json").write_text(json.dumps(res, indent=2))
+    print_markdown(res)
+
+
+def _row(d):
+    return " / ".join(f"{d[c]['nrmse']:.3f}" for c in CHANNELS)
+
+
+def print_markdown(res):
+    print("| run (fitted wingbeat), Fx / Fy / Fz | NRMSE | cycle-mean error | inside 94% band "
+          "| band width / RMS |")
+    print("|---|---|---|---|---|")
+    for insect, r in res["default"].items():
+        p, b = PEER[insect], BEFORE[insect]
+        print(f"| {insect}: QSM-insects peer, least squares | {p[0]:.3f} / {p[1]:.3f} / "
+              f"{p[2]:.3f} | | | |")
+        print(f"| {insect}: ubet before (paper terms, AR(1)) | {b[0]:.3f} / {b[1]:.3f} / "
+              f"{b[2]:.3f} | | | |")
+        for label, key in (("ubet now, in-sample", "in_sample"),
+                           ("ubet now, other wingbeat", "other_wingbeat"),
+                           ("ubet now, fitted on the other insect", "cross_insect")):
+            d = r[key]
+            print(f"| {insect}: {label} | {_row(d)} | "
+                  + " / ".join(f"{100 * d[c]['mean_error_rel']:+.1f}%" for c in CHANNELS)
+                  + " | " + " / ".join(f"{100 * d[c]['inside_94']:.0f}%" for c in CHANNELS)
+                  + " | " + " / ".join(f"{d[c]['width_94_over_rms']:.2f}" for c in CHANNELS)
+                  + " |")
+    print()
+    for insect, r in res["default"].items():
+        d = r["diagnostics"]
+        print(f"- {insect}: NUTS 4 x ({'{'}draws{'}'} + tune) in {r['wall_s']:.0f} s, R-hat max "
+              f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
+              f"{d['divergences']}")
+    if res["compare"]:
+        print("\n| run | model | in-sample NRMSE | other-wingbeat NRMSE | other wingbeat inside "
+              "94% | width / RMS |")
+        print("|---|---|---|---|---|---|")
+        for insect, held in res["compare"].items():
+            for label, h in held.items():
+                o = h["other_wingbeat"]
+                print(f"| {insect} | {label} | {_row(h['in_sample'])} | {_row(o)} | "
+                      + " / ".join(f"{100 * o[c]['inside_94']:.0f}%" for c in CHANNELS) + " | "
+                      + " / ".join(f"{o[c]['width_94_over_rms']:.2f}" for c in CHANNELS) + " |")
+
+
+if __name__ == "__main__":
+    main()
