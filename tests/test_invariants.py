@@ -107,3 +107,25 @@ def test_normalisation_uses_U_2_PsiF_r2_f():
     q = 0.5 * 1.225 * U**2 * case.wing.area
     np.testing.assert_allclose(ds.L_plus.values, ds.L.values / q)
     np.testing.assert_allclose(ds.M_f_plus.values, ds.M_f.values / (q * case.wing.mean_chord))
+
+
+def test_a_sample_at_reversal_does_not_bias_cycle_means():
+    """On a symmetric stroke the samples t = 0 and T/2 fall exactly on reversals; each counts
+    half to either half stroke, so the 200-sample cycle means of D and M_f agree with a fine
+    mid-point grid (before: +2.1% in D)."""
+    import dataclasses
+
+    from conftest import make_case
+
+    from ubet import simulate
+    from ubet.simulate import Discretisation
+
+    coarse = simulate(make_case(n_time=200, n_span=20), engine="numpy")
+    assert float(abs(coarse.dpsi.values[0])) <= 1e-12 * float(abs(coarse.dpsi).max())
+    fine = simulate(dataclasses.replace(make_case(n_time=200, n_span=20),
+                                        discretisation=Discretisation(20001, 20)),
+                    engine="numpy")
+    for name in ("D", "M_f"):
+        a = float(coarse[name].sel(component="total").mean())
+        b = float(fine[name].sel(component="total").mean())
+        assert a == pytest.approx(b, rel=2e-3), name

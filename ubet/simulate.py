@@ -16,8 +16,8 @@ from . import forces
 from .backend import namespace
 from .coefficients import Coefficients
 from .errors import ConditionsError, UBETError, positive, real
-from .frames import (lift_drag_feather, normalise, reference_velocity, stroke_sign,
-                     wing_to_body)
+from .frames import (lift_drag_feather, normalise, reference_velocity, reversal_weight,
+                     stroke_sign, wing_to_body)
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
 
@@ -206,7 +206,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     stacked = np.array([np.sum([loads[c] for c in COMPONENTS], axis=0)] +
                        [loads[c] for c in COMPONENTS])  # (component, 4, n_t)
     fz, fe, mxi, rfz = (stacked[:, i] for i in range(4))
-    L, D, Mf = lift_drag_feather(fz, fe, mxi, stroke)
+    L, D, Mf = lift_drag_feather(fz, fe, mxi, reversal_weight(state.dpsi, stroke))
     X, Y, Z, M = wing_to_body(fz, fe, rfz, mxi, state.psi, cond.cg_y, cond.cg_z)
 
     S, cbar, r2 = wing.area, wing.mean_chord, wing.r2
