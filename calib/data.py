@@ -15,8 +15,9 @@ from .model import CalibrationCase, CalibrationError
 __all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case",
            "ar1_noise"]
 
-#: channels of a rigid-wing case: global-frame force, moment about the pivot, feather moment
-RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi")
+#: channels of a rigid-wing case: global-frame force, moment about the pivot, feather moment,
+#: aerodynamic power
+RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
 #: channels of a hover (paper) case: Eqs. (18)-(20) and section 3.2, dimensional or normalised
 HOVER_CHANNELS = ("L", "D", "M_f", "Y", "Z", "M", "L_plus", "D_plus", "M_f_plus", "Y_plus",
                   "Z_plus", "M_plus")
@@ -36,6 +37,8 @@ def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHA
         for ch in channels:
             if ch == "M_xi":
                 out[ch] = ds.M_xi.values
+            elif ch == "P":
+                out[ch] = ds.P_aero.values
             else:
                 var = "F_global" if ch[0] == "F" else "M_global"
                 out[ch] = ds[var].sel(axis=ch[1].lower()).values

@@ -295,3 +295,48 @@ def test_periodic_discrepancy_has_zero_cycle_mean():
     e = lik.simulate("periodic", {"sigma": np.zeros(50), "tau": np.full(50, 2.0),
                                   "decay": np.full(50, 0.5)}, phase, np.random.default_rng(0))
     assert np.std(e) > 0.5 and np.max(np.abs(e.mean(axis=1))) < 1e-12
+
+
+@pytest.mark.slow
+def test_parameter_recovery_coverage_flexible_family_and_term_library():
+    """10 seeded replicates of the default model (flexible curves and every library term) on a
+    hover case, truths drawn from the priors (C_D > 0 kept), i.i.d. noise of 5% of each
+    channel's sd, fitted with the i.i.d. likelihood: the 94% intervals of the identified
+    parameters cover the truth in about 94% of them."""
+    from scipy import stats
+
+    from calib.model import to_coefficients  # noqa: F401  (the mapping is tested above)
+    from calib.priors import LIBRARY_TERMS
+
+    run = rigid_case_run()
+    terms = tuple(LIBRARY_TERMS)
+    priors = default_priors("fourier", terms)
+    a = np.radians(np.linspace(0, 90, 19))
+    hits, n_rep, names = None, 10, None
+    for rep in range(n_rep):
+        rng = np.random.default_rng(2000 + rep)
+        while True:
+            truth = {n: (float(p) if not isinstance(p, Prior) else
+                         float(_scipy_prior(p, stats).rvs(random_state=rng)))
+                     for n, p in priors.items()}
+            cd = truth["cd_h0"] + sum(truth[f"cd_h{k}"] * np.cos(k * a) for k in (2, 4, 6))
+            if cd.min() > 0.05:
+                break
+        case = synthetic_case(f"r{rep}", run, T, truth, "fourier", 0.05, 0.0, rng, terms=terms)
+        spec = CalibrationSpec((case,), family="fourier", likelihood="iid", terms=terms,
+                               draws=300, tune=300, chains=2, cores=2)
+        if names is None:
+            names = identified(spec)
+            hits = {n: 0 for n in names}
+        idata = fit(spec, random_seed=rep, progressbar=False)
+        for n in names:
+            lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
+            hits[n] += int(lo <= truth[n] <= hi)
+    rates = {n: h / n_rep for n, h in hits.items()}
+    print("coverage of the 94% intervals:", rates)
+    assert {"rotational_drag", "added_mass_pitch_factor", "added_mass_tangential",
+            "cl_h2", "cd_h0"} <= set(names)
+    pooled = sum(hits.values()) / (n_rep * len(names))
+    # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
+    assert all(h >= 7 for h in hits.values()), rates
+    assert 0.85 <= pooled <= 1.0, pooled

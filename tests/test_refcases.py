@@ -49,3 +49,40 @@ def test_robofly_mean_vertical_force_supports_the_weight():
     case = ALL["robofly"](REFDATA, n_time=200)
     mean = float(np.mean(case.model(Coefficients())["F_vertical"]))
     assert mean == pytest.approx(float(np.mean(case.reference["F_vertical"])), rel=0.1)
+
+
+def test_wabbit_wing_moments_are_about_the_pivot():
+    """The solver's aerodynamic power (aero_power.t, all wings) equals -omega . M summed over
+    both bumblebee wings when moments_*wing.t hold the moments about each wing's pivot: the
+    reference point assumed by ubet.refcases (about the body centre it is far off)."""
+    from ubet.rigid import angular_velocity
+    from ubet.wabbit import read_t_file
+
+    folder = REFDATA / QSM / "example_CFD_data"
+    run = read_run(folder)
+    t = np.linspace(2.0, 2.995, 200)
+    power = read_t_file(folder / "aero_power.t", names=["P_aero", "P_inertial"],
+                        units={"P_aero": "rho R^5 f^3", "P_inertial": "rho R^5 f^3"},
+                        restarts="supersede")
+    p_ref = np.interp(t, power.time, power.channel("P_aero"))
+    total, total_centre = 0.0, 0.0
+    for side in ("right", "left"):
+        motion = wing_motion(run, side)
+        moments = read_t_file(folder / f"moments_{side}wing.t",
+                              names=["Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"],
+                              restarts="supersede")
+        M = np.stack([np.interp(t, moments.time, moments.channel(c)) for c in ("Mx", "My", "Mz")],
+                     -1)
+        forces = read_t_file(folder / f"forces_{side}wing.t", names=["Fx", "Fy", "Fz"],
+                             restarts="supersede")
+        F = np.stack([np.interp(t, forces.time, forces.channel(c)) for c in ("Fx", "Fy", "Fz")],
+                     -1)
+        Mb = motion.body_matrix()
+        Mw, dMw, _ = motion.rotation(t, 1.0)
+        omega_g = angular_velocity(Mw, dMw) @ Mb
+        total = total - np.sum(M * omega_g, 1)
+        lever = Mb.T @ np.asarray(motion.pivot)          # body centre -> pivot, global frame
+        total_centre = total_centre - np.sum((M - np.cross(lever, F)) * omega_g, 1)
+    rms = np.sqrt(np.mean(p_ref**2))
+    assert np.sqrt(np.mean((total - p_ref) ** 2)) < 1e-4 * rms
+    assert np.sqrt(np.mean((total_centre - p_ref) ** 2)) > 0.1 * rms

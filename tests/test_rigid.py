@@ -114,3 +114,27 @@ def test_bad_motion_input():
         WingAngleMotion(s, s, s, pivot=(0.0, 1.0))
     with pytest.raises(KinematicsError, match="evaluate"):
         WingAngleMotion(s, 0.3, s)
+
+
+def test_aerodynamic_power_is_minus_omega_dot_moment_for_a_rigid_wing():
+    """For an untwisted wing rotating about a fixed pivot, -sum of load . velocity equals
+    -omega . M_pivot, with omega from the rotation matrices; per component and in total."""
+    from ubet.rigid import angular_velocity
+
+    motion = WingAngleMotion(FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
+                             FourierSeries(0.2, [0.8], [0.1]), FourierSeries(-0.1, [0.1], [0.05]),
+                             side="right", stroke_plane=np.radians(-37.5),
+                             body_attitude=(0.0, np.radians(-24.5), np.pi),
+                             free_stream=(0.5, 0.0, -0.2))
+    ds = simulate_rigid(motion, rectangle(), 1.0, 1.0, n_time=64, n_span=20)
+    M, dM, _ = motion.rotation(ds.time.values, 1.0)
+    omega = angular_velocity(M, dM)
+    np.testing.assert_allclose(ds.omega_body.values, omega)
+    for comp in ds.component.values:
+        p = -np.sum(ds.M_body.sel(component=comp).values * omega, -1)
+        scale = np.max(np.abs(p))
+        assert np.max(np.abs(ds.P_aero.sel(component=comp).values - p)) <= 1e-12 * scale, comp
+    # omega in the wing frame is what a solver logs (checked against WABBIT in test_refcases)
+    W = M @ np.swapaxes(dM, 1, 2)
+    np.testing.assert_allclose(np.einsum("tij,tj->ti", M, omega),
+                               np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1), atol=1e-12)

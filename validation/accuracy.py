@@ -88,11 +88,14 @@ def main():
     parser.add_argument("--draws", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--compare", action="store_true")
+    parser.add_argument("--moments", action="store_true",
+                        help="also calibrate on forces and moments about the pivot, and score "
+                             "moments, aerodynamic power and the feather moment")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     terms = tuple(LIBRARY_TERMS)
-    res = {"default": {}, "compare": {}}
+    res = {"default": {}, "compare": {}, "moments": {}}
     fits = {}
     for insect in BUILD:
         spec, idata, fitted, wall = calibrate(insect, args.refdata, "fourier", terms,
@@ -109,6 +112,26 @@ def main():
         spec, idata, fitted = fits[insect]
         other = next(k for k in BUILD if k != insect)
         res["default"][insect]["cross_insect"] = score(idata, spec, fitted, fits[other][2])
+    if args.moments:
+        fit_ch = CHANNELS + ("Mx", "My", "Mz")
+        all_ch = fit_ch + ("P", "M_xi")
+        for insect in BUILD:
+            fitted = case(insect, FIT[insect], args.refdata, "fourier", terms, fit_ch)
+            spec = CalibrationSpec((fitted,), family="fourier", likelihood="periodic",
+                                   terms=terms, draws=min(args.draws, 500),
+                                   tune=min(args.draws, 500))
+            idata = fit(spec, random_seed=args.seed, progressbar=False)
+            r = {}
+            for label, cyc in (("in_sample", FIT[insect]), ("other_wingbeat", OTHER[insect])):
+                target = case(insect, cyc, args.refdata, "fourier", terms, all_ch)
+                post = {k: float(np.mean(v))
+                        for k, v in posterior_params(idata, spec.priors).items()}
+                m = metrics(mean_model(target.responses, post, "fourier"), target.observed)
+                r[label] = {ch: {"nrmse": m[ch]["nrmse"], "corr": m[ch]["corr"]} for ch in all_ch}
+            r["diagnostics"] = json.loads(idata.attrs["diagnostics"])
+            r["posterior_mean"] = {k: float(np.mean(v)) for k, v in
+                                   posterior_params(idata, spec.priors).items()}
+            res["moments"][insect] = r
     if args.compare:
         for insect in BUILD:
             held = {}
@@ -159,6 +182,15 @@ def print_markdown(res):
         print(f"- {insect}: NUTS 4 x ({'{'}draws{'}'} + tune) in {r['wall_s']:.0f} s, R-hat max "
               f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
               f"{d['divergences']}")
+    if res["moments"]:
+        chans = list(next(iter(res["moments"].values()))["in_sample"])
+        print("\nCalibrated on forces and moments (P and M_xi not fitted):\n")
+        print("| run | " + " | ".join(chans) + " |")
+        print("|---|" + "---|" * len(chans))
+        for insect, r in res["moments"].items():
+            for label in ("in_sample", "other_wingbeat"):
+                print(f"| {insect} {label.replace('_', ' ')} | "
+                      + " | ".join(f"{r[label][c]['nrmse']:.3f}" for c in chans) + " |")
     if res["compare"]:
         print("\n| run | model | in-sample NRMSE | other-wingbeat NRMSE | other wingbeat inside "
               "94% | width / RMS |")
