@@ -19,7 +19,10 @@ from .features import SurrogateError
 
 __all__ = ["ResidualSurrogate", "ExtrapolationWarning", "FORMAT"]
 
-FORMAT = "ubet-residual-surrogate/1"
+#: the file format: a torch file of tensors and plain Python values only, read with
+#: ``weights_only=True`` (no pickled objects, so loading a file cannot run code); files of the same
+#: format load across ubet releases
+FORMAT = "ubet-residual-surrogate/2"
 
 
 class ExtrapolationWarning(UserWarning):
@@ -187,11 +190,12 @@ class ResidualSurrogate:
         payload = {
             "format": FORMAT, "ubet_version": ubet.__version__, "params": self.get_params(),
             "state": [m.state_dict() for m in self.members_],
-            "arrays": {k: getattr(self, k) for k in ("x_mean_", "x_std_", "y_mean_", "y_std_",
-                                                     "x_min_", "x_max_", "sigma_aleatoric_")},
+            "arrays": {k: torch.from_numpy(np.array(getattr(self, k), dtype=float))
+                       for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "x_min_", "x_max_",
+                                 "sigma_aleatoric_")},
             "n_features_in": self.n_features_in_, "n_outputs": int(self.y_mean_.size),
-            "feature_names": getattr(self, "feature_names_", None),
-            "channels": getattr(self, "channels_", None),
+            "feature_names": _plain(getattr(self, "feature_names_", None)),
+            "channels": _plain(getattr(self, "channels_", None)),
         }
         buf = io.BytesIO()
         torch.save(payload, buf)
@@ -201,24 +205,21 @@ class ResidualSurrogate:
     @classmethod
     def load(cls, path):
         torch = _torch()
-        import ubet
 
         path = Path(path)
         if not path.is_file():
             raise SurrogateError(f"surrogate file {path} does not exist")
         try:
-            payload = torch.load(io.BytesIO(path.read_bytes()), weights_only=False)
+            payload = torch.load(io.BytesIO(path.read_bytes()), weights_only=True)
         except Exception as err:  # noqa: BLE001 - any unpickling failure means a bad file
             raise SurrogateError(f"{path} is not a readable surrogate file ({type(err).__name__}: "
                                  f"{err})") from None
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise SurrogateError(f"{path} is not a {FORMAT} file")
-        if payload.get("ubet_version") != ubet.__version__:
-            raise SurrogateError(f"{path} was written by ubet {payload.get('ubet_version')}, this "
-                                 f"is ubet {ubet.__version__}: retrain the surrogate")
         self = cls(**payload["params"])
         for k, v in payload["arrays"].items():
-            setattr(self, k, np.asarray(v))
+            setattr(self, k, v.numpy() if hasattr(v, "numpy") else np.asarray(v))
+        self.written_by_ = payload.get("ubet_version")
         self.n_features_in_ = payload["n_features_in"]
         self.feature_names_ = payload["feature_names"]
         self.channels_ = payload["channels"]
@@ -229,3 +230,8 @@ class ResidualSurrogate:
             net.eval()
             self.members_.append(net)
         return self
+
+
+def _plain(v):
+    """Names as a plain list of str (or None), storable without pickling."""
+    return None if v is None else [str(x) for x in v]

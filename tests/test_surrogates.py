@@ -62,11 +62,34 @@ def test_save_load_round_trip_and_bad_files(data, tmp_path):
         ResidualSurrogate.load(tmp_path / "bad.pt")
     import torch
 
-    payload = torch.load(path, weights_only=False)
-    payload["ubet_version"] = "0.0.1"
+    payload = torch.load(path, weights_only=True)
+    payload["ubet_version"] = "0.0.1"           # another release, the same format: loads
     torch.save(payload, tmp_path / "old.pt")
-    with pytest.raises(SurrogateError, match="written by ubet 0.0.1"):
-        ResidualSurrogate.load(tmp_path / "old.pt")
+    np.testing.assert_array_equal(ResidualSurrogate.load(tmp_path / "old.pt").predict(X),
+                                  s.predict(X))
+    payload["format"] = "ubet-residual-surrogate/1"
+    torch.save(payload, tmp_path / "v1.pt")
+    with pytest.raises(SurrogateError, match="is not a ubet-residual-surrogate/2 file"):
+        ResidualSurrogate.load(tmp_path / "v1.pt")
+
+
+class _Exploit:
+    def __reduce__(self):
+        import pathlib
+
+        return (pathlib.Path.touch, (pathlib.Path(_Exploit.target),))
+
+
+def test_loading_a_surrogate_file_cannot_run_code(tmp_path):
+    """A pickle that would create a file when unpickled is refused, and nothing runs."""
+    import torch
+
+    _Exploit.target = str(tmp_path / "pwned")
+    torch.save({"format": "ubet-residual-surrogate/2", "payload": _Exploit()},
+               tmp_path / "evil.pt")
+    with pytest.raises(SurrogateError, match="not a readable surrogate"):
+        ResidualSurrogate.load(tmp_path / "evil.pt")
+    assert not (tmp_path / "pwned").exists()
 
 
 def test_bad_inputs_and_extrapolation_warning(data):
