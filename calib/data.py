@@ -12,8 +12,7 @@ from ubet.rigid import simulate_rigid
 
 from .model import CalibrationCase, CalibrationError
 
-__all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case",
-           "ar1_noise"]
+__all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case"]
 
 #: channels of a rigid-wing case: global-frame force, moment about the pivot, feather moment,
 #: aerodynamic power
@@ -63,16 +62,6 @@ def hover_run(case, channels=("L", "D", "M_f")):
     return run
 
 
-def ar1_noise(rng, n, sigma, rho):
-    """A stationary AR(1) series with marginal sd ``sigma`` and lag-one correlation ``rho``."""
-    e = np.empty(n)
-    e[0] = rng.normal(0, sigma)
-    s = sigma * np.sqrt(1 - rho**2)
-    for i in range(1, n):
-        e[i] = rho * e[i - 1] + rng.normal(0, s)
-    return e
-
-
 def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None,
                    terms=()):
     """Data simulated from known coefficient values ``truth`` (a dict of the model's
@@ -82,7 +71,10 @@ def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None
 
     responses = unit_responses(run, family, terms)
     mu = mean_model(responses, truth, family)
-    observed = {ch: m + ar1_noise(rng, m.size, sigma_frac * float(np.std(m)), rho)
+    from .likelihood import simulate
+
+    observed = {ch: m + simulate("ar1", {"sigma": [sigma_frac * float(np.std(m))],
+                                         "rho": [rho]}, np.arange(m.size) / m.size, rng)[0]
                 for ch, m in mu.items()}
     case = CalibrationCase(name, np.asarray(t, float), observed, dict(units or {}), responses,
                            run, {"synthetic": True, "truth": truth, "sigma_frac": sigma_frac,
