@@ -1,0 +1,68 @@
+"""Which terms the WABBIT forces call for: plain least squares of the unit responses of each
+term set (no priors, no noise model), on the metric definitions of validation/accuracy.py,
+scored in-sample and on the other wingbeat of the same run.
+
+    python validation/term_library_lstsq.py [--refdata ../shared/refdata]
+
+Prints the Markdown table of VALIDATION.md section 7 (term library evidence).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from calib.model import terms_for
+from calib.priors import LIBRARY_TERMS
+from ubet.refcases import DEFAULT_REFDATA, metrics
+
+from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
+
+SETS = {
+    "paper's terms, sine curves": ("sine", ()),
+    "+ added mass split (Whitney & Wood)": ("sine", ("added_mass_pitch",)),
+    "+ rotational drag (Cai et al.)": ("sine", ("added_mass_pitch", "rotational_drag")),
+    "+ tangential added mass": ("sine", tuple(LIBRARY_TERMS)),
+    "flexible curves, paper's terms": ("fourier", ()),
+    "flexible curves + library (default)": ("fourier", tuple(LIBRARY_TERMS)),
+}
+SKIP = ("cm_a", "cm_b", "rotational_rate")   # no force (C_M) or fixed at 0 (rate-dependent)
+
+
+def columns(c, family, terms):
+    names = [t.name for t in terms_for(family, terms) if t.name not in SKIP]
+    return names, {n: c.responses[n][0] for n in names}
+
+
+def lstsq(c, cols, names):
+    rms = {ch: np.sqrt(np.mean(c.observed[ch] ** 2)) for ch in CHANNELS}
+    A = np.concatenate([np.stack([cols[n][ch] for n in names], 1) / rms[ch] for ch in CHANNELS])
+    b = np.concatenate([c.observed[ch] / rms[ch] for ch in CHANNELS])
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
+    args = parser.parse_args()
+    print("| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | "
+          "bumblebee wb1 |")
+    print("|---|---|---|---|---|")
+    for label, (family, terms) in SETS.items():
+        cells = []
+        for insect in ("housefly", "bumblebee"):
+            fitted = case(insect, FIT[insect], args.refdata, family, terms)
+            other = case(insect, OTHER[insect], args.refdata, family, terms)
+            names, cols = columns(fitted, family, terms)
+            x = lstsq(fitted, cols, names)
+            for c in (fitted, other):
+                _, cc = columns(c, family, terms)
+                mu = {ch: sum(xi * cc[n][ch] for n, xi in zip(names, x)) for ch in CHANNELS}
+                m = metrics(mu, c.observed)
+                cells.append(" / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS))
+        print(f"| {label} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
