@@ -4,7 +4,7 @@
 [calibration]
 family = "fourier"       # flexible curves; or "dickinson", "sine"
 likelihood = "periodic"  # zero-mean periodic discrepancy + white noise; or "ar1", "iid"
-terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential"]  # library terms on
+terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential", "spanwise_drag"]
 draws = 1000
 tune = 1000
 chains = 4

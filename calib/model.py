@@ -91,6 +91,8 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
     if "added_mass_tangential" in terms:
         library.append(Term("added_mass_tangential", dict(added_mass_tangential=1.0),
                             "added_mass_tangential", None))
+    if "spanwise_drag" in terms:
+        library.append(Term("spanwise_drag", dict(spanwise_drag=1.0), "spanwise_drag", None))
     added_mass = dict(added_mass_factor=1.0, **({"added_mass_pitch_factor": 0.0} if split else {}))
     return curves + [
         Term("rotational", dict(c_rot=None), "rot_scale", xr_),
@@ -223,6 +225,7 @@ def to_coefficients(params, family) -> Coefficients:
                   added_mass_pitch_factor=p.get("added_mass_pitch_factor"),
                   added_mass_tangential=p.get("added_mass_tangential", 0.0),
                   rotational_drag=p.get("rotational_drag", 0.0),
+                  spanwise_drag=p.get("spanwise_drag", 0.0),
                   x_cp_translational=p["x_cp_translational"],
                   x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])
     if family == "fourier":

@@ -171,14 +171,21 @@ LIBRARY = {
                                      "added mass of the angular acceleration (Whitney & Wood "
                                      "2010 Eq. 2.40), the flat-plate value is 1; wider than "
                                      "added_mass_factor: fitted values of 0.3-0.7 are reported"),
+    "spanwise_drag": Prior("truncated_normal", {"mu": 0.1, "sigma": 0.5, "lower": 0.0,
+                                                "upper": 5.0},
+                           "C_sf of the drag of the spanwise flow (forward flight): skin "
+                           "friction of both sides at Re ~ 1000 is about 0.1; the edges add "
+                           "pressure drag, so the sd is wide"),
     "added_mass_tangential": Prior("normal", {"mu": 0.0, "sigma": 0.5},
                                    "chordwise added mass (van Veen et al. 2022 keep such a "
                                    "term); zero for a flat plate in potential flow, so centred "
                                    "on 0"),
 }
 #: which library term each parameter switches on
-LIBRARY_TERMS = {"rotational_drag": "rotational_drag", "added_mass_pitch": "added_mass_pitch_factor",
-                 "added_mass_tangential": "added_mass_tangential"}
+LIBRARY_TERMS = {"rotational_drag": "rotational_drag",
+                 "added_mass_pitch": "added_mass_pitch_factor",
+                 "added_mass_tangential": "added_mass_tangential",
+                 "spanwise_drag": "spanwise_drag"}
 
 NOISE = {
     "sigma": "half-normal on each channel's noise scale with sd equal to the channel's own "

@@ -29,7 +29,8 @@ def literature_params(family):
          "x_cp_translational": LIT.x_cp_translational, "x_cp_rotational": 0.5,
          "x_cp_added_mass": 0.5}
     # the paper's model: no rotational drag or tangential added mass, one added-mass factor
-    p.update(rotational_drag=0.0, added_mass_pitch_factor=1.0, added_mass_tangential=0.0)
+    p.update(rotational_drag=0.0, added_mass_pitch_factor=1.0, added_mass_tangential=0.0,
+             spanwise_drag=0.0)
     if family == "fourier":
         from .priors import fourier_prior_means
 

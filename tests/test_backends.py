@@ -10,7 +10,9 @@ from ubet.simulate import wing_loads
 
 from conftest import make_case
 
-FREE = [n for n in Coefficients.names() if n not in ("c_rot", "added_mass_pitch_factor")]
+# c_rot and added_mass_pitch_factor default to None; spanwise_drag has no effect in hover
+FREE = [n for n in Coefficients.names()
+        if n not in ("c_rot", "added_mass_pitch_factor", "spanwise_drag")]
 
 
 @pytest.fixture(scope="module")

@@ -243,17 +243,26 @@ def test_flexible_family_and_term_library_are_the_physics():
     from calib.model import to_coefficients
     from calib.priors import fourier_prior_means
 
+    from ubet import FourierSeries
+    from ubet.rigid import WingAngleMotion
+
     run = rigid_case_run()
     p = {**PARAMS, **fourier_prior_means(), "cl_h4": 0.2, "cd_h6": -0.1, "rotational_drag": 2.5,
-         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "rot_omega": 0.4}
-    mu = mean_model(unit_responses(run, "fourier"), p, "fourier")
-    direct = run(to_coefficients(p, "fourier"))
-    for ch in direct:
-        assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch])), ch
+         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "rot_omega": 0.4,
+         "spanwise_drag": 0.5}
+    forward = WingAngleMotion(FourierSeries(0.0, [1.0], [0.1]), FourierSeries(0.3, [0.5], [0.0]),
+                              FourierSeries(0.0, [0.1], [0.0]), free_stream=(0.5, 1.5, -0.3))
+    fwd = rigid_run(forward, quarter_ellipse(), 1.0, 1.0, np.arange(64) / 64, n_span=12,
+                    channels=("Fx", "Fy", "Fz", "Mx", "M_xi", "P"))
+    for r in (run, fwd):
+        mu = mean_model(unit_responses(r, "fourier"), p, "fourier")
+        direct = r(to_coefficients(p, "fourier"))
+        for ch in direct:
+            assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch])), ch
     # with the pitch term off, added mass is the paper's single factor
     mu0 = mean_model(unit_responses(run, "fourier", ("rotational_drag",)), p, "fourier")
     direct0 = run(to_coefficients({k: v for k, v in p.items() if k not in (
-        "added_mass_pitch_factor", "added_mass_tangential")}, "fourier"))
+        "added_mass_pitch_factor", "added_mass_tangential", "spanwise_drag")}, "fourier"))
     for ch in direct0:
         assert np.max(np.abs(mu0[ch] - direct0[ch])) <= 1e-12 * np.max(np.abs(direct0[ch]))
 

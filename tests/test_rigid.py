@@ -10,7 +10,7 @@ from ubet import FourierSeries, simulate
 from ubet.io import load_case
 from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulate_rigid
 
-from conftest import PAPER_DATA, make_case, rectangle
+from conftest import PAPER_DATA, make_case, rectangle, symmetric_kinematics
 
 
 def _hover_pair(case):
@@ -31,7 +31,8 @@ def test_hover_special_case_equals_the_hover_path(source):
         case = dataclasses.replace(case, coefficients=case.coefficients.replace(c_rot_omega=1.5))
     if source == "general_terms":  # the library terms: split and tangential added mass, drag
         case = dataclasses.replace(case, coefficients=case.coefficients.replace(
-            added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1))
+            added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1,
+            spanwise_drag=0.8))
     a, b = _hover_pair(case)
     psi = a.psi.values
     e_eta = np.stack([-np.sin(psi), np.cos(psi), 0 * psi], -1)
@@ -138,3 +139,34 @@ def test_aerodynamic_power_is_minus_omega_dot_moment_for_a_rigid_wing():
     W = M @ np.swapaxes(dM, 1, 2)
     np.testing.assert_allclose(np.einsum("tij,tj->ti", M, omega),
                                np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1), atol=1e-12)
+
+
+def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
+    """Forward flight with the free stream along the body's y axis: the added force of the
+    spanwise-drag term is -rho/2 C_sf c |V| V_span along the span per element (no moment about
+    the pivot, no power), and zero in hover."""
+    from ubet import Coefficients
+
+    motion = WingAngleMotion(FourierSeries(0.0, [1.0], [0.0]), FourierSeries(0.3, [], []),
+                             FourierSeries(0.0, [], []), side="right",
+                             free_stream=(0.0, 2.0, -0.5))
+    wing = rectangle(span=1.0, chord=0.3)
+    co = Coefficients()
+    a = simulate_rigid(motion, wing, 1.0, 1.0, co, n_time=32, n_span=10)
+    b = simulate_rigid(motion, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=32,
+                       n_span=10)
+    el = wing.elements(10)
+    M, dM, ddM = motion.rotation(a.time.values, 1.0)
+    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, motion.free_stream_body())
+    f = -0.5 * 0.7 * el.chord[:, None] * sk["speed"] * sk["v_span"]
+    expect = np.sum((f * el.dr)[..., None] * sk["span"], 0)
+    got = (b.F_body - a.F_body).sel(component="total").values
+    np.testing.assert_allclose(got, expect, atol=1e-14 * np.abs(expect).max())
+    assert np.abs(expect).max() > 0
+    np.testing.assert_allclose(b.M_body.values, a.M_body.values, atol=1e-13)
+    np.testing.assert_allclose(b.P_aero.values, a.P_aero.values, atol=1e-13)
+    hover = HoverMotion(symmetric_kinematics())
+    h0 = simulate_rigid(hover, wing, 1.0, 1.0, co, n_time=16, n_span=8)
+    h1 = simulate_rigid(hover, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=16,
+                        n_span=8)
+    np.testing.assert_allclose(h1.F_body.values, h0.F_body.values, atol=1e-15)

@@ -46,7 +46,8 @@ class Coefficients:
     by default): ``added_mass_pitch_factor`` multiplies the added mass of the angular
     acceleration separately (None: ``added_mass_factor``, the paper's single term),
     ``added_mass_tangential`` a chordwise added-mass force, ``rotational_drag`` the rotational
-    drag coefficient C_rd (Cai et al. 2021). Centres of pressure are fractions of the chord from the
+    drag coefficient C_rd (Cai et al. 2021), ``spanwise_drag`` the drag coefficient of the flow
+    along the span (general rigid-wing path; zero spanwise flow in hover). Centres of pressure are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     """
 
@@ -75,6 +76,7 @@ class Coefficients:
     added_mass_pitch_factor: float | None = None
     added_mass_tangential: float = 0.0
     rotational_drag: float = 0.0
+    spanwise_drag: float = 0.0
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5
     x_cp_added_mass: float = 0.5

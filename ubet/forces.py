@@ -30,6 +30,7 @@ __all__ = [
     "added_mass_force",
     "rotational_force",
     "rotational_drag",
+    "spanwise_drag",
     "normal_force_moment",
 ]
 
@@ -206,6 +207,16 @@ def translational_moment(f_zeta, f_eta, sin_r, cos_r, stroke, r_dpsi, chord, x_f
     arm = co.x_cp_translational * chord - x_f
     return (stroke * cm) * (0.5 * rho) * (r_dpsi * chord) ** 2 + normal_force_moment(
         f_zeta, f_eta, sin_r, cos_r, arm)
+
+
+def spanwise_drag(v_span, speed, chord, rho, co: Coefficients):
+    """Drag of the flow along the span per unit span [N/m], along +span: ``-rho/2 C_sf c |V|
+    V_span`` (``co.spanwise_drag`` = C_sf), with ``V_span`` the section's velocity relative to
+    the air along the span and ``|V|`` its whole speed. The blade-element terms act normal to the
+    span only; in forward flight the free stream has a spanwise part (a quarter of the speed for
+    the WABBIT bumblebee), which meets skin friction and the drag of the wing's edges. A rigid
+    wing rotating about its pivot has no spanwise velocity of its own, so in hover this is 0."""
+    return (-0.5 * rho * co.spanwise_drag) * chord * speed * v_span
 
 
 def normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm):

@@ -26,7 +26,7 @@ import xarray as xr
 
 from .coefficients import Coefficients
 from .errors import KinematicsError, UBETError, positive, real_array
-from .forces import induced_velocity_factor
+from .forces import induced_velocity_factor, spanwise_drag
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable
 from .simulate import COMPONENTS, section_loads
@@ -273,6 +273,7 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
         "theta": np.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
         "pitch_rate": pitch, "a_n": np.sum(a_mid * n_vec, -1), "a_n_axis": a_n_axis,
         "a_n_pitch": np.sum((s_mid * ddd) * n_vec, -1), "a_t": np.sum(a_axis * d, -1),
+        "v_span": np.sum(v * span, -1), "speed": np.linalg.norm(v, axis=-1),
         "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "point": rr * Y, "span": span,
     }
 
@@ -324,9 +325,14 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
                           a_t=sk["a_t"])
     F_b, M_b, M_xi, P = [], [], [], []
     v_axis = el.r[:, None, None] * dM[None, :, 1, :]          # feather-axis points, body frame
+    f_span = None
+    if not (isinstance(co.spanwise_drag, float) and co.spanwise_drag == 0.0):
+        f_span = spanwise_drag(sk["v_span"], sk["speed"], c, rho, co)
     for comp in COMPONENTS:
         fz, fe, mx = terms[comp]
         F = (fe[..., None] * sk["e_eta"] + fz[..., None] * sk["e_zeta"]) * el.dr
+        if comp == "translational" and f_span is not None:
+            F = F + (f_span * el.dr)[..., None] * sk["span"]
         Mv = np.cross(sk["point"], F) + (mx * el.dr)[..., None] * sk["e_xi"]
         F_b.append(F.sum(0))
         M_b.append(Mv.sum(0))

@@ -23,8 +23,12 @@ SETS = {
     "paper's terms, sine curves": ("sine", ()),
     "+ added mass split (Whitney & Wood)": ("sine", ("added_mass_pitch",)),
     "+ rotational drag (Cai et al.)": ("sine", ("added_mass_pitch", "rotational_drag")),
-    "+ tangential added mass": ("sine", tuple(LIBRARY_TERMS)),
+    "+ tangential added mass": ("sine", ("added_mass_pitch", "rotational_drag",
+                                         "added_mass_tangential")),
+    "+ spanwise drag": ("sine", tuple(LIBRARY_TERMS)),
     "flexible curves, paper's terms": ("fourier", ()),
+    "flexible curves + library without spanwise drag": (
+        "fourier", ("added_mass_pitch", "rotational_drag", "added_mass_tangential")),
     "flexible curves + library (default)": ("fourier", tuple(LIBRARY_TERMS)),
 }
 SKIP = ("cm_a", "cm_b", "rotational_rate")   # no force (C_M) or fixed at 0 (rate-dependent)
