@@ -349,3 +349,30 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
     # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
     assert all(h >= 7 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
+
+
+@pytest.mark.slow
+def test_calibrate_command_line_with_the_default_model(tmp_path):
+    """`ubet calibrate` end to end on the WABBIT housefly with the default model (flexible
+    curves, the term library, periodic discrepancy): posterior, summary and figures, with the
+    model's switches recorded in the posterior."""
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    from calib.compat import load
+    from ubet.cli import main
+
+    config = tmp_path / "c.toml"
+    config.write_text(CONFIG.replace("REFDATA", str(REFDATA)).replace(
+        "draws = 100", "draws = 100\ntune = 100\nchains = 2"))
+    out = tmp_path / "out"
+    assert main(["calibrate", str(config), "--out", str(out), "--no-progress"]) in (0, None)
+    for name in ("posterior.nc", "summary.json", "curves.png", "bands_hf.png"):
+        assert (out / name).is_file(), name
+    idata = load(out / "posterior.nc")
+    assert idata.attrs["family"] == "fourier" and idata.attrs["likelihood"] == "periodic"
+    assert json.loads(idata.attrs["terms"]) == ["rotational_drag", "added_mass_pitch",
+                                                "added_mass_tangential", "spanwise_drag"]
+    assert idata.attrs["induced_velocity"] == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert "rotational_drag" in summary["identified_by_channels"]
+    assert "cm_a" not in summary["identified_by_channels"]
