@@ -92,7 +92,7 @@ def add_likelihood(pm, kind, tag, resid, basis: PeriodicBasis | None = None):
         decay = pm.TruncatedNormal(names["decay"], mu=1.0, sigma=0.5, lower=0.0, upper=4.0)
         n, m = basis.Q.shape
         lam = basis.norm2 * tau**2 * pm.math.exp(-2.0 * decay * np.log(basis.k)) + sigma**2
-        z = pm.math.dot(basis.Q.T, resid)
+        z = (basis.Q * resid[:, None]).sum(axis=0)   # elementwise: no BLAS call
         rr = pm.math.sum(resid**2)
         ll = -0.5 * (pm.math.sum(z**2 / lam) + (rr - pm.math.sum(z**2)) / sigma**2
                      + pm.math.sum(pm.math.log(lam)) + (n - m) * pm.math.log(sigma**2)

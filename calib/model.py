@@ -275,6 +275,24 @@ def mean_model(responses, params, family):
     return out
 
 
+def mean_graph(responses, params, family, pt):
+    """:func:`mean_model` for PyTensor parameters, as two matrix-vector products per channel
+    (``mu = A0 m + A1 (m x)``, ``A0`` the unit responses with the centre of pressure at the
+    leading edge, ``A1`` their change to the trailing edge): far fewer graph nodes, hence a
+    cheaper log density for NUTS. The same sum as :func:`mean_model` (tested)."""
+    terms = [t for t in terms_for(family) if t.name in responses]
+    m = pt.stack([pt.as_tensor_variable(params[t.multiplier]) for t in terms])
+    mx = pt.stack([pt.as_tensor_variable(params[t.multiplier] * params[t.cp]) if t.cp
+                   else pt.as_tensor_variable(0.0) for t in terms])
+    out = {}
+    for ch in responses[terms[0].name][0]:
+        a0 = np.stack([responses[t.name][0][ch] for t in terms], 1)
+        a1 = np.stack([responses[t.name][1][ch] - responses[t.name][0][ch] if t.cp
+                       else np.zeros_like(responses[t.name][0][ch]) for t in terms], 1)
+        out[ch] = (a0 * m[None, :]).sum(axis=1) + (a1 * mx[None, :]).sum(axis=1)
+    return out
+
+
 def channel_scale(y):
     """The unit in which a channel's residual and noise are modelled: its standard deviation."""
     s = float(np.std(y))
@@ -304,8 +322,10 @@ def build(spec: CalibrationSpec):
             cd = params["cd_h0"] + sum(params[f"cd_h{k}"] * np.cos(k * _CD_GRID)
                                        for k in (2, 4, 6))
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
+        import pytensor.tensor as pt
+
         for case in spec.cases:
-            mu = mean_model(case.responses, params, spec.family)
+            mu = mean_graph(case.responses, params, spec.family, pt)
             for ch, y in case.observed.items():
                 scale = channel_scale(y)
                 tag = f"{case.name}:{ch}"

@@ -376,3 +376,24 @@ def test_calibrate_command_line_with_the_default_model(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert "rotational_drag" in summary["identified_by_channels"]
     assert "cm_a" not in summary["identified_by_channels"]
+
+
+def test_mean_graph_is_the_mean_model():
+    """The matrix form used inside the PyMC model gives the same channels as mean_model."""
+    import pytensor
+    import pytensor.tensor as pt
+
+    from calib.model import mean_graph
+    from calib.priors import fourier_prior_means
+
+    run = rigid_case_run()
+    responses = unit_responses(run, "fourier")
+    p = {**PARAMS, **fourier_prior_means(), "rotational_drag": 2.5, "rot_omega": 0.3,
+         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "spanwise_drag": 0.5}
+    sym = {k: pt.dscalar(k) for k in p}
+    graph = mean_graph(responses, sym, "fourier", pt)
+    fn = pytensor.function(list(sym.values()), list(graph.values()), on_unused_input="ignore")
+    got = dict(zip(graph, fn(*p.values())))
+    ref = mean_model(responses, p, "fourier")
+    for ch in ref:
+        assert np.max(np.abs(got[ch] - ref[ch])) <= 1e-12 * np.max(np.abs(ref[ch])), ch
