@@ -26,10 +26,12 @@ case_file = "my_wing.toml"        # schema in the README (hover kinematics)
 data = "my_wing_cfd.csv"          # header with units: t [s], L [N], D [N], ...
 channels = ["L", "D", "M_f"]
 
-[priors.lift_scale]      # optional overrides; see calib/priors.py for the defaults
-dist = "normal"
-mu = 1.0
-sigma = 0.3
+[priors.rotational_drag] # optional overrides; see calib/priors.py for the defaults
+dist = "truncated_normal"
+mu = 3.0
+sigma = 1.0
+lower = 0.0
+upper = 10.0
 ```
 Paths are relative to the configuration file.
 """
