@@ -197,10 +197,13 @@ def identified(spec):
     channels) keeps its prior."""
     names = set()
     for c in spec.cases:
-        for term in terms_for(spec.family, spec.terms):
+        terms = terms_for(spec.family, spec.terms)
+        for term in terms:
             r0, r1 = c.responses[term.name]
             for ch in c.observed:
-                if np.any(r0[ch] != 0):
+                # rounding-level responses (e.g. spanwise drag in hover, 1e-17) inform nothing
+                scale = max(np.max(np.abs(c.responses[t.name][0][ch])) for t in terms)
+                if np.max(np.abs(r0[ch])) > 1e-12 * max(scale, 1e-300):
                     names.add(term.multiplier)
                 if term.cp and np.max(np.abs(r1[ch] - r0[ch])) > 1e-12 * max(
                         np.max(np.abs(r0[ch])), 1e-300):

@@ -397,3 +397,15 @@ def test_mean_graph_is_the_mean_model():
     ref = mean_model(responses, p, "fourier")
     for ch in ref:
         assert np.max(np.abs(got[ch] - ref[ch])) <= 1e-12 * np.max(np.abs(ref[ch])), ch
+
+
+def test_terms_without_a_response_are_not_identified():
+    """Spanwise drag has no spanwise flow to act on in hover: its unit response is rounding
+    noise, and the parameter is named as not identified by the channels."""
+    from calib.priors import LIBRARY_TERMS
+
+    terms = tuple(LIBRARY_TERMS)
+    run = rigid_case_run()
+    c = CalibrationCase.from_run("h", run, T, run(Coefficients()), {}, "fourier", terms=terms)
+    names = identified(CalibrationSpec((c,), terms=terms))
+    assert "spanwise_drag" not in names and "rotational_drag" in names
