@@ -28,7 +28,8 @@ from ubet.coefficients import Coefficients
 from ubet.errors import UBETError
 
 from . import likelihood as lik
-from .priors import FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors
+from .priors import (FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors,
+                     fourier_curves)
 
 __all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
            "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model",
@@ -44,9 +45,7 @@ ZERO = dict(cl0=0.0, cl1=0.0, cd0=0.0, cd1=0.0, cm_a=0.0, cm_b=0.0, c_rot=0.0,
             added_mass_factor=0.0, x_cp_translational=0.0, x_cp_rotational=0.0,
             x_cp_added_mass=0.0)
 #: the basis functions of the flexible family, as ubet coefficients
-_FOURIER = {"cl_h2": dict(cl_h2=1.0), "cl_h4": dict(cl_h4=1.0), "cl_h6": dict(cl_h6=1.0),
-            "cd_h0": dict(cd0=1.0), "cd_h2": dict(cd_h2=1.0), "cd_h4": dict(cd_h4=1.0),
-            "cd_h6": dict(cd_h6=1.0)}
+_FOURIER = {name: {("cd0" if name == "cd_h0" else name): 1.0} for name in FAMILIES["fourier"]}
 LIT = Coefficients()
 
 
@@ -276,10 +275,11 @@ def mean_model(responses, params, family):
 
 
 def mean_graph(responses, params, family, pt):
-    """:func:`mean_model` for PyTensor parameters, as two matrix-vector products per channel
-    (``mu = A0 m + A1 (m x)``, ``A0`` the unit responses with the centre of pressure at the
-    leading edge, ``A1`` their change to the trailing edge): far fewer graph nodes, hence a
-    cheaper log density for NUTS. The same sum as :func:`mean_model` (tested)."""
+    """:func:`mean_model` for PyTensor parameters in matrix form, ``mu = A0 m + A1 (m x)`` per
+    channel (``A0`` the unit responses with the centre of pressure at the leading edge, ``A1``
+    their change to the trailing edge), written as elementwise sums rather than ``Dot`` (PyTensor
+    links no BLAS here): fewer graph nodes, hence a cheaper log density for NUTS. The same sum
+    as :func:`mean_model` (tested)."""
     terms = [t for t in terms_for(family) if t.name in responses]
     m = pt.stack([pt.as_tensor_variable(params[t.multiplier]) for t in terms])
     mx = pt.stack([pt.as_tensor_variable(params[t.multiplier] * params[t.cp]) if t.cp
@@ -311,6 +311,8 @@ _CD_GRID = np.radians(np.linspace(0.0, 90.0, 19))
 
 def build(spec: CalibrationSpec):
     """The PyMC model, with coords ``case``, ``channel``, ``time``."""
+    import pytensor.tensor as pt
+
     from .compat import pm
 
     coords = {"case": [c.name for c in spec.cases]}
@@ -319,11 +321,8 @@ def build(spec: CalibrationSpec):
         params = {name: (p.build(name, pm) if isinstance(p, Prior) else p)
                   for name, p in spec.priors.items()}
         if spec.family == "fourier":
-            cd = params["cd_h0"] + sum(params[f"cd_h{k}"] * np.cos(k * _CD_GRID)
-                                       for k in (2, 4, 6))
+            _, cd = fourier_curves(_CD_GRID, params)
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
-        import pytensor.tensor as pt
-
         for case in spec.cases:
             mu = mean_graph(case.responses, params, spec.family, pt)
             for ch, y in case.observed.items():
@@ -422,7 +421,7 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     idata.attrs.update({
         "sampler": "pymc.sample NUTS", "random_seed": int(random_seed),
         "family": spec.family, "likelihood": spec.likelihood, "terms": json.dumps(spec.terms),
-        "n_harmonics": lik.N_HARMONICS,
+        "n_harmonics": lik.N_HARMONICS, "k_min": lik.K_MIN,
         "induced_velocity": 0,   # the unit-response reduction is exact with it off
         "draws": spec.draws, "tune": spec.tune, "chains": spec.chains,
         "versions": json.dumps(versions()), "wall_time_s": wall,
@@ -473,8 +472,7 @@ def coefficient_curves(idata, family, alpha_deg=np.linspace(0, 90, 91)):
     a = np.radians(alpha_deg)[None, :]
     p = _draws(posterior_params(idata))
     if family == "fourier":
-        cl = sum(p[f"cl_h{k}"] * np.sin(k * a) for k in (2, 4, 6))
-        cd = p["cd_h0"] + sum(p[f"cd_h{k}"] * np.cos(k * a) for k in (2, 4, 6))
+        cl, cd = fourier_curves(a, p)
     elif family == "dickinson":
         cl_lit, cd_lit, _, _ = lift_drag(a, *LIT.lift_drag_params(), xp=NUMPY)
         cl = p["lift_scale"] * cl_lit + p["lift_offset"]

@@ -98,12 +98,25 @@ class Prior:
         return 0.5 * (p["lower"] + p["upper"])
 
 
+#: harmonics k of the flexible family (a subset of ubet.coefficients.HARMONICS)
+FOURIER_HARMONICS = (2, 4, 6)
+
+
+def fourier_curves(alpha, p):
+    """C_L, C_D of the flexible family at angles ``alpha`` [rad] (a NumPy array) for weights
+    ``p`` (floats, arrays of draws broadcasting against alpha, or PyTensor scalars)."""
+    cl = sum(p[f"cl_h{k}"] * np.sin(k * alpha) for k in FOURIER_HARMONICS)
+    cd = p["cd_h0"] + sum(p[f"cd_h{k}"] * np.cos(k * alpha) for k in FOURIER_HARMONICS)
+    return cl, cd
+
+
 #: Coefficient-curve families: which parameters shape C_L and C_D.
 FAMILIES = {
     # flexible curves: C_L = sum cl_hk sin(k alpha), C_D = cd_h0 + sum cd_hk cos(k alpha),
-    # k = 2, 4, 6 (the plate's symmetries hold for any weights; a GP-like smoothness prior
-    # centred on Dickinson's curves, C_D > 0 enforced on a grid)
-    "fourier": ("cl_h2", "cl_h4", "cl_h6", "cd_h0", "cd_h2", "cd_h4", "cd_h6"),
+    # k in FOURIER_HARMONICS (the plate's symmetries hold for any weights; a GP-like smoothness
+    # prior centred on Dickinson's curves, C_D > 0 enforced on a grid)
+    "fourier": (*(f"cl_h{k}" for k in FOURIER_HARMONICS),
+                *(f"cd_h{k}" for k in (0, *FOURIER_HARMONICS))),
     # scale/offset about Dickinson et al. (1999)
     "dickinson": ("lift_scale", "lift_offset", "drag_scale", "drag_offset"),
     # C_L = lift_amplitude sin(2 alpha), C_D = drag_mean - drag_amplitude cos(2 alpha)
@@ -214,7 +227,7 @@ def fourier_prior_means() -> dict[str, float]:
 
     a = np.radians(np.linspace(0.0, 90.0, 181))
     cl, cd, _, _ = lift_drag(a, *Coefficients().lift_drag_params(), xp=NUMPY)
-    ks = (2, 4, 6)
+    ks = FOURIER_HARMONICS
     wl = np.linalg.lstsq(np.column_stack([np.sin(k * a) for k in ks]), cl, rcond=None)[0]
     wd = np.linalg.lstsq(np.column_stack([np.ones_like(a)] + [np.cos(k * a) for k in ks]), cd,
                          rcond=None)[0]
