@@ -162,6 +162,9 @@ def noise_draws(idata, tag, scale):
     data units (sigma and tau times the channel's scale)."""
     kind = idata.attrs.get("likelihood", "ar1")
     out = {"kind": kind}
+    if kind == "periodic":   # the basis the posterior was fitted with
+        out.update(n_harmonics=int(idata.attrs.get("n_harmonics", N_HARMONICS)),
+                   k_min=int(idata.attrs.get("k_min", K_MIN)))
     for key, name in noise_names(kind, tag).items():
         v = idata.posterior[name].values.reshape(-1)
         out[key] = v * scale if key in ("sigma", "tau") else v
