@@ -198,12 +198,13 @@ def identified(spec):
     names = set()
     for c in spec.cases:
         terms = terms_for(spec.family, spec.terms)
+        # rounding-level responses (e.g. spanwise drag in hover, 1e-17) inform nothing
+        scale = {ch: max(max(np.max(np.abs(c.responses[t.name][0][ch])) for t in terms), 1e-300)
+                 for ch in c.observed}
         for term in terms:
             r0, r1 = c.responses[term.name]
             for ch in c.observed:
-                # rounding-level responses (e.g. spanwise drag in hover, 1e-17) inform nothing
-                scale = max(np.max(np.abs(c.responses[t.name][0][ch])) for t in terms)
-                if np.max(np.abs(r0[ch])) > 1e-12 * max(scale, 1e-300):
+                if np.max(np.abs(r0[ch])) > 1e-12 * scale[ch]:
                     names.add(term.multiplier)
                 if term.cp and np.max(np.abs(r1[ch] - r0[ch])) > 1e-12 * max(
                         np.max(np.abs(r0[ch])), 1e-300):
