@@ -16,30 +16,20 @@ from pathlib import Path
 
 import numpy as np
 
+from accuracy import BUILD, CHANNELS, case  # noqa: E402  (same folder)
 from calib.compat import az
-from calib.model import CalibrationCase, CalibrationSpec, fit, predict
+from calib.model import CalibrationSpec, fit, predict
 from calib.report import (band_figure, before_after, coverage, curves_figure, identified,
                           prior_posterior)
-from ubet.refcases import DEFAULT_REFDATA, bumblebee, housefly, metrics
+from ubet.refcases import DEFAULT_REFDATA, metrics
 
-CHANNELS = ("Fx", "Fy", "Fz")
-BUILD = {"housefly": housefly, "bumblebee": bumblebee}
 FIT_CYCLE = {"housefly": 1, "bumblebee": 2}
 OTHER_CYCLE = {"housefly": 0, "bumblebee": 1}
 
 
-def calib_case(name, refdata, cycle, family, n_time=200):
-    ref = BUILD[name](refdata, cycle=cycle, n_time=n_time)
-
-    def run(co):
-        out = ref.model(co, induced_velocity=False)
-        return {c: out[c] for c in CHANNELS}
-
-    return CalibrationCase.from_run(f"{name}_c{cycle}", run, ref.t,
-                                    {c: ref.reference[c] for c in CHANNELS},
-                                    {c: ref.units[c] for c in CHANNELS}, family,
-                                    provenance={"reference": name, "cycle": cycle}, terms=(),
-                                    period=1.0)
+def calib_case(name, refdata, cycle, family):
+    """The case of the accuracy comparison with the paper's terms only."""
+    return case(name, cycle, refdata, family, ())
 
 
 def predicted(idata, spec, fitted, new, seed=0):
