@@ -16,7 +16,7 @@ from .backend import is_backend_value
 from .errors import CoefficientError, real
 
 __all__ = ["Coefficients", "lift_drag", "pitching_coefficient", "rotational_coefficient",
-           "LIFT_DRAG_FIELDS"]
+           "LIFT_DRAG_FIELDS", "is_zero"]
 
 DEG = np.pi / 180.0
 
@@ -47,7 +47,8 @@ class Coefficients:
     acceleration separately (None: ``added_mass_factor``, the paper's single term),
     ``added_mass_tangential`` a chordwise added-mass force, ``rotational_drag`` the rotational
     drag coefficient C_rd (Cai et al. 2021), ``spanwise_drag`` the drag coefficient of the flow
-    along the span (general rigid-wing path; zero spanwise flow in hover). Centres of pressure are fractions of the chord from the
+    along the span (general rigid-wing path; zero spanwise flow in hover). Centres of pressure
+    are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     """
 
@@ -132,15 +133,16 @@ def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shif
     dcl, dcd = cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
     n = len(HARMONICS)
     for k, h in zip(HARMONICS, harmonics[:n]):
-        if not _zero(h):
+        if not is_zero(h):
             cl, dcl = cl + h * xp.sin(k * alpha), dcl + (h * k) * xp.cos(k * alpha)
     for k, h in zip(HARMONICS, harmonics[n:]):
-        if not _zero(h):
+        if not is_zero(h):
             cd, dcd = cd + h * xp.cos(k * alpha), dcd - (h * k) * xp.sin(k * alpha)
     return cl, cd, dcl, dcd
 
 
-def _zero(v):
+def is_zero(v):
+    """A coefficient that is exactly 0.0 (not a backend variable): its term can be skipped."""
     return isinstance(v, (int, float)) and v == 0.0
 
 

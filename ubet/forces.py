@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from .backend import NUMPY, ConvergenceError, _newton_bisect, namespace, solve_root
-from .coefficients import (Coefficients, lift_drag, pitching_coefficient,
+from .coefficients import (Coefficients, is_zero, lift_drag, pitching_coefficient,
                            rotational_coefficient)
 from .errors import CoefficientError
 
@@ -275,17 +275,13 @@ def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=
                  else co.added_mass_pitch_factor)
         f_n = m * (co.added_mass_factor * a_n + pitch * a_n_pitch)
     f_zeta, f_eta = f_n * cos_r, -f_n * sin_r
-    if a_t is not None and not _is_zero(co.added_mass_tangential):
+    if a_t is not None and not is_zero(co.added_mass_tangential):
         # force T d along the chord d = -(cos_r e_eta + sin_r e_zeta)
         tang = -(co.added_mass_tangential * m) * a_t
         f_zeta, f_eta = f_zeta - tang * sin_r, f_eta - tang * cos_r
-    elif a_t is None and not _is_zero(co.added_mass_tangential):
+    elif a_t is None and not is_zero(co.added_mass_tangential):
         raise CoefficientError("added_mass_tangential needs the chordwise acceleration a_t")
     return f_zeta, f_eta, -f_n
-
-
-def _is_zero(v):
-    return isinstance(v, float) and v == 0.0
 
 
 def rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):
@@ -319,7 +315,7 @@ def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficie
     V_T / U_t (r / R in hover) and ``mean_chord`` c_bar, needed only when c_rot_omega != 0.
     """
     f_rot = (rho * rotational_coefficient(chord, x_f, co) * chord**2) * (v_t * dtheta_r)
-    if not (isinstance(co.c_rot_omega, float) and co.c_rot_omega == 0.0):
+    if not is_zero(co.c_rot_omega):
         if speed_ratio is None or mean_chord is None:
             raise CoefficientError("c_rot_omega needs the rotation rate of Eq. (11): pass "
                                    "speed_ratio and mean_chord")

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from .coefficients import Coefficients
+from .coefficients import Coefficients, is_zero
 from .errors import KinematicsError, UBETError, positive, real_array
 from .forces import induced_velocity_factor, spanwise_drag
 from .geometry import WingGeometry
@@ -244,7 +244,6 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     rr = r[:, None, None]
     s_mid = (0.5 * chord - x_f)[:, None, None]
     v = rr * dY - np.asarray(u_inf_body)                      # feather-axis point rel. to air
-    a_mid = rr * ddY + s_mid * ddd                            # mid-chord acceleration
     span = np.broadcast_to(Y, (n_s, n_t, 3))
     w_perp = v - np.sum(v * span, -1, keepdims=True) * span
     v_t = np.linalg.norm(w_perp, axis=-1)
@@ -269,10 +268,11 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     pitch = s_l * (omega_span[None, :] + twist.ddelta)
     n_vec = np.cross(e_xi, d)
     a_n_axis = np.sum(a_axis * n_vec, -1)
+    a_n_pitch = np.sum((s_mid * ddd) * n_vec, -1)
     return {
         "theta": np.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
-        "pitch_rate": pitch, "a_n": np.sum(a_mid * n_vec, -1), "a_n_axis": a_n_axis,
-        "a_n_pitch": np.sum((s_mid * ddd) * n_vec, -1), "a_t": np.sum(a_axis * d, -1),
+        "pitch_rate": pitch, "a_n": a_n_axis + a_n_pitch,   # mid-chord normal acceleration
+        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": np.sum(a_axis * d, -1),
         "v_span": np.sum(v * span, -1), "speed": np.linalg.norm(v, axis=-1),
         "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "point": rr * Y, "span": span,
     }
@@ -326,7 +326,7 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     F_b, M_b, M_xi, P = [], [], [], []
     v_axis = el.r[:, None, None] * dM[None, :, 1, :]          # feather-axis points, body frame
     f_span = None
-    if not (isinstance(co.spanwise_drag, float) and co.spanwise_drag == 0.0):
+    if not is_zero(co.spanwise_drag):
         f_span = spanwise_drag(sk["v_span"], sk["speed"], c, rho, co)
     for comp in COMPONENTS:
         fz, fe, mx = terms[comp]

@@ -14,7 +14,7 @@ import xarray as xr
 
 from . import forces
 from .backend import namespace
-from .coefficients import Coefficients
+from .coefficients import Coefficients, is_zero
 from .errors import ConditionsError, UBETError, positive, real
 from .frames import (lift_drag_feather, normalise, reference_velocity, reversal_weight,
                      stroke_sign, wing_to_body)
@@ -94,7 +94,7 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
                                                speed_ratio, mean_chord)
     m_r = (co.x_cp_rotational * chord - x_f) * fn_r
-    if not (isinstance(co.rotational_drag, float) and co.rotational_drag == 0.0):
+    if not is_zero(co.rotational_drag):
         fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
         fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
     fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
