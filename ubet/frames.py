@@ -8,8 +8,14 @@ import numpy as np
 
 from .backend import namespace
 
-__all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "wing_to_body", "reference_velocity",
-           "normalise"]
+__all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "wing_to_body",
+           "reference_velocity", "normalise"]
+
+
+def _at_reversal(dpsi):
+    """Samples where the flapping rate is zero to rounding."""
+    scale = np.max(np.abs(dpsi)) if dpsi.size else 0.0
+    return np.abs(dpsi) <= 1e-12 * scale
 
 
 def stroke_sign(dpsi, ddpsi):
@@ -19,9 +25,7 @@ def stroke_sign(dpsi, ddpsi):
     sign of psi''; this keeps a mirror-symmetric stroke exactly symmetric.
     """
     dpsi, ddpsi = np.asarray(dpsi, float), np.asarray(ddpsi, float)
-    scale = np.max(np.abs(dpsi)) if dpsi.size else 0.0
-    at_rest = np.abs(dpsi) <= 1e-12 * scale
-    s = np.where(at_rest, np.sign(ddpsi), np.sign(dpsi))
+    s = np.where(_at_reversal(dpsi), np.sign(ddpsi), np.sign(dpsi))
     return np.where(s == 0, 1.0, s)
 
 
@@ -30,9 +34,7 @@ def reversal_weight(dpsi, stroke):
     exactly at a reversal, the mean of its two one-sided values. Counting such a sample wholly
     to one half stroke biases cycle means by O(1/n): +2.1% in the mean D of a symmetric stroke
     at 200 samples, +0.4% at 1000."""
-    dpsi = np.asarray(dpsi, float)
-    scale = np.max(np.abs(dpsi)) if dpsi.size else 0.0
-    return np.where(np.abs(dpsi) <= 1e-12 * scale, 0.0, stroke)
+    return np.where(_at_reversal(np.asarray(dpsi, float)), 0.0, stroke)
 
 
 def lift_drag_feather(f_zeta, f_eta, m_xi, stroke):
