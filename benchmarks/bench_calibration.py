@@ -21,10 +21,10 @@ CHILD = r"""
 import json, time
 t0 = time.perf_counter()
 from calib.model import CalibrationSpec, fit
-from ubet.refcases import housefly
+from ubet.io.refcases import housefly
 from calib.priors import LIBRARY_TERMS
 from validation.accuracy import case as calib_case
-case = calib_case("housefly", 1, __import__("ubet.refcases").refcases.DEFAULT_REFDATA,
+case = calib_case("housefly", 1, __import__("ubet.io.refcases").io.refcases.DEFAULT_REFDATA,
                   "fourier", tuple(LIBRARY_TERMS))
 t1 = time.perf_counter()
 idata = fit(CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=2),

@@ -103,7 +103,7 @@ def case_from_table(table: dict, family: str, base: Path,
                                "case_file + data")
     n_time = int(table.get("n_time", 200))
     if "reference" in table:
-        from ubet.refcases import ALL, DEFAULT_REFDATA
+        from ubet.io.refcases import ALL, DEFAULT_REFDATA
 
         key = table["reference"]
         if key not in ALL:
@@ -142,7 +142,7 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
     import dataclasses
 
     from ubet.io import load_case
-    from ubet.reference import read_csv
+    from ubet.io.reference import read_csv
     from ubet.simulate import Discretisation
 
     from .data import hover_run

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ubet.refcases import metrics  # noqa: E402
+from ubet.io.refcases import metrics  # noqa: E402
 
 from .model import (CalibrationSpec, LIT, coefficient_curves, fit, mean_model,  # noqa: E402
                     posterior_params, terms_for)

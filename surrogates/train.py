@@ -75,7 +75,7 @@ def _case(table, co, n_time, base):
         raise SurrogateError("each [[case]] needs either reference = ... or case_file + data")
     if "reference" in table:
         from ubet import Coefficients
-        from ubet.refcases import DEFAULT_REFDATA, bumblebee, housefly
+        from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 
         builders = {"bumblebee": bumblebee, "housefly": housefly}
         if table["reference"] not in builders:
@@ -94,7 +94,7 @@ def _case(table, co, n_time, base):
                           co or Coefficients(), ref.t, name,
                           {"L": ref.reference["L"], "D": ref.reference["D"]})
     from ubet.io import load_case
-    from ubet.reference import read_csv
+    from ubet.io.reference import read_csv
     from ubet.simulate import Discretisation
 
     if "data" not in table:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ubet.io import load_case
-from ubet.reference import read_csv
+from ubet.io.reference import read_csv
 
 from conftest import REFDATA, ROOT
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from ubet import Coefficients
-from ubet.refcases import ALL, QSM
-from ubet.wabbit import read_run, wing_motion
+from ubet.io.refcases import ALL, QSM
+from ubet.io.wabbit import read_run, wing_motion
 
 from conftest import REFDATA
 
@@ -54,9 +54,9 @@ def test_robofly_mean_vertical_force_supports_the_weight():
 def test_wabbit_wing_moments_are_about_the_pivot():
     """The solver's aerodynamic power (aero_power.t, all wings) equals -omega . M summed over
     both bumblebee wings when moments_*wing.t hold the moments about each wing's pivot: the
-    reference point assumed by ubet.refcases (about the body centre it is far off)."""
+    reference point assumed by ubet.io.refcases (about the body centre it is far off)."""
     from ubet.rigid import angular_velocity
-    from ubet.wabbit import read_t_file
+    from ubet.io.wabbit import read_t_file
 
     folder = REFDATA / QSM / "example_CFD_data"
     run = read_run(folder)

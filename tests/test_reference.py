@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ubet.errors import CFDDataError
-from ubet.reference import (TimeHistory, read_csv, read_flapping_plate, read_netcdf,
+from ubet.io.reference import (TimeHistory, read_csv, read_flapping_plate, read_netcdf,
                             read_outline_csv, read_robofly_csv)
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"

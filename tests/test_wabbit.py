@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from ubet.errors import CFDDataError
-from ubet.reference import TimeHistory
-from ubet.wabbit import (PeriodicHermite, WingAngles, angle_errors_deg, read_ini,
+from ubet.io.reference import TimeHistory
+from ubet.io.wabbit import (PeriodicHermite, WingAngles, angle_errors_deg, read_ini,
                          read_kinematics_ini, read_params, read_run, read_t_file,
                          read_wing_shape_ini)
 

@@ -21,7 +21,7 @@ from calib.model import (CalibrationCase, CalibrationSpec, fit, posterior_mean_c
                          predict, unit_responses)
 from surrogates.features import CHANNELS, features, from_hover, from_rigid, reversal_windows
 from surrogates.model import ResidualSurrogate
-from ubet.refcases import DEFAULT_REFDATA, bumblebee, housefly
+from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 
 
 def wabbit_items(refdata, n_time):
@@ -37,7 +37,7 @@ def uvlm_items(folder, n_time):
     import dataclasses
 
     from ubet.io import load_case
-    from ubet.reference import read_csv
+    from ubet.io.reference import read_csv
     from ubet.simulate import Discretisation
 
     items = []

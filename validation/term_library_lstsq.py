@@ -15,7 +15,7 @@ import numpy as np
 
 from calib.model import terms_for
 from calib.priors import LIBRARY_TERMS
-from ubet.refcases import DEFAULT_REFDATA, metrics
+from ubet.io.refcases import DEFAULT_REFDATA, metrics
 
 from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
 

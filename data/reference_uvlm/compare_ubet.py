@@ -21,7 +21,7 @@ import numpy as np
 
 from ubet import simulate
 from ubet.io import load_case
-from ubet.reference import read_csv
+from ubet.io.reference import read_csv
 
 HERE = Path(__file__).resolve().parent
 CHANNELS = ("L", "D", "M_f")

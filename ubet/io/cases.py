@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .coefficients import Coefficients
-from .errors import CaseFileError, OutputExistsError, UBETError, check_keys
-from .geometry import WingGeometry
-from .kinematics import FourierSeries, Kinematics, PeriodicTable
-from .simulate import Case, Conditions, Discretisation
+from ..coefficients import Coefficients
+from ..errors import CaseFileError, OutputExistsError, UBETError, check_keys
+from ..geometry import WingGeometry
+from ..kinematics import FourierSeries, Kinematics, PeriodicTable
+from ..simulate import Case, Conditions, Discretisation
 
 __all__ = ["read_toml", "load_case", "case_from_dict", "write_timeseries_csv", "write_summary_csv",
            "write_netcdf", "check_writable"]

@@ -41,8 +41,8 @@ import numpy as np
 import xarray as xr
 from scipy.interpolate import CubicSpline
 
-from .errors import CFDDataError
-from .geometry import WingGeometry
+from ..errors import CFDDataError
+from ..geometry import WingGeometry
 
 __all__ = ["TimeHistory", "UNITS", "UNIT_ALIASES", "TIME_UNITS", "FRAMES", "read_csv",
            "read_netcdf", "read_outline_csv", "read_robofly_csv", "read_flapping_plate"]

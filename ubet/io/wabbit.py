@@ -38,9 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CFDDataError
-from .geometry import WingGeometry
-from .kinematics import FourierSeries
+from ..errors import CFDDataError
+from ..geometry import WingGeometry
+from ..kinematics import FourierSeries
 from .reference import TimeHistory, read_outline_csv
 
 __all__ = ["read_ini", "read_t_file", "RunSetup", "read_params", "PeriodicHermite",
@@ -841,7 +841,7 @@ def wing_motion(run: WabbitRun, side: str = "right"):
     its angles, FLUSI's stroke-plane angle ``eta0``, the tethered body attitude
     (``yawpitchroll_0`` = yaw, pitch, roll -> FLUSI's gamma, beta, psi), its pivot and the mean
     flow ``u_mean_set`` as free stream. Lengths in R, time in 1/f."""
-    from .rigid import WingAngleMotion
+    from ..rigid import WingAngleMotion
 
     if side not in ("right", "left"):
         raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")

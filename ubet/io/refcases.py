@@ -9,27 +9,29 @@ single wing), 2 robotic fly (measured, hover), 3 two-dimensional flapping plate 
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from . import forces
-from .coefficients import Coefficients
-from .errors import CFDDataError
-from .frames import stroke_sign
-from .geometry import WingGeometry
-from .kinematics import FourierSeries, Kinematics
+from .. import forces
+from ..coefficients import Coefficients
+from ..errors import CFDDataError
+from ..frames import stroke_sign
+from ..geometry import WingGeometry
+from ..kinematics import FourierSeries, Kinematics
 from .reference import read_flapping_plate, read_robofly_csv
-from .rigid import angular_velocity, simulate_rigid, stroke_plane_loads
-from .simulate import COMPONENTS, Case, Conditions, Discretisation, section_loads, simulate
+from ..rigid import angular_velocity, simulate_rigid, stroke_plane_loads
+from ..simulate import COMPONENTS, Case, Conditions, Discretisation, section_loads, simulate
 from .wabbit import read_run, wing_motion
 
 __all__ = ["DEFAULT_REFDATA", "ReferenceCase", "LoggedSeries", "bumblebee", "housefly",
            "robofly", "flapping_plate", "metrics", "ALL"]
 
-DEFAULT_REFDATA = Path(__file__).resolve().parents[2] / "shared" / "refdata"
+DEFAULT_REFDATA = Path(os.environ.get("UBET_REFDATA") or
+                       Path(__file__).resolve().parents[3] / "shared" / "refdata")
 QSM = "adaptive-cfd__QSM-insects"
 
 
