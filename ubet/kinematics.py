@@ -20,7 +20,7 @@ from scipy.interpolate import CubicSpline
 
 from .errors import KinematicsError, real, real_array
 
-__all__ = ["FourierSeries", "PeriodicTable", "Kinematics", "KinematicState"]
+__all__ = ["FourierSeries", "PeriodicTable", "LoggedSeries", "Kinematics", "KinematicState"]
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,39 @@ class PeriodicTable:
         spline = CubicSpline(self.tau, self.values, bc_type="periodic")
         tau = np.mod(np.asarray(t, dtype=float) * frequency, 1.0)
         return spline(tau), spline(tau, 1) * frequency, spline(tau, 2) * frequency**2
+
+
+@dataclass(frozen=True, eq=False)
+class LoggedSeries:
+    """An angle logged over time (e.g. a solver's ``kinematics.t``), not necessarily periodic:
+    a cubic spline through the samples ``t`` [s] and ``values`` [rad] with its first two
+    derivatives. ``evaluate(t, frequency)`` like :class:`FourierSeries`; ``frequency`` is not
+    used (the times are absolute). Times more than two sample intervals outside the log are
+    an error (closer ones are extrapolated by the end polynomials)."""
+
+    t: np.ndarray
+    values: np.ndarray
+
+    def __post_init__(self):
+        t = real_array(self.t, "logged times", KinematicsError)
+        v = real_array(self.values, "logged angles", KinematicsError)
+        if t.ndim != 1 or t.shape != v.shape or t.size < 4:
+            raise KinematicsError(f"a logged angle needs as many times as values, at least 4; "
+                                  f"got {t.size} times and {v.size} values")
+        if np.any(np.diff(t) <= 0):
+            raise KinematicsError("logged times must be strictly increasing")
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "values", v)
+        object.__setattr__(self, "_spline", CubicSpline(t, v))
+
+    def evaluate(self, t, frequency=None):
+        t = np.asarray(t, dtype=float)
+        tol = 2.0 * float(np.max(np.diff(self.t)))
+        if t.size and (t.min() < self.t[0] - tol or t.max() > self.t[-1] + tol):
+            raise KinematicsError(f"times {t.min():g} .. {t.max():g} reach outside the logged "
+                                  f"angles ({self.t[0]:g} .. {self.t[-1]:g})")
+        s = self._spline
+        return s(t), s(t, 1), s(t, 2)
 
 
 @dataclass(frozen=True)

@@ -14,20 +14,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from .. import forces
 from ..coefficients import Coefficients
 from ..errors import CFDDataError
 from ..frames import stroke_sign
 from ..geometry import WingGeometry
-from ..kinematics import FourierSeries, Kinematics
+from ..kinematics import FourierSeries, Kinematics, LoggedSeries
 from .reference import read_flapping_plate, read_robofly_csv
 from ..rigid import angular_velocity, simulate_rigid, stroke_plane_loads
 from ..simulate import COMPONENTS, Case, Conditions, Discretisation, section_loads, simulate
 from .wabbit import read_run, wing_motion
 
-__all__ = ["DEFAULT_REFDATA", "ReferenceCase", "LoggedSeries", "bumblebee", "housefly",
+__all__ = ["DEFAULT_REFDATA", "ReferenceCase", "bumblebee", "housefly",
            "robofly", "flapping_plate", "metrics", "ALL"]
 
 DEFAULT_REFDATA = Path(os.environ.get("UBET_REFDATA") or
@@ -53,19 +52,6 @@ class ReferenceCase:
     notes: tuple = ()
     provenance: dict = field(default_factory=dict)
     setup: dict = field(default_factory=dict, repr=False)  # motion, wing, frequency, density
-
-
-class LoggedSeries:
-    """An angle logged by the solver (kinematics.t) as a series: a cubic spline through the
-    samples, with its first two derivatives; ``evaluate(t, f)`` like FourierSeries (t in the
-    log's time unit, f = 1 for WABBIT)."""
-
-    def __init__(self, t, values):
-        self._s = CubicSpline(np.asarray(t, float), np.asarray(values, float))
-
-    def evaluate(self, t, frequency):
-        t = np.asarray(t, float)
-        return self._s(t), self._s(t, 1), self._s(t, 2)
 
 
 def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes, grid="start"):
