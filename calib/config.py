@@ -4,7 +4,8 @@
 [calibration]
 family = "fourier"       # flexible curves; or "dickinson", "sine"
 likelihood = "periodic"  # zero-mean periodic discrepancy + white noise; or "ar1", "iid"
-terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential", "spanwise_drag"]
+terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential",
+         "added_mass_pitch_chordwise", "spanwise_drag"]
 draws = 1000
 tune = 1000
 chains = 4
@@ -16,6 +17,18 @@ name = "housefly"
 reference = "housefly"   # a bundled reference case: bumblebee, housefly, robofly, plate_EXP
 refdata = "../shared/refdata"   # optional, where the public reference data are
 cycle = 1                # optional wingbeat (reference cases have a default)
+
+[[case]]                 # or any WABBIT/FLUSI run folder (PARAMS.ini, kinematics ini, *.t logs)
+name = "my_run"
+run = "path/to/run"      # everything below is optional
+cycle = 1                # wingbeat [k, k+1); default: the last whole one in the logs
+side = "right"           # which wing's forces_<side>wing.t / moments_<side>wing.t
+kinematics = "auto"      # "ini", "log" (the logged angles) or "auto" (the ini where it
+                         # reproduces the log to 0.1 deg, else the log)
+kinematics_file = "kinematics_compens.ini"   # instead of the one PARAMS.ini names
+wing_file = "wing_outline.csv"               # wing-shape ini or outline CSV instead
+grid = "start"           # t = k + i/n_time ("mid": k + (i + 1/2)/n_time)
+channels = ["Fx", "Fy", "Fz"]   # Fx Fy Fz Mx My Mz (about the pivot) P L D M_xi
 n_time = 200             # model time steps per wingbeat
 channels = ["Fx", "Fy", "Fz"]
 cycle_means = { Fz = [1.24, 0.05] }   # optional extra likelihood: mean and sd of a cycle mean
@@ -48,13 +61,15 @@ from ubet.io import read_toml
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
 from .priors import LIBRARY_TERMS, priors_from_toml
 
-__all__ = ["load_config", "case_from_table"]
+__all__ = ["load_config", "case_from_table", "spec_for_run"]
 
 TOP = ("calibration", "case", "priors")
 CALIBRATION = ("family", "likelihood", "terms", "draws", "tune", "chains", "cores",
                "target_accept")
-CASE = ("name", "reference", "refdata", "cycle", "n_time", "n_span", "channels", "case_file",
-        "data", "cycle_means")
+CASE = ("name", "reference", "refdata", "run", "cycle", "n_time", "n_span", "channels",
+        "case_file", "data", "cycle_means", "side", "kinematics", "kinematics_file", "wing_file",
+        "grid")
+RUN_KEYS = ("side", "kinematics", "kinematics_file", "wing_file", "grid")
 
 
 def load_config(path) -> CalibrationSpec:
@@ -98,37 +113,62 @@ def case_from_table(table: dict, family: str, base: Path,
         if not isinstance(v, list) or len(v) != 2 or not v[1] > 0:
             raise CalibrationError(f"case {name!r}: cycle_means.{ch} must be [mean, sd > 0]")
         means[ch] = (float(v[0]), float(v[1]))
-    if ("reference" in table) == ("case_file" in table):
-        raise CalibrationError(f"case {name!r}: give either reference = <bundled case> or "
-                               "case_file + data")
-    n_time = int(table.get("n_time", 200))
-    if "reference" in table:
-        from ubet.io.refcases import ALL, DEFAULT_REFDATA
+    sources = [k for k in ("reference", "run", "case_file") if k in table]
+    if len(sources) != 1:
+        raise CalibrationError(f"case {name!r}: give exactly one of reference = <bundled case>, "
+                               "run = <solver run folder> or case_file + data"
+                               + (f" (got {', '.join(sources)})" if sources else ""))
+    n_time = table.get("n_time", 200)
+    if isinstance(n_time, bool) or not isinstance(n_time, int) or not 8 <= n_time <= 100000:
+        raise CalibrationError(f"case {name!r}: n_time must be a whole number from 8 to 100000, "
+                               f"got {n_time!r}")
+    extra = [k for k in RUN_KEYS if k in table]
+    if extra and "case_file" in table:
+        raise CalibrationError(f"case {name!r}: {', '.join(extra)} apply to run folders and "
+                               "reference runs, not to case_file + data")
+    if "case_file" in table:
+        return _user_case(name, table, channels, n_time, family, base, means, terms)
+    from ubet.errors import CFDDataError
+    from ubet.io.refcases import ALL, DEFAULT_REFDATA
+    from ubet.io.runs import REFERENCE_RUNS, run_case
 
-        key = table["reference"]
-        if key not in ALL:
-            raise CalibrationError(f"case {name!r}: unknown reference case {key!r}; valid: "
-                                   f"{', '.join(ALL)}")
-        kwargs = {"n_time": n_time}
-        if "cycle" in table:
-            kwargs["cycle"] = int(table["cycle"])
-        refdata = Path(table["refdata"]) if "refdata" in table else DEFAULT_REFDATA
-        if not refdata.is_absolute() and "refdata" in table:
-            refdata = base / refdata
-        if not refdata.is_dir():
-            raise CalibrationError(f"case {name!r}: reference data not found at {refdata}")
-        ref = ALL[key](refdata, **kwargs)
-        missing = [c for c in channels if c not in ref.reference]
-        if missing:
-            raise CalibrationError(f"case {name!r}: the reference data have no channel "
-                                   f"{', '.join(missing)}; available: {', '.join(ref.reference)}")
-        run = _select(ref.model, channels)
-        return CalibrationCase.from_run(
-            name, run, ref.t, {c: ref.reference[c] for c in channels},
-            {c: ref.units[c] for c in channels}, family,
-            provenance={"reference": key, "notes": list(ref.notes), **ref.provenance},
-            cycle_means=means, terms=terms)
-    return _user_case(name, table, channels, n_time, family, base, means, terms)
+    options = {"n_time": n_time}
+    for key in ("cycle", "n_span", *RUN_KEYS):
+        if key in table:
+            value = table[key]
+            options[key] = base / value if key in ("kinematics_file", "wing_file") else value
+    try:
+        if "run" in table:
+            folder = base / table["run"]
+            ref = run_case(folder, name=name, **options)
+            origin = {"run": str(folder)}
+        else:
+            key = table["reference"]
+            if key not in ALL:
+                raise CalibrationError(f"case {name!r}: unknown reference case {key!r}; valid: "
+                                       f"{', '.join(ALL)} (or run = <your run folder>)")
+            refdata = base / table["refdata"] if "refdata" in table else DEFAULT_REFDATA
+            if not refdata.is_dir():
+                raise CalibrationError(f"case {name!r}: reference data not found at {refdata}")
+            if key not in REFERENCE_RUNS:
+                bad = [k for k in options if k != "n_time" and k != "cycle"]
+                if bad:
+                    raise CalibrationError(f"case {name!r}: {', '.join(bad)} apply to run "
+                                           f"folders, not to the reference case {key!r}")
+            ref = ALL[key](refdata, **options)
+            origin = {"reference": key}
+    except CFDDataError as err:
+        raise CalibrationError(f"case {name!r}: {err}") from None
+    missing = [c for c in channels if c not in ref.reference]
+    if missing:
+        raise CalibrationError(f"case {name!r}: the reference data have no channel "
+                               f"{', '.join(missing)}; available: {', '.join(ref.reference)}")
+    run = _select(ref.model, channels)
+    return CalibrationCase.from_run(
+        name, run, ref.t, {c: ref.reference[c] for c in channels},
+        {c: ref.units[c] for c in channels}, family,
+        provenance={**origin, "notes": list(ref.notes), **ref.provenance},
+        cycle_means=means, terms=terms)
 
 
 def _select(model, channels):
@@ -169,3 +209,17 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
                                                 "data": str(base / table["data"]),
                                                 "cycle": cycle}, cycle_means=means,
                                     terms=terms, period=1.0 / f)
+
+
+def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
+    """The default calibration of one run folder (``ubet calibrate --run``): the default
+    family, likelihood, terms and priors, the channels given (default Fx, Fy, Fz)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
+    table = {"name": folder.resolve().name, "run": str(folder.resolve()),
+             "channels": list(channels or ("Fx", "Fy", "Fz"))}
+    if cycle is not None:
+        table["cycle"] = cycle
+    case = case_from_table(table, "fourier", Path.cwd())
+    return CalibrationSpec((case,))

@@ -90,6 +90,9 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
     if "added_mass_tangential" in terms:
         library.append(Term("added_mass_tangential", dict(added_mass_tangential=1.0),
                             "added_mass_tangential", None))
+    if "added_mass_pitch_chordwise" in terms:
+        library.append(Term("added_mass_pitch_chordwise", dict(added_mass_pitch_chordwise=1.0),
+                            "added_mass_pitch_chordwise", None))
     if "spanwise_drag" in terms:
         library.append(Term("spanwise_drag", dict(spanwise_drag=1.0), "spanwise_drag", None))
     added_mass = dict(added_mass_factor=1.0, **({"added_mass_pitch_factor": 0.0} if split else {}))
@@ -223,6 +226,7 @@ def to_coefficients(params, family) -> Coefficients:
                   added_mass_factor=p["added_mass_factor"],
                   added_mass_pitch_factor=p.get("added_mass_pitch_factor"),
                   added_mass_tangential=p.get("added_mass_tangential", 0.0),
+                  added_mass_pitch_chordwise=p.get("added_mass_pitch_chordwise", 0.0),
                   rotational_drag=p.get("rotational_drag", 0.0),
                   spanwise_drag=p.get("spanwise_drag", 0.0),
                   x_cp_translational=p["x_cp_translational"],

@@ -193,11 +193,21 @@ LIBRARY = {
                                    "chordwise added mass (van Veen et al. 2022 keep such a "
                                    "term); zero for a flat plate in potential flow, so centred "
                                    "on 0"),
+    # Weakly informative: potential flow gives 1 (Kirchhoff), plain least squares on the WABBIT
+    # housefly and bumblebee 0.20-0.22 (VALIDATION.md section 7); mu 0.5, sd 0.5 holds both
+    # within 1 sd. Lower bound 0: the force is -omega x P of a momentum of the plate's own
+    # motion, and a separated flow can shed it but not reverse it.
+    "added_mass_pitch_chordwise": Prior("truncated_normal", {"mu": 0.5, "sigma": 0.5,
+                                                             "lower": 0.0, "upper": 3.0},
+                                        "chordwise added mass of the pitching wing (Kirchhoff's "
+                                        "-omega x P): 1 in potential flow, about 0.2 fitted to "
+                                        "CFD of insect wings; centred between, sd covers both"),
 }
 #: which library term each parameter switches on
 LIBRARY_TERMS = {"rotational_drag": "rotational_drag",
                  "added_mass_pitch": "added_mass_pitch_factor",
                  "added_mass_tangential": "added_mass_tangential",
+                 "added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
                  "spanwise_drag": "spanwise_drag"}
 
 NOISE = {

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ubet.io.refcases import metrics  # noqa: E402
+from ubet.io.scores import metrics  # noqa: E402
 
 from .model import (CalibrationSpec, LIT, coefficient_curves, fit, mean_model,  # noqa: E402
                     posterior_params, terms_for)
@@ -30,7 +30,7 @@ def literature_params(family):
          "x_cp_added_mass": 0.5}
     # the paper's model: no rotational drag or tangential added mass, one added-mass factor
     p.update(rotational_drag=0.0, added_mass_pitch_factor=1.0, added_mass_tangential=0.0,
-             spanwise_drag=0.0)
+             added_mass_pitch_chordwise=0.0, spanwise_drag=0.0)
     if family == "fourier":
         from .priors import fourier_prior_means
 

@@ -120,7 +120,7 @@ CONFIG = textwrap.dedent("""
     ('channels = ["Fx", "Fz"]', 'channels = ["Fx", "Fw"]', "no channel Fw"),
     ('reference = "housefly"', 'reference = "mosquito"', "unknown reference case"),
     ('channels = ["Fx", "Fz"]', "", "channels = \\[...\\] is required"),
-    ('reference = "housefly"', 'reference = "housefly"\ncase_file = "x.toml"', "either"),
+    ('reference = "housefly"', 'reference = "housefly"\ncase_file = "x.toml"', "exactly one of"),
 ])
 def test_bad_config(tmp_path, old, new, match):
     if not REFDATA.is_dir():
@@ -249,7 +249,7 @@ def test_flexible_family_and_term_library_are_the_physics():
     run = rigid_case_run()
     p = {**PARAMS, **fourier_prior_means(), "cl_h4": 0.2, "cd_h6": -0.1, "rotational_drag": 2.5,
          "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "rot_omega": 0.4,
-         "spanwise_drag": 0.5}
+         "spanwise_drag": 0.5, "added_mass_pitch_chordwise": 0.4}
     forward = WingAngleMotion(FourierSeries(0.0, [1.0], [0.1]), FourierSeries(0.3, [0.5], [0.0]),
                               FourierSeries(0.0, [0.1], [0.0]), free_stream=(0.5, 1.5, -0.3))
     fwd = rigid_run(forward, quarter_ellipse(), 1.0, 1.0, np.arange(64) / 64, n_span=12,
@@ -262,7 +262,8 @@ def test_flexible_family_and_term_library_are_the_physics():
     # with the pitch term off, added mass is the paper's single factor
     mu0 = mean_model(unit_responses(run, "fourier", ("rotational_drag",)), p, "fourier")
     direct0 = run(to_coefficients({k: v for k, v in p.items() if k not in (
-        "added_mass_pitch_factor", "added_mass_tangential", "spanwise_drag")}, "fourier"))
+        "added_mass_pitch_factor", "added_mass_tangential", "spanwise_drag",
+        "added_mass_pitch_chordwise")}, "fourier"))
     for ch in direct0:
         assert np.max(np.abs(mu0[ch] - direct0[ch])) <= 1e-12 * np.max(np.abs(direct0[ch]))
 
@@ -344,7 +345,7 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
     rates = {n: h / n_rep for n, h in hits.items()}
     print("coverage of the 94% intervals:", rates)
     assert {"rotational_drag", "added_mass_pitch_factor", "added_mass_tangential",
-            "cl_h2", "cd_h0"} <= set(names)
+            "added_mass_pitch_chordwise", "cl_h2", "cd_h0"} <= set(names)
     pooled = sum(hits.values()) / (n_rep * len(names))
     # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
     assert all(h >= 7 for h in hits.values()), rates
@@ -371,7 +372,8 @@ def test_calibrate_command_line_with_the_default_model(tmp_path):
     idata = load(out / "posterior.nc")
     assert idata.attrs["family"] == "fourier" and idata.attrs["likelihood"] == "periodic"
     assert json.loads(idata.attrs["terms"]) == ["rotational_drag", "added_mass_pitch",
-                                                "added_mass_tangential", "spanwise_drag"]
+                                                "added_mass_tangential",
+                                                "added_mass_pitch_chordwise", "spanwise_drag"]
     assert idata.attrs["induced_velocity"] == 0
     summary = json.loads((out / "summary.json").read_text())
     assert "rotational_drag" in summary["identified_by_channels"]
@@ -389,7 +391,8 @@ def test_mean_graph_is_the_mean_model():
     run = rigid_case_run()
     responses = unit_responses(run, "fourier")
     p = {**PARAMS, **fourier_prior_means(), "rotational_drag": 2.5, "rot_omega": 0.3,
-         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "spanwise_drag": 0.5}
+         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "spanwise_drag": 0.5,
+         "added_mass_pitch_chordwise": 0.4}
     sym = {k: pt.dscalar(k) for k in p}
     graph = mean_graph(responses, sym, "fourier", pt)
     fn = pytensor.function(list(sym.values()), list(graph.values()), on_unused_input="ignore")

@@ -107,6 +107,31 @@ def test_rotational_force_of_a_revolving_pitching_plate():
     assert loads["rotational"][1][0] == pytest.approx(-ref / (0.75 * np.pi), rel=1e-4)
 
 
+@pytest.mark.parametrize("theta_r_deg, x_f, w", [(90.0, 0.0, 300.0), (60.0, 0.004, -300.0),
+                                                (130.0, 0.0075, 250.0)])
+def test_chordwise_added_mass_of_a_pitching_plate(theta_r_deg, x_f, w):
+    """psi' = psi'' = 0, theta_r' = w, theta_r'' = 0 (pure pitching about the feather axis):
+    Kirchhoff's -omega x P of P = m' (c/2 - x_f) w n is T = C pi/4 rho c^2 (c/2 - x_f) w^2 per
+    unit span along the chord d = -(cos theta_r e_eta + sin theta_r e_zeta), leading to
+    trailing edge, with no moment about the feather axis, and linear in C (zero for pitching
+    about mid-chord)."""
+    span, c = 0.05, 0.015
+    el = rectangle(span, c, x_f).elements(50)
+    st = _state(50, 1, 0.0, 0.0, np.radians(theta_r_deg), dtheta_r=w)
+    base = wing_loads(st, el, np.ones(1), 1.6, RHO, CO)["added_mass"]
+    th = np.radians(theta_r_deg)
+    for coef in (0.2, 1.0):
+        loads = wing_loads(st, el, np.ones(1), 1.6, RHO,
+                           CO.replace(added_mass_pitch_chordwise=coef))["added_mass"]
+        fz, fe, m, _ = (a[0] - b[0] for a, b in zip(loads, base))
+        T = coef * np.pi / 4 * RHO * c**2 * (c / 2 - x_f) * w**2 * span
+        scale = abs(T) + 1e-300
+        assert fz == pytest.approx(-T * np.sin(th), rel=1e-12, abs=1e-14 * scale)
+        assert fe == pytest.approx(-T * np.cos(th), rel=1e-12, abs=1e-14 * scale)
+        assert m == pytest.approx(0.0, abs=1e-14 * scale * c)
+    assert (T > 0) == (x_f < c / 2)  # toward the trailing edge (nothing at mid-chord)
+
+
 @pytest.mark.parametrize("theta_r_deg", [35.0, 60.0, 120.0, 150.0])
 @pytest.mark.parametrize("stroke", [1.0, -1.0])
 def test_translational_moment_is_equations_16_and_17(theta_r_deg, stroke):

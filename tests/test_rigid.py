@@ -29,10 +29,11 @@ def test_hover_special_case_equals_the_hover_path(source):
         discretisation=make_case(n_time=200, n_span=40).discretisation)
     if source == "rate_dependent_c_rot":
         case = dataclasses.replace(case, coefficients=case.coefficients.replace(c_rot_omega=1.5))
-    if source == "general_terms":  # the library terms: split and tangential added mass, drag
+    if source == "general_terms":  # the library terms: split, tangential and pitching
+        # chordwise added mass, drags
         case = dataclasses.replace(case, coefficients=case.coefficients.replace(
             added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1,
-            spanwise_drag=0.8))
+            spanwise_drag=0.8, added_mass_pitch_chordwise=0.6))
     a, b = _hover_pair(case)
     psi = a.psi.values
     e_eta = np.stack([-np.sin(psi), np.cos(psi), 0 * psi], -1)

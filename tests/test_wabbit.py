@@ -325,7 +325,7 @@ def test_housefly_angles_match_the_solver_log(housefly):
     (t >= 1.896682, the run that used this PARAMS.ini); before it the solver logged this
     file's feathering angle advanced by 0.02 T (two Hermite nodes): an earlier leg of the run
     used a different kine.ini. The samples at t = 2 (the final time, logged twice) have all
-    right-wing angles 0 and a force spike and are left out (t < time_max).
+    right-wing angles 0 and a force spike: :func:`read_run` drops them.
     """
     t_end = housefly.setup.time_max
     whole = angle_errors_deg(housefly, "right", t_max=t_end)
@@ -341,7 +341,16 @@ def test_housefly_angles_match_the_solver_log(housefly):
     assert np.degrees(np.max(np.abs(shifted - log["alpha_r"][early]))) < TOL_DEG
     # the left wing is FlappingMotion=none: phi = 0, alpha = 45 deg, theta = 0
     assert max(angle_errors_deg(housefly, "left", t_max=t_end).values()) < TOL_DEG
-    assert housefly.kinematics["phi_r"][-1] == 0.0 and housefly.forces["Fx"][-1] < -50
+    # the spike rows at t = 2 (angles 0, Fx about -56) are dropped from every log, and said
+    for log in (housefly.kinematics, housefly.forces, housefly.moments):
+        assert log.time[-1] < t_end and abs(log.time[-1] - t_end) < 1e-3
+    assert housefly.forces["Fx"][-1] > 0.5
+    spikes = [n for n in housefly.provenance["notes"] if "spike" in n]
+    assert [n.split(":")[0] for n in spikes] == ["forces_rightwing.t", "moments_rightwing.t",
+                                                  "kinematics.t"], spikes
+    # so the default window (whole log) finds only the documented feathering-angle offset
+    default = angle_errors_deg(housefly)
+    assert default["phi"] < TOL_DEG and default["theta"] < TOL_DEG, default
 
 
 @pytest.mark.parametrize("run_name", ["bumblebee", "housefly"])
@@ -426,8 +435,8 @@ def test_run_folder_errors(tmp_path, refdata):
     with pytest.raises(CFDDataError, match="no PARAMS.ini"):
         read_run(tmp_path)
     (tmp_path / "PARAMS.ini").write_text((refdata / HOUSEFLY / "PARAMS.ini").read_text())
-    with pytest.raises(CFDDataError, match="names kinematics file 'kine.ini'.*pass "
-                                           "kinematics_file="):
+    with pytest.raises(CFDDataError, match="names kinematics file 'kine.ini'.*give the kinematics "
+                                           "file"):
         read_run(tmp_path)
     with pytest.raises(CFDDataError, match="no \\[Insects\\] section"):
         (tmp_path / "P2.ini").write_text("[Time]\ntime_max=1\n")

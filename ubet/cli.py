@@ -38,17 +38,22 @@ def _surrogate(args):
 def _predict(args):
     from .io import check_writable, load_case, write_netcdf, write_summary_csv, \
         write_timeseries_csv
+    from .rigid import RigidCase, simulate_case
     from .simulate import simulate
 
     case = load_case(args.case)
+    rigid = isinstance(case, RigidCase)
+    if rigid and args.surrogate:
+        raise UBETError(f"{args.case}: --surrogate corrects hover case files ([kinematics]) "
+                        "only; this is a rigid-wing case file ([motion])")
     out = Path(args.out)
     files = [out / "timeseries.csv", out / "summary.csv", out / "result.nc"]
     if not args.no_figures:
-        files += [out / "forces.png", out / "body.png"]
+        files += [out / "forces.png"] if rigid else [out / "forces.png", out / "body.png"]
     if args.surrogate:
         files.append(out / "corrected.csv")
     check_writable(files, args.overwrite)
-    ds = simulate(case, engine=args.engine)
+    ds = simulate_case(case) if rigid else simulate(case, engine=args.engine)
     out.mkdir(parents=True, exist_ok=True)
     if args.surrogate:
         import numpy as np
@@ -70,38 +75,81 @@ def _predict(args):
     if not args.no_figures:
         import matplotlib.pyplot as plt
 
-        from .plots import figure_body, figure_forces
+        from .plots import figure_body, figure_forces, figure_rigid
 
-        for name, fig in (("forces.png", figure_forces(ds)),
-                          ("body.png", figure_body({case.name: ds}))):
+        figures = ({"forces.png": figure_rigid(ds)} if rigid else
+                   {"forces.png": figure_forces(ds), "body.png": figure_body({case.name: ds})})
+        for name, fig in figures.items():
             fig.savefig(out / name, dpi=110)
             plt.close(fig)
     m = ds.mean("time").sel(component="total")
-    print(f"{case.name}: mean L+ {float(m.L_plus):.3f}, D+ {float(m.D_plus):.3f}, "
-          f"M_f+ {float(m.M_f_plus):.3f}, Y+ {float(m.Y_plus):.3f}, M+ {float(m.M_plus):.3f}")
+    if rigid:
+        F, M = (", ".join(f"{float(v):.4g}" for v in m[n].values) for n in ("F_global",
+                                                                            "M_global"))
+        print(f"{case.name}: mean F_global ({F}) N, M_global about the pivot ({M}) N m, "
+              f"P_aero {float(m.P_aero):.4g} W")
+    else:
+        print(f"{case.name}: mean L+ {float(m.L_plus):.3f}, D+ {float(m.D_plus):.3f}, "
+              f"M_f+ {float(m.M_f_plus):.3f}, Y+ {float(m.Y_plus):.3f}, M+ {float(m.M_plus):.3f}")
     print(f"wrote {', '.join(str(f) for f in files)}")
 
 
-def _calibrate(args):
+def _calib_modules():
     # the command line is the one place where ubet reaches into calib (lazily, on demand):
     # the physics package itself never imports it
     try:
-        from calib.config import load_config
-        from calib.report import predict_case_file, run_calibration
+        from calib import config, predict, report
     except ImportError as err:  # pragma: no cover - depends on the install
         raise UBETError(f"calibration needs the calib extra (pip install -e '.[calib]'): {err}")
+    return config, predict, report
+
+
+def _predict_posterior(posterior, target_path, out, args):
+    """Bands of a saved posterior on a case file or run folder -> the prediction folder."""
+    _, predict, _ = _calib_modules()
+    from .io import check_writable
+
+    p = Path(posterior)
+    if not p.is_file():
+        raise UBETError(f"posterior {posterior} does not exist (give DIR/posterior.nc of an "
+                        "earlier `ubet calibrate`)")
+    check_writable([Path(out) / n for n in ("prediction.csv", "prediction.json",
+                                             "prediction.png")], args.overwrite)
+    target = predict.load_target(target_path, channels=args.channels, cycle=args.cycle)
+    print(f"predicting {target.name} ({', '.join(target.channels)}) from {posterior} ...",
+          flush=True)
+    pred = predict.predict_target(p, target, random_seed=args.seed)
+    predict.write_prediction(pred, target, out, p, overwrite=args.overwrite)
+    for note in pred["notes"]:
+        print(f"  note: {note}")
+    for ch, cm in pred["cycle_means"].items():
+        band = cm.get("predictive", cm["coefficient"])
+        print(f"  {ch}: cycle mean {cm['mean']:.4g} (94% {'predictive' if 'predictive' in cm else 'coefficient'} "
+              f"{band[0]:.4g} .. {band[-1]:.4g}) [{target.units[ch]}]")
+    return pred, target
+
+
+def _calibrate(args):
+    config, _, report = _calib_modules()
     if args.predict:
         if not args.posterior:
-            raise UBETError("--predict CASE.toml needs --posterior DIR/posterior.nc")
-        predict_case_file(args.posterior, args.predict, args.out, overwrite=args.overwrite,
-                          random_seed=args.seed)
-        print(f"wrote {args.out}/prediction.csv and prediction.png")
+            raise UBETError("--predict CASE_OR_RUN needs --posterior DIR/posterior.nc")
+        _predict_posterior(args.posterior, args.predict, args.out, args)
+        print(f"wrote prediction.csv, prediction.json and prediction.png to {args.out}/")
         return
-    if not args.config:
-        raise UBETError("give a configuration file (or --predict CASE.toml --posterior FILE)")
-    spec = load_config(args.config)
-    idata, summary = run_calibration(spec, args.out, random_seed=args.seed,
-                                     progressbar=not args.no_progress, overwrite=args.overwrite)
+    if bool(args.config) == bool(args.run):
+        raise UBETError("give a configuration file or --run RUN_FOLDER (one of them), or "
+                        "--predict CASE_OR_RUN --posterior FILE")
+    if args.run:
+        spec = config.spec_for_run(args.run, channels=args.channels, cycle=args.cycle)
+    else:
+        spec = config.load_config(args.config)
+    for case in spec.cases:
+        for note in case.provenance.get("notes", []):
+            print(f"  {case.name}: {note}")
+    idata, summary = report.run_calibration(spec, args.out, random_seed=args.seed,
+                                            progressbar=not args.no_progress,
+                                            overwrite=args.overwrite)
     d = summary["diagnostics"]
     print(f"R-hat max {d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, tail min "
           f"{d['ess_tail_min']:.0f}, divergences {d['divergences']}, BFMI "
@@ -119,6 +167,37 @@ def _calibrate(args):
                   f", mean error {ba['before']['mean_error']:+.4g} -> "
                   f"{ba['after']['mean_error']:+.4g}, {100 * cov:.0f}% inside the 94% band")
     print(f"wrote posterior.nc, summary.json and figures to {args.out}/")
+
+
+def _validate(args):
+    from .io.validate import read_prediction, reference_at, score_prediction, write_scores
+
+    source = Path(args.prediction)
+    out = Path(args.out)
+    if source.is_file():     # a posterior: predict the reference's kinematics first
+        if not Path(args.against).is_dir():
+            raise UBETError("validating a posterior needs --against RUN_FOLDER (its kinematics "
+                            "are predicted); for a CSV, predict a case file first")
+        _predict_posterior(source, args.against, out, args)
+        source = out
+    elif not source.is_dir():
+        raise UBETError(f"{source} does not exist (give a prediction folder or a posterior.nc)")
+    pred = read_prediction(source)
+    reference, units, notes = reference_at(args.against, pred)
+    scores = score_prediction(pred, reference)
+    write_scores(scores, pred, reference, units, notes, out, overwrite=args.overwrite)
+    for ch, s in scores.items():
+        rel = s["mean_error_rel"]
+        line = (f"  {ch}: NRMSE {s['nrmse']:.3f}, cycle mean {s['mean_model']:.4g} vs "
+                f"{s['mean_ref']:.4g}" + (f" ({100 * rel:+.1f}%)" if rel is not None else "")
+                + (f", corr {s['corr']:.3f}" if s["corr"] is not None else "")
+                + f", lag {s['lag']:+.3f} T")
+        for kind in ("coefficient", "predictive"):
+            if f"{kind}_inside_94" in s:
+                line += (f"; {kind} 94% band holds {100 * s[f'{kind}_inside_94']:.0f}% "
+                         f"(width {s[f'{kind}_width_94_over_rms']:.2f} RMS)")
+        print(line)
+    print(f"wrote scores.csv, scores.json and validation.png to {out}/")
 
 
 def build_parser():
@@ -145,12 +224,16 @@ def build_parser():
     p.set_defaults(func=_paper)
 
     p = sub.add_parser("predict", help="forces and moments of one case file",
-                       description="Simulate one wingbeat of CASE.toml and write "
-                       "timeseries.csv, summary.csv, result.nc and figures to --out.")
-    p.add_argument("case", help="case file (TOML; schema in the README)")
+                       description="Simulate one wingbeat of CASE.toml, a hover case "
+                       "([kinematics]) or a rigid-wing case ([motion]: FLUSI angles, stroke "
+                       "plane, body attitude, free stream), and write timeseries.csv, "
+                       "summary.csv, result.nc and figures to --out. Rigid-wing cases run on "
+                       "NumPy (--engine applies to hover cases).")
+    p.add_argument("case", help="case file (TOML; schema in the README), not a folder")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--surrogate", metavar="FILE", help="also write corrected.csv: L+ and D+ "
-                   "corrected by a trained residual surrogate, with its standard deviation")
+                   "corrected by a trained residual surrogate, with its standard deviation "
+                   "(hover case files only)")
     common(p)
     p.set_defaults(func=_predict)
 
@@ -166,16 +249,41 @@ def build_parser():
 
     p = sub.add_parser("calibrate", help="Bayesian calibration of the coefficients (PyMC NUTS)",
                        description="Calibrate UBET's coefficients against reference time "
-                       "histories (CONFIG.toml, schema in calib/config.py), or with --predict "
-                       "give posterior bands on new kinematics.")
+                       "histories (CONFIG.toml, schema in calib/config.py, or --run RUN_FOLDER "
+                       "for one solver run with the defaults), or with --predict give posterior "
+                       "bands on a case file or run folder.")
     p.add_argument("config", nargs="?", help="calibration configuration (TOML)")
+    p.add_argument("--run", metavar="FOLDER", help="calibrate on this WABBIT/FLUSI run folder "
+                   "(no configuration file: default priors, terms and likelihood)")
+    p.add_argument("--channels", nargs="+", metavar="CH", help="channels for --run / --predict "
+                   "(default Fx Fy Fz for run folders)")
+    p.add_argument("--cycle", type=int, help="wingbeat of a run folder (default: the last whole "
+                   "one)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
-    p.add_argument("--predict", metavar="CASE.toml", help="predict this case from --posterior")
+    p.add_argument("--predict", metavar="CASE_OR_RUN", help="predict this case file (hover or "
+                   "rigid-wing TOML) or run folder from --posterior")
     p.add_argument("--posterior", metavar="FILE", help="posterior.nc of an earlier calibration")
     p.set_defaults(func=_calibrate)
+
+    p = sub.add_parser("validate", help="score a prediction or posterior against CFD",
+                       description="Score a prediction folder (from `ubet calibrate --predict`) "
+                       "or a posterior.nc (its prediction of the --against run is made first) "
+                       "against a run folder or a CSV time history: per channel NRMSE, "
+                       "cycle-mean error, correlation, lag, band coverage and width; writes "
+                       "scores.csv, scores.json and validation.png.")
+    p.add_argument("prediction", help="prediction folder or posterior.nc")
+    p.add_argument("--against", required=True, metavar="RUN_OR_CSV",
+                   help="reference: a WABBIT/FLUSI run folder or a CSV with units in the header")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--channels", nargs="+", metavar="CH", help="channels when predicting from "
+                   "a posterior (default Fx Fy Fz)")
+    p.add_argument("--cycle", type=int, help="wingbeat of the run to score (posterior input)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the bands (default 0)")
+    p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
+    p.set_defaults(func=_validate)
     return parser
 
 

@@ -45,7 +45,10 @@ class Coefficients:
     added mass ``pi/4 rho c^2`` of Eq. (6). The general terms (all off or equal to the paper's
     by default): ``added_mass_pitch_factor`` multiplies the added mass of the angular
     acceleration separately (None: ``added_mass_factor``, the paper's single term),
-    ``added_mass_tangential`` a chordwise added-mass force, ``rotational_drag`` the rotational
+    ``added_mass_tangential`` a chordwise added-mass force from the feather axis' chordwise
+    acceleration, ``added_mass_pitch_chordwise`` the chordwise added-mass force of the pitching
+    wing (Kirchhoff's -omega x P, :func:`ubet.forces.added_mass_pitch_chordwise`; 1 is
+    potential flow), ``rotational_drag`` the rotational
     drag coefficient C_rd (Cai et al. 2021), ``spanwise_drag`` the drag coefficient of the flow
     along the span (general rigid-wing path; zero spanwise flow in hover). Centres of pressure
     are fractions of the chord from the
@@ -76,6 +79,7 @@ class Coefficients:
     added_mass_factor: float = 1.0
     added_mass_pitch_factor: float | None = None
     added_mass_tangential: float = 0.0
+    added_mass_pitch_chordwise: float = 0.0
     rotational_drag: float = 0.0
     spanwise_drag: float = 0.0
     x_cp_translational: float = 0.1946

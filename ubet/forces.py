@@ -28,6 +28,8 @@ __all__ = [
     "translational_moment",
     "added_mass_acceleration",
     "added_mass_force",
+    "added_mass_pitch_chordwise",
+    "along_chord",
     "rotational_force",
     "rotational_drag",
     "spanwise_drag",
@@ -276,12 +278,41 @@ def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=
         f_n = m * (co.added_mass_factor * a_n + pitch * a_n_pitch)
     f_zeta, f_eta = f_n * cos_r, -f_n * sin_r
     if a_t is not None and not is_zero(co.added_mass_tangential):
-        # force T d along the chord d = -(cos_r e_eta + sin_r e_zeta)
-        tang = -(co.added_mass_tangential * m) * a_t
-        f_zeta, f_eta = f_zeta - tang * sin_r, f_eta - tang * cos_r
+        t_zeta, t_eta = along_chord(-(co.added_mass_tangential * m) * a_t, sin_r, cos_r)
+        f_zeta, f_eta = f_zeta + t_zeta, f_eta + t_eta
     elif a_t is None and not is_zero(co.added_mass_tangential):
         raise CoefficientError("added_mass_tangential needs the chordwise acceleration a_t")
     return f_zeta, f_eta, -f_n
+
+
+def along_chord(tension, sin_r, cos_r):
+    """(F_zeta, F_eta) [N/m] of a force ``tension`` [N/m] along the chord from the leading to
+    the trailing edge, ``d = -(cos_r e_eta + sin_r e_zeta)``. Its line of action is the chord,
+    which crosses the feather axis: it has no moment M_xi."""
+    return -tension * sin_r, -tension * cos_r
+
+
+def added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):
+    """Chordwise added-mass force of the pitching wing per unit span (F_zeta, F_eta) [N/m].
+
+    Kirchhoff's equations of a body in fluid at rest (Lamb, Hydrodynamics, 6th ed., sect. 124)
+    give the fluid's force in the body's frame as ``-dP/dt - omega x P``, P the added (impulse)
+    momentum. For a plate section ``P = m' v_n n``, ``m' = pi/4 rho c^2`` (Eq. 6), v_n the
+    mid-chord's velocity along the section normal n; ``-dP/dt`` is the normal added-mass force
+    (:func:`added_mass_force`). The part of ``-omega x P`` of the pitching alone, with
+    ``omega = theta_r'`` about the span and ``v_n = (c/2 - x_f) theta_r'``, lies along the
+    chord, toward the trailing edge:
+
+    ``T = C_ac pi/4 rho c^2 (c/2 - x_f) theta_r'^2``,  force ``T d`` (:func:`along_chord`),
+
+    with ``C_ac`` = ``co.added_mass_pitch_chordwise`` (1 in potential flow, 0 the paper's
+    model). Whitney & Wood (2010, J. Fluid Mech. 660, Eq. 2.40) discuss these velocity-times-
+    rotation products of the added mass. ``dtheta_r`` [rad/s] is the section's rate of pitch
+    about its span axis (either sign); the force has no moment about the feather axis.
+    """
+    tension = (0.25 * np.pi * rho * co.added_mass_pitch_chordwise) * chord**2 * (
+        0.5 * chord - x_f) * dtheta_r**2
+    return along_chord(tension, sin_r, cos_r)
 
 
 def rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):

@@ -1,5 +1,6 @@
 """Figures in the style of the paper's Fig. 13 (kinematics, D+, L+, M_f+ with their parts) and
-Fig. 14 (Y+, M+). Functions take ``ax=None``, return the figure and never show it."""
+Fig. 14 (Y+, M+), and the global force and pivot moment of a rigid-wing case. Functions take
+``ax=None``, return the figure and never show it."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_kinematics", "plot_components", "figure_forces", "figure_body"]
+__all__ = ["plot_kinematics", "plot_components", "figure_forces", "figure_body", "figure_rigid"]
 
 _STYLE = {"total": dict(color="k", lw=1.8), "translational": dict(color="C0", ls="--"),
           "rotational": dict(color="C3", ls="-."), "added_mass": dict(color="C2", ls=":")}
@@ -83,4 +84,26 @@ def figure_body(cases: dict, title="Body-frame force and moment (Fig. 14)"):
             plot_components(ds, name, axes[i, j])
         axes[0, j].set_title(f"{label}\n" + axes[0, j].get_title(), fontsize=9)
     fig.suptitle(title)
+    return fig
+
+
+def figure_rigid(ds, title=None):
+    """A rigid-wing result (:func:`ubet.rigid.simulate_case`): global-frame force and moment
+    about the pivot over t/T, total, one line per axis with its cycle mean."""
+    fig, axes = plt.subplots(2, 1, figsize=(6, 5.5), sharex=True, constrained_layout=True)
+    t = ds.t_over_T.values
+    for ax, name, symbol in zip(axes, ("F_global", "M_global"), ("F", "M")):
+        var = ds[name].sel(component="total")
+        for k, axis in enumerate(ds.axis.values):
+            v = var.sel(axis=axis)
+            ax.plot(t, v, color=f"C{k}", label=f"${symbol}_{axis}$, mean {float(v.mean()):.3g}")
+        ax.axhline(0, color="0.7", lw=0.5)
+        ax.set_ylabel(f"${symbol}$ [{var.attrs['units']}]")
+        ax.legend(fontsize=7)
+    axes[0].set_title("force, global frame", fontsize=9)
+    axes[1].set_title("moment about the wing pivot, global frame", fontsize=9)
+    axes[1].set_xlabel("t/T")
+    start = np.floor(t[0] + 1e-9)
+    axes[1].set_xlim(start, start + 1)
+    fig.suptitle(title or ds.attrs.get("case", ""))
     return fig

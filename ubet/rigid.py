@@ -19,7 +19,8 @@ twisted by delta about +y_w has its chord (leading to trailing edge) along
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
@@ -29,11 +30,11 @@ from .errors import KinematicsError, UBETError, positive, real_array
 from .forces import induced_velocity_factor, spanwise_drag
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable
-from .simulate import COMPONENTS, section_loads
+from .simulate import COMPONENTS, Conditions, Discretisation, section_loads
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
            "section_kinematics", "simulate_rigid", "angular_velocity", "stroke_plane_loads",
-           "project"]
+           "project", "RigidCase", "simulate_case"]
 
 
 def _rot(axis, a):
@@ -429,3 +430,64 @@ def angular_velocity(M, dM):
 def _at_r2(values, r, r2):
     i = int(np.argmin(np.abs(r - r2)))
     return values[i]
+
+
+@dataclass(frozen=True)
+class RigidCase:
+    """Everything one rigid-wing simulation needs (a case file with a ``[motion]`` section).
+
+    ``induced_velocity`` None keeps :func:`simulate_rigid`'s default (on without free stream);
+    ``cycle`` k simulates the wingbeat t = (k + i/n_time)/f, i = 0..n_time-1 (it matters for
+    angles logged over time, :class:`~ubet.kinematics.LoggedSeries`). ``provenance`` names
+    the files read.
+    """
+
+    motion: WingAngleMotion
+    wing: WingGeometry
+    frequency: float
+    density: float = 1.225
+    coefficients: Coefficients = field(default_factory=Coefficients)
+    n_time: int = 1000
+    n_span: int = 100
+    induced_velocity: bool | None = None
+    cycle: int = 0
+    name: str = "rigid"
+    description: str = ""
+    source: str = ""
+    provenance: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self):
+        cond = Conditions(self.frequency, self.density)
+        Discretisation(self.n_time, self.n_span)
+        object.__setattr__(self, "frequency", cond.frequency)
+        object.__setattr__(self, "density", cond.density)
+        if isinstance(self.cycle, bool) or not isinstance(self.cycle, (int, np.integer)) \
+                or self.cycle < 0:
+            raise UBETError(f"cycle must be an integer >= 0 (the wingbeat simulated), got "
+                            f"{self.cycle!r}")
+        if self.induced_velocity not in (None, True, False):
+            raise UBETError(f"induced_velocity must be None, True or False, got "
+                            f"{self.induced_velocity!r}")
+
+    def times(self) -> np.ndarray:
+        """t = (cycle + i/n_time)/f [s], i = 0..n_time-1."""
+        return (self.cycle + np.arange(self.n_time) / self.n_time) / self.frequency
+
+
+def simulate_case(case: RigidCase) -> xr.Dataset:
+    """:func:`simulate_rigid` on wingbeat ``case.cycle`` of ``case``, with the three wing
+    angles ``phi``, ``alpha``, ``theta`` [rad] and the case's description, source and
+    provenance (JSON) added."""
+    t, f = case.times(), case.frequency
+    ds = simulate_rigid(case.motion, case.wing, f, case.density, case.coefficients, t=t,
+                        n_span=case.n_span, induced_velocity=case.induced_velocity,
+                        name=case.name)
+    long = {"phi": "positional (stroke) angle", "alpha": "feathering angle",
+            "theta": "deviation angle"}
+    for key, (value, _, _) in case.motion.angles(t, f).items():
+        ds[key] = ("time", value, {"units": "rad", "long_name": long[key] + " (FLUSI)"})
+    ds.attrs.update({"description": case.description, "source": case.source,
+                     "side": case.motion.side, "cycle": int(case.cycle),
+                     "n_time": case.n_time, "n_span": case.n_span,
+                     "provenance": json.dumps(case.provenance)})
+    return ds

@@ -83,7 +83,8 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2], or with
     ``a_n_pitch`` given the feather axis' normal acceleration (the split of
     :func:`ubet.forces.added_mass_force`); ``a_t`` the chordwise acceleration of the feather
-    axis; ``k`` the factor of Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
+    axis (``dtheta_r`` also drives the chordwise added mass of pitching); ``k`` the factor of
+    Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
     general rigid-wing path (:mod:`ubet.rigid`) call this, so each term exists once.
     Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
     """
@@ -100,6 +101,10 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
                                                a_t)
     m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
+    if not is_zero(co.added_mass_pitch_chordwise):  # along the chord: no M_xi
+        fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho,
+                                                       co)
+        fz_a, fe_a = fz_a + fz_c, fe_a + fe_c
     return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
             "added_mass": (fz_a, fe_a, m_a), "phi": phi}
 

@@ -27,7 +27,8 @@ from calib import likelihood as lik
 from calib.model import (CalibrationCase, CalibrationSpec, channel_scale, fit, mean_model,
                          posterior_params, predict)
 from calib.priors import LIBRARY_TERMS
-from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly, metrics
+from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
+from ubet.io.scores import metrics
 
 CHANNELS = ("Fx", "Fy", "Fz")
 BUILD = {"housefly": housefly, "bumblebee": bumblebee}

@@ -21,7 +21,8 @@ from calib.compat import az
 from calib.model import CalibrationSpec, fit, predict
 from calib.report import (band_figure, before_after, coverage, curves_figure, identified,
                           prior_posterior)
-from ubet.io.refcases import DEFAULT_REFDATA, metrics
+from ubet.io.refcases import DEFAULT_REFDATA
+from ubet.io.scores import metrics
 
 FIT_CYCLE = {"housefly": 1, "bumblebee": 2}
 OTHER_CYCLE = {"housefly": 0, "bumblebee": 1}

@@ -18,7 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ubet import Coefficients  # noqa: E402
-from ubet.io.refcases import ALL, DEFAULT_REFDATA, metrics  # noqa: E402
+from ubet.io.refcases import ALL, DEFAULT_REFDATA  # noqa: E402
+from ubet.io.scores import metrics  # noqa: E402
 
 
 def figure(case, model):

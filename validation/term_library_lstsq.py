@@ -15,7 +15,8 @@ import numpy as np
 
 from calib.model import terms_for
 from calib.priors import LIBRARY_TERMS
-from ubet.io.refcases import DEFAULT_REFDATA, metrics
+from ubet.io.refcases import DEFAULT_REFDATA
+from ubet.io.scores import metrics
 
 from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
 
@@ -25,10 +26,15 @@ SETS = {
     "+ rotational drag (Cai et al.)": ("sine", ("added_mass_pitch", "rotational_drag")),
     "+ tangential added mass": ("sine", ("added_mass_pitch", "rotational_drag",
                                          "added_mass_tangential")),
-    "+ spanwise drag": ("sine", tuple(LIBRARY_TERMS)),
+    "+ spanwise drag": ("sine", ("added_mass_pitch", "rotational_drag",
+                                 "added_mass_tangential", "spanwise_drag")),
+    "+ chordwise added mass of pitching (Kirchhoff)": ("sine", tuple(LIBRARY_TERMS)),
     "flexible curves, paper's terms": ("fourier", ()),
     "flexible curves + library without spanwise drag": (
         "fourier", ("added_mass_pitch", "rotational_drag", "added_mass_tangential")),
+    "flexible curves + library without chordwise added mass of pitching": (
+        "fourier", ("added_mass_pitch", "rotational_drag", "added_mass_tangential",
+                    "spanwise_drag")),
     "flexible curves + library (default)": ("fourier", tuple(LIBRARY_TERMS)),
 }
 SKIP = ("cm_a", "cm_b", "rotational_rate")   # no force (C_M) or fixed at 0 (rate-dependent)

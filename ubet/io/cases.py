@@ -1,42 +1,68 @@
 """Case files (TOML) in, results (CSV with units, netCDF) out.
 
-The case-file schema is documented in the README; every table rejects unknown keys with the
-list of valid ones, and a missing required section or key is a :class:`CaseFileError`.
+Two kinds of case file (schema in the README): a hover case (``[kinematics]``, the paper's
+psi and theta_r -> :class:`~ubet.simulate.Case`) and a rigid-wing case (``[motion]``, FLUSI's
+three wing angles with stroke plane, body attitude and free stream ->
+:class:`~ubet.rigid.RigidCase`). Every table rejects unknown keys with the list of valid ones,
+and a missing required section or key is a :class:`CaseFileError`. Files a case file names
+(wing shape, kinematics) are read relative to it.
 """
 
 from __future__ import annotations
 
 import tomllib
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from ..coefficients import Coefficients
-from ..errors import CaseFileError, OutputExistsError, UBETError, check_keys
+from ..errors import (CaseFileError, KinematicsError, OutputExistsError, UBETError, check_keys,
+                      positive, real, real_array)
 from ..geometry import WingGeometry
-from ..kinematics import FourierSeries, Kinematics, PeriodicTable
+from ..kinematics import FourierSeries, Kinematics, LoggedSeries, PeriodicTable
+from ..rigid import RigidCase, WingAngleMotion
 from ..simulate import Case, Conditions, Discretisation
+from .reference import read_csv, read_outline_csv
+from .wabbit import PeriodicHermite, read_kinematics_ini, read_t_file, read_wing_shape_ini
+from .wabbit import drop_end_spikes
 
-__all__ = ["read_toml", "load_case", "case_from_dict", "write_timeseries_csv", "write_summary_csv",
-           "write_netcdf", "check_writable"]
+__all__ = ["read_toml", "load_case", "case_from_dict", "rigid_case_from_dict",
+           "write_timeseries_csv", "write_summary_csv", "write_netcdf", "check_writable"]
 
 SECTIONS = {"case": False, "conditions": True, "wing": True, "kinematics": True,
             "coefficients": False, "model": False, "numerics": False}
 CASE_KEYS = ("name", "description", "source")
 CONDITIONS_KEYS = ("frequency", "density", "cg_position")
+WING_FILE_KEYS = ("shape_ini", "outline_csv")
 WING_KEYS = ("span", "r_over_R", "chord", "leading_edge", "trailing_edge",
-             "feather_axis_offset")
+             "feather_axis_offset", *WING_FILE_KEYS)
 KINEMATICS_KEYS = ("root_rotation_deg", "psi_deg", "rotation_deg")
 SERIES_KEYS = ("a0", "a", "b", "t_over_T", "value")
 ROTATION_KEYS = ("station", *SERIES_KEYS)
 NUMERICS_KEYS = ("n_time", "n_span")
 MODEL_KEYS = ("induced_velocity",)
 
+# rigid-wing case files: [motion] instead of [kinematics]
+RIGID_SECTIONS = {"case": False, "conditions": True, "wing": True, "motion": True,
+                  "coefficients": False, "model": False, "numerics": False}
+RIGID_CONDITIONS_KEYS = ("frequency", "density")
+ANGLE_TABLES = ("phi_deg", "alpha_deg", "theta_deg")
+ANGLE_FILES = ("kinematics_ini", "angles_csv", "kinematics_log")
+MOTION_KEYS = ("side", "stroke_plane_deg", "body_roll_deg", "body_pitch_deg", "body_yaw_deg",
+               "pivot", "free_stream", *ANGLE_TABLES, *ANGLE_FILES)
+HERMITE_KEYS = ("hermite_value", "hermite_slope")
+ANGLE_KEYS = (*SERIES_KEYS, *HERMITE_KEYS)
+RIGID_NUMERICS_KEYS = ("n_time", "n_span", "cycle")
+
 
 def read_toml(path, error=CaseFileError, what="case file") -> dict:
     """A TOML file as a dict, or ``error`` saying that it is missing or malformed."""
     path = Path(path)
+    if path.is_dir():
+        raise error(f"{what} {str(path)!r} is a folder, not a file; give the {what} (TOML) "
+                    "itself")
     if not path.is_file():
         raise error(f"{what} {str(path)!r} does not exist")
     try:
@@ -45,14 +71,54 @@ def read_toml(path, error=CaseFileError, what="case file") -> dict:
         raise error(f"{path}: not valid TOML: {err}") from None
 
 
-def load_case(path) -> Case:
-    """Read a case file (TOML); see the README for the schema."""
+def load_case(path) -> Case | RigidCase:
+    """Read a case file (TOML; schema in the README): a :class:`~ubet.simulate.Case` for a
+    hover file (``[kinematics]``), a :class:`~ubet.rigid.RigidCase` for a rigid-wing file
+    (``[motion]``). Files it names are read relative to it. Errors name the file."""
     path = Path(path)
     data = read_toml(path)
     try:
-        return case_from_dict(data, default_name=path.stem)
+        if "motion" in data:
+            return rigid_case_from_dict(data, base=path.parent, default_name=path.stem,
+                                        provenance={"case file": str(path)})
+        return case_from_dict(data, default_name=path.stem, base=path.parent)
     except UBETError as err:
         raise type(err)(f"{path}: {err}") from None
+
+
+@contextmanager
+def _at(where):
+    """Errors of the readers and constructors inside become a CaseFileError naming ``where``
+    (the table and key); a CaseFileError passes unchanged (it names its key already)."""
+    try:
+        yield
+    except CaseFileError:
+        raise
+    except UBETError as err:
+        raise CaseFileError(f"{where}: {err}") from None
+
+
+def _sections(data, sections):
+    check_keys(data, sections, "the case file (sections)")
+    for section, required in sections.items():
+        if required and section not in data:
+            raise CaseFileError(
+                f"missing section [{section}]; a case file needs "
+                f"{', '.join('[' + s + ']' for s, r in sections.items() if r)}"
+            )
+        if section in data and not isinstance(data[section], dict):
+            raise CaseFileError(f"[{section}] must be a table")
+
+
+def _file(table, key, base, where) -> Path:
+    """The file named by ``table[key]``, relative to ``base`` unless absolute; must exist."""
+    name = table[key]
+    if not isinstance(name, str) or not name:
+        raise CaseFileError(f"[{where}] {key} must be a file name (a string), got {name!r}")
+    path = Path(name) if Path(name).is_absolute() else Path(base) / name
+    if not path.is_file():
+        raise CaseFileError(f"[{where}] {key}: file {str(path)!r} does not exist")
+    return path
 
 
 def _require(table, key, where):
@@ -79,17 +145,60 @@ def _series(table, where) -> FourierSeries | PeriodicTable:
                                       _require(table, "value", where))
 
 
-def case_from_dict(data: dict, default_name: str = "case") -> Case:
-    """Build a :class:`~ubet.simulate.Case` from the parsed TOML mapping."""
-    check_keys(data, SECTIONS, "the case file (sections)")
-    for section, required in SECTIONS.items():
-        if required and section not in data:
-            raise CaseFileError(
-                f"missing section [{section}]; a case file needs "
-                f"{', '.join('[' + s + ']' for s, r in SECTIONS.items() if r)}"
-            )
-        if section in data and not isinstance(data[section], dict):
-            raise CaseFileError(f"[{section}] must be a table")
+def _wing(table, base) -> tuple[WingGeometry, dict]:
+    """The planform of ``[wing]``: a chord table or outlines, a WABBIT wing-shape ini
+    (``shape_ini``) or an outline CSV (``outline_csv``); and the files read."""
+    check_keys(table, WING_KEYS, "[wing]")
+    files = [k for k in WING_FILE_KEYS if k in table]
+    if files:
+        others = [k for k in table if k not in ("span", files[0])]
+        if others:
+            raise CaseFileError(f"[wing] gives {files[0]} and {', '.join(others)}; give the "
+                                "planform one way: a chord table (r_over_R with chord or "
+                                "leading_edge and trailing_edge), shape_ini or outline_csv")
+        key = files[0]
+        path = _file(table, key, base, "wing")
+        span = table.get("span")
+        if span is not None:
+            span = positive(span, "[wing] span R [m]", CaseFileError)
+        with _at(f"[wing] {key} = {table[key]!r}"):
+            if key == "outline_csv":
+                wing = read_outline_csv(path, 1.0 if span is None else span)
+            else:
+                shape = read_wing_shape_ini(path)
+                wing = shape.to_geometry()
+                if span is not None:   # scale the shape so that its tip lies at r = span
+                    wing = shape.to_geometry(span_scale=span / wing.span)
+        return wing, {f"[wing] {key}": str(path)}
+    span = _require(table, "span", "wing")
+    r = _require(table, "r_over_R", "wing")
+    if "chord" in table and ("leading_edge" in table or "trailing_edge" in table):
+        raise CaseFileError("[wing] gives chord and outlines; give either chord (with "
+                            "feather_axis_offset) or leading_edge and trailing_edge")
+    if "chord" in table:
+        return WingGeometry(span, r, table["chord"], table.get("feather_axis_offset", 0.0)), {}
+    if "leading_edge" in table and "trailing_edge" in table:
+        if "feather_axis_offset" in table:
+            raise CaseFileError("[wing] feather_axis_offset is implied by the outlines (they are "
+                                "measured from the feather axis); remove it")
+        return WingGeometry.from_outlines(span, r, table["leading_edge"],
+                                          table["trailing_edge"]), {}
+    raise CaseFileError("[wing] needs chord = [...], leading_edge and trailing_edge, "
+                        "shape_ini = \"FILE.ini\" or outline_csv = \"FILE.csv\"")
+
+
+def _induced_velocity(model, default):
+    check_keys(model, MODEL_KEYS, "[model]")
+    induced = model.get("induced_velocity", default)
+    if "induced_velocity" in model and not isinstance(induced, bool):
+        raise CaseFileError(f"[model] induced_velocity must be true or false, got {induced!r}")
+    return induced
+
+
+def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
+    """Build a :class:`~ubet.simulate.Case` from the parsed TOML mapping of a hover case file;
+    files it names are read relative to ``base``."""
+    _sections(data, SECTIONS)
     meta = data.get("case", {})
     check_keys(meta, CASE_KEYS, "[case]")
 
@@ -102,23 +211,7 @@ def case_from_dict(data: dict, default_name: str = "case") -> Case:
     conditions = Conditions(frequency=_require(cond, "frequency", "conditions"),
                             density=cond.get("density", 1.225), cg_y=cg[0], cg_z=cg[1])
 
-    wing_t = data["wing"]
-    check_keys(wing_t, WING_KEYS, "[wing]")
-    span = _require(wing_t, "span", "wing")
-    r = _require(wing_t, "r_over_R", "wing")
-    if "chord" in wing_t and ("leading_edge" in wing_t or "trailing_edge" in wing_t):
-        raise CaseFileError("[wing] gives chord and outlines; give either chord (with "
-                            "feather_axis_offset) or leading_edge and trailing_edge")
-    if "chord" in wing_t:
-        wing = WingGeometry(span, r, wing_t["chord"], wing_t.get("feather_axis_offset", 0.0))
-    elif "leading_edge" in wing_t and "trailing_edge" in wing_t:
-        if "feather_axis_offset" in wing_t:
-            raise CaseFileError("[wing] feather_axis_offset is implied by the outlines (they are "
-                                "measured from the feather axis); remove it")
-        wing = WingGeometry.from_outlines(span, r, wing_t["leading_edge"],
-                                          wing_t["trailing_edge"])
-    else:
-        raise CaseFileError("[wing] needs chord = [...] or leading_edge and trailing_edge")
+    wing, _ = _wing(data["wing"], base)
 
     kin = data["kinematics"]
     check_keys(kin, KINEMATICS_KEYS, "[kinematics]")
@@ -151,14 +244,161 @@ def case_from_dict(data: dict, default_name: str = "case") -> Case:
     check_keys(coeffs, Coefficients.names(), "[coefficients]")
     numerics = data.get("numerics", {})
     check_keys(numerics, NUMERICS_KEYS, "[numerics]")
-    model = data.get("model", {})
-    check_keys(model, MODEL_KEYS, "[model]")
-    induced = model.get("induced_velocity", True)
-    if not isinstance(induced, bool):
-        raise CaseFileError(f"[model] induced_velocity must be true or false, got {induced!r}")
+    induced = _induced_velocity(data.get("model", {}), True)
     return Case(kinematics, wing, conditions, Coefficients(**coeffs),
                 Discretisation(**numerics), name=meta.get("name", default_name),
                 induced_velocity=induced)
+
+
+def _angle(table, where):
+    """One wing angle [deg] of ``[motion]``: a Fourier series, a periodic time table or
+    Hermite nodes -> a series in radians."""
+    if not isinstance(table, dict):
+        raise CaseFileError(f"[{where}] must be a table")
+    check_keys(table, ANGLE_KEYS, f"[{where}]")
+    forms = {"Fourier series (a0, a, b)": ("a0", "a", "b"),
+             "periodic time table (t_over_T, value)": ("t_over_T", "value"),
+             "Hermite nodes (hermite_value, hermite_slope)": HERMITE_KEYS}
+    given = [form for form, keys in forms.items() if any(k in table for k in keys)]
+    if len(given) != 1:
+        raise CaseFileError(f"[{where}] must give one of: {', '.join(forms)}, in degrees; got "
+                            f"{' and '.join(given) if given else 'none'}")
+    with _at(f"[{where}]"):
+        if "hermite_value" not in given[0]:
+            return _series(table, where)
+        values, slopes = (np.radians(real_array(_require(table, k, where), f"[{where}] {k}",
+                                                CaseFileError)) for k in HERMITE_KEYS)
+        return PeriodicHermite(tuple(values), tuple(slopes))
+
+
+def _logged_angles(history, suffix, frequency, where, periodic):
+    """phi, alpha, theta (+ ``suffix``) of a time history in deg or rad: a periodic table if
+    ``periodic`` and the history covers exactly one wingbeat, else splined logs
+    (:class:`~ubet.kinematics.LoggedSeries`). A missing theta is no deviation (0)."""
+    f = frequency
+    if history.time_units == "s" and history.frequency is not None \
+            and abs(history.frequency - f) > 1e-9 * f:
+        raise CaseFileError(f"{where}: its t/T column says f = {history.frequency:g} Hz, "
+                            f"[conditions] frequency = {f:g} Hz")
+    tau = history.time if history.time_units == "1/f" else history.time * f
+    one_cycle = periodic and abs(tau[0]) < 1e-9 and abs(tau[-1] - 1.0) < 1e-9
+    series = {}
+    for q in ("phi", "alpha", "theta"):
+        name = q + suffix
+        if name not in history.channels:
+            if q == "theta" and not suffix:
+                series[q] = FourierSeries(0.0, (), ())
+                continue
+            raise CaseFileError(f"{where}: no column {name!r} (columns: "
+                                f"{', '.join(history.channels)})")
+        unit = history.units[name]
+        if unit not in ("deg", "rad"):
+            raise CaseFileError(f"{where}: column {name!r} is in [{unit}]; angles must be in "
+                                "[deg] or [rad]")
+        v = history.channels[name]
+        v = np.radians(v) if unit == "deg" else np.asarray(v)
+        with _at(f"{where}: column {name!r}"):
+            series[q] = (PeriodicTable(tuple(tau), tuple(v)) if one_cycle
+                         else LoggedSeries(tau / f, v))
+    return series
+
+
+def _motion(table, base, frequency) -> tuple[dict, dict, list]:
+    """The keyword arguments of :class:`~ubet.rigid.WingAngleMotion` from ``[motion]``, the
+    files read and notes."""
+    check_keys(table, MOTION_KEYS, "[motion]")
+    side = table.get("side", "right")
+    if side not in ("right", "left"):
+        raise CaseFileError(f"[motion] side must be \"right\" or \"left\", got {side!r}")
+    files = [k for k in ANGLE_FILES if k in table]
+    tables = [k for k in ANGLE_TABLES if k in table]
+    if len(files) + bool(tables) != 1:
+        raise CaseFileError(
+            "[motion] needs the wing angles one way: kinematics_ini, angles_csv, kinematics_log "
+            "or the tables [motion.phi_deg], [motion.alpha_deg] (and [motion.theta_deg]); got "
+            + (", ".join(files + tables) or "none"))
+    read, notes = {}, []
+    if tables:
+        for k in ("phi_deg", "alpha_deg"):
+            _require(table, k, "motion")
+        angles = {k[:-4]: _angle(table[k], f"motion.{k}") for k in tables}
+        angles.setdefault("theta", FourierSeries(0.0, (), ()))
+    else:
+        key = files[0]
+        path = _file(table, key, base, "motion")
+        where = f"[motion] {key} = {table[key]!r}"
+        read[f"[motion] {key}"] = str(path)
+        with _at(where):
+            if key == "kinematics_ini":
+                ini = read_kinematics_ini(path)
+                angles = {"phi": ini.phi, "alpha": ini.alpha, "theta": ini.theta}
+            elif key == "angles_csv":
+                angles = _logged_angles(read_csv(path), "", frequency, where, periodic=True)
+            else:
+                log = read_t_file(path, restarts="supersede")
+                notes += log.provenance["trimmed"]
+                log = drop_end_spikes(log, path, notes)  # WABBIT's row at time_max
+                angles = _logged_angles(log, "_" + side[0], frequency, where, periodic=False)
+    attitude = []
+    for k in ("body_roll_deg", "body_pitch_deg", "body_yaw_deg", "stroke_plane_deg"):
+        attitude.append(np.radians(real(table.get(k, 0.0), f"[motion] {k}", CaseFileError)))
+    vectors = {k: real_array(table.get(k, [0.0, 0.0, 0.0]), f"[motion] {k}", CaseFileError)
+               for k in ("pivot", "free_stream")}
+    for k, v in vectors.items():
+        if v.shape != (3,):
+            raise CaseFileError(f"[motion] {k} must be [x, y, z], got {table[k]!r}")
+    return dict(side=side, stroke_plane=attitude[3], body_attitude=tuple(attitude[:3]),
+                **{k: tuple(v) for k, v in vectors.items()}, **angles), read, notes
+
+
+def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
+                         provenance: dict | None = None) -> RigidCase:
+    """Build a :class:`~ubet.rigid.RigidCase` from the parsed TOML mapping of a rigid-wing
+    case file (``[motion]``); files it names are read relative to ``base``."""
+    if "kinematics" in data:
+        raise CaseFileError("the case file has [kinematics] (the paper's hover kinematics) and "
+                            "[motion] (rigid-wing kinematics); give one of them")
+    _sections(data, RIGID_SECTIONS)
+    meta = data.get("case", {})
+    check_keys(meta, CASE_KEYS, "[case]")
+    cond = data["conditions"]
+    check_keys(cond, RIGID_CONDITIONS_KEYS, "[conditions]")
+    f = positive(_require(cond, "frequency", "conditions"), "[conditions] frequency f [Hz]",
+                 CaseFileError)
+    rho = positive(cond.get("density", 1.225), "[conditions] density rho [kg/m^3]",
+                   CaseFileError)
+    with _at("[wing]"):
+        wing, wing_files = _wing(data["wing"], base)
+    kwargs, motion_files, notes = _motion(data["motion"], base, f)
+    with _at("[motion]"):
+        motion = WingAngleMotion(**kwargs)
+    coeffs = data.get("coefficients", {})
+    check_keys(coeffs, Coefficients.names(), "[coefficients]")
+    with _at("[coefficients]"):
+        coefficients = Coefficients(**coeffs)
+    numerics = data.get("numerics", {})
+    check_keys(numerics, RIGID_NUMERICS_KEYS, "[numerics]")
+    prov = {**(provenance or {}), **wing_files, **motion_files}
+    if notes:
+        prov["notes"] = notes
+    with _at("[numerics]"):
+        case = RigidCase(motion, wing, f, rho, coefficients,
+                         numerics.get("n_time", 1000), numerics.get("n_span", 100),
+                         _induced_velocity(data.get("model", {}), None),
+                         numerics.get("cycle", 0), meta.get("name", default_name),
+                         meta.get("description", ""), meta.get("source", ""), prov)
+    for q in ("phi", "alpha", "theta"):
+        series = getattr(motion, q)
+        if isinstance(series, LoggedSeries):
+            try:  # t = 0 too: simulate_rigid takes the stroke amplitude over wingbeat 0
+                series.evaluate(np.r_[0.0, case.times()])
+            except KinematicsError:
+                raise CaseFileError(
+                    f"[numerics] cycle = {case.cycle}: the logged angles ({q}) cover t/T = "
+                    f"{series.t[0] * f:g} .. {series.t[-1] * f:g}; wingbeat {case.cycle} and "
+                    "t = 0 (the stroke amplitude of U = 2 Phi r2 f is taken over wingbeat 0) "
+                    "must lie inside") from None
+    return case
 
 
 def check_writable(paths, overwrite: bool) -> None:
@@ -172,31 +412,63 @@ def check_writable(paths, overwrite: bool) -> None:
 
 
 _SHORT = {"total": "", "translational": "_trans", "rotational": "_rot", "added_mass": "_am"}
-_UNITS = {"N": "N", "N m": "N m", "1": "-"}
+_UNITS = {"N": "N", "N m": "N m", "1": "-", "W": "W", "rad s-1": "rad/s", "m s-1": "m/s",
+          "rad": "deg"}
+# rigid-wing results (ubet.rigid.simulate_case), in this order in the CSV files
+_RIGID = ("phi", "alpha", "theta", "F_global", "M_global", "F_body", "M_body", "F_wing", "M_xi",
+          "P_aero", "F_global_plus", "F_body_plus", "omega_body", "aoa_r2", "v_t_r2")
+
+
+def _label(name, unit, comp=None, axis=None):
+    """Column name with unit: ``L_trans [N]``, ``L+ [-]``, ``F_global_x+_am [-]``."""
+    base, plus = (name[:-5], "+") if name.endswith("_plus") else (name, "")
+    return (f"{base}{'_' + axis if axis else ''}{plus}{_SHORT[str(comp)] if comp else ''} "
+            f"[{_UNITS[unit]}]")
+
+
+def _is_rigid(ds: xr.Dataset) -> bool:
+    return "F_global" in ds.data_vars
+
+
+def _rigid_columns(ds: xr.Dataset, names=_RIGID):
+    """Label -> values of every component and axis of the rigid-wing variables ``names``
+    (angles in degrees)."""
+    cols = {}
+    for name in names:
+        var = ds[name]
+        unit = var.attrs["units"]
+        for comp in (var.component.values if "component" in var.dims else [None]):
+            for axis in (var.axis.values if "axis" in var.dims else [None]):
+                v = var.sel({k: x for k, x in (("component", comp), ("axis", axis))
+                             if x is not None}).values
+                cols[_label(name, unit, comp, axis)] = np.degrees(v) if unit == "rad" else v
+    return cols
 
 
 def _columns(ds: xr.Dataset):
+    cols = {"t [s]": ds.time.values, "t/T [-]": ds.t_over_T.values}
+    if _is_rigid(ds):
+        return {**cols, **_rigid_columns(ds, [n for n in _RIGID if n in ds])}
     f = ds.attrs["frequency_Hz"]
-    cols = {
-        "t [s]": ds.time.values,
-        "t/T [-]": ds.t_over_T.values,
+    cols.update({
         "psi [deg]": np.degrees(ds.psi.values),
         "dpsi+ [-]": ds.dpsi.values / f,
         "theta_r_mean [deg]": np.degrees(ds.theta_r_mean.values),
         "aoa_mean [deg]": np.degrees(ds.aoa_mean.values),
         "stroke [-]": ds.stroke.values,
-    }
+    })
     for name in ("F_zeta", "F_eta", "M_xi", "L", "D", "M_f", "X", "Y", "Z", "M", "L_plus",
                  "D_plus", "M_f_plus", "Y_plus", "Z_plus", "M_plus"):
-        unit = _UNITS[ds[name].attrs["units"]]
-        base = name.replace("_plus", "+")
         for comp in ds.component.values:
-            cols[f"{base}{_SHORT[str(comp)]} [{unit}]"] = ds[name].sel(component=comp).values
+            cols[_label(name, ds[name].attrs["units"], comp)] = ds[name].sel(
+                component=comp).values
     return cols
 
 
 def write_timeseries_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
-    """One row per time step, one header row with units (``L [N]``, ``L+ [-]``)."""
+    """One row per time step, one header row with units (``L [N]``, ``L+ [-]``; for a
+    rigid-wing result ``F_global_x [N]``, ``M_global_x [N m]`` about the pivot, ``P_aero [W]``,
+    each also per component: ``F_global_x_trans [N]``)."""
     path = Path(path)
     check_writable([path], overwrite)
     cols = _columns(ds)
@@ -207,16 +479,24 @@ def write_timeseries_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
 
 
 def write_summary_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
-    """Cycle means of every force and moment, total and per component."""
+    """Cycle means of every force and moment (and, for a rigid wing, power), total and per
+    component: one row per quantity (and axis)."""
     path = Path(path)
     check_writable([path], overwrite)
     means = ds.mean("time")
     lines = ["quantity,unit," + ",".join(str(c) for c in ds.component.values)]
-    for name in ("L", "D", "M_f", "X", "Y", "Z", "M", "L_plus", "D_plus", "M_f_plus", "Y_plus",
-                 "Z_plus", "M_plus", "F_zeta", "F_eta", "M_xi"):
-        unit = _UNITS[ds[name].attrs["units"]]
-        vals = ",".join(f"{float(v):.8g}" for v in means[name].values)
-        lines.append(f"{name.replace('_plus', '+')},{unit},{vals}")
+    if _is_rigid(ds):
+        rows = [(name, axis) for name in _RIGID if "component" in ds[name].dims
+                for axis in (ds.axis.values if "axis" in ds[name].dims else [None])]
+    else:
+        rows = [(name, None) for name in ("L", "D", "M_f", "X", "Y", "Z", "M", "L_plus",
+                                          "D_plus", "M_f_plus", "Y_plus", "Z_plus", "M_plus",
+                                          "F_zeta", "F_eta", "M_xi")]
+    for name, axis in rows:
+        label, unit = _label(name, ds[name].attrs["units"], axis=axis)[:-1].split(" [")
+        m = means[name] if axis is None else means[name].sel(axis=axis)
+        vals = ",".join(f"{float(v):.8g}" for v in m.values)
+        lines.append(f"{label},{unit},{vals}")
     path.write_text("\n".join(lines) + "\n")
     return path
 

@@ -9,128 +9,35 @@ single wing), 2 robotic fly (measured, hover), 3 two-dimensional flapping plate 
 from __future__ import annotations
 
 import dataclasses
-import os
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from .. import forces
 from ..coefficients import Coefficients
-from ..errors import CFDDataError
 from ..frames import stroke_sign
 from ..geometry import WingGeometry
-from ..kinematics import FourierSeries, Kinematics, LoggedSeries
-from .reference import read_flapping_plate, read_robofly_csv
-from ..rigid import angular_velocity, simulate_rigid, stroke_plane_loads
+from ..kinematics import FourierSeries, Kinematics
 from ..simulate import COMPONENTS, Case, Conditions, Discretisation, section_loads, simulate
-from .wabbit import read_run, wing_motion
+from .reference import read_flapping_plate, read_robofly_csv
+from .runs import DEFAULT_REFDATA, ReferenceCase, reference_run
 
 __all__ = ["DEFAULT_REFDATA", "ReferenceCase", "bumblebee", "housefly",
-           "robofly", "flapping_plate", "metrics", "ALL"]
+           "robofly", "flapping_plate", "ALL"]
 
-DEFAULT_REFDATA = Path(os.environ.get("UBET_REFDATA") or
-                       Path(__file__).resolve().parents[3] / "shared" / "refdata")
 QSM = "adaptive-cfd__QSM-insects"
 
 
-@dataclass(frozen=True, eq=False)
-class ReferenceCase:
-    """A reference case on the model's time grid ``t``.
-
-    ``reference``: channel -> values (same units as the model's); ``model(co,
-    induced_velocity=None)`` -> channel -> values for coefficients ``co`` (``None`` keeps the
-    case's own choice of the induced-velocity model); ``notes`` says what was assumed.
-    """
-
-    name: str
-    t: np.ndarray
-    t_over_T: np.ndarray
-    reference: dict
-    units: dict
-    model: object = field(repr=False)
-    notes: tuple = ()
-    provenance: dict = field(default_factory=dict)
-    setup: dict = field(default_factory=dict, repr=False)  # motion, wing, frequency, density
+def bumblebee(refdata=DEFAULT_REFDATA, **options):
+    """Refdata 1a: WABBIT bumblebee, tethered forward flight; the last full wingbeat (the
+    ``bumblebee`` row of ``reference_runs.toml``; ``options`` as :func:`ubet.io.runs.run_case`)."""
+    return reference_run("bumblebee", refdata, **options)
 
 
-def _wabbit_case(name, folder, cycle, n_time, n_span, kinematics, notes, grid="start"):
-    run = read_run(folder)
-    motion = wing_motion(run, "right")
-    if kinematics == "log":
-        k = run.kinematics
-        keep = k.time < run.setup.time_max
-        series = {a: LoggedSeries(k.time[keep], k.channel(f"{a}_r")[keep])
-                  for a in ("alpha", "phi", "theta")}
-        motion = dataclasses.replace(motion, **series)
-        notes = notes + ("kinematics: the angles the solver logged (kinematics.t), splined",)
-    forces_ = run.forces
-    if grid == "start":   # the metric grid of the accuracy comparison: t = k + i/n
-        t = cycle + np.arange(n_time) / n_time
-    elif grid == "mid":
-        t = cycle + (np.arange(n_time) + 0.5) / n_time
-    else:
-        raise CFDDataError(f"grid must be 'start' or 'mid', got {grid!r}")
-    if t[-1] >= forces_.time[-1] or t[0] < forces_.time[0]:
-        raise CFDDataError(f"{folder}: wingbeat {cycle} is not covered by the logs "
-                           f"(t = {forces_.time[0]:g} .. {forces_.time[-1]:g})")
-    # linear interpolation of the raw logs (restarts resolved, the last written value kept): a
-    # spline would carry the spike of a solver's last row into the neighbouring samples
-    ref_f = forces_.resample(t, method="linear")
-    ref_m = run.moments.resample(t, method="linear")
-    Fg = np.stack([ref_f.channel(c) for c in ("Fx", "Fy", "Fz")], -1)
-    Mg = np.stack([ref_m.channel(c) for c in ("Mx", "My", "Mz")], -1)
-    Mb = motion.body_matrix()
-    M_, dM_, _ = motion.rotation(t, 1.0)
-    omega_g = angular_velocity(M_, dM_) @ Mb           # body -> global: v_g = Mb^T v_b
-
-    def channels(F, M_pivot):
-        """Global force and moment about the wing pivot -> the compared channels."""
-        sp = stroke_plane_loads(motion, t, 1.0, F @ Mb.T, M_pivot @ Mb.T)
-        return {"Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2], "Mx": M_pivot[:, 0],
-                "My": M_pivot[:, 1], "Mz": M_pivot[:, 2], "P": -np.sum(M_pivot * omega_g, 1),
-                **sp}
-
-    reference = channels(Fg, Mg)
-
-    def model(co: Coefficients, induced_velocity=None):
-        ds = simulate_rigid(motion, run.wing, 1.0, 1.0, co, t=t, n_span=n_span,
-                            induced_velocity=induced_velocity).sel(component="total")
-        return channels(ds.F_global.values, ds.M_global.values)
-
-    units = {k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^3" if k == "P"
-                 else "rho R^5 f^2") for k in reference}
-    notes = notes + (
-        "right wing, global frame, non-dimensional (rho = R = f = 1)",
-        "moments Mx, My, Mz: about the right-wing pivot, global frame. WABBIT's "
-        "moments_rightwing.t columns 1-3 are about the pivot: -omega . M of both wings gives the "
-        "bumblebee's aero_power.t to 1e-5 (the housefly's to 3%), about the body centre not",
-        "P: aerodynamic power -omega . M_pivot, omega the wing's rotation relative to the body",
-        "L, D, M_xi: force normal to the stroke plane, drag against the span axis' motion in "
-        "it, moment about the span axis through the pivot (ubet.rigid.stroke_plane_loads), "
-        "computed alike for model and reference",
-        f"wingbeat {cycle}, {n_time} samples at t = {cycle} + "
-        f"{'i' if grid == 'start' else '(i + 1/2)'}/{n_time}, linear interpolation",
-    )
-    return ReferenceCase(name, t, t - cycle, reference, units, model, notes,
-                         {"folder": str(folder), **run.provenance},
-                         {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0})
-
-
-def bumblebee(refdata=DEFAULT_REFDATA, cycle=2, n_time=200, n_span=40, grid="start"):
-    """Refdata 1a: WABBIT bumblebee, tethered forward flight; the last full wingbeat."""
-    return _wabbit_case("bumblebee", Path(refdata) / QSM / "example_CFD_data", cycle, n_time,
-                        n_span, "ini", ("kinematics: bumblebee_new_kinematics.ini (Fourier)",),
-                        grid)
-
-
-def housefly(refdata=DEFAULT_REFDATA, cycle=1, n_time=200, n_span=40, grid="start"):
-    """Refdata 1b: WABBIT housefly single wing. The Hermite ini does not reproduce the logged
-    feathering angle before the restart at t = 1.8967 (advanced there by 0.02 T), so the model
-    is driven by the logged angles."""
-    return _wabbit_case("housefly", Path(refdata) / QSM / "phi120.00_phim20.00_dTau0.05", cycle,
-                        n_time, n_span, "log",
-                        ("the kinematics ini named in PARAMS.ini (kine.ini) is missing",), grid)
+def housefly(refdata=DEFAULT_REFDATA, **options):
+    """Refdata 1b: WABBIT housefly single wing, driven by the logged angles (the ``housefly``
+    row of ``reference_runs.toml``)."""
+    return reference_run("housefly", refdata, **options)
 
 
 # Muijres et al. 2014 steady wingbeat, Ke et al.'s Fourier fits (refdata README F.1)
@@ -243,21 +150,6 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
              "x(t) and alpha(t) from the repository's scripts (refdata README section 3)")
     return ReferenceCase(f"plate_{source}", t, tt - cycle, reference, {"C_L": "1", "C_D": "1"},
                          model, notes, {"CL": dict(cl.provenance), "CD": dict(cd.provenance)})
-
-
-def metrics(model: dict, reference: dict) -> dict:
-    """Per channel: normalised RMS error RMS(model - ref) / RMS(ref), cycle means and the
-    cycle-mean error (model - ref)."""
-    out = {}
-    for ch, ref in reference.items():
-        m = model[ch]
-        out[ch] = {
-            "nrmse": float(np.sqrt(np.mean((m - ref) ** 2)) / np.sqrt(np.mean(ref**2))),
-            "mean_ref": float(np.mean(ref)), "mean_model": float(np.mean(m)),
-            "mean_error": float(np.mean(m) - np.mean(ref)),
-            "corr": float(np.corrcoef(m, ref)[0, 1]),
-        }
-    return out
 
 
 ALL = {"bumblebee": bumblebee, "housefly": housefly, "robofly": robofly,

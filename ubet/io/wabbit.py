@@ -45,7 +45,7 @@ from .reference import TimeHistory, read_outline_csv
 
 __all__ = ["read_ini", "read_t_file", "RunSetup", "read_params", "PeriodicHermite",
            "WingAngles", "read_kinematics_ini", "WingShape", "read_wing_shape_ini", "WabbitRun",
-           "read_run", "angle_errors_deg", "wing_motion"]
+           "read_run", "angle_errors_deg", "wing_motion", "drop_end_spikes"]
 
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?")
 _FLAG = re.compile(r"0\d+")          # DoF=000000 and the like stay strings
@@ -256,7 +256,7 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
 
     A time that goes back (a run resumed from an earlier backup) or repeats is an error unless
     ``restarts="supersede"``: then the rows a restart overwrites are dropped (the restarted
-    run's rows are kept) and of repeated times the first row is kept, each recorded in
+    run's rows are kept) and of repeated times the last row written is kept, each recorded in
     ``provenance["trimmed"]``.
     """
     path = Path(path)
@@ -709,11 +709,12 @@ def read_wing_shape_ini(path) -> WingShape:
 # ---------------------------------------------------------------------------- run folder
 @dataclass(frozen=True, eq=False)
 class WabbitRun:
-    """A WABBIT run folder: setup, wing angles, planform and the right-wing logs.
+    """A WABBIT run folder: setup, wing angles, planform and one wing's logs.
 
-    ``forces`` and ``moments`` are ``forces_rightwing.t`` and ``moments_rightwing.t`` (global
+    ``forces`` and ``moments`` are ``forces_<side>wing.t`` and ``moments_<side>wing.t`` (global
     frame); ``kinematics`` is ``kinematics.t``. ``provenance["files"]`` names every file read,
-    ``provenance["notes"]`` every substitution made (a missing file replaced, ...).
+    ``provenance["notes"]`` every substitution or repair made (a missing, empty or pointer file
+    replaced, a spike row dropped, a restart resolved, ...).
     """
 
     folder: Path
@@ -725,50 +726,161 @@ class WabbitRun:
     moments: TimeHistory
     kinematics: TimeHistory
     provenance: dict = field(default_factory=dict)
+    side: str = "right"
+
+
+def _usable(path: Path, folder: Path, what: str, notes: list) -> Path | None:
+    """``path`` if it is a file with content; the file it points to if it is a pointer (one
+    line naming another file of the folder, as some job scripts leave for ``kine.ini``); None
+    (with a note) if it is missing or empty."""
+    if path.is_dir():
+        raise CFDDataError(f"{path}: the {what} is a folder, not a file")
+    if not path.is_file():
+        return None
+    try:
+        text = path.read_text(errors="strict").strip()
+    except (UnicodeDecodeError, OSError) as err:
+        raise CFDDataError(f"{path}: the {what} is not a readable text file ({err})") from None
+    if not text:
+        notes.append(f"{what} {path.name!r} is empty; treated as missing")
+        return None
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()
+             and not ln.strip().startswith(_COMMENT)]
+    if len(lines) == 1 and not any(ch in lines[0] for ch in "=[]") and len(lines[0].split()) == 1:
+        target = (path.parent / lines[0]).resolve()
+        if not target.is_file():
+            raise CFDDataError(f"{path}: the {what} holds only the name {lines[0]!r} (a pointer "
+                               f"file), but {target} does not exist; give the file itself")
+        notes.append(f"{what} {path.name!r} is a pointer to {lines[0]!r}; read that file")
+        return target
+    return path
+
+
+def _kinematics_ini(folder: Path, name: str, notes) -> Path | None:
+    path = _usable(folder / name, folder, "kinematics file", notes)
+    if path is not None:
+        return path
+    cands = []
+    for p in sorted(folder.glob("*.ini")):
+        if p.name == "PARAMS.ini" or p.name == name:
+            continue
+        try:
+            if "kinematics" in read_ini(p, duplicate_keys="first"):
+                cands.append(p)
+        except CFDDataError:
+            continue
+    if len(cands) != 1:
+        raise CFDDataError(
+            f"{folder}: PARAMS.ini names kinematics file {name!r}, which is missing or empty, "
+            f"and there is not exactly one other kinematics ini ({[p.name for p in cands]}); "
+            "give the kinematics file (kinematics_file = ...)")
+    notes.append(f"PARAMS.ini names kinematics file {name!r}, which is missing or empty; used "
+                 f"{cands[0].name}, the only kinematics ini in the folder")
+    return cands[0]
 
 
 def _angles_for(folder: Path, motion: str, name: str | None, override, files, notes):
     if motion == "none":
         notes.append("FlappingMotion=none: phi = 0, alpha = 45 deg, theta = 0 (WABBIT)")
         return WingAngles.none()
-    if name is None:
+    if override is not None:
+        path = _usable(Path(override), folder, "kinematics file", notes)
+        if path is None:
+            raise CFDDataError(f"{override}: the kinematics file given is missing or empty")
+    elif name is None:
         notes.append(f"built-in motion {motion!r} is not reproduced; no angles")
         return None
-    path = Path(override) if override is not None else folder / name
-    if not path.is_file():
-        cands = []
-        for p in sorted(folder.glob("*.ini")):
-            if p.name == "PARAMS.ini":
-                continue
-            try:
-                if "kinematics" in read_ini(p, duplicate_keys="first"):
-                    cands.append(p)
-            except CFDDataError:
-                continue
-        if len(cands) != 1:
-            raise CFDDataError(
-                f"{folder}: PARAMS.ini names kinematics file {name!r}, which is not there, and "
-                f"there is not exactly one other kinematics ini ({[p.name for p in cands]}); "
-                "pass kinematics_file="
-            )
-        notes.append(f"PARAMS.ini names kinematics file {name!r}, which is missing; used "
-                     f"{cands[0].name}, the only kinematics ini in the folder")
-        path = cands[0]
+    else:
+        path = _kinematics_ini(folder, name, notes)
     files.append(str(path))
-    return read_kinematics_ini(path)
+    try:
+        return read_kinematics_ini(path)
+    except CFDDataError as err:
+        raise CFDDataError(f"{path}: not a FLUSI/WABBIT kinematics ini ({err})") from None
 
 
-def read_run(folder, kinematics_file=None, restarts: str = "supersede") -> WabbitRun:
+def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry | None:
+    """The planform: ``override`` (a wing-shape ini or an outline CSV), else the wing-shape ini
+    PARAMS.ini names, else its digitised outline table ``<stem>_outline_digitized.csv``."""
+    if override is not None:
+        path = _usable(Path(override), folder, "wing file", notes)
+        if path is None:
+            raise CFDDataError(f"{override}: the wing file given is missing or empty")
+        files.append(str(path))
+        if path.suffix.lower() == ".csv":
+            return read_outline_csv(path)
+        try:
+            return read_wing_shape_ini(path).to_geometry()
+        except CFDDataError as err:
+            raise CFDDataError(f"{path}: not a WABBIT wing-shape ini ({err}); give a wing-shape "
+                               "ini or an outline CSV") from None
+    shape = setup.wing_shape_file
+    if shape is None:
+        notes.append(f"built-in wing shape {setup.wing_shape!r} is not read; no planform")
+        return None
+    path = _usable(folder / shape, folder, "wing shape file", notes)
+    if path is not None:
+        files.append(str(path))
+        try:
+            return read_wing_shape_ini(path).to_geometry()
+        except CFDDataError as err:
+            raise CFDDataError(f"{path}: not a WABBIT wing-shape ini ({err}); give the planform "
+                               "with wing_file = <wing-shape ini or outline CSV>") from None
+    outline = folder / f"{Path(shape).stem}_outline_digitized.csv"
+    if outline.is_file():
+        files.append(str(outline))
+        notes.append(f"wing shape file {shape!r} is missing or empty; planform from the "
+                     f"digitised outline {outline.name}")
+        return read_outline_csv(outline)
+    notes.append(f"wing shape file {shape!r} is missing or empty and there is no outline "
+                 "table; no planform")
+    return None
+
+
+def drop_end_spikes(hist: TimeHistory, path: Path, notes: list) -> TimeHistory:
+    """Drop trailing rows that jump by more than 10 times the largest step change of the rest of
+    the log in some channel (WABBIT writes such a row at ``time_max``: forces of -56 after 1.1,
+    angles of 0), recording each."""
+    values = np.stack(list(hist.channels.values()), 1)
+    n = values.shape[0]
+    end, names = n, []
+    while end > 3:
+        jumps = np.abs(np.diff(values[: end - 1], axis=0)).max(axis=0)
+        last = np.abs(values[end - 1] - values[end - 2])
+        bad = last > 10.0 * np.maximum(jumps, 1e-12 * np.abs(values[: end - 1]).max(axis=0))
+        if not bad.any():
+            break
+        names += [k for k, b in zip(hist.channels, bad) if b and k not in names]
+        end -= 1
+    if end == n:
+        return hist
+    note = (f"{path.name}: dropped the last {n - end} row(s) (t >= {hist.time[end]:g}): a spike, "
+            f"more than 10 times the largest step change elsewhere ({', '.join(names[:4])})")
+    notes.append(note)
+    keep = np.arange(n) < end
+    return hist._subset(keep, note)
+
+
+def read_run(folder, kinematics_file=None, restarts: str = "supersede", wing_file=None,
+             side: str = "right") -> WabbitRun:
     """Read a WABBIT run folder (PARAMS.ini, kinematics and wing inis, ``.t`` logs).
 
-    The kinematics file is the one PARAMS.ini names (``FlappingMotion_*`` and ``infile``); if it
-    is missing, ``kinematics_file`` or else the only other kinematics ini of the folder is used
-    and the substitution recorded. The planform comes from ``WingShape=from_file::X.ini``; if X
-    is missing, from ``X_outline_digitized.csv`` (see
-    :func:`ubet.reference.read_outline_csv`); else ``wing`` is None. ``restarts`` is passed to
-    :func:`read_t_file` (default: resolve solver restarts, recording each).
+    The kinematics file is ``kinematics_file`` if given, else the one PARAMS.ini names
+    (``FlappingMotion_*`` and ``infile``); a pointer file (one line naming another file) is
+    followed; if it is missing or empty, the only other kinematics ini of the folder is used.
+    The planform is ``wing_file`` (wing-shape ini or outline CSV) if given, else
+    ``WingShape=from_file::X.ini``, else (X missing or empty) ``X_outline_digitized.csv``, else
+    None. ``restarts`` is passed to :func:`read_t_file` (default: resolve solver restarts and
+    repeated rows, the last written value kept); trailing spike rows are dropped. ``side``
+    chooses the wing whose force and moment logs are read. Every substitution is recorded in
+    ``provenance["notes"]``.
     """
+    if side not in ("right", "left"):
+        raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
     folder = Path(folder)
+    if not folder.is_dir():
+        raise CFDDataError(f"{folder}: not a folder (a WABBIT run folder has PARAMS.ini and the "
+                           ".t logs)")
     params = folder / "PARAMS.ini"
     if not params.is_file():
         raise CFDDataError(f"{folder}: no PARAMS.ini; not a WABBIT run folder")
@@ -778,35 +890,25 @@ def read_run(folder, kinematics_file=None, restarts: str = "supersede") -> Wabbi
                         kinematics_file, files, notes)
     left = _angles_for(folder, setup.motion_left, setup.kinematics_file_left,
                        kinematics_file, files, notes)
-    wing = None
-    shape = setup.wing_shape_file
-    if shape is None:
-        notes.append(f"built-in wing shape {setup.wing_shape!r} is not read; no planform")
-    elif (folder / shape).is_file():
-        files.append(str(folder / shape))
-        wing = read_wing_shape_ini(folder / shape).to_geometry()
-    else:
-        outline = folder / f"{Path(shape).stem}_outline_digitized.csv"
-        if outline.is_file():
-            files.append(str(outline))
-            notes.append(f"wing shape file {shape!r} is missing; planform from the digitised "
-                         f"outline {outline.name}")
-            wing = read_outline_csv(outline)
-        else:
-            notes.append(f"wing shape file {shape!r} is missing and there is no outline table; "
-                         "no planform")
+    wing = _wing(folder, setup, wing_file, files, notes)
     logs = {}
-    for key, name in (("forces", "forces_rightwing.t"), ("moments", "moments_rightwing.t"),
+    for key, name in (("forces", f"forces_{side}wing.t"), ("moments", f"moments_{side}wing.t"),
                       ("kinematics", "kinematics.t")):
         path = folder / name
+        if not path.is_file():
+            raise CFDDataError(f"{folder}: no {name}; the run folder needs the solver's "
+                               f"{name} log for the {side} wing")
         files.append(str(path))
-        logs[key] = read_t_file(path, restarts=restarts, provenance={
+        hist = read_t_file(path, restarts=restarts, provenance={
             "run": str(folder), "params": str(params)})
-    attach = dict(kinematics=right, wing=wing)
+        notes.extend(f"{name}: {n}" for n in hist.provenance.get("trimmed", []))
+        logs[key] = drop_end_spikes(hist, path, notes)
+    attach = dict(kinematics=right if side == "right" else left, wing=wing)
     forces = replace(logs["forces"], **attach)
     moments = replace(logs["moments"], **attach)
     prov = {"folder": str(folder), "solver": "WABBIT", "files": files, "notes": notes}
-    return WabbitRun(folder, setup, right, left, wing, forces, moments, logs["kinematics"], prov)
+    return WabbitRun(folder, setup, right, left, wing, forces, moments, logs["kinematics"], prov,
+                     side)
 
 
 def angle_errors_deg(run: WabbitRun, side: str = "right", t_min: float | None = None,
@@ -836,18 +938,21 @@ def angle_errors_deg(run: WabbitRun, side: str = "right", t_min: float | None = 
             for j, q in enumerate(("alpha", "phi", "theta"))}
 
 
-def wing_motion(run: WabbitRun, side: str = "right"):
+def wing_motion(run: WabbitRun, side: str = "right", series: dict | None = None):
     """The rigid-wing motion of one wing of ``run`` for :func:`ubet.rigid.simulate_rigid`:
-    its angles, FLUSI's stroke-plane angle ``eta0``, the tethered body attitude
+    its angles (from the ini, or ``series``: {"phi", "alpha", "theta"} -> series, e.g. the
+    logged angles), FLUSI's stroke-plane angle ``eta0``, the tethered body attitude
     (``yawpitchroll_0`` = yaw, pitch, roll -> FLUSI's gamma, beta, psi), its pivot and the mean
     flow ``u_mean_set`` as free stream. Lengths in R, time in 1/f."""
     from ..rigid import WingAngleMotion
 
     if side not in ("right", "left"):
         raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
-    angles = run.angles_right if side == "right" else run.angles_left
+    angles = series or (run.angles_right if side == "right" else run.angles_left)
     if angles is None:
         raise CFDDataError(f"the {side} wing of {run.folder} has no kinematics to rebuild")
+    if isinstance(angles, dict):
+        angles = WingAngles(angles["alpha"], angles["phi"], angles["theta"], source="series")
     if run.setup.body_motion != "tethered":
         raise CFDDataError(f"{run.folder}: BodyMotion={run.setup.body_motion!r}; only tethered "
                            "bodies (constant attitude) are modelled")

@@ -1,0 +1,210 @@
+"""Calibrated predictions on any case: a hover or rigid-wing case file, or a solver's run folder,
+with two kinds of bands, labelled:
+
+* **coefficient**: the spread of the model over the posterior draws of its coefficients alone;
+* **predictive**: the same plus the fitted discrepancy/noise model (the periodic discrepancy
+  and white noise the calibration found, in units of each channel's standard deviation,
+  scaled to this case's predicted standard deviation), i.e. where new CFD should fall.
+
+Writes ``prediction.csv`` (posterior-mean model and both bands over time, units in the
+header), ``prediction.json`` (what was predicted from what: posterior, target, bands, cycle
+means, notes) and ``prediction.png``. ``ubet validate`` scores these files against CFD.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ubet.errors import CFDDataError, UBETError
+
+from .model import (CalibrationError, channel_scale, mean_model, posterior_params,
+                    posterior_terms, predict, unit_responses)
+
+__all__ = ["Target", "load_target", "predict_target", "fitted_channels", "PROBS"]
+
+PROBS = (0.03, 0.25, 0.5, 0.75, 0.97)
+BANDS = {"coefficient": "the model over the posterior draws of its coefficients",
+         "predictive": "coefficient draws plus the fitted discrepancy/noise model"}
+
+
+class Target:
+    """What to predict: ``run(Coefficients) -> {channel: values}`` at times ``t`` [s or 1/f],
+    ``phase`` t/T of the samples, ``units``, ``channels`` it can give, ``origin`` (a dict naming
+    the case file or run folder and wingbeat, written to prediction.json), ``notes``."""
+
+    def __init__(self, name, run, t, phase, units, channels, origin, notes=(), time_unit="s"):
+        self.name, self.run, self.t, self.phase = name, run, np.asarray(t), np.asarray(phase)
+        self.units, self.channels, self.origin, self.notes = units, channels, origin, notes
+        self.time_unit = time_unit
+
+
+def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
+    """A run folder (WABBIT/FLUSI) or a case file (hover or rigid-wing TOML) as a target."""
+    from ubet.io import load_case
+
+    from .data import HOVER_CHANNELS, RIGID_CHANNELS, hover_run, rigid_run
+
+    path = Path(path)
+    if path.is_dir():
+        from ubet.io.runs import run_case
+
+        try:
+            ref = run_case(path, cycle=cycle, n_time=n_time)
+        except CFDDataError as err:
+            raise CalibrationError(str(err)) from None
+        chans = tuple(channels or ("Fx", "Fy", "Fz"))
+        bad = [c for c in chans if c not in ref.reference]
+        if bad:
+            raise CalibrationError(f"{path}: no channel {', '.join(bad)}; a run folder gives "
+                                   f"{', '.join(ref.reference)}")
+
+        def run(co):
+            out = ref.model(co, induced_velocity=False)
+            return {c: out[c] for c in chans}
+
+        return Target(ref.name, run, ref.t, ref.t_over_T, {c: ref.units[c] for c in chans},
+                      chans, {"kind": "run", "path": str(path.resolve()),
+                              "cycle": ref.provenance["cycle"], "grid": ref.provenance["grid"],
+                              "n_time": int(ref.t.size), "side": ref.provenance["side"]},
+                      ref.notes, time_unit="1/f")
+    case = load_case(path)
+    if hasattr(case, "motion"):          # a rigid-wing case file
+        chans = tuple(channels or ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "P"))
+        f = case.frequency
+        phase = case.cycle + np.arange(case.n_time) / case.n_time
+        t = phase / f
+        run = rigid_run(case.motion, case.wing, f, case.density, t, case.n_span, chans)
+        units = {c: "N" if c[0] == "F" else "W" if c == "P" else "N m" for c in chans}
+        bad = [c for c in chans if c not in RIGID_CHANNELS]
+        cycle_ = case.cycle
+    else:
+        chans = tuple(channels or ("L", "D", "M_f", "Y", "Z", "M"))
+        bad = [c for c in chans if c not in HOVER_CHANNELS]
+        n = case.discretisation.n_time
+        f = case.conditions.frequency
+        phase = np.arange(n) / n
+        t = phase / f
+        run = hover_run(case, chans) if not bad else None
+        units = {c: "-" if c.endswith("_plus") else "N m" if c.startswith("M") else "N"
+                 for c in chans}
+        cycle_ = 0
+    if bad:
+        raise CalibrationError(f"{path}: no channel {', '.join(bad)} in this kind of case")
+    return Target(case.name, run, t, phase - cycle_, units, chans,
+                  {"kind": "case_file", "path": str(path.resolve()), "cycle": cycle_,
+                   "n_time": int(t.size)}, ())
+
+
+def fitted_channels(idata) -> dict:
+    """channel -> the fitted cases ("case:channel" tags) whose noise model it has."""
+    out = {}
+    for tag in idata.observed_data.data_vars:
+        case, ch = str(tag).split(":", 1)
+        out.setdefault(ch, []).append(str(tag))
+    return out
+
+
+def predict_target(posterior, target: Target, random_seed=0) -> dict:
+    """Posterior-mean model, coefficient and predictive bands and cycle means of ``target``
+    from a saved posterior (path or InferenceData)."""
+    from .compat import load
+
+    idata = load(posterior) if isinstance(posterior, (str, Path)) else posterior
+    for key in ("family", "likelihood"):
+        if key not in idata.attrs:
+            raise CalibrationError(f"{posterior}: not a ubet posterior (no {key!r} attribute); "
+                                   "give the posterior.nc that ubet calibrate wrote")
+    if int(idata.attrs.get("induced_velocity", 0)) != 0:
+        raise CalibrationError(f"{posterior}: fitted with the induced velocity on, which the "
+                               "unit-response prediction cannot reproduce")
+    family = idata.attrs["family"]
+    responses = unit_responses(target.run, family, posterior_terms(idata))
+    post = {k: float(np.mean(v)) for k, v in posterior_params(idata).items()}
+    mean = mean_model(responses, post, family)
+    fitted = fitted_channels(idata)
+    noise, notes = {}, list(target.notes)
+    from . import likelihood as lik
+
+    for ch in target.channels:
+        if ch not in fitted:
+            notes.append(f"{ch}: not a calibrated channel; coefficient band only")
+            continue
+        tag = fitted[ch][0]
+        noise[ch] = lik.noise_draws(idata, tag, channel_scale(mean[ch]))
+        notes.append(f"{ch}: predictive band with the discrepancy/noise model fitted to {tag}"
+                     f", scaled to this case's predicted standard deviation")
+    ds = predict(idata, responses, family, target.phase, noise=noise, random_seed=random_seed,
+                 probs=PROBS)
+    out = {"t": target.t, "phase": target.phase, "mean": mean, "coefficient": {},
+           "predictive": {}, "cycle_means": {}, "notes": notes, "family": family,
+           "likelihood": idata.attrs["likelihood"], "terms": list(posterior_terms(idata))}
+    for ch in target.channels:
+        out["coefficient"][ch] = ds[f"mu:{ch}"].values
+        cm = {"mean": float(np.mean(mean[ch])),
+              "coefficient": [float(v) for v in ds[f"mean:{ch}"].values]}
+        if ch in noise:
+            out["predictive"][ch] = ds[f"y:{ch}"].values
+            cm["predictive"] = [float(v) for v in ds[f"ymean:{ch}"].values]
+        out["cycle_means"][ch] = cm
+    return out
+
+
+def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False) -> list:
+    """prediction.csv, prediction.json, prediction.png in folder ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ubet.io import check_writable
+
+    out = Path(out)
+    files = [out / n for n in ("prediction.csv", "prediction.json", "prediction.png")]
+    check_writable(files, overwrite)
+    cols = {f"t [{target.time_unit}]": pred["t"], "t/T [-]": pred["phase"]}
+    for ch in target.channels:
+        u = target.units[ch]
+        cols[f"{ch} mean [{u}]"] = pred["mean"][ch]
+        for kind in ("coefficient", "predictive"):
+            if ch in pred[kind]:
+                for p, v in zip(PROBS, pred[kind][ch]):
+                    cols[f"{ch} {kind} q{p:.2f} [{u}]"] = v
+    values = np.column_stack(list(cols.values()))
+    if not np.all(np.isfinite(values)):
+        raise UBETError("the prediction is not finite; nothing written")
+    out.mkdir(parents=True, exist_ok=True)
+    np.savetxt(out / "prediction.csv", values, delimiter=",", header=",".join(cols),
+               comments="", fmt="%.10g")
+    meta = {"format": "ubet-prediction/1", "name": target.name, "target": target.origin,
+            "posterior": str(Path(posterior).resolve()) if isinstance(posterior, (str, Path))
+            else None, "family": pred["family"], "likelihood": pred["likelihood"],
+            "terms": pred["terms"], "channels": list(target.channels), "units": target.units,
+            "time_unit": target.time_unit,
+            "quantiles": list(PROBS), "bands": BANDS, "cycle_means": pred["cycle_means"],
+            "notes": list(pred["notes"])}
+    (out / "prediction.json").write_text(json.dumps(meta, indent=2, allow_nan=False))
+    chans = target.channels
+    fig, axes = plt.subplots(len(chans), 1, figsize=(6.5, 1.8 * len(chans) + 0.6), sharex=True,
+                             squeeze=False, constrained_layout=True)
+    x = pred["phase"]
+    for ax, ch in zip(axes[:, 0], chans):
+        if ch in pred["predictive"]:
+            q = pred["predictive"][ch]
+            ax.fill_between(x, q[0], q[-1], color="C0", alpha=0.18, lw=0,
+                            label="94% predictive")
+        q = pred["coefficient"][ch]
+        ax.fill_between(x, q[0], q[-1], color="C0", alpha=0.45, lw=0, label="94% coefficient")
+        ax.plot(x, pred["mean"][ch], color="C0", lw=1.2, label="posterior mean")
+        cm = pred["cycle_means"][ch]
+        ax.set_title(f"{ch}: cycle mean {cm['mean']:.4g} (94% coefficient "
+                     f"{cm['coefficient'][0]:.4g} .. {cm['coefficient'][-1]:.4g})", fontsize=8)
+        ax.set_ylabel(f"{ch} [{target.units[ch]}]", fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("t/T (wingbeat phase)")
+    fig.suptitle(f"{target.name}: calibrated UBET", fontsize=9)
+    fig.savefig(out / "prediction.png", dpi=110)
+    plt.close(fig)
+    return files
