@@ -185,14 +185,18 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
     from ubet.io.reference import read_csv
     from ubet.simulate import Discretisation
 
-    from .data import hover_run
+    from .data import hover_run, rigid_run
 
     if "data" not in table:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
     case = load_case(base / table["case_file"])
-    case = dataclasses.replace(case, discretisation=Discretisation(
-        n_time, int(table.get("n_span", case.discretisation.n_span))))
-    f = case.conditions.frequency
+    rigid = hasattr(case, "motion")      # a rigid-wing case file ([motion])
+    if rigid:
+        f, n_span = case.frequency, int(table.get("n_span", case.n_span))
+    else:
+        case = dataclasses.replace(case, discretisation=Discretisation(
+            n_time, int(table.get("n_span", case.discretisation.n_span))))
+        f = case.conditions.frequency
     hist = read_csv(base / table["data"], frequency=f)
     missing = [c for c in channels if c not in hist.channels]
     if missing:
@@ -203,7 +207,9 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
     one = hist.cycle(cycle)
     one = one.resample(t + cycle / f, method="cubic") if one.time.size > 3 else one
     observed = {c: one.channel(c) for c in channels}
-    return CalibrationCase.from_run(name, hover_run(case, tuple(channels)), t, observed,
+    run = (rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span,
+                     tuple(channels)) if rigid else hover_run(case, tuple(channels)))
+    return CalibrationCase.from_run(name, run, t, observed,
                                     {c: hist.units[c] for c in channels}, family,
                                     provenance={"case_file": str(base / table["case_file"]),
                                                 "data": str(base / table["data"]),

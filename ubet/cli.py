@@ -35,13 +35,36 @@ def _surrogate(args):
     print(f"wrote {args.out} and {args.out}.json")
 
 
+def _run_as_case(folder, cycle):
+    """A solver's run folder as a rigid-wing case of its logged wingbeat (non-dimensional)."""
+    from .errors import CFDDataError
+    from .io.runs import run_case
+    from .rigid import RigidCase
+
+    try:
+        ref = run_case(folder, cycle=cycle, grid="start")
+    except CFDDataError as err:
+        raise UBETError(str(err)) from None
+    for note in ref.notes:
+        print(f"  note: {note}")
+    s = ref.setup
+    return RigidCase(s["motion"], s["wing"], s["frequency"], s["density"], n_time=ref.t.size,
+                     n_span=s["n_span"], cycle=ref.provenance["cycle"], name=ref.name,
+                     source=str(folder), provenance={"run": str(folder)})
+
+
 def _predict(args):
     from .io import check_writable, load_case, write_netcdf, write_summary_csv, \
         write_timeseries_csv
     from .rigid import RigidCase, simulate_case
     from .simulate import simulate
 
-    case = load_case(args.case)
+    if bool(args.case) == bool(args.run):
+        raise UBETError("give a case file or --run RUN_FOLDER (one of them)")
+    if args.case and Path(args.case).is_dir():
+        raise UBETError(f"{args.case} is a folder; give a case file (TOML), or --run "
+                        f"{args.case} if it is a WABBIT/FLUSI run folder")
+    case = _run_as_case(args.run, args.cycle) if args.run else load_case(args.case)
     rigid = isinstance(case, RigidCase)
     if rigid and args.surrogate:
         raise UBETError(f"{args.case}: --surrogate corrects hover case files ([kinematics]) "
@@ -229,7 +252,11 @@ def build_parser():
                        "plane, body attitude, free stream), and write timeseries.csv, "
                        "summary.csv, result.nc and figures to --out. Rigid-wing cases run on "
                        "NumPy (--engine applies to hover cases).")
-    p.add_argument("case", help="case file (TOML; schema in the README), not a folder")
+    p.add_argument("case", nargs="?", help="case file (TOML; schema in the README), not a "
+                   "folder")
+    p.add_argument("--run", metavar="FOLDER", help="instead of a case file: the kinematics and "
+                   "wing of a WABBIT/FLUSI run folder (non-dimensional, rho = R = f = 1)")
+    p.add_argument("--cycle", type=int, help="wingbeat of --run (default: the last whole one)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--surrogate", metavar="FILE", help="also write corrected.csv: L+ and D+ "
                    "corrected by a trained residual surrogate, with its standard deviation "

@@ -1,0 +1,187 @@
+"""Your own CFD from the command line: a solver's run folder as a case (with the repairs a real
+folder needs), calibration on it, predictions with labelled bands, and scores against CFD."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ubet import Coefficients
+from ubet.cli import main
+from ubet.errors import CFDDataError
+from ubet.io.refcases import bumblebee, housefly
+from ubet.io.runs import run_case
+
+REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
+QSM = "adaptive-cfd__QSM-insects"
+HOUSEFLY = REFDATA / QSM / "phi120.00_phim20.00_dTau0.05"
+BUMBLEBEE = REFDATA / QSM / "example_CFD_data"
+KINE = "kinematics_compens_phi120.00_phim20.00_dTau0.05.ini"
+
+
+@pytest.fixture(scope="module")
+def refdata():
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: these tests need ../shared/refdata")
+    return REFDATA
+
+
+def solver_layout(src, dest, pointer=True, empty_wing=True):
+    """A copy of a bundled run laid out as the solver leaves it: ``kine.ini`` a one-line pointer
+    to the real kinematics file and an empty wing-shape ini (the logs keep their restart,
+    repeated rows and final spike row)."""
+    shutil.copytree(src, dest)
+    if pointer:
+        (dest / "kine.ini").write_text(KINE + "\n")
+    if empty_wing:
+        (dest / "WING_musca_noAlula.ini").write_text("")
+    return dest
+
+
+def test_a_solver_layout_folder_is_the_bundled_case(refdata, tmp_path):
+    folder = solver_layout(HOUSEFLY, tmp_path / "run")
+    before = {p.name: p.read_bytes() for p in folder.iterdir()}
+    ref = run_case(folder)
+    bundled = housefly(refdata)
+    assert ref.provenance["cycle"] == 1 and ref.provenance["grid"] == "start"
+    np.testing.assert_array_equal(ref.t, bundled.t)
+    co = Coefficients()
+    m, mb = ref.model(co, induced_velocity=False), bundled.model(co, induced_velocity=False)
+    for ch in ("Fx", "Fy", "Fz", "Mx", "P"):
+        np.testing.assert_array_equal(ref.reference[ch], bundled.reference[ch])
+        np.testing.assert_allclose(m[ch], mb[ch], rtol=0, atol=1e-12 * np.abs(mb[ch]).max())
+    notes = " | ".join(ref.notes)
+    for said in ("'kine.ini' is a pointer", "'WING_musca_noAlula.ini' is empty",
+                 "solver restart", "spike", "written again",
+                 "the model is driven by the logged angles"):
+        assert said in notes, said
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before   # nothing modified
+
+
+def test_the_bumblebee_folder_chooses_its_ini(refdata):
+    ref = run_case(BUMBLEBEE)
+    assert ref.provenance["cycle"] == 2
+    assert any(n.startswith("kinematics: the ini, which reproduces") for n in ref.notes)
+    np.testing.assert_array_equal(ref.reference["Fz"], bumblebee(refdata).reference["Fz"])
+
+
+def test_wingbeat_zero_falls_back_to_mid_points(refdata):
+    ref = run_case(HOUSEFLY, cycle=0)       # the logs start after t = 0
+    assert ref.provenance["grid"] == "mid" and abs(ref.t[0] - 0.5 / 200) < 1e-15
+
+
+@pytest.mark.parametrize("change, kwargs, match", [
+    (lambda d: (d / "kine.ini").write_text("nothing_here.ini\n"), {},
+     "pointer file.*nothing_here.ini.*does not exist"),
+    (lambda d: (d / "forces_rightwing.t").unlink(), {}, "no forces_rightwing.t"),
+    (lambda d: (d / "PARAMS.ini").unlink(), {}, "no PARAMS.ini"),
+    (lambda d: None, {"cycle": 5}, "wingbeat 5 is not covered by the logs"),
+    (lambda d: None, {"side": "left"}, "no forces_leftwing.t"),
+    (lambda d: None, {"wing_file": "KINE"}, "not a WABBIT wing-shape ini"),
+    (lambda d: None, {"kinematics": "fourier"}, "kinematics must be"),
+    (lambda d: (d / "WING_musca_noAlula_outline_digitized.csv").unlink(), {},
+     "no planform could be read.*give wing_file"),
+])
+def test_broken_folders_say_what_to_do(refdata, tmp_path, change, kwargs, match):
+    folder = solver_layout(HOUSEFLY, tmp_path / "run")
+    change(folder)
+    if kwargs.get("wing_file") == "KINE":
+        kwargs = {"wing_file": folder / KINE}
+    if kwargs.get("side") == "left":
+        (folder / "forces_leftwing.t").unlink()
+    with pytest.raises(CFDDataError, match=match) as err:
+        run_case(folder, **kwargs)
+    assert "\n" not in str(err.value)
+
+
+def test_config_run_equals_the_bundled_reference(refdata, tmp_path):
+    from calib.config import load_config
+
+    folder = solver_layout(HOUSEFLY, tmp_path / "run")
+    cfg = tmp_path / "cal.toml"
+    cfg.write_text('[[case]]\nname = "mine"\nrun = "run"\nchannels = ["Fx", "Fz"]\n\n'
+                   f'[[case]]\nname = "bundled"\nreference = "housefly"\nrefdata = "{refdata}"\n'
+                   'channels = ["Fx", "Fz"]\n')
+    spec = load_config(cfg)
+    mine, bundled = spec.cases
+    for ch in ("Fx", "Fz"):
+        np.testing.assert_array_equal(mine.observed[ch], bundled.observed[ch])
+        for term, (r0, _) in mine.responses.items():
+            np.testing.assert_allclose(r0[ch], bundled.responses[term][0][ch], rtol=0,
+                                       atol=1e-12 * max(np.abs(r0[ch]).max(), 1e-300))
+    assert mine.provenance["run"].endswith("run")
+
+
+@pytest.mark.parametrize("body, match", [
+    ('run = "run"\nchannels = ["Fq"]', "no channel Fq"),
+    ('run = "run"\ncase_file = "x.toml"\nchannels = ["Fx"]', "exactly one of"),
+    ('run = "nowhere"\nchannels = ["Fx"]', "not a folder"),
+    ('run = "run"\ncycle = 9\nchannels = ["Fx"]', "wingbeat 9 is not covered"),
+    ('reference = "robofly"\nside = "left"\nchannels = ["F_vertical"]', "apply to run folders"),
+])
+def test_bad_run_cases_in_a_config(refdata, tmp_path, body, match):
+    from calib.config import load_config
+    from calib.model import CalibrationError
+
+    solver_layout(HOUSEFLY, tmp_path / "run")
+    cfg = tmp_path / "cal.toml"
+    cfg.write_text(f'[[case]]\nname = "mine"\n{body}\n')
+    with pytest.raises(CalibrationError, match=match):
+        load_config(cfg)
+
+
+@pytest.mark.slow
+def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
+    """On a solver-layout copy of the housefly folder, from the command line alone: calibrate
+    with run = ..., predict the bumblebee run folder with both bands, score it; and validate the
+    posterior directly against the housefly's other wingbeat."""
+    solver_layout(HOUSEFLY, tmp_path / "housefly")
+    bee = shutil.copytree(BUMBLEBEE, tmp_path / "bumblebee")
+    cfg = tmp_path / "cal.toml"
+    cfg.write_text('[calibration]\ndraws = 150\ntune = 150\nchains = 2\ncores = 1\n\n'
+                   '[[case]]\nname = "housefly"\nrun = "housefly"\n'
+                   'channels = ["Fx", "Fy", "Fz"]\n')
+    cal, pred, val, val0 = (tmp_path / n for n in ("cal", "pred", "val", "val0"))
+    assert main(["calibrate", str(cfg), "--out", str(cal), "--no-progress"]) == 0
+    assert main(["calibrate", "--predict", str(bee), "--posterior", str(cal / "posterior.nc"),
+                 "--out", str(pred)]) == 0
+    meta = json.loads((pred / "prediction.json").read_text())
+    assert meta["target"]["kind"] == "run" and meta["target"]["cycle"] == 2
+    assert set(meta["bands"]) == {"coefficient", "predictive"}
+    assert main(["validate", str(pred), "--against", str(bee), "--out", str(val)]) == 0
+    scores = json.loads((val / "scores.json").read_text())["scores"]
+    for ch in ("Fx", "Fy", "Fz"):
+        s = scores[ch]
+        assert 0 < s["nrmse"] < 1.5 and np.isfinite(s["lag"])
+        # the predictive band is the coefficient band widened by the discrepancy model
+        assert s["predictive_width_94_over_rms"] > s["coefficient_width_94_over_rms"]
+        assert s["predictive_inside_94"] >= s["coefficient_inside_94"]
+    assert (val / "validation.png").stat().st_size > 0
+    assert main(["validate", str(cal / "posterior.nc"), "--against", str(tmp_path / "housefly"),
+                 "--cycle", "0", "--out", str(val0)]) == 0
+    assert (val0 / "prediction.csv").is_file() and (val0 / "scores.csv").is_file()
+    # nothing is overwritten without --overwrite
+    capsys.readouterr()
+    assert main(["validate", str(pred), "--against", str(bee), "--out", str(val)]) == 2
+    assert "exist" in capsys.readouterr().err
+
+
+def test_validate_errors(refdata, tmp_path, capsys):
+    assert main(["validate", str(tmp_path / "none"), "--against", str(HOUSEFLY),
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    (tmp_path / "p").mkdir()
+    assert main(["validate", str(tmp_path / "p"), "--against", str(HOUSEFLY),
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "no prediction.json" in capsys.readouterr().err
+
+
+def test_predict_a_run_folder(refdata, tmp_path, capsys):
+    out = tmp_path / "p"
+    assert main(["predict", "--run", str(BUMBLEBEE), "--out", str(out), "--no-figures"]) == 0
+    text = (out / "timeseries.csv").read_text().splitlines()
+    assert len(text) == 201 and text[0].startswith("t [s],t/T [-]")
+    assert main(["predict", str(BUMBLEBEE), "--out", str(tmp_path / "q")]) == 2
+    assert "--run" in capsys.readouterr().err
