@@ -91,7 +91,7 @@ def prior_posterior(idata, spec):
         lo, hi = np.quantile(d, [0.03, 0.97])
         rows.append({"parameter": name, "prior": f"{p.dist}{p.params}",
                      "prior_mean": p.mean(), "post_mean": float(d.mean()),
-                     "post_sd": float(d.std()), "hdi94_lo": float(lo), "hdi94_hi": float(hi)})
+                     "post_sd": float(d.std()), "eti94_lo": float(lo), "eti94_hi": float(hi)})
     return rows
 
 

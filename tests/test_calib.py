@@ -155,13 +155,25 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
                                idata.posterior["lift_scale"].values)
     assert np.isfinite(az.loo(idata).elpd_loo)
     cov = coverage(idata, case, "Fx")
-    assert 0.0 <= cov["inside_50"] <= cov["inside_94"] <= 1.0
-    # prediction on new kinematics without data
+    y = idata.posterior_predictive["syn:Fx"].values.reshape(-1, T.size)
+    lo, hi = np.quantile(y, [0.03, 0.97], axis=0)
+    obs = case.observed["Fx"]
+    assert cov["inside_94"] == np.mean((obs >= lo) & (obs <= hi))
+    # AR(1) data fitted with the AR(1) likelihood: most samples inside the 94% band
+    assert cov["inside_94"] > 0.6, cov
+    # prediction on new kinematics without data: the bands of the mean are the quantiles of
+    # the model at the posterior draws
+    from calib.model import mean_model, posterior_params
+
     new = rigid_run(HoverMotion(symmetric_kinematics(amplitude_deg=40.0)), quarter_ellipse(),
                     30.0, 1.225, T, n_span=20, channels=("Fz",))
-    ds = predict(idata, unit_responses(new, "dickinson", ()), "dickinson", T.size)
+    responses = unit_responses(new, "dickinson", ())
+    ds = predict(idata, responses, "dickinson", T.size)
     q = ds["mu:Fz"].values
-    assert q.shape == (5, T.size) and np.all(q[0] <= q[4])
+    draws = {k: np.asarray(v).reshape(-1)[:, None] for k, v in posterior_params(idata).items()}
+    direct = mean_model(responses, draws, "dickinson")["Fz"]
+    np.testing.assert_allclose(q, np.quantile(direct, ds["quantile"].values, axis=0),
+                               rtol=1e-10, atol=1e-12 * np.abs(direct).max())
 
 
 @pytest.mark.slow
@@ -233,9 +245,22 @@ def test_cycle_mean_likelihood_is_in_the_model():
     model = build(CalibrationSpec((case,), family="dickinson", terms=()))
     names = [p.name for p in model.potentials]
     assert "loglik_mean[syn:Fz]" in names and "loglik[syn:Fz]" in names
-    # the cycle-mean term is centred on the data mean at the truth
-    point = {k: v for k, v in model.initial_point().items()}
+    # the cycle-mean term is a normal log density in the given mean with the given sd: its
+    # second difference in the mean is -d^2/sd^2 at any point of the parameters
+    point = model.initial_point()
     assert np.isfinite(model.compile_logp()(point))
+    m0, d = float(np.mean(case.observed["Fz"])), 3e-3
+
+    def potential(mean):
+        c = CalibrationCase(case.name, case.t, case.observed, case.units, case.responses,
+                            case.run, case.provenance, {"Fz": (mean, 1e-3)})
+        mod = build(CalibrationSpec((c,), family="dickinson", terms=()))
+        pot = next(p for p in mod.potentials if p.name == "loglik_mean[syn:Fz]")
+        pot = mod.replace_rvs_by_values([pot])[0]    # a function of the values, not draws
+        return float(mod.compile_fn(pot, inputs=mod.value_vars, on_unused_input="ignore")(point))
+
+    second = potential(m0 + d) + potential(m0 - d) - 2 * potential(m0)
+    assert second == pytest.approx(-(d / 1e-3) ** 2, rel=1e-9)
 
 
 def test_flexible_family_and_term_library_are_the_physics():

@@ -99,12 +99,12 @@ def test_rotational_force_of_a_revolving_pitching_plate():
                        RHO, CO)
     fz, fe, m, _ = (v[0] for v in loads["rotational"])
     ref = RHO * omega * 0.75 * np.pi * w * 0.015**2 * 0.05**2 / 2
-    assert fe == pytest.approx(-ref, rel=1e-4)  # midpoint rule on r
+    assert fe == pytest.approx(-ref, rel=1e-12)  # the midpoint rule is exact: linear in r
     assert fz == pytest.approx(0.0, abs=1e-12 * ref)
     coeffs = CO.replace(c_rot=1.0)
     loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, np.ones(1), 1.6,
                        RHO, coeffs)
-    assert loads["rotational"][1][0] == pytest.approx(-ref / (0.75 * np.pi), rel=1e-4)
+    assert loads["rotational"][1][0] == pytest.approx(-ref / (0.75 * np.pi), rel=1e-12)
 
 
 @pytest.mark.parametrize("theta_r_deg, x_f, w", [(90.0, 0.0, 300.0), (60.0, 0.004, -300.0),
@@ -175,4 +175,4 @@ def test_rotational_force_with_rate_dependent_coefficient():
         loads = wing_loads(_state(200, 1, psi_rate, 0.0, np.pi / 2, dtheta_r=w), el,
                            np.ones(1), 1.6, RHO, co)
         ref = RHO * 2.0 * 0.015**3 * w * abs(w) * 0.05 / 2
-        assert loads["rotational"][1][0] == pytest.approx(-ref, rel=1e-4)
+        assert loads["rotational"][1][0] == pytest.approx(-ref, rel=1e-12)

@@ -33,8 +33,7 @@ def test_wing_angular_velocity_matches_the_solver_log(folder, t_min):
 
 @pytest.mark.parametrize("name", list(ALL))
 def test_reference_cases_build_and_the_model_follows_the_data(name):
-    case = ALL[name](REFDATA, n_time=200) if name != "plate_EXP" else ALL[name](REFDATA,
-                                                                                 n_time=200)
+    case = ALL[name](REFDATA, n_time=200)
     model = case.model(Coefficients())
     for ch, ref in case.reference.items():
         assert np.all(np.isfinite(model[ch])) and np.all(np.isfinite(ref))

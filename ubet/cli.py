@@ -223,6 +223,44 @@ def _validate(args):
     print(f"wrote scores.csv, scores.json and validation.png to {out}/")
 
 
+def _sweep(args):
+    # dask, zarr and (with a posterior) calib are imported inside ubet.sweep only when used
+    from .sweep import open_sweep, run_sweep
+
+    scheduler = args.scheduler
+    if args.workers is not None and args.workers < 1:
+        raise UBETError(f"--workers must be >= 1, got {args.workers}")
+    if scheduler is not None and args.workers is not None:
+        raise UBETError("--workers sets the size of a new local cluster; with --scheduler the "
+                        "cluster's own workers are used: give one of them")
+    out = run_sweep(args.sweep, args.out, scheduler=scheduler, workers=args.workers,
+                    overwrite=args.overwrite, progress=not args.no_progress)
+    ds = open_sweep(out)
+    print(f"wrote {ds.sizes['point']} points ({', '.join(ds.attrs['channels'])}) to {out}")
+
+
+def _add_sweep_parser(sub):
+    p = sub.add_parser("sweep", help="cycle means over ranges of kinematics and planform "
+                       "(dask, Zarr, resumable)",
+                       description="Sweep a base case (hover or rigid-wing) over ranges of "
+                       "kinematic and planform parameters (grid, Sobol or Latin hypercube; "
+                       "schema at the top of ubet/sweep.py, example "
+                       "data/sweeps/hover_amplitude.toml), with optional posterior bands on "
+                       "every cycle mean, on dask.distributed; writes a chunked Zarr store as "
+                       "it goes. Running it again on the same store resumes a stopped sweep.")
+    p.add_argument("sweep", help="sweep file (TOML)")
+    p.add_argument("--out", required=True, help="Zarr store (a folder) to write or resume")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="address of a running dask "
+                   "scheduler (tcp://host:8786), or 'synchronous' for no dask at all "
+                   "(default: a new local cluster)")
+    p.add_argument("--workers", type=int, help="worker processes of the new local cluster, "
+                   "one thread each (default: the number of cores)")
+    p.add_argument("--overwrite", action="store_true", help="start again: replace an existing "
+                   "store (default: resume it if it holds the same sweep, else refuse)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_sweep)
+
+
 def build_parser():
     from .paper import DEFAULT_DATA
 
@@ -311,6 +349,7 @@ def build_parser():
     p.add_argument("--seed", type=int, default=0, help="random seed of the bands (default 0)")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     p.set_defaults(func=_validate)
+    _add_sweep_parser(sub)
     return parser
 
 

@@ -19,6 +19,9 @@ __all__ = ["Coefficients", "lift_drag", "pitching_coefficient", "rotational_coef
            "LIFT_DRAG_FIELDS", "is_zero"]
 
 DEG = np.pi / 180.0
+#: the largest magnitude a numeric coefficient may have (a plausibility bound: beyond it the
+#: forces overflow double precision)
+MAX_MAGNITUDE = 1e6
 
 #: Fields of :class:`Coefficients` that define C_L(alpha) and C_D(alpha), in call order.
 LIFT_DRAG_FIELDS = ("cl0", "cl1", "cl_rate", "cl_shift_deg", "cd0", "cd1", "cd_rate",
@@ -92,7 +95,12 @@ class Coefficients:
             if is_backend_value(v) or (f.name in ("c_rot", "added_mass_pitch_factor")
                                        and v is None):
                 continue
-            object.__setattr__(self, f.name, real(v, f"coefficient {f.name}", CoefficientError))
+            v = real(v, f"coefficient {f.name}", CoefficientError)
+            if abs(v) > MAX_MAGNITUDE:
+                raise CoefficientError(f"coefficient {f.name} = {v:g} is beyond +-"
+                                       f"{MAX_MAGNITUDE:g}; no force coefficient is that large "
+                                       "(the paper's are of order 1)")
+            object.__setattr__(self, f.name, v)
         for name in ("x_cp_translational", "x_cp_rotational", "x_cp_added_mass"):
             v = getattr(self, name)
             if not is_backend_value(v) and not 0.0 <= v <= 1.0:

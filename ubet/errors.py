@@ -18,7 +18,9 @@ __all__ = [
     "ConditionsError",
     "CoefficientError",
     "CaseFileError",
+    "OutputError",
     "OutputExistsError",
+    "NonFiniteError",
     "CFDDataError",
 ]
 
@@ -51,8 +53,17 @@ class CFDDataError(UBETError):
     """Reference data (CFD or measurement) that is malformed, incomplete or inconsistent."""
 
 
-class OutputExistsError(UBETError):
+class OutputError(UBETError):
+    """An output path that cannot be written (under a regular file, read-only, a folder where a
+    file belongs)."""
+
+
+class OutputExistsError(OutputError):
     """An output file exists and overwriting was not asked for."""
+
+
+class NonFiniteError(UBETError):
+    """A result holds NaN or inf (the inputs overflow double precision); nothing is written."""
 
 
 def real(value, name: str, error=UBETError) -> float:
@@ -70,6 +81,16 @@ def positive(value, name: str, error=UBETError) -> float:
     value = real(value, name, error)
     if value <= 0:
         raise error(f"{name} must be > 0, got {value!r}")
+    return value
+
+
+def within(value, name: str, low: float, high: float, error=UBETError, hint: str = "") -> float:
+    """A finite real number in [low, high], or ``error`` naming ``name``, the range and ``hint``
+    (the plausibility bounds of case inputs: outside them the input is a typo or a unit slip)."""
+    value = real(value, name, error)
+    if not low <= value <= high:
+        raise error(f"{name} = {value:g} is outside the plausible range {low:g} .. {high:g}"
+                    + (f"; {hint}" if hint else ""))
     return value
 
 

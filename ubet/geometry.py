@@ -10,6 +10,35 @@ from .errors import GeometryError, positive, real_array
 
 __all__ = ["WingGeometry", "SpanElements"]
 
+#: plausibility bounds of a planform: span R [m] (insects 1e-3 .. 0.1, robots up to 1,
+#: non-dimensional runs 1), the largest chord as a multiple of R, and how far the feather axis
+#: may lie outside a section, in multiples of the largest chord
+SPAN_RANGE = (1e-6, 1e3)
+MAX_CHORD_OVER_SPAN = 10.0
+MAX_FEATHER_AXIS_OUTSIDE = 1.0
+
+
+def _plausible(R, r, c, xf):
+    """Raise :class:`GeometryError` for a span, chord or feather-axis offset outside the
+    plausibility bounds above."""
+    if not SPAN_RANGE[0] <= R <= SPAN_RANGE[1]:
+        raise GeometryError(f"wing span R [m] = {R:g} is outside the plausible range "
+                            f"{SPAN_RANGE[0]:g} .. {SPAN_RANGE[1]:g} m (lengths are in metres)")
+    c_max = float(np.max(c))
+    if c_max > MAX_CHORD_OVER_SPAN * R:
+        raise GeometryError(f"the largest chord, {c_max:g} m, is {c_max / R:.3g} times the span "
+                            f"R = {R:g} m; at most {MAX_CHORD_OVER_SPAN:g} R is plausible for a "
+                            "blade-element model (chords and span are both in metres)")
+    outside = np.maximum(-xf, xf - c) / c_max   # > 0: ahead of the LE or behind the TE
+    k = int(np.argmax(outside))
+    if outside[k] > MAX_FEATHER_AXIS_OUTSIDE:
+        where = "ahead of the leading edge" if xf[k] < 0 else "behind the trailing edge"
+        raise GeometryError(
+            f"feather-axis offset x_f = {xf[k]:g} m at r/R = {r[k]:g} lies {outside[k]:.3g} "
+            f"largest chords ({c_max:g} m) {where} (the chord there is {c[k]:g} m); the "
+            f"feather axis must lie within {MAX_FEATHER_AXIS_OUTSIDE:g} largest chord of the "
+            "section (x_f is measured from the leading edge back, in metres)")
+
 
 @dataclass(frozen=True)
 class SpanElements:
@@ -82,6 +111,7 @@ class WingGeometry:
                 f"feather-axis offset x_f must be a scalar or one value per chord station "
                 f"({r.size}); got {xf.size} values"
             )
+        _plausible(R, r, c, np.broadcast_to(xf, r.shape))
         object.__setattr__(self, "span", R)
         object.__setattr__(self, "r_over_R", tuple(r.tolist()))
         object.__setattr__(self, "chord", tuple(c.tolist()))

@@ -20,7 +20,13 @@ from scipy.interpolate import CubicSpline
 
 from .errors import KinematicsError, real, real_array
 
-__all__ = ["FourierSeries", "PeriodicTable", "LoggedSeries", "Kinematics", "KinematicState"]
+__all__ = ["FourierSeries", "PeriodicTable", "LoggedSeries", "Kinematics", "KinematicState",
+           "check_angle_range"]
+
+#: plausibility bounds of a wing angle [deg]: its amplitude (half the peak-to-peak range over a
+#: wingbeat) and its values; beyond them the input is a typo or radians given as degrees
+MAX_AMPLITUDE_DEG = 180.0
+MAX_ANGLE_DEG = 360.0
 
 
 @dataclass(frozen=True)
@@ -154,6 +160,29 @@ class LoggedSeries:
         return s(t), s(t, 1), s(t, 2)
 
 
+def check_angle_range(series, name: str, error=KinematicsError, n: int = 512) -> None:
+    """Raise ``error`` if the angle ``series`` [rad] (anything with ``evaluate(t, f)``, or a
+    :class:`LoggedSeries` over its samples) swings by more than +-:data:`MAX_AMPLITUDE_DEG`
+    or reaches beyond +-:data:`MAX_ANGLE_DEG` over a wingbeat."""
+    if isinstance(series, LoggedSeries):
+        v = np.asarray(series.values)
+    else:
+        with np.errstate(all="ignore"):
+            v = np.asarray(series.evaluate(np.arange(n) / n, 1.0)[0], dtype=float)
+    deg = np.degrees(v)
+    if not np.all(np.isfinite(deg)):
+        raise error(f"{name} overflows (its coefficients are too large for double precision)")
+    amplitude = 0.5 * float(deg.max() - deg.min())
+    if amplitude > MAX_AMPLITUDE_DEG:
+        raise error(f"{name} has an amplitude of {amplitude:.4g} deg (half its range "
+                    f"{deg.min():.4g} .. {deg.max():.4g} deg); at most {MAX_AMPLITUDE_DEG:g} deg "
+                    "is plausible (angles in case files are in degrees)")
+    peak = float(np.max(np.abs(deg)))
+    if peak > MAX_ANGLE_DEG:
+        raise error(f"{name} reaches {peak:.4g} deg; angles beyond +-{MAX_ANGLE_DEG:g} deg are "
+                    "not plausible (angles in case files are in degrees)")
+
+
 @dataclass(frozen=True)
 class KinematicState:
     """Angles and rates on a time grid: psi (n_t,), theta_r (n_span, n_t), their derivatives."""
@@ -221,6 +250,12 @@ class Kinematics:
         if self.root_rotation is not None:
             object.__setattr__(self, "root_rotation",
                                real(self.root_rotation, "root rotation angle", KinematicsError))
+        check_angle_range(self.psi, "flapping angle psi")
+        for s_i, series in zip(s, self.rotation):
+            check_angle_range(series, f"rotation angle theta_r at r/R = {s_i:g}")
+        if self.root_rotation is not None and abs(np.degrees(self.root_rotation)) > MAX_ANGLE_DEG:
+            raise KinematicsError(f"root rotation angle {np.degrees(self.root_rotation):.4g} deg "
+                                  f"is beyond +-{MAX_ANGLE_DEG:g} deg")
 
     def flapping_amplitude(self, frequency: float = 1.0, n: int = 4096) -> float:
         """Psi_F = max(psi) - min(psi) over a cycle [rad] (peak to peak, as in U = 2 Psi_F r2 f)."""

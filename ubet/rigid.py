@@ -29,7 +29,7 @@ from .coefficients import Coefficients, is_zero
 from .errors import KinematicsError, UBETError, positive, real_array
 from .forces import induced_velocity_factor, spanwise_drag
 from .geometry import WingGeometry
-from .kinematics import FourierSeries, Kinematics, PeriodicTable
+from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
 from .simulate import COMPONENTS, Conditions, Discretisation, section_loads
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
@@ -130,6 +130,8 @@ class WingAngleMotion:
         object.__setattr__(self, "stroke_plane",
                            float(real_array([self.stroke_plane], "stroke_plane",
                                             KinematicsError)[0]))
+        for name in ("phi", "alpha", "theta"):
+            check_angle_range(getattr(self, name), f"wing angle {name}")
 
     def body_matrix(self):
         """M_body = Rx(psi) Ry(beta) Rz(gamma) (global -> body, passive)."""

@@ -15,7 +15,7 @@ import xarray as xr
 from . import forces
 from .backend import namespace
 from .coefficients import Coefficients, is_zero
-from .errors import ConditionsError, UBETError, positive, real
+from .errors import ConditionsError, UBETError, positive, within
 from .frames import (lift_drag_feather, normalise, reference_velocity, reversal_weight,
                      stroke_sign, wing_to_body)
 from .geometry import SpanElements, WingGeometry
@@ -24,6 +24,17 @@ from .kinematics import Kinematics, KinematicState
 __all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS"]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
+
+#: plausibility bounds of the conditions (outside them a value is a typo or a unit slip, and
+#: the forces, which grow as f^2, overflow or vanish)
+FREQUENCY_RANGE = (1e-3, 1e5)     # [Hz]
+DENSITY_RANGE = (1e-6, 1e5)       # [kg/m^3]
+#: the resolution: at least 8 time steps per wingbeat, and a memory cap on n_time x n_span
+#: (the forward model holds a few dozen float64 arrays of n_span x n_time: measured 200 bytes
+#: per element-step on NumPy, 550 on torch)
+MIN_TIME_STEPS = 8
+MAX_ELEMENT_STEPS = 5e7
+BYTES_PER_ELEMENT_STEP = 600
 
 
 @dataclass(frozen=True)
@@ -37,13 +48,19 @@ class Conditions:
     cg_z: float = 0.0
 
     def __post_init__(self):
-        object.__setattr__(self, "frequency",
-                           positive(self.frequency, "flapping frequency f [Hz]", ConditionsError))
-        object.__setattr__(self, "density",
-                           positive(self.density, "air density rho [kg/m^3]", ConditionsError))
+        f = positive(self.frequency, "flapping frequency f [Hz]", ConditionsError)
+        object.__setattr__(self, "frequency", within(
+            f, "flapping frequency f [Hz]", *FREQUENCY_RANGE, ConditionsError,
+            "insects beat at 5 .. 1000 Hz, robotic wings in oil at 0.1 Hz, non-dimensional "
+            "runs at 1"))
+        rho = positive(self.density, "air density rho [kg/m^3]", ConditionsError)
+        object.__setattr__(self, "density", within(
+            rho, "air density rho [kg/m^3]", *DENSITY_RANGE, ConditionsError,
+            "air is 1.225, water 1000, non-dimensional runs 1"))
         for name in ("cg_y", "cg_z"):
-            object.__setattr__(self, name, real(getattr(self, name),
-                                                f"centre of gravity {name} [m]", ConditionsError))
+            object.__setattr__(self, name, within(getattr(self, name),
+                                                  f"centre of gravity {name} [m]", -1e3, 1e3,
+                                                  ConditionsError))
 
 
 @dataclass(frozen=True)
@@ -54,10 +71,20 @@ class Discretisation:
     n_span: int = 100
 
     def __post_init__(self):
-        for name in ("n_time", "n_span"):
+        for name, low in (("n_time", MIN_TIME_STEPS), ("n_span", 2)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 2:
-                raise UBETError(f"{name} must be an integer >= 2, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
+                raise UBETError(f"{name} must be a whole number >= {low}, got {v!r}"
+                                + (" (fewer time steps cannot resolve a wingbeat)"
+                                   if name == "n_time" else ""))
+        steps = int(self.n_time) * int(self.n_span)
+        if steps > MAX_ELEMENT_STEPS:
+            raise UBETError(
+                f"n_time x n_span = {self.n_time} x {self.n_span} = {steps:.3g} element-steps "
+                f"would need about {steps * BYTES_PER_ELEMENT_STEP / 2**30:.3g} GiB of memory; "
+                f"at most {MAX_ELEMENT_STEPS:.0e} are allowed (about "
+                f"{MAX_ELEMENT_STEPS * BYTES_PER_ELEMENT_STEP / 2**30:.0f} GiB); lower n_time or "
+                "n_span (the defaults 1000 x 100 suffice for cycle means)")
 
 
 @dataclass(frozen=True)

@@ -132,7 +132,7 @@ def print_markdown(res):
             if "post_mean" in p:
                 mark = "" if p["parameter"] in r["identified"] else " (not in these channels)"
                 print(f"| {p['parameter']}{mark} | {p['prior_mean']:.3f} | {p['post_mean']:.3f} "
-                      f"| {p['post_sd']:.3f} | {p['hdi94_lo']:.3f} .. {p['hdi94_hi']:.3f} |")
+                      f"| {p['post_sd']:.3f} | {p['eti94_lo']:.3f} .. {p['eti94_hi']:.3f} |")
         print()
     print("Cross-insect prediction (posterior of one, kinematics and CFD of the other):\n")
     print("| fitted on | predicted | channel | NRMSE literature | NRMSE calibrated | inside 94% |")

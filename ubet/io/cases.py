@@ -10,6 +10,9 @@ and a missing required section or key is a :class:`CaseFileError`. Files a case 
 
 from __future__ import annotations
 
+import os
+import secrets
+import tempfile
 import tomllib
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,8 +21,8 @@ import numpy as np
 import xarray as xr
 
 from ..coefficients import Coefficients
-from ..errors import (CaseFileError, KinematicsError, OutputExistsError, UBETError, check_keys,
-                      positive, real, real_array)
+from ..errors import (CaseFileError, KinematicsError, NonFiniteError, OutputError,
+                      OutputExistsError, UBETError, check_keys, positive, real, real_array)
 from ..geometry import WingGeometry
 from ..kinematics import FourierSeries, Kinematics, LoggedSeries, PeriodicTable
 from ..rigid import RigidCase, WingAngleMotion
@@ -29,7 +32,8 @@ from .wabbit import PeriodicHermite, read_kinematics_ini, read_t_file, read_wing
 from .wabbit import drop_end_spikes
 
 __all__ = ["read_toml", "load_case", "case_from_dict", "rigid_case_from_dict",
-           "write_timeseries_csv", "write_summary_csv", "write_netcdf", "check_writable"]
+           "write_timeseries_csv", "write_summary_csv", "write_netcdf", "check_writable",
+           "check_output_dir", "check_finite", "atomic_path"]
 
 SECTIONS = {"case": False, "conditions": True, "wing": True, "kinematics": True,
             "coefficients": False, "model": False, "numerics": False}
@@ -66,9 +70,14 @@ def read_toml(path, error=CaseFileError, what="case file") -> dict:
     if not path.is_file():
         raise error(f"{what} {str(path)!r} does not exist")
     try:
-        return tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as err:
+        raise error(f"{path}: not a text file (byte {err.start} is not UTF-8); give the {what} "
+                    "(TOML)") from None
     except tomllib.TOMLDecodeError as err:
-        raise error(f"{path}: not valid TOML: {err}") from None
+        raise error(f"{path}: not valid TOML: {' '.join(str(err).split())}") from None
+    except OSError as err:
+        raise error(f"{what} {str(path)!r} cannot be read: {err.strerror or err}") from None
 
 
 def load_case(path) -> Case | RigidCase:
@@ -108,6 +117,12 @@ def _sections(data, sections):
             )
         if section in data and not isinstance(data[section], dict):
             raise CaseFileError(f"[{section}] must be a table")
+
+
+def _text_keys(meta):
+    for key, value in meta.items():
+        if not isinstance(value, str):
+            raise CaseFileError(f"[case] {key} must be a string, got {value!r}")
 
 
 def _file(table, key, base, where) -> Path:
@@ -201,6 +216,7 @@ def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
     _sections(data, SECTIONS)
     meta = data.get("case", {})
     check_keys(meta, CASE_KEYS, "[case]")
+    _text_keys(meta)
 
     cond = data["conditions"]
     check_keys(cond, CONDITIONS_KEYS, "[conditions]")
@@ -234,9 +250,9 @@ def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
     root = kin.get("root_rotation_deg", 90.0)
     if root == "free":
         root = None
-    elif isinstance(root, str):
-        raise CaseFileError(f"[kinematics] root_rotation_deg must be a number or \"free\", got "
-                            f"{root!r}")
+    elif isinstance(root, bool) or not isinstance(root, (int, float)):
+        raise CaseFileError(f"[kinematics] root_rotation_deg must be a number (degrees) or "
+                            f"\"free\", got {root!r}")
     kinematics = Kinematics(psi, tuple(stations), tuple(series),
                             None if root is None else np.radians(root))
 
@@ -361,6 +377,7 @@ def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
     _sections(data, RIGID_SECTIONS)
     meta = data.get("case", {})
     check_keys(meta, CASE_KEYS, "[case]")
+    _text_keys(meta)
     cond = data["conditions"]
     check_keys(cond, RIGID_CONDITIONS_KEYS, "[conditions]")
     f = positive(_require(cond, "frequency", "conditions"), "[conditions] frequency f [Hz]",
@@ -401,14 +418,100 @@ def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
     return case
 
 
+def check_output_dir(folder) -> Path:
+    """Raise :class:`OutputError` unless ``folder`` is, or can be made, a writable folder: it
+    must not be (or lie under) a regular file, and a probe file (or, where the folder does not
+    exist yet, a probe folder in its nearest existing parent) must be creatable there. Nothing
+    is left behind. Returns the folder."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"output folder {str(folder)!r} is a file, not a folder; choose "
+                          "another output folder")
+    anchor = folder
+    while not anchor.exists():
+        if anchor.is_symlink():
+            raise OutputError(f"output folder {str(folder)!r}: {str(anchor)!r} is a broken "
+                              "link")
+        if anchor.parent == anchor:
+            break
+        anchor = anchor.parent
+    if anchor.exists() and not anchor.is_dir():
+        raise OutputError(f"output folder {str(folder)!r} lies under {str(anchor)!r}, which is "
+                          "a file, not a folder; choose another output folder")
+    try:   # only creating something tells (root may write where permissions say no; /proc)
+        if anchor == folder:
+            fd, probe = tempfile.mkstemp(dir=folder, prefix=".ubet-probe-")
+            os.close(fd)
+            os.unlink(probe)
+        else:
+            os.rmdir(tempfile.mkdtemp(dir=anchor, prefix=".ubet-probe-"))
+    except OSError as err:
+        raise OutputError(f"cannot write to output folder {str(folder)!r} (in {str(anchor)!r}: "
+                          f"{err.strerror or err}); choose another output folder") from None
+    return folder
+
+
 def check_writable(paths, overwrite: bool) -> None:
-    """Raise :class:`OutputExistsError` if any path exists and ``overwrite`` is false."""
-    existing = [str(p) for p in paths if Path(p).exists()]
+    """Raise :class:`OutputExistsError` if any path exists and ``overwrite`` is false, and
+    :class:`OutputError` if a path is a folder or its folder cannot be written
+    (:func:`check_output_dir`)."""
+    paths = [Path(p) for p in paths]
+    folders = [p for p in paths if p.is_dir()]
+    if folders:
+        raise OutputError(f"output {', '.join(map(str, folders))} is a folder where a file "
+                          "belongs; choose another output name")
+    for folder in dict.fromkeys(p.parent for p in paths):
+        check_output_dir(folder)
+    existing = [str(p) for p in paths if p.exists() or p.is_symlink()]
     if existing and not overwrite:
         raise OutputExistsError(
             f"output exists and would be overwritten: {', '.join(existing)}; choose another "
             "output folder or pass overwrite (--overwrite on the command line)"
         )
+
+
+@contextmanager
+def atomic_path(path):
+    """Write a file atomically: yields a temporary name in the same folder, which replaces
+    ``path`` (``os.replace``) only when the block succeeds; on failure it is removed, and any
+    earlier ``path`` is untouched."""
+    path = Path(path)
+    # a fresh name, not a file made by mkstemp: the writer creates it with the usual
+    # permissions (mkstemp's are owner-only)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def check_finite(ds: xr.Dataset) -> None:
+    """Raise :class:`NonFiniteError` naming the first result variable (with its unit) that holds
+    NaN or inf: the inputs overflow double precision; checked before anything is written."""
+    for name, var in {**ds.coords, **ds.data_vars}.items():
+        if not np.issubdtype(var.dtype, np.number):
+            continue
+        values = np.asarray(var.values)
+        bad = ~np.isfinite(values)
+        if np.any(bad):
+            unit = var.attrs.get("units", "")
+            raise NonFiniteError(
+                f"the result {name}{f' [{unit}]' if unit else ''} is not finite in "
+                f"{int(bad.sum())} of {values.size} values (first {values[bad][0]!r}): the "
+                "inputs overflow double precision (check frequency, sizes, coefficients); "
+                "nothing was written")
+
+
+def _check_columns(cols: dict) -> None:
+    for label, values in cols.items():
+        values = np.asarray(values, dtype=float)
+        bad = ~np.isfinite(values)
+        if np.any(bad):
+            raise NonFiniteError(f"column {label} is not finite in {int(bad.sum())} of "
+                                 f"{values.size} rows (first {values[bad][0]!r}): the inputs "
+                                 "overflow double precision; nothing was written")
 
 
 _SHORT = {"total": "", "translational": "_trans", "rotational": "_rot", "added_mass": "_am"}
@@ -472,9 +575,11 @@ def write_timeseries_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     path = Path(path)
     check_writable([path], overwrite)
     cols = _columns(ds)
+    _check_columns(cols)
     data = np.column_stack(list(cols.values()))
     header = ",".join(cols)
-    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
+    with atomic_path(path) as tmp:
+        np.savetxt(tmp, data, delimiter=",", header=header, comments="", fmt="%.10g")
     return path
 
 
@@ -495,9 +600,11 @@ def write_summary_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     for name, axis in rows:
         label, unit = _label(name, ds[name].attrs["units"], axis=axis)[:-1].split(" [")
         m = means[name] if axis is None else means[name].sel(axis=axis)
+        _check_columns({f"cycle mean of {label} [{unit}]": m.values})
         vals = ",".join(f"{float(v):.8g}" for v in m.values)
         lines.append(f"{label},{unit},{vals}")
-    path.write_text("\n".join(lines) + "\n")
+    with atomic_path(path) as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
     return path
 
 
@@ -505,5 +612,7 @@ def write_netcdf(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     """The whole Dataset (units and case attributes included) as netCDF-4 via h5netcdf."""
     path = Path(path)
     check_writable([path], overwrite)
-    ds.to_netcdf(path, engine="h5netcdf")
+    check_finite(ds)
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")
     return path

@@ -1,0 +1,698 @@
+"""Design sweeps: one base case, ranges of kinematic and planform parameters, cycle means of
+every point (optionally with posterior bands) into a chunked Zarr store, computed on
+dask.distributed and resumable.
+
+A sweep file (TOML)::
+
+    [sweep]
+    case = "../paper_kubeetle/chi_0.toml"  # base case, hover or rigid-wing (relative to this file)
+    sampling = "grid"          # "grid", "sobol" or "lhs" (scipy.stats.qmc, scrambled, seeded)
+    n_points = 64              # sobol/lhs only (grid: the product of the parameters' n)
+    seed = 0                   # sobol/lhs and the choice of posterior draws
+    chunk_size = 16            # points per task and per Zarr chunk
+    n_time = 200               # time steps per wingbeat
+    n_span = 20                # span elements
+    engine = "numpy"           # hover cases: "numpy", "torch" or "auto"
+    channels = ["L", "D"]      # cycle means to store (default: all of the case's kind)
+    posterior = "cal/posterior.nc"  # optional: bands on every cycle mean from posterior draws
+    draws = 1000               # posterior draws used (default: all)
+    quantiles = [0.03, 0.5, 0.97]
+
+    [parameters.stroke_amplitude_deg]
+    range = [80.0, 140.0]      # grid: with n = 4; or values = [80, 100, 120]
+    n = 4
+
+Parameters (:data:`PARAMETERS`) map onto the case dataclasses with :func:`dataclasses.replace`
+(:func:`apply`): ``frequency`` [Hz], ``density`` [kg/m^3], ``stroke_amplitude_deg`` (peak-to-peak
+flapping angle psi, or FLUSI's phi; the oscillating part of the series is scaled about its cycle
+mean), ``rotation_amplitude_deg`` (peak-to-peak rotation angle at the outermost station, every
+station's oscillating part scaled by the same factor; for rigid wings the feathering angle
+alpha), ``span_scale`` (R times the factor, chord unchanged), ``chord_scale`` (chord and
+feather-axis offset times the factor) and, for rigid wings, ``stroke_plane_deg``.
+
+With a posterior (``ubet calibrate``'s ``posterior.nc``) each point also gets quantiles of its
+cycle means over the posterior draws of the coefficients (the calibrated model: induced
+velocity off, as it was fitted). Cycle means are linear in the unit responses of
+:func:`calib.model.unit_responses`, so the draws cost one small matrix product per point; the
+unit responses themselves are one forward run per term. calib is imported only then.
+
+The store (Zarr v3, read with :func:`open_sweep`) holds the sampled parameters, one array per
+channel on ``point``, ``<channel>_q`` on (``point``, ``quantile``) with bands, and ``done`` on
+``chunk``. A chunk's arrays are written completely before its ``done`` flag is set (every Zarr
+chunk file is written atomically), so a sweep that was killed resumes where it stopped and
+recomputes only unfinished chunks; a store made by a different sweep is never touched without
+``overwrite``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import os
+import shutil
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UBETError, check_keys
+
+__all__ = ["SweepError", "PARAMETERS", "SweepSpec", "load_sweep", "sample_points", "apply",
+           "cycle_means", "compute_chunk", "run_sweep", "open_sweep", "HOVER_CHANNELS",
+           "RIGID_CHANNELS"]
+
+
+class SweepError(UBETError):
+    """A sweep file, store or scheduler that cannot be used."""
+
+
+#: parameter -> (kinds it applies to, meaning)
+PARAMETERS = {
+    "frequency": (("hover", "rigid"), "flapping frequency f [Hz]"),
+    "density": (("hover", "rigid"), "air density rho [kg/m^3]"),
+    "stroke_amplitude_deg": (("hover", "rigid"), "peak-to-peak flapping angle [deg]"),
+    "rotation_amplitude_deg": (("hover", "rigid"), "peak-to-peak rotation angle at the "
+                               "outermost station (rigid: feathering angle alpha) [deg]"),
+    "span_scale": (("hover", "rigid"), "wing length R times this factor [-]"),
+    "chord_scale": (("hover", "rigid"), "chord and feather-axis offset times this factor [-]"),
+    "stroke_plane_deg": (("rigid",), "stroke-plane angle eta [deg]"),
+}
+#: cycle means stored for a hover case (total of all components; see ubet.simulate)
+HOVER_CHANNELS = ("L", "D", "M_f", "Y", "Z", "M", "L_plus", "D_plus")
+#: cycle means stored for a rigid-wing case: global force, moment about the pivot, power
+RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
+UNITS = {"L": "N", "D": "N", "Y": "N", "Z": "N", "M_f": "N m", "M": "N m", "L_plus": "1",
+         "D_plus": "1", "Fx": "N", "Fy": "N", "Fz": "N", "Mx": "N m", "My": "N m",
+         "Mz": "N m", "M_xi": "N m", "P": "W"}
+_SWEEP_KEYS = ("case", "sampling", "n_points", "seed", "chunk_size", "n_time", "n_span",
+               "engine", "channels", "posterior", "draws", "quantiles")
+_FORMAT = "ubet-sweep/1"
+
+
+# ------------------------------------------------------------------------- the sweep file
+@dataclass(frozen=True)
+class Range:
+    """One swept parameter: ``values`` (grid) or ``low``..``high`` (grid with ``n``, sobol,
+    lhs)."""
+
+    name: str
+    low: float | None = None
+    high: float | None = None
+    n: int | None = None
+    values: tuple | None = None
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A parsed sweep file; paths are absolute."""
+
+    case: str
+    parameters: tuple
+    sampling: str = "grid"
+    n_points: int | None = None
+    seed: int = 0
+    chunk_size: int = 64
+    n_time: int = 200
+    n_span: int = 20
+    engine: str = "numpy"
+    channels: tuple | None = None
+    posterior: str | None = None
+    draws: int | None = None
+    quantiles: tuple = (0.03, 0.25, 0.5, 0.75, 0.97)
+    source: str = ""
+
+    @property
+    def names(self):
+        return tuple(p.name for p in self.parameters)
+
+
+def _int(value, name, low):
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise SweepError(f"[sweep] {name} must be an integer >= {low}, got {value!r}")
+    return value
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+        raise SweepError(f"{where} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _range(name, table, sampling):
+    where = f"[parameters.{name}]"
+    if not isinstance(table, dict):
+        raise SweepError(f"{where} must be a table with range = [low, high] (and n for a "
+                         "grid) or values = [...]")
+    check_keys(table, ("range", "n", "values"), where, SweepError)
+    if "values" in table:
+        if sampling != "grid":
+            raise SweepError(f"{where}: values = [...] is for sampling = \"grid\"; {sampling} "
+                             "needs range = [low, high]")
+        if "range" in table or "n" in table:
+            raise SweepError(f"{where}: give either values or range (+ n), not both")
+        vals = table["values"]
+        if not isinstance(vals, list) or not vals:
+            raise SweepError(f"{where}: values must be a non-empty list of numbers")
+        return Range(name, values=tuple(_number(v, f"{where} values") for v in vals))
+    if "range" not in table:
+        raise SweepError(f"{where}: missing range = [low, high]")
+    r = table["range"]
+    if not isinstance(r, list) or len(r) != 2:
+        raise SweepError(f"{where}: range must be [low, high], got {r!r}")
+    lo, hi = (_number(v, f"{where} range") for v in r)
+    if not hi > lo:
+        raise SweepError(f"{where}: range must have low < high, got [{lo:g}, {hi:g}]")
+    n = None
+    if sampling == "grid":
+        if "n" not in table:
+            raise SweepError(f"{where}: a grid needs n (points from low to high) with range")
+        n = _int(table["n"], f"n of {where}", 2)
+    elif "n" in table:
+        raise SweepError(f"{where}: n is for grids; {sampling} takes [sweep] n_points")
+    return Range(name, lo, hi, n)
+
+
+def load_sweep(path) -> SweepSpec:
+    """Read and check a sweep file; every error is one :class:`SweepError` line naming it."""
+    from .io.cases import read_toml
+
+    path = Path(path)
+    data = read_toml(path, SweepError, "sweep file")
+    try:
+        return _parse(data, path)
+    except SweepError as err:
+        raise SweepError(f"{path}: {err}") from None
+
+
+def _parse(data, path):
+    check_keys(data, ("sweep", "parameters"), "the sweep file (sections)", SweepError)
+    if "sweep" not in data or "case" not in data["sweep"]:
+        raise SweepError("missing [sweep] case = \"CASE.toml\" (the base case)")
+    sw, params = data["sweep"], data.get("parameters", {})
+    check_keys(sw, _SWEEP_KEYS, "[sweep]", SweepError)
+    sampling = sw.get("sampling", "grid")
+    if sampling not in ("grid", "sobol", "lhs"):
+        raise SweepError(f"[sweep] sampling must be \"grid\", \"sobol\" or \"lhs\", got "
+                         f"{sampling!r}")
+    if not params:
+        raise SweepError("no [parameters.NAME] table: nothing to sweep (valid names: "
+                         f"{', '.join(PARAMETERS)})")
+    check_keys(params, PARAMETERS, "[parameters]", SweepError)
+    ranges = tuple(_range(k, v, sampling) for k, v in params.items())
+    n_points = None
+    if sampling == "grid":
+        if "n_points" in sw:
+            raise SweepError("[sweep] n_points is for sobol/lhs; a grid has the product of its "
+                             "parameters' n")
+    else:
+        if "n_points" not in sw:
+            raise SweepError(f"[sweep] sampling = \"{sampling}\" needs n_points")
+        n_points = _int(sw["n_points"], "n_points", 1)
+    case = (path.parent / str(sw["case"])).resolve()
+    if not case.is_file():
+        raise SweepError(f"[sweep] case {str(sw['case'])!r} does not exist (looked for {case})")
+    posterior = None
+    if "posterior" in sw:
+        posterior = (path.parent / str(sw["posterior"])).resolve()
+        if not posterior.is_file():
+            raise SweepError(f"[sweep] posterior {str(sw['posterior'])!r} does not exist "
+                             f"(looked for {posterior})")
+        posterior = str(posterior)
+    engine = sw.get("engine", "numpy")
+    if engine not in ("auto", "numpy", "torch"):
+        raise SweepError(f"[sweep] engine must be \"auto\", \"numpy\" or \"torch\", got "
+                         f"{engine!r}")
+    channels = sw.get("channels")
+    if channels is not None:
+        if not isinstance(channels, list) or not channels or \
+                not all(isinstance(c, str) for c in channels):
+            raise SweepError("[sweep] channels must be a non-empty list of names")
+        channels = tuple(channels)
+    q = sw.get("quantiles", [0.03, 0.25, 0.5, 0.75, 0.97])
+    if not isinstance(q, list) or not q or not all(
+            not isinstance(v, bool) and isinstance(v, (int, float)) and 0 <= v <= 1 for v in q):
+        raise SweepError(f"[sweep] quantiles must be a list of numbers in [0, 1], got {q!r}")
+    return SweepSpec(
+        case=str(case), parameters=ranges, sampling=sampling, n_points=n_points,
+        seed=_int(sw.get("seed", 0), "seed", 0),
+        chunk_size=_int(sw.get("chunk_size", 64), "chunk_size", 1),
+        n_time=_int(sw.get("n_time", 200), "n_time", 2),
+        n_span=_int(sw.get("n_span", 20), "n_span", 2), engine=engine, channels=channels,
+        posterior=posterior,
+        draws=None if "draws" not in sw else _int(sw["draws"], "draws", 1),
+        quantiles=tuple(float(v) for v in q), source=str(path.resolve()))
+
+
+def sample_points(spec: SweepSpec) -> np.ndarray:
+    """The sweep's points, (n_points, n_parameters) in the order of ``spec.names``: a grid (the
+    first parameter varies slowest) or a scrambled Sobol/Latin-hypercube sample, seeded."""
+    if spec.sampling == "grid":
+        axes = [np.asarray(p.values) if p.values is not None else np.linspace(p.low, p.high, p.n)
+                for p in spec.parameters]
+        return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
+    from scipy.stats import qmc
+
+    d = len(spec.parameters)
+    engine = (qmc.Sobol(d, scramble=True, rng=spec.seed) if spec.sampling == "sobol"
+              else qmc.LatinHypercube(d, rng=spec.seed))
+    import warnings
+
+    with warnings.catch_warnings():   # Sobol's "not a power of 2" balance warning
+        warnings.simplefilter("ignore", UserWarning)
+        unit = engine.random(spec.n_points)
+    return qmc.scale(unit, [p.low for p in spec.parameters], [p.high for p in spec.parameters])
+
+
+# ----------------------------------------------------------------- parameters -> the case
+def case_kind(case) -> str:
+    return "rigid" if hasattr(case, "motion") else "hover"
+
+
+def _cycle_mean_and_ptp(series, n=4096):
+    v = series.evaluate(np.arange(n) / n, 1.0)[0]
+    return float(np.mean(v)), float(v.max() - v.min())
+
+
+def scale_series(series, factor):
+    """The series with its oscillating part times ``factor`` about its cycle mean (Fourier: the
+    harmonics; a periodic table: its values about their mean over the cycle)."""
+    from .kinematics import FourierSeries, PeriodicTable
+
+    if isinstance(series, FourierSeries):
+        return FourierSeries(series.a0, tuple(factor * a for a in series.a),
+                             tuple(factor * b for b in series.b))
+    if isinstance(series, PeriodicTable):
+        mean, _ = _cycle_mean_and_ptp(series)
+        return PeriodicTable(series.tau, tuple(mean + factor * (v - mean)
+                                               for v in series.values))
+    raise SweepError(f"cannot scale the amplitude of a {type(series).__name__} (a logged "
+                     "angle); give the angle as a Fourier series or periodic table")
+
+
+def _amplitude_factor(series, target_deg, what):
+    _, ptp = _cycle_mean_and_ptp(series)
+    if ptp <= 0:
+        raise SweepError(f"the base case's {what} does not vary, so its amplitude cannot be "
+                         "scaled")
+    if not target_deg > 0:
+        raise SweepError(f"{what} amplitude must be > 0 deg, got {target_deg!r}")
+    return np.radians(target_deg) / ptp
+
+
+def _scaled_wing(wing, values):
+    s, c = values.get("span_scale", 1.0), values.get("chord_scale", 1.0)
+    if s == 1.0 and c == 1.0:
+        return wing
+    if not (s > 0 and c > 0):
+        raise SweepError(f"span_scale and chord_scale must be > 0, got {s!r}, {c!r}")
+    xf = wing.feather_axis_offset
+    xf = c * xf if np.ndim(xf) == 0 else tuple(c * v for v in xf)
+    return dataclasses.replace(wing, span=s * wing.span,
+                               chord=tuple(c * v for v in wing.chord), feather_axis_offset=xf)
+
+
+def apply(case, values: dict, n_time=None, n_span=None):
+    """``case`` (a :class:`~ubet.simulate.Case` or :class:`~ubet.rigid.RigidCase`) with the
+    swept ``values`` {parameter: value} and the discretisation, by ``dataclasses.replace``."""
+    kind = case_kind(case)
+    bad = [k for k in values if kind not in PARAMETERS.get(k, ((),))[0]]
+    if bad:
+        raise SweepError(f"parameter(s) {', '.join(bad)} do not apply to a {kind} case; valid: "
+                         + ", ".join(k for k, (kinds, _) in PARAMETERS.items() if kind in kinds))
+    wing = _scaled_wing(case.wing, values)
+    if kind == "hover":
+        from .simulate import Discretisation
+
+        kin, cond = case.kinematics, case.conditions
+        if "stroke_amplitude_deg" in values:
+            k = _amplitude_factor(kin.psi, values["stroke_amplitude_deg"], "flapping angle psi")
+            kin = dataclasses.replace(kin, psi=scale_series(kin.psi, k))
+        if "rotation_amplitude_deg" in values:
+            k = _amplitude_factor(kin.rotation[-1], values["rotation_amplitude_deg"],
+                                  "rotation angle at the outermost station")
+            kin = dataclasses.replace(kin, rotation=tuple(scale_series(s, k)
+                                                          for s in kin.rotation))
+        cond = dataclasses.replace(cond, **{k: values[k] for k in ("frequency", "density")
+                                            if k in values})
+        disc = case.discretisation
+        disc = Discretisation(n_time or disc.n_time, n_span or disc.n_span)
+        return dataclasses.replace(case, kinematics=kin, wing=wing, conditions=cond,
+                                   discretisation=disc)
+    motion = case.motion
+    if "stroke_amplitude_deg" in values:
+        k = _amplitude_factor(motion.phi, values["stroke_amplitude_deg"], "positional angle phi")
+        motion = dataclasses.replace(motion, phi=scale_series(motion.phi, k))
+    if "rotation_amplitude_deg" in values:
+        k = _amplitude_factor(motion.alpha, values["rotation_amplitude_deg"],
+                              "feathering angle alpha")
+        motion = dataclasses.replace(motion, alpha=scale_series(motion.alpha, k))
+    if "stroke_plane_deg" in values:
+        motion = dataclasses.replace(motion, stroke_plane=float(np.radians(
+            values["stroke_plane_deg"])))
+    extra = {k: values[k] for k in ("frequency", "density") if k in values}
+    return dataclasses.replace(case, motion=motion, wing=wing, n_time=n_time or case.n_time,
+                               n_span=n_span or case.n_span, **extra)
+
+
+# ------------------------------------------------------------------------ one point, a chunk
+def cycle_means(case, channels, engine="numpy") -> np.ndarray:
+    """Cycle means of ``channels`` (total of all components) of one case, by the forward model
+    itself (:func:`ubet.simulate` or :func:`ubet.rigid.simulate_case`)."""
+    if case_kind(case) == "hover":
+        from .simulate import simulate
+
+        ds = simulate(case, engine=engine).sel(component="total")
+        return np.array([float(ds[ch].mean()) for ch in channels])
+    from .rigid import simulate_case
+
+    ds = simulate_case(case).sel(component="total")
+    out = []
+    for ch in channels:
+        if ch == "P":
+            v = ds.P_aero
+        elif ch == "M_xi":
+            v = ds.M_xi
+        else:
+            v = ds["F_global" if ch[0] == "F" else "M_global"].sel(axis=ch[1].lower())
+        out.append(float(v.mean()))
+    return np.array(out)
+
+
+@dataclass(frozen=True)
+class Bands:
+    """Posterior draws as matrices over the linear terms: a draw's cycle mean of a channel is
+    ``M @ a0 + MX @ a1`` with a0 the terms' unit-response cycle means (centre of pressure at
+    the leading edge) and a1 their change to the trailing edge (see calib.model)."""
+
+    family: str
+    terms: tuple          # library terms the posterior was fitted with
+    M: np.ndarray         # (draws, n_linear_terms): the multipliers
+    MX: np.ndarray        # (draws, n_linear_terms): multiplier times centre of pressure
+    quantiles: tuple
+
+    @classmethod
+    def from_posterior(cls, path, draws=None, seed=0, quantiles=(0.03, 0.5, 0.97)):
+        try:
+            from calib.compat import load
+            from calib.model import posterior_params, posterior_terms, terms_for
+        except ImportError as err:  # pragma: no cover - depends on the install
+            raise SweepError(f"posterior bands need the calib extra (pip install -e "
+                             f"\".[calib]\"): {err}")
+        idata = load(path)
+        for key in ("family", "priors"):
+            if key not in idata.attrs:
+                raise SweepError(f"{path}: not a ubet posterior (no {key!r} attribute)")
+        if int(idata.attrs.get("induced_velocity", 0)) != 0:
+            raise SweepError(f"{path}: fitted with the induced velocity on, which the unit-"
+                             "response bands cannot reproduce")
+        family, terms = idata.attrs["family"], posterior_terms(idata)
+        params = posterior_params(idata)
+        n = max(np.size(v) for v in params.values())
+        idx = np.arange(n)
+        if draws is not None and draws < n:
+            idx = np.sort(np.random.default_rng(seed).choice(n, draws, replace=False))
+        p = {k: np.broadcast_to(np.asarray(v, float), (n,))[idx] for k, v in params.items()}
+        lin = terms_for(family, terms)
+        M = np.stack([p[t.multiplier] for t in lin], 1)
+        MX = np.stack([p[t.multiplier] * p[t.cp] if t.cp else np.zeros(idx.size)
+                       for t in lin], 1)
+        return cls(family, tuple(terms), M, MX, tuple(quantiles))
+
+    def draws_of(self, case, channels) -> np.ndarray:
+        """(draws, channels) cycle means of ``case`` under the posterior draws."""
+        from calib.data import hover_run, rigid_run
+        from calib.model import terms_for, unit_responses
+
+        if case_kind(case) == "hover":
+            run = hover_run(case, channels)
+        else:
+            run = rigid_run(case.motion, case.wing, case.frequency, case.density,
+                            case.times(), case.n_span, channels)
+        resp = unit_responses(run, self.family, self.terms)
+        lin = terms_for(self.family, self.terms)
+        out = np.empty((self.M.shape[0], len(channels)))
+        for j, ch in enumerate(channels):
+            a0 = np.array([np.mean(resp[t.name][0][ch]) for t in lin])
+            a1 = np.array([np.mean(resp[t.name][1][ch]) - a0[i] if t.cp else 0.0
+                           for i, t in enumerate(lin)])
+            out[:, j] = self.M @ a0 + self.MX @ a1
+        return out
+
+
+def compute_chunk(base, names, points, channels, n_time, n_span, engine="numpy", bands=None):
+    """Cycle means (n, channels) of each row of ``points`` (n, parameters) applied to
+    ``base``; with ``bands`` also their quantiles (n, channels, quantiles). Runs on a worker."""
+    if engine != "numpy":
+        try:
+            import torch
+
+            torch.set_num_threads(1)    # one thread per worker: no oversubscription
+        except ImportError:
+            pass
+    means = np.empty((len(points), len(channels)))
+    q = None if bands is None else np.empty((len(points), len(channels), len(bands.quantiles)))
+    for i, row in enumerate(points):
+        case = apply(base, dict(zip(names, (float(v) for v in row))), n_time, n_span)
+        means[i] = cycle_means(case, channels, engine)
+        if bands is not None:
+            q[i] = np.quantile(bands.draws_of(case, channels), bands.quantiles, axis=0).T
+    return {"means": means, "quantiles": q}
+
+
+# ------------------------------------------------------------------------------ the store
+def _fingerprint(spec: SweepSpec, channels) -> str:
+    """What makes two sweeps the same: every setting and the bytes of the files they read."""
+    h = hashlib.sha256()
+    d = dataclasses.asdict(spec)
+    d.pop("source")
+    d["channels"] = list(channels)
+    h.update(json.dumps(d, sort_keys=True, default=str).encode())
+    for p in (spec.case, spec.posterior):
+        if p:
+            h.update(Path(p).read_bytes())
+    return h.hexdigest()
+
+
+def _create_store(path, spec, names, points, channels, fingerprint):
+    import zarr
+
+    n, cs = len(points), spec.chunk_size
+    n_chunks = -(-n // cs)
+    g = zarr.open_group(str(path), mode="w")
+    g.attrs.update({"format": _FORMAT, "fingerprint": fingerprint, "complete": False,
+                    "sweep": json.dumps(dataclasses.asdict(spec), default=str),
+                    "case": spec.case, "kind": "", "channels": list(channels),
+                    "parameters": list(names), "posterior": spec.posterior or "",
+                    "n_time": spec.n_time, "n_span": spec.n_span, "engine": spec.engine,
+                    "ubet_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%S")})
+    for j, name in enumerate(names):
+        a = g.create_array(name, shape=(n,), chunks=(cs,), dtype="float64",
+                           dimension_names=("point",),
+                           attributes={"long_name": PARAMETERS[name][1]})
+        a[:] = points[:, j]
+    for ch in channels:
+        g.create_array(ch, shape=(n,), chunks=(cs,), dtype="float64", fill_value=np.nan,
+                       dimension_names=("point",),
+                       attributes={"units": UNITS.get(ch, ""), "long_name": f"cycle mean of "
+                                   f"{ch} (UBET, total)"})
+    if spec.posterior:
+        nq = len(spec.quantiles)
+        q = g.create_array("quantile", shape=(nq,), chunks=(nq,), dtype="float64",
+                           dimension_names=("quantile",))
+        q[:] = np.asarray(spec.quantiles)
+        for ch in channels:
+            g.create_array(f"{ch}_q", shape=(n, nq), chunks=(cs, nq), dtype="float64",
+                           fill_value=np.nan, dimension_names=("point", "quantile"),
+                           attributes={"units": UNITS.get(ch, ""), "long_name": f"quantiles "
+                                       f"of the cycle mean of {ch} over the posterior draws "
+                                       "(calibrated model, induced velocity off)"})
+    g.create_array("done", shape=(n_chunks,), chunks=(1,), dtype="uint8", fill_value=0,
+                   dimension_names=("chunk",),
+                   attributes={"long_name": "1 once every array of the chunk is written"})
+    return g
+
+
+def _version():
+    from . import __version__
+
+    return __version__
+
+
+def _open_for_resume(path, fingerprint, overwrite):
+    """The existing store to resume, or None to create one (removing an old one if allowed)."""
+    import zarr
+
+    path = Path(path)
+    if not path.exists():
+        return None
+    if overwrite:
+        if path.is_dir():
+            shutil.rmtree(path)
+        else:
+            path.unlink()
+        return None
+    try:
+        g = zarr.open_group(str(path), mode="r+")
+        same = g.attrs.get("format") == _FORMAT and g.attrs.get("fingerprint") == fingerprint
+    except Exception:
+        g, same = None, False
+    if g is None or g.attrs.get("format") != _FORMAT:
+        raise SweepError(f"{path} exists and is not a ubet sweep store; choose another --out "
+                         "or pass --overwrite")
+    if not same:
+        raise SweepError(f"{path} holds a different sweep (other settings, base case or "
+                         "posterior); pass --overwrite to start it again or choose another "
+                         "--out")
+    return g
+
+
+def _write_chunk(g, k, cs, channels, result, bands):
+    lo = k * cs
+    hi = lo + result["means"].shape[0]
+    for j, ch in enumerate(channels):
+        g[ch][lo:hi] = result["means"][:, j]
+        if bands is not None:
+            g[f"{ch}_q"][lo:hi, :] = result["quantiles"][:, j, :]
+    g["done"][k] = 1      # only now: the chunk is complete
+
+
+# ---------------------------------------------------------------------------- the sweep
+def run_sweep(spec_or_path, out, scheduler=None, workers=None, overwrite=False,
+              progress=True, _after_chunk=None):
+    """Run a sweep into the Zarr store ``out`` and return its path.
+
+    ``scheduler``: None for a new dask.distributed LocalCluster of ``workers`` processes with
+    one thread each (default: the machine's cores), an address (``tcp://host:8786``) for an
+    existing cluster, or ``"synchronous"`` to compute in this process without dask. Finished
+    chunks of an existing store of the same sweep are kept (resume); ``overwrite`` starts
+    again. ``_after_chunk(k)`` is called after chunk ``k`` is written (tests use it to stop a
+    sweep part way).
+    """
+    spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
+    from .io import load_case
+
+    try:
+        base = load_case(spec.case)
+    except UBETError as err:
+        raise SweepError(f"base case: {err}") from None
+    kind = case_kind(base)
+    valid = HOVER_CHANNELS if kind == "hover" else RIGID_CHANNELS
+    channels = tuple(spec.channels or valid)
+    bad = [c for c in channels if c not in valid]
+    if bad:
+        raise SweepError(f"channel(s) {', '.join(bad)} are not cycle means of a {kind} case; "
+                         f"valid: {', '.join(valid)}")
+    names = spec.names
+    points = sample_points(spec)
+    apply(base, dict(zip(names, points[0])), spec.n_time, spec.n_span)   # fail early
+    bands = None
+    if spec.posterior:
+        bands = Bands.from_posterior(spec.posterior, spec.draws, spec.seed, spec.quantiles)
+    fp = _fingerprint(spec, channels)
+    g = _open_for_resume(out, fp, overwrite)
+    if g is None:
+        g = _create_store(out, spec, names, points, channels, fp)
+        g.attrs["kind"] = kind
+    cs = spec.chunk_size
+    done = np.asarray(g["done"][:])
+    todo = [int(k) for k in np.flatnonzero(done == 0)]
+    args = (names, channels, spec.n_time, spec.n_span, spec.engine)
+    bar = _progress(len(done), int(done.sum()), progress, f"sweep {Path(out).name}")
+    try:
+        if scheduler == "synchronous":
+            for k in todo:
+                res = compute_chunk(base, names, points[k * cs:(k + 1) * cs], channels,
+                                    spec.n_time, spec.n_span, spec.engine, bands)
+                _finish(g, k, cs, channels, res, bands, bar, _after_chunk)
+        elif todo:
+            _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers, bar,
+                             _after_chunk)
+    finally:
+        bar.close()
+    if int(np.asarray(g["done"][:]).sum()) == len(done):
+        g.attrs["complete"] = True
+    return Path(out)
+
+
+def _finish(g, k, cs, channels, res, bands, bar, hook):
+    _write_chunk(g, k, cs, channels, res, bands)
+    bar.update(1)
+    if hook is not None:
+        hook(k)
+
+
+def _progress(total, initial, enabled, desc):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, initial=initial, disable=not enabled, desc=desc, unit="chunk")
+
+
+class _ThreadEnv:
+    """One BLAS/OpenMP thread in the worker processes a LocalCluster spawns (they inherit the
+    environment), restored afterwards in this process."""
+
+    KEYS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")
+
+    def __enter__(self):
+        self.old = {k: os.environ.get(k) for k in self.KEYS}
+        os.environ.update({k: "1" for k in self.KEYS})
+
+    def __exit__(self, *exc):
+        for k, v in self.old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers, bar, hook):
+    try:
+        import logging
+
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as err:  # pragma: no cover - depends on the install
+        raise SweepError(f"sweeps need dask.distributed (pip install -e \".[sweep]\"), or "
+                         f"--scheduler synchronous: {err}")
+    names, channels, n_time, n_span, engine = args
+    cluster = None
+    try:
+        if scheduler is None:
+            n = workers or os.cpu_count() or 1
+            with _ThreadEnv():
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError) as err:
+                raise SweepError(f"cannot reach the dask scheduler at {scheduler!r}: {err}")
+        with client:
+            base_f = client.scatter(base, broadcast=True)
+            bands_f = client.scatter(bands, broadcast=True) if bands is not None else None
+            futures = {client.submit(compute_chunk, base_f, names, points[k * cs:(k + 1) * cs],
+                                     channels, n_time, n_span, engine, bands_f,
+                                     key=f"ubet-sweep-chunk-{k}-{id(g)}", pure=False): k
+                       for k in todo}
+            for fut in as_completed(futures):
+                k = futures[fut]
+                res = fut.result()
+                fut.release()
+                _finish(g, k, cs, channels, res, bands, bar, hook)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def open_sweep(path):
+    """A sweep store as an ``xarray.Dataset`` (parameters and cycle means on ``point``;
+    ``<channel>_q`` on (``point``, ``quantile``); ``done`` on ``chunk``)."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.exists():
+        raise SweepError(f"sweep store {path} does not exist")
+    return xr.open_zarr(str(path), consolidated=False)
