@@ -58,8 +58,9 @@ import numpy as np
 from ubet.errors import check_keys
 from ubet.io import read_toml
 
+from .likelihood import KINDS
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
-from .priors import LIBRARY_TERMS, priors_from_toml
+from .priors import FAMILIES, LIBRARY_TERMS, priors_from_toml
 
 __all__ = ["load_config", "case_from_table", "spec_for_run"]
 
@@ -77,8 +78,18 @@ def load_config(path) -> CalibrationSpec:
     data = read_toml(path, CalibrationError, "configuration file")
     check_keys(data, TOP, f"{path} (sections)", CalibrationError)
     cal = data.get("calibration", {})
+    if not isinstance(cal, dict):
+        raise CalibrationError(f"{path}: [calibration] must be a table")
     check_keys(cal, CALIBRATION, "[calibration]", CalibrationError)
+    sampler = _sampler_options(cal, path)     # cheap checks first: before any case is read
     family = cal.get("family", "fourier")
+    if family not in FAMILIES:
+        raise CalibrationError(f"{path}: [calibration] family must be one of "
+                               f"{', '.join(FAMILIES)}, got {family!r}")
+    likelihood = cal.get("likelihood", "periodic")
+    if likelihood not in KINDS:
+        raise CalibrationError(f"{path}: [calibration] likelihood must be one of "
+                               f"{', '.join(KINDS)}, got {likelihood!r}")
     terms = cal.get("terms", list(LIBRARY_TERMS))
     if not isinstance(terms, list) or not all(isinstance(t, str) for t in terms):
         raise CalibrationError(f"[calibration] terms must be a list of names from "
@@ -89,14 +100,42 @@ def load_config(path) -> CalibrationSpec:
     tables = data.get("case")
     if not isinstance(tables, list) or not tables:
         raise CalibrationError(f"{path}: needs one or more [[case]] tables")
-    cases = tuple(case_from_table(t, family, path.parent, terms) for t in tables)
+    if not all(isinstance(t, dict) for t in tables):
+        raise CalibrationError(f"{path}: every [[case]] must be a table")
+    for t in tables:    # names become file names (bands_<name>.png): checked before any work
+        name = t.get("name")
+        if name is not None and (not isinstance(name, str) or set(name) & set("/\\")):
+            raise CalibrationError(f"{path}: [[case]] name must be a string without / or \\ "
+                                   f"(it names output files), got {name!r}")
+    if not isinstance(data.get("priors", {}), dict):
+        raise CalibrationError(f"{path}: [priors] must be a table")
     priors = priors_from_toml(data.get("priors", {}), family, terms)
-    return CalibrationSpec(cases, family=family, likelihood=cal.get("likelihood", "periodic"),
-                           terms=terms,
-                           priors=priors, draws=int(cal.get("draws", 1000)),
-                           tune=int(cal.get("tune", 1000)), chains=int(cal.get("chains", 4)),
-                           cores=int(cal.get("cores", 2)),
-                           target_accept=float(cal.get("target_accept", 0.95)))
+    cases = tuple(case_from_table(t, family, path.parent, terms) for t in tables)
+    return CalibrationSpec(cases, family=family, likelihood=likelihood, terms=terms,
+                           priors=priors, **sampler)
+
+
+#: the sampler options of [calibration]: default, smallest and largest value
+SAMPLER = {"draws": (1000, 1, 10**6), "tune": (1000, 0, 10**6), "chains": (4, 1, 256),
+           "cores": (2, 1, 1024)}
+
+
+def _sampler_options(cal: dict, path) -> dict:
+    """draws, tune, chains, cores (whole numbers: no bools, no truncation of 50.7) and
+    target_accept (in (0, 1)) of [calibration], or a CalibrationError naming the key."""
+    out = {}
+    for key, (default, low, high) in SAMPLER.items():
+        v = cal.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+            raise CalibrationError(f"{path}: [calibration] {key} must be a whole number from "
+                                   f"{low} to {high}, got {v!r}")
+        out[key] = v
+    v = cal.get("target_accept", 0.95)
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 < v < 1.0:
+        raise CalibrationError(f"{path}: [calibration] target_accept must be a number between "
+                               f"0 and 1 (exclusive; 0.8 .. 0.99 is usual), got {v!r}")
+    out["target_accept"] = float(v)
+    return out
 
 
 def case_from_table(table: dict, family: str, base: Path,

@@ -198,6 +198,10 @@ class CalibrationSpec:
         names = [c.name for c in self.cases]
         if len(set(names)) != len(names):
             raise CalibrationError(f"case names must be unique, got {names}")
+        for n in names:
+            if not isinstance(n, str) or not n or set(n) & set("/\\"):
+                raise CalibrationError(f"case name {n!r} must be a non-empty string without / "
+                                       "or \\ (it names output files: bands_<name>.png)")
         object.__setattr__(self, "terms", tuple(self.terms))
         for c in self.cases:
             if tuple(c.provenance.get("terms", self.terms)) != self.terms:

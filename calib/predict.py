@@ -23,7 +23,8 @@ from ubet.errors import CFDDataError, UBETError
 from .model import (CalibrationError, channel_scale, mean_model, posterior_params,
                     posterior_terms, predict, unit_responses)
 
-__all__ = ["Target", "load_target", "predict_target", "fitted_channels", "PROBS"]
+__all__ = ["Target", "load_target", "load_posterior", "predict_target", "fitted_channels",
+           "PROBS"]
 
 PROBS = (0.03, 0.25, 0.5, 0.75, 0.97)
 BANDS = {"coefficient": "the model over the posterior draws of its coefficients",
@@ -107,12 +108,35 @@ def fitted_channels(idata) -> dict:
     return out
 
 
+def load_posterior(path, error=CalibrationError):
+    """A posterior.nc of ``ubet calibrate`` as InferenceData, or ``error`` in one line if the
+    file is missing, not netCDF or not a ubet posterior (a forward-model result.nc, say);
+    cheap, so callers open it before any simulation."""
+    from .compat import load
+
+    path = Path(path)
+    hint = "give the posterior.nc that `ubet calibrate` wrote"
+    if path.is_dir():
+        raise error(f"posterior {path} is a folder; {hint} (DIR/posterior.nc)")
+    if not path.is_file():
+        raise error(f"posterior {path} does not exist; {hint}")
+    try:
+        idata = load(path)
+    except Exception as err:  # noqa: BLE001 - h5py/netCDF say OSError, ValueError, KeyError
+        raise error(f"posterior {path} is not a readable netCDF file ({type(err).__name__}); "
+                    f"{hint}") from None
+    missing = [k for k in ("family", "likelihood") if k not in idata.attrs]
+    if missing or "posterior" not in idata.groups():
+        raise error(f"{path} is not a ubet posterior (no {(missing or ['posterior'])[0]!r} "
+                    f"{'attribute' if missing else 'group'}; a result.nc of `ubet predict`?); "
+                    f"{hint}")
+    return idata
+
+
 def predict_target(posterior, target: Target, random_seed=0) -> dict:
     """Posterior-mean model, coefficient and predictive bands and cycle means of ``target``
     from a saved posterior (path or InferenceData)."""
-    from .compat import load
-
-    idata = load(posterior) if isinstance(posterior, (str, Path)) else posterior
+    idata = load_posterior(posterior) if isinstance(posterior, (str, Path)) else posterior
     for key in ("family", "likelihood"):
         if key not in idata.attrs:
             raise CalibrationError(f"{posterior}: not a ubet posterior (no {key!r} attribute); "

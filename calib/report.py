@@ -156,12 +156,13 @@ def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
     out = Path(out)
     files = [out / "posterior.nc", out / "summary.json", out / "curves.png", out / "pair.png"]
     files += [out / f"bands_{c.name}.png" for c in spec.cases]
+    from ubet.io import atomic_path
+
     check_writable(files, overwrite)
     idata = fit(spec, random_seed=random_seed, progressbar=progressbar)
     out.mkdir(parents=True, exist_ok=True)
-    if overwrite and (out / "posterior.nc").exists():
-        (out / "posterior.nc").unlink()
-    save(idata, out / "posterior.nc")
+    with atomic_path(out / "posterior.nc") as tmp:
+        save(idata, tmp)
     diag = json.loads(idata.attrs["diagnostics"])
     summary = {
         "diagnostics": diag,
@@ -177,7 +178,9 @@ def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
             "wall_time_s"],
         "identified_by_channels": identified(spec),
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    summary = _json_safe(summary)   # NaN (R-hat of one chain) -> null: strict JSON
+    with atomic_path(out / "summary.json") as tmp:
+        tmp.write_text(json.dumps(summary, indent=2, allow_nan=False))
     for c in spec.cases:
         fig = band_figure(idata, c)
         fig.savefig(out / f"bands_{c.name}.png", dpi=110)
@@ -212,18 +215,38 @@ def identified(spec):
     return sorted(n for n in names if n in spec.free)
 
 
+def _json_safe(obj):
+    """``obj`` with every NaN or inf float replaced by None (JSON null), recursively."""
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+def _finite(v):
+    return v is not None and bool(np.isfinite(v))
+
+
 def _warnings(diag):
     w = []
-    if diag["rhat_max"] > 1.01:
+    if not _finite(diag["rhat_max"]):
+        w.append("R-hat is undefined (written as null): it needs 2 or more chains (chains = 1 "
+                 "cannot show that chains agree)")
+    elif diag["rhat_max"] > 1.01:
         w.append(f"R-hat up to {diag['rhat_max']:.3f} (> 1.01): chains disagree")
-    if diag["ess_bulk_min"] < 400:
-        w.append(f"bulk ESS down to {diag['ess_bulk_min']:.0f} (< 400)")
-    if diag["ess_tail_min"] < 400:
-        w.append(f"tail ESS down to {diag['ess_tail_min']:.0f} (< 400)")
+    for key, what in (("ess_bulk_min", "bulk"), ("ess_tail_min", "tail")):
+        if not _finite(diag[key]):
+            w.append(f"{what} ESS is undefined (written as null)")
+        elif diag[key] < 400:
+            w.append(f"{what} ESS down to {diag[key]:.0f} (< 400)")
     if diag["divergences"]:
         w.append(f"{diag['divergences']} divergent transitions after tuning")
-    if min(diag["bfmi"]) < 0.3:
-        w.append(f"BFMI down to {min(diag['bfmi']):.2f} (< 0.3)")
+    bfmi = [b for b in diag["bfmi"] if _finite(b)]
+    if bfmi and min(bfmi) < 0.3:
+        w.append(f"BFMI down to {min(bfmi):.2f} (< 0.3)")
     return w
 
 

@@ -199,7 +199,10 @@ class ResidualSurrogate:
         }
         buf = io.BytesIO()
         torch.save(payload, buf)
-        path.write_bytes(buf.getvalue())
+        from ubet.io import atomic_path
+
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(buf.getvalue())
         return path
 
     @classmethod
@@ -212,20 +215,53 @@ class ResidualSurrogate:
         try:
             payload = torch.load(io.BytesIO(path.read_bytes()), weights_only=True)
         except Exception as err:  # noqa: BLE001 - any unpickling failure means a bad file
-            raise SurrogateError(f"{path} is not a readable surrogate file ({type(err).__name__}: "
-                                 f"{err})") from None
+            raise SurrogateError(f"{path} is not a readable surrogate file (torch.load: "
+                                 f"{type(err).__name__}); give a .pt that `ubet surrogate "
+                                 "train` wrote") from None
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise SurrogateError(f"{path} is not a {FORMAT} file")
-        self = cls(**payload["params"])
-        for k, v in payload["arrays"].items():
-            setattr(self, k, v.numpy() if hasattr(v, "numpy") else np.asarray(v))
+        try:
+            return cls._from_payload(payload)
+        except SurrogateError as err:
+            raise SurrogateError(f"{path}: a {FORMAT} file with broken content: {err}") from None
+        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as err:
+            # a missing entry, a wrong type, a size mismatch in load_state_dict
+            what = f"no entry {err}" if isinstance(err, KeyError) else " ".join(
+                str(err).split())[:200]
+            raise SurrogateError(f"{path}: a {FORMAT} file with broken content ({what})"
+                                 ) from None
+
+    @classmethod
+    def _from_payload(cls, payload):
+        params = payload["params"]
+        if not isinstance(params, dict):
+            raise SurrogateError("params is not a table")
+        self = cls(**params)
+        arrays = payload["arrays"]
+        for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "x_min_", "x_max_",
+                  "sigma_aleatoric_"):
+            v = arrays[k]
+            v = np.asarray(v.numpy() if hasattr(v, "numpy") else v, dtype=float)
+            if not np.all(np.isfinite(v)):
+                raise SurrogateError(f"{k} holds NaN or inf")
+            setattr(self, k, v)
         self.written_by_ = payload.get("ubet_version")
-        self.n_features_in_ = payload["n_features_in"]
+        n_in, n_out = payload["n_features_in"], payload["n_outputs"]
+        for name, v in (("n_features_in", n_in), ("n_outputs", n_out)):
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise SurrogateError(f"{name} must be a whole number >= 1, got {v!r}")
+        if self.x_mean_.shape != (n_in,) or self.y_mean_.shape != (n_out,):
+            raise SurrogateError(f"the scalers have {self.x_mean_.size} inputs and "
+                                 f"{self.y_mean_.size} outputs, the networks {n_in} and {n_out}")
+        self.n_features_in_ = n_in
         self.feature_names_ = payload["feature_names"]
         self.channels_ = payload["channels"]
+        states = payload["state"]
+        if not isinstance(states, list) or not states:
+            raise SurrogateError("it holds no networks (an ensemble needs at least one)")
         self.members_ = []
-        for state in payload["state"]:
-            net = self._net(self.n_features_in_, payload["n_outputs"])
+        for state in states:
+            net = self._net(self.n_features_in_, n_out)
             net.load_state_dict(state)
             net.eval()
             self.members_.append(net)

@@ -44,13 +44,14 @@ CASE = ("reference", "cycle", "refdata", "case_file", "data", "name")
 def _coefficients(posterior, base):
     if posterior is None:
         return None
-    from calib.compat import load
     from calib.model import posterior_mean_coefficients
+    from calib.predict import load_posterior
 
+    if not isinstance(posterior, str) or not posterior:
+        raise SurrogateError(f"[surrogate] posterior must be a file name (a string), got "
+                             f"{posterior!r}")
     path = Path(posterior) if Path(posterior).is_absolute() else base / posterior
-    if not path.is_file():
-        raise SurrogateError(f"posterior file {path} does not exist")
-    return posterior_mean_coefficients(load(path))
+    return posterior_mean_coefficients(load_posterior(path, SurrogateError))
 
 
 def residual_cases_from_config(path):
@@ -58,15 +59,34 @@ def residual_cases_from_config(path):
     data = read_toml(path, SurrogateError, "configuration file")
     check_keys(data, TOP, f"{path} (sections)", SurrogateError)
     opts = data.get("surrogate", {})
+    if not isinstance(opts, dict):
+        raise SurrogateError(f"{path}: [surrogate] must be a table")
     check_keys(opts, SURROGATE, "[surrogate]", SurrogateError)
     tables = data.get("case")
     if not isinstance(tables, list) or not tables:
         raise SurrogateError(f"{path}: needs one or more [[case]] tables")
     base = path.parent
-    co = _coefficients(opts.get("posterior"), base)
-    n_time = int(opts.get("n_time", 200))
-    cases = [_case(t, co, n_time, base) for t in tables]
+    where = f"{path}: [surrogate]"
+    opts = {"n_time": _whole(opts, "n_time", 200, 8, 100000, where),
+            "n_members": _whole(opts, "n_members", 5, 1, 100, where),
+            "seed": _whole(opts, "seed", 0, 0, 2**32 - 1, where),
+            "posterior": opts.get("posterior")}
+    for k, t in enumerate(tables):
+        if not isinstance(t, dict):
+            raise SurrogateError(f"[[case]] #{k + 1} must be a table")
+    co = _coefficients(opts["posterior"], base)
+    cases = [_case(t, co, opts["n_time"], base) for t in tables]
     return cases, opts
+
+
+def _whole(table, key, default, low, high, where="[surrogate]"):
+    """``table[key]`` (or ``default``) as a whole number in [low, high], else SurrogateError
+    (no bools, no truncation of 2.5)."""
+    v = table.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+        raise SurrogateError(f"{where} {key} must be a whole number from {low} to {high}, got "
+                             f"{v!r}")
+    return v
 
 
 def _case(table, co, n_time, base):
@@ -86,7 +106,7 @@ def _case(table, co, n_time, base):
             refdata = base / refdata
         kw = {"n_time": n_time}
         if "cycle" in table:
-            kw["cycle"] = int(table["cycle"])
+            kw["cycle"] = _whole(table, "cycle", 0, 0, 10**6, "[[case]]")
         ref = builders[table["reference"]](refdata, **kw)
         s = ref.setup
         name = table.get("name", f"{ref.name}_c{kw.get('cycle', 'default')}")
@@ -116,21 +136,37 @@ def _case(table, co, n_time, base):
 
 
 def train_from_config(path, out, overwrite=False, progress=True):
-    """Train and save the surrogate; returns it and a summary dict."""
+    """Train and save the surrogate (``out`` and its summary ``out.json``); returns it and a
+    summary dict. Both outputs are checked before any work: neither may exist without
+    ``overwrite``, and their folder must be writable."""
+    from ubet.io import atomic_path, check_writable
+
+    out = Path(out)
+    sidecar = Path(str(out) + ".json")
+    check_writable([out, sidecar], overwrite)
     cases, opts = residual_cases_from_config(path)
     X = np.concatenate([features(c) for c in cases])
     Y = np.concatenate([np.column_stack([c.residual[ch] for ch in CHANNELS]) for c in cases])
     groups = np.concatenate([np.full(c.t_over_T.size, k) for k, c in enumerate(cases)])
-    sur = ResidualSurrogate(n_members=int(opts.get("n_members", 5)),
-                            random_state=int(opts.get("seed", 0)), progress=progress)
+    if not (np.all(np.isfinite(X)) and np.all(np.isfinite(Y))):
+        raise SurrogateError("the training features or residuals are not finite (the cases' "
+                             "inputs overflow); nothing was trained")
+    sur = ResidualSurrogate(n_members=opts["n_members"], random_state=opts["seed"],
+                            progress=progress)
     sur.fit(X, Y, groups)
     sur.feature_names_ = list(FEATURE_NAMES)
     sur.channels_ = list(CHANNELS)
-    sur.save(out, overwrite=overwrite)
     summary = {"cases": [c.name for c in cases], "samples": int(X.shape[0]),
                "sigma_aleatoric": dict(zip(CHANNELS, sur.sigma_aleatoric_.tolist())),
                "epochs": [int(h.shape[0]) for h in sur.history_]}
-    Path(str(out) + ".json").write_text(json.dumps(summary, indent=2))
+    try:   # strict JSON, checked before anything is written
+        text = json.dumps(summary, indent=2, allow_nan=False)
+    except ValueError:
+        raise SurrogateError(f"the training summary is not finite ({summary['sigma_aleatoric']}"
+                             "); nothing was written") from None
+    sur.save(out, overwrite=overwrite)
+    with atomic_path(sidecar) as tmp:
+        tmp.write_text(text)
     return sur, summary
 
 

@@ -54,8 +54,9 @@ def _run_as_case(folder, cycle):
 
 
 def _predict(args):
-    from .io import check_writable, load_case, write_netcdf, write_summary_csv, \
-        write_timeseries_csv
+    from .errors import NonFiniteError
+    from .io import atomic_path, check_finite, check_writable, load_case, write_netcdf, \
+        write_summary_csv, write_timeseries_csv
     from .rigid import RigidCase, simulate_case
     from .simulate import simulate
 
@@ -76,22 +77,32 @@ def _predict(args):
     if args.surrogate:
         files.append(out / "corrected.csv")
     check_writable(files, args.overwrite)
+    if args.surrogate:   # open it before any simulation: a bad file fails in a second
+        try:
+            from surrogates.model import ResidualSurrogate
+            from surrogates.train import corrected
+        except ImportError as err:  # pragma: no cover - depends on the install
+            raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}")
+        surrogate = ResidualSurrogate.load(args.surrogate)
     ds = simulate_case(case) if rigid else simulate(case, engine=args.engine)
-    out.mkdir(parents=True, exist_ok=True)
+    check_finite(ds)
     if args.surrogate:
         import numpy as np
 
-        from surrogates.model import ResidualSurrogate
-        from surrogates.train import corrected
-
-        cor = corrected(case, ResidualSurrogate.load(args.surrogate))
         cols = {"t/T [-]": ds.t_over_T.values}
-        for ch, (base, value, sd) in cor.items():
+        for ch, (base, value, sd) in corrected(case, surrogate).items():
             name = ch.replace("_plus", "+")
             cols.update({f"{name} ubet (induced velocity off) [-]": base,
                          f"{name} corrected [-]": value, f"{name} corrected sd [-]": sd})
-        np.savetxt(out / "corrected.csv", np.column_stack(list(cols.values())), delimiter=",",
-                   header=",".join(cols), comments="", fmt="%.8g")
+        bad = [k for k, v in cols.items() if not np.all(np.isfinite(v))]
+        if bad:
+            raise NonFiniteError(f"the surrogate-corrected {bad[0]} is not finite; nothing was "
+                                 "written")
+    out.mkdir(parents=True, exist_ok=True)
+    if args.surrogate:
+        with atomic_path(out / "corrected.csv") as tmp:
+            np.savetxt(tmp, np.column_stack(list(cols.values())), delimiter=",",
+                       header=",".join(cols), comments="", fmt="%.8g")
     write_timeseries_csv(ds, out / "timeseries.csv", overwrite=args.overwrite)
     write_summary_csv(ds, out / "summary.csv", overwrite=args.overwrite)
     write_netcdf(ds, out / "result.nc", overwrite=args.overwrite)
@@ -103,7 +114,8 @@ def _predict(args):
         figures = ({"forces.png": figure_rigid(ds)} if rigid else
                    {"forces.png": figure_forces(ds), "body.png": figure_body({case.name: ds})})
         for name, fig in figures.items():
-            fig.savefig(out / name, dpi=110)
+            with atomic_path(out / name) as tmp:
+                fig.savefig(tmp, dpi=110, format="png")
             plt.close(fig)
     m = ds.mean("time").sel(component="total")
     if rigid:
@@ -133,15 +145,13 @@ def _predict_posterior(posterior, target_path, out, args):
     from .io import check_writable
 
     p = Path(posterior)
-    if not p.is_file():
-        raise UBETError(f"posterior {posterior} does not exist (give DIR/posterior.nc of an "
-                        "earlier `ubet calibrate`)")
     check_writable([Path(out) / n for n in ("prediction.csv", "prediction.json",
                                              "prediction.png")], args.overwrite)
+    idata = predict.load_posterior(p)     # cheap: before reading or simulating the target
     target = predict.load_target(target_path, channels=args.channels, cycle=args.cycle)
     print(f"predicting {target.name} ({', '.join(target.channels)}) from {posterior} ...",
           flush=True)
-    pred = predict.predict_target(p, target, random_seed=args.seed)
+    pred = predict.predict_target(idata, target, random_seed=args.seed)
     predict.write_prediction(pred, target, out, p, overwrite=args.overwrite)
     for note in pred["notes"]:
         print(f"  note: {note}")
@@ -153,6 +163,9 @@ def _predict_posterior(posterior, target_path, out, args):
 
 
 def _calibrate(args):
+    from .io import check_output_dir
+
+    check_output_dir(args.out)        # before the configuration's cases are read
     config, _, report = _calib_modules()
     if args.predict:
         if not args.posterior:
@@ -174,29 +187,37 @@ def _calibrate(args):
                                             progressbar=not args.no_progress,
                                             overwrite=args.overwrite)
     d = summary["diagnostics"]
-    print(f"R-hat max {d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, tail min "
-          f"{d['ess_tail_min']:.0f}, divergences {d['divergences']}, BFMI "
-          f"{', '.join(f'{b:.2f}' for b in d['bfmi'])}")
+
+    def num(v, fmt):   # null (R-hat of one chain) prints as n/a
+        return "n/a" if v is None else format(v, fmt)
+
+    print(f"R-hat max {num(d['rhat_max'], '.3f')}, ESS bulk min {num(d['ess_bulk_min'], '.0f')}"
+          f", tail min {num(d['ess_tail_min'], '.0f')}, divergences {d['divergences']}, BFMI "
+          f"{', '.join(num(b, '.2f') for b in d['bfmi'])}")
     for w in summary["warnings"]:
         print(f"warning: {w}")
     for row in summary["parameters"]:
         if "post_mean" in row:
-            print(f"  {row['parameter']:20s} prior mean {row['prior_mean']:8.4f}   posterior "
-                  f"{row['post_mean']:8.4f} +- {row['post_sd']:.4f}")
+            print(f"  {row['parameter']:20s} prior mean {num(row['prior_mean'], '8.4f')}   "
+                  f"posterior {num(row['post_mean'], '8.4f')} +- {num(row['post_sd'], '.4f')}")
     for case, chans in summary["before_after"].items():
         for ch, ba in chans.items():
             cov = summary["coverage"][case][ch]["inside_94"]
-            print(f"  {case}:{ch}  NRMSE {ba['before']['nrmse']:.3f} -> {ba['after']['nrmse']:.3f}"
-                  f", mean error {ba['before']['mean_error']:+.4g} -> "
-                  f"{ba['after']['mean_error']:+.4g}, {100 * cov:.0f}% inside the 94% band")
+            print(f"  {case}:{ch}  NRMSE {num(ba['before']['nrmse'], '.3f')} -> "
+                  f"{num(ba['after']['nrmse'], '.3f')}, mean error "
+                  f"{num(ba['before']['mean_error'], '+.4g')} -> "
+                  f"{num(ba['after']['mean_error'], '+.4g')}, "
+                  f"{num(None if cov is None else 100 * cov, '.0f')}% inside the 94% band")
     print(f"wrote posterior.nc, summary.json and figures to {args.out}/")
 
 
 def _validate(args):
     from .io.validate import read_prediction, reference_at, score_prediction, write_scores
 
+    from .io import check_output_dir
+
     source = Path(args.prediction)
-    out = Path(args.out)
+    out = check_output_dir(args.out)
     if source.is_file():     # a posterior: predict the reference's kinematics first
         if not Path(args.against).is_dir():
             raise UBETError("validating a posterior needs --against RUN_FOLDER (its kinematics "
@@ -266,6 +287,8 @@ def build_parser():
 
     parser = argparse.ArgumentParser(
         prog="ubet", description="Unsteady Blade Element Theory for flapping wings.")
+    parser.add_argument("--debug", action="store_true", help="on failure, show the traceback "
+                        "instead of one line")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def common(p):
@@ -350,16 +373,66 @@ def build_parser():
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     p.set_defaults(func=_validate)
     _add_sweep_parser(sub)
+    for p in sub.choices.values():   # --debug after the command too (ubet predict ... --debug)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="on failure, show the traceback instead of one line")
     return parser
 
 
+def _one_line(text, limit=None) -> str:
+    """``text`` on one line (runs of white space, newlines included, become one space)."""
+    line = " ".join(str(text).split())
+    return line if limit is None or len(line) <= limit else line[:limit - 3] + "..."
+
+
+def _os_message(err: OSError) -> str:
+    """An OSError as a line naming the file: ``cannot write out/x.csv: Permission denied``."""
+    names = [str(n) for n in (err.filename, getattr(err, "filename2", None)) if n]
+    what = err.strerror or type(err).__name__
+    return f"{what}: {' -> '.join(names)}" if names else _one_line(err)
+
+
+def _one_line_warnings(message, category, filename, lineno, file=None, line=None):
+    """Warnings on the console as ``warning: ...`` lines (no source line, no file name)."""
+    print(f"warning: {_one_line(message)}", file=sys.stderr if file is None else file)
+
+
 def main(argv=None):
+    """The command line; returns the exit status: 0, or 2 with one line on stderr for every
+    failure (``--debug`` re-raises it with its traceback)."""
+    import warnings
+
     args = build_parser().parse_args(argv)
-    try:
-        args.func(args)
-    except UBETError as err:
-        print(f"ubet {args.command}: error: {err}", file=sys.stderr)
-        return 2
+    prefix = f"ubet {args.command}"
+    with warnings.catch_warnings():
+        if not args.debug:
+            warnings.showwarning = _one_line_warnings
+        try:
+            args.func(args)
+        except UBETError as err:
+            if args.debug:
+                raise
+            print(f"{prefix}: error: {_one_line(err)}", file=sys.stderr)
+            return 2
+        except OSError as err:   # a file that vanished, a full disk, a device that says no
+            if args.debug:
+                raise
+            print(f"{prefix}: error: {_os_message(err)}", file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, MemoryError, ArithmeticError) as err:
+            if args.debug:
+                raise
+            why = {KeyboardInterrupt: "interrupted", MemoryError: "out of memory (lower n_time "
+                   "or n_span)"}.get(type(err), f"arithmetic overflow ({_one_line(err)}): an "
+                                                "input is too large or too small")
+            print(f"{prefix}: error: {why}", file=sys.stderr)
+            return 2
+        except Exception as err:  # noqa: BLE001 - the one place that turns any bug into a line
+            if args.debug:
+                raise
+            print(f"{prefix}: internal error: {type(err).__name__}: {_one_line(err, 300)} "
+                  "(run with --debug for the traceback)", file=sys.stderr)
+            return 2
     return 0
 
 

@@ -667,7 +667,7 @@ def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers,
             client = Client(cluster)
         else:
             try:
-                client = Client(scheduler, timeout="10s")
+                client = Client(scheduler, timeout="5s")
             except (OSError, TimeoutError) as err:
                 raise SweepError(f"cannot reach the dask scheduler at {scheduler!r}: {err}")
         with client:

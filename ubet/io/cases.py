@@ -446,8 +446,9 @@ def check_output_dir(folder) -> Path:
         else:
             os.rmdir(tempfile.mkdtemp(dir=anchor, prefix=".ubet-probe-"))
     except OSError as err:
-        raise OutputError(f"cannot write to output folder {str(folder)!r} (in {str(anchor)!r}: "
-                          f"{err.strerror or err}); choose another output folder") from None
+        raise OutputError(f"cannot write to output folder {str(folder)!r}: creating anything in "
+                          f"{str(anchor)!r} fails ({err.strerror or err}); choose another "
+                          "output folder") from None
     return folder
 
 

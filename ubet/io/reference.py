@@ -30,6 +30,7 @@ WABBIT/FLUSI run folders are read by :mod:`ubet.wabbit`.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import re
 from dataclasses import dataclass, field
@@ -468,6 +469,28 @@ def _existing(path) -> Path:
     return path
 
 
+def _read_text(path) -> str:
+    """The file as UTF-8 text, or a CFDDataError naming it (binary data, unreadable)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise CFDDataError(f"{path}: not a text file (byte {err.start} is not UTF-8)") from None
+    except OSError as err:
+        raise CFDDataError(f"{path}: cannot be read ({err.strerror or err})") from None
+    if "\0" in text:
+        raise CFDDataError(f"{path}: not a text file (it holds NUL bytes)")
+    return text
+
+
+def _csv_rows(path) -> list:
+    """Non-empty rows of a CSV file, or a CFDDataError naming it."""
+    try:
+        return [r for r in csv.reader(io.StringIO(_read_text(path), newline=""))
+                if any(c.strip() for c in r)]
+    except csv.Error as err:
+        raise CFDDataError(f"{path}: not a readable CSV file ({err})") from None
+
+
 def _time_axis(name: str, unit: str, path) -> str:
     if name not in _TIME_NAMES:
         raise CFDDataError(f"{path}: the first column must be the time, named one of "
@@ -490,8 +513,7 @@ def read_csv(path, frequency: float | None = None, frame: str = "unknown",
     ``"unknown"`` unless given (a CSV does not say it).
     """
     path = _existing(path)
-    with path.open(newline="") as fh:
-        rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
+    rows = _csv_rows(path)
     if not rows:
         raise CFDDataError(f"{path}: the file is empty")
     names, units = _parse_header(rows[0], path)
@@ -588,7 +610,7 @@ def read_outline_csv(path, span: float = 1.0) -> WingGeometry:
     non-dimensional runs); all lengths are scaled by it.
     """
     path = _existing(path)
-    text = path.read_text().splitlines()
+    text = _read_text(path).splitlines()
     comments = " ".join(line.lstrip("#").strip() for line in text if line.lstrip().startswith("#"))
     body = [line for line in text if line.strip() and not line.lstrip().startswith("#")]
     if not body:
@@ -639,8 +661,7 @@ def read_robofly_csv(path, frequency: float = 188.7) -> TimeHistory:
     therefore ``"unknown"``.
     """
     path = _existing(path)
-    with path.open(newline="") as fh:
-        rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
+    rows = _csv_rows(path)
     data = _table(rows, 4, path, first_line=1)
     prov = {
         "source": str(path),
@@ -684,7 +705,7 @@ def read_flapping_plate(path, drop_unordered: bool = False) -> TimeHistory:
     if not m:
         raise CFDDataError(f"{path}: expected a file named CL_<source>.dat or CD_<source>.dat")
     name = {"CL": "C_L", "CD": "C_D"}[m.group(1)]
-    rows = [line.split() for line in path.read_text().splitlines() if line.strip()]
+    rows = [line.split() for line in _read_text(path).splitlines() if line.strip()]
     data = _table(rows, 2, path, first_line=1)
     t, c = data[:, 0], data[:, 1]
     notes = []

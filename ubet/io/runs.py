@@ -174,8 +174,10 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
                  else "rho R^5 f^2") for k in reference}
     notes += (
         f"{side} wing, global frame, non-dimensional (rho = R = f = 1)",
-        f"moments Mx, My, Mz: about the {side}-wing pivot, global frame (WABBIT's "
-        f"moments_{side}wing.t columns 1-3)",
+        f"moments Mx, My, Mz: about the {side}-wing pivot, global frame ("
+        + (f"WABBIT's moments_{side}wing.t columns 1-3)" if run.provenance["solver"] == "WABBIT"
+           else f"FLUSI's {run.provenance['layout'].split()[1]} Torque + Torque_unst, referred "
+                "to the pivot)"),
         "P: aerodynamic power -omega . M_pivot, omega the wing's rotation relative to the body",
         "L, D, M_xi: force normal to the stroke plane, drag against the span axis' motion in "
         "it, moment about the span axis through the pivot (ubet.rigid.stroke_plane_loads), "

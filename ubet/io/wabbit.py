@@ -28,6 +28,24 @@ R(theta) = a0/2 + sum_i ai cos(i theta) + bi sin(i theta) about (x0w, y0w) in th
 with theta = atan2(y_w - y0w, x_w - x0w) + pi in [0, 2 pi) (WABBIT ``Radius_Fourier``); y_w runs
 along the span from the pivot (the wing-frame origin), x_w along the chord toward the leading
 edge.
+
+FLUSI run folders (read from FLUSI's source, pseudospectators/FLUSI)
+--------------------------------------------------------------------
+* Per part, not per wing: ``forces_part<colour>.t`` with colour 1 the body, 2 the left, 3 the
+  right wing (4, 5 a second pair; ``src/insects/module_insects.f90``, type ``diptera``).
+* 15 columns (``src/drag.f90`` ``cal_drag``): time, Force (3), Force_unst (3), Torque (3),
+  Torque_unst (3), aerodynamic and inertial power; header ``% time Forcex ... Aero_Power
+  Inert power`` (``src/flusi.f90`` ``initialize_time_series_files``). The _unst columns are 0
+  unless ``[Penalization] unst_corrections=1`` (``src/params.f90``).
+* A wing's torque is about ``[Geometry] (x0, y0, z0)`` + x_pivot_g, x_pivot_g = the pivot's
+  offset from the body centre in the global frame (``Update_Insect``); it is about the pivot
+  where (x0, y0, z0) is the body centre, and is moved there otherwise (:func:`read_run`).
+* ``kinematics.t`` has WABBIT's 26 columns (``write_kinematics_file``) under other header names
+  (``xc_body_g``, ``rot_l_w_x``, ...: read as WABBIT's).
+* PARAMS.ini: the same ``[Insects]`` keys; ``[Time] Tmax``, ``[ReynoldsNumber] nu`` and
+  ``[MeanFlow]`` in place of WABBIT's ``time_max`` and ``[ACM-new]``.
+* An older FLUSI wrote 13 columns (``src/drag_insect.f90``, torques about (x0, y0, z0)); that
+  layout is refused.
 """
 
 from __future__ import annotations
@@ -45,7 +63,7 @@ from .reference import TimeHistory, read_outline_csv
 
 __all__ = ["read_ini", "read_t_file", "RunSetup", "read_params", "PeriodicHermite",
            "WingAngles", "read_kinematics_ini", "WingShape", "read_wing_shape_ini", "WabbitRun",
-           "read_run", "angle_errors_deg", "wing_motion", "drop_end_spikes"]
+           "read_run", "angle_errors_deg", "wing_motion", "drop_end_spikes", "FLUSI_COLOURS"]
 
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?")
 _FLAG = re.compile(r"0\d+")          # DoF=000000 and the like stay strings
@@ -186,16 +204,40 @@ def _get(ini, section, key, kind, default=..., where=""):
 
 
 # ---------------------------------------------------------------------------- .t files
+_FLUSI_PART = ("Fx", "Fy", "Fz", "Fx_unst", "Fy_unst", "Fz_unst", "Mx", "My", "Mz", "Mx_unst",
+               "My_unst", "Mz_unst", "P_aero", "P_inert")
+_KINEMATICS_T = ("xc_body_g_x", "xc_body_g_y", "xc_body_g_z", "psi", "beta", "gamma", "eta",
+                 "alpha_l", "phi_l", "theta_l", "alpha_r", "phi_r", "theta_r",
+                 *(f"rot_{k}_{s}_w_{c}" for k in ("rel", "dt") for s in "lr" for c in "xyz"))
 _LAYOUTS = {
-    # file stem prefix: (column names after t, unit, frame)
+    # file stem prefix: (column names after t, unit (one, or per channel), frame); the first
+    # matching prefix wins, so "forces_part" (FLUSI) comes before "forces" (WABBIT)
+    "forces_part": (_FLUSI_PART, {n: ("rho R^5 f^3" if n[0] == "P" else "rho R^5 f^2"
+                                      if n[0] == "M" else "rho R^4 f^2") for n in _FLUSI_PART},
+                    "global"),
     "forces": (("Fx", "Fy", "Fz"), "rho R^4 f^2", "global"),
     "moments": (("Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"), "rho R^5 f^2", "global"),
     "meanflow": (("ux", "uy", "uz"), "R f", "global"),
+    "kinematics": (_KINEMATICS_T, None, "mixed"),   # headerless kinematics.t (older FLUSI)
 }
+#: column counts (with the time) a file of each layout may have when it has no header
+_LAYOUT_COLUMNS = {"forces_part": (13, 15), "moments": (4, 7), "kinematics": (26,)}
 _LAYOUT_NOTES = {
     "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
                "Mz_iw: WABBIT's second moment triple ('iwmoment'), reference point and frame "
                "not documented",
+    "forces_part": "FLUSI forces_part<colour>.t (drag.f90 cal_drag): Force, Force_unst, Torque, "
+                   "Torque_unst (global frame), then aerodynamic and inertial power; for a wing "
+                   "colour the torque is about (x0, y0, z0) of [Geometry] plus the pivot's "
+                   "offset from the body centre",
+}
+#: FLUSI's header names (flusi.f90 initialize_time_series_files) -> the channel names used here
+_FLUSI_HEADER = {
+    **{f"Force{c}": f"F{c}" for c in "xyz"}, **{f"Force{c}_unst": f"F{c}_unst" for c in "xyz"},
+    **{f"Moment{c}": f"M{c}" for c in "xyz"}, **{f"Moment{c}_unst": f"M{c}_unst" for c in "xyz"},
+    "Aero_Power": "P_aero", "Inert_power": "P_inert",
+    **{f"{c}c_body_g": f"xc_body_g_{c}" for c in "xyz"},
+    **{f"rot_{s}_w_{c}": f"rot_rel_{s}_w_{c}" for s in "lr" for c in "xyz"},
 }
 _FORTRAN_EXP = re.compile(r"(?<=[0-9.])([+-]\d{3})$")
 
@@ -213,8 +255,10 @@ def _kinematics_unit(name: str) -> str | None:
 
 
 def _header(line: str):
-    """``% time  psi (rad) ...`` -> names and the units in parentheses (or None)."""
-    pairs = re.findall(r"([^\s()]+)(?:\s*\(([^)]*)\))?", line.lstrip("%"))
+    """``% time  psi (rad) ...`` -> names and the units in parentheses (or None). FLUSI's
+    ``Inert power`` (one column, flusi.f90) is read as one name."""
+    line = line.lstrip("%").replace("Inert power", "Inert_power")
+    pairs = re.findall(r"([^\s()]+)(?:\s*\(([^)]*)\))?", line)
     return [p[0] for p in pairs], [p[1].strip() or None for p in pairs]
 
 
@@ -300,15 +344,22 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
                                f"{n_cols}")
         if hn[0] not in ("time", "t"):
             raise CFDDataError(f"{path}: the first header column must be the time, got {hn[0]!r}")
-        names = [("eta" if h == "eta_stroke" else h) for h in hn[1:]]
+        names = [("eta" if h == "eta_stroke" else _FLUSI_HEADER.get(h, h)) for h in hn[1:]]
         head_units = hu
         if "eta_stroke" in hn:
             notes.append("header column 'eta_stroke' read as channel 'eta' (stroke-plane angle)")
+        renamed = [h for h in hn[1:] if h in _FLUSI_HEADER]
+        if renamed:
+            notes.append(f"FLUSI header names read as {', '.join(_FLUSI_HEADER[h] for h in renamed)}"
+                         f" ({', '.join(renamed)})")
     elif names is None and layout is not None:
+        key = next(k for k, v in _LAYOUTS.items() if v is layout)
+        allowed = _LAYOUT_COLUMNS.get(key, tuple(range(2, len(layout[0]) + 2)))
+        if n_cols not in allowed:
+            raise CFDDataError(f"{path}: {n_cols} columns; a headerless {key}*.t file has "
+                               f"{' or '.join(map(str, allowed[-2:]))} (the time and "
+                               f"{', '.join(layout[0][: max(allowed) - 1])})")
         names = list(layout[0][: n_cols - 1])
-        if len(names) != n_cols - 1 or (stem.startswith("moments") and n_cols not in (4, 7)):
-            raise CFDDataError(f"{path}: {n_cols} columns; a {stem.split('_')[0]}*.t file has t "
-                               f"and {len(layout[0])} (or, for moments.t, 3) values per row")
     elif names is None:
         raise CFDDataError(f"{path}: no '%' header and no known layout for this file name; "
                            "pass names=[...] for the columns after the time")
@@ -322,7 +373,9 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
         elif isinstance(units, dict) and name in units:
             u = units[name]
         else:
-            u = head_units[j + 1] or (layout[1] if layout else _kinematics_unit(name))
+            lu = layout[1] if layout else None
+            u = head_units[j + 1] or (lu.get(name) if isinstance(lu, dict) else lu) \
+                or _kinematics_unit(name)
         if u is None:
             raise CFDDataError(f"{path}: no unit known for column {name!r}; pass units=")
         chan_units[name] = u
@@ -349,7 +402,8 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
     prov = {"source": str(path), "solver": "WABBIT/FLUSI",
             "units": "non-dimensional: rho = R = f = 1", "trimmed": notes_trim}
     key = next((k for k in _LAYOUT_NOTES if stem.startswith(k)), None)
-    notes += [_LAYOUT_NOTES[key]] if key and n_cols == 7 else []
+    notes += [_LAYOUT_NOTES[key]] if key and n_cols == (15 if key == "forces_part" else 7) \
+        else []
     if notes:
         prov["notes"] = notes
     prov.update(provenance or {})
@@ -372,11 +426,14 @@ def _motion_file(motion: str, infile: str | None) -> str | None:
 
 @dataclass(frozen=True)
 class RunSetup:
-    """The PARAMS.ini settings that fix the kinematics, frames and flow of a WABBIT run.
+    """The PARAMS.ini settings that fix the kinematics, frames and flow of a WABBIT (or FLUSI)
+    run.
 
     Lengths in R, velocities in R f, time in 1/f (``frequency`` = 1: the kinematics files
     describe one wingbeat on t in [0, 1)). Angles as in the file, in degrees (``_deg``); the
-    radian values are properties.
+    radian values are properties. ``moment_origin`` is FLUSI's ``[Geometry] x0, y0, z0``, the
+    point its torques are taken about (None for WABBIT, or where PARAMS.ini does not give all
+    three); ``notes`` says what was assumed in reading.
     """
 
     time_max: float
@@ -399,6 +456,9 @@ class RunSetup:
     read_from_files: bool
     restart_time: float | None
     frequency: float = 1.0
+    solver: str = "WABBIT"
+    moment_origin: tuple[float, float, float] | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def yawpitchroll_0(self) -> np.ndarray:
@@ -416,20 +476,59 @@ class RunSetup:
         return _motion_file(self.wing_shape, None)
 
 
-def _vec3(ini, key, where):
-    v = _get(ini, "Insects", key, "vector", np.zeros(3), where)
+def _vec3(ini, key, where, default=None):
+    v = _get(ini, "Insects", key, "vector", np.zeros(3) if default is None else default, where)
     if v.size != 3:
         raise CFDDataError(f"{where}Insects::{key} must have 3 values, got {v.tolist()}")
     return tuple(float(x) for x in v)
 
 
-def read_params(path) -> RunSetup:
-    """A WABBIT PARAMS.ini -> :class:`RunSetup`.
+def _flusi_flow(ini, where):
+    """FLUSI's settings that WABBIT keeps elsewhere (params.f90 get_params_common and
+    get_params_fsi): ``[Time] Tmax``, ``[ReynoldsNumber] nu``, the mean flow of ``[MeanFlow]``
+    and the torque origin ``[Geometry] x0, y0, z0``; with notes on what was assumed."""
+    notes = []
+    u = []
+    legacy = _get(ini, "MeanFlow", "iMeanFlow", "str", "unused", where)
+    for c in "xyz":
+        mode = _get(ini, "MeanFlow", f"iMeanFlow_{c}", "str", "free", where).lower()
+        if legacy in ("1", "1.0"):      # old files: iMeanFlow=1 fixes all three
+            mode = "fixed"
+        if mode == "fixed":
+            u.append(_get(ini, "MeanFlow", f"u{c}", "float", 1.0, where))   # FLUSI's default 1
+        else:
+            u.append(0.0)
+            notes.append(f"PARAMS.ini: [MeanFlow] iMeanFlow_{c}={mode} (not imposed); the free "
+                         f"stream's {c} component is taken as 0 (see meanflow.t)")
+    if _get(ini, "MeanFlow", "umean_freq", "float", 0.0, where) != 0:
+        notes.append("PARAMS.ini: [MeanFlow] umean_freq is not 0 (an oscillating mean flow); "
+                     "the model's free stream is the constant amplitude")
+    origin = [_get(ini, "Geometry", k, "float", None, where) for k in ("x0", "y0", "z0")]
+    origin = None if any(v is None for v in origin) else tuple(origin)
+    inicond = _get(ini, "InitialCondition", "inicond", "str", "none", where)
+    restarted = inicond.startswith("backup")
+    if restarted:
+        notes.append(f"PARAMS.ini: inicond={inicond} (resumed from a backup; its time is not in "
+                     "PARAMS.ini)")
+    return {"time_max": _get(ini, "Time", "Tmax", "float", 1e9, where),
+            "nu": _get(ini, "ReynoldsNumber", "nu", "float", None, where),
+            "u_mean": tuple(float(x) for x in u), "read_from_files": restarted,
+            "restart_time": None, "moment_origin": origin, "notes": tuple(notes)}
+
+
+def read_params(path, solver: str = "WABBIT") -> RunSetup:
+    """A WABBIT (or, ``solver="FLUSI"``, a FLUSI) PARAMS.ini -> :class:`RunSetup`.
 
     ``restart_time`` is the time of the flow fields the run was started from
     (``[Physics] read_from_files=1``, ``input_files=ux_000001896682.h5 ...``: WABBIT names its
     field files after the time times 10^6), None for a start from the initial condition.
+    Both solvers read the same ``[Insects]`` keys (their shared insect module); FLUSI keeps the
+    end time, viscosity and mean flow in ``[Time] Tmax``, ``[ReynoldsNumber] nu`` and
+    ``[MeanFlow]``, and its torque origin in ``[Geometry] x0, y0, z0``; its defaults for the
+    pivots ((0, -/+ b_body, 0), b_body = 0.1) and ``BodyMotion`` ("yes") are FLUSI's.
     """
+    if solver not in ("WABBIT", "FLUSI"):
+        raise CFDDataError(f"solver must be 'WABBIT' or 'FLUSI', got {solver!r}")
     path = Path(path)
     ini = read_ini(path)
     where = f"{path}: "
@@ -438,33 +537,42 @@ def read_params(path) -> RunSetup:
     infile = _get(ini, "Insects", "infile", "str", None, where)
     motion_r = _get(ini, "Insects", "FlappingMotion_right", "str", "none", where)
     motion_l = _get(ini, "Insects", "FlappingMotion_left", "str", "none", where)
-    read_files = bool(_get(ini, "Physics", "read_from_files", "float", 0.0, where))
-    restart = None
-    files = _get(ini, "Physics", "input_files", "str", "", where)
-    m = re.search(r"_(\d{6,})\.h5", files)
-    if read_files and m:
-        restart = int(m.group(1)) / 1e6
-    u = _get(ini, "ACM-new", "u_mean_set", "vector", np.zeros(3), where)
-    if u.size != 3:
-        raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
+    if solver == "FLUSI":
+        flow = _flusi_flow(ini, where)
+        b = _get(ini, "Insects", "b_body", "float", 0.1, where)
+        pivots = (np.array([0.0, -b, 0.0]), np.array([0.0, b, 0.0]))
+        body_motion = _get(ini, "Insects", "BodyMotion", "str", "yes", where)
+    else:
+        read_files = bool(_get(ini, "Physics", "read_from_files", "float", 0.0, where))
+        restart = None
+        files = _get(ini, "Physics", "input_files", "str", "", where)
+        m = re.search(r"_(\d{6,})\.h5", files)
+        if read_files and m:
+            restart = int(m.group(1)) / 1e6
+        u = _get(ini, "ACM-new", "u_mean_set", "vector", np.zeros(3), where)
+        if u.size != 3:
+            raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
+        flow = {"time_max": _get(ini, "Time", "time_max", "float", where=where),
+                "nu": _get(ini, "ACM-new", "nu", "float", None, where),
+                "u_mean": tuple(float(x) for x in u), "read_from_files": read_files,
+                "restart_time": restart}
+        pivots = (None, None)
+        body_motion = _get(ini, "Insects", "BodyMotion", "str", "tethered", where)
     return RunSetup(
-        time_max=_get(ini, "Time", "time_max", "float", where=where),
-        nu=_get(ini, "ACM-new", "nu", "float", None, where),
-        u_mean=tuple(float(x) for x in u),
+        **flow, solver=solver,
         yawpitchroll_0_deg=_vec3(ini, "yawpitchroll_0", where),
         eta0_deg=_get(ini, "Insects", "eta0", "float", 0.0, where),
-        x_pivot_r=_vec3(ini, "x_pivot_r", where),
-        x_pivot_l=_vec3(ini, "x_pivot_l", where),
+        x_pivot_r=_vec3(ini, "x_pivot_r", where, pivots[0]),
+        x_pivot_l=_vec3(ini, "x_pivot_l", where, pivots[1]),
         body_type=_get(ini, "Insects", "BodyType", "str", "nobody", where),
-        body_motion=_get(ini, "Insects", "BodyMotion", "str", "tethered", where),
+        body_motion=body_motion,
         right_wing=_get(ini, "Insects", "RightWing", "bool", True, where),
         left_wing=_get(ini, "Insects", "LeftWing", "bool", True, where),
         motion_right=motion_r, motion_left=motion_l,
         kinematics_file_right=_motion_file(motion_r, infile),
         kinematics_file_left=_motion_file(motion_l, infile),
         wing_shape=_get(ini, "Insects", "WingShape", "str", "none", where),
-        wing_thickness=_get(ini, "Insects", "WingThickness", "float", None, where),
-        read_from_files=read_files, restart_time=restart)
+        wing_thickness=_get(ini, "Insects", "WingThickness", "float", None, where))
 
 
 # ---------------------------------------------------------------------------- wing angles
@@ -709,10 +817,12 @@ def read_wing_shape_ini(path) -> WingShape:
 # ---------------------------------------------------------------------------- run folder
 @dataclass(frozen=True, eq=False)
 class WabbitRun:
-    """A WABBIT run folder: setup, wing angles, planform and one wing's logs.
+    """A WABBIT (or FLUSI) run folder: setup, wing angles, planform and one wing's logs.
 
     ``forces`` and ``moments`` are ``forces_<side>wing.t`` and ``moments_<side>wing.t`` (global
-    frame); ``kinematics`` is ``kinematics.t``. ``provenance["files"]`` names every file read,
+    frame, moments about the pivot), or the same from FLUSI's ``forces_part<colour>.t`` (see
+    :func:`read_run`); ``kinematics`` is ``kinematics.t``. ``provenance["files"]`` names every
+    file read, ``provenance["solver"]`` and ``provenance["layout"]`` say whose logs they are,
     ``provenance["notes"]`` every substitution or repair made (a missing, empty or pointer file
     replaced, a spike row dropped, a restart resolved, ...).
     """
@@ -861,10 +971,117 @@ def drop_end_spikes(hist: TimeHistory, path: Path, notes: list) -> TimeHistory:
     return hist._subset(keep, note)
 
 
+#: FLUSI's mask colours (module_insects.f90: color_body=1, color_l=2, color_r=3): its per-part
+#: log is forces_part<colour>.t
+FLUSI_COLOURS = {"body": 1, "left": 2, "right": 3}
+
+
+def _solver(folder: Path) -> str:
+    """"WABBIT" if the folder has a WABBIT per-wing log (forces_<side>wing.t, moments_...),
+    else "FLUSI" if it has FLUSI's per-part logs forces_part<N>.t, else "WABBIT"."""
+    if any((folder / f"{q}_{s}wing.t").is_file() for q in ("forces", "moments")
+           for s in ("right", "left")):
+        return "WABBIT"
+    return "FLUSI" if any(folder.glob("forces_part[0-9].t")) else "WABBIT"
+
+
+def _read_log(path: Path, folder: Path, params: Path, restarts, notes,
+              layout_notes=False) -> TimeHistory:
+    """A log of the run, its repairs (and, with ``layout_notes``, how its columns were named)
+    recorded in ``notes``."""
+    hist = read_t_file(path, restarts=restarts, provenance={"run": str(folder),
+                                                             "params": str(params)})
+    keys = ("notes", "trimmed") if layout_notes else ("trimmed",)
+    notes.extend(f"{path.name}: {n}" for k in keys for n in hist.provenance.get(k, []))
+    return drop_end_spikes(hist, path, notes)
+
+
+def _flusi_loads(folder: Path, setup: RunSetup, side: str, kin: TimeHistory, restarts,
+                 params: Path, files: list, notes: list):
+    """One wing's force and moment about its pivot (global frame) from FLUSI's
+    ``forces_part<colour>.t``.
+
+    Columns (drag.f90 ``cal_drag``, header from flusi.f90 ``initialize_time_series_files``):
+    time, Force (3), Force_unst (3), Torque (3), Torque_unst (3), aerodynamic and inertial
+    power. The force is Force + Force_unst and the moment Torque + Torque_unst, as FLUSI's own
+    ``aero_power`` takes them. A wing's torque is about A = (x0, y0, z0) + x_pivot_g, with
+    (x0, y0, z0) from ``[Geometry]`` and x_pivot_g the pivot's offset from the body centre
+    (global frame); the pivot is p = xc_body_g + x_pivot_g, so
+    M_pivot = M_A + ((x0, y0, z0) - xc_body_g) x F, xc_body_g from kinematics.t.
+    """
+    colour = FLUSI_COLOURS[side]
+    name = f"forces_part{colour}.t"
+    path = folder / name
+    if not path.is_file():
+        have = sorted(q.name for q in folder.glob("forces_part*.t"))
+        raise CFDDataError(f"{folder}: no {name}; a FLUSI run folder needs {name}, the log of "
+                           f"the {side} wing (mask colour {colour}; the folder has "
+                           f"{', '.join(have) or 'no forces_part*.t'})")
+    files.append(str(path))
+    part = _read_log(path, folder, params, restarts, notes, layout_notes=True)
+    need = [c for c in _FLUSI_PART[:12] if c not in part.channels]
+    if need or "P_aero" not in part.channels:
+        raise CFDDataError(
+            f"{path}: {len(part.channels) + 1} columns ({', '.join(part.channels)}); only the "
+            "15-column forces_part<N>.t of FLUSI's drag.f90 is read (an old FLUSI's 13-column "
+            "file, drag_insect.f90, has other part numbers and torques about (x0, y0, z0), not "
+            "the pivot)")
+    if setup.moment_origin is None:
+        raise CFDDataError(
+            f"{params}: no [Geometry] x0, y0, z0; FLUSI takes a wing's torque about "
+            "(x0, y0, z0) plus the pivot's offset from the body centre, and its default x0 "
+            "differs between versions (the box centre or 0): add x0=...; y0=...; z0=...; to "
+            "[Geometry] as the run used")
+    missing = [f"xc_body_g_{c}" for c in "xyz" if f"xc_body_g_{c}" not in kin.channels]
+    if missing:
+        raise CFDDataError(f"{folder}: kinematics.t has no {', '.join(missing)} (the body "
+                           "centre), needed to move FLUSI's torques to the pivot")
+    t = part.time
+    xc_log = np.stack([kin.channel(f"xc_body_g_{c}") for c in "xyz"], -1)
+    if np.ptp(xc_log, axis=0).max() == 0:
+        xc = np.broadcast_to(xc_log[0], (t.size, 3))
+    elif t[0] < kin.time[0] or t[-1] > kin.time[-1]:
+        raise CFDDataError(f"{folder}: the body moves and kinematics.t (t = {kin.time[0]:g} .. "
+                           f"{kin.time[-1]:g}) does not cover {name} (t = {t[0]:g} .. "
+                           f"{t[-1]:g}); the torques cannot be moved to the pivot")
+    else:
+        xc = np.stack([np.interp(t, kin.time, xc_log[:, j]) for j in range(3)], -1)
+    F = np.stack([part.channel(f"F{c}") + part.channel(f"F{c}_unst") for c in "xyz"], -1)
+    M_A = np.stack([part.channel(f"M{c}") + part.channel(f"M{c}_unst") for c in "xyz"], -1)
+    shift = np.asarray(setup.moment_origin) - xc            # A - p
+    M_pivot = M_A + np.cross(shift, F)
+    unst = np.stack([part.channel(c) for c in _FLUSI_PART[3:6] + _FLUSI_PART[9:12]])
+    layout = (f"FLUSI {name} (the {side} wing, mask colour {colour}; 1 body, 2 left, 3 right "
+              "wing): force = Force + Force_unst (columns 2-4 + 5-7), moment = Torque + "
+              "Torque_unst (columns 8-10 + 11-13), global frame, as FLUSI's aero_power sums "
+              "them" + ("; the _unst columns are all 0 (unst_corrections = 0)"
+                        if not np.any(unst) else ""))
+    notes.append(layout)
+    d = float(np.abs(shift).max())
+    where = ", ".join(f"{v:g}" for v in setup.moment_origin)
+    notes.append(f"{name}: the torques are about [Geometry] (x0, y0, z0) = ({where}) plus the "
+                 "pivot's offset from the body centre; " +
+                 ("that is the body centre xc_body_g of kinematics.t, so they are about the "
+                  f"{side}-wing pivot" if d == 0 else
+                  f"moved to the {side}-wing pivot: M_pivot = M + ((x0, y0, z0) - xc_body_g) x F"
+                  f" (offset up to {d:.3g} R)"))
+    prov = {**part.provenance, "layout": layout}
+    kw = {"frame": "global", "time_units": "1/f", "frequency": 1.0, "provenance": prov}
+    forces = TimeHistory(t, {f"F{c}": F[:, j] for j, c in enumerate("xyz")},
+                         {f"F{c}": "rho R^4 f^2" for c in "xyz"}, **kw)
+    moments = TimeHistory(t, {f"M{c}": M_pivot[:, j] for j, c in enumerate("xyz")},
+                          {f"M{c}": "rho R^5 f^2" for c in "xyz"}, **kw)
+    return forces, moments
+
+
 def read_run(folder, kinematics_file=None, restarts: str = "supersede", wing_file=None,
              side: str = "right") -> WabbitRun:
-    """Read a WABBIT run folder (PARAMS.ini, kinematics and wing inis, ``.t`` logs).
+    """Read a WABBIT or FLUSI run folder (PARAMS.ini, kinematics and wing inis, ``.t`` logs).
 
+    The solver is told by the log names: WABBIT writes ``forces_<side>wing.t`` and
+    ``moments_<side>wing.t``, FLUSI one ``forces_part<colour>.t`` per part (colour 2 the left,
+    3 the right wing; read by :func:`_flusi_loads`, its torques moved to the pivot). Both
+    write ``kinematics.t`` with the same columns.
     The kinematics file is ``kinematics_file`` if given, else the one PARAMS.ini names
     (``FlappingMotion_*`` and ``infile``); a pointer file (one line naming another file) is
     followed; if it is missing or empty, the only other kinematics ini of the folder is used.
@@ -873,40 +1090,50 @@ def read_run(folder, kinematics_file=None, restarts: str = "supersede", wing_fil
     None. ``restarts`` is passed to :func:`read_t_file` (default: resolve solver restarts and
     repeated rows, the last written value kept); trailing spike rows are dropped. ``side``
     chooses the wing whose force and moment logs are read. Every substitution is recorded in
-    ``provenance["notes"]``.
+    ``provenance["notes"]``, the solver and the force log's layout in ``provenance["solver"]``
+    and ``provenance["layout"]``.
     """
     if side not in ("right", "left"):
         raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
     folder = Path(folder)
     if not folder.is_dir():
-        raise CFDDataError(f"{folder}: not a folder (a WABBIT run folder has PARAMS.ini and the "
-                           ".t logs)")
+        raise CFDDataError(f"{folder}: not a folder (a WABBIT or FLUSI run folder has "
+                           "PARAMS.ini and the .t logs)")
     params = folder / "PARAMS.ini"
     if not params.is_file():
-        raise CFDDataError(f"{folder}: no PARAMS.ini; not a WABBIT run folder")
-    setup = read_params(params)
-    files, notes = [str(params)], []
+        raise CFDDataError(f"{folder}: no PARAMS.ini; not a WABBIT or FLUSI run folder")
+    solver = _solver(folder)
+    setup = read_params(params, solver)
+    files, notes = [str(params)], list(setup.notes)
     right = _angles_for(folder, setup.motion_right, setup.kinematics_file_right,
                         kinematics_file, files, notes)
     left = _angles_for(folder, setup.motion_left, setup.kinematics_file_left,
                        kinematics_file, files, notes)
     wing = _wing(folder, setup, wing_file, files, notes)
+    names = {"forces": f"forces_{side}wing.t", "moments": f"moments_{side}wing.t"} \
+        if solver == "WABBIT" else {}
     logs = {}
-    for key, name in (("forces", f"forces_{side}wing.t"), ("moments", f"moments_{side}wing.t"),
-                      ("kinematics", "kinematics.t")):
+    for key, name in {**names, "kinematics": "kinematics.t"}.items():
         path = folder / name
         if not path.is_file():
             raise CFDDataError(f"{folder}: no {name}; the run folder needs the solver's "
-                               f"{name} log for the {side} wing")
+                               f"{name} log" + (f" for the {side} wing (a FLUSI folder has "
+                                                "forces_part<N>.t instead)"
+                                                if key != "kinematics" else ""))
         files.append(str(path))
-        hist = read_t_file(path, restarts=restarts, provenance={
-            "run": str(folder), "params": str(params)})
-        notes.extend(f"{name}: {n}" for n in hist.provenance.get("trimmed", []))
-        logs[key] = drop_end_spikes(hist, path, notes)
+        logs[key] = _read_log(path, folder, params, restarts, notes, solver == "FLUSI")
+    if solver == "FLUSI":
+        logs["forces"], logs["moments"] = _flusi_loads(folder, setup, side, logs["kinematics"],
+                                                       restarts, params, files, notes)
+        layout = logs["forces"].provenance["layout"]
+    else:
+        layout = (f"WABBIT forces_{side}wing.t (Fx, Fy, Fz) and moments_{side}wing.t (Mx, My, "
+                  f"Mz about the {side}-wing pivot, columns 1-3), global frame")
     attach = dict(kinematics=right if side == "right" else left, wing=wing)
     forces = replace(logs["forces"], **attach)
     moments = replace(logs["moments"], **attach)
-    prov = {"folder": str(folder), "solver": "WABBIT", "files": files, "notes": notes}
+    prov = {"folder": str(folder), "solver": solver, "layout": layout, "files": files,
+            "notes": notes}
     return WabbitRun(folder, setup, right, left, wing, forces, moments, logs["kinematics"], prov,
                      side)
 
