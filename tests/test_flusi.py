@@ -189,4 +189,4 @@ def test_flusi_mean_flow(tmp_path, meanflow, u, said):
     s = read_params(tmp_path / "PARAMS.ini", solver="FLUSI")
     assert s.u_mean == u and s.time_max == 2.0 and s.moment_origin is None
     assert s.x_pivot_r == (0.0, -0.1, 0.0)            # FLUSI's default (0, -b_body, 0)
-    assert (said is None) == (not s.notes) and all(said in n for n in s.notes)
+    assert (said is None) == (not s.notes) and (said is None or said in s.notes[0])

@@ -500,7 +500,7 @@ def check_finite(ds: xr.Dataset) -> None:
             unit = var.attrs.get("units", "")
             raise NonFiniteError(
                 f"the result {name}{f' [{unit}]' if unit else ''} is not finite in "
-                f"{int(bad.sum())} of {values.size} values (first {values[bad][0]!r}): the "
+                f"{int(bad.sum())} of {values.size} values (first {float(values[bad][0])}): the "
                 "inputs overflow double precision (check frequency, sizes, coefficients); "
                 "nothing was written")
 
@@ -511,7 +511,7 @@ def _check_columns(cols: dict) -> None:
         bad = ~np.isfinite(values)
         if np.any(bad):
             raise NonFiniteError(f"column {label} is not finite in {int(bad.sum())} of "
-                                 f"{values.size} rows (first {values[bad][0]!r}): the inputs "
+                                 f"{values.size} rows (first {float(values[bad][0])}): the inputs "
                                  "overflow double precision; nothing was written")
 
 
