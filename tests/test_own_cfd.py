@@ -40,6 +40,14 @@ def solver_layout(src, dest, pointer=True, empty_wing=True):
     return dest
 
 
+def _cut_rows(path, t0, t1):
+    """Remove the log rows with t0 <= t < t1 (a restart that resumed too late)."""
+    lines = path.read_text().splitlines()
+    keep = [ln for ln in lines if ln.lstrip().startswith("%")
+            or not t0 <= float(ln.split()[0]) < t1]
+    path.write_text("\n".join(keep) + "\n")
+
+
 def test_a_solver_layout_folder_is_the_bundled_case(refdata, tmp_path):
     folder = solver_layout(HOUSEFLY, tmp_path / "run")
     before = {p.name: p.read_bytes() for p in folder.iterdir()}
@@ -81,6 +89,7 @@ def test_wingbeat_zero_falls_back_to_mid_points(refdata):
     (lambda d: None, {"side": "left"}, "no forces_leftwing.t"),
     (lambda d: None, {"wing_file": "KINE"}, "not a WABBIT wing-shape ini"),
     (lambda d: None, {"kinematics": "fourier"}, "kinematics must be"),
+    (lambda d: _cut_rows(d / "forces_rightwing.t", 1.40, 1.45), {}, "gap of 0.05"),
     (lambda d: (d / "WING_musca_noAlula_outline_digitized.csv").unlink(), {},
      "no planform could be read.*give wing_file"),
 ])

@@ -148,6 +148,7 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
         motion = wing_motion(run, side, series)
     else:
         motion = wing_motion(run, side)
+    _check_gaps(run.forces.time, t, folder, cycle)
     ref_f = run.forces.resample(t, method="linear")
     ref_m = run.moments.resample(t, method="linear")
     Fg = np.stack([ref_f.channel(c) for c in ("Fx", "Fy", "Fz")], -1)
@@ -189,6 +190,21 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
                          {**run.provenance, "cycle": cycle, "side": side, "grid": grid},
                          {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0,
                           "n_span": n_span})
+
+
+def _check_gaps(times, t, folder, cycle):
+    """Refuse a wingbeat in which the logs have a hole (e.g. a restart that resumed later than
+    the last written step): more than 5 times the median time step between two samples."""
+    inside = times[(times >= t[0] - 1e-9) & (times <= t[-1] + 1e-9)]
+    if inside.size < 2:
+        raise CFDDataError(f"{folder}: fewer than 2 logged samples in wingbeat {cycle}")
+    steps = np.diff(np.r_[times[times < t[0]][-1:], inside, times[times > t[-1]][:1]])
+    typical = float(np.median(np.diff(times)))
+    k = int(np.argmax(steps))
+    if steps[k] > 5.0 * typical:
+        raise CFDDataError(f"{folder}: the logs have a gap of {steps[k]:.3g} wingbeats (the "
+                           f"typical step is {typical:.3g}) in wingbeat {cycle}; choose another "
+                           "cycle or fill the gap")
 
 
 def _table() -> dict:
