@@ -83,11 +83,11 @@ def load_config(path) -> CalibrationSpec:
     check_keys(cal, CALIBRATION, "[calibration]", CalibrationError)
     sampler = _sampler_options(cal, path)     # cheap checks first: before any case is read
     family = cal.get("family", "fourier")
-    if family not in FAMILIES:
+    if not isinstance(family, str) or family not in FAMILIES:
         raise CalibrationError(f"{path}: [calibration] family must be one of "
                                f"{', '.join(FAMILIES)}, got {family!r}")
     likelihood = cal.get("likelihood", "periodic")
-    if likelihood not in KINDS:
+    if not isinstance(likelihood, str) or likelihood not in KINDS:
         raise CalibrationError(f"{path}: [calibration] likelihood must be one of "
                                f"{', '.join(KINDS)}, got {likelihood!r}")
     terms = cal.get("terms", list(LIBRARY_TERMS))

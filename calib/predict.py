@@ -178,12 +178,10 @@ def predict_target(posterior, target: Target, random_seed=0) -> dict:
 
 def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False) -> list:
     """prediction.csv, prediction.json, prediction.png in folder ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from ubet.io import check_writable
+    from ubet.plots import figure_bands
 
     out = Path(out)
     files = [out / n for n in ("prediction.csv", "prediction.json", "prediction.png")]
@@ -210,25 +208,15 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
             "quantiles": list(PROBS), "bands": BANDS, "cycle_means": pred["cycle_means"],
             "notes": list(pred["notes"])}
     (out / "prediction.json").write_text(json.dumps(meta, indent=2, allow_nan=False))
-    chans = target.channels
-    fig, axes = plt.subplots(len(chans), 1, figsize=(6.5, 1.8 * len(chans) + 0.6), sharex=True,
-                             squeeze=False, constrained_layout=True)
-    x = pred["phase"]
-    for ax, ch in zip(axes[:, 0], chans):
-        if ch in pred["predictive"]:
-            q = pred["predictive"][ch]
-            ax.fill_between(x, q[0], q[-1], color="C0", alpha=0.18, lw=0,
-                            label="94% predictive")
-        q = pred["coefficient"][ch]
-        ax.fill_between(x, q[0], q[-1], color="C0", alpha=0.45, lw=0, label="94% coefficient")
-        ax.plot(x, pred["mean"][ch], color="C0", lw=1.2, label="posterior mean")
+    rows = []
+    for ch in target.channels:
         cm = pred["cycle_means"][ch]
-        ax.set_title(f"{ch}: cycle mean {cm['mean']:.4g} (94% coefficient "
-                     f"{cm['coefficient'][0]:.4g} .. {cm['coefficient'][-1]:.4g})", fontsize=8)
-        ax.set_ylabel(f"{ch} [{target.units[ch]}]", fontsize=8)
-    axes[0, 0].legend(fontsize=7)
-    axes[-1, 0].set_xlabel("t/T (wingbeat phase)")
-    fig.suptitle(f"{target.name}: calibrated UBET", fontsize=9)
+        rows.append({"channel": ch, "unit": target.units[ch], "mean": pred["mean"][ch],
+                     "bands": {k: (pred[k][ch][0], pred[k][ch][-1])
+                               for k in ("coefficient", "predictive") if ch in pred[k]},
+                     "title": f"{ch}: cycle mean {cm['mean']:.4g} (94% coefficient "
+                              f"{cm['coefficient'][0]:.4g} .. {cm['coefficient'][-1]:.4g})"})
+    fig = figure_bands(pred["phase"], rows, f"{target.name}: calibrated UBET")
     fig.savefig(out / "prediction.png", dpi=110)
     plt.close(fig)
     return files

@@ -224,7 +224,8 @@ class ResidualSurrogate:
             return cls._from_payload(payload)
         except SurrogateError as err:
             raise SurrogateError(f"{path}: a {FORMAT} file with broken content: {err}") from None
-        except (KeyError, TypeError, ValueError, AttributeError, RuntimeError) as err:
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError,
+                RuntimeError) as err:
             # a missing entry, a wrong type, a size mismatch in load_state_dict
             what = f"no entry {err}" if isinstance(err, KeyError) else " ".join(
                 str(err).split())[:200]
@@ -237,22 +238,28 @@ class ResidualSurrogate:
         if not isinstance(params, dict):
             raise SurrogateError("params is not a table")
         self = cls(**params)
-        arrays = payload["arrays"]
-        for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "x_min_", "x_max_",
-                  "sigma_aleatoric_"):
-            v = arrays[k]
-            v = np.asarray(v.numpy() if hasattr(v, "numpy") else v, dtype=float)
-            if not np.all(np.isfinite(v)):
-                raise SurrogateError(f"{k} holds NaN or inf")
-            setattr(self, k, v)
-        self.written_by_ = payload.get("ubet_version")
         n_in, n_out = payload["n_features_in"], payload["n_outputs"]
         for name, v in (("n_features_in", n_in), ("n_outputs", n_out)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise SurrogateError(f"{name} must be a whole number >= 1, got {v!r}")
-        if self.x_mean_.shape != (n_in,) or self.y_mean_.shape != (n_out,):
-            raise SurrogateError(f"the scalers have {self.x_mean_.size} inputs and "
-                                 f"{self.y_mean_.size} outputs, the networks {n_in} and {n_out}")
+        arrays = payload["arrays"]
+        if not isinstance(arrays, dict):
+            raise SurrogateError("arrays is not a table")
+        for k in ("x_mean_", "x_std_", "x_min_", "x_max_", "y_mean_", "y_std_",
+                  "sigma_aleatoric_"):
+            v = arrays[k]
+            v = np.asarray(v.numpy() if hasattr(v, "numpy") else v, dtype=float)
+            n = n_in if k.startswith("x") else n_out
+            if v.shape != (n,):
+                raise SurrogateError(f"the scalers have {v.size} {'inputs' if n == n_in else 'outputs'}"
+                                     f" ({k}), the networks {n}")
+            if not np.all(np.isfinite(v)):
+                raise SurrogateError(f"{k} holds NaN or inf")
+            if k in ("x_std_", "y_std_") and np.any(v <= 0) or np.any(v < 0):
+                raise SurrogateError(f"{k} must be > 0" if k != "sigma_aleatoric_"
+                                     else f"{k} must be >= 0")
+            setattr(self, k, v)
+        self.written_by_ = payload.get("ubet_version")
         self.n_features_in_ = n_in
         self.feature_names_ = payload["feature_names"]
         self.channels_ = payload["channels"]

@@ -10,7 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_kinematics", "plot_components", "figure_forces", "figure_body", "figure_rigid"]
+__all__ = ["plot_kinematics", "plot_components", "figure_forces", "figure_body", "figure_rigid",
+           "figure_bands"]
 
 _STYLE = {"total": dict(color="k", lw=1.8), "translational": dict(color="C0", ls="--"),
           "rotational": dict(color="C3", ls="-."), "added_mass": dict(color="C2", ls=":")}
@@ -106,4 +107,29 @@ def figure_rigid(ds, title=None):
     start = np.floor(t[0] + 1e-9)
     axes[1].set_xlim(start, start + 1)
     fig.suptitle(title or ds.attrs.get("case", ""))
+    return fig
+
+
+def figure_bands(phase, rows, title):
+    """One panel per channel over t/T: the 94% bands (``bands``: kind -> (lo, hi), drawn
+    widest first, "predictive" lighter than "coefficient"), the model's ``mean`` and, where
+    given, the ``reference``. ``rows``: dicts with channel, unit, mean, bands, reference
+    (optional) and title."""
+    fig, axes = plt.subplots(len(rows), 1, figsize=(6.5, 1.9 * len(rows) + 0.6), sharex=True,
+                             squeeze=False, constrained_layout=True)
+    shade = {"predictive": 0.18, "coefficient": 0.45}
+    for ax, row in zip(axes[:, 0], rows):
+        for kind in ("predictive", "coefficient"):
+            if kind in row["bands"]:
+                lo, hi = row["bands"][kind]
+                ax.fill_between(phase, lo, hi, color="C0", alpha=shade[kind], lw=0,
+                                label=f"94% {kind}")
+        ax.plot(phase, row["mean"], color="C0", lw=1.2, label="model (posterior mean)")
+        if row.get("reference") is not None:
+            ax.plot(phase, row["reference"], color="C1", lw=1.2, label="reference")
+        ax.set_title(row["title"], fontsize=8)
+        ax.set_ylabel(f"{row['channel']} [{row['unit']}]", fontsize=8)
+    axes[0, 0].legend(fontsize=7)
+    axes[-1, 0].set_xlabel("t/T (wingbeat phase)")
+    fig.suptitle(title, fontsize=9)
     return fig

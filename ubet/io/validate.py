@@ -126,11 +126,9 @@ def score_prediction(pred: dict, reference: dict) -> dict:
 
 
 def write_scores(scores, pred, reference, units, notes, out, overwrite=False) -> list:
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from ..plots import figure_bands
     from .cases import check_writable
 
     out = Path(out)
@@ -152,24 +150,13 @@ def write_scores(scores, pred, reference, units, notes, out, overwrite=False) ->
                         "the model lags); *_inside_94: share of the reference inside the 94% "
                         "band; *_width_94_over_rms: its mean width / RMS(ref)"},
         indent=2, allow_nan=False))
-    chans = list(scores)
-    fig, axes = plt.subplots(len(chans), 1, figsize=(6.5, 1.9 * len(chans) + 0.6), sharex=True,
-                             squeeze=False, constrained_layout=True)
-    x = pred["phase"]
-    for ax, ch in zip(axes[:, 0], chans):
-        for kind, color, a in (("predictive", "C0", 0.18), ("coefficient", "C0", 0.45)):
-            if ch in pred["bands"].get(kind, {}):
-                lo, _, _, hi = pred["bands"][kind][ch]
-                ax.fill_between(x, lo, hi, color=color, alpha=a, lw=0, label=f"94% {kind}")
-        ax.plot(x, pred["mean"][ch], "C0", lw=1.2, label="model (posterior mean)")
-        ax.plot(x, reference[ch], "C1", lw=1.2, label="reference")
-        s = scores[ch]
-        ax.set_title(f"{ch}: NRMSE {s['nrmse']:.3f}, cycle mean {s['mean_model']:.4g} vs "
-                     f"{s['mean_ref']:.4g}", fontsize=8)
-        ax.set_ylabel(f"{ch} [{units[ch]}]", fontsize=8)
-    axes[0, 0].legend(fontsize=7)
-    axes[-1, 0].set_xlabel("t/T (wingbeat phase)")
-    fig.suptitle(f"{meta.get('name')}: model and bands over the reference", fontsize=9)
+    rows = [{"channel": ch, "unit": units[ch], "mean": pred["mean"][ch],
+             "reference": reference[ch],
+             "bands": {k: (b[ch][0], b[ch][-1]) for k, b in pred["bands"].items() if ch in b},
+             "title": f"{ch}: NRMSE {s['nrmse']:.3f}, cycle mean {s['mean_model']:.4g} vs "
+                      f"{s['mean_ref']:.4g}"} for ch, s in scores.items()]
+    fig = figure_bands(pred["phase"], rows,
+                       f"{meta.get('name')}: model and bands over the reference")
     fig.savefig(out / "validation.png", dpi=110)
     plt.close(fig)
     return files
