@@ -2,23 +2,31 @@
 UBET's own force components (normalised so that cases of different size and frequency share one
 model), and the residual reference - UBET of the normalised lift and drag.
 
-Channels are the paper's L+ and D+ (lift normal to the stroke plane and drag against the
-motion, over rho/2 U^2 S with U = 2 Phi r2 f), available for hover case files and for the
-rigid-wing reference cases alike.
+Channels are normalised with q = rho/2 U^2 S, U = 2 Phi r2 f (forces over q, moments about
+the pivot over q R, power over q U), so that runs of different insects, sizes and frequencies
+share one model: the paper's L+ and D+ (lift normal to the stroke plane and drag against the
+motion) for hover case files, and for a solver's run folder (:func:`from_run`) every channel
+the run logs: global force Fx+ Fy+ Fz+, moments Mx+ My+ Mz+, power P+, L+ D+ and M_xi+.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ubet.errors import UBETError
 
-__all__ = ["SurrogateError", "ResidualCase", "from_hover", "from_rigid", "features",
-           "FEATURE_NAMES", "CHANNELS", "reversal_windows", "LAGS"]
+__all__ = ["SurrogateError", "ResidualCase", "from_hover", "from_rigid", "from_run", "features",
+           "FEATURE_NAMES", "CHANNELS", "RUN_CHANNELS", "DEFAULT_RUN_CHANNELS",
+           "reversal_windows", "LAGS", "channel_label"]
 
 CHANNELS = ("L_plus", "D_plus")
+#: every channel of a run folder (:func:`ubet.io.runs.run_case`), normalised
+RUN_CHANNELS = ("Fx_plus", "Fy_plus", "Fz_plus", "Mx_plus", "My_plus", "Mz_plus", "P_plus",
+                "L_plus", "D_plus", "M_xi_plus")
+#: what a surrogate trained on run folders corrects unless told otherwise
+DEFAULT_RUN_CHANNELS = ("Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_plus")
 LAGS = tuple(np.round(np.arange(1, 11) * 0.05, 2))  # t/T of the preceding half stroke
 
 
@@ -40,12 +48,17 @@ class ResidualCase:
     kin: dict
     ubet: dict
     reference: dict | None
+    #: the channels of ``reference`` and ``ubet["total"]`` (L+ and D+ of every case; a run
+    #: folder's all); the components hold L+ and D+ only (they are inputs)
+    channels: tuple = CHANNELS
+    #: run constants: ``advance_ratio`` |U_inf| / U and ``reduced_frequency`` pi f c_mean / U
+    scalars: dict = field(default_factory=dict)
 
     @property
     def residual(self):
         if self.reference is None:
             raise SurrogateError(f"case {self.name!r} has no reference data")
-        return {ch: self.reference[ch] - self.ubet["total"][ch] for ch in CHANNELS}
+        return {ch: self.reference[ch] - self.ubet["total"][ch] for ch in self.channels}
 
 
 def _kin_signals(angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
@@ -85,13 +98,26 @@ def from_hover(case, reference=None, name=None):
     if reference is not None:
         q = 0.5 * case.conditions.density * ds.attrs["U_m_s"] ** 2 * case.wing.area
         ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
-    return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(ref, t))
+    scalars = _scalars(0.0, f, case.wing.mean_chord, ds.attrs["U_m_s"])
+    return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(ref, t), CHANNELS,
+                        scalars)
+
+
+def _scalars(u_inf, f, mean_chord, U):
+    """Run constants that carry across insects: advance ratio |U_inf| / U and reduced frequency
+    pi f c_mean / U, with the paper's reference velocity U = 2 Phi r2 f [-]."""
+    return {"advance_ratio": float(u_inf) / U, "reduced_frequency": np.pi * f * mean_chord / U}
 
 
 def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None,
                n_span=40):
     """A rigid-wing case (:mod:`ubet.rigid`), induced velocity off; ``reference`` holds the
     stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`)."""
+    return _rigid(motion, wing, frequency, density, coefficients, t, name, reference,
+                  n_span)[0]
+
+
+def _rigid(motion, wing, frequency, density, coefficients, t, name, reference=None, n_span=40):
     from ubet.frames import stroke_sign
     from ubet.rigid import simulate_rigid, stroke_plane_loads
 
@@ -114,14 +140,58 @@ def from_rigid(motion, wing, frequency, density, coefficients, t, name, referenc
     ref = None
     if reference is not None:
         ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
-    return ResidualCase(name, tt, stroke, kin, ubet, _check_ref(ref, tt))
+    scalars = _scalars(np.linalg.norm(motion.free_stream_body()), frequency, wing.mean_chord,
+                       ds.attrs["U_m_s"])
+    return ResidualCase(name, tt, stroke, kin, ubet, _check_ref(ref, tt), CHANNELS,
+                        scalars), ds
 
 
-def _check_ref(reference, t):
+def _scale(channel, q, U, R):
+    """The normalisation of a run channel: q for forces, q R for moments, q U for power."""
+    return q * U if channel == "P" else q * R if channel[0] == "M" else q
+
+
+def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference=True):
+    """A run folder's wingbeat (:class:`ubet.io.runs.ReferenceCase` of
+    :func:`ubet.io.runs.run_case` or :mod:`ubet.io.refcases`) under ``coefficients``: the
+    model channels from ``ref.model(coefficients, induced_velocity=False)`` (the reference's own
+    definitions), the inputs from the same rigid-wing simulation, all normalised (module
+    docstring). ``channels``: a subset of :data:`RUN_CHANNELS`."""
+    bad = [c for c in channels if c not in RUN_CHANNELS]
+    if bad or not channels:
+        raise SurrogateError(f"unknown run channel {', '.join(bad) or '(none given)'}; valid: "
+                             f"{', '.join(RUN_CHANNELS)}")
+    s = ref.setup
+    rc, ds = _rigid(s["motion"], s["wing"], s["frequency"], s["density"], coefficients, ref.t,
+                    name or ref.name, None, s.get("n_span", 40))
+    U, R = ds.attrs["U_m_s"], s["wing"].span
+    q = 0.5 * s["density"] * U**2 * s["wing"].area
+    model = ref.model(coefficients, induced_velocity=False)
+    total = {}
+    reference = {} if with_reference else None
+    for ch in channels:
+        raw = ch[:-len("_plus")]
+        k = _scale(raw, q, U, R)
+        total[ch] = np.asarray(model[raw], float) / k
+        if with_reference:
+            reference[ch] = np.asarray(ref.reference[raw], float) / k
+    ubet = {c: dict(v) for c, v in rc.ubet.items()}
+    ubet["total"] = {**ubet["total"], **total}
+    return ResidualCase(rc.name, rc.t_over_T, rc.stroke, rc.kin, ubet,
+                        _check_ref(reference, rc.t_over_T, channels), tuple(channels),
+                        rc.scalars)
+
+
+def channel_label(channel):
+    """``Fx_plus`` -> ``Fx+`` (the CSV name)."""
+    return channel.replace("_plus", "+")
+
+
+def _check_ref(reference, t, channels=CHANNELS):
     if reference is None:
         return None
     out = {}
-    for ch in CHANNELS:
+    for ch in channels:
         if ch not in reference:
             raise SurrogateError(f"reference data need channel {ch}; got {', '.join(reference)}")
         v = np.asarray(reference[ch], float)
@@ -153,19 +223,25 @@ def _since_reversal(t, stroke):
 
 
 FEATURE_NAMES = (
-    ("phase", "since_reversal", "stroke", "angle", "rate", "acceleration", "aoa", "pitch_rate",
+    ("advance_ratio", "reduced_frequency", "phase", "since_reversal", "stroke", "angle", "rate", "acceleration", "aoa", "pitch_rate",
      "speed", "L_trans", "L_rot", "L_am", "D_trans", "D_rot", "D_am")
     + tuple(f"L_lag{lag:.2f}" for lag in LAGS) + tuple(f"D_lag{lag:.2f}" for lag in LAGS)
     + tuple(f"aoa_lag{lag:.2f}" for lag in LAGS))
 
 
 def features(case: ResidualCase) -> np.ndarray:
-    """Inputs (n, len(FEATURE_NAMES)); the history of the preceding half stroke is UBET's
-    L+, D+ and the AoA at lags of 0.05..0.5 T (the cycle is periodic)."""
+    """Inputs (n, len(FEATURE_NAMES)), all non-dimensional: the run constants (advance ratio,
+    reduced frequency), phase and time since reversal [T], the normalised stroke angle, rate
+    and acceleration, AoA and pitch rate at r2, speed, UBET's L+ and D+ components, and the
+    history of the preceding half stroke: UBET's L+, D+ and the AoA at lags of 0.05..0.5 T
+    (the cycle is periodic)."""
     t, n = case.t_over_T, case.t_over_T.size
     since, phase = _since_reversal(t, case.stroke)
     comp = case.ubet
-    cols = [phase, since, case.stroke] + [case.kin[k] for k in (
+    sc = case.scalars
+    cols = [np.full(n, float(sc.get("advance_ratio", 0.0))),
+            np.full(n, float(sc.get("reduced_frequency", 0.0))), phase, since, case.stroke]
+    cols += [case.kin[k] for k in (
         "angle", "rate", "acceleration", "aoa", "pitch_rate", "speed")]
     for ch in ("L_plus", "D_plus"):
         cols += [comp[c][ch] for c in ("translational", "rotational", "added_mass")]

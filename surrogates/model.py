@@ -5,6 +5,15 @@ networks (seeded, early stopping on a held-out block of the training samples) an
 ``predict(X)`` returns the ensemble mean; ``predict_dist(X)`` the mean and a standard deviation
 that adds the ensemble spread (epistemic) to the validation residual scatter (aleatoric).
 ``save``/``load`` keep weights, scalers, hyper-parameters and the package version.
+
+Out of range: :meth:`ResidualSurrogate.ood_distance` is the distance of an input to the nearest
+training input (standardised features), in units of the typical distance between one training
+run and the others (1 = as far as one known run is from the rest). It widens the band
+(``sd * (1 + d)``); :meth:`ResidualSurrogate.set_band` stores a split-conformal scale of that
+band measured on held-out runs (``surrogates.train.fit_across_runs``) and the distances
+beyond which the correction is tapered off (``d_ok`` .. ``d_max``) and the prediction falls
+back to calibrated UBET with its own conformal band. :meth:`ResidualSurrogate.predict_band`
+returns all of it.
 """
 
 from __future__ import annotations
@@ -17,12 +26,16 @@ import numpy as np
 
 from .features import SurrogateError
 
-__all__ = ["ResidualSurrogate", "ExtrapolationWarning", "FORMAT"]
+__all__ = ["ResidualSurrogate", "ExtrapolationWarning", "FORMAT", "LEVEL"]
 
 #: the file format: a torch file of tensors and plain Python values only, read with
 #: ``weights_only=True`` (no pickled objects, so loading a file cannot run code); files of the same
 #: format load across ubet releases
-FORMAT = "ubet-residual-surrogate/2"
+FORMAT = "ubet-residual-surrogate/3"
+#: the band's level (two-sided): the 3% and 97% quantiles
+LEVEL = 0.94
+#: at most this many standardised training inputs are kept for the distance measure
+N_REFERENCE = 1500
 
 
 class ExtrapolationWarning(UserWarning):
@@ -73,7 +86,10 @@ class ResidualSurrogate:
         if self.n_members < 1:
             raise SurrogateError(f"n_members must be >= 1, got {self.n_members}")
         groups = np.zeros(len(X), int) if groups is None else np.asarray(groups)
-        self.x_mean_, self.x_std_ = X.mean(0), X.std(0) + 1e-12
+        # a feature (nearly) constant in training (a run constant seen at one value) is scaled
+        # by a tenth of its value, so that another value reads as out of range, not as 1e12
+        self.x_mean_ = X.mean(0)
+        self.x_std_ = np.maximum(X.std(0), 0.1 * np.abs(self.x_mean_)) + 1e-12
         self.y_mean_, self.y_std_ = y.mean(0), y.std(0) + 1e-12
         self.x_min_, self.x_max_ = X.min(0), X.max(0)
         Xs = (X - self.x_mean_) / self.x_std_
@@ -84,7 +100,33 @@ class ResidualSurrogate:
             self._fit_members(X, y, Xs, ys, groups)
         finally:
             torch.set_num_threads(threads)
+        self._fit_distance(Xs, groups)
         return self
+
+    def _fit_distance(self, Xs, groups):
+        """Keep (a subsample of) the standardised training inputs and the distance scale: the
+        median distance from a training sample to the nearest one at least 0.1 of a wingbeat
+        away in phase, in any run (the samples of a run are in time order, draws interleaved):
+        1 is how much the inputs change over 0.1 T."""
+        rng = np.random.default_rng(self.random_state)
+        keep = np.arange(len(Xs))
+        if keep.size > N_REFERENCE:
+            keep = np.sort(rng.choice(keep, N_REFERENCE, replace=False))
+        ref = Xs[keep]
+        pos = np.empty(len(Xs))
+        for v in np.unique(groups):
+            idx = np.flatnonzero(groups == v)
+            pos[idx] = np.arange(idx.size) / idx.size
+        p = pos[keep]
+        gap = np.abs(p[:, None] - p[None, :])
+        gap = np.minimum(gap, 1.0 - gap)
+        d = _pairwise(ref, ref)
+        d[gap < 0.1] = np.inf      # also another run's same phase: two runs may be one motion
+        nn = d.min(1)
+        nn = nn[np.isfinite(nn)]
+        scale = float(np.median(nn)) if nn.size else 1.0
+        self.x_reference_ = ref
+        self.distance_scale_ = scale if np.isfinite(scale) and scale > 0 else 1.0
 
     def _fit_members(self, X, y, Xs, ys, groups):
         torch = _torch()
@@ -170,7 +212,11 @@ class ResidualSurrogate:
                           ExtrapolationWarning, stacklevel=3)
         Xs = torch.from_numpy((X - self.x_mean_) / self.x_std_)
         with torch.no_grad():
-            return np.stack([m(Xs).numpy() * self.y_std_ + self.y_mean_ for m in self.members_])
+            out = np.stack([m(Xs).numpy() * self.y_std_ + self.y_mean_ for m in self.members_])
+        if not np.all(np.isfinite(out)):
+            raise SurrogateError("the surrogate's output is not finite (its weights or scalers "
+                                 "overflow for these inputs)")
+        return out
 
     def predict(self, X):
         return self._members_out(X).mean(0)
@@ -178,6 +224,60 @@ class ResidualSurrogate:
     def predict_dist(self, X):
         outs = self._members_out(X)
         return outs.mean(0), np.sqrt(outs.var(0) + self.sigma_aleatoric_**2)
+
+    def ood_distance(self, X):
+        """(n,) distance of each input to the nearest training input, standardised features,
+        over the typical distance between training runs (module docstring)."""
+        if not hasattr(self, "x_reference_"):
+            raise SurrogateError("the surrogate is not fitted; call fit(X, y) or load a file")
+        Xs = (self._check(X) - self.x_mean_) / self.x_std_
+        d = _pairwise(Xs, self.x_reference_).min(1) / self.distance_scale_
+        return np.where(np.isfinite(d), d, np.inf)
+
+    def set_band(self, q, q_fallback, fallback_scale, d_ok, d_max, n_calibration):
+        """Store the conformal band (per output: ``q`` the quantile of |r - c| / (sd (1 + d))
+        and ``q_fallback`` of |r| / ``fallback_scale`` on held-out runs) and the distances
+        ``d_ok`` < ``d_max`` between which the correction tapers to zero."""
+        arr = {k: np.asarray(v, float).reshape(-1) for k, v in
+               (("q", q), ("q_fallback", q_fallback), ("fallback_scale", fallback_scale))}
+        k = self.y_mean_.size
+        for name, v in arr.items():
+            if v.shape != (k,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise SurrogateError(f"band {name} must be {k} positive finite values, got {v}")
+        d_ok, d_max = float(d_ok), float(d_max)
+        if not (np.isfinite(d_ok) and np.isfinite(d_max) and 0 < d_ok < d_max):
+            raise SurrogateError(f"band distances need 0 < d_ok < d_max, got {d_ok}, {d_max}")
+        self.band_ = {**arr, "d_ok": d_ok, "d_max": d_max, "level": LEVEL,
+                      "n_calibration": int(n_calibration)}
+        return self
+
+    def predict_band(self, X):
+        """The correction and its band with the distance measure: a dict of ``mean`` (n, k)
+        the ensemble mean, ``weight`` (n,) 1 inside the calibrated range, tapering to 0 (the
+        prediction falls back to calibrated UBET) from ``d_ok`` to ``d_max``, ``correction`` =
+        weight * mean, ``sd`` (n, k) = (ensemble spread + scatter) (1 + d), ``half`` (n, k) the
+        half width of the 94% band (conformal where :meth:`set_band` was called, else 1.88
+        sd), ``distance`` (n,), ``conformal`` (bool). Always finite."""
+        mean, sd = self.predict_dist(X)
+        d = self.ood_distance(X)
+        band = getattr(self, "band_", None)
+        sd = sd * (1.0 + np.minimum(d, 1e6))[:, None]
+        if band is None:
+            w = np.ones(d.size)
+            half = 1.88 * sd
+        else:
+            w = np.clip((band["d_max"] - d) / (band["d_max"] - band["d_ok"]), 0.0, 1.0)
+            fall = band["q_fallback"] * band["fallback_scale"]
+            half = w[:, None] * band["q"] * sd + (1.0 - w[:, None]) * fall
+        corr = w[:, None] * mean
+        sd = w[:, None] * sd + (1.0 - w[:, None]) * (
+            band["fallback_scale"] if band else 0.0)
+        for name, v in (("correction", corr), ("half", half), ("sd", sd)):
+            if not np.all(np.isfinite(v)):
+                raise SurrogateError(f"the surrogate's {name} is not finite (overflowing "
+                                     "inputs?); nothing predicted")
+        return {"mean": mean, "weight": w, "correction": corr, "sd": sd, "half": half,
+                "distance": np.minimum(d, 1e6), "conformal": band is not None}
 
     # -- persistence
     def save(self, path, overwrite=False):
@@ -196,6 +296,13 @@ class ResidualSurrogate:
             "n_features_in": self.n_features_in_, "n_outputs": int(self.y_mean_.size),
             "feature_names": _plain(getattr(self, "feature_names_", None)),
             "channels": _plain(getattr(self, "channels_", None)),
+            "distance": {"reference": torch.from_numpy(np.array(self.x_reference_, float)),
+                         "scale": float(self.distance_scale_)},
+            "band": None if getattr(self, "band_", None) is None else {
+                k: (torch.from_numpy(v) if isinstance(v, np.ndarray) else v)
+                for k, v in self.band_.items()},
+            "coefficients": _plain_values(getattr(self, "coefficients_", None)),
+            "provenance": _plain_values(getattr(self, "provenance_", None)),
         }
         buf = io.BytesIO()
         torch.save(payload, buf)
@@ -223,7 +330,8 @@ class ResidualSurrogate:
         try:
             return cls._from_payload(payload)
         except SurrogateError as err:
-            raise SurrogateError(f"{path}: a {FORMAT} file with broken content: {err}") from None
+            raise SurrogateError(f"{path}: a {FORMAT} file with broken content: "
+                                 f"{' '.join(str(err).split())[:300]}") from None
         except (KeyError, IndexError, TypeError, ValueError, AttributeError,
                 RuntimeError) as err:
             # a missing entry, a wrong type, a size mismatch in load_state_dict
@@ -241,7 +349,8 @@ class ResidualSurrogate:
         n_in, n_out = payload["n_features_in"], payload["n_outputs"]
         for name, v in (("n_features_in", n_in), ("n_outputs", n_out)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise SurrogateError(f"{name} must be a whole number >= 1, got {v!r}")
+                raise SurrogateError(f"{name} must be a whole number >= 1, got "
+                                     f"{v if isinstance(v, int) else type(v).__name__}")
         arrays = payload["arrays"]
         if not isinstance(arrays, dict):
             raise SurrogateError("arrays is not a table")
@@ -249,20 +358,53 @@ class ResidualSurrogate:
                   "sigma_aleatoric_"):
             v = arrays[k]
             v = np.asarray(v.numpy() if hasattr(v, "numpy") else v, dtype=float)
-            n = n_in if k.startswith("x") else n_out
+            n, what = (n_in, "inputs") if k.startswith("x") else (n_out, "outputs")
             if v.shape != (n,):
-                raise SurrogateError(f"the scalers have {v.size} {'inputs' if n == n_in else 'outputs'}"
-                                     f" ({k}), the networks {n}")
+                raise SurrogateError(f"the scaler {k} has {v.size} {what}, the networks {n}")
             if not np.all(np.isfinite(v)):
                 raise SurrogateError(f"{k} holds NaN or inf")
-            if k in ("x_std_", "y_std_") and np.any(v <= 0) or np.any(v < 0):
-                raise SurrogateError(f"{k} must be > 0" if k != "sigma_aleatoric_"
-                                     else f"{k} must be >= 0")
+            if k in ("x_std_", "y_std_") and np.any(v <= 0):
+                raise SurrogateError(f"{k} must be > 0")
+            if k == "sigma_aleatoric_" and np.any(v < 0):
+                raise SurrogateError(f"{k} must be >= 0")
             setattr(self, k, v)
         self.written_by_ = payload.get("ubet_version")
         self.n_features_in_ = n_in
         self.feature_names_ = payload["feature_names"]
         self.channels_ = payload["channels"]
+        if self.channels_ is not None and (not isinstance(self.channels_, list) or len(
+                self.channels_) != n_out or not all(isinstance(c, str) for c in self.channels_)):
+            raise SurrogateError(f"channels must be {n_out} names")
+        dist = payload["distance"]
+        ref = _array(dist["reference"], "distance reference")
+        if ref.ndim != 2 or ref.shape[1] != n_in or ref.shape[0] < 1:
+            raise SurrogateError(f"distance reference must be (m, {n_in}), got {ref.shape}")
+        scale = dist["scale"]
+        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (
+                np.isfinite(scale) and scale > 0):
+            raise SurrogateError(f"distance scale must be a positive number, got {scale!r}")
+        self.x_reference_, self.distance_scale_ = ref, float(scale)
+        band = payload["band"]
+        if band is not None:
+            if not isinstance(band, dict):
+                raise SurrogateError("band is not a table")
+            self.set_band(_array(band["q"], "band q"), _array(band["q_fallback"], "band q"),
+                          _array(band["fallback_scale"], "band scale"),
+                          _number(band["d_ok"], "d_ok"), _number(band["d_max"], "d_max"),
+                          _number(band["n_calibration"], "n_calibration"))
+        co = payload.get("coefficients")
+        if co is not None:
+            if not isinstance(co, dict) or not all(
+                    isinstance(k, str) and (v is None or (isinstance(v, (int, float)) and
+                                                          not isinstance(v, bool) and
+                                                          np.isfinite(v)))
+                    for k, v in co.items()):
+                raise SurrogateError("coefficients must be a table of names and numbers")
+            self.coefficients_ = co
+        prov = payload.get("provenance")
+        if prov is not None and not isinstance(prov, dict):
+            raise SurrogateError("provenance must be a table")
+        self.provenance_ = prov
         states = payload["state"]
         if not isinstance(states, list) or not states:
             raise SurrogateError("it holds no networks (an ensemble needs at least one)")
@@ -270,9 +412,52 @@ class ResidualSurrogate:
         for state in states:
             net = self._net(self.n_features_in_, n_out)
             net.load_state_dict(state)
+            if not all(bool(w.isfinite().all()) for w in net.parameters()):
+                raise SurrogateError("a network's weights hold NaN or inf")
             net.eval()
             self.members_.append(net)
         return self
+
+
+def _pairwise(A, B, chunk=512):
+    """(n, m) Euclidean distances over sqrt(p) (so that the scale does not grow with the number
+    of features)."""
+    A, B = np.asarray(A, float), np.asarray(B, float)
+    out = np.empty((A.shape[0], B.shape[0]))
+    bb = np.sum(B**2, 1)
+    for i in range(0, A.shape[0], chunk):
+        a = A[i:i + chunk]
+        d2 = np.sum(a**2, 1)[:, None] + bb[None, :] - 2.0 * a @ B.T
+        out[i:i + chunk] = np.sqrt(np.maximum(d2, 0.0) / max(A.shape[1], 1))
+    return out
+
+
+def _array(v, name):
+    v = np.asarray(v.numpy() if hasattr(v, "numpy") else v, dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise SurrogateError(f"{name} holds NaN or inf")
+    return v
+
+
+def _number(v, name):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SurrogateError(f"{name} must be a number, got {type(v).__name__}")
+    return v
+
+
+def _plain_values(d):
+    """A table of str -> float/None/str/list (storable without pickling)."""
+    if d is None:
+        return None
+    out = {}
+    for k, v in d.items():
+        if v is None or isinstance(v, (str, bool)):
+            out[str(k)] = v
+        elif isinstance(v, (list, tuple)):
+            out[str(k)] = [x if isinstance(x, str) else float(x) for x in v]
+        else:
+            out[str(k)] = float(v)
+    return out
 
 
 def _plain(v):

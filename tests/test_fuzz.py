@@ -127,7 +127,7 @@ VALUES = st.one_of(
              max_size=6),
     st.dictionaries(st.sampled_from(["a0", "a", "b", "station", "x"]),
                     st.sampled_from([0.0, 1.0, [1.0], "x"]), max_size=3),
-)
+).map(copy.deepcopy)     # a fresh copy: sampled lists are shared objects, and get appended to
 
 
 @st.composite
@@ -182,14 +182,51 @@ def damaged_text(draw, text: str):
 BASE_CASE = tomllib.loads((PAPER_DATA / "chi_0.toml").read_text())
 BASE_CASE["numerics"] = {"n_time": 16, "n_span": 8}
 BASE_TEXT = to_toml(BASE_CASE)
+# a rigid-wing case file ([motion]: FLUSI's angles, stroke plane, body attitude, free stream)
+BASE_RIGID = tomllib.loads("""
+[case]
+name = "rigid"
+[conditions]
+frequency = 25.0
+density = 1.2
+[wing]
+span = 0.05
+r_over_R = [0.0, 0.5, 1.0]
+chord = [0.015, 0.014, 0.01]
+feather_axis_offset = 0.003
+[motion]
+side = "right"
+stroke_plane_deg = -30.0
+body_pitch_deg = 10.0
+pivot = [0.0, -0.002, 0.001]
+free_stream = [0.5, 0.0, 0.0]
+[motion.phi_deg]
+a0 = 5.0
+a = [3.0]
+b = [50.0]
+[motion.alpha_deg]
+t_over_T = [0.0, 0.25, 0.5, 0.75, 1.0]
+value = [0.0, 40.0, 0.0, -40.0, 0.0]
+[motion.theta_deg]
+hermite_value = [0.0, 4.0, 0.0, -4.0]
+hermite_slope = [0.0, 0.0, 0.0, 0.0]
+[numerics]
+n_time = 16
+n_span = 8
+""")
 CASE_INPUTS = st.one_of(mutated(BASE_CASE).map(lambda d: to_toml(d).encode()),
-                        damaged_text(BASE_TEXT))
+                        mutated(BASE_RIGID).map(lambda d: to_toml(d).encode()),
+                        damaged_text(BASE_TEXT), damaged_text(to_toml(BASE_RIGID)))
 
 
 def check_case(path):
     """load -> simulate -> finite; any failure must be a one-line UBETError."""
+    from ubet.rigid import RigidCase, simulate_case
+
     try:
-        ds = simulate(load_case(path), engine="numpy")
+        case = load_case(path)
+        ds = simulate_case(case) if isinstance(case, RigidCase) else simulate(case,
+                                                                              engine="numpy")
         check_finite(ds)
     except UBETError as err:
         assert_one_line(err)
@@ -199,10 +236,11 @@ def check_case(path):
     return ds
 
 
-def test_the_base_case_is_legal():
+@pytest.mark.parametrize("base", [BASE_CASE, BASE_RIGID], ids=["hover", "rigid"])
+def test_the_base_cases_are_legal(base):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "case.toml"
-        path.write_text(BASE_TEXT)
+        path.write_text(to_toml(base))
         assert check_case(path) is not None
 
 
@@ -438,7 +476,8 @@ def _tensor_values():
     import torch
 
     return st.sampled_from([torch.zeros(3), torch.zeros(0), torch.full((3,), float("nan")),
-                            torch.ones(2, 2), torch.full((3,), 1e308, dtype=torch.float64), torch.zeros(2),
+                            torch.ones(2, 2), torch.full((3,), 1e308, dtype=torch.float64),
+                            torch.zeros(2), torch.full((2,), -1.0, dtype=torch.float64),
                             torch.tensor(5.0), None, 0, -1, 3, "x", [], {}, True, 1e300])
 
 

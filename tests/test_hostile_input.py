@@ -372,7 +372,7 @@ def _tiny_surrogate():
 @pytest.mark.parametrize("damage, match", [
     (lambda p: p.pop("arrays"), "no entry 'arrays'"),
     (lambda p: p.update(state=[]), "holds no networks"),
-    (lambda p: p.update(n_features_in=7), "the scalers have 3 inputs"),
+    (lambda p: p.update(n_features_in=7), "the scaler x_mean_ has 3 inputs, the networks 7"),
     (lambda p: p["state"][0].pop("0.weight"), "broken content"),
     (lambda p: p["params"].update(hidden=[5]), "broken content"),
     (lambda p: p["params"].update(bogus=1), "broken content"),

@@ -143,15 +143,21 @@ def test_bad_run_cases_in_a_config(refdata, tmp_path, body, match):
 
 @pytest.mark.slow
 def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
-    """On a solver-layout copy of the housefly folder, from the command line alone: calibrate
-    with run = ..., predict the bumblebee run folder with both bands, score it; and validate the
-    posterior directly against the housefly's other wingbeat."""
+    """From the command line alone: calibrate with run = ... on a solver-layout copy of the
+    housefly folder and a FLUSI-style copy of the bumblebee run (its wingbeat 1), predict the
+    WABBIT bumblebee folder's wingbeat 2 with both bands, score it; and validate the posterior
+    directly against the housefly's other wingbeat."""
+    from test_flusi import flusi_folder
+
     solver_layout(HOUSEFLY, tmp_path / "housefly")
     bee = shutil.copytree(BUMBLEBEE, tmp_path / "bumblebee")
+    flusi_folder(BUMBLEBEE, tmp_path / "bumblebee_flusi")    # the same run as FLUSI writes it
     cfg = tmp_path / "cal.toml"
     cfg.write_text('[calibration]\ndraws = 150\ntune = 150\nchains = 2\ncores = 1\n\n'
                    '[[case]]\nname = "housefly"\nrun = "housefly"\n'
-                   'channels = ["Fx", "Fy", "Fz"]\n')
+                   'channels = ["Fx", "Fy", "Fz"]\n\n'
+                   '[[case]]\nname = "bee_flusi"\nrun = "bumblebee_flusi"\ncycle = 1\n'
+                   'channels = ["Fx", "Fz"]\n')
     cal, pred, val, val0 = (tmp_path / n for n in ("cal", "pred", "val", "val0"))
     assert main(["calibrate", str(cfg), "--out", str(cal), "--no-progress"]) == 0
     assert main(["calibrate", "--predict", str(bee), "--posterior", str(cal / "posterior.nc"),

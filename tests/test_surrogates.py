@@ -1,5 +1,6 @@
 """The residual surrogate: inputs and shapes, deterministic seeded training, save/load,
-extrapolation warning, bad files."""
+extrapolation warning, bad files; run-folder channels, the distance measure, the
+leave-one-run-out conformal band, fallback to calibrated UBET, zero-mean corrections."""
 
 import numpy as np
 import pytest
@@ -67,9 +68,9 @@ def test_save_load_round_trip_and_bad_files(data, tmp_path):
     torch.save(payload, tmp_path / "old.pt")
     np.testing.assert_array_equal(ResidualSurrogate.load(tmp_path / "old.pt").predict(X),
                                   s.predict(X))
-    payload["format"] = "ubet-residual-surrogate/1"
+    payload["format"] = "ubet-residual-surrogate/2"
     torch.save(payload, tmp_path / "v1.pt")
-    with pytest.raises(SurrogateError, match="is not a ubet-residual-surrogate/2 file"):
+    with pytest.raises(SurrogateError, match="is not a ubet-residual-surrogate/3 file"):
         ResidualSurrogate.load(tmp_path / "v1.pt")
 
 
@@ -85,7 +86,7 @@ def test_loading_a_surrogate_file_cannot_run_code(tmp_path):
     import torch
 
     _Exploit.target = str(tmp_path / "pwned")
-    torch.save({"format": "ubet-residual-surrogate/2", "payload": _Exploit()},
+    torch.save({"format": "ubet-residual-surrogate/3", "payload": _Exploit()},
                tmp_path / "evil.pt")
     with pytest.raises(SurrogateError, match="not a readable surrogate"):
         ResidualSurrogate.load(tmp_path / "evil.pt")
@@ -107,6 +108,117 @@ def test_bad_inputs_and_extrapolation_warning(data):
     far[:, FEATURE_NAMES.index("speed")] *= 10
     with pytest.warns(ExtrapolationWarning, match="outside its training inputs"):
         s.predict(far)
+
+
+def test_distance_widens_the_band_and_far_inputs_fall_back(data):
+    _, X, y, _ = data
+    s = ResidualSurrogate(random_state=0, **FAST).fit(X, y)
+    d_in = s.ood_distance(X)
+    far = X.copy()
+    far[:, FEATURE_NAMES.index("speed")] = 10 * far[:, FEATURE_NAMES.index("speed")] + 5
+    d_far = s.ood_distance(far)
+    assert np.median(d_in) < 1.0 and np.all(d_far > 5 * np.median(d_in))
+    b = s.predict_band(X)                     # not calibrated: 1.88 sd, no fallback
+    assert not b["conformal"] and np.all(b["weight"] == 1)
+    np.testing.assert_allclose(b["half"], 1.88 * b["sd"])
+    s.set_band([1.5, 1.5], [2.0, 2.0], [0.3, 0.2], d_ok=1.0, d_max=2.0, n_calibration=100)
+    with pytest.warns(ExtrapolationWarning):
+        bf = s.predict_band(far)
+    assert np.all(bf["weight"] == 0) and np.all(bf["correction"] == 0)
+    np.testing.assert_allclose(bf["half"], np.broadcast_to([0.6, 0.4], bf["half"].shape))
+    bi = s.predict_band(X)
+    assert np.all(bi["weight"] == 1)
+    np.testing.assert_allclose(bi["half"], 1.5 * bi["sd"])
+    mean, sd = s.predict_dist(X)               # the band grows with the distance
+    np.testing.assert_allclose(bi["sd"], sd * (1 + d_in)[:, None])
+    with pytest.raises(SurrogateError, match="d_ok < d_max"):
+        s.set_band([1, 1], [1, 1], [1, 1], 2.0, 1.0, 10)
+    huge = X.copy()
+    huge[:, 0] = 1e300                         # never a non-finite value: finite or an error
+    with pytest.warns(ExtrapolationWarning):
+        try:
+            out = s.predict_band(huge)
+        except SurrogateError:
+            pass
+        else:
+            assert all(np.all(np.isfinite(out[k])) for k in ("correction", "half", "sd"))
+
+
+def _synthetic_runs(n_time=60):
+    """Three 'runs' (hover cases under other coefficients) with a reference = UBET + a bump
+    after each reversal + an offset (which the zero-mean correction must leave alone)."""
+    runs = []
+    for k, scale in enumerate((0.8, 1.0, 1.25)):
+        case = make_case(n_time=n_time, n_span=16, cl1=1.7 * scale, cd1=1.6 * scale)
+        rc = from_hover(case)
+        since = features(rc)[:, FEATURE_NAMES.index("since_reversal")]
+        bump = np.exp(-((since - 0.06) / 0.04) ** 2)
+        ref = {"L": (rc.ubet["total"]["L_plus"] + 0.5 * bump + 0.1 * k),
+               "D": (rc.ubet["total"]["D_plus"] - 0.3 * bump)}
+        ds_q = _q(case)
+        runs.append([from_hover(case, {"L": ref["L"] * ds_q, "D": ref["D"] * ds_q},
+                                f"run{k}")])
+    return runs
+
+
+def _q(case):
+    from ubet import simulate
+
+    ds = simulate(case, engine="numpy")
+    return 0.5 * case.conditions.density * ds.attrs["U_m_s"] ** 2 * case.wing.area
+
+
+def test_leave_one_run_out_band_zero_mean_correction_and_file(tmp_path):
+    from surrogates.train import correct, fit_across_runs
+
+    runs = _synthetic_runs()
+    sur, summary = fit_across_runs(runs, CHANNELS, random_state=0, n_members=2,
+                                   hidden=(16, 16), max_epochs=400, patience=50)
+    assert sur.band_["n_calibration"] == 3 * 60 and summary["band"]["d_max"] > 0
+    assert np.all(sur.band_["q"] > 0) and np.all(sur.band_["q_fallback"] > 0)
+    out, info = correct(runs[1][0], sur)
+    for ch in CHANNELS:
+        v = out[ch]
+        assert abs(np.mean(v["corrected"] - v["ubet"])) < 1e-12     # zero mean over a wingbeat
+        assert np.all(v["lo"] <= v["corrected"]) and np.all(v["corrected"] <= v["hi"])
+        assert all(np.all(np.isfinite(v[k])) for k in v)
+    # the bump is learnt: the corrected L+ is closer to the reference than UBET alone
+    ref = runs[1][0].reference["L_plus"]
+    err0 = np.std(ref - out["L_plus"]["ubet"])
+    err1 = np.std(ref - out["L_plus"]["corrected"])
+    assert err1 < 0.7 * err0, (err0, err1)
+    sur.coefficients_ = {"cl1": 1.7, "c_rot": None}
+    back = ResidualSurrogate.load(sur.save(tmp_path / "s.pt"))
+    assert back.band_["d_ok"] == sur.band_["d_ok"] and back.coefficients_ == sur.coefficients_
+    X = features(runs[0][0])
+    for k in ("correction", "half", "weight"):
+        np.testing.assert_array_equal(back.predict_band(X)[k], sur.predict_band(X)[k])
+
+
+def test_run_folder_channels_are_the_reference_normalised():
+    from conftest import REFDATA
+
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    from surrogates.features import RUN_CHANNELS, from_run
+    from ubet import Coefficients
+    from ubet.io.refcases import housefly
+
+    ref = housefly(REFDATA, cycle=1, n_time=40)
+    rc = from_run(ref, Coefficients())
+    assert rc.channels == RUN_CHANNELS
+    model = ref.model(Coefficients(), induced_velocity=False)
+    q = model["Fz"] / rc.ubet["total"]["Fz_plus"]
+    np.testing.assert_allclose(q, q[0])                  # one q for every sample
+    np.testing.assert_allclose(rc.reference["L_plus"] * q[0], ref.reference["L"])
+    # the stroke-plane L of the inputs is the model's L (one definition)
+    np.testing.assert_allclose(rc.ubet["total"]["L_plus"] * q[0], model["L"], rtol=1e-9,
+                               atol=1e-12 * np.max(np.abs(model["L"])))
+    X = features(rc)
+    assert X.shape == (40, len(FEATURE_NAMES)) and np.all(np.isfinite(X))
+    assert X[0, FEATURE_NAMES.index("advance_ratio")] > 0
+    with pytest.raises(SurrogateError, match="unknown run channel"):
+        from_run(ref, Coefficients(), channels=("Fq_plus",))
 
 
 @pytest.mark.slow
@@ -134,12 +246,36 @@ reference = "housefly"
 cycle = 1
 refdata = "{REFDATA}"
 """)
+    import time
+
+    t0 = time.perf_counter()
     sur, summary = train_from_config(cfg, tmp_path / "s.pt", progress=False)
+    assert time.perf_counter() - t0 < 60                     # the issue: <= 1 minute
     assert summary["samples"] == 200 and (tmp_path / "s.pt.json").is_file()
+    assert sur.channels_ == ["Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_plus"]
+    assert isinstance(summary["band"], dict)                 # two runs: a conformal band
     case = load_case(PAPER_DATA / "chi_0.toml")
     with pytest.warns(ExtrapolationWarning):  # a KUBeetle is far from the WABBIT insects
         out = corrected(case, sur)
+    assert set(out) == {"L_plus", "D_plus"}
     base, value, sd = out["L_plus"]
     assert base.shape == value.shape == sd.shape and np.all(sd > 0)
-    with pytest.raises(SurrogateError, match="exists"):
+    assert abs(np.mean(value - base)) < 1e-9 * np.max(np.abs(base))    # zero-mean correction
+    from ubet.errors import UBETError
+
+    with pytest.raises(UBETError, match="exists"):
         train_from_config(cfg, tmp_path / "s.pt", progress=False)
+    # the command line on a run folder: every channel, with band and weight
+    from ubet.cli import main
+    from ubet.io.runs import REFERENCE_RUNS
+
+    folder = REFDATA / REFERENCE_RUNS["housefly"]["run"]
+    assert main(["predict", "--run", str(folder), "--cycle", "1", "--out",
+                 str(tmp_path / "o"), "--surrogate", str(tmp_path / "s.pt"),
+                 "--no-figures"]) == 0
+    import pandas as pd
+
+    df = pd.read_csv(tmp_path / "o" / "corrected.csv")
+    for ch in ("Fx+", "Fz+", "P+"):
+        assert {f"{ch} corrected [-]", f"{ch} corrected q0.97 [-]"} <= set(df.columns)
+    assert np.all(np.isfinite(df.values)) and df["surrogate weight [-]"].max() == 1.0

@@ -67,9 +67,9 @@ def _predict(args):
                         f"{args.case} if it is a WABBIT/FLUSI run folder")
     case = _run_as_case(args.run, args.cycle) if args.run else load_case(args.case)
     rigid = isinstance(case, RigidCase)
-    if rigid and args.surrogate:
+    if rigid and args.surrogate and not args.run:
         raise UBETError(f"{args.case}: --surrogate corrects hover case files ([kinematics]) "
-                        "only; this is a rigid-wing case file ([motion])")
+                        "and run folders (--run); this is a rigid-wing case file ([motion])")
     out = Path(args.out)
     files = [out / "timeseries.csv", out / "summary.csv", out / "result.nc"]
     if not args.no_figures:
@@ -79,8 +79,10 @@ def _predict(args):
     check_writable(files, args.overwrite)
     if args.surrogate:   # open it before any simulation: a bad file fails in a second
         try:
+            from surrogates.features import channel_label
             from surrogates.model import ResidualSurrogate
-            from surrogates.train import corrected
+            from surrogates.train import corrected_run, correct, from_hover, \
+                _surrogate_coefficients
         except ImportError as err:  # pragma: no cover - depends on the install
             raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}")
         surrogate = ResidualSurrogate.load(args.surrogate)
@@ -89,11 +91,31 @@ def _predict(args):
     if args.surrogate:
         import numpy as np
 
+        import dataclasses
+
+        if rigid:     # a run folder: every channel the surrogate corrects, calibrated UBET
+            from .io.runs import run_case
+
+            ref = run_case(args.run, cycle=case.cycle, grid="start")
+            fixed, info = corrected_run(ref, surrogate)
+            base_label = "ubet calibrated (induced velocity off)"
+        else:
+            hover = dataclasses.replace(case, induced_velocity=False, coefficients=(
+                _surrogate_coefficients(surrogate, case.coefficients)))
+            fixed, info = correct(from_hover(hover), surrogate)
+            base_label = "ubet (induced velocity off)"
         cols = {"t/T [-]": ds.t_over_T.values}
-        for ch, (base, value, sd) in corrected(case, surrogate).items():
-            name = ch.replace("_plus", "+")
-            cols.update({f"{name} ubet (induced velocity off) [-]": base,
-                         f"{name} corrected [-]": value, f"{name} corrected sd [-]": sd})
+        for ch, v in fixed.items():
+            name = channel_label(ch)
+            cols.update({f"{name} {base_label} [-]": v["ubet"],
+                         f"{name} corrected [-]": v["corrected"],
+                         f"{name} corrected sd [-]": v["sd"],
+                         f"{name} corrected q0.03 [-]": v["lo"],
+                         f"{name} corrected q0.97 [-]": v["hi"]})
+        cols["surrogate weight [-]"] = info["weight"]     # 0: fallback to calibrated UBET
+        cols["surrogate distance [-]"] = info["distance"]
+        for note in info["notes"]:
+            print(f"  surrogate: {note}")
         bad = [k for k, v in cols.items() if not np.all(np.isfinite(v))]
         if bad:
             raise NonFiniteError(f"the surrogate-corrected {bad[0]} is not finite; nothing was "
@@ -319,9 +341,10 @@ def build_parser():
                    "wing of a WABBIT/FLUSI run folder (non-dimensional, rho = R = f = 1)")
     p.add_argument("--cycle", type=int, help="wingbeat of --run (default: the last whole one)")
     p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--surrogate", metavar="FILE", help="also write corrected.csv: L+ and D+ "
-                   "corrected by a trained residual surrogate, with its standard deviation "
-                   "(hover case files only)")
+    p.add_argument("--surrogate", metavar="FILE", help="also write corrected.csv: the "
+                   "channels a trained residual surrogate corrects (L+ and D+ of a hover case "
+                   "file; Fx+ .. P+ of a --run folder), with standard deviation and 94%% band "
+                   "(hover case files and run folders)")
     common(p)
     p.set_defaults(func=_predict)
 
