@@ -41,18 +41,26 @@ def summary(idata, var_names):
 
 
 def diagnostics(idata, var_names) -> dict:
-    """R-hat, bulk and tail ESS, divergences after tuning, BFMI per chain."""
+    """R-hat, bulk and tail ESS, divergences after tuning, BFMI per chain (the energy
+    diagnostic), the share of draws that hit the maximum tree depth and the deepest tree."""
     rhat = az.rhat(idata, var_names=var_names)
     ess_bulk = az.ess(idata, var_names=var_names, method="bulk")
     ess_tail = az.ess(idata, var_names=var_names, method="tail")
-    div = int(idata.sample_stats["diverging"].sum()) if "diverging" in idata.sample_stats else 0
+    stats = idata.sample_stats
+    div = int(stats["diverging"].sum()) if "diverging" in stats else 0
     bfmi = np.atleast_1d(az.bfmi(idata)).tolist()
+    # PyMC's NUTS: reached_max_treedepth per draw, tree_depth the depth reached
+    saturated = (float(stats["reached_max_treedepth"].mean())
+                 if "reached_max_treedepth" in stats else 0.0)
+    depth = int(stats["tree_depth"].max()) if "tree_depth" in stats else None
     return {
         "rhat_max": float(max(float(rhat[v].max()) for v in rhat.data_vars)),
         "ess_bulk_min": float(min(float(ess_bulk[v].min()) for v in ess_bulk.data_vars)),
         "ess_tail_min": float(min(float(ess_tail[v].min()) for v in ess_tail.data_vars)),
         "divergences": div,
         "bfmi": [float(b) for b in bfmi],
+        "treedepth_saturated": saturated,
+        "treedepth_max": depth,
     }
 
 

@@ -224,7 +224,7 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
     from ubet.io.reference import read_csv
     from ubet.simulate import Discretisation
 
-    from .data import hover_run, rigid_run
+    from .data import hover_run, model_unit, rigid_run
 
     if "data" not in table:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
@@ -241,6 +241,12 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
     if missing:
         raise CalibrationError(f"case {name!r}: {table['data']} has no channel "
                                f"{', '.join(missing)}; it has {', '.join(hist.channels)}")
+    for c in channels:    # the model's channels are SI (or normalised, '-')
+        want = model_unit(c)
+        if hist.units[c] != want:
+            raise CalibrationError(f"case {name!r}: {table['data']} column {c} is in "
+                                   f"[{hist.units[c]}], but the model's {c} is in [{want}]; "
+                                   f"convert the column to {want}")
     cycle = int(table.get("cycle", hist.complete_cycles()[-1] if hist.complete_cycles() else 0))
     t = np.arange(n_time) / (n_time * f)
     one = hist.cycle(cycle)

@@ -12,7 +12,8 @@ from ubet.rigid import simulate_rigid
 
 from .model import CalibrationCase, CalibrationError
 
-__all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case"]
+__all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case",
+           "model_unit"]
 
 #: channels of a rigid-wing case: global-frame force, moment about the pivot, feather moment,
 #: aerodynamic power
@@ -20,6 +21,15 @@ RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
 #: channels of a hover (paper) case: Eqs. (18)-(20) and section 3.2, dimensional or normalised
 HOVER_CHANNELS = ("L", "D", "M_f", "Y", "Z", "M", "L_plus", "D_plus", "M_f_plus", "Y_plus",
                   "Z_plus", "M_plus")
+
+
+def model_unit(channel: str) -> str:
+    """The SI unit of a dimensional model channel (hover or rigid-wing), '-' if normalised."""
+    if channel.endswith("_plus"):
+        return "-"
+    if channel == "P":
+        return "W"
+    return "N m" if channel[0] == "M" else "N"
 
 
 def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHANNELS):

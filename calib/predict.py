@@ -46,7 +46,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
     """A run folder (WABBIT/FLUSI) or a case file (hover or rigid-wing TOML) as a target."""
     from ubet.io import load_case
 
-    from .data import HOVER_CHANNELS, RIGID_CHANNELS, hover_run, rigid_run
+    from .data import HOVER_CHANNELS, RIGID_CHANNELS, hover_run, model_unit, rigid_run
 
     path = Path(path)
     if path.is_dir():
@@ -78,7 +78,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
         phase = case.cycle + np.arange(case.n_time) / case.n_time
         t = phase / f
         run = rigid_run(case.motion, case.wing, f, case.density, t, case.n_span, chans)
-        units = {c: "N" if c[0] == "F" else "W" if c == "P" else "N m" for c in chans}
+        units = {c: model_unit(c) for c in chans}
         bad = [c for c in chans if c not in RIGID_CHANNELS]
         cycle_ = case.cycle
     else:
@@ -89,8 +89,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
         phase = np.arange(n) / n
         t = phase / f
         run = hover_run(case, chans) if not bad else None
-        units = {c: "-" if c.endswith("_plus") else "N m" if c.startswith("M") else "N"
-                 for c in chans}
+        units = {c: model_unit(c) for c in chans}
         cycle_ = 0
     if bad:
         raise CalibrationError(f"{path}: no channel {', '.join(bad)} in this kind of case")
@@ -181,6 +180,7 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
     import matplotlib.pyplot as plt
 
     from ubet.io import check_writable
+    from ubet.io.cases import atomic_path
     from ubet.plots import figure_bands
 
     out = Path(out)
@@ -198,8 +198,9 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
     if not np.all(np.isfinite(values)):
         raise UBETError("the prediction is not finite; nothing written")
     out.mkdir(parents=True, exist_ok=True)
-    np.savetxt(out / "prediction.csv", values, delimiter=",", header=",".join(cols),
-               comments="", fmt="%.10g")
+    with atomic_path(out / "prediction.csv") as tmp:
+        np.savetxt(tmp, values, delimiter=",", header=",".join(cols), comments="",
+                   fmt="%.10g")
     meta = {"format": "ubet-prediction/1", "name": target.name, "target": target.origin,
             "posterior": str(Path(posterior).resolve()) if isinstance(posterior, (str, Path))
             else None, "family": pred["family"], "likelihood": pred["likelihood"],
@@ -207,7 +208,8 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
             "time_unit": target.time_unit,
             "quantiles": list(PROBS), "bands": BANDS, "cycle_means": pred["cycle_means"],
             "notes": list(pred["notes"])}
-    (out / "prediction.json").write_text(json.dumps(meta, indent=2, allow_nan=False))
+    with atomic_path(out / "prediction.json") as tmp:
+        tmp.write_text(json.dumps(meta, indent=2, allow_nan=False))
     rows = []
     for ch in target.channels:
         cm = pred["cycle_means"][ch]
@@ -217,6 +219,7 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
                      "title": f"{ch}: cycle mean {cm['mean']:.4g} (94% coefficient "
                               f"{cm['coefficient'][0]:.4g} .. {cm['coefficient'][-1]:.4g})"})
     fig = figure_bands(pred["phase"], rows, f"{target.name}: calibrated UBET")
-    fig.savefig(out / "prediction.png", dpi=110)
+    with atomic_path(out / "prediction.png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return files

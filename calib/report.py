@@ -246,5 +246,10 @@ def _warnings(diag):
         w.append(f"{diag['divergences']} divergent transitions after tuning")
     bfmi = [b for b in diag["bfmi"] if _finite(b)]
     if bfmi and min(bfmi) < 0.3:
-        w.append(f"BFMI down to {min(bfmi):.2f} (< 0.3)")
+        w.append(f"BFMI down to {min(bfmi):.2f} (< 0.3): the energy diagnostic says the "
+                 "sampler explores the tails poorly")
+    if diag.get("treedepth_saturated", 0.0) > 0.01:
+        w.append(f"{100 * diag['treedepth_saturated']:.0f}% of draws hit the maximum tree "
+                 f"depth ({diag.get('treedepth_max')}): the posterior is badly scaled or "
+                 "strongly correlated; sampling is slow and may be incomplete")
     return w

@@ -200,3 +200,21 @@ def test_predict_a_run_folder(refdata, tmp_path, capsys):
     assert len(text) == 201 and text[0].startswith("t [s],t/T [-]")
     assert main(["predict", str(BUMBLEBEE), "--out", str(tmp_path / "q")]) == 2
     assert "--run" in capsys.readouterr().err
+
+
+def test_user_csv_in_other_units_is_refused(tmp_path):
+    """A CSV of lift in degrees (or body weights) cannot calibrate a model in newtons."""
+    from calib.config import load_config
+    from calib.model import CalibrationError
+
+    root = Path(__file__).resolve().parents[1]
+    case = root / "data" / "paper_kubeetle" / "chi_0.toml"
+    t = np.linspace(0.0, 2.0 / 38.5, 201)
+    for unit in ("deg", "m_body g"):
+        (tmp_path / "d.csv").write_text("t [s],L [%s]\n" % unit + "\n".join(
+            f"{x:.12g},{np.sin(2 * np.pi * 38.5 * x):.12g}" for x in t) + "\n")
+        (tmp_path / "c.toml").write_text(f'[[case]]\nname = "w"\ncase_file = "{case}"\n'
+                                         'data = "d.csv"\nchannels = ["L"]\n')
+        with pytest.raises(CalibrationError, match=r"column L is in \[.*\], but the model's L "
+                                                   r"is in \[N\]"):
+            load_config(tmp_path / "c.toml")

@@ -215,9 +215,15 @@ def _calibrate(args):
 
     print(f"R-hat max {num(d['rhat_max'], '.3f')}, ESS bulk min {num(d['ess_bulk_min'], '.0f')}"
           f", tail min {num(d['ess_tail_min'], '.0f')}, divergences {d['divergences']}, BFMI "
-          f"{', '.join(num(b, '.2f') for b in d['bfmi'])}")
+          f"{', '.join(num(b, '.2f') for b in d['bfmi'])}, max tree depth "
+          f"{d.get('treedepth_max')} ({100 * d.get('treedepth_saturated', 0.0):.0f}% of draws "
+          "at the limit)")
     for w in summary["warnings"]:
         print(f"warning: {w}")
+    free = [r["parameter"] for r in summary["parameters"] if "post_mean" in r]
+    blind = [n for n in free if n not in summary["identified_by_channels"]]
+    if blind:
+        print(f"note: the channels cannot inform {', '.join(blind)}: they keep their priors")
     for row in summary["parameters"]:
         if "post_mean" in row:
             print(f"  {row['parameter']:20s} prior mean {num(row['prior_mean'], '8.4f')}   "

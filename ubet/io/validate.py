@@ -129,7 +129,7 @@ def write_scores(scores, pred, reference, units, notes, out, overwrite=False) ->
     import matplotlib.pyplot as plt
 
     from ..plots import figure_bands
-    from .cases import check_writable
+    from .cases import atomic_path, check_writable
 
     out = Path(out)
     files = [out / n for n in ("scores.csv", "scores.json", "validation.png")]
@@ -140,9 +140,10 @@ def write_scores(scores, pred, reference, units, notes, out, overwrite=False) ->
     for ch, row in scores.items():
         lines.append(",".join([ch, *("" if row.get(k) is None else f"{row[k]:.6g}"
                                      for k in keys)]))
-    (out / "scores.csv").write_text("\n".join(lines) + "\n")
+    with atomic_path(out / "scores.csv") as tmp:
+        tmp.write_text("\n".join(lines) + "\n")
     meta = pred["meta"]
-    (out / "scores.json").write_text(json.dumps(
+    text = (json.dumps(
         {"prediction": meta.get("name"), "target": meta.get("target"), "units": units,
          "scores": scores, "notes": notes,
          "definitions": "NRMSE = RMS(model - ref) / RMS(ref); mean_error = mean model - mean "
@@ -150,6 +151,8 @@ def write_scores(scores, pred, reference, units, notes, out, overwrite=False) ->
                         "the model lags); *_inside_94: share of the reference inside the 94% "
                         "band; *_width_94_over_rms: its mean width / RMS(ref)"},
         indent=2, allow_nan=False))
+    with atomic_path(out / "scores.json") as tmp:
+        tmp.write_text(text)
     rows = [{"channel": ch, "unit": units[ch], "mean": pred["mean"][ch],
              "reference": reference[ch],
              "bands": {k: (b[ch][0], b[ch][-1]) for k, b in pred["bands"].items() if ch in b},
@@ -157,6 +160,7 @@ def write_scores(scores, pred, reference, units, notes, out, overwrite=False) ->
                       f"{s['mean_ref']:.4g}"} for ch, s in scores.items()]
     fig = figure_bands(pred["phase"], rows,
                        f"{meta.get('name')}: model and bands over the reference")
-    fig.savefig(out / "validation.png", dpi=110)
+    with atomic_path(out / "validation.png") as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
     return files
