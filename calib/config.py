@@ -37,6 +37,8 @@ cycle_means = { Fz = [1.24, 0.05] }   # optional extra likelihood: mean and sd o
 name = "my_wing"
 case_file = "my_wing.toml"        # schema in the README (hover kinematics)
 data = "my_wing_cfd.csv"          # header with units: t [s], L [N], D [N], ...
+periodic = true                   # optional: the data are one wingbeat, wrap around (default:
+                                  # when the samples end before the model's last time)
 channels = ["L", "D", "M_f"]
 
 [priors.rotational_drag] # optional overrides; see calib/priors.py for the defaults
@@ -69,7 +71,7 @@ CALIBRATION = ("family", "likelihood", "terms", "draws", "tune", "chains", "core
                "target_accept")
 CASE = ("name", "reference", "refdata", "run", "cycle", "n_time", "n_span", "channels",
         "case_file", "data", "cycle_means", "side", "kinematics", "kinematics_file", "wing_file",
-        "grid")
+        "grid", "periodic")
 RUN_KEYS = ("side", "kinematics", "kinematics_file", "wing_file", "grid")
 
 
@@ -250,7 +252,14 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
     cycle = int(table.get("cycle", hist.complete_cycles()[-1] if hist.complete_cycles() else 0))
     t = np.arange(n_time) / (n_time * f)
     one = hist.cycle(cycle)
-    one = one.resample(t + cycle / f, method="cubic") if one.time.size > 3 else one
+    periodic = table.get("periodic")
+    if periodic is not None and not isinstance(periodic, bool):
+        raise CalibrationError(f"case {name!r}: periodic must be true or false, got "
+                               f"{periodic!r}")
+    if periodic is None:   # one wingbeat sampled without its end point: wrap around
+        periodic = bool(one.time[-1] < t[-1] + cycle / f)
+    one = (one.resample(t + cycle / f, method="cubic", periodic=periodic)
+           if one.time.size > 3 else one)
     observed = {c: one.channel(c) for c in channels}
     run = (rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span,
                      tuple(channels)) if rigid else hover_run(case, tuple(channels)))

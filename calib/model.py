@@ -28,8 +28,7 @@ from ubet.coefficients import Coefficients
 from ubet.errors import UBETError
 
 from . import likelihood as lik
-from .priors import (FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors,
-                     fourier_curves)
+from .priors import FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors, fourier_curves
 
 __all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
            "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model",
@@ -471,9 +470,10 @@ def predict(idata, responses, family, phase, noise=None, random_seed=0,
     return xr.Dataset(data, coords={"quantile": q})
 
 
-def coefficient_curves(idata, family, alpha_deg=np.linspace(0, 90, 91)):
+def coefficient_curves(idata, family, alpha_deg=None):
     """Posterior C_L(alpha), C_D(alpha) draws, (n_draws, n_alpha) each, from every parameter's
-    draws or fixed value (:func:`posterior_params`)."""
+    draws or fixed value (:func:`posterior_params`); alpha 0..90 deg by 1 deg by default."""
+    alpha_deg = np.linspace(0, 90, 91) if alpha_deg is None else alpha_deg
     from ubet.backend import NUMPY
     from ubet.coefficients import lift_drag
 

@@ -20,8 +20,15 @@ import numpy as np
 
 from ubet.errors import CFDDataError, UBETError
 
-from .model import (CalibrationError, channel_scale, mean_model, posterior_params,
-                    posterior_terms, predict, unit_responses)
+from .model import (
+    CalibrationError,
+    channel_scale,
+    mean_model,
+    posterior_params,
+    posterior_terms,
+    predict,
+    unit_responses,
+)
 
 __all__ = ["Target", "load_target", "load_posterior", "predict_target", "fitted_channels",
            "PROBS"]

@@ -14,8 +14,15 @@ import numpy as np  # noqa: E402
 
 from ubet.io.scores import metrics  # noqa: E402
 
-from .model import (CalibrationSpec, LIT, coefficient_curves, fit, mean_model,  # noqa: E402
-                    posterior_params, terms_for)
+from .model import (  # noqa: E402
+    LIT,
+    CalibrationSpec,
+    coefficient_curves,
+    fit,
+    mean_model,
+    posterior_params,
+    terms_for,
+)
 from .priors import Prior  # noqa: E402
 
 __all__ = ["bands", "coverage", "cycle_mean_band", "before_after", "prior_posterior", "band_figure",

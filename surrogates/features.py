@@ -223,7 +223,8 @@ def _since_reversal(t, stroke):
 
 
 FEATURE_NAMES = (
-    ("advance_ratio", "reduced_frequency", "phase", "since_reversal", "stroke", "angle", "rate", "acceleration", "aoa", "pitch_rate",
+    ("advance_ratio", "reduced_frequency", "phase", "since_reversal", "stroke", "angle", "rate",
+     "acceleration", "aoa", "pitch_rate",
      "speed", "L_trans", "L_rot", "L_am", "D_trans", "D_rot", "D_am")
     + tuple(f"L_lag{lag:.2f}" for lag in LAGS) + tuple(f"D_lag{lag:.2f}" for lag in LAGS)
     + tuple(f"aoa_lag{lag:.2f}" for lag in LAGS))

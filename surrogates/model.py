@@ -151,7 +151,7 @@ class ResidualSurrogate:
             opt = torch.optim.Adam(net.parameters(), lr=self.learning_rate,
                                    weight_decay=self.weight_decay)
             best, best_state, wait, hist = np.inf, None, 0, []
-            for epoch in range(self.max_epochs):
+            for _ in range(self.max_epochs):
                 opt.zero_grad()
                 loss = torch.mean((net(xt) - yt) ** 2)
                 loss.backward()

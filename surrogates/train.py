@@ -44,8 +44,16 @@ import numpy as np
 from ubet.errors import check_keys
 from ubet.io import read_toml
 
-from .features import (CHANNELS, DEFAULT_RUN_CHANNELS, FEATURE_NAMES, RUN_CHANNELS,
-                       SurrogateError, features, from_hover, from_run)
+from .features import (
+    CHANNELS,
+    DEFAULT_RUN_CHANNELS,
+    FEATURE_NAMES,
+    RUN_CHANNELS,
+    SurrogateError,
+    features,
+    from_hover,
+    from_run,
+)
 from .model import LEVEL, ResidualSurrogate
 
 __all__ = ["residual_cases_from_config", "training_runs_from_config", "fit_across_runs",

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ubet import (Case, Conditions, Discretisation, FourierSeries, Kinematics, WingGeometry)
+from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, WingGeometry
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_DATA = ROOT / "data" / "paper_kubeetle"

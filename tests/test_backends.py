@@ -3,12 +3,11 @@ torch agree to 1e-12, and their gradients are right."""
 
 import numpy as np
 import pytest
+from conftest import make_case
 
 from ubet import Coefficients
 from ubet.frames import stroke_sign
 from ubet.simulate import wing_loads
-
-from conftest import make_case
 
 # c_rot and added_mass_pitch_factor default to None; spanwise_drag has no effect in hover
 FREE = [n for n in Coefficients.names()

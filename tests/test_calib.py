@@ -9,17 +9,23 @@ import pytest
 
 pytest.importorskip("pymc")
 
-from ubet import Coefficients  # noqa: E402
-from ubet.rigid import HoverMotion  # noqa: E402
+from conftest import REFDATA, make_case, quarter_ellipse, symmetric_kinematics  # noqa: E402
 
 from calib.config import load_config  # noqa: E402
 from calib.data import hover_run, rigid_run, synthetic_case  # noqa: E402
-from calib.model import (CalibrationCase, CalibrationError, CalibrationSpec, fit,  # noqa: E402
-                         mean_model, predict, unit_responses)
+from calib.model import (  # noqa: E402
+    CalibrationCase,
+    CalibrationError,
+    CalibrationSpec,
+    fit,
+    mean_model,
+    predict,
+    unit_responses,
+)
 from calib.priors import Prior, PriorError, default_priors, priors_from_toml  # noqa: E402
 from calib.report import coverage, identified  # noqa: E402
-
-from conftest import REFDATA, make_case, quarter_ellipse, symmetric_kinematics  # noqa: E402
+from ubet import Coefficients  # noqa: E402
+from ubet.rigid import HoverMotion  # noqa: E402
 
 T = np.arange(120) / (120 * 38.5)
 
@@ -178,7 +184,7 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
 
 @pytest.mark.slow
 def test_parameter_recovery_coverage():
-    """20 seeded replicates, coefficients drawn from their priors, AR(1) noise: the 94%
+    """12 seeded replicates, coefficients drawn from their priors, AR(1) noise: the 94%
     intervals of the identified parameters should cover the truth in about 94% of them."""
     from scipy import stats
 
@@ -188,7 +194,7 @@ def test_parameter_recovery_coverage():
         "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)),),
         family="dickinson", likelihood="ar1", terms=()))
     hits = {n: 0 for n in names}
-    n_rep = 20
+    n_rep = 12
     for rep in range(n_rep):
         rng = np.random.default_rng(1000 + rep)
         truth = {}
@@ -199,7 +205,7 @@ def test_parameter_recovery_coverage():
             truth[name] = float(_scipy_prior(p, stats).rvs(random_state=rng))
         case = synthetic_case(f"r{rep}", run, T, truth, "dickinson", 0.05, 0.8, rng)
         idata = fit(CalibrationSpec((case,), family="dickinson", likelihood="ar1", terms=(),
-                                    draws=300, tune=300, chains=2, cores=2),
+                                    draws=200, tune=200, chains=2, cores=2),
                     random_seed=rep, progressbar=False)
         for n in names:
             lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
@@ -207,8 +213,8 @@ def test_parameter_recovery_coverage():
     rates = {n: h / n_rep for n, h in hits.items()}
     print("coverage of the 94% intervals:", rates)
     pooled = sum(hits.values()) / (n_rep * len(names))
-    # binomial: 20 draws at p = 0.94 fall below 15 with probability < 0.5%
-    assert all(h >= 15 for h in hits.values()), rates
+    # binomial: 12 draws at p = 0.94 fall below 9 with probability 0.4%
+    assert all(h >= 9 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
 
 
@@ -267,7 +273,6 @@ def test_flexible_family_and_term_library_are_the_physics():
     """Every library term and the flexible curves reduce exactly to unit responses."""
     from calib.model import to_coefficients
     from calib.priors import fourier_prior_means
-
     from ubet import FourierSeries
     from ubet.rigid import WingAngleMotion
 

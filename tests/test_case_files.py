@@ -4,11 +4,10 @@ import textwrap
 
 import numpy as np
 import pytest
-
-from ubet import CaseFileError, ConditionsError, Conditions, KinematicsError, GeometryError
-from ubet.io import load_case
-
 from conftest import PAPER_DATA
+
+from ubet import CaseFileError, Conditions, ConditionsError, GeometryError, KinematicsError
+from ubet.io import load_case
 
 GOOD = textwrap.dedent("""
     [case]

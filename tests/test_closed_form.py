@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
+from conftest import rectangle
 from scipy import integrate, optimize
 
 from ubet import Coefficients, forces
 from ubet.kinematics import KinematicState
 from ubet.simulate import wing_loads
-
-from conftest import rectangle
 
 RHO = 1.225
 CO = Coefficients()

@@ -3,11 +3,10 @@ wingbeat, every bundled configuration parses."""
 
 import numpy as np
 import pytest
+from conftest import REFDATA, ROOT
 
 from ubet.io import load_case
 from ubet.io.reference import read_csv
-
-from conftest import REFDATA, ROOT
 
 UVLM = sorted((ROOT / "data" / "reference_uvlm").glob("*.toml"))
 

@@ -2,10 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import quarter_ellipse, rectangle
 
 from ubet import GeometryError, WingGeometry
-
-from conftest import quarter_ellipse, rectangle
 
 
 def test_rectangle_closed_form():

@@ -8,11 +8,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import PAPER_DATA
 
 from ubet import Discretisation, simulate
 from ubet.io import load_case
-
-from conftest import PAPER_DATA
 
 GOLDEN = {  # cycle means: total, translational, rotational, added_mass
     "L_plus": [2.05160484317, 1.66348822191, -1.37518449618e-06, 0.388117996445],

@@ -11,15 +11,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import PAPER_DATA, make_case
 
 from ubet import CaseFileError, UBETError
 from ubet.cli import main
-from ubet.errors import (ConditionsError, GeometryError, KinematicsError, NonFiniteError,
-                         OutputError, OutputExistsError)
-from ubet.io import check_writable, load_case, write_netcdf, write_summary_csv, \
-    write_timeseries_csv
-
-from conftest import PAPER_DATA, make_case
+from ubet.errors import (
+    ConditionsError,
+    GeometryError,
+    KinematicsError,
+    NonFiniteError,
+    OutputError,
+    OutputExistsError,
+)
+from ubet.io import check_writable, load_case, write_netcdf, write_summary_csv, write_timeseries_csv
 
 BASE = (PAPER_DATA / "chi_0.toml").read_text() + "\n[numerics]\nn_time = 32\nn_span = 10\n"
 FAST = ["--no-figures", "--engine", "numpy"]
@@ -259,7 +263,7 @@ def test_warnings_are_one_line_each(tmp_path, monkeypatch):
     import ubet.cli as cli
 
     def warn(args):
-        warnings.warn("odd but legal\nsecond line", UserWarning)
+        warnings.warn("odd but legal\nsecond line", UserWarning, stacklevel=1)
 
     monkeypatch.setattr(cli, "_predict", warn)
     rc, _, err = run("predict", "x.toml", "--out", tmp_path / "o")

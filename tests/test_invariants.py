@@ -4,10 +4,9 @@ mirror symmetry of a symmetric stroke, frames."""
 
 import numpy as np
 import pytest
+from conftest import make_case, symmetric_kinematics
 
 from ubet import FourierSeries, Kinematics, simulate
-
-from conftest import make_case, symmetric_kinematics
 
 FORCES = ("F_zeta", "F_eta", "L", "D", "Y", "Z", "M_xi", "M_f", "M")
 

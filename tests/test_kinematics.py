@@ -2,11 +2,10 @@
 
 import numpy as np
 import pytest
+from conftest import symmetric_kinematics
 
 from ubet import FourierSeries, Kinematics, KinematicsError, PeriodicTable
 from ubet.frames import stroke_sign
-
-from conftest import symmetric_kinematics
 
 
 def test_fourier_derivatives_match_finite_differences():

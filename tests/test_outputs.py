@@ -6,12 +6,11 @@ import sys
 import numpy as np
 import pytest
 import xarray as xr
+from conftest import PAPER_DATA, make_case
 
 from ubet import OutputExistsError, simulate
 from ubet.cli import main
 from ubet.io import write_netcdf, write_summary_csv, write_timeseries_csv
-
-from conftest import PAPER_DATA, make_case
 
 
 @pytest.fixture(scope="module")

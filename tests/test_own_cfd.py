@@ -108,7 +108,7 @@ def test_broken_folders_say_what_to_do(refdata, tmp_path, change, kwargs, match)
 def test_config_run_equals_the_bundled_reference(refdata, tmp_path):
     from calib.config import load_config
 
-    folder = solver_layout(HOUSEFLY, tmp_path / "run")
+    solver_layout(HOUSEFLY, tmp_path / "run")
     cfg = tmp_path / "cal.toml"
     cfg.write_text('[[case]]\nname = "mine"\nrun = "run"\nchannels = ["Fx", "Fz"]\n\n'
                    f'[[case]]\nname = "bundled"\nreference = "housefly"\nrefdata = "{refdata}"\n'
@@ -211,10 +211,34 @@ def test_user_csv_in_other_units_is_refused(tmp_path):
     case = root / "data" / "paper_kubeetle" / "chi_0.toml"
     t = np.linspace(0.0, 2.0 / 38.5, 201)
     for unit in ("deg", "m_body g"):
-        (tmp_path / "d.csv").write_text("t [s],L [%s]\n" % unit + "\n".join(
+        (tmp_path / "d.csv").write_text(f"t [s],L [{unit}]\n" + "\n".join(
             f"{x:.12g},{np.sin(2 * np.pi * 38.5 * x):.12g}" for x in t) + "\n")
         (tmp_path / "c.toml").write_text(f'[[case]]\nname = "w"\ncase_file = "{case}"\n'
                                          'data = "d.csv"\nchannels = ["L"]\n')
         with pytest.raises(CalibrationError, match=r"column L is in \[.*\], but the model's L "
                                                    r"is in \[N\]"):
             load_config(tmp_path / "c.toml")
+
+
+def test_one_wingbeat_of_own_data_wraps_around(tmp_path):
+    """The project's own UVLM case and its one-wingbeat CSV (samples up to, not including, the
+    period's end) calibrate without extra settings: the data are resampled periodically."""
+    from calib.config import load_config
+    from calib.model import CalibrationError
+
+    root = Path(__file__).resolve().parents[1] / "data" / "reference_uvlm"
+    text = (f'[[case]]\nname = "uv"\ncase_file = "{root / "uvlm_base.toml"}"\n'
+            f'data = "{root / "uvlm_base.csv"}"\nchannels = ["L", "D"]\n')
+    (tmp_path / "c.toml").write_text(text)
+    case = load_config(tmp_path / "c.toml").cases[0]
+    from ubet.io.reference import read_csv
+
+    raw = read_csv(root / "uvlm_base.csv")
+    assert case.observed["L"][0] == pytest.approx(raw.channel("L")[0], rel=1e-9)
+    assert np.all(np.isfinite(case.observed["D"]))
+    (tmp_path / "c.toml").write_text(text + "periodic = false\n")
+    with pytest.raises(Exception, match="reach outside the data"):
+        load_config(tmp_path / "c.toml")
+    (tmp_path / "c.toml").write_text(text + 'periodic = "yes"\n')
+    with pytest.raises(CalibrationError, match="periodic must be true or false"):
+        load_config(tmp_path / "c.toml")

@@ -6,10 +6,9 @@ nose-up and nose-down cases. Where a case misses, the test is an expected failur
 measured number in its reason, so that the miss stays visible."""
 
 import pytest
+from conftest import PAPER_DATA
 
 from ubet.paper import CASES, read_tables, run_paper
-
-from conftest import PAPER_DATA
 
 
 @pytest.fixture(scope="module")

@@ -3,12 +3,11 @@ solver's own log, and the baseline's sanity."""
 
 import numpy as np
 import pytest
+from conftest import REFDATA
 
 from ubet import Coefficients
 from ubet.io.refcases import ALL, QSM
 from ubet.io.wabbit import read_run, wing_motion
-
-from conftest import REFDATA
 
 pytestmark = pytest.mark.skipif(not REFDATA.is_dir(), reason=f"reference data not found at "
                                 f"{REFDATA}: these tests need ../shared/refdata")
@@ -54,8 +53,8 @@ def test_wabbit_wing_moments_are_about_the_pivot():
     """The solver's aerodynamic power (aero_power.t, all wings) equals -omega . M summed over
     both bumblebee wings when moments_*wing.t hold the moments about each wing's pivot: the
     reference point assumed by ubet.io.refcases (about the body centre it is far off)."""
-    from ubet.rigid import angular_velocity
     from ubet.io.wabbit import read_t_file
+    from ubet.rigid import angular_velocity
 
     folder = REFDATA / QSM / "example_CFD_data"
     run = read_run(folder)

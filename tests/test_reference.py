@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from ubet.errors import CFDDataError
-from ubet.io.reference import (TimeHistory, read_csv, read_flapping_plate, read_netcdf,
-                            read_outline_csv, read_robofly_csv)
+from ubet.io.reference import (
+    TimeHistory,
+    read_csv,
+    read_flapping_plate,
+    read_netcdf,
+    read_outline_csv,
+    read_robofly_csv,
+)
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
 ROBOFLY = ("xijunke__Conceptual-design-and-application-of-insect-bioinspired-FWMAV/"

@@ -5,12 +5,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from conftest import PAPER_DATA, make_case, rectangle, symmetric_kinematics
 
 from ubet import FourierSeries, simulate
 from ubet.io import load_case
 from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulate_rigid
-
-from conftest import PAPER_DATA, make_case, rectangle, symmetric_kinematics
 
 
 def _hover_pair(case):

@@ -4,10 +4,9 @@ import warnings
 
 import numpy as np
 import pytest
-
-from ubet import Coefficients, CoefficientError, FourierSeries, Kinematics, forces, simulate
-
 from conftest import make_case
+
+from ubet import CoefficientError, Coefficients, FourierSeries, Kinematics, forces, simulate
 
 
 def _finite(ds):

@@ -7,11 +7,17 @@ import pytest
 
 pytest.importorskip("torch")
 
-from surrogates.features import (CHANNELS, FEATURE_NAMES, SurrogateError, features,  # noqa: E402
-                                 from_hover, reversal_windows)
-from surrogates.model import ExtrapolationWarning, ResidualSurrogate  # noqa: E402
-
 from conftest import make_case  # noqa: E402
+
+from surrogates.features import (  # noqa: E402
+    CHANNELS,
+    FEATURE_NAMES,
+    SurrogateError,
+    features,
+    from_hover,
+    reversal_windows,
+)
+from surrogates.model import ExtrapolationWarning, ResidualSurrogate  # noqa: E402
 
 FAST = dict(hidden=(32, 32), n_members=2, max_epochs=600, patience=100)
 
@@ -35,7 +41,7 @@ def test_inputs_shapes_and_windows(data):
     # two reversals per wingbeat, 0.1 T window each
     assert win.mean() == pytest.approx(0.2, abs=0.03)
     with pytest.raises(SurrogateError, match="no reference"):
-        rc.residual
+        _ = rc.residual
 
 
 def test_seeded_training_is_deterministic_and_learns(data):
@@ -227,9 +233,8 @@ def test_train_from_config_and_corrected_predict(tmp_path):
 
     if not REFDATA.is_dir():
         pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
-    from ubet.io import load_case
-
     from surrogates.train import corrected, train_from_config
+    from ubet.io import load_case
 
     cfg = tmp_path / "s.toml"
     cfg.write_text(f"""

@@ -12,9 +12,17 @@ import pytest
 
 from ubet.errors import CFDDataError
 from ubet.io.reference import TimeHistory
-from ubet.io.wabbit import (PeriodicHermite, WingAngles, angle_errors_deg, read_ini,
-                         read_kinematics_ini, read_params, read_run, read_t_file,
-                         read_wing_shape_ini)
+from ubet.io.wabbit import (
+    PeriodicHermite,
+    WingAngles,
+    angle_errors_deg,
+    read_ini,
+    read_kinematics_ini,
+    read_params,
+    read_run,
+    read_t_file,
+    read_wing_shape_ini,
+)
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
 QSM = "adaptive-cfd__QSM-insects"

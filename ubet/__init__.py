@@ -1,8 +1,15 @@
 """ubet: Unsteady Blade Element Theory for flapping wings (Truong et al.)."""
 
 from .coefficients import Coefficients
-from .errors import (CaseFileError, CoefficientError, ConditionsError, GeometryError,
-                     KinematicsError, OutputExistsError, UBETError)
+from .errors import (
+                     CaseFileError,
+                     CoefficientError,
+                     ConditionsError,
+                     GeometryError,
+                     KinematicsError,
+                     OutputExistsError,
+                     UBETError,
+)
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable
 from .simulate import Case, Conditions, Discretisation, simulate

@@ -18,7 +18,8 @@ import types
 
 import numpy as np
 
-__all__ = ["namespace", "is_symbolic", "is_backend_value", "solve_root", "NUMPY", "ConvergenceError"]
+__all__ = ["namespace", "is_symbolic", "is_backend_value", "solve_root", "NUMPY",
+           "ConvergenceError"]
 
 
 class ConvergenceError(RuntimeError):
@@ -216,9 +217,9 @@ def solve_root(residual, lo, hi, solver, params):
 
 
 def _make_root_op_class():
+    import pytensor.tensor as pt
     from pytensor.graph.basic import Apply
     from pytensor.graph.op import Op
-    import pytensor.tensor as pt
 
     class RootOp(Op):
         """Numerical root of a NumPy solver as a PyTensor Op (value only; see solve_root)."""

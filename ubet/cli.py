@@ -26,7 +26,7 @@ def _surrogate(args):
     try:
         from surrogates.train import train_from_config
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise UBETError(f"the surrogate needs torch (pip install torch==2.13.0): {err}")
+        raise UBETError(f"the surrogate needs torch (pip install torch==2.13.0): {err}") from None
     sur, summary = train_from_config(args.config, args.out, overwrite=args.overwrite,
                                      progress=not args.no_progress)
     print(f"trained {sur.n_members} networks on {summary['samples']} samples of "
@@ -55,8 +55,15 @@ def _run_as_case(folder, cycle):
 
 def _predict(args):
     from .errors import NonFiniteError
-    from .io import atomic_path, check_finite, check_writable, load_case, write_netcdf, \
-        write_summary_csv, write_timeseries_csv
+    from .io import (
+        atomic_path,
+        check_finite,
+        check_writable,
+        load_case,
+        write_netcdf,
+        write_summary_csv,
+        write_timeseries_csv,
+    )
     from .rigid import RigidCase, simulate_case
     from .simulate import simulate
 
@@ -81,17 +88,16 @@ def _predict(args):
         try:
             from surrogates.features import channel_label
             from surrogates.model import ResidualSurrogate
-            from surrogates.train import corrected_run, correct, from_hover, \
-                _surrogate_coefficients
+            from surrogates.train import _surrogate_coefficients, correct, corrected_run, from_hover
         except ImportError as err:  # pragma: no cover - depends on the install
-            raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}")
+            raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}") from None
         surrogate = ResidualSurrogate.load(args.surrogate)
     ds = simulate_case(case) if rigid else simulate(case, engine=args.engine)
     check_finite(ds)
     if args.surrogate:
-        import numpy as np
-
         import dataclasses
+
+        import numpy as np
 
         if rigid:     # a run folder: every channel the surrogate corrects, calibrated UBET
             from .io.runs import run_case
@@ -157,7 +163,8 @@ def _calib_modules():
     try:
         from calib import config, predict, report
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise UBETError(f"calibration needs the calib extra (pip install -e '.[calib]'): {err}")
+        raise UBETError("calibration needs the calib extra (pip install -e '.[calib]'): "
+                        f"{err}") from None
     return config, predict, report
 
 
@@ -179,7 +186,8 @@ def _predict_posterior(posterior, target_path, out, args):
         print(f"  note: {note}")
     for ch, cm in pred["cycle_means"].items():
         band = cm.get("predictive", cm["coefficient"])
-        print(f"  {ch}: cycle mean {cm['mean']:.4g} (94% {'predictive' if 'predictive' in cm else 'coefficient'} "
+        kind = "predictive" if "predictive" in cm else "coefficient"
+        print(f"  {ch}: cycle mean {cm['mean']:.4g} (94% {kind} "
               f"{band[0]:.4g} .. {band[-1]:.4g}) [{target.units[ch]}]")
     return pred, target
 
@@ -240,9 +248,8 @@ def _calibrate(args):
 
 
 def _validate(args):
-    from .io.validate import read_prediction, reference_at, score_prediction, write_scores
-
     from .io import check_output_dir
+    from .io.validate import read_prediction, reference_at, score_prediction, write_scores
 
     source = Path(args.prediction)
     out = check_output_dir(args.out)

@@ -44,10 +44,11 @@ class Coefficients:
     ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
     ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
     factor on Eq. 12); ``c_rot_omega`` adds ``c_rot_omega * omega_hat`` with the rotation rate
-    omega_hat = |theta_r'| c_bar / U_t of Eq. (11) (0: the paper's constant). ``added_mass_factor`` multiplies the cylinder
-    added mass ``pi/4 rho c^2`` of Eq. (6). The general terms (all off or equal to the paper's
-    by default): ``added_mass_pitch_factor`` multiplies the added mass of the angular
-    acceleration separately (None: ``added_mass_factor``, the paper's single term),
+    omega_hat = |theta_r'| c_bar / U_t of Eq. (11) (0: the paper's constant).
+    ``added_mass_factor`` multiplies the cylinder added mass ``pi/4 rho c^2`` of Eq. (6). The
+    general terms (all off or equal to the paper's by default): ``added_mass_pitch_factor``
+    multiplies the added mass of the angular acceleration separately (None:
+    ``added_mass_factor``, the paper's single term),
     ``added_mass_tangential`` a chordwise added-mass force from the feather axis' chordwise
     acceleration, ``added_mass_pitch_chordwise`` the chordwise added-mass force of the pitching
     wing (Kirchhoff's -omega x P, :func:`ubet.forces.added_mass_pitch_chordwise`; 1 is
@@ -118,7 +119,7 @@ class Coefficients:
     def names(cls):
         return [f.name for f in dataclasses.fields(cls)]
 
-    def replace(self, **changes) -> "Coefficients":
+    def replace(self, **changes) -> Coefficients:
         """A copy with some fields changed (unknown names are an error listing the valid ones)."""
         from .errors import check_keys
 

@@ -45,7 +45,7 @@ def _torch():
     try:
         import torch
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise UBETError(f"ubet.design needs torch (pip install torch==2.13.0): {err}")
+        raise UBETError(f"ubet.design needs torch (pip install torch==2.13.0): {err}") from None
     return torch
 
 

@@ -16,8 +16,13 @@ from __future__ import annotations
 import numpy as np
 
 from .backend import NUMPY, ConvergenceError, _newton_bisect, namespace, solve_root
-from .coefficients import (Coefficients, is_zero, lift_drag, pitching_coefficient,
-                           rotational_coefficient)
+from .coefficients import (
+    Coefficients,
+    is_zero,
+    lift_drag,
+    pitching_coefficient,
+    rotational_coefficient,
+)
 from .errors import CoefficientError
 
 __all__ = [

@@ -89,7 +89,8 @@ class WingGeometry:
             raise GeometryError(f"chord table r/R must be strictly increasing; got {r.tolist()}")
         if abs(r[0]) > 1e-12 or abs(r[-1] - 1.0) > 1e-12:
             raise GeometryError(
-                f"chord table must cover the span from r/R = 0 to r/R = 1; got {r[0]!r} to {r[-1]!r}"
+                "chord table must cover the span from r/R = 0 to r/R = 1; got "
+                f"{r[0]!r} to {r[-1]!r}"
             )
         # chord > 0 inside the span; zeros are allowed at the tip and in a root cut-out
         # (leading zeros, e.g. a wing that starts some way out from the pivot)

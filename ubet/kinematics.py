@@ -234,7 +234,8 @@ class Kinematics:
                 "set by root_rotation)"
             )
         if np.any(np.diff(s) <= 0):
-            raise KinematicsError(f"span stations r/R must be strictly increasing; got {s.tolist()}")
+            raise KinematicsError(
+                f"span stations r/R must be strictly increasing; got {s.tolist()}")
         if len(self.rotation) != s.size:
             raise KinematicsError(
                 f"{s.size} span stations but {len(self.rotation)} rotation-angle series; give one "

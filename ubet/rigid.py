@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -326,7 +327,10 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
                           sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
                           mean_chord=float(np.mean(el.chord)), a_n_pitch=sk["a_n_pitch"],
                           a_t=sk["a_t"])
-    F_b, M_b, M_xi, P = [], [], [], []
+    F_b: Any = []
+    M_b: Any = []
+    M_xi: Any = []
+    P: Any = []
     v_axis = el.r[:, None, None] * dM[None, :, 1, :]          # feather-axis points, body frame
     f_span = None
     if not is_zero(co.spanwise_drag):

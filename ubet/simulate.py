@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -16,8 +17,14 @@ from . import forces
 from .backend import namespace
 from .coefficients import Coefficients, is_zero
 from .errors import ConditionsError, UBETError, positive, within
-from .frames import (lift_drag_feather, normalise, reference_velocity, reversal_weight,
-                     stroke_sign, wing_to_body)
+from .frames import (
+    lift_drag_feather,
+    normalise,
+    reference_velocity,
+    reversal_weight,
+    stroke_sign,
+    wing_to_body,
+)
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
 
@@ -181,7 +188,8 @@ def _engine(engine: str) -> str:
         import torch  # noqa: F401
     except ImportError:
         if engine == "torch":
-            raise UBETError("engine='torch' needs torch installed (pip install torch==2.13.0)")
+            raise UBETError("engine='torch' needs torch installed (pip install "
+                            "torch==2.13.0)") from None
         return "numpy"
     return "torch"
 
@@ -255,7 +263,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
         "feather axis, nose-up positive (Eqs. 19-20)", "M": "pitching moment about the centre "
         "of gravity, nose-down positive (section 3.2)",
     }
-    data = {}
+    data: dict[str, Any] = {}
     for k, v in forces_.items():
         data[k] = (dims, v, {"units": "N", "long_name": long[k]})
     for k, v in moments.items():

@@ -400,7 +400,7 @@ class Bands:
             from calib.model import posterior_params, posterior_terms, terms_for
         except ImportError as err:  # pragma: no cover - depends on the install
             raise SweepError(f"posterior bands need the calib extra (pip install -e "
-                             f"\".[calib]\"): {err}")
+                             f"\".[calib]\"): {err}") from None
         idata = load(path)
         for key in ("family", "priors"):
             if key not in idata.attrs:
@@ -655,7 +655,7 @@ def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers,
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError as err:  # pragma: no cover - depends on the install
         raise SweepError(f"sweeps need dask.distributed (pip install -e \".[sweep]\"), or "
-                         f"--scheduler synchronous: {err}")
+                         f"--scheduler synchronous: {err}") from None
     names, channels, n_time, n_span, engine = args
     cluster = None
     try:
@@ -669,7 +669,8 @@ def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers,
             try:
                 client = Client(scheduler, timeout="5s")
             except (OSError, TimeoutError) as err:
-                raise SweepError(f"cannot reach the dask scheduler at {scheduler!r}: {err}")
+                raise SweepError(f"cannot reach the dask scheduler at {scheduler!r}: "
+                                 f"{err}") from None
         with client:
             base_f = client.scatter(base, broadcast=True)
             bands_f = client.scatter(bands, broadcast=True) if bands is not None else None

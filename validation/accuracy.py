@@ -24,8 +24,15 @@ from pathlib import Path
 import numpy as np
 
 from calib import likelihood as lik
-from calib.model import (CalibrationCase, CalibrationSpec, channel_scale, fit, mean_model,
-                         posterior_params, predict)
+from calib.model import (
+    CalibrationCase,
+    CalibrationSpec,
+    channel_scale,
+    fit,
+    mean_model,
+    posterior_params,
+    predict,
+)
 from calib.priors import LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 from ubet.io.scores import metrics

@@ -15,12 +15,18 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from accuracy import BUILD, CHANNELS, case  # noqa: E402  (same folder)
+
 from calib.compat import az
 from calib.model import CalibrationSpec, fit, predict
-from calib.report import (band_figure, before_after, coverage, curves_figure, identified,
-                          prior_posterior)
+from calib.report import (
+    band_figure,
+    before_after,
+    coverage,
+    curves_figure,
+    identified,
+    prior_posterior,
+)
 from ubet.io.refcases import DEFAULT_REFDATA
 from ubet.io.scores import metrics
 

@@ -82,7 +82,7 @@ def main():
     items = build(args.refdata, args.posterior, args.draws, args.n_train, args.n_eval,
                   args.seed, channels)
     splits = []
-    for k, it in enumerate(items):
+    for it in items:
         splits.append((f"leave one run out: {it['name']}", [i for i in items if i is not it],
                        [it]))
     for insect in ("housefly", "bumblebee"):

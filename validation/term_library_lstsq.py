@@ -12,13 +12,12 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
+from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
 
 from calib.model import terms_for
 from calib.priors import LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA
 from ubet.io.scores import metrics
-
-from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
 
 SETS = {
     "paper's terms, sine curves": ("sine", ()),

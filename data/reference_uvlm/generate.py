@@ -400,8 +400,9 @@ def parse_args(argv=None):
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
-        import pterasoftware as ps
         from importlib.metadata import version
+
+        import pterasoftware as ps
     except ImportError:
         print("error: pterasoftware is not installed; install the optional extra: "
               "pip install 'ubet[reference]' (or pip install pterasoftware)", file=sys.stderr)

@@ -21,15 +21,30 @@ import numpy as np
 import xarray as xr
 
 from ..coefficients import Coefficients
-from ..errors import (CaseFileError, KinematicsError, NonFiniteError, OutputError,
-                      OutputExistsError, UBETError, check_keys, positive, real, real_array)
+from ..errors import (
+    CaseFileError,
+    KinematicsError,
+    NonFiniteError,
+    OutputError,
+    OutputExistsError,
+    UBETError,
+    check_keys,
+    positive,
+    real,
+    real_array,
+)
 from ..geometry import WingGeometry
 from ..kinematics import FourierSeries, Kinematics, LoggedSeries, PeriodicTable
 from ..rigid import RigidCase, WingAngleMotion
 from ..simulate import Case, Conditions, Discretisation
 from .reference import read_csv, read_outline_csv
-from .wabbit import PeriodicHermite, read_kinematics_ini, read_t_file, read_wing_shape_ini
-from .wabbit import drop_end_spikes
+from .wabbit import (
+    PeriodicHermite,
+    drop_end_spikes,
+    read_kinematics_ini,
+    read_t_file,
+    read_wing_shape_ini,
+)
 
 __all__ = ["read_toml", "load_case", "case_from_dict", "rigid_case_from_dict",
            "write_timeseries_csv", "write_summary_csv", "write_netcdf", "check_writable",

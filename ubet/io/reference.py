@@ -33,10 +33,11 @@ import csv
 import io
 import json
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -400,7 +401,7 @@ class TimeHistory:
         """xarray Dataset with dim ``time``; units in each variable's attrs, provenance (JSON)
         and frame/frequency in the Dataset attrs (writable to netCDF as it is)."""
         data = {n: ("time", v.copy(), {"units": self.units[n]}) for n, v in self.channels.items()}
-        attrs = {"frame": self.frame, "time_units": self.time_units,
+        attrs: dict[str, Any] = {"frame": self.frame, "time_units": self.time_units,
                  "provenance": json.dumps(self.provenance, default=str)}
         if self.frequency is not None:
             attrs["frequency"] = self.frequency
@@ -557,7 +558,8 @@ def read_netcdf(path) -> TimeHistory:
     except (OSError, ValueError) as err:
         raise CFDDataError(f"{path}: not a readable netCDF file ({err})") from None
     if "time" not in ds.dims:
-        raise CFDDataError(f"{path}: no 'time' dimension; dimensions are {', '.join(ds.dims)}")
+        raise CFDDataError(f"{path}: no 'time' dimension; dimensions are "
+                           f"{', '.join(map(str, ds.dims))}")
     time_unit = ds["time"].attrs.get("units")
     if time_unit not in TIME_UNITS:
         raise CFDDataError(f"{path}: the time coordinate needs a 'units' attribute of "

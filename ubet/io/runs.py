@@ -112,7 +112,8 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
             raise CFDDataError(f"{what} must be a whole number from 4 to 100000, got {v!r}")
     run = read_run(folder, kinematics_file, wing_file=wing_file, side=side)
     if run.wing is None:
-        raise CFDDataError(f"{folder}: no planform could be read ({'; '.join(run.provenance['notes'])}); "
+        said = "; ".join(run.provenance["notes"])
+        raise CFDDataError(f"{folder}: no planform could be read ({said}); "
                            "give wing_file = <wing-shape ini or outline CSV>")
     notes = tuple(notes) + tuple(run.provenance["notes"])
     cycle, t, grid = _grid(run.forces.time, cycle, n_time, grid, folder)
@@ -124,7 +125,7 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
                            "kinematics = 'log'")
     if kinematics == "auto" and angles is not None:
         err = angle_errors_deg(run, side, t_min=cycle, t_max=cycle + 1)
-        worst = max(err, key=err.get)
+        worst = max(err, key=lambda k: err[k])
         use_log = err[worst] > KINEMATICS_TOLERANCE_DEG
         if use_log:
             notes += (f"kinematics: the ini differs from the logged angles by up to "
@@ -166,8 +167,10 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
 
     reference = channels(Fg, Mg)
 
+    wing = run.wing
+
     def model(co: Coefficients, induced_velocity=None):
-        ds = simulate_rigid(motion, run.wing, 1.0, 1.0, co, t=t, n_span=n_span,
+        ds = simulate_rigid(motion, wing, 1.0, 1.0, co, t=t, n_span=n_span,
                             induced_velocity=induced_velocity).sel(component="total")
         return channels(ds.F_global.values, ds.M_global.values)
 

@@ -53,6 +53,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -308,7 +309,8 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
         raise CFDDataError(f".t file {str(path)!r} does not exist")
     if restarts not in ("error", "supersede"):
         raise CFDDataError(f"restarts must be 'error' or 'supersede', got {restarts!r}")
-    header, rows = None, []
+    header = None
+    rows: list[tuple[int, list[str]]] = []
     for n, line in enumerate(path.read_text(errors="replace").splitlines(), start=1):
         s = line.strip()
         if not s:
@@ -350,7 +352,8 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
             notes.append("header column 'eta_stroke' read as channel 'eta' (stroke-plane angle)")
         renamed = [h for h in hn[1:] if h in _FLUSI_HEADER]
         if renamed:
-            notes.append(f"FLUSI header names read as {', '.join(_FLUSI_HEADER[h] for h in renamed)}"
+            names_ = ", ".join(_FLUSI_HEADER[h] for h in renamed)
+            notes.append(f"FLUSI header names read as {names_}"
                          f" ({', '.join(renamed)})")
     elif names is None and layout is not None:
         key = next(k for k, v in _LAYOUTS.items() if v is layout)
@@ -366,8 +369,9 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
     names = list(names)
     if len(names) != n_cols - 1:
         raise CFDDataError(f"{path}: {len(names)} names given for {n_cols - 1} data columns")
-    chan_units = {}
+    chan_units: dict[str, Any] = {}
     for j, name in enumerate(names):
+        u: Any
         if isinstance(units, str):
             u = units
         elif isinstance(units, dict) and name in units:
@@ -399,11 +403,11 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
                 f"after {float(t[k]):.10g}); if the run was resumed from a backup pass "
                 "restarts='supersede' to keep the restarted rows"
             )
-    prov = {"source": str(path), "solver": "WABBIT/FLUSI",
-            "units": "non-dimensional: rho = R = f = 1", "trimmed": notes_trim}
-    key = next((k for k in _LAYOUT_NOTES if stem.startswith(k)), None)
-    notes += [_LAYOUT_NOTES[key]] if key and n_cols == (15 if key == "forces_part" else 7) \
-        else []
+    prov: dict[str, Any] = {"source": str(path), "solver": "WABBIT/FLUSI",
+                            "units": "non-dimensional: rho = R = f = 1", "trimmed": notes_trim}
+    note_key = next((k for k in _LAYOUT_NOTES if stem.startswith(k)), None)
+    if note_key and n_cols == (15 if note_key == "forces_part" else 7):
+        notes.append(_LAYOUT_NOTES[note_key])
     if notes:
         prov["notes"] = notes
     prov.update(provenance or {})
@@ -540,7 +544,7 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
     if solver == "FLUSI":
         flow = _flusi_flow(ini, where)
         b = _get(ini, "Insects", "b_body", "float", 0.1, where)
-        pivots = (np.array([0.0, -b, 0.0]), np.array([0.0, b, 0.0]))
+        pivots: tuple[Any, Any] = (np.array([0.0, -b, 0.0]), np.array([0.0, b, 0.0]))
         body_motion = _get(ini, "Insects", "BodyMotion", "str", "yes", where)
     else:
         read_files = bool(_get(ini, "Physics", "read_from_files", "float", 0.0, where))
@@ -684,7 +688,7 @@ def read_kinematics_ini(path) -> WingAngles:
     if conv not in ("flusi", "sisc", "siam-sisc"):
         raise CFDDataError(f"{where}kinematics::convention must be flusi or sisc, got {conv!r}")
     scale = np.pi / 180 if units == "degree" else 1.0
-    series = {}
+    series: dict[str, Any] = {}
     for q in ("alpha", "phi", "theta"):
         n = _get(ini, "kinematics", f"nfft_{q}", "int", 0, where)
         coef = {}
@@ -1066,7 +1070,8 @@ def _flusi_loads(folder: Path, setup: RunSetup, side: str, kin: TimeHistory, res
                   f"moved to the {side}-wing pivot: M_pivot = M + ((x0, y0, z0) - xc_body_g) x F"
                   f" (offset up to {d:.3g} R)"))
     prov = {**part.provenance, "layout": layout}
-    kw = {"frame": "global", "time_units": "1/f", "frequency": 1.0, "provenance": prov}
+    kw: dict[str, Any] = {"frame": "global", "time_units": "1/f", "frequency": 1.0,
+                          "provenance": prov}
     forces = TimeHistory(t, {f"F{c}": F[:, j] for j, c in enumerate("xyz")},
                          {f"F{c}": "rho R^4 f^2" for c in "xyz"}, **kw)
     moments = TimeHistory(t, {f"M{c}": M_pivot[:, j] for j, c in enumerate("xyz")},
