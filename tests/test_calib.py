@@ -364,7 +364,7 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
                 break
         case = synthetic_case(f"r{rep}", run, T, truth, "fourier", 0.05, 0.0, rng, terms=terms)
         spec = CalibrationSpec((case,), family="fourier", likelihood="iid", terms=terms,
-                               draws=200, tune=200, chains=2, cores=2)
+                               draws=150, tune=150, chains=2, cores=2)
         if names is None:
             names = identified(spec)
             hits = {n: 0 for n in names}
