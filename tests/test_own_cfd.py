@@ -242,3 +242,16 @@ def test_one_wingbeat_of_own_data_wraps_around(tmp_path):
     (tmp_path / "c.toml").write_text(text + 'periodic = "yes"\n')
     with pytest.raises(CalibrationError, match="periodic must be true or false"):
         load_config(tmp_path / "c.toml")
+
+
+def test_a_log_cut_off_mid_number_is_refused(refdata, tmp_path):
+    """A run killed while writing leaves a last row cut mid-number, its column count intact."""
+    from ubet.io.wabbit import read_t_file
+
+    lines = (BUMBLEBEE / "forces_rightwing.t").read_text().splitlines()
+    cells = lines[-1].split()
+    cells[-1] = cells[-1][:6]
+    (tmp_path / "forces_rightwing.t").write_text("\n".join(lines[:-1] + [" ".join(cells)]))
+    with pytest.raises(CFDDataError, match="cut off"):
+        read_t_file(tmp_path / "forces_rightwing.t")
+    read_t_file(BUMBLEBEE / "forces_rightwing.t")     # the whole log reads

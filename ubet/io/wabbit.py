@@ -287,6 +287,20 @@ def _supersede(t, data, names):
     return np.array(kept), notes
 
 
+def _check_last_row(rows, path):
+    """The solvers write fixed-width numbers (``e15.8``, ``e12.5``): a last row whose number is
+    shorter than every earlier one of its column was cut off when the run was killed."""
+    if len(rows) < 3:
+        return
+    n, last = rows[-1]
+    for j, c in enumerate(last):
+        widths = {len(r[1][j].lstrip("+-")) for r in rows[:-1]}
+        if len(widths) == 1 and len(c.lstrip("+-")) < min(widths):
+            raise CFDDataError(f"{path}: line {n}, column {j + 1}: {c!r} is shorter than every "
+                               f"number above it ({min(widths)} characters): the last row was "
+                               "cut off (a killed run?); delete that line")
+
+
 def read_t_file(path, names=None, units=None, frame: str | None = None,
                 restarts: str = "error", provenance: dict | None = None) -> TimeHistory:
     """A WABBIT/FLUSI ``.t`` log -> :class:`~ubet.reference.TimeHistory` (time in ``1/f``).
@@ -335,6 +349,7 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
             except ValueError:
                 raise CFDDataError(f"{path}: line {n}, column {j + 1}: {c!r} is not a "
                                    "number") from None
+    _check_last_row(rows, path)
     stem = path.stem.lower()
     layout = next((v for k, v in _LAYOUTS.items() if stem.startswith(k)), None)
     head_units = [None] * n_cols
