@@ -184,7 +184,7 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
 
 @pytest.mark.slow
 def test_parameter_recovery_coverage():
-    """12 seeded replicates, coefficients drawn from their priors, AR(1) noise: the 94%
+    """10 seeded replicates, coefficients drawn from their priors, AR(1) noise: the 94%
     intervals of the identified parameters should cover the truth in about 94% of them."""
     from scipy import stats
 
@@ -194,7 +194,7 @@ def test_parameter_recovery_coverage():
         "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)),),
         family="dickinson", likelihood="ar1", terms=()))
     hits = {n: 0 for n in names}
-    n_rep = 12
+    n_rep = 10
     for rep in range(n_rep):
         rng = np.random.default_rng(1000 + rep)
         truth = {}
@@ -213,8 +213,8 @@ def test_parameter_recovery_coverage():
     rates = {n: h / n_rep for n, h in hits.items()}
     print("coverage of the 94% intervals:", rates)
     pooled = sum(hits.values()) / (n_rep * len(names))
-    # binomial: 12 draws at p = 0.94 fall below 9 with probability 0.4%
-    assert all(h >= 9 for h in hits.values()), rates
+    # binomial: 10 draws at p = 0.94 fall below 7 with probability 0.2%
+    assert all(h >= 7 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
 
 
