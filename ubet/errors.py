@@ -104,7 +104,7 @@ def real_array(values, name: str, error=UBETError, ndim: int = 1) -> np.ndarray:
         raise error(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0].tolist()
-        raise error(f"{name} must hold finite numbers only; entry {bad} is {arr[tuple(bad)]!r}")
+        raise error(f"{name} must hold finite numbers only; entry {bad} is {float(arr[tuple(bad)]):g}")
     arr.setflags(write=False)
     return arr
 

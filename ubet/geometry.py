@@ -90,7 +90,7 @@ class WingGeometry:
         if abs(r[0]) > 1e-12 or abs(r[-1] - 1.0) > 1e-12:
             raise GeometryError(
                 "chord table must cover the span from r/R = 0 to r/R = 1; got "
-                f"{r[0]!r} to {r[-1]!r}"
+                f"{float(r[0]):g} to {float(r[-1]):g}"
             )
         # chord > 0 inside the span; zeros are allowed at the tip and in a root cut-out
         # (leading zeros, e.g. a wing that starts some way out from the pivot)
@@ -101,7 +101,7 @@ class WingGeometry:
             k = int(bad[0]) if bad.size else max(first, 1) + int(np.argmax(inner <= 0))
             raise GeometryError(
                 f"chord must be > 0 inside the span (0 is allowed only in a root cut-out and at "
-                f"the tip); c = {c[k]!r} m at r/R = {r[k]!r}"
+                f"the tip); c = {float(c[k]):g} m at r/R = {float(r[k]):g}"
             )
         if np.all(c == 0):
             raise GeometryError("chord is zero everywhere; the wing has no area")
