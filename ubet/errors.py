@@ -104,7 +104,8 @@ def real_array(values, name: str, error=UBETError, ndim: int = 1) -> np.ndarray:
         raise error(f"{name} must be {ndim}-dimensional, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0].tolist()
-        raise error(f"{name} must hold finite numbers only; entry {bad} is {float(arr[tuple(bad)]):g}")
+        value = float(arr[tuple(bad)])
+        raise error(f"{name} must hold finite numbers only; entry {bad} is {value:g}")
     arr.setflags(write=False)
     return arr
 

@@ -96,19 +96,21 @@ class PeriodicTable:
         if np.any(np.diff(tau) <= 0):
             k = int(np.argmax(np.diff(tau) <= 0))
             raise KinematicsError(
-                f"time table t/T must be strictly increasing; t/T[{k + 1}] = {float(tau[k + 1]):g} "
-                f"follows {float(tau[k]):g}"
+                f"time table t/T must be strictly increasing; t/T[{k + 1}] = "
+                f"{float(tau[k + 1]):g} follows {float(tau[k]):g}"
             )
         if abs(tau[0]) > 1e-9 or abs(tau[-1] - 1.0) > 1e-9:
             raise KinematicsError(
-                f"time table must cover exactly one period, t/T from 0 to 1; got {float(tau[0]):g} to "
-                f"{float(tau[-1]):g}"
+                "time table must cover exactly one period, t/T from 0 to 1; got "
+                f"{float(tau[0]):g} to {float(tau[-1]):g}"
             )
         scale = max(1.0, float(np.max(np.abs(v))))
         if abs(v[-1] - v[0]) > 1e-9 * scale:
             raise KinematicsError(
-                f"time table is not periodic: value at t/T=1 ({float(v[-1]):g} rad = {float(np.degrees(v[-1])):g} deg) differs from the value at "
-                f"t/T=0 ({float(v[0]):g} rad = {float(np.degrees(v[0])):g} deg); repeat the first value at the end"
+                f"time table is not periodic: value at t/T=1 ({float(v[-1]):g} rad = "
+                f"{float(np.degrees(v[-1])):g} deg) differs from the value at t/T=0 "
+                f"({float(v[0]):g} rad = {float(np.degrees(v[0])):g} deg); repeat the first "
+                "value at the end"
             )
         v = v.copy()
         v[-1] = v[0]
