@@ -35,7 +35,12 @@ __all__ = ["Target", "load_target", "load_posterior", "predict_target", "fitted_
 
 PROBS = (0.03, 0.25, 0.5, 0.75, 0.97)
 BANDS = {"coefficient": "the model over the posterior draws of its coefficients",
-         "predictive": "coefficient draws plus the fitted discrepancy/noise model"}
+         "predictive": "coefficient draws plus the fitted discrepancy/noise model",
+         "surrogate": "posterior mean plus the residual surrogate's zero-mean correction, with "
+                      "the surrogate's (conformal, distance-widened) 94% band; its 50% band is "
+                      "the 94% one scaled as for a normal distribution"}
+#: the 50% half width of a normal distribution over its 94% half width
+_Q50_OVER_Q94 = 0.6745 / 1.8808
 
 
 class Target:
@@ -43,10 +48,12 @@ class Target:
     ``phase`` t/T of the samples, ``units``, ``channels`` it can give, ``origin`` (a dict naming
     the case file or run folder and wingbeat, written to prediction.json), ``notes``."""
 
-    def __init__(self, name, run, t, phase, units, channels, origin, notes=(), time_unit="s"):
+    def __init__(self, name, run, t, phase, units, channels, origin, notes=(), time_unit="s",
+                 reference=None):
         self.name, self.run, self.t, self.phase = name, run, np.asarray(t), np.asarray(phase)
         self.units, self.channels, self.origin, self.notes = units, channels, origin, notes
         self.time_unit = time_unit
+        self.reference = reference     # the run folder's ReferenceCase (surrogate input)
 
 
 def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
@@ -77,7 +84,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
                       chans, {"kind": "run", "path": str(path.resolve()),
                               "cycle": ref.provenance["cycle"], "grid": ref.provenance["grid"],
                               "n_time": int(ref.t.size), "side": ref.provenance["side"]},
-                      ref.notes, time_unit="1/f")
+                      ref.notes, time_unit="1/f", reference=ref)
     case = load_case(path)
     if hasattr(case, "motion"):          # a rigid-wing case file
         chans = tuple(channels or ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "P"))
@@ -139,9 +146,11 @@ def load_posterior(path, error=CalibrationError):
     return idata
 
 
-def predict_target(posterior, target: Target, random_seed=0) -> dict:
+def predict_target(posterior, target: Target, random_seed=0, surrogate=None) -> dict:
     """Posterior-mean model, coefficient and predictive bands and cycle means of ``target``
-    from a saved posterior (path or InferenceData)."""
+    from a saved posterior (path or InferenceData); with ``surrogate`` (a
+    :class:`surrogates.model.ResidualSurrogate` trained on run folders) also the
+    surrogate-corrected band of every channel it corrects."""
     idata = load_posterior(posterior) if isinstance(posterior, (str, Path)) else posterior
     for key in ("family", "likelihood"):
         if key not in idata.attrs:
@@ -179,7 +188,40 @@ def predict_target(posterior, target: Target, random_seed=0) -> dict:
             out["predictive"][ch] = ds[f"y:{ch}"].values
             cm["predictive"] = [float(v) for v in ds[f"ymean:{ch}"].values]
         out["cycle_means"][ch] = cm
+    out["surrogate"] = {}
+    if surrogate is not None:
+        out["surrogate"] = _surrogate_bands(target, mean, surrogate, notes)
     return out
+
+
+def _surrogate_bands(target, mean, surrogate, notes):
+    """channel -> 5 quantile rows of the surrogate-corrected prediction: the posterior mean plus
+    the surrogate's zero-mean correction (normalised in the surrogate, brought back to the
+    channel's units with the ratio of the model's channel to its normalised value)."""
+    if target.reference is None:
+        raise CalibrationError("--surrogate corrects run folders (their kinematics and wing); "
+                               "for a hover case file use `ubet predict CASE --surrogate`")
+    from surrogates.train import _surrogate_coefficients, corrected_run
+    from ubet import Coefficients
+
+    out_s, info = corrected_run(target.reference, surrogate)
+    model_s = target.reference.model(_surrogate_coefficients(surrogate, Coefficients()),
+                                     induced_velocity=False)
+    notes.extend(f"surrogate: {n}" for n in info["notes"])
+    bands = {}
+    for ch in target.channels:
+        s = out_s.get(f"{ch}_plus")
+        if s is None:
+            notes.append(f"{ch}: the surrogate does not correct this channel")
+            continue
+        base = s["ubet"]
+        scale = float(np.dot(model_s[ch], base) / np.dot(base, base))   # units per normalised
+        value = mean[ch] + (s["corrected"] - base) * scale
+        lo = value - (s["corrected"] - s["lo"]) * scale
+        hi = value + (s["hi"] - s["corrected"]) * scale
+        bands[ch] = np.stack([lo, value - (value - lo) * _Q50_OVER_Q94, value,
+                              value + (hi - value) * _Q50_OVER_Q94, hi])
+    return bands
 
 
 def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False) -> list:
@@ -197,8 +239,8 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
     for ch in target.channels:
         u = target.units[ch]
         cols[f"{ch} mean [{u}]"] = pred["mean"][ch]
-        for kind in ("coefficient", "predictive"):
-            if ch in pred[kind]:
+        for kind in ("coefficient", "predictive", "surrogate"):
+            if ch in pred.get(kind, {}):
                 for p, v in zip(PROBS, pred[kind][ch]):
                     cols[f"{ch} {kind} q{p:.2f} [{u}]"] = v
     values = np.column_stack(list(cols.values()))
@@ -213,7 +255,9 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
             else None, "family": pred["family"], "likelihood": pred["likelihood"],
             "terms": pred["terms"], "channels": list(target.channels), "units": target.units,
             "time_unit": target.time_unit,
-            "quantiles": list(PROBS), "bands": BANDS, "cycle_means": pred["cycle_means"],
+            "quantiles": list(PROBS),
+            "bands": {k: v for k, v in BANDS.items() if k == "coefficient" or pred.get(k)},
+            "cycle_means": pred["cycle_means"],
             "notes": list(pred["notes"])}
     with atomic_path(out / "prediction.json") as tmp:
         tmp.write_text(json.dumps(meta, indent=2, allow_nan=False))
@@ -222,7 +266,8 @@ def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False
         cm = pred["cycle_means"][ch]
         rows.append({"channel": ch, "unit": target.units[ch], "mean": pred["mean"][ch],
                      "bands": {k: (pred[k][ch][0], pred[k][ch][-1])
-                               for k in ("coefficient", "predictive") if ch in pred[k]},
+                               for k in ("coefficient", "predictive", "surrogate")
+                               if ch in pred.get(k, {})},
                      "title": f"{ch}: cycle mean {cm['mean']:.4g} (94% coefficient "
                               f"{cm['coefficient'][0]:.4g} .. {cm['coefficient'][-1]:.4g})"})
     fig = figure_bands(pred["phase"], rows, f"{target.name}: calibrated UBET")

@@ -177,6 +177,22 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
     assert main(["validate", str(cal / "posterior.nc"), "--against", str(tmp_path / "housefly"),
                  "--cycle", "0", "--out", str(val0)]) == 0
     assert (val0 / "prediction.csv").is_file() and (val0 / "scores.csv").is_file()
+    # the third band kind: surrogate-corrected, from a surrogate trained on the two run folders
+    (tmp_path / "s.toml").write_text(
+        '[surrogate]\nn_time = 100\nn_members = 1\nseed = 1\n'
+        '[[case]]\nreference = "bumblebee"\ncycle = 2\n'
+        f'refdata = "{REFDATA}"\n[[case]]\nreference = "housefly"\ncycle = 1\n'
+        f'refdata = "{REFDATA}"\n')
+    sur, spred, sval = tmp_path / "s.pt", tmp_path / "spred", tmp_path / "sval"
+    assert main(["surrogate", "train", str(tmp_path / "s.toml"), "--out", str(sur),
+                 "--no-progress"]) == 0
+    assert main(["calibrate", "--predict", str(bee), "--cycle", "1", "--posterior",
+                 str(cal / "posterior.nc"), "--surrogate", str(sur), "--out", str(spred)]) == 0
+    assert set(json.loads((spred / "prediction.json").read_text())["bands"]) == {
+        "coefficient", "predictive", "surrogate"}
+    assert main(["validate", str(spred), "--against", str(bee), "--out", str(sval)]) == 0
+    s = json.loads((sval / "scores.json").read_text())["scores"]["Fz"]
+    assert 0 <= s["surrogate_inside_94"] <= 1 and np.isfinite(s["surrogate_nrmse"])
     # nothing is overwritten without --overwrite
     capsys.readouterr()
     assert main(["validate", str(pred), "--against", str(bee), "--out", str(val)]) == 2

@@ -177,10 +177,18 @@ def _predict_posterior(posterior, target_path, out, args):
     check_writable([Path(out) / n for n in ("prediction.csv", "prediction.json",
                                              "prediction.png")], args.overwrite)
     idata = predict.load_posterior(p)     # cheap: before reading or simulating the target
+    surrogate = None
+    if getattr(args, "surrogate", None):
+        try:
+            from surrogates.model import ResidualSurrogate
+        except ImportError as err:  # pragma: no cover - depends on the install
+            raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): "
+                            f"{err}") from None
+        surrogate = ResidualSurrogate.load(args.surrogate)
     target = predict.load_target(target_path, channels=args.channels, cycle=args.cycle)
     print(f"predicting {target.name} ({', '.join(target.channels)}) from {posterior} ...",
           flush=True)
-    pred = predict.predict_target(idata, target, random_seed=args.seed)
+    pred = predict.predict_target(idata, target, random_seed=args.seed, surrogate=surrogate)
     predict.write_prediction(pred, target, out, p, overwrite=args.overwrite)
     for note in pred["notes"]:
         print(f"  note: {note}")
@@ -271,10 +279,12 @@ def _validate(args):
                 f"{s['mean_ref']:.4g}" + (f" ({100 * rel:+.1f}%)" if rel is not None else "")
                 + (f", corr {s['corr']:.3f}" if s["corr"] is not None else "")
                 + f", lag {s['lag']:+.3f} T")
-        for kind in ("coefficient", "predictive"):
+        for kind in ("coefficient", "predictive", "surrogate"):
             if f"{kind}_inside_94" in s:
                 line += (f"; {kind} 94% band holds {100 * s[f'{kind}_inside_94']:.0f}% "
                          f"(width {s[f'{kind}_width_94_over_rms']:.2f} RMS)")
+        if "surrogate_nrmse" in s:
+            line += f"; surrogate-corrected NRMSE {s['surrogate_nrmse']:.3f}"
         print(line)
     print(f"wrote scores.csv, scores.json and validation.png to {out}/")
 
@@ -390,6 +400,8 @@ def build_parser():
     p.add_argument("--predict", metavar="CASE_OR_RUN", help="predict this case file (hover or "
                    "rigid-wing TOML) or run folder from --posterior")
     p.add_argument("--posterior", metavar="FILE", help="posterior.nc of an earlier calibration")
+    p.add_argument("--surrogate", metavar="FILE", help="with --predict of a run folder: add "
+                   "the surrogate-corrected band (a surrogate trained on run folders)")
     p.set_defaults(func=_calibrate)
 
     p = sub.add_parser("validate", help="score a prediction or posterior against CFD",
@@ -405,6 +417,8 @@ def build_parser():
     p.add_argument("--channels", nargs="+", metavar="CH", help="channels when predicting from "
                    "a posterior (default Fx Fy Fz)")
     p.add_argument("--cycle", type=int, help="wingbeat of the run to score (posterior input)")
+    p.add_argument("--surrogate", metavar="FILE", help="posterior input: also score the "
+                   "surrogate-corrected prediction (a surrogate trained on run folders)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the bands (default 0)")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     p.set_defaults(func=_validate)

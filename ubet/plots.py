@@ -117,12 +117,13 @@ def figure_bands(phase, rows, title):
     (optional) and title."""
     fig, axes = plt.subplots(len(rows), 1, figsize=(6.5, 1.9 * len(rows) + 0.6), sharex=True,
                              squeeze=False, constrained_layout=True)
-    shade = {"predictive": 0.18, "coefficient": 0.45}
+    shade = {"surrogate": ("C2", 0.25), "predictive": ("C0", 0.18),
+             "coefficient": ("C0", 0.45)}
     for ax, row in zip(axes[:, 0], rows):
-        for kind in ("predictive", "coefficient"):
+        for kind, (color, alpha) in shade.items():
             if kind in row["bands"]:
                 lo, hi = row["bands"][kind]
-                ax.fill_between(phase, lo, hi, color="C0", alpha=shade[kind], lw=0,
+                ax.fill_between(phase, lo, hi, color=color, alpha=alpha, lw=0,
                                 label=f"94% {kind}")
         ax.plot(phase, row["mean"], color="C0", lw=1.2, label="model (posterior mean)")
         if row.get("reference") is not None:

@@ -16,7 +16,7 @@ from .scores import band_scores, metrics
 
 __all__ = ["read_prediction", "reference_at", "score_prediction", "write_scores"]
 
-BAND_KINDS = ("coefficient", "predictive")
+BAND_KINDS = ("coefficient", "predictive", "surrogate")
 
 
 def read_prediction(folder) -> dict:
@@ -47,6 +47,8 @@ def read_prediction(folder) -> dict:
             if all(n in col for n in names):
                 v = [col[n] for n in names]
                 out["bands"].setdefault(kind, {})[ch] = (v[0], v[1], v[-2], v[-1])
+                if kind == "surrogate":
+                    out.setdefault("surrogate_mid", {})[ch] = v[len(v) // 2]
     return out
 
 
@@ -122,6 +124,9 @@ def score_prediction(pred: dict, reference: dict) -> dict:
                 m[ch][f"{kind}_inside_94"] = b94["inside"]
                 m[ch][f"{kind}_width_94_over_rms"] = b94["width_over_rms"]
                 m[ch][f"{kind}_inside_50"] = b50["inside"]
+        if ch in pred["bands"].get("surrogate", {}):      # the corrected prediction itself
+            mid = pred["surrogate_mid"][ch]
+            m[ch]["surrogate_nrmse"] = metrics({ch: mid}, {ch: ref})[ch]["nrmse"]
     return m
 
 
