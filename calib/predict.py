@@ -60,7 +60,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
     """A run folder (WABBIT/FLUSI) or a case file (hover or rigid-wing TOML) as a target."""
     from ubet.io import load_case
 
-    from .data import HOVER_CHANNELS, RIGID_CHANNELS, hover_run, model_unit, rigid_run
+    from .data import hover_run, model_unit, rigid_run
 
     path = Path(path)
     if path.is_dir():
@@ -92,21 +92,17 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
         phase = case.cycle + np.arange(case.n_time) / case.n_time
         t = phase / f
         run = rigid_run(case.motion, case.wing, f, case.density, t, case.n_span, chans)
-        units = {c: model_unit(c) for c in chans}
-        bad = [c for c in chans if c not in RIGID_CHANNELS]
         cycle_ = case.cycle
     else:
         chans = tuple(channels or ("L", "D", "M_f", "Y", "Z", "M"))
-        bad = [c for c in chans if c not in HOVER_CHANNELS]
         n = case.discretisation.n_time
         f = case.conditions.frequency
         phase = np.arange(n) / n
         t = phase / f
-        run = hover_run(case, chans) if not bad else None
-        units = {c: model_unit(c) for c in chans}
+        run = hover_run(case, chans)
         cycle_ = 0
-    if bad:
-        raise CalibrationError(f"{path}: no channel {', '.join(bad)} in this kind of case")
+    # (rigid_run and hover_run refuse channels their kind of case does not have)
+    units = {c: model_unit(c) for c in chans}
     return Target(case.name, run, t, phase - cycle_, units, chans,
                   {"kind": "case_file", "path": str(path.resolve()), "cycle": cycle_,
                    "n_time": int(t.size)}, ())

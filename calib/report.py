@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ubet.io.scores import metrics  # noqa: E402
+from ubet.io.scores import band_scores, metrics  # noqa: E402
 
 from .model import (  # noqa: E402
     LIT,
@@ -60,8 +60,8 @@ def coverage(idata, case, channel):
     """Fraction of the reference samples inside the 94% and 50% predictive bands."""
     q = bands(idata, case, channel)["y"]
     obs = case.observed[channel]
-    return {"inside_94": float(np.mean((obs >= q[0]) & (obs <= q[3]))),
-            "inside_50": float(np.mean((obs >= q[1]) & (obs <= q[2])))}
+    return {"inside_94": band_scores(q[0], q[3], obs)["inside"],
+            "inside_50": band_scores(q[1], q[2], obs)["inside"]}
 
 
 def cycle_mean_band(idata, case, channel):

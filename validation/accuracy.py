@@ -35,7 +35,7 @@ from calib.model import (
 )
 from calib.priors import LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
-from ubet.io.scores import metrics
+from ubet.io.scores import band_scores, metrics
 
 CHANNELS = ("Fx", "Fy", "Fz")
 BUILD = {"housefly": housefly, "bumblebee": bumblebee}
@@ -72,11 +72,9 @@ def score(idata, spec, fitted, target, seed=0):
     out = {}
     for ch, y in target.observed.items():
         q = ds[f"y:{ch}"].values
-        rms = float(np.sqrt(np.mean(y**2)))
-        out[ch] = {"nrmse": m[ch]["nrmse"], "mean_error_rel": m[ch]["mean_error"]
-                   / abs(m[ch]["mean_ref"]), "mean_over_rms": abs(m[ch]["mean_ref"]) / rms,
-                   "inside_94": float(np.mean((y >= q[0]) & (y <= q[-1]))),
-                   "width_94_over_rms": float(np.mean(q[-1] - q[0]) / rms)}
+        band = band_scores(q[0], q[-1], y)
+        out[ch] = {key: m[ch][key] for key in ("nrmse", "mean_error_rel", "mean_over_rms")}
+        out[ch].update(inside_94=band["inside"], width_94_over_rms=band["width_over_rms"])
     return out
 
 
