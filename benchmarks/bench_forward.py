@@ -24,7 +24,7 @@ from ubet.frames import stroke_sign
 from ubet.io import load_case
 from ubet.simulate import _on_torch, wing_loads
 
-CASE = Path(__file__).resolve().parents[1] / "data" / "paper_kubeetle" / "chi_0.toml"
+CASE = Path(__file__).resolve().parents[1] / "ubet" / "data" / "paper_kubeetle" / "chi_0.toml"
 
 
 def median_ms(fn, repeat):

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-CHI0 = ROOT / "data" / "paper_kubeetle" / "chi_0.toml"
+CHI0 = ROOT / "ubet" / "data" / "paper_kubeetle" / "chi_0.toml"
 
 
 def synthetic_posterior(path, n_draws=1000, seed=0):

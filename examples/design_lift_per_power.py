@@ -3,7 +3,7 @@ over stroke and rotation amplitude while spending no more aerodynamic power than
 case, with torch autograd through UBET (ubet.design).
 
     .venv/bin/python examples/design_lift_per_power.py [--out design.png]
-        [--case data/paper_kubeetle/chi_0.toml] [--posterior DIR/posterior.nc]
+        [--case ubet/data/paper_kubeetle/chi_0.toml] [--posterior DIR/posterior.nc]
 
 SciPy's SLSQP with the autograd gradients of L and P, the constraint P <= P_budget (the
 base case's mean power) and bounds on the amplitudes. The figure shows the mean lift and
@@ -68,7 +68,8 @@ def optimise(design, budget, lift_scale):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", default=str(ROOT / "data" / "paper_kubeetle" / "chi_0.toml"))
+    ap.add_argument("--case", default=str(ROOT / "ubet" / "data" / "paper_kubeetle"
+                                           / "chi_0.toml"))
     ap.add_argument("--posterior", help="posterior.nc: use its posterior-mean coefficients")
     ap.add_argument("--out", default="design_lift_per_power.png")
     ap.add_argument("--grid", type=int, default=15, help="grid points per axis of the figure")

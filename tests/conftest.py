@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, WingGeometry
+from ubet.paper import DEFAULT_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER_DATA = ROOT / "data" / "paper_kubeetle"
+PAPER_DATA = DEFAULT_DATA   # the package data (ubet/data/paper_kubeetle)
 REFDATA = ROOT.parent / "shared" / "refdata"
 
 

@@ -1,7 +1,6 @@
 """ubet.design: the differentiable cycle means are the forward model's (simulate, and the
 rigid-wing path's aerodynamic power), and their autograd gradients match finite differences."""
 
-from pathlib import Path
 
 import pytest
 
@@ -10,9 +9,10 @@ torch = pytest.importorskip("torch")
 from ubet import simulate  # noqa: E402
 from ubet.design import CHANNELS, HoverDesign  # noqa: E402
 from ubet.io import load_case  # noqa: E402
+from ubet.paper import DEFAULT_DATA  # noqa: E402
 from ubet.rigid import HoverMotion, simulate_rigid  # noqa: E402
 
-CHI0 = Path(__file__).resolve().parents[1] / "data" / "paper_kubeetle" / "chi_0.toml"
+CHI0 = DEFAULT_DATA / "chi_0.toml"
 POINT = {"stroke_amplitude_deg": 110.0, "rotation_amplitude_deg": 90.0, "frequency": 35.0}
 
 

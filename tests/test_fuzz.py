@@ -3,7 +3,7 @@ surrogate files. For every generated input: either success with all-finite resul
 :class:`~ubet.UBETError` with a one-line message (on the command line: exit 2 and one line);
 the input file is unchanged; pre-existing outputs are unchanged unless the run succeeded.
 
-Case files are mutations of the bundled ``data/paper_kubeetle/chi_0.toml`` (values replaced by
+Case files are mutations of the bundled ``ubet/data/paper_kubeetle/chi_0.toml`` (values replaced by
 extreme or odd types, keys dropped or renamed, text cut or spliced with bytes). The example
 counts keep the suite well under two minutes; ``UBET_FUZZ_SCALE=20`` multiplies them for a
 long run (the explicit cases these runs found are in ``tests/test_hostile_input.py``).

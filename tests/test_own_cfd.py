@@ -224,7 +224,7 @@ def test_user_csv_in_other_units_is_refused(tmp_path):
     from calib.model import CalibrationError
 
     root = Path(__file__).resolve().parents[1]
-    case = root / "data" / "paper_kubeetle" / "chi_0.toml"
+    case = root / "ubet" / "data" / "paper_kubeetle" / "chi_0.toml"
     t = np.linspace(0.0, 2.0 / 38.5, 201)
     for unit in ("deg", "m_body g"):
         (tmp_path / "d.csv").write_text(f"t [s],L [{unit}]\n" + "\n".join(

@@ -1,6 +1,6 @@
 """The paper's three cases (reconstructed kinematics and planform) against its UBET column.
 
-The kinematics and the planform are reconstructions (data/paper_kubeetle/README.md), so the
+The kinematics and the planform are reconstructions (ubet/data/paper_kubeetle/README.md), so the
 issue's aim is agreement within 15% on L+, D+ and M_f+ and the sign of the mean M+ for the
 nose-up and nose-down cases. Where a case misses, the test is an expected failure with the
 measured number in its reason, so that the miss stays visible."""

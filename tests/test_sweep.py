@@ -20,11 +20,12 @@ pytest.importorskip("zarr")
 from ubet import simulate  # noqa: E402
 from ubet.cli import main  # noqa: E402
 from ubet.io import load_case  # noqa: E402
+from ubet.paper import DEFAULT_DATA  # noqa: E402
 from ubet.rigid import simulate_case  # noqa: E402
 from ubet.sweep import SweepError, apply, load_sweep, open_sweep, run_sweep, sample_points  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CHI0 = ROOT / "data" / "paper_kubeetle" / "chi_0.toml"
+CHI0 = DEFAULT_DATA / "chi_0.toml"
 
 SWEEP = """
 [sweep]

@@ -20,7 +20,7 @@ Example::
 
     import torch
     from ubet.design import HoverDesign
-    d = HoverDesign(load_case("data/paper_kubeetle/chi_0.toml"))
+    d = HoverDesign(load_case("ubet/data/paper_kubeetle/chi_0.toml"))
     a = torch.tensor(100.0, dtype=torch.float64, requires_grad=True)
     out = d.cycle_means(stroke_amplitude_deg=a)
     (out["L"] / out["P"]).backward()       # a.grad: d(lift per power)/d(amplitude) [N/W/deg]

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import csv
+from importlib.resources import files
 from pathlib import Path
 
 from .errors import UBETError
 from .io import check_writable, load_case, write_netcdf
 from .simulate import simulate
 
-__all__ = ["DEFAULT_DATA", "CASES", "read_tables", "run_paper"]
+__all__ = ["DEFAULT_DATA", "CASES", "read_tables", "run_paper", "format_comparison",
+           "comparison_markdown"]
 
-DEFAULT_DATA = Path(__file__).resolve().parents[1] / "data" / "paper_kubeetle"
+# The package data (ubet/data/paper_kubeetle, in the wheel too). ``files`` of a regular package
+# installed as files (pip always unpacks wheels) is a file-system path.
+DEFAULT_DATA = Path(str(files("ubet") / "data" / "paper_kubeetle"))
 CASES = {"chi_m10": "chi = -10 deg (nose-up)", "chi_0": "chi = 0 deg (normal)",
          "chi_p20": "chi = 20 deg (nose-down)"}
 _VARIABLE = {"L+": "L_plus", "D+": "D_plus", "M_f+": "M_f_plus", "Z+": "Z_plus",
@@ -23,7 +27,7 @@ def read_tables(data_dir=DEFAULT_DATA):
     path = Path(data_dir) / "paper_tables.csv"
     if not path.is_file():
         raise UBETError(f"paper tables not found at {path}; pass the folder of the bundled paper "
-                        "data (data/paper_kubeetle in the repository) with --data")
+                        f"data ({DEFAULT_DATA}) with --data")
     with path.open() as fh:
         rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     for row in rows:
@@ -34,12 +38,15 @@ def read_tables(data_dir=DEFAULT_DATA):
 def run_paper(out_dir, data_dir=DEFAULT_DATA, overwrite=False, engine="auto", figures=True):
     """Simulate the three cases, compare with the paper, write CSV, netCDF and PNG figures.
 
-    Returns the comparison rows (the paper's rows plus ``ours`` and ``diff_percent`` against
-    the paper's UBET column).
+    Writes ``paper_comparison.csv`` and the same comparison as the Markdown table of
+    VALIDATION.md section 1 (``paper_comparison.md``; checked against the document by
+    tests/test_documents.py). Returns the comparison rows (the paper's rows plus ``ours`` and
+    ``diff_percent`` against the paper's UBET column).
     """
     data_dir, out_dir = Path(data_dir), Path(out_dir)
     rows = read_tables(data_dir)
-    outputs = [out_dir / "paper_comparison.csv"] + [out_dir / f"{c}.nc" for c in CASES]
+    outputs = [out_dir / "paper_comparison.csv", out_dir / "paper_comparison.md"]
+    outputs += [out_dir / f"{c}.nc" for c in CASES]
     if figures:
         outputs += [out_dir / f"fig13_{c}.png" for c in CASES] + [out_dir / "fig14_body.png"]
     check_writable(outputs, overwrite)
@@ -59,6 +66,7 @@ def run_paper(out_dir, data_dir=DEFAULT_DATA, overwrite=False, engine="auto", fi
         for row in rows:
             writer.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v)
                              for k, v in row.items()})
+    (out_dir / "paper_comparison.md").write_text(comparison_markdown(rows) + "\n")
     if figures:
         import matplotlib.pyplot as plt
 
@@ -74,15 +82,39 @@ def run_paper(out_dir, data_dir=DEFAULT_DATA, overwrite=False, engine="auto", fi
     return rows
 
 
+def _shown(rows):
+    """The rows shown in the comparison tables, case by case in the order of ``CASES``: all
+    but Table 3's Z+ (identical to L+)."""
+    shown = [r for r in rows if not (r["table"] == "3" and r["quantity"] == "Z+")]
+    return sorted(shown, key=lambda r: list(CASES).index(r["case"]))   # stable: table order kept
+
+
+def _diff(row) -> str:
+    """Ours against the paper's UBET: relative where the paper's value is at least 0.5 in
+    magnitude, absolute below (Y+ and a near-zero M+, where a relative error says little)."""
+    if abs(row["ubet"]) >= 0.5:
+        return f"{row['diff_percent']:+.1f}%"
+    return f"{row['ours'] - row['ubet']:+.2f}"
+
+
 def format_comparison(rows) -> str:
     """A plain-text table of the comparison for the terminal."""
     lines = [f"{'case':8s} {'mean':5s} {'ours':>8s} {'paper UBET':>11s} {'diff':>8s} "
              f"{'paper CFD':>10s}"]
-    for row in rows:
-        if row["table"] == "3" and row["quantity"] == "Z+":
-            continue  # identical to L+
-        diff = row["ours"] - row["ubet"]
-        rel = f"{row['diff_percent']:+.1f}%" if abs(row["ubet"]) >= 0.1 else f"{diff:+.2f}"
+    for row in _shown(rows):
         lines.append(f"{row['case']:8s} {row['quantity']:5s} {row['ours']:8.3f} "
-                     f"{row['ubet']:11.2f} {rel:>8s} {row['cfd']:10.2f}")
+                     f"{row['ubet']:11.2f} {_diff(row):>8s} {row['cfd']:10.2f}")
+    return "\n".join(lines)
+
+
+def comparison_markdown(rows) -> str:
+    """The comparison as the Markdown table of VALIDATION.md section 1 (case named on its
+    first row)."""
+    lines = ["| case | mean | ours | paper UBET | diff | paper CFD |", "|---|---|---|---|---|---|"]
+    previous = None
+    for row in _shown(rows):
+        label = CASES[row["case"]] if row["case"] != previous else ""
+        previous = row["case"]
+        lines.append(f"| {label} | {row['quantity']} | {row['ours']:.3f} | {row['ubet']:.2f} | "
+                     f"{_diff(row)} | {row['cfd']:.2f} |")
     return "\n".join(lines)

@@ -5,7 +5,7 @@ dask.distributed and resumable.
 A sweep file (TOML)::
 
     [sweep]
-    case = "../paper_kubeetle/chi_0.toml"  # base case, hover or rigid-wing (relative to this file)
+    case = "chi_0.toml"        # base case, hover or rigid-wing (relative to this file)
     sampling = "grid"          # "grid", "sobol" or "lhs" (scipy.stats.qmc, scrambled, seeded)
     n_points = 64              # sobol/lhs only (grid: the product of the parameters' n)
     seed = 0                   # sobol/lhs and the choice of posterior draws

@@ -2,9 +2,11 @@
 
     python validation/reference_baseline.py [--refdata ../shared/refdata] [--out validation/out]
 
-Writes one figure per case (reference and model time histories per channel) and prints the
-Markdown table of VALIDATION.md section 3: normalised RMS error RMS(model - ref) / RMS(ref),
-the cycle means and their difference, and the correlation, per channel.
+Writes one figure per case (reference and model time histories per channel) and the Markdown
+table of VALIDATION.md section 3 (``reference_baseline.md`` in --out, also printed): normalised
+RMS error RMS(model - ref) / RMS(ref), the cycle means and their difference, and the
+correlation, per channel. ``python validation/doctables.py --check reference_baseline``
+compares the table with the document (tests/test_documents.py does too).
 """
 
 from __future__ import annotations
@@ -37,6 +39,26 @@ def figure(case, model):
     return fig
 
 
+HEADER = ("| case | channel | NRMSE | mean ref | mean UBET | mean error | corr |\n"
+          "|---|---|---|---|---|---|---|")
+
+
+def rows(name, case, model):
+    """The table's rows of one case."""
+    return [f"| {name} | {ch} | {m['nrmse']:.2f} | {m['mean_ref']:.3f} | "
+            f"{m['mean_model']:.3f} | {m['mean_error']:+.3f} | {m['corr']:.2f} |"
+            for ch, m in metrics(model, case.reference).items()]
+
+
+def table(refdata=DEFAULT_REFDATA):
+    """The Markdown table of VALIDATION.md section 3, without figures."""
+    lines = [HEADER]
+    for name, build in ALL.items():
+        case = build(refdata)
+        lines += rows(name, case, case.model(Coefficients()))
+    return "\n".join(lines)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
@@ -44,25 +66,22 @@ def main():
     parser.add_argument("--overwrite", action="store_true")
     args = parser.parse_args()
     out = Path(args.out)
+    paths = [out / f"baseline_{name}.png" for name in ALL] + [out / "reference_baseline.md"]
+    for path in paths:
+        if path.exists() and not args.overwrite:
+            raise SystemExit(f"{path} exists; pass --overwrite")
     out.mkdir(parents=True, exist_ok=True)
-    print("| case | channel | NRMSE | mean ref | mean UBET | mean error | corr |")
-    print("|---|---|---|---|---|---|---|")
+    lines, notes = [HEADER], []
     for name, build in ALL.items():
         case = build(args.refdata)
         model = case.model(Coefficients())
-        path = out / f"baseline_{name}.png"
-        if path.exists() and not args.overwrite:
-            raise SystemExit(f"{path} exists; pass --overwrite")
         fig = figure(case, model)
-        fig.savefig(path, dpi=110)
+        fig.savefig(out / f"baseline_{name}.png", dpi=110)
         plt.close(fig)
-        for ch, m in metrics(model, case.reference).items():
-            print(f"| {name} | {ch} | {m['nrmse']:.2f} | {m['mean_ref']:.3f} | "
-                  f"{m['mean_model']:.3f} | {m['mean_error']:+.3f} | {m['corr']:.2f} |")
-    print()
-    for name, build in ALL.items():
-        case = build(args.refdata)
-        print(f"- {name}: " + "; ".join(case.notes))
+        lines += rows(name, case, model)
+        notes.append(f"- {name}: " + "; ".join(case.notes))
+    (out / "reference_baseline.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines) + "\n\n" + "\n".join(notes))
 
 
 if __name__ == "__main__":

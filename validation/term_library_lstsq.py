@@ -4,7 +4,9 @@ scored in-sample and on the other wingbeat of the same run.
 
     python validation/term_library_lstsq.py [--refdata ../shared/refdata]
 
-Prints the Markdown table of VALIDATION.md section 7 (term library evidence).
+Prints the Markdown table of VALIDATION.md section 7 (term library evidence); deterministic
+(no sampling), so ``python validation/doctables.py --check term_library_lstsq`` regenerates
+and compares it with the document (tests/test_documents.py, a slow test: about a minute).
 """
 
 from __future__ import annotations
@@ -51,18 +53,15 @@ def lstsq(c, cols, names):
     return np.linalg.lstsq(A, b, rcond=None)[0]
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
-    args = parser.parse_args()
-    print("| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | "
-          "bumblebee wb1 |")
-    print("|---|---|---|---|---|")
+def table(refdata=DEFAULT_REFDATA):
+    """The Markdown table of VALIDATION.md section 7 (term library evidence)."""
+    lines = ["| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | "
+             "bumblebee wb1 |", "|---|---|---|---|---|"]
     for label, (family, terms) in SETS.items():
         cells = []
         for insect in ("housefly", "bumblebee"):
-            fitted = case(insect, FIT[insect], args.refdata, family, terms)
-            other = case(insect, OTHER[insect], args.refdata, family, terms)
+            fitted = case(insect, FIT[insect], refdata, family, terms)
+            other = case(insect, OTHER[insect], refdata, family, terms)
             names, cols = columns(fitted, family, terms)
             x = lstsq(fitted, cols, names)
             for c in (fitted, other):
@@ -70,7 +69,15 @@ def main():
                 mu = {ch: sum(xi * cc[n][ch] for n, xi in zip(names, x)) for ch in CHANNELS}
                 m = metrics(mu, c.observed)
                 cells.append(" / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS))
-        print(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
+    args = parser.parse_args()
+    print(table(args.refdata))
 
 
 if __name__ == "__main__":
