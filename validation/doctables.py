@@ -22,8 +22,11 @@ line above it says so::
 
     Measured with `COMMAND` at commit `abc1234` (...).
 
-The commit is the one that recorded the numbers. ``problems`` finds every table in both
-documents that is neither (tests/test_documents.py runs both checks).
+The commit is the one whose code produced the numbers: when rerunning, name the commit the
+tree was at (``git rev-parse --short HEAD``, with no uncommitted changes); the tables written
+before this check name the commit that recorded them, which held that code. ``problems``
+finds every table in both documents that is neither, and ``commits_exist`` that each named
+commit is in the history (tests/test_documents.py runs all three checks).
 """
 
 from __future__ import annotations
