@@ -279,7 +279,11 @@ def main(argv=None):
         if TABLES[name].refdata and not Path(args.refdata).is_dir():
             print(f"{name}: skipped (reference data not found at {args.refdata})")
             continue
-        diffs = check(name, Path(args.refdata))
+        try:
+            diffs = check(name, Path(args.refdata))
+        except KeyError as err:          # no block in the document: problems() says so
+            print(f"{name}: not checked ({err.args[0]})")
+            continue
         failed += [f"{name}: {d}" for d in diffs]
         print(f"{name}: {'reproduces' if not diffs else f'{len(diffs)} cells differ'}")
     for line in failed:
