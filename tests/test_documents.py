@@ -102,6 +102,13 @@ def test_the_paper_data_are_package_resources():
 def test_the_wheel_holds_the_paper_data_and_runs_the_paper_from_an_install(tmp_path):
     """Build the wheel (no network: the environment's setuptools, no isolation) from a copy of
     the sources, unpack it as pip would, and run the paper's cases from there."""
+    import importlib.util
+
+    setuptools = pytest.importorskip("setuptools")
+    version = tuple(int(v) for v in setuptools.__version__.split(".")[:2])
+    if version < (70, 1) and importlib.util.find_spec("wheel") is None:
+        pytest.skip(f"setuptools {setuptools.__version__} builds wheels only with the 'wheel' "
+                    "package, which is not installed (no network to fetch it)")
     src = tmp_path / "src"
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
