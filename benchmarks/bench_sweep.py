@@ -122,6 +122,7 @@ def run(spec_path, workers, tmp):
     from dask.distributed import Client, LocalCluster
 
     from ubet.sweep import _ThreadEnv, run_sweep
+    from ubetcli.compose import sweep_bands
 
     t0 = time.perf_counter()
     with _ThreadEnv():
@@ -135,7 +136,7 @@ def run(spec_path, workers, tmp):
         with PeakRSS() as mem:
             t0 = time.perf_counter()
             run_sweep(spec_path, out, scheduler=cluster.scheduler_address, overwrite=True,
-                      progress=False)
+                      progress=False, posterior_bands=sweep_bands)
             wall = time.perf_counter() - t0
     finally:
         cluster.close()

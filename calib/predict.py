@@ -6,6 +6,10 @@ with two kinds of bands, labelled:
   and white noise the calibration found, in units of each channel's standard deviation,
   scaled to this case's predicted standard deviation), i.e. where new CFD should fall.
 
+A third kind, **surrogate** (calibrated UBET plus a residual surrogate's correction), needs
+both calib and surrogates, so it is composed above them (``ubetcli.compose``) and only written
+here (``pred["surrogate"]``).
+
 Writes ``prediction.csv`` (posterior-mean model and both bands over time, units in the
 header), ``prediction.json`` (what was predicted from what: posterior, target, bands, cycle
 means, notes) and ``prediction.png``. ``ubet validate`` scores these files against CFD.
@@ -27,11 +31,12 @@ from .model import (
     posterior_params,
     posterior_terms,
     predict,
+    to_coefficients,
     unit_responses,
 )
 
 __all__ = ["Target", "load_target", "load_posterior", "predict_target", "fitted_channels",
-           "PROBS"]
+           "posterior_coefficients", "PROBS", "BANDS"]
 
 PROBS = (0.03, 0.25, 0.5, 0.75, 0.97)
 BANDS = {"coefficient": "the model over the posterior draws of its coefficients",
@@ -39,8 +44,6 @@ BANDS = {"coefficient": "the model over the posterior draws of its coefficients"
          "surrogate": "posterior mean plus the residual surrogate's zero-mean correction, with "
                       "the surrogate's (conformal, distance-widened) 94% band; its 50% band is "
                       "the 94% one scaled as for a normal distribution"}
-#: the 50% half width of a normal distribution over its 94% half width
-_Q50_OVER_Q94 = 0.6745 / 1.8808
 
 
 class Target:
@@ -142,11 +145,11 @@ def load_posterior(path, error=CalibrationError):
     return idata
 
 
-def predict_target(posterior, target: Target, random_seed=0, surrogate=None) -> dict:
+def predict_target(posterior, target: Target, random_seed=0) -> dict:
     """Posterior-mean model, coefficient and predictive bands and cycle means of ``target``
-    from a saved posterior (path or InferenceData); with ``surrogate`` (a
-    :class:`surrogates.model.ResidualSurrogate` trained on run folders) also the
-    surrogate-corrected band of every channel it corrects."""
+    from a saved posterior (path or InferenceData). ``out["surrogate"]`` is left empty: the
+    surrogate-corrected band is composed above calib and surrogates (``ubetcli.compose``) and
+    written by :func:`write_prediction` where it is filled in."""
     idata = load_posterior(posterior) if isinstance(posterior, (str, Path)) else posterior
     for key in ("family", "likelihood"):
         if key not in idata.attrs:
@@ -185,39 +188,23 @@ def predict_target(posterior, target: Target, random_seed=0, surrogate=None) -> 
             cm["predictive"] = [float(v) for v in ds[f"ymean:{ch}"].values]
         out["cycle_means"][ch] = cm
     out["surrogate"] = {}
-    if surrogate is not None:
-        out["surrogate"] = _surrogate_bands(target, mean, surrogate, notes)
     return out
 
 
-def _surrogate_bands(target, mean, surrogate, notes):
-    """channel -> 5 quantile rows of the surrogate-corrected prediction: the posterior mean plus
-    the surrogate's zero-mean correction (normalised in the surrogate, brought back to the
-    channel's units with the ratio of the model's channel to its normalised value)."""
-    if target.reference is None:
-        raise CalibrationError("--surrogate corrects run folders (their kinematics and wing); "
-                               "for a hover case file use `ubet predict CASE --surrogate`")
-    from surrogates.train import _surrogate_coefficients, corrected_run
-    from ubet import Coefficients
-
-    out_s, info = corrected_run(target.reference, surrogate)
-    model_s = target.reference.model(_surrogate_coefficients(surrogate, Coefficients()),
-                                     induced_velocity=False)
-    notes.extend(f"surrogate: {n}" for n in info["notes"])
-    bands = {}
-    for ch in target.channels:
-        s = out_s.get(f"{ch}_plus")
-        if s is None:
-            notes.append(f"{ch}: the surrogate does not correct this channel")
-            continue
-        base = s["ubet"]
-        scale = float(np.dot(model_s[ch], base) / np.dot(base, base))   # units per normalised
-        value = mean[ch] + (s["corrected"] - base) * scale
-        lo = value - (s["corrected"] - s["lo"]) * scale
-        hi = value + (s["hi"] - s["corrected"]) * scale
-        bands[ch] = np.stack([lo, value - (value - lo) * _Q50_OVER_Q94, value,
-                              value + (hi - value) * _Q50_OVER_Q94, hi])
-    return bands
+def posterior_coefficients(posterior, draws=4, random_seed=0, error=CalibrationError):
+    """(mean, [draw, ...]) Coefficients of a posterior (path or InferenceData): the posterior
+    mean and ``draws`` draws picked at random (seeded); a bad file is ``error`` in one line."""
+    idata = (load_posterior(posterior, error) if isinstance(posterior, (str, Path))
+             else posterior)
+    family = idata.attrs["family"]
+    params = posterior_params(idata)
+    n = max(np.size(v) for v in params.values())
+    rng = np.random.default_rng(random_seed)
+    pick = rng.choice(n, size=min(draws, n), replace=False) if draws else []
+    mean = to_coefficients({k: float(np.mean(v)) for k, v in params.items()}, family)
+    out = [to_coefficients({k: float(v if np.ndim(v) == 0 else v[i]) for k, v in params.items()},
+                           family) for i in pick]
+    return mean, out
 
 
 def write_prediction(pred: dict, target: Target, out, posterior, overwrite=False) -> list:

@@ -30,6 +30,11 @@ data = "wing_cfd.csv"                  # header with units: t [s], L [N], D [N]
 ```
 Paths are relative to the configuration file. Every [[case]] is one *run* of the
 leave-one-run-out conformal calibration (:func:`fit_across_runs`).
+
+The surrogate does not read posteriors itself (surrogates and calib do not import each other):
+a configuration with ``posterior`` needs ``read_posterior(path, draws, seed) -> (mean,
+[draw, ...])``, Coefficients of the posterior mean and of the draws, such as
+``calib.predict.posterior_coefficients``; ``ubet surrogate train`` passes that one.
 """
 
 from __future__ import annotations
@@ -57,8 +62,8 @@ from .features import (
 from .model import LEVEL, ResidualSurrogate
 
 __all__ = ["residual_cases_from_config", "training_runs_from_config", "fit_across_runs",
-           "train_from_config", "corrected", "correct", "posterior_coefficients",
-           "corrected_run", "HYPER"]
+           "train_from_config", "corrected", "correct", "corrected_run", "surrogate_coefficients",
+           "HYPER"]
 
 TOP = ("surrogate", "case")
 SURROGATE = ("posterior", "n_time", "n_members", "seed", "draws", "channels")
@@ -69,29 +74,11 @@ HYPER = dict(hidden=(48, 48), learning_rate=3e-3, weight_decay=1e-4, max_epochs=
              patience=100)
 
 
-def posterior_coefficients(posterior, draws=4, random_seed=0):
-    """(mean, [draw, ...]) Coefficients of a posterior (path or InferenceData): the posterior
-    mean and ``draws`` draws picked at random (seeded)."""
-    from calib.model import posterior_params, to_coefficients
-    from calib.predict import load_posterior
-
-    idata = (load_posterior(posterior, SurrogateError) if isinstance(posterior, (str, Path))
-             else posterior)
-    family = idata.attrs["family"]
-    params = posterior_params(idata)
-    n = max(np.size(v) for v in params.values())
-    rng = np.random.default_rng(random_seed)
-    pick = rng.choice(n, size=min(draws, n), replace=False) if draws else []
-    mean = to_coefficients({k: float(np.mean(v)) for k, v in params.items()}, family)
-    out = [to_coefficients({k: float(v if np.ndim(v) == 0 else v[i]) for k, v in params.items()},
-                           family) for i in pick]
-    return mean, out
-
-
-def training_runs_from_config(path):
+def training_runs_from_config(path, read_posterior=None):
     """``(runs, opts)``: per [[case]] a list of :class:`ResidualCase` (the posterior mean, then
     the draws), and the options (with ``coefficients``, the posterior-mean Coefficients or
-    None)."""
+    None). ``read_posterior(path, draws, seed) -> (mean, [draw, ...])`` Coefficients reads the
+    configuration's ``posterior`` (module docstring)."""
     path = Path(path)
     data = read_toml(path, SurrogateError, "configuration file")
     check_keys(data, TOP, f"{path} (sections)", SurrogateError)
@@ -125,7 +112,11 @@ def training_runs_from_config(path):
             raise SurrogateError(f"[surrogate] posterior must be a file name (a string), got "
                                  f"{post!r}")
         post = Path(post) if Path(post).is_absolute() else base / post
-        mean, draws = posterior_coefficients(post, opts["draws"], opts["seed"])
+        if read_posterior is None:
+            raise SurrogateError(f"{where} posterior: reading it needs the calibration "
+                                 "package; train with `ubet surrogate train`, or pass "
+                                 "read_posterior=calib.predict.posterior_coefficients")
+        mean, draws = read_posterior(post, opts["draws"], opts["seed"])
         cos = [mean, *draws]
         opts["posterior"] = str(post)
     else:
@@ -135,10 +126,10 @@ def training_runs_from_config(path):
     return runs, opts
 
 
-def residual_cases_from_config(path):
+def residual_cases_from_config(path, read_posterior=None):
     """One :class:`ResidualCase` per [[case]] (posterior mean, or the case's own coefficients)
-    and the options."""
-    runs, opts = training_runs_from_config(path)
+    and the options (``read_posterior`` as :func:`training_runs_from_config`)."""
+    runs, opts = training_runs_from_config(path, read_posterior)
     return [r[0] for r in runs], opts
 
 
@@ -288,16 +279,17 @@ def fit_across_runs(runs, channels, random_state=0, n_members=4, progress=False,
     return sur, summary
 
 
-def train_from_config(path, out, overwrite=False, progress=True):
+def train_from_config(path, out, overwrite=False, progress=True, read_posterior=None):
     """Train and save the surrogate (``out`` and its summary ``out.json``); returns it and a
     summary dict. Both outputs are checked before any work: neither may exist without
-    ``overwrite``, and their folder must be writable."""
+    ``overwrite``, and their folder must be writable. ``read_posterior`` as
+    :func:`training_runs_from_config`."""
     from ubet.io import atomic_path, check_writable
 
     out = Path(out)
     sidecar = Path(str(out) + ".json")
     check_writable([out, sidecar], overwrite)
-    runs, opts = training_runs_from_config(path)
+    runs, opts = training_runs_from_config(path, read_posterior)
     channels = [ch for ch in opts["channels"] if all(ch in r[0].channels for r in runs)]
     if any(r[0].channels == CHANNELS for r in runs):
         channels = [ch for ch in CHANNELS if all(ch in r[0].channels for r in runs)]
@@ -329,7 +321,8 @@ def train_from_config(path, out, overwrite=False, progress=True):
     return sur, summary
 
 
-def _surrogate_coefficients(surrogate, default):
+def surrogate_coefficients(surrogate, default):
+    """The Coefficients the surrogate was trained on (its posterior mean), else ``default``."""
     co = getattr(surrogate, "coefficients_", None)
     if co is None:
         return default
@@ -380,7 +373,7 @@ def correct(rc, surrogate: ResidualSurrogate):
 def corrected(case, surrogate: ResidualSurrogate):
     """Surrogate-corrected L+ and D+ of a hover case: ``{channel: (ubet, corrected, sd)}``
     (the surrogate's calibrated coefficients where it holds them, else the case's)."""
-    case = dataclasses.replace(case, induced_velocity=False, coefficients=_surrogate_coefficients(
+    case = dataclasses.replace(case, induced_velocity=False, coefficients=surrogate_coefficients(
         surrogate, case.coefficients))
     out, _ = correct(from_hover(case), surrogate)
     return {ch: (v["ubet"], v["corrected"], v["sd"]) for ch, v in out.items()}
@@ -391,7 +384,7 @@ def corrected_run(ref, surrogate: ResidualSurrogate):
     surrogate's calibrated coefficients: ``(out, info)`` as :func:`correct`."""
     from ubet import Coefficients
 
-    co = _surrogate_coefficients(surrogate, Coefficients())
+    co = surrogate_coefficients(surrogate, Coefficients())
     chans = [c for c in (surrogate.channels_ or ()) if c in RUN_CHANNELS]
     if not chans:
         raise SurrogateError("this surrogate corrects hover channels (L+, D+) only; train it on "

@@ -390,7 +390,7 @@ def test_calibrate_command_line_with_the_default_model(tmp_path):
     if not REFDATA.is_dir():
         pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
     from calib.compat import load
-    from ubet.cli import main
+    from ubetcli.main import main
 
     config = tmp_path / "c.toml"
     config.write_text(CONFIG.replace("REFDATA", str(REFDATA)).replace(

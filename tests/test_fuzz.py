@@ -30,8 +30,8 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from ubet import UBETError, simulate  # noqa: E402
-from ubet.cli import main  # noqa: E402
 from ubet.io import check_finite, load_case  # noqa: E402
+from ubetcli.main import main  # noqa: E402
 
 SCALE = float(os.environ.get("UBET_FUZZ_SCALE", "1"))
 

@@ -14,7 +14,6 @@ import pytest
 from conftest import PAPER_DATA, make_case
 
 from ubet import CaseFileError, UBETError
-from ubet.cli import main
 from ubet.errors import (
     ConditionsError,
     GeometryError,
@@ -24,6 +23,7 @@ from ubet.errors import (
     OutputExistsError,
 )
 from ubet.io import check_writable, load_case, write_netcdf, write_summary_csv, write_timeseries_csv
+from ubetcli.main import main
 
 BASE = (PAPER_DATA / "chi_0.toml").read_text() + "\n[numerics]\nn_time = 32\nn_span = 10\n"
 FAST = ["--no-figures", "--engine", "numpy"]
@@ -226,7 +226,7 @@ def test_writes_are_atomic(tmp_path, monkeypatch):
 
 # ------------------------------------------------------------------ the command line itself
 def test_unexpected_exception_is_an_internal_error_line(tmp_path, monkeypatch):
-    import ubet.cli as cli
+    import ubetcli.main as cli
 
     def bug(args):
         raise KeyError("surprise")
@@ -243,7 +243,7 @@ def test_unexpected_exception_is_an_internal_error_line(tmp_path, monkeypatch):
 
 
 def test_debug_re_raises_domain_errors_and_os_errors_are_lines(tmp_path, monkeypatch):
-    import ubet.cli as cli
+    import ubetcli.main as cli
 
     with pytest.raises(CaseFileError):
         run("--debug", "predict", tmp_path / "missing.toml", "--out", tmp_path / "o")
@@ -260,7 +260,7 @@ def test_debug_re_raises_domain_errors_and_os_errors_are_lines(tmp_path, monkeyp
 def test_warnings_are_one_line_each(tmp_path, monkeypatch):
     import warnings
 
-    import ubet.cli as cli
+    import ubetcli.main as cli
 
     def warn(args):
         warnings.warn("odd but legal\nsecond line", UserWarning, stacklevel=1)

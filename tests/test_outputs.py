@@ -9,8 +9,8 @@ import xarray as xr
 from conftest import PAPER_DATA, make_case
 
 from ubet import OutputExistsError, simulate
-from ubet.cli import main
 from ubet.io import write_netcdf, write_summary_csv, write_timeseries_csv
+from ubetcli.main import main
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +76,6 @@ def test_cli_bad_case_file_is_one_clear_line(tmp_path, capsys):
 @pytest.mark.parametrize("args", [["--help"], ["paper", "--help"], ["predict", "--help"],
                                   ["calibrate", "--help"], ["surrogate", "--help"]])
 def test_help_on_every_subcommand(args):
-    proc = subprocess.run([sys.executable, "-m", "ubet.cli", *args], capture_output=True,
+    proc = subprocess.run([sys.executable, "-m", "ubetcli", *args], capture_output=True,
                           text=True)
     assert proc.returncode == 0 and "usage: ubet" in proc.stdout

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from ubet import Coefficients
-from ubet.cli import main
 from ubet.errors import CFDDataError
 from ubet.io.refcases import bumblebee, housefly
 from ubet.io.runs import run_case
+from ubetcli.main import main
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
 QSM = "adaptive-cfd__QSM-insects"

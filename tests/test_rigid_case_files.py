@@ -9,10 +9,10 @@ import pytest
 import xarray as xr
 
 from ubet import CaseFileError, simulate
-from ubet.cli import main
 from ubet.frames import lift_drag_feather, reversal_weight
 from ubet.io import load_case, write_netcdf, write_summary_csv, write_timeseries_csv
 from ubet.rigid import RigidCase, simulate_case, simulate_rigid
+from ubetcli.main import main
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
 BUMBLEBEE = REFDATA / "adaptive-cfd__QSM-insects" / "example_CFD_data"

@@ -271,8 +271,8 @@ refdata = "{REFDATA}"
     with pytest.raises(UBETError, match="exists"):
         train_from_config(cfg, tmp_path / "s.pt", progress=False)
     # the command line on a run folder: every channel, with band and weight
-    from ubet.cli import main
     from ubet.io.runs import REFERENCE_RUNS
+    from ubetcli.main import main
 
     folder = REFDATA / REFERENCE_RUNS["housefly"]["run"]
     assert main(["predict", "--run", str(folder), "--cycle", "1", "--out",

@@ -18,10 +18,10 @@ import pytest
 pytest.importorskip("zarr")
 
 from ubet import simulate  # noqa: E402
-from ubet.cli import main  # noqa: E402
 from ubet.io import load_case  # noqa: E402
 from ubet.rigid import simulate_case  # noqa: E402
 from ubet.sweep import SweepError, apply, load_sweep, open_sweep, run_sweep, sample_points  # noqa: E402
+from ubetcli.main import main  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CHI0 = ROOT / "data" / "paper_kubeetle" / "chi_0.toml"
@@ -336,8 +336,13 @@ def test_posterior_bands_are_quantiles_of_direct_draws(tmp_path):
     spec_path = sweep_file(tmp_path, extra=f"posterior = '{tmp_path / 'posterior.nc'}'\n"
                            "quantiles = [0.0, 0.5, 1.0]")
     spec = load_sweep(spec_path)
+    with pytest.raises(SweepError, match="posterior_bands"):   # ubet does not import calib
+        run_sweep(spec, tmp_path / "p.zarr", scheduler="synchronous", progress=False)
+    assert not (tmp_path / "p.zarr").exists()
+    from calib.sweep import Bands
+
     ds = open_sweep(run_sweep(spec, tmp_path / "p.zarr", scheduler="synchronous",
-                              progress=False)).load()
+                              progress=False, posterior_bands=Bands.from_posterior)).load()
     assert ds["L_q"].shape == (8, 3)
     np.testing.assert_array_equal(ds["quantile"].values, [0.0, 0.5, 1.0])
     base = load_case(CHI0)

@@ -34,7 +34,9 @@ With a posterior (``ubet calibrate``'s ``posterior.nc``) each point also gets qu
 cycle means over the posterior draws of the coefficients (the calibrated model: induced
 velocity off, as it was fitted). Cycle means are linear in the unit responses of
 :func:`calib.model.unit_responses`, so the draws cost one small matrix product per point; the
-unit responses themselves are one forward run per term. calib is imported only then.
+unit responses themselves are one forward run per term. Those bands are
+:class:`calib.sweep.Bands`, handed to :func:`run_sweep` by its caller (``ubet sweep``): this
+module, like all of ``ubet``, never imports calib.
 
 The store (Zarr v3, read with :func:`open_sweep`) holds the sampled parameters, one array per
 channel on ``point``, ``<channel>_q`` on (``point``, ``quantile``) with bands, and ``done`` on
@@ -381,70 +383,10 @@ def cycle_means(case, channels, engine="numpy") -> np.ndarray:
     return np.array(out)
 
 
-@dataclass(frozen=True)
-class Bands:
-    """Posterior draws as matrices over the linear terms: a draw's cycle mean of a channel is
-    ``M @ a0 + MX @ a1`` with a0 the terms' unit-response cycle means (centre of pressure at
-    the leading edge) and a1 their change to the trailing edge (see calib.model)."""
-
-    family: str
-    terms: tuple          # library terms the posterior was fitted with
-    M: np.ndarray         # (draws, n_linear_terms): the multipliers
-    MX: np.ndarray        # (draws, n_linear_terms): multiplier times centre of pressure
-    quantiles: tuple
-
-    @classmethod
-    def from_posterior(cls, path, draws=None, seed=0, quantiles=(0.03, 0.5, 0.97)):
-        try:
-            from calib.compat import load
-            from calib.model import posterior_params, posterior_terms, terms_for
-        except ImportError as err:  # pragma: no cover - depends on the install
-            raise SweepError(f"posterior bands need the calib extra (pip install -e "
-                             f"\".[calib]\"): {err}") from None
-        idata = load(path)
-        for key in ("family", "priors"):
-            if key not in idata.attrs:
-                raise SweepError(f"{path}: not a ubet posterior (no {key!r} attribute)")
-        if int(idata.attrs.get("induced_velocity", 0)) != 0:
-            raise SweepError(f"{path}: fitted with the induced velocity on, which the unit-"
-                             "response bands cannot reproduce")
-        family, terms = idata.attrs["family"], posterior_terms(idata)
-        params = posterior_params(idata)
-        n = max(np.size(v) for v in params.values())
-        idx = np.arange(n)
-        if draws is not None and draws < n:
-            idx = np.sort(np.random.default_rng(seed).choice(n, draws, replace=False))
-        p = {k: np.broadcast_to(np.asarray(v, float), (n,))[idx] for k, v in params.items()}
-        lin = terms_for(family, terms)
-        M = np.stack([p[t.multiplier] for t in lin], 1)
-        MX = np.stack([p[t.multiplier] * p[t.cp] if t.cp else np.zeros(idx.size)
-                       for t in lin], 1)
-        return cls(family, tuple(terms), M, MX, tuple(quantiles))
-
-    def draws_of(self, case, channels) -> np.ndarray:
-        """(draws, channels) cycle means of ``case`` under the posterior draws."""
-        from calib.data import hover_run, rigid_run
-        from calib.model import terms_for, unit_responses
-
-        if case_kind(case) == "hover":
-            run = hover_run(case, channels)
-        else:
-            run = rigid_run(case.motion, case.wing, case.frequency, case.density,
-                            case.times(), case.n_span, channels)
-        resp = unit_responses(run, self.family, self.terms)
-        lin = terms_for(self.family, self.terms)
-        out = np.empty((self.M.shape[0], len(channels)))
-        for j, ch in enumerate(channels):
-            a0 = np.array([np.mean(resp[t.name][0][ch]) for t in lin])
-            a1 = np.array([np.mean(resp[t.name][1][ch]) - a0[i] if t.cp else 0.0
-                           for i, t in enumerate(lin)])
-            out[:, j] = self.M @ a0 + self.MX @ a1
-        return out
-
-
 def compute_chunk(base, names, points, channels, n_time, n_span, engine="numpy", bands=None):
     """Cycle means (n, channels) of each row of ``points`` (n, parameters) applied to
-    ``base``; with ``bands`` also their quantiles (n, channels, quantiles). Runs on a worker."""
+    ``base``; with ``bands`` (``calib.sweep.Bands``: ``draws_of(case, channels)`` and
+    ``quantiles``) also their quantiles (n, channels, quantiles). Runs on a worker."""
     if engine != "numpy":
         try:
             import torch
@@ -561,15 +503,17 @@ def _write_chunk(g, k, cs, channels, result, bands):
 
 # ---------------------------------------------------------------------------- the sweep
 def run_sweep(spec_or_path, out, scheduler=None, workers=None, overwrite=False,
-              progress=True, _after_chunk=None):
+              progress=True, posterior_bands=None, _after_chunk=None):
     """Run a sweep into the Zarr store ``out`` and return its path.
 
     ``scheduler``: None for a new dask.distributed LocalCluster of ``workers`` processes with
     one thread each (default: the machine's cores), an address (``tcp://host:8786``) for an
     existing cluster, or ``"synchronous"`` to compute in this process without dask. Finished
     chunks of an existing store of the same sweep are kept (resume); ``overwrite`` starts
-    again. ``_after_chunk(k)`` is called after chunk ``k`` is written (tests use it to stop a
-    sweep part way).
+    again. A sweep with a posterior needs ``posterior_bands(path, draws, seed, quantiles)``,
+    which returns the draws' bands (``calib.sweep.Bands.from_posterior``; ubet does not import
+    calib, ``ubet sweep`` passes it). ``_after_chunk(k)`` is called after chunk ``k`` is
+    written (tests use it to stop a sweep part way).
     """
     spec = spec_or_path if isinstance(spec_or_path, SweepSpec) else load_sweep(spec_or_path)
     from .io import load_case
@@ -590,7 +534,11 @@ def run_sweep(spec_or_path, out, scheduler=None, workers=None, overwrite=False,
     apply(base, dict(zip(names, points[0])), spec.n_time, spec.n_span)   # fail early
     bands = None
     if spec.posterior:
-        bands = Bands.from_posterior(spec.posterior, spec.draws, spec.seed, spec.quantiles)
+        if posterior_bands is None:
+            raise SweepError("[sweep] posterior: bands need the calibration package; run the "
+                             "sweep with `ubet sweep`, or pass posterior_bands="
+                             "calib.sweep.Bands.from_posterior")
+        bands = posterior_bands(spec.posterior, spec.draws, spec.seed, spec.quantiles)
     fp = _fingerprint(spec, channels)
     g = _open_for_resume(out, fp, overwrite)
     if g is None:

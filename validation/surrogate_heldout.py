@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from calib.predict import posterior_coefficients
 from surrogates.features import DEFAULT_RUN_CHANNELS, channel_label, from_run, reversal_windows
-from surrogates.train import correct, fit_across_runs, posterior_coefficients
+from surrogates.train import correct, fit_across_runs
 from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 
 RUNS = (("housefly", housefly, 0), ("housefly", housefly, 1), ("bumblebee", bumblebee, 1),

@@ -1,5 +1,7 @@
-"""Command line: ``ubet paper``, ``ubet predict``. Exits non-zero with a one-line message on
-bad input."""
+"""The ``ubet`` command line: ``paper``, ``predict``, ``surrogate``, ``calibrate``, ``validate``,
+``sweep``. Exits non-zero with a one-line message on bad input. The top layer: it reaches into
+calib and surrogates lazily (each only for the commands that need it), and what needs both is in
+:mod:`ubetcli.compose`."""
 
 from __future__ import annotations
 
@@ -7,13 +9,13 @@ import argparse
 import sys
 from pathlib import Path
 
-from .errors import UBETError
+from ubet.errors import UBETError
 
 __all__ = ["main"]
 
 
 def _paper(args):
-    from .paper import format_comparison, run_paper
+    from ubet.paper import format_comparison, run_paper
 
     rows = run_paper(args.out, data_dir=args.data, overwrite=args.overwrite,
                      engine=args.engine, figures=not args.no_figures)
@@ -22,13 +24,15 @@ def _paper(args):
 
 
 def _surrogate(args):
-    # like calibrate: the command line reaches into surrogates lazily, the physics never does
     try:
         from surrogates.train import train_from_config
     except ImportError as err:  # pragma: no cover - depends on the install
         raise UBETError(f"the surrogate needs torch (pip install torch==2.13.0): {err}") from None
+    from .compose import posterior_reader
+
     sur, summary = train_from_config(args.config, args.out, overwrite=args.overwrite,
-                                     progress=not args.no_progress)
+                                     progress=not args.no_progress,
+                                     read_posterior=posterior_reader)
     print(f"trained {sur.n_members} networks on {summary['samples']} samples of "
           f"{', '.join(summary['cases'])}; validation scatter "
           + ", ".join(f"{k} {v:.3g}" for k, v in summary["sigma_aleatoric"].items()))
@@ -37,9 +41,9 @@ def _surrogate(args):
 
 def _run_as_case(folder, cycle):
     """A solver's run folder as a rigid-wing case of its logged wingbeat (non-dimensional)."""
-    from .errors import CFDDataError
-    from .io.runs import run_case
-    from .rigid import RigidCase
+    from ubet.errors import CFDDataError
+    from ubet.io.runs import run_case
+    from ubet.rigid import RigidCase
 
     try:
         ref = run_case(folder, cycle=cycle, grid="start")
@@ -54,8 +58,8 @@ def _run_as_case(folder, cycle):
 
 
 def _predict(args):
-    from .errors import NonFiniteError
-    from .io import (
+    from ubet.errors import NonFiniteError
+    from ubet.io import (
         atomic_path,
         check_finite,
         check_writable,
@@ -64,8 +68,8 @@ def _predict(args):
         write_summary_csv,
         write_timeseries_csv,
     )
-    from .rigid import RigidCase, simulate_case
-    from .simulate import simulate
+    from ubet.rigid import RigidCase, simulate_case
+    from ubet.simulate import simulate
 
     if bool(args.case) == bool(args.run):
         raise UBETError("give a case file or --run RUN_FOLDER (one of them)")
@@ -88,7 +92,7 @@ def _predict(args):
         try:
             from surrogates.features import channel_label
             from surrogates.model import ResidualSurrogate
-            from surrogates.train import _surrogate_coefficients, correct, corrected_run, from_hover
+            from surrogates.train import correct, corrected_run, from_hover, surrogate_coefficients
         except ImportError as err:  # pragma: no cover - depends on the install
             raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}") from None
         surrogate = ResidualSurrogate.load(args.surrogate)
@@ -100,14 +104,14 @@ def _predict(args):
         import numpy as np
 
         if rigid:     # a run folder: every channel the surrogate corrects, calibrated UBET
-            from .io.runs import run_case
+            from ubet.io.runs import run_case
 
             ref = run_case(args.run, cycle=case.cycle, grid="start")
             fixed, info = corrected_run(ref, surrogate)
             base_label = "ubet calibrated (induced velocity off)"
         else:
             hover = dataclasses.replace(case, induced_velocity=False, coefficients=(
-                _surrogate_coefficients(surrogate, case.coefficients)))
+                surrogate_coefficients(surrogate, case.coefficients)))
             fixed, info = correct(from_hover(hover), surrogate)
             base_label = "ubet (induced velocity off)"
         cols = {"t/T [-]": ds.t_over_T.values}
@@ -137,7 +141,7 @@ def _predict(args):
     if not args.no_figures:
         import matplotlib.pyplot as plt
 
-        from .plots import figure_body, figure_forces, figure_rigid
+        from ubet.plots import figure_body, figure_forces, figure_rigid
 
         figures = ({"forces.png": figure_rigid(ds)} if rigid else
                    {"forces.png": figure_forces(ds), "body.png": figure_body({case.name: ds})})
@@ -158,8 +162,7 @@ def _predict(args):
 
 
 def _calib_modules():
-    # the command line is the one place where ubet reaches into calib (lazily, on demand):
-    # the physics package itself never imports it
+    # calib on demand: `ubet paper`, `predict` and `sweep` without a posterior run without it
     try:
         from calib import config, predict, report
     except ImportError as err:  # pragma: no cover - depends on the install
@@ -171,7 +174,7 @@ def _calib_modules():
 def _predict_posterior(posterior, target_path, out, args):
     """Bands of a saved posterior on a case file or run folder -> the prediction folder."""
     _, predict, _ = _calib_modules()
-    from .io import check_writable
+    from ubet.io import check_writable
 
     p = Path(posterior)
     check_writable([Path(out) / n for n in ("prediction.csv", "prediction.json",
@@ -188,7 +191,11 @@ def _predict_posterior(posterior, target_path, out, args):
     target = predict.load_target(target_path, channels=args.channels, cycle=args.cycle)
     print(f"predicting {target.name} ({', '.join(target.channels)}) from {posterior} ...",
           flush=True)
-    pred = predict.predict_target(idata, target, random_seed=args.seed, surrogate=surrogate)
+    pred = predict.predict_target(idata, target, random_seed=args.seed)
+    if surrogate is not None:
+        from .compose import surrogate_bands
+
+        pred["surrogate"] = surrogate_bands(target, pred["mean"], surrogate, pred["notes"])
     predict.write_prediction(pred, target, out, p, overwrite=args.overwrite)
     for note in pred["notes"]:
         print(f"  note: {note}")
@@ -201,7 +208,7 @@ def _predict_posterior(posterior, target_path, out, args):
 
 
 def _calibrate(args):
-    from .io import check_output_dir
+    from ubet.io import check_output_dir
 
     check_output_dir(args.out)        # before the configuration's cases are read
     config, _, report = _calib_modules()
@@ -256,8 +263,8 @@ def _calibrate(args):
 
 
 def _validate(args):
-    from .io import check_output_dir
-    from .io.validate import read_prediction, reference_at, score_prediction, write_scores
+    from ubet.io import check_output_dir
+    from ubet.io.validate import read_prediction, reference_at, score_prediction, write_scores
 
     source = Path(args.prediction)
     out = check_output_dir(args.out)
@@ -290,8 +297,11 @@ def _validate(args):
 
 
 def _sweep(args):
-    # dask, zarr and (with a posterior) calib are imported inside ubet.sweep only when used
-    from .sweep import open_sweep, run_sweep
+    # dask and zarr are imported inside ubet.sweep only when used, calib (compose.sweep_bands)
+    # only for a sweep with a posterior
+    from ubet.sweep import open_sweep, run_sweep
+
+    from .compose import sweep_bands
 
     scheduler = args.scheduler
     if args.workers is not None and args.workers < 1:
@@ -300,7 +310,8 @@ def _sweep(args):
         raise UBETError("--workers sets the size of a new local cluster; with --scheduler the "
                         "cluster's own workers are used: give one of them")
     out = run_sweep(args.sweep, args.out, scheduler=scheduler, workers=args.workers,
-                    overwrite=args.overwrite, progress=not args.no_progress)
+                    overwrite=args.overwrite, progress=not args.no_progress,
+                    posterior_bands=sweep_bands)
     ds = open_sweep(out)
     print(f"wrote {ds.sizes['point']} points ({', '.join(ds.attrs['channels'])}) to {out}")
 
@@ -328,7 +339,7 @@ def _add_sweep_parser(sub):
 
 
 def build_parser():
-    from .paper import DEFAULT_DATA
+    from ubet.paper import DEFAULT_DATA
 
     parser = argparse.ArgumentParser(
         prog="ubet", description="Unsteady Blade Element Theory for flapping wings.")
