@@ -4,7 +4,8 @@
 networks (seeded, early stopping on a held-out block of the training samples) and returns self;
 ``predict(X)`` returns the ensemble mean; ``predict_dist(X)`` the mean and a standard deviation
 that adds the ensemble spread (epistemic) to the validation residual scatter (aleatoric).
-``save``/``load`` keep weights, scalers, hyper-parameters and the package version.
+``save``/``load`` keep weights, scalers, hyper-parameters and the package version in one
+``.npz`` file (:data:`FORMAT`): NumPy arrays and a JSON header, no pickle anywhere.
 
 Out of range: :meth:`ResidualSurrogate.ood_distance` is the distance of an input to the nearest
 training input (standardised features), in units of the typical distance between one training
@@ -19,19 +20,28 @@ returns all of it.
 from __future__ import annotations
 
 import io
+import json
 import warnings
+import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from .features import SurrogateError
 
-__all__ = ["ResidualSurrogate", "ExtrapolationWarning", "FORMAT", "LEVEL"]
+__all__ = ["ResidualSurrogate", "ExtrapolationWarning", "FORMAT", "LEVEL", "read_payload",
+           "write_payload"]
 
-#: the file format: a torch file of tensors and plain Python values only, read with
-#: ``weights_only=True`` (no pickled objects, so loading a file cannot run code); files of the same
-#: format load across ubet releases
-FORMAT = "ubet-residual-surrogate/3"
+#: the file format: an ``.npz`` archive of plain numeric arrays (every network weight, scaler,
+#: distance reference and band array) and one JSON header (entry ``header``, UTF-8 bytes: the
+#: format, hyper-parameters, names, numbers, and where each array sits), read with
+#: ``numpy.load(allow_pickle=False)`` and ``json.loads``: no pickle is ever read, so loading a
+#: file cannot run code. The release that wrote a file is recorded, not checked: files of the
+#: same format load across ubet releases. Formats /3 and older were torch (pickle) files and
+#: are refused
+FORMAT = "ubet-residual-surrogate/4"
+#: the header's entry in the archive, and the marker of an array in the header
+_HEADER, _ARRAY = "header", "$npz"
 #: the band's level (two-sided): the 3% and 97% quantiles
 LEVEL = 0.94
 #: at most this many standardised training inputs are kept for the distance measure
@@ -281,7 +291,8 @@ class ResidualSurrogate:
 
     # -- persistence
     def save(self, path, overwrite=False):
-        torch = _torch()
+        """Write the surrogate to ``path`` (format :data:`FORMAT`; any name, ``.npz`` by
+        convention), atomically; an existing file only with ``overwrite``."""
         import ubet
 
         path = Path(path)
@@ -289,42 +300,31 @@ class ResidualSurrogate:
             raise SurrogateError(f"{path} exists; pass overwrite=True (--overwrite)")
         payload = {
             "format": FORMAT, "ubet_version": ubet.__version__, "params": self.get_params(),
-            "state": [m.state_dict() for m in self.members_],
-            "arrays": {k: torch.from_numpy(np.array(getattr(self, k), dtype=float))
+            "state": [{k: v.detach().cpu().numpy() for k, v in m.state_dict().items()}
+                      for m in self.members_],
+            "arrays": {k: np.array(getattr(self, k), dtype=float)
                        for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "x_min_", "x_max_",
                                  "sigma_aleatoric_")},
             "n_features_in": self.n_features_in_, "n_outputs": int(self.y_mean_.size),
             "feature_names": _plain(getattr(self, "feature_names_", None)),
             "channels": _plain(getattr(self, "channels_", None)),
-            "distance": {"reference": torch.from_numpy(np.array(self.x_reference_, float)),
+            "distance": {"reference": np.array(self.x_reference_, float),
                          "scale": float(self.distance_scale_)},
-            "band": None if getattr(self, "band_", None) is None else {
-                k: (torch.from_numpy(v) if isinstance(v, np.ndarray) else v)
-                for k, v in self.band_.items()},
+            "band": None if getattr(self, "band_", None) is None else dict(self.band_),
             "coefficients": _plain_values(getattr(self, "coefficients_", None)),
             "provenance": _plain_values(getattr(self, "provenance_", None)),
         }
-        buf = io.BytesIO()
-        torch.save(payload, buf)
-        from ubet.io import atomic_path
-
-        with atomic_path(path) as tmp:
-            tmp.write_bytes(buf.getvalue())
+        write_payload(payload, path)
         return path
 
     @classmethod
     def load(cls, path):
-        torch = _torch()
-
+        """A surrogate file of :data:`FORMAT` (written by any release), or SurrogateError in
+        one line. Reads arrays and JSON only (no pickle): a file cannot run code."""
         path = Path(path)
         if not path.is_file():
             raise SurrogateError(f"surrogate file {path} does not exist")
-        try:
-            payload = torch.load(io.BytesIO(path.read_bytes()), weights_only=True)
-        except Exception as err:  # noqa: BLE001 - any unpickling failure means a bad file
-            raise SurrogateError(f"{path} is not a readable surrogate file (torch.load: "
-                                 f"{type(err).__name__}); give a .pt that `ubet surrogate "
-                                 "train` wrote") from None
+        payload = read_payload(path)
         if not isinstance(payload, dict) or payload.get("format") != FORMAT:
             raise SurrogateError(f"{path} is not a {FORMAT} file")
         try:
@@ -408,15 +408,98 @@ class ResidualSurrogate:
         states = payload["state"]
         if not isinstance(states, list) or not states:
             raise SurrogateError("it holds no networks (an ensemble needs at least one)")
+        torch = _torch()
         self.members_ = []
         for state in states:
+            if not isinstance(state, dict) or not all(isinstance(v, np.ndarray)
+                                                      for v in state.values()):
+                raise SurrogateError("a network's weights are not a table of arrays")
             net = self._net(self.n_features_in_, n_out)
-            net.load_state_dict(state)
+            net.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in state.items()})
             if not all(bool(w.isfinite().all()) for w in net.parameters()):
                 raise SurrogateError("a network's weights hold NaN or inf")
             net.eval()
             self.members_.append(net)
         return self
+
+
+def write_payload(payload, path):
+    """Write the nested table ``payload`` (dicts, lists, str, numbers, bool, None and arrays:
+    NumPy or torch) to ``path`` as :data:`FORMAT` prescribes: every array an entry of an
+    ``.npz`` archive (numeric dtypes only: nothing pickled), the rest a JSON header in which
+    each array is ``{"$npz": entry}``; atomically."""
+    arrays: dict = {}
+
+    def encode(v):
+        if hasattr(v, "detach"):                    # a torch tensor
+            v = v.detach().cpu().numpy()
+        if isinstance(v, np.ndarray):
+            if v.dtype.kind not in "biuf":
+                raise SurrogateError(f"arrays must be numeric, got dtype {v.dtype}")
+            key = f"a{len(arrays)}"
+            arrays[key] = v
+            return {_ARRAY: key}
+        if isinstance(v, dict):
+            return {str(k): encode(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [encode(x) for x in v]
+        if isinstance(v, np.generic):
+            return v.item()
+        return v
+
+    try:
+        header = json.dumps(encode(payload), allow_nan=False).encode()
+    except (TypeError, ValueError) as err:
+        raise SurrogateError(f"the surrogate cannot be written as JSON and arrays ({err})"
+                             ) from None
+    buf = io.BytesIO()
+    np.savez(buf, **{_HEADER: np.frombuffer(header, dtype=np.uint8)}, **arrays)
+    from ubet.io import atomic_path
+
+    with atomic_path(Path(path)) as tmp:
+        tmp.write_bytes(buf.getvalue())
+
+
+def read_payload(path):
+    """The nested table of a :data:`FORMAT` file (arrays as NumPy arrays), or SurrogateError in
+    one line. ``numpy.load(allow_pickle=False)`` and ``json.loads`` only: an entry holding
+    pickled objects is refused, never unpickled."""
+    path = Path(path)
+    hint = "give a surrogate file that `ubet surrogate train` wrote"
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = z.namelist()
+    except (zipfile.BadZipFile, OSError):
+        names = None
+    if names is None or f"{_HEADER}.npy" not in names:
+        if names and any(n.endswith("data.pkl") for n in names):
+            raise SurrogateError(f"{path} is a torch (pickle) file, the surrogate format of "
+                                 "ubet-residual-surrogate/3 and before, which is not read any "
+                                 "more (it could run code); retrain it with `ubet surrogate "
+                                 "train`")
+        raise SurrogateError(f"{path} is not a readable surrogate file (not an .npz archive "
+                             f"with a {_HEADER}); {hint}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files if f"{k}.npy" in names}   # .npy entries only
+        header = json.loads(data.pop(_HEADER).tobytes().decode())
+    except Exception as err:  # noqa: BLE001 - zip, npy, UTF-8 and JSON each have their own
+        raise SurrogateError(f"{path} is not a readable surrogate file ({type(err).__name__}: "
+                             f"{' '.join(str(err).split())[:160]}); {hint}") from None
+
+    def decode(v):
+        if isinstance(v, dict):
+            if set(v) == {_ARRAY}:
+                if v[_ARRAY] not in data:
+                    raise SurrogateError(f"{path} is not a readable surrogate file (the header "
+                                         f"names an array {v[_ARRAY]!r} it does not hold)")
+                return data[v[_ARRAY]]
+            return {k: decode(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [decode(x) for x in v]
+        return v
+
+    return decode(header)
 
 
 def _pairwise(A, B, chunk=512):

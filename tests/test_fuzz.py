@@ -460,29 +460,27 @@ def test_t_files_read_finite_or_fail_in_one_line(named, restarts):
 # ---------------------------------------------------------------------- surrogate files
 @pytest.fixture(scope="module")
 def surrogate_payload():
-    torch = pytest.importorskip("torch")
-    from surrogates.model import ResidualSurrogate
+    pytest.importorskip("torch")
+    from surrogates.model import ResidualSurrogate, read_payload
 
     rng = np.random.default_rng(0)
     X, y = rng.normal(size=(60, 3)), rng.normal(size=(60, 2))
     sur = ResidualSurrogate(hidden=(4,), n_members=2, max_epochs=5, patience=5).fit(X, y)
     with tempfile.TemporaryDirectory() as tmp:
-        payload = torch.load(sur.save(Path(tmp) / "s.pt"), weights_only=True)
+        payload = read_payload(sur.save(Path(tmp) / "s.npz"))
     return payload, X
 
 
-def _tensor_values():
-    import torch
-
-    return st.sampled_from([torch.zeros(3), torch.zeros(0), torch.full((3,), float("nan")),
-                            torch.ones(2, 2), torch.full((3,), 1e308, dtype=torch.float64),
-                            torch.zeros(2), torch.full((2,), -1.0, dtype=torch.float64),
-                            torch.tensor(5.0), None, 0, -1, 3, "x", [], {}, True, 1e300])
+def _array_values():
+    return st.sampled_from([np.zeros(3, np.float32), np.zeros(0), np.full(3, np.nan),
+                            np.ones((2, 2)), np.full(3, 1e308), np.zeros(2, np.int64),
+                            np.full(2, -1.0), np.array(5.0), None, 0, -1, 3, "x", [], {}, True,
+                            1e300])
 
 
 def test_surrogate_files_load_and_predict_finite_or_fail_in_one_line(surrogate_payload):
-    torch = pytest.importorskip("torch")
-    from surrogates.model import ResidualSurrogate
+    pytest.importorskip("torch")
+    from surrogates.model import ResidualSurrogate, write_payload
 
     payload, X = surrogate_payload
 
@@ -497,10 +495,10 @@ def test_surrogate_files_load_and_predict_finite_or_fail_in_one_line(surrogate_p
             if data.draw(st.booleans()) and isinstance(parent, dict):
                 del parent[key]
             else:
-                parent[key] = data.draw(_tensor_values())
+                parent[key] = data.draw(_array_values())
         with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "s.pt"
-            torch.save(p, path)
+            path = Path(tmp) / "s.npz"
+            write_payload(p, path)
             before = digest(path)
             try:
                 sur = ResidualSurrogate.load(path)

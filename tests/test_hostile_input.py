@@ -67,7 +67,7 @@ def test_out_under_a_regular_file_is_one_line(tmp_path, command):
             "calibrate": ["calibrate", tmp_path / "cfg.toml", "--out", out],
             "calibrate --predict": ["calibrate", "--predict", case, "--posterior",
                                     tmp_path / "p.nc", "--out", out],
-            "surrogate": ["surrogate", "train", tmp_path / "s.toml", "--out", out / "s.pt"],
+            "surrogate": ["surrogate", "train", tmp_path / "s.toml", "--out", out / "s.npz"],
             "validate": ["validate", tmp_path / "pred", "--against", tmp_path / "x.csv",
                          "--out", out]}[command]
     rc, _, err = run(*argv)
@@ -381,30 +381,28 @@ def _tiny_surrogate():
     (lambda p: p["params"].update(hidden=[5]), "broken content"),
     (lambda p: p["params"].update(bogus=1), "broken content"),
     (lambda p: p.update(params=[1, 2]), "params is not a table"),
-    (lambda p: p["arrays"].update(x_std_=__import__("torch").full((3,), float("nan"))),
-     "x_std_ holds NaN"),
+    (lambda p: p["arrays"].update(x_std_=np.full((3,), float("nan"))), "x_std_ holds NaN"),
+    (lambda p: p["state"][0].update({"0.weight": "text"}), "not a table of arrays"),
 ])
 def test_surrogate_file_of_the_right_format_but_wrong_content(tmp_path, damage, match):
-    import torch
-
     from surrogates.features import SurrogateError
-    from surrogates.model import ResidualSurrogate
+    from surrogates.model import ResidualSurrogate, read_payload, write_payload
 
     sur, X = _tiny_surrogate()
-    path = sur.save(tmp_path / "s.pt")
-    payload = torch.load(path, weights_only=True)
+    path = sur.save(tmp_path / "s.npz")
+    payload = read_payload(path)
     damage(payload)
-    torch.save(payload, tmp_path / "bad.pt")
+    write_payload(payload, tmp_path / "bad.npz")
     with pytest.raises(SurrogateError, match=match) as info:
-        ResidualSurrogate.load(tmp_path / "bad.pt")
-    assert "\n" not in str(info.value) and "bad.pt" in str(info.value)
+        ResidualSurrogate.load(tmp_path / "bad.npz")
+    assert "\n" not in str(info.value) and "bad.npz" in str(info.value)
 
 
 def test_bad_surrogate_fails_before_simulation_and_leaves_no_folder(tmp_path):
     pytest.importorskip("torch")
-    (tmp_path / "s.pt").write_bytes(b"\x80\x02garbage")
+    (tmp_path / "s.npz").write_bytes(b"\x80\x02garbage")
     rc, out, err = run("predict", case_file(tmp_path), "--out", tmp_path / "o",
-                       "--surrogate", tmp_path / "s.pt", *FAST)
+                       "--surrogate", tmp_path / "s.npz", *FAST)
     assert rc == 2 and "not a readable surrogate file" in one_line(err)
     assert not (tmp_path / "o").exists() and out == ""
 
@@ -431,17 +429,17 @@ def test_surrogate_config_values_fail_before_any_case(tmp_path, old, new, match)
     pytest.importorskip("torch")
     cfg = tmp_path / "s.toml"
     cfg.write_text(SURROGATE_CONFIG.replace(old, new))
-    rc, _, err = run("surrogate", "train", cfg, "--out", tmp_path / "s.pt")
+    rc, _, err = run("surrogate", "train", cfg, "--out", tmp_path / "s.npz")
     assert rc == 2 and "nope.toml" not in err
     assert __import__("re").search(match, one_line(err, "surrogate"))
     assert list(tmp_path.iterdir()) == [cfg]
 
 
-@pytest.mark.parametrize("existing", ["s.pt", "s.pt.json"])
+@pytest.mark.parametrize("existing", ["s.npz", "s.npz.json"])
 def test_surrogate_train_refuses_existing_outputs_before_training(tmp_path, existing):
     cfg = tmp_path / "s.toml"
     cfg.write_text(SURROGATE_CONFIG)        # its case would fail: refusing must come first
     (tmp_path / existing).write_text("keep me")
-    rc, _, err = run("surrogate", "train", cfg, "--out", tmp_path / "s.pt")
+    rc, _, err = run("surrogate", "train", cfg, "--out", tmp_path / "s.npz")
     assert rc == 2 and "would be overwritten" in one_line(err, "surrogate")
     assert existing in err and (tmp_path / existing).read_text() == "keep me"

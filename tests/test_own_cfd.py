@@ -183,7 +183,7 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
         '[[case]]\nreference = "bumblebee"\ncycle = 2\n'
         f'refdata = "{REFDATA}"\n[[case]]\nreference = "housefly"\ncycle = 1\n'
         f'refdata = "{REFDATA}"\n')
-    sur, spred, sval = tmp_path / "s.pt", tmp_path / "spred", tmp_path / "sval"
+    sur, spred, sval = tmp_path / "s.npz", tmp_path / "spred", tmp_path / "sval"
     assert main(["surrogate", "train", str(tmp_path / "s.toml"), "--out", str(sur),
                  "--no-progress"]) == 0
     assert main(["calibrate", "--predict", str(bee), "--cycle", "1", "--posterior",

@@ -368,7 +368,7 @@ def test_cli_predict_on_a_rigid_case_file(tmp_path, capsys):
     assert "mean F_global" in capsys.readouterr().out
     # the surrogate is hover-only: refused before anything is computed or written
     out2 = tmp_path / "out2"
-    assert main(["predict", str(path), "--out", str(out2), "--surrogate", "x.pt"]) == 2
+    assert main(["predict", str(path), "--out", str(out2), "--surrogate", "x.npz"]) == 2
     err = capsys.readouterr().err
     assert "--surrogate" in err and "rigid-wing" in err and len(err.strip().splitlines()) == 1
     assert not out2.exists()

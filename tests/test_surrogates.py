@@ -9,6 +9,7 @@ pytest.importorskip("torch")
 
 from conftest import make_case  # noqa: E402
 
+import ubet  # noqa: E402
 from surrogates.features import (  # noqa: E402
     CHANNELS,
     FEATURE_NAMES,
@@ -17,7 +18,12 @@ from surrogates.features import (  # noqa: E402
     from_hover,
     reversal_windows,
 )
-from surrogates.model import ExtrapolationWarning, ResidualSurrogate  # noqa: E402
+from surrogates.model import (  # noqa: E402
+    ExtrapolationWarning,
+    ResidualSurrogate,
+    read_payload,
+    write_payload,
+)
 
 FAST = dict(hidden=(32, 32), n_members=2, max_epochs=600, patience=100)
 
@@ -58,26 +64,48 @@ def test_seeded_training_is_deterministic_and_learns(data):
 def test_save_load_round_trip_and_bad_files(data, tmp_path):
     _, X, y, _ = data
     s = ResidualSurrogate(random_state=1, **FAST).fit(X, y)
-    path = s.save(tmp_path / "s.pt")
+    path = s.save(tmp_path / "s.npz")
     back = ResidualSurrogate.load(path)
     np.testing.assert_array_equal(back.predict(X), s.predict(X))
     assert back.get_params() == s.get_params()
     with pytest.raises(SurrogateError, match="exists"):
         s.save(path)
-    (tmp_path / "bad.pt").write_bytes(b"not a model")
+    (tmp_path / "bad.npz").write_bytes(b"not a model")
     with pytest.raises(SurrogateError, match="not a readable surrogate"):
-        ResidualSurrogate.load(tmp_path / "bad.pt")
+        ResidualSurrogate.load(tmp_path / "bad.npz")
+    payload = read_payload(path)
+    assert payload["ubet_version"] == ubet.__version__
+    payload["ubet_version"] = "0.0.1"           # another release, the same format: loads
+    write_payload(payload, tmp_path / "old.npz")
+    old = ResidualSurrogate.load(tmp_path / "old.npz")
+    np.testing.assert_array_equal(old.predict(X), s.predict(X))
+    assert old.written_by_ == "0.0.1"
+    payload["format"] = "ubet-residual-surrogate/3"
+    write_payload(payload, tmp_path / "v3.npz")
+    with pytest.raises(SurrogateError, match="is not a ubet-residual-surrogate/4 file"):
+        ResidualSurrogate.load(tmp_path / "v3.npz")
+
+
+def test_surrogate_files_are_arrays_and_json_only(data, tmp_path):
+    """The file is an .npz archive of numeric arrays plus one JSON header (no pickle: every
+    entry reads with allow_pickle=False); an older torch (pickle) file is refused by name."""
+    import json
+    import zipfile
+
     import torch
 
-    payload = torch.load(path, weights_only=True)
-    payload["ubet_version"] = "0.0.1"           # another release, the same format: loads
-    torch.save(payload, tmp_path / "old.pt")
-    np.testing.assert_array_equal(ResidualSurrogate.load(tmp_path / "old.pt").predict(X),
-                                  s.predict(X))
-    payload["format"] = "ubet-residual-surrogate/2"
-    torch.save(payload, tmp_path / "v1.pt")
-    with pytest.raises(SurrogateError, match="is not a ubet-residual-surrogate/3 file"):
-        ResidualSurrogate.load(tmp_path / "v1.pt")
+    _, X, y, _ = data
+    path = ResidualSurrogate(random_state=1, **FAST).fit(X, y).save(tmp_path / "s.npz")
+    with np.load(path, allow_pickle=False) as z:
+        entries = {k: z[k] for k in z.files}
+    with zipfile.ZipFile(path) as zf:
+        assert all(n.endswith(".npy") for n in zf.namelist())
+    header = json.loads(entries.pop("header").tobytes().decode())
+    assert header["format"] == "ubet-residual-surrogate/4"
+    assert entries and all(v.dtype.kind == "f" for v in entries.values())
+    torch.save({"format": "ubet-residual-surrogate/3"}, tmp_path / "old.pt")
+    with pytest.raises(SurrogateError, match="torch .pickle. file.*retrain"):
+        ResidualSurrogate.load(tmp_path / "old.pt")
 
 
 class _Exploit:
@@ -87,16 +115,39 @@ class _Exploit:
         return (pathlib.Path.touch, (pathlib.Path(_Exploit.target),))
 
 
-def test_loading_a_surrogate_file_cannot_run_code(tmp_path):
-    """A pickle that would create a file when unpickled is refused, and nothing runs."""
+@pytest.mark.parametrize("how", ["torch file", "bare pickle", "object array in the npz",
+                                 "pickle as the header"])
+def test_loading_a_surrogate_file_cannot_run_code(data, tmp_path, how):
+    """Pickles that would create a file when unpickled, in every place a file could hide one,
+    are refused in one line, and nothing runs."""
+    import pickle
+
     import torch
 
     _Exploit.target = str(tmp_path / "pwned")
-    torch.save({"format": "ubet-residual-surrogate/3", "payload": _Exploit()},
-               tmp_path / "evil.pt")
-    with pytest.raises(SurrogateError, match="not a readable surrogate"):
-        ResidualSurrogate.load(tmp_path / "evil.pt")
+    evil = tmp_path / "evil.npz"
+    if how == "torch file":
+        torch.save({"format": "ubet-residual-surrogate/3", "payload": _Exploit()}, evil)
+    elif how == "bare pickle":
+        evil.write_bytes(pickle.dumps(_Exploit()))
+    else:
+        _, X, y, _ = data
+        good = read_payload(ResidualSurrogate(random_state=1, **FAST).fit(X, y).save(
+            tmp_path / "s.npz"))
+        with np.load(tmp_path / "s.npz", allow_pickle=False) as z:
+            entries = {k: z[k] for k in z.files}
+        bomb = np.array([_Exploit()], dtype=object)
+        if how == "object array in the npz":
+            entries["a0"] = bomb          # np.savez pickles object arrays
+        else:
+            entries["header"] = bomb
+        np.savez(evil, **entries)
+        assert good["format"] == "ubet-residual-surrogate/4"
+    with pytest.raises(SurrogateError) as info:
+        ResidualSurrogate.load(evil)
+    assert "\n" not in str(info.value)
     assert not (tmp_path / "pwned").exists()
+
 
 
 def test_bad_inputs_and_extrapolation_warning(data):
@@ -194,7 +245,7 @@ def test_leave_one_run_out_band_zero_mean_correction_and_file(tmp_path):
     err1 = np.std(ref - out["L_plus"]["corrected"])
     assert err1 < 0.7 * err0, (err0, err1)
     sur.coefficients_ = {"cl1": 1.7, "c_rot": None}
-    back = ResidualSurrogate.load(sur.save(tmp_path / "s.pt"))
+    back = ResidualSurrogate.load(sur.save(tmp_path / "s.npz"))
     assert back.band_["d_ok"] == sur.band_["d_ok"] and back.coefficients_ == sur.coefficients_
     X = features(runs[0][0])
     for k in ("correction", "half", "weight"):
@@ -227,6 +278,45 @@ def test_run_folder_channels_are_the_reference_normalised():
         from_run(ref, Coefficients(), channels=("Fq_plus",))
 
 
+def test_a_posterior_in_the_configuration_is_read_by_the_reader_handed_in(tmp_path):
+    """surrogates never import calib: a configuration's posterior is read by the
+    ``read_posterior`` the caller hands in (``ubet surrogate train``: calib's), and without one
+    the configuration is refused before any case is read."""
+    from conftest import REFDATA
+
+    from surrogates.train import training_runs_from_config
+    from ubet import Coefficients
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(f'[surrogate]\nposterior = "cal/posterior.nc"\ndraws = 2\nseed = 5\n'
+                   f'n_time = 16\n[[case]]\nreference = "housefly"\ncycle = 1\n'
+                   f'refdata = "{REFDATA}"\n')
+    with pytest.raises(SurrogateError, match="read_posterior=calib.predict.posterior_coeff"):
+        training_runs_from_config(cfg)
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    calls = []
+    mean, draws = Coefficients(), [Coefficients(cl1=1.2), Coefficients(cl1=2.0)]
+
+    def reader(path, n, seed):
+        calls.append((path, n, seed))
+        return mean, draws
+
+    runs, opts = training_runs_from_config(cfg, read_posterior=reader)
+    assert calls == [(tmp_path / "cal" / "posterior.nc", 2, 5)]
+    assert len(runs) == 1 and len(runs[0]) == 3 and opts["coefficients"] is mean
+    lift = [float(np.ptp(rc.ubet["total"]["L_plus"])) for rc in runs[0]]
+    assert lift[0] != lift[1] != lift[2]          # each case on its own coefficients
+
+
+def test_the_command_line_reads_a_training_posterior_with_calib(tmp_path):
+    pytest.importorskip("pymc")
+    from ubetcli.compose import posterior_reader
+
+    with pytest.raises(SurrogateError, match="does not exist"):
+        posterior_reader(tmp_path / "none.nc", 2, 0)
+
+
 @pytest.mark.slow
 def test_train_from_config_and_corrected_predict(tmp_path):
     from conftest import PAPER_DATA, REFDATA
@@ -254,9 +344,9 @@ refdata = "{REFDATA}"
     import time
 
     t0 = time.perf_counter()
-    sur, summary = train_from_config(cfg, tmp_path / "s.pt", progress=False)
+    sur, summary = train_from_config(cfg, tmp_path / "s.npz", progress=False)
     assert time.perf_counter() - t0 < 60                     # the issue: <= 1 minute
-    assert summary["samples"] == 200 and (tmp_path / "s.pt.json").is_file()
+    assert summary["samples"] == 200 and (tmp_path / "s.npz.json").is_file()
     assert sur.channels_ == ["Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_plus"]
     assert isinstance(summary["band"], dict)                 # two runs: a conformal band
     case = load_case(PAPER_DATA / "chi_0.toml")
@@ -269,14 +359,14 @@ refdata = "{REFDATA}"
     from ubet.errors import UBETError
 
     with pytest.raises(UBETError, match="exists"):
-        train_from_config(cfg, tmp_path / "s.pt", progress=False)
+        train_from_config(cfg, tmp_path / "s.npz", progress=False)
     # the command line on a run folder: every channel, with band and weight
     from ubet.io.runs import REFERENCE_RUNS
     from ubetcli.main import main
 
     folder = REFDATA / REFERENCE_RUNS["housefly"]["run"]
     assert main(["predict", "--run", str(folder), "--cycle", "1", "--out",
-                 str(tmp_path / "o"), "--surrogate", str(tmp_path / "s.pt"),
+                 str(tmp_path / "o"), "--surrogate", str(tmp_path / "s.npz"),
                  "--no-figures"]) == 0
     import pandas as pd
 

@@ -387,7 +387,8 @@ def build_parser():
                        "cases of CONFIG.toml (schema in surrogates/train.py).")
     p.add_argument("action", choices=["train"], help="what to do")
     p.add_argument("config", help="training configuration (TOML)")
-    p.add_argument("--out", required=True, help="surrogate file to write (.pt)")
+    p.add_argument("--out", required=True, help="surrogate file to write (.npz: arrays and "
+                   "a JSON header, no pickle)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing file")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_surrogate)
