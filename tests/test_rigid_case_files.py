@@ -9,10 +9,10 @@ import pytest
 import xarray as xr
 
 from ubet import CaseFileError, simulate
-from ubet.cli import main
 from ubet.frames import lift_drag_feather, reversal_weight
 from ubet.io import load_case, write_netcdf, write_summary_csv, write_timeseries_csv
 from ubet.rigid import RigidCase, simulate_case, simulate_rigid
+from ubetcli.main import main
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
 BUMBLEBEE = REFDATA / "adaptive-cfd__QSM-insects" / "example_CFD_data"
@@ -368,7 +368,7 @@ def test_cli_predict_on_a_rigid_case_file(tmp_path, capsys):
     assert "mean F_global" in capsys.readouterr().out
     # the surrogate is hover-only: refused before anything is computed or written
     out2 = tmp_path / "out2"
-    assert main(["predict", str(path), "--out", str(out2), "--surrogate", "x.pt"]) == 2
+    assert main(["predict", str(path), "--out", str(out2), "--surrogate", "x.npz"]) == 2
     err = capsys.readouterr().err
     assert "--surrogate" in err and "rigid-wing" in err and len(err.strip().splitlines()) == 1
     assert not out2.exists()
