@@ -53,142 +53,167 @@ Paths are relative to the configuration file.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
-from ubet.errors import check_keys
 from ubet.io import read_toml
+from ubet.io.tables import default_of, given, key, parse
 
 from .likelihood import KINDS
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
 from .priors import FAMILIES, LIBRARY_TERMS, priors_from_toml
 
-__all__ = ["load_config", "case_from_table", "spec_for_run"]
+__all__ = ["load_config", "case_from_table", "spec_for_run", "ConfigFile", "CalibrationTable",
+           "CaseTable"]
 
-TOP = ("calibration", "case", "priors")
-CALIBRATION = ("family", "likelihood", "terms", "draws", "tune", "chains", "cores",
-               "target_accept")
-CASE = ("name", "reference", "refdata", "run", "cycle", "n_time", "n_span", "channels",
-        "case_file", "data", "cycle_means", "side", "kinematics", "kinematics_file", "wing_file",
-        "grid", "periodic")
-RUN_KEYS = ("side", "kinematics", "kinematics_file", "wing_file", "grid")
+
+def _spec(name):
+    return default_of(CalibrationSpec, name)
+
+
+@dataclass(frozen=True)
+class CalibrationTable:
+    """``[calibration]``: the model (coefficient family, likelihood, library terms) and the
+    sampler; the defaults are :class:`~calib.model.CalibrationSpec`'s."""
+
+    family: str = key(_spec("family"), choices=tuple(FAMILIES))
+    likelihood: str = key(_spec("likelihood"), choices=tuple(KINDS))
+    terms: tuple[str, ...] = key(_spec("terms"), choices=tuple(LIBRARY_TERMS))
+    draws: int = key(_spec("draws"), low=1, high=10**6)
+    tune: int = key(_spec("tune"), low=0, high=10**6)
+    chains: int = key(_spec("chains"), low=1, high=256)
+    cores: int = key(_spec("cores"), low=1, high=1024)
+    target_accept: float = _spec("target_accept")
+
+    def __post_init__(self):
+        if not 0.0 < self.target_accept < 1.0:
+            raise CalibrationError(f"target_accept must be a number between 0 and 1 "
+                                   f"(exclusive; 0.8 .. 0.99 is usual), got "
+                                   f"{self.target_accept:g}")
+
+
+@dataclass(frozen=True)
+class CaseTable:
+    """One ``[[case]]``: exactly one of ``reference`` (a bundled case), ``run`` (a solver run
+    folder) or ``case_file`` with ``data``; paths are relative to the configuration file.
+    The keys marked ``run`` apply to run folders and reference runs only."""
+
+    name: str = key(doc="it names output files: bands_<name>.png")
+    channels: tuple[str, ...] = key()
+    reference: str | None = None
+    refdata: str | None = None
+    run: str | None = None
+    case_file: str | None = None
+    data: str | None = None
+    cycle: int | None = key(None, low=0)
+    n_time: int = key(200, low=8, high=100000)
+    n_span: int | None = key(None, low=2)
+    cycle_means: dict[str, tuple[float, float]] = key(default_factory=dict, doc="[mean, sd]")
+    periodic: bool | None = None
+    side: Literal["right", "left"] | None = key(None, run=True)
+    kinematics: Literal["ini", "log", "auto"] | None = key(None, run=True)
+    kinematics_file: str | None = key(None, run=True)
+    wing_file: str | None = key(None, run=True)
+    grid: Literal["start", "mid", "auto"] | None = key(None, run=True)
+
+    def __post_init__(self):
+        if not self.name or set(self.name) & set("/\\"):
+            raise CalibrationError(f"name must be a string without / or \\ (it names output "
+                                   f"files), got {self.name!r}")
+        if not self.channels:
+            raise CalibrationError(f"case {self.name!r}: channels = [...] needs one or more "
+                                   "channels")
+        for ch, (_, sd) in self.cycle_means.items():
+            if not sd > 0:
+                raise CalibrationError(f"case {self.name!r}: cycle_means.{ch} must be "
+                                       f"[mean, sd > 0], got sd = {sd:g}")
+        sources = [k for k in ("reference", "run", "case_file") if getattr(self, k) is not None]
+        if len(sources) != 1:
+            raise CalibrationError(
+                f"case {self.name!r}: give exactly one of reference = <bundled case>, run = "
+                "<solver run folder> or case_file + data"
+                + (f" (got {', '.join(sources)})" if sources else ""))
+        extra = [k for k in self.run_keys() if getattr(self, k) is not None]
+        if extra and self.case_file is not None:
+            raise CalibrationError(f"case {self.name!r}: {', '.join(extra)} apply to run "
+                                   "folders and reference runs, not to case_file + data")
+
+    @classmethod
+    def run_keys(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in cls.__dataclass_fields__.values() if f.metadata.get("run"))
+
+
+@dataclass(frozen=True)
+class ConfigFile:
+    """A calibration configuration file: ``[calibration]``, one or more ``[[case]]`` (parsed
+    by :func:`case_from_table`, after every table of the file is checked) and ``[priors]``
+    (checked by :func:`calib.priors.priors_from_toml`)."""
+
+    case: tuple[dict, ...]
+    calibration: CalibrationTable = key(default_factory=CalibrationTable)
+    priors: dict = key(default_factory=dict)
+
+    def __post_init__(self):
+        if not self.case:
+            raise CalibrationError("needs one or more [[case]] tables")
+        for i, table in enumerate(self.case):   # cheap checks first: before any case is read
+            name = table.get("name")
+            parse(CaseTable, table, f"[[case]] #{i + 1}"
+                  + (f" {name!r}" if isinstance(name, str) else ""), CalibrationError)
 
 
 def load_config(path) -> CalibrationSpec:
+    """A calibration configuration file (schema: :class:`ConfigFile`) as a
+    :class:`~calib.model.CalibrationSpec`; every error is one line naming the file."""
     path = Path(path)
     data = read_toml(path, CalibrationError, "configuration file")
-    check_keys(data, TOP, f"{path} (sections)", CalibrationError)
-    cal = data.get("calibration", {})
-    if not isinstance(cal, dict):
-        raise CalibrationError(f"{path}: [calibration] must be a table")
-    check_keys(cal, CALIBRATION, "[calibration]", CalibrationError)
-    sampler = _sampler_options(cal, path)     # cheap checks first: before any case is read
-    family = cal.get("family", "fourier")
-    if not isinstance(family, str) or family not in FAMILIES:
-        raise CalibrationError(f"{path}: [calibration] family must be one of "
-                               f"{', '.join(FAMILIES)}, got {family!r}")
-    likelihood = cal.get("likelihood", "periodic")
-    if not isinstance(likelihood, str) or likelihood not in KINDS:
-        raise CalibrationError(f"{path}: [calibration] likelihood must be one of "
-                               f"{', '.join(KINDS)}, got {likelihood!r}")
-    terms = cal.get("terms", list(LIBRARY_TERMS))
-    if not isinstance(terms, list) or not all(isinstance(t, str) for t in terms):
-        raise CalibrationError(f"[calibration] terms must be a list of names from "
-                               f"{', '.join(LIBRARY_TERMS)}, got {terms!r}")
-    check_keys(dict.fromkeys(terms), list(LIBRARY_TERMS), "[calibration] terms",
-               CalibrationError)
-    terms = tuple(terms)
-    tables = data.get("case")
-    if not isinstance(tables, list) or not tables:
-        raise CalibrationError(f"{path}: needs one or more [[case]] tables")
-    if not all(isinstance(t, dict) for t in tables):
-        raise CalibrationError(f"{path}: every [[case]] must be a table")
-    for t in tables:    # names become file names (bands_<name>.png): checked before any work
-        name = t.get("name")
-        if name is not None and (not isinstance(name, str) or set(name) & set("/\\")):
-            raise CalibrationError(f"{path}: [[case]] name must be a string without / or \\ "
-                                   f"(it names output files), got {name!r}")
-    if not isinstance(data.get("priors", {}), dict):
-        raise CalibrationError(f"{path}: [priors] must be a table")
-    priors = priors_from_toml(data.get("priors", {}), family, terms)
-    cases = tuple(case_from_table(t, family, path.parent, terms) for t in tables)
-    return CalibrationSpec(cases, family=family, likelihood=likelihood, terms=terms,
-                           priors=priors, **sampler)
-
-
-#: the sampler options of [calibration]: default, smallest and largest value
-SAMPLER = {"draws": (1000, 1, 10**6), "tune": (1000, 0, 10**6), "chains": (4, 1, 256),
-           "cores": (2, 1, 1024)}
-
-
-def _sampler_options(cal: dict, path) -> dict:
-    """draws, tune, chains, cores (whole numbers: no bools, no truncation of 50.7) and
-    target_accept (in (0, 1)) of [calibration], or a CalibrationError naming the key."""
-    out = {}
-    for key, (default, low, high) in SAMPLER.items():
-        v = cal.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
-            raise CalibrationError(f"{path}: [calibration] {key} must be a whole number from "
-                                   f"{low} to {high}, got {v!r}")
-        out[key] = v
-    v = cal.get("target_accept", 0.95)
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 < v < 1.0:
-        raise CalibrationError(f"{path}: [calibration] target_accept must be a number between "
-                               f"0 and 1 (exclusive; 0.8 .. 0.99 is usual), got {v!r}")
-    out["target_accept"] = float(v)
-    return out
+    try:
+        cfg = parse(ConfigFile, data, "", CalibrationError)
+        cal = cfg.calibration
+        priors = priors_from_toml(cfg.priors, cal.family, cal.terms)
+        cases = tuple(case_from_table(t, cal.family, path.parent, cal.terms) for t in cfg.case)
+        return CalibrationSpec(cases, family=cal.family, likelihood=cal.likelihood,
+                               terms=cal.terms, priors=priors, draws=cal.draws, tune=cal.tune,
+                               chains=cal.chains, cores=cal.cores,
+                               target_accept=cal.target_accept)
+    except CalibrationError as err:
+        if str(err).startswith(f"{path}:"):
+            raise
+        raise CalibrationError(f"{path}: {err}") from None
 
 
 def case_from_table(table: dict, family: str, base: Path,
                     terms=tuple(LIBRARY_TERMS)) -> CalibrationCase:
-    check_keys(table, CASE, "[[case]]", CalibrationError)
-    name = table.get("name")
-    if not name:
-        raise CalibrationError("every [[case]] needs a name")
-    channels = table.get("channels")
-    if not isinstance(channels, list) or not channels:
-        raise CalibrationError(f"case {name!r}: channels = [...] is required")
-    means = {}
-    for ch, v in table.get("cycle_means", {}).items():
-        if not isinstance(v, list) or len(v) != 2 or not v[1] > 0:
-            raise CalibrationError(f"case {name!r}: cycle_means.{ch} must be [mean, sd > 0]")
-        means[ch] = (float(v[0]), float(v[1]))
-    sources = [k for k in ("reference", "run", "case_file") if k in table]
-    if len(sources) != 1:
-        raise CalibrationError(f"case {name!r}: give exactly one of reference = <bundled case>, "
-                               "run = <solver run folder> or case_file + data"
-                               + (f" (got {', '.join(sources)})" if sources else ""))
-    n_time = table.get("n_time", 200)
-    if isinstance(n_time, bool) or not isinstance(n_time, int) or not 8 <= n_time <= 100000:
-        raise CalibrationError(f"case {name!r}: n_time must be a whole number from 8 to 100000, "
-                               f"got {n_time!r}")
-    extra = [k for k in RUN_KEYS if k in table]
-    if extra and "case_file" in table:
-        raise CalibrationError(f"case {name!r}: {', '.join(extra)} apply to run folders and "
-                               "reference runs, not to case_file + data")
-    if "case_file" in table:
-        return _user_case(name, table, channels, n_time, family, base, means, terms)
+    """One ``[[case]]`` table (schema: :class:`CaseTable`) as a
+    :class:`~calib.model.CalibrationCase`; paths are relative to ``base``."""
+    c = parse(CaseTable, table, "[[case]]", CalibrationError)
+    name, channels = c.name, list(c.channels)
+    means = dict(c.cycle_means)
+    if c.case_file is not None:
+        return _user_case(c, family, base, means, terms)
     from ubet.errors import CFDDataError
     from ubet.io.refcases import ALL, DEFAULT_REFDATA
     from ubet.io.runs import REFERENCE_RUNS, run_case
 
-    options = {"n_time": n_time}
-    for key in ("cycle", "n_span", *RUN_KEYS):
-        if key in table:
-            value = table[key]
-            options[key] = base / value if key in ("kinematics_file", "wing_file") else value
+    options = {"n_time": c.n_time, **{k: v for k, v in given(c).items()
+                                      if k in ("cycle", "n_span", *CaseTable.run_keys())}}
+    for k in ("kinematics_file", "wing_file"):
+        if k in options:
+            options[k] = base / options[k]
     try:
-        if "run" in table:
-            folder = base / table["run"]
+        if c.run is not None:
+            folder = base / c.run
             ref = run_case(folder, name=name, **options)
             origin = {"run": str(folder)}
         else:
-            key = table["reference"]
+            key = c.reference
             if key not in ALL:
                 raise CalibrationError(f"case {name!r}: unknown reference case {key!r}; valid: "
                                        f"{', '.join(ALL)} (or run = <your run folder>)")
-            refdata = base / table["refdata"] if "refdata" in table else DEFAULT_REFDATA
+            refdata = base / c.refdata if c.refdata is not None else DEFAULT_REFDATA
             if not refdata.is_dir():
                 raise CalibrationError(f"case {name!r}: reference data not found at {refdata}")
             if key not in REFERENCE_RUNS:
@@ -200,14 +225,14 @@ def case_from_table(table: dict, family: str, base: Path,
             origin = {"reference": key}
     except CFDDataError as err:
         raise CalibrationError(f"case {name!r}: {err}") from None
-    missing = [c for c in channels if c not in ref.reference]
+    missing = [ch for ch in channels if ch not in ref.reference]
     if missing:
         raise CalibrationError(f"case {name!r}: the reference data have no channel "
                                f"{', '.join(missing)}; available: {', '.join(ref.reference)}")
     run = _select(ref.model, channels)
     return CalibrationCase.from_run(
-        name, run, ref.t, {c: ref.reference[c] for c in channels},
-        {c: ref.units[c] for c in channels}, family,
+        name, run, ref.t, {ch: ref.reference[ch] for ch in channels},
+        {ch: ref.units[ch] for ch in channels}, family,
         provenance={**origin, "notes": list(ref.notes), **ref.provenance},
         cycle_means=means, terms=terms)
 
@@ -219,7 +244,7 @@ def _select(model, channels):
     return run
 
 
-def _user_case(name, table, channels, n_time, family, base, means, terms):
+def _user_case(c: CaseTable, family, base, means, terms):
     import dataclasses
 
     from ubet.io import load_case
@@ -228,45 +253,44 @@ def _user_case(name, table, channels, n_time, family, base, means, terms):
 
     from .data import hover_run, model_unit, rigid_run
 
-    if "data" not in table:
+    name, channels, n_time = c.name, list(c.channels), c.n_time
+    if c.data is None:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
-    case = load_case(base / table["case_file"])
+    case = load_case(base / c.case_file)
     rigid = hasattr(case, "motion")      # a rigid-wing case file ([motion])
     if rigid:
-        f, n_span = case.frequency, int(table.get("n_span", case.n_span))
+        f, n_span = case.frequency, case.n_span if c.n_span is None else c.n_span
     else:
         case = dataclasses.replace(case, discretisation=Discretisation(
-            n_time, int(table.get("n_span", case.discretisation.n_span))))
+            n_time, case.discretisation.n_span if c.n_span is None else c.n_span))
         f = case.conditions.frequency
-    hist = read_csv(base / table["data"], frequency=f)
-    missing = [c for c in channels if c not in hist.channels]
+    hist = read_csv(base / c.data, frequency=f)
+    missing = [ch for ch in channels if ch not in hist.channels]
     if missing:
-        raise CalibrationError(f"case {name!r}: {table['data']} has no channel "
+        raise CalibrationError(f"case {name!r}: {c.data} has no channel "
                                f"{', '.join(missing)}; it has {', '.join(hist.channels)}")
-    for c in channels:    # the model's channels are SI (or normalised, '-')
-        want = model_unit(c)
-        if hist.units[c] != want:
-            raise CalibrationError(f"case {name!r}: {table['data']} column {c} is in "
-                                   f"[{hist.units[c]}], but the model's {c} is in [{want}]; "
+    for ch in channels:    # the model's channels are SI (or normalised, '-')
+        want = model_unit(ch)
+        if hist.units[ch] != want:
+            raise CalibrationError(f"case {name!r}: {c.data} column {ch} is in "
+                                   f"[{hist.units[ch]}], but the model's {ch} is in [{want}]; "
                                    f"convert the column to {want}")
-    cycle = int(table.get("cycle", hist.complete_cycles()[-1] if hist.complete_cycles() else 0))
+    cycles = hist.complete_cycles()
+    cycle = c.cycle if c.cycle is not None else (cycles[-1] if cycles else 0)
     t = np.arange(n_time) / (n_time * f)
     one = hist.cycle(cycle)
-    periodic = table.get("periodic")
-    if periodic is not None and not isinstance(periodic, bool):
-        raise CalibrationError(f"case {name!r}: periodic must be true or false, got "
-                               f"{periodic!r}")
+    periodic = c.periodic
     if periodic is None:   # one wingbeat sampled without its end point: wrap around
         periodic = bool(one.time[-1] < t[-1] + cycle / f)
     one = (one.resample(t + cycle / f, method="cubic", periodic=periodic)
            if one.time.size > 3 else one)
-    observed = {c: one.channel(c) for c in channels}
+    observed = {ch: one.channel(ch) for ch in channels}
     run = (rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span,
                      tuple(channels)) if rigid else hover_run(case, tuple(channels)))
     return CalibrationCase.from_run(name, run, t, observed,
-                                    {c: hist.units[c] for c in channels}, family,
-                                    provenance={"case_file": str(base / table["case_file"]),
-                                                "data": str(base / table["data"]),
+                                    {ch: hist.units[ch] for ch in channels}, family,
+                                    provenance={"case_file": str(base / c.case_file),
+                                                "data": str(base / c.data),
                                                 "cycle": cycle}, cycle_means=means,
                                     terms=terms, period=1.0 / f)
 

@@ -125,7 +125,7 @@ CONFIG = textwrap.dedent("""
     ("draws = 100", "drawz = 100", "Did you mean 'draws'"),
     ('channels = ["Fx", "Fz"]', 'channels = ["Fx", "Fw"]', "no channel Fw"),
     ('reference = "housefly"', 'reference = "mosquito"', "unknown reference case"),
-    ('channels = ["Fx", "Fz"]', "", "channels = \\[...\\] is required"),
+    ('channels = ["Fx", "Fz"]', "", "missing key 'channels' in \\[\\[case\\]\\] #1 'hf'"),
     ('reference = "housefly"', 'reference = "housefly"\ncase_file = "x.toml"', "exactly one of"),
 ])
 def test_bad_config(tmp_path, old, new, match):
