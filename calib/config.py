@@ -209,20 +209,20 @@ def case_from_table(table: dict, family: str, base: Path,
             ref = run_case(folder, name=name, **options)
             origin = {"run": str(folder)}
         else:
-            key = c.reference
-            if key not in ALL:
-                raise CalibrationError(f"case {name!r}: unknown reference case {key!r}; valid: "
-                                       f"{', '.join(ALL)} (or run = <your run folder>)")
+            ref_name = c.reference
+            if ref_name not in ALL:
+                raise CalibrationError(f"case {name!r}: unknown reference case {ref_name!r}; "
+                                       f"valid: {', '.join(ALL)} (or run = <your run folder>)")
             refdata = base / c.refdata if c.refdata is not None else DEFAULT_REFDATA
             if not refdata.is_dir():
                 raise CalibrationError(f"case {name!r}: reference data not found at {refdata}")
-            if key not in REFERENCE_RUNS:
+            if ref_name not in REFERENCE_RUNS:
                 bad = [k for k in options if k != "n_time" and k != "cycle"]
                 if bad:
                     raise CalibrationError(f"case {name!r}: {', '.join(bad)} apply to run "
-                                           f"folders, not to the reference case {key!r}")
-            ref = ALL[key](refdata, **options)
-            origin = {"reference": key}
+                                           f"folders, not to the reference case {ref_name!r}")
+            ref = ALL[ref_name](refdata, **options)
+            origin = {"reference": ref_name}
     except CFDDataError as err:
         raise CalibrationError(f"case {name!r}: {err}") from None
     missing = [ch for ch in channels if ch not in ref.reference]

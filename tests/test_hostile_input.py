@@ -290,9 +290,10 @@ channels = ["L"]
 @pytest.mark.parametrize("old, new, match", [
     ("draws = 10", "draws = 0", "draws must be a whole number from 1"),
     ("draws = 10", "draws = -5", "draws must be a whole number"),
-    ("draws = 10", 'draws = "many"', "got 'many'"),
-    ("draws = 10", "draws = 50.7", "got 50.7"),
-    ("draws = 10", "draws = true", "got True"),
+    ("draws = 10", 'draws = "many"',
+     'draws must be a whole number from 1 to 1000000, got "many" \\(a string\\)'),
+    ("draws = 10", "draws = 50.7", "draws must be a whole number.*got 50.7 \\(a real number\\)"),
+    ("draws = 10", "draws = true", "draws must be a whole number.*got true \\(a boolean\\)"),
     ("chains = 2", "chains = 0", "chains must be a whole number from 1"),
     ("cores = 1", "cores = 0", "cores must be a whole number from 1"),
     ("tune = 10", "tune = -1", "tune must be a whole number from 0"),

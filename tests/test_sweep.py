@@ -253,7 +253,7 @@ def test_a_store_of_another_sweep_is_refused_unless_overwrite(tmp_path, capsys):
 
 # ---------------------------------------------------------------------------- bad input
 BAD = {
-    "no_case": ("[sweep]\nsampling = 'grid'\n", "missing [sweep] case"),
+    "no_case": ("[sweep]\nsampling = 'grid'\n", "missing key 'case' in [sweep]"),
     "unknown_key": ("[sweep]\ncase = '{case}'\nchunks = 3\n[parameters.frequency]\n"
                     "values = [30.0]\n", "chunk_size"),
     "unknown_parameter": ("[sweep]\ncase = '{case}'\n[parameters.stroke_amplitude]\n"

@@ -55,10 +55,12 @@ import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
 from .errors import UBETError, check_keys
+from .io.tables import key
 
 __all__ = ["SweepError", "PARAMETERS", "SweepSpec", "load_sweep", "sample_points", "apply",
            "cycle_means", "compute_chunk", "run_sweep", "open_sweep", "HOVER_CHANNELS",
@@ -87,8 +89,6 @@ RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
 UNITS = {"L": "N", "D": "N", "Y": "N", "Z": "N", "M_f": "N m", "M": "N m", "L_plus": "1",
          "D_plus": "1", "Fx": "N", "Fy": "N", "Fz": "N", "Mx": "N m", "My": "N m",
          "Mz": "N m", "M_xi": "N m", "P": "W"}
-_SWEEP_KEYS = ("case", "sampling", "n_points", "seed", "chunk_size", "n_time", "n_span",
-               "engine", "channels", "posterior", "draws", "quantiles")
 _FORMAT = "ubet-sweep/1"
 
 
@@ -107,72 +107,69 @@ class Range:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A parsed sweep file; paths are absolute."""
+    """A parsed sweep file; paths are absolute. Its fields but ``parameters`` and ``source``
+    are the keys of ``[sweep]`` (read by :func:`ubet.io.tables.check`)."""
 
-    case: str
-    parameters: tuple
-    sampling: str = "grid"
-    n_points: int | None = None
-    seed: int = 0
-    chunk_size: int = 64
-    n_time: int = 200
-    n_span: int = 20
-    engine: str = "numpy"
-    channels: tuple | None = None
+    case: str = key(doc="the base case file, relative to the sweep file")
+    parameters: tuple = key((), file=False)
+    sampling: Literal["grid", "sobol", "lhs"] = "grid"
+    n_points: int | None = key(None, low=1)
+    seed: int = key(0, low=0)
+    chunk_size: int = key(64, low=1)
+    n_time: int = key(200, low=2)
+    n_span: int = key(20, low=2)
+    engine: Literal["auto", "numpy", "torch"] = "numpy"
+    channels: tuple[str, ...] | None = None
     posterior: str | None = None
-    draws: int | None = None
-    quantiles: tuple = (0.03, 0.25, 0.5, 0.75, 0.97)
-    source: str = ""
+    draws: int | None = key(None, low=1)
+    quantiles: tuple[float, ...] = key((0.03, 0.25, 0.5, 0.75, 0.97), low=0.0, high=1.0)
+    source: str = key("", file=False)
 
     @property
     def names(self):
         return tuple(p.name for p in self.parameters)
 
 
-def _int(value, name, low):
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise SweepError(f"[sweep] {name} must be an integer >= {low}, got {value!r}")
-    return value
+@dataclass(frozen=True)
+class RangeTable:
+    """``[parameters.NAME]``: ``range`` (with ``n`` for a grid) or ``values`` (grid only)."""
+
+    range: tuple[float, float] | None = key(None, doc="[low, high]")
+    n: int | None = key(None, low=2, doc="points from low to high")
+    values: tuple[float, ...] | None = None
 
 
-def _number(value, where):
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
-        raise SweepError(f"{where} must be a finite number, got {value!r}")
-    return float(value)
+@dataclass(frozen=True)
+class SweepFile:
+    """A sweep file: ``[sweep]`` (:class:`SweepSpec`) and ``[parameters.NAME]``
+    (:class:`RangeTable`, NAME one of :data:`PARAMETERS`)."""
+
+    sweep: dict
+    parameters: dict[str, RangeTable] = key(default_factory=dict)
 
 
-def _range(name, table, sampling):
+def _range(name, table: RangeTable, sampling):
     where = f"[parameters.{name}]"
-    if not isinstance(table, dict):
-        raise SweepError(f"{where} must be a table with range = [low, high] (and n for a "
-                         "grid) or values = [...]")
-    check_keys(table, ("range", "n", "values"), where, SweepError)
-    if "values" in table:
+    if table.values is not None:
         if sampling != "grid":
             raise SweepError(f"{where}: values = [...] is for sampling = \"grid\"; {sampling} "
                              "needs range = [low, high]")
-        if "range" in table or "n" in table:
+        if table.range is not None or table.n is not None:
             raise SweepError(f"{where}: give either values or range (+ n), not both")
-        vals = table["values"]
-        if not isinstance(vals, list) or not vals:
+        if not table.values:
             raise SweepError(f"{where}: values must be a non-empty list of numbers")
-        return Range(name, values=tuple(_number(v, f"{where} values") for v in vals))
-    if "range" not in table:
+        return Range(name, values=table.values)
+    if table.range is None:
         raise SweepError(f"{where}: missing range = [low, high]")
-    r = table["range"]
-    if not isinstance(r, list) or len(r) != 2:
-        raise SweepError(f"{where}: range must be [low, high], got {r!r}")
-    lo, hi = (_number(v, f"{where} range") for v in r)
+    lo, hi = table.range
     if not hi > lo:
         raise SweepError(f"{where}: range must have low < high, got [{lo:g}, {hi:g}]")
-    n = None
     if sampling == "grid":
-        if "n" not in table:
+        if table.n is None:
             raise SweepError(f"{where}: a grid needs n (points from low to high) with range")
-        n = _int(table["n"], f"n of {where}", 2)
-    elif "n" in table:
+    elif table.n is not None:
         raise SweepError(f"{where}: n is for grids; {sampling} takes [sweep] n_points")
-    return Range(name, lo, hi, n)
+    return Range(name, lo, hi, table.n)
 
 
 def load_sweep(path) -> SweepSpec:
@@ -188,62 +185,35 @@ def load_sweep(path) -> SweepSpec:
 
 
 def _parse(data, path):
-    check_keys(data, ("sweep", "parameters"), "the sweep file (sections)", SweepError)
-    if "sweep" not in data or "case" not in data["sweep"]:
-        raise SweepError("missing [sweep] case = \"CASE.toml\" (the base case)")
-    sw, params = data["sweep"], data.get("parameters", {})
-    check_keys(sw, _SWEEP_KEYS, "[sweep]", SweepError)
+    from .io.tables import check, parse
+
+    if isinstance(data.get("parameters"), dict):   # the names first: "did you mean"
+        check_keys(data["parameters"], PARAMETERS, "[parameters]", SweepError)
+    top = parse(SweepFile, data, "", SweepError)
+    sw = check(SweepSpec, top.sweep, "[sweep]", SweepError)
     sampling = sw.get("sampling", "grid")
-    if sampling not in ("grid", "sobol", "lhs"):
-        raise SweepError(f"[sweep] sampling must be \"grid\", \"sobol\" or \"lhs\", got "
-                         f"{sampling!r}")
-    if not params:
+    if not top.parameters:
         raise SweepError("no [parameters.NAME] table: nothing to sweep (valid names: "
                          f"{', '.join(PARAMETERS)})")
-    check_keys(params, PARAMETERS, "[parameters]", SweepError)
-    ranges = tuple(_range(k, v, sampling) for k, v in params.items())
-    n_points = None
-    if sampling == "grid":
-        if "n_points" in sw:
-            raise SweepError("[sweep] n_points is for sobol/lhs; a grid has the product of its "
-                             "parameters' n")
-    else:
-        if "n_points" not in sw:
-            raise SweepError(f"[sweep] sampling = \"{sampling}\" needs n_points")
-        n_points = _int(sw["n_points"], "n_points", 1)
-    case = (path.parent / str(sw["case"])).resolve()
+    ranges = tuple(_range(k, v, sampling) for k, v in top.parameters.items())
+    if sampling == "grid" and "n_points" in sw:
+        raise SweepError("[sweep] n_points is for sobol/lhs; a grid has the product of its "
+                         "parameters' n")
+    if sampling != "grid" and "n_points" not in sw:
+        raise SweepError(f"[sweep] sampling = \"{sampling}\" needs n_points")
+    case = (path.parent / sw["case"]).resolve()
     if not case.is_file():
-        raise SweepError(f"[sweep] case {str(sw['case'])!r} does not exist (looked for {case})")
-    posterior = None
+        raise SweepError(f"[sweep] case {sw['case']!r} does not exist (looked for {case})")
+    sw["case"] = str(case)
     if "posterior" in sw:
-        posterior = (path.parent / str(sw["posterior"])).resolve()
+        posterior = (path.parent / sw["posterior"]).resolve()
         if not posterior.is_file():
-            raise SweepError(f"[sweep] posterior {str(sw['posterior'])!r} does not exist "
+            raise SweepError(f"[sweep] posterior {sw['posterior']!r} does not exist "
                              f"(looked for {posterior})")
-        posterior = str(posterior)
-    engine = sw.get("engine", "numpy")
-    if engine not in ("auto", "numpy", "torch"):
-        raise SweepError(f"[sweep] engine must be \"auto\", \"numpy\" or \"torch\", got "
-                         f"{engine!r}")
-    channels = sw.get("channels")
-    if channels is not None:
-        if not isinstance(channels, list) or not channels or \
-                not all(isinstance(c, str) for c in channels):
-            raise SweepError("[sweep] channels must be a non-empty list of names")
-        channels = tuple(channels)
-    q = sw.get("quantiles", [0.03, 0.25, 0.5, 0.75, 0.97])
-    if not isinstance(q, list) or not q or not all(
-            not isinstance(v, bool) and isinstance(v, (int, float)) and 0 <= v <= 1 for v in q):
-        raise SweepError(f"[sweep] quantiles must be a list of numbers in [0, 1], got {q!r}")
-    return SweepSpec(
-        case=str(case), parameters=ranges, sampling=sampling, n_points=n_points,
-        seed=_int(sw.get("seed", 0), "seed", 0),
-        chunk_size=_int(sw.get("chunk_size", 64), "chunk_size", 1),
-        n_time=_int(sw.get("n_time", 200), "n_time", 2),
-        n_span=_int(sw.get("n_span", 20), "n_span", 2), engine=engine, channels=channels,
-        posterior=posterior,
-        draws=None if "draws" not in sw else _int(sw["draws"], "draws", 1),
-        quantiles=tuple(float(v) for v in q), source=str(path.resolve()))
+        sw["posterior"] = str(posterior)
+    if sw.get("channels") == ():
+        raise SweepError("[sweep] channels must be a non-empty list of names")
+    return SweepSpec(**sw, parameters=ranges, source=str(path.resolve()))
 
 
 def sample_points(spec: SweepSpec) -> np.ndarray:
@@ -402,9 +372,9 @@ class Bands:
             raise SweepError(f"posterior bands need the calib extra (pip install -e "
                              f"\".[calib]\"): {err}") from None
         idata = load(path)
-        for key in ("family", "priors"):
-            if key not in idata.attrs:
-                raise SweepError(f"{path}: not a ubet posterior (no {key!r} attribute)")
+        for attr in ("family", "priors"):
+            if attr not in idata.attrs:
+                raise SweepError(f"{path}: not a ubet posterior (no {attr!r} attribute)")
         if int(idata.attrs.get("induced_velocity", 0)) != 0:
             raise SweepError(f"{path}: fitted with the induced velocity on, which the unit-"
                              "response bands cannot reproduce")

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import functools
+import json
 import math
 import operator
 import types
@@ -35,7 +36,7 @@ from typing import Any, Literal, TypeVar, Union
 
 from ..errors import CaseFileError, UBETError, check_keys
 
-__all__ = ["parse", "key", "given", "default_of", "describe"]
+__all__ = ["parse", "check", "key", "given", "default_of", "describe"]
 
 T = TypeVar("T")
 _MISSING = dataclasses.MISSING
@@ -72,38 +73,45 @@ def given(obj) -> dict:
 
 
 def parse(cls: type[T], table, where: str, error=CaseFileError) -> T:
-    """``table`` (a dict from TOML) checked against dataclass ``cls`` and made an instance of it.
-
-    ``where`` names the table in messages (``"[calibration]"``, ``"[[case]] #2"``; ``""`` for
-    the top of a file, whose tables are then called sections). Unknown keys name the valid ones
-    (with a "did you mean"), a missing required key is named, a value of the wrong type names
-    the type expected and the value given; an error of the dataclass' own checks becomes
-    ``error`` prefixed with ``where`` (an ``error`` passes unchanged). Every error is one line.
-    """
-    if not isinstance(table, dict):
-        raise error(f"{where or 'the file'} must be a table, got {_show(table)}")
-    fields = [f for f in dataclasses.fields(cls) if f.init]   # type: ignore[arg-type]
-    check_keys(table, [f.name for f in fields], where or "the file (sections)", error)
-    required = [f.name for f in fields
-                if f.default is _MISSING and f.default_factory is _MISSING]
-    missing = [name for name in required if name not in table]
-    if missing:
-        if not where:
-            hints = typing.get_type_hints(cls)
-            show = {n: f"[[{n}]]" if typing.get_origin(_optional(hints[n])) is tuple else f"[{n}]"
-                    for n in required}
-            raise error(f"missing section {show[missing[0]]}; the file needs "
-                        + ", ".join(show.values()))
-        raise error(f"missing key {missing[0]!r} in {where}")
-    hints = typing.get_type_hints(cls)
-    values = {f.name: _value(hints[f.name], table[f.name], (where, f.name), f.metadata, error)
-              for f in fields if f.name in table}
+    """``table`` (a dict from TOML) checked against dataclass ``cls`` (:func:`check`) and made
+    an instance of it; an error of the dataclass' own checks becomes ``error`` prefixed with
+    ``where`` (an ``error`` passes unchanged)."""
+    values = check(cls, table, where, error)
     try:
         return cls(**values)
     except UBETError as err:   # the dataclass' own checks
         if isinstance(err, error) or not where:
             raise
         raise error(f"{where}: {err}") from None
+
+
+def check(cls, table, where: str, error=CaseFileError) -> dict:
+    """The keys ``table`` (a dict from TOML) gives, checked against the fields of dataclass
+    ``cls`` and converted (sub-tables to their dataclasses).
+
+    ``where`` names the table in messages (``"[calibration]"``, ``"[[case]] #2"``; ``""`` for
+    the top of a file, whose tables are then called sections). Unknown keys name the valid ones
+    (with a "did you mean"), a missing required key is named, a value of the wrong type names
+    the type expected and the value given. Fields with ``file=False`` metadata are not keys of
+    the file (the reader fills them). Every error is one line of ``error``.
+    """
+    if not isinstance(table, dict):
+        raise error(f"{where or 'the file'} must be a table, got {_show(table)}")
+    fields = [f for f in dataclasses.fields(cls) if f.init and f.metadata.get("file", True)]
+    check_keys(table, [f.name for f in fields], where or "the file (sections)", error)
+    hints = typing.get_type_hints(cls)
+    required = [f.name for f in fields
+                if f.default is _MISSING and f.default_factory is _MISSING]
+    missing = [name for name in required if name not in table]
+    if missing:
+        if where:
+            raise error(f"missing key {missing[0]!r} in {where}")
+        show = {n: f"[[{n}]]" if typing.get_origin(_optional(hints[n])) is tuple else f"[{n}]"
+                for n in required}
+        raise error(f"missing section {show[missing[0]]}; the file needs "
+                    + ", ".join(show.values()))
+    return {f.name: _value(hints[f.name], table[f.name], (where, f.name), f.metadata, error)
+            for f in fields if f.name in table}
 
 
 def _label(at: tuple[str, str]) -> str:
@@ -125,15 +133,29 @@ def _nested(at: tuple[str, str], index: int | None = None) -> str:
 
 
 def _show(value) -> str:
-    """A value given and its TOML type, for messages."""
+    """A value given, as TOML writes it, and its TOML type, for messages."""
     kind = {bool: "a boolean", int: "an integer", float: "a real number", str: "a string",
             list: "a list", dict: "a table"}.get(type(value), type(value).__name__)
     if isinstance(value, float) and not math.isfinite(value):
         kind = "not finite"
-    text = repr(value)
+    text = _toml(value)
     if len(text) > 60:
         text = text[:57] + "..."
     return f"{text} ({kind})"
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if value != value else ("inf" if value > 0 else "-inf")
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_toml, value)) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + "}"
+    return str(value)
 
 
 def _optional(tp):
@@ -210,7 +232,7 @@ def _choose(value: str, choices, at, error) -> None:
     if value not in choices:
         hint = difflib.get_close_matches(value, choices, n=1)
         did = f"; did you mean {hint[0]!r}?" if hint else ""
-        raise error(f"{_label(at)} must be one of {', '.join(choices)}, got {value!r}{did}")
+        raise error(f"{_label(at)} must be one of {', '.join(choices)}, got {_toml(value)}{did}")
 
 
 def _value(tp, value, at, meta, error, index=None):
