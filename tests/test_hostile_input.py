@@ -150,7 +150,7 @@ def test_binary_garbage_is_one_line_naming_the_file(tmp_path):
     ("feather_axis_offset = 0.0", "feather_axis_offset = -0.06", GeometryError,
      "ahead of the leading edge"),
     ("root_rotation_deg = 90.0", "root_rotation_deg = true", CaseFileError,
-     "root_rotation_deg must be a number"),
+     "root_rotation_deg must be a real number or \"free\", got true \\(a boolean\\)"),
     ("n_time = 32", "n_time = 2", UBETError, "n_time must be a whole number >= 8"),
     ("n_time = 32", "n_time = 7", UBETError, ">= 8"),
     ("n_time = 32", "n_time = 32.0", UBETError, "whole number"),

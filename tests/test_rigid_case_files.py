@@ -294,14 +294,15 @@ def _bad_cases(tmp_path):
                          "\\[motion.phi_deg\\] must give one of.*got Fourier series .* and "
                          "periodic time table"),
         "bad side": (rigid_toml(motion='side = "middle"\n').replace('side = "right"\n', ""),
-                     "side must be \"right\" or \"left\", got 'middle'"),
+                     '\\[motion\\] side must be "right" or "left", got "middle" \\(a string\\)'),
         "no cycle inside the log": (rigid_toml("", motion=log, numerics="cycle = 5\n"),
                                     "\\[numerics\\] cycle = 5: the logged angles \\(phi\\) "
                                     "cover t/T = 0 .. 3; wingbeat 5"),
         "bad cycle": (rigid_toml(numerics="cycle = -1\n"), "\\[numerics\\].*cycle must be"),
         "bad pivot": (rigid_toml(motion="").replace("pivot = [0.0, -0.002, 0.001]",
                                                     "pivot = [0.0, 1.0]"),
-                      "\\[motion\\] pivot must be \\[x, y, z\\]"),
+                      "\\[motion\\] pivot must be a list of 3 real numbers \\(\\[x, y, z\\] "
+                      "in the body frame \\[m\\]\\), got \\[0.0, 1.0\\]"),
         "bad stroke plane": (rigid_toml(motion="").replace("stroke_plane_deg = -30.0",
                                                            'stroke_plane_deg = "steep"'),
                              "\\[motion\\] stroke_plane_deg must be a real number"),

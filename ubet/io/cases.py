@@ -10,12 +10,15 @@ and a missing required section or key is a :class:`CaseFileError`. Files a case 
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import secrets
 import tempfile
 import tomllib
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import xarray as xr
@@ -28,16 +31,14 @@ from ..errors import (
     OutputError,
     OutputExistsError,
     UBETError,
-    check_keys,
     positive,
-    real,
-    real_array,
 )
 from ..geometry import WingGeometry
 from ..kinematics import FourierSeries, Kinematics, LoggedSeries, PeriodicTable
 from ..rigid import RigidCase, WingAngleMotion
 from ..simulate import Case, Conditions, Discretisation
 from .reference import read_csv, read_outline_csv
+from .tables import default_of, given, key, parse
 from .wabbit import (
     PeriodicHermite,
     drop_end_spikes,
@@ -50,30 +51,162 @@ __all__ = ["read_toml", "load_case", "case_from_dict", "rigid_case_from_dict",
            "write_timeseries_csv", "write_summary_csv", "write_netcdf", "check_writable",
            "check_output_dir", "check_finite", "atomic_path"]
 
-SECTIONS = {"case": False, "conditions": True, "wing": True, "kinematics": True,
-            "coefficients": False, "model": False, "numerics": False}
-CASE_KEYS = ("name", "description", "source")
-CONDITIONS_KEYS = ("frequency", "density", "cg_position")
-WING_FILE_KEYS = ("shape_ini", "outline_csv")
-WING_KEYS = ("span", "r_over_R", "chord", "leading_edge", "trailing_edge",
-             "feather_axis_offset", *WING_FILE_KEYS)
-KINEMATICS_KEYS = ("root_rotation_deg", "psi_deg", "rotation_deg")
-SERIES_KEYS = ("a0", "a", "b", "t_over_T", "value")
-ROTATION_KEYS = ("station", *SERIES_KEYS)
-NUMERICS_KEYS = ("n_time", "n_span")
-MODEL_KEYS = ("induced_velocity",)
+# ------------------------------------------------------------------ the tables of a case file
+# (read by ubet.io.tables: these dataclasses are the only list of keys and their types; None is
+# "not given", where the model's default or the other keys decide)
+@dataclass(frozen=True)
+class CaseMeta:
+    """``[case]``: ``name`` (default: the file's name), ``description``, ``source``."""
 
-# rigid-wing case files: [motion] instead of [kinematics]
-RIGID_SECTIONS = {"case": False, "conditions": True, "wing": True, "motion": True,
-                  "coefficients": False, "model": False, "numerics": False}
-RIGID_CONDITIONS_KEYS = ("frequency", "density")
-ANGLE_TABLES = ("phi_deg", "alpha_deg", "theta_deg")
-ANGLE_FILES = ("kinematics_ini", "angles_csv", "kinematics_log")
-MOTION_KEYS = ("side", "stroke_plane_deg", "body_roll_deg", "body_pitch_deg", "body_yaw_deg",
-               "pivot", "free_stream", *ANGLE_TABLES, *ANGLE_FILES)
-HERMITE_KEYS = ("hermite_value", "hermite_slope")
-ANGLE_KEYS = (*SERIES_KEYS, *HERMITE_KEYS)
-RIGID_NUMERICS_KEYS = ("n_time", "n_span", "cycle")
+    name: str | None = None
+    description: str | None = None
+    source: str | None = None
+
+
+@dataclass(frozen=True)
+class RigidConditions:
+    """``[conditions]`` of a rigid-wing case file."""
+
+    frequency: float = key(doc="f [Hz]")
+    density: float = key(default_of(RigidCase, "density"), doc="rho [kg/m^3]")
+
+
+@dataclass(frozen=True)
+class HoverConditions(RigidConditions):
+    """``[conditions]`` of a hover case file: also the centre of gravity."""
+
+    cg_position: tuple[float, float] = key(
+        (default_of(Conditions, "cg_y"), default_of(Conditions, "cg_z")),
+        doc="[y, z] in metres, y backward, z up from the wing pivot")
+
+
+@dataclass(frozen=True)
+class WingTable:
+    """``[wing]``: ``span`` with a chord table (``r_over_R`` with ``chord`` or ``leading_edge``
+    and ``trailing_edge``), or a planform file (marked ``planform_file``)."""
+
+    span: float | None = key(None, doc="R [m]")
+    r_over_R: tuple[float, ...] | None = None
+    chord: tuple[float, ...] | None = key(None, doc="[m]")
+    leading_edge: tuple[float, ...] | None = key(None, doc="x [m] from the feather axis")
+    trailing_edge: tuple[float, ...] | None = key(None, doc="x [m] from the feather axis")
+    feather_axis_offset: float | tuple[float, ...] | None = key(None, doc="x_f [m]")
+    shape_ini: str | None = key(None, planform_file=True, doc="a WABBIT wing-shape ini")
+    outline_csv: str | None = key(None, planform_file=True, doc="an outline CSV")
+
+
+@dataclass(frozen=True)
+class SeriesTable:
+    """A periodic angle in degrees: a Fourier series (``a0``, ``a``, ``b``) or a periodic time
+    table (``t_over_T``, ``value``)."""
+
+    a0: float | None = None
+    a: tuple[float, ...] | None = None
+    b: tuple[float, ...] | None = None
+    t_over_T: tuple[float, ...] | None = None
+    value: tuple[float, ...] | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class RotationTable(SeriesTable):
+    """One ``[[kinematics.rotation_deg]]``: the rotation angle at span station r/R."""
+
+    station: float = key(doc="r/R")
+
+
+@dataclass(frozen=True)
+class HoverKinematics:
+    """``[kinematics]`` of a hover case file (the paper's psi and theta_r)."""
+
+    psi_deg: SeriesTable = key(doc="a0, a, b (Fourier) or t_over_T, value (a periodic time "
+                               "table), in degrees")
+    rotation_deg: tuple[RotationTable, ...] = key(
+        doc="one or more [[kinematics.rotation_deg]] tables, each with a station r/R and a "
+            "series")
+    root_rotation_deg: float | Literal["free"] = 90.0
+
+    def __post_init__(self):
+        if not self.rotation_deg:
+            raise CaseFileError("[kinematics] needs one or more [[kinematics.rotation_deg]] "
+                                "tables, each with a station r/R and a series")
+
+
+@dataclass(frozen=True, kw_only=True)
+class AngleTable(SeriesTable):
+    """One wing angle of ``[motion]`` in degrees: a series or Hermite nodes."""
+
+    hermite_value: tuple[float, ...] | None = key(None, hermite=True)
+    hermite_slope: tuple[float, ...] | None = key(None, hermite=True)
+
+
+@dataclass(frozen=True)
+class MotionTable:
+    """``[motion]`` of a rigid-wing case file: the wing angles one way (the tables marked
+    ``angle`` or one of the files marked ``angle_file``), stroke plane, body attitude, pivot and
+    free stream."""
+
+    side: Literal["right", "left"] = default_of(WingAngleMotion, "side")
+    stroke_plane_deg: float = 0.0
+    body_roll_deg: float = 0.0
+    body_pitch_deg: float = 0.0
+    body_yaw_deg: float = 0.0
+    pivot: tuple[float, float, float] = key(default_of(WingAngleMotion, "pivot"),
+                                            doc="[x, y, z] in the body frame [m]")
+    free_stream: tuple[float, float, float] = key(default_of(WingAngleMotion, "free_stream"),
+                                                  doc="[x, y, z] in the global frame [m/s]")
+    phi_deg: AngleTable | None = key(None, angle=True)
+    alpha_deg: AngleTable | None = key(None, angle=True)
+    theta_deg: AngleTable | None = key(None, angle=True)
+    kinematics_ini: str | None = key(None, angle_file=True)
+    angles_csv: str | None = key(None, angle_file=True)
+    kinematics_log: str | None = key(None, angle_file=True)
+
+
+@dataclass(frozen=True)
+class ModelTable:
+    """``[model]``: the induced velocity on or off (not given: the path's default)."""
+
+    induced_velocity: bool | None = None
+
+
+@dataclass(frozen=True)
+class RigidNumerics:
+    """``[numerics]`` of a rigid-wing case file (checked by :class:`~ubet.rigid.RigidCase`)."""
+
+    n_time: int = default_of(RigidCase, "n_time")
+    n_span: int = default_of(RigidCase, "n_span")
+    cycle: int = key(default_of(RigidCase, "cycle"), low=0, doc="the wingbeat simulated")
+
+
+@dataclass(frozen=True)
+class HoverFile:
+    """A hover case file."""
+
+    conditions: HoverConditions
+    wing: WingTable
+    kinematics: HoverKinematics
+    case: CaseMeta = key(default_factory=CaseMeta)
+    coefficients: Coefficients = key(default_factory=Coefficients)
+    model: ModelTable = key(default_factory=ModelTable)
+    numerics: Discretisation = key(default_factory=Discretisation)
+
+
+@dataclass(frozen=True)
+class RigidFile:
+    """A rigid-wing case file."""
+
+    conditions: RigidConditions
+    wing: WingTable
+    motion: MotionTable
+    case: CaseMeta = key(default_factory=CaseMeta)
+    coefficients: Coefficients = key(default_factory=Coefficients)
+    model: ModelTable = key(default_factory=ModelTable)
+    numerics: RigidNumerics = key(default_factory=RigidNumerics)
+
+
+def _marked(cls, mark) -> tuple[str, ...]:
+    """The keys of ``cls`` whose field metadata carry ``mark``."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.metadata.get(mark))
 
 
 def read_toml(path, error=CaseFileError, what="case file") -> dict:
@@ -122,76 +255,49 @@ def _at(where):
         raise CaseFileError(f"{where}: {err}") from None
 
 
-def _sections(data, sections):
-    check_keys(data, sections, "the case file (sections)")
-    for section, required in sections.items():
-        if required and section not in data:
-            raise CaseFileError(
-                f"missing section [{section}]; a case file needs "
-                f"{', '.join('[' + s + ']' for s, r in sections.items() if r)}"
-            )
-        if section in data and not isinstance(data[section], dict):
-            raise CaseFileError(f"[{section}] must be a table")
-
-
-def _text_keys(meta):
-    for key, value in meta.items():
-        if not isinstance(value, str):
-            raise CaseFileError(f"[case] {key} must be a string, got {value!r}")
-
-
-def _file(table, key, base, where) -> Path:
-    """The file named by ``table[key]``, relative to ``base`` unless absolute; must exist."""
-    name = table[key]
-    if not isinstance(name, str) or not name:
-        raise CaseFileError(f"[{where}] {key} must be a file name (a string), got {name!r}")
+def _file(name: str, key: str, base, where) -> Path:
+    """The file ``name`` given by ``key``, relative to ``base`` unless absolute; must exist."""
+    if not name:
+        raise CaseFileError(f"[{where}] {key} must be a file name, got an empty string")
     path = Path(name) if Path(name).is_absolute() else Path(base) / name
     if not path.is_file():
         raise CaseFileError(f"[{where}] {key}: file {str(path)!r} does not exist")
     return path
 
 
-def _require(table, key, where):
-    if key not in table:
-        raise CaseFileError(f"missing key {key!r} in [{where}]")
-    return table[key]
-
-
-def _series(table, where) -> FourierSeries | PeriodicTable:
-    if not isinstance(table, dict):
-        raise CaseFileError(f"[{where}] must be a table with a0, a, b (Fourier) or t_over_T, "
-                            "value (periodic time table)")
-    fourier = any(k in table for k in ("a0", "a", "b"))
-    tabled = any(k in table for k in ("t_over_T", "value"))
+def _series(table: SeriesTable, where) -> FourierSeries | PeriodicTable:
+    fourier = any(v is not None for v in (table.a0, table.a, table.b))
+    tabled = any(v is not None for v in (table.t_over_T, table.value))
     if fourier == tabled:
         raise CaseFileError(
             f"[{where}] must give either a Fourier series (a0, a, b) in degrees or a periodic "
             "time table (t_over_T, value) in degrees, not both and not neither"
         )
     if fourier:
-        return FourierSeries.from_degrees(table.get("a0", 0.0), table.get("a", []),
-                                          table.get("b", []))
-    return PeriodicTable.from_degrees(_require(table, "t_over_T", where),
-                                      _require(table, "value", where))
+        return FourierSeries.from_degrees(table.a0 or 0.0, table.a or (), table.b or ())
+    for k in ("t_over_T", "value"):
+        if getattr(table, k) is None:
+            raise CaseFileError(f"missing key {k!r} in [{where}]")
+    return PeriodicTable.from_degrees(table.t_over_T, table.value)
 
 
-def _wing(table, base) -> tuple[WingGeometry, dict]:
+def _wing(table: WingTable, base) -> tuple[WingGeometry, dict]:
     """The planform of ``[wing]``: a chord table or outlines, a WABBIT wing-shape ini
     (``shape_ini``) or an outline CSV (``outline_csv``); and the files read."""
-    check_keys(table, WING_KEYS, "[wing]")
-    files = [k for k in WING_FILE_KEYS if k in table]
+    keys = given(table)
+    files = [k for k in _marked(WingTable, "planform_file") if k in keys]
     if files:
-        others = [k for k in table if k not in ("span", files[0])]
+        key = files[0]
+        others = [k for k in keys if k not in ("span", key)]
         if others:
-            raise CaseFileError(f"[wing] gives {files[0]} and {', '.join(others)}; give the "
+            raise CaseFileError(f"[wing] gives {key} and {', '.join(others)}; give the "
                                 "planform one way: a chord table (r_over_R with chord or "
                                 "leading_edge and trailing_edge), shape_ini or outline_csv")
-        key = files[0]
-        path = _file(table, key, base, "wing")
-        span = table.get("span")
+        path = _file(keys[key], key, base, "wing")
+        span = table.span
         if span is not None:
             span = positive(span, "[wing] span R [m]", CaseFileError)
-        with _at(f"[wing] {key} = {table[key]!r}"):
+        with _at(f"[wing] {key} = {keys[key]!r}"):
             if key == "outline_csv":
                 wing = read_outline_csv(path, 1.0 if span is None else span)
             else:
@@ -200,106 +306,69 @@ def _wing(table, base) -> tuple[WingGeometry, dict]:
                 if span is not None:   # scale the shape so that its tip lies at r = span
                     wing = shape.to_geometry(span_scale=span / wing.span)
         return wing, {f"[wing] {key}": str(path)}
-    span = _require(table, "span", "wing")
-    r = _require(table, "r_over_R", "wing")
-    if "chord" in table and ("leading_edge" in table or "trailing_edge" in table):
+    for k in ("span", "r_over_R"):
+        if k not in keys:
+            raise CaseFileError(f"missing key {k!r} in [wing]")
+    outlines = "leading_edge" in keys or "trailing_edge" in keys
+    if "chord" in keys and outlines:
         raise CaseFileError("[wing] gives chord and outlines; give either chord (with "
                             "feather_axis_offset) or leading_edge and trailing_edge")
-    if "chord" in table:
-        return WingGeometry(span, r, table["chord"], table.get("feather_axis_offset", 0.0)), {}
-    if "leading_edge" in table and "trailing_edge" in table:
-        if "feather_axis_offset" in table:
+    if "chord" in keys:
+        x_f = table.feather_axis_offset
+        return WingGeometry(table.span, table.r_over_R, table.chord,
+                            default_of(WingGeometry, "feather_axis_offset") if x_f is None
+                            else x_f), {}
+    if "leading_edge" in keys and "trailing_edge" in keys:
+        if "feather_axis_offset" in keys:
             raise CaseFileError("[wing] feather_axis_offset is implied by the outlines (they are "
                                 "measured from the feather axis); remove it")
-        return WingGeometry.from_outlines(span, r, table["leading_edge"],
-                                          table["trailing_edge"]), {}
+        return WingGeometry.from_outlines(table.span, table.r_over_R, table.leading_edge,
+                                          table.trailing_edge), {}
     raise CaseFileError("[wing] needs chord = [...], leading_edge and trailing_edge, "
                         "shape_ini = \"FILE.ini\" or outline_csv = \"FILE.csv\"")
 
 
-def _induced_velocity(model, default):
-    check_keys(model, MODEL_KEYS, "[model]")
-    induced = model.get("induced_velocity", default)
-    if "induced_velocity" in model and not isinstance(induced, bool):
-        raise CaseFileError(f"[model] induced_velocity must be true or false, got {induced!r}")
-    return induced
-
-
 def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
-    """Build a :class:`~ubet.simulate.Case` from the parsed TOML mapping of a hover case file;
-    files it names are read relative to ``base``."""
-    _sections(data, SECTIONS)
-    meta = data.get("case", {})
-    check_keys(meta, CASE_KEYS, "[case]")
-    _text_keys(meta)
-
-    cond = data["conditions"]
-    check_keys(cond, CONDITIONS_KEYS, "[conditions]")
-    cg = cond.get("cg_position", [0.0, 0.0])
-    if not isinstance(cg, list) or len(cg) != 2:
-        raise CaseFileError("[conditions] cg_position must be [y, z] in metres (y backward, z up "
-                            f"from the wing pivot); got {cg!r}")
-    conditions = Conditions(frequency=_require(cond, "frequency", "conditions"),
-                            density=cond.get("density", 1.225), cg_y=cg[0], cg_z=cg[1])
-
-    wing, _ = _wing(data["wing"], base)
-
-    kin = data["kinematics"]
-    check_keys(kin, KINEMATICS_KEYS, "[kinematics]")
-    psi_t = _require(kin, "psi_deg", "kinematics")
-    if isinstance(psi_t, dict):
-        check_keys(psi_t, SERIES_KEYS, "[kinematics.psi_deg]")
-    psi = _series(psi_t, "kinematics.psi_deg")
-    rot = _require(kin, "rotation_deg", "kinematics")
-    if not isinstance(rot, list) or not rot:
-        raise CaseFileError("[kinematics] needs one or more [[kinematics.rotation_deg]] tables, "
-                            "each with a station r/R and a series")
-    stations, series = [], []
-    for i, entry in enumerate(rot):
-        where = f"kinematics.rotation_deg #{i + 1}"
-        if not isinstance(entry, dict):
-            raise CaseFileError(f"[{where}] must be a table")
-        check_keys(entry, ROTATION_KEYS, f"[{where}]")
-        stations.append(_require(entry, "station", where))
-        series.append(_series({k: v for k, v in entry.items() if k != "station"}, where))
-    root = kin.get("root_rotation_deg", 90.0)
-    if root == "free":
-        root = None
-    elif isinstance(root, bool) or not isinstance(root, (int, float)):
-        raise CaseFileError(f"[kinematics] root_rotation_deg must be a number (degrees) or "
-                            f"\"free\", got {root!r}")
-    kinematics = Kinematics(psi, tuple(stations), tuple(series),
-                            None if root is None else np.radians(root))
-
-    coeffs = data.get("coefficients", {})
-    check_keys(coeffs, Coefficients.names(), "[coefficients]")
-    numerics = data.get("numerics", {})
-    check_keys(numerics, NUMERICS_KEYS, "[numerics]")
-    induced = _induced_velocity(data.get("model", {}), True)
-    return Case(kinematics, wing, conditions, Coefficients(**coeffs),
-                Discretisation(**numerics), name=meta.get("name", default_name),
-                induced_velocity=induced)
+    """Build a :class:`~ubet.simulate.Case` from the parsed TOML mapping of a hover case file
+    (schema: :class:`HoverFile`); files it names are read relative to ``base``."""
+    file = parse(HoverFile, data, "", CaseFileError)
+    cond = file.conditions
+    conditions = Conditions(frequency=cond.frequency, density=cond.density,
+                            cg_y=cond.cg_position[0], cg_z=cond.cg_position[1])
+    wing, _ = _wing(file.wing, base)
+    kin = file.kinematics
+    psi = _series(kin.psi_deg, "kinematics.psi_deg")
+    series = tuple(_series(entry, f"kinematics.rotation_deg #{i + 1}")
+                   for i, entry in enumerate(kin.rotation_deg))
+    root = kin.root_rotation_deg
+    kinematics = Kinematics(psi, tuple(e.station for e in kin.rotation_deg), series,
+                            None if root == "free" else np.radians(root))
+    induced = file.model.induced_velocity
+    return Case(kinematics, wing, conditions, file.coefficients, file.numerics,
+                name=file.case.name or default_name,
+                induced_velocity=True if induced is None else induced)
 
 
-def _angle(table, where):
+def _angle(table: AngleTable, where):
     """One wing angle [deg] of ``[motion]``: a Fourier series, a periodic time table or
     Hermite nodes -> a series in radians."""
-    if not isinstance(table, dict):
-        raise CaseFileError(f"[{where}] must be a table")
-    check_keys(table, ANGLE_KEYS, f"[{where}]")
+    hermite = _marked(AngleTable, "hermite")
     forms = {"Fourier series (a0, a, b)": ("a0", "a", "b"),
              "periodic time table (t_over_T, value)": ("t_over_T", "value"),
-             "Hermite nodes (hermite_value, hermite_slope)": HERMITE_KEYS}
-    given = [form for form, keys in forms.items() if any(k in table for k in keys)]
-    if len(given) != 1:
+             f"Hermite nodes ({', '.join(hermite)})": hermite}
+    keys = given(table)
+    named = [form for form, ks in forms.items() if any(k in keys for k in ks)]
+    if len(named) != 1:
         raise CaseFileError(f"[{where}] must give one of: {', '.join(forms)}, in degrees; got "
-                            f"{' and '.join(given) if given else 'none'}")
+                            f"{' and '.join(named) if named else 'none'}")
     with _at(f"[{where}]"):
-        if "hermite_value" not in given[0]:
+        if not named[0].startswith("Hermite"):
             return _series(table, where)
-        values, slopes = (np.radians(real_array(_require(table, k, where), f"[{where}] {k}",
-                                                CaseFileError)) for k in HERMITE_KEYS)
-        return PeriodicHermite(tuple(values), tuple(slopes))
+        for k in hermite:
+            if k not in keys:
+                raise CaseFileError(f"missing key {k!r} in [{where}]")
+        values, slopes = (tuple(np.radians(keys[k])) for k in hermite)
+        return PeriodicHermite(values, slopes)
 
 
 def _logged_angles(history, suffix, frequency, where, periodic):
@@ -334,30 +403,29 @@ def _logged_angles(history, suffix, frequency, where, periodic):
     return series
 
 
-def _motion(table, base, frequency) -> tuple[dict, dict, list]:
+def _motion(table: MotionTable, base, frequency) -> tuple[dict, dict, list]:
     """The keyword arguments of :class:`~ubet.rigid.WingAngleMotion` from ``[motion]``, the
     files read and notes."""
-    check_keys(table, MOTION_KEYS, "[motion]")
-    side = table.get("side", "right")
-    if side not in ("right", "left"):
-        raise CaseFileError(f"[motion] side must be \"right\" or \"left\", got {side!r}")
-    files = [k for k in ANGLE_FILES if k in table]
-    tables = [k for k in ANGLE_TABLES if k in table]
+    keys = given(table)
+    files = [k for k in _marked(MotionTable, "angle_file") if k in keys]
+    tables = [k for k in _marked(MotionTable, "angle") if k in keys]
     if len(files) + bool(tables) != 1:
         raise CaseFileError(
             "[motion] needs the wing angles one way: kinematics_ini, angles_csv, kinematics_log "
             "or the tables [motion.phi_deg], [motion.alpha_deg] (and [motion.theta_deg]); got "
             + (", ".join(files + tables) or "none"))
-    read, notes = {}, []
+    read: dict = {}
+    notes: list = []
     if tables:
         for k in ("phi_deg", "alpha_deg"):
-            _require(table, k, "motion")
-        angles = {k[:-4]: _angle(table[k], f"motion.{k}") for k in tables}
+            if k not in keys:
+                raise CaseFileError(f"missing key {k!r} in [motion]")
+        angles = {k[:-4]: _angle(keys[k], f"motion.{k}") for k in tables}
         angles.setdefault("theta", FourierSeries(0.0, (), ()))
     else:
         key = files[0]
-        path = _file(table, key, base, "motion")
-        where = f"[motion] {key} = {table[key]!r}"
+        path = _file(keys[key], key, base, "motion")
+        where = f"[motion] {key} = {keys[key]!r}"
         read[f"[motion] {key}"] = str(path)
         with _at(where):
             if key == "kinematics_ini":
@@ -369,56 +437,39 @@ def _motion(table, base, frequency) -> tuple[dict, dict, list]:
                 log = read_t_file(path, restarts="supersede")
                 notes += log.provenance["trimmed"]
                 log = drop_end_spikes(log, path, notes)  # WABBIT's row at time_max
-                angles = _logged_angles(log, "_" + side[0], frequency, where, periodic=False)
-    attitude = []
-    for k in ("body_roll_deg", "body_pitch_deg", "body_yaw_deg", "stroke_plane_deg"):
-        attitude.append(np.radians(real(table.get(k, 0.0), f"[motion] {k}", CaseFileError)))
-    vectors = {k: real_array(table.get(k, [0.0, 0.0, 0.0]), f"[motion] {k}", CaseFileError)
-               for k in ("pivot", "free_stream")}
-    for k, v in vectors.items():
-        if v.shape != (3,):
-            raise CaseFileError(f"[motion] {k} must be [x, y, z], got {table[k]!r}")
-    return dict(side=side, stroke_plane=attitude[3], body_attitude=tuple(attitude[:3]),
-                **{k: tuple(v) for k, v in vectors.items()}, **angles), read, notes
+                angles = _logged_angles(log, "_" + table.side[0], frequency, where,
+                                        periodic=False)
+    attitude = tuple(np.radians((table.body_roll_deg, table.body_pitch_deg,
+                                 table.body_yaw_deg)).tolist())
+    return dict(side=table.side, stroke_plane=float(np.radians(table.stroke_plane_deg)),
+                body_attitude=attitude, pivot=table.pivot, free_stream=table.free_stream,
+                **angles), read, notes
 
 
 def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
                          provenance: dict | None = None) -> RigidCase:
     """Build a :class:`~ubet.rigid.RigidCase` from the parsed TOML mapping of a rigid-wing
-    case file (``[motion]``); files it names are read relative to ``base``."""
+    case file (``[motion]``; schema: :class:`RigidFile`); files it names are read relative to
+    ``base``."""
     if "kinematics" in data:
         raise CaseFileError("the case file has [kinematics] (the paper's hover kinematics) and "
                             "[motion] (rigid-wing kinematics); give one of them")
-    _sections(data, RIGID_SECTIONS)
-    meta = data.get("case", {})
-    check_keys(meta, CASE_KEYS, "[case]")
-    _text_keys(meta)
-    cond = data["conditions"]
-    check_keys(cond, RIGID_CONDITIONS_KEYS, "[conditions]")
-    f = positive(_require(cond, "frequency", "conditions"), "[conditions] frequency f [Hz]",
-                 CaseFileError)
-    rho = positive(cond.get("density", 1.225), "[conditions] density rho [kg/m^3]",
-                   CaseFileError)
+    file = parse(RigidFile, data, "", CaseFileError)
+    f = positive(file.conditions.frequency, "[conditions] frequency f [Hz]", CaseFileError)
+    rho = positive(file.conditions.density, "[conditions] density rho [kg/m^3]", CaseFileError)
     with _at("[wing]"):
-        wing, wing_files = _wing(data["wing"], base)
-    kwargs, motion_files, notes = _motion(data["motion"], base, f)
+        wing, wing_files = _wing(file.wing, base)
+    kwargs, motion_files, notes = _motion(file.motion, base, f)
     with _at("[motion]"):
         motion = WingAngleMotion(**kwargs)
-    coeffs = data.get("coefficients", {})
-    check_keys(coeffs, Coefficients.names(), "[coefficients]")
-    with _at("[coefficients]"):
-        coefficients = Coefficients(**coeffs)
-    numerics = data.get("numerics", {})
-    check_keys(numerics, RIGID_NUMERICS_KEYS, "[numerics]")
     prov = {**(provenance or {}), **wing_files, **motion_files}
     if notes:
         prov["notes"] = notes
+    meta, numerics = given(file.case), file.numerics
     with _at("[numerics]"):
-        case = RigidCase(motion, wing, f, rho, coefficients,
-                         numerics.get("n_time", 1000), numerics.get("n_span", 100),
-                         _induced_velocity(data.get("model", {}), None),
-                         numerics.get("cycle", 0), meta.get("name", default_name),
-                         meta.get("description", ""), meta.get("source", ""), prov)
+        case = RigidCase(motion, wing, f, rho, file.coefficients, numerics.n_time,
+                         numerics.n_span, file.model.induced_velocity, numerics.cycle,
+                         name=meta.pop("name", default_name), provenance=prov, **meta)
     for q in ("phi", "alpha", "theta"):
         series = getattr(motion, q)
         if isinstance(series, LoggedSeries):
