@@ -314,10 +314,9 @@ def _wing(table: WingTable, base) -> tuple[WingGeometry, dict]:
         raise CaseFileError("[wing] gives chord and outlines; give either chord (with "
                             "feather_axis_offset) or leading_edge and trailing_edge")
     if "chord" in keys:
-        x_f = table.feather_axis_offset
-        return WingGeometry(table.span, table.r_over_R, table.chord,
-                            default_of(WingGeometry, "feather_axis_offset") if x_f is None
-                            else x_f), {}
+        return WingGeometry(keys["span"], keys["r_over_R"], keys["chord"],
+                            keys.get("feather_axis_offset",
+                                     default_of(WingGeometry, "feather_axis_offset"))), {}
     if "leading_edge" in keys and "trailing_edge" in keys:
         if "feather_axis_offset" in keys:
             raise CaseFileError("[wing] feather_axis_offset is implied by the outlines (they are "
