@@ -10,6 +10,22 @@ from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, Wi
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_DATA = ROOT / "data" / "paper_kubeetle"
 REFDATA = ROOT.parent / "shared" / "refdata"
+#: a calibration configuration whose [[case]] files do not exist: an error about them means that
+#: a check of the [calibration] values came too late
+CALIBRATION_CONFIG = """
+[calibration]
+family = "fourier"
+draws = 10
+tune = 10
+chains = 2
+cores = 1
+
+[[case]]
+name = "mine"
+case_file = "does_not_exist.toml"
+data = "does_not_exist.csv"
+channels = ["L"]
+"""
 
 
 def rectangle(span=0.05, chord=0.015, x_f=0.0):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PAPER_DATA, make_case
+from conftest import CALIBRATION_CONFIG, PAPER_DATA, make_case
 
 from ubet import CaseFileError, UBETError
 from ubet.cli import main
@@ -271,20 +271,7 @@ def test_warnings_are_one_line_each(tmp_path, monkeypatch):
 
 
 # ------------------------------------------------------------------ calibration configs
-CONFIG = """
-[calibration]
-family = "fourier"
-draws = 10
-tune = 10
-chains = 2
-cores = 1
-
-[[case]]
-name = "mine"
-case_file = "does_not_exist.toml"
-data = "does_not_exist.csv"
-channels = ["L"]
-"""
+CONFIG = CALIBRATION_CONFIG
 
 
 @pytest.mark.parametrize("old, new, match", [

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import pytest
-from conftest import PAPER_DATA
+from conftest import CALIBRATION_CONFIG, PAPER_DATA
 
 from ubet import CaseFileError, UBETError
 from ubet.cli import main
@@ -218,19 +218,7 @@ def test_case_file_int_for_float_is_read_as_the_number(tmp_path):
 
 
 # ------------------------------------------------------------------ calibration configs
-CONFIG = """
-[calibration]
-draws = 10
-tune = 10
-chains = 2
-cores = 1
-
-[[case]]
-name = "mine"
-case_file = "does_not_exist.toml"
-data = "does_not_exist.csv"
-channels = ["L"]
-"""
+CONFIG = CALIBRATION_CONFIG
 
 
 @pytest.mark.parametrize("old, new, message", [

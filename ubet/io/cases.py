@@ -178,29 +178,31 @@ class RigidNumerics:
     cycle: int = key(default_of(RigidCase, "cycle"), low=0, doc="the wingbeat simulated")
 
 
-@dataclass(frozen=True)
-class HoverFile:
-    """A hover case file."""
-
-    conditions: HoverConditions
-    wing: WingTable
-    kinematics: HoverKinematics
-    case: CaseMeta = key(default_factory=CaseMeta)
-    coefficients: Coefficients = key(default_factory=Coefficients)
-    model: ModelTable = key(default_factory=ModelTable)
-    numerics: Discretisation = key(default_factory=Discretisation)
-
-
-@dataclass(frozen=True)
-class RigidFile:
-    """A rigid-wing case file."""
+@dataclass(frozen=True, kw_only=True)
+class CaseFileTables:
+    """The tables both kinds of case file have."""
 
     conditions: RigidConditions
     wing: WingTable
-    motion: MotionTable
     case: CaseMeta = key(default_factory=CaseMeta)
     coefficients: Coefficients = key(default_factory=Coefficients)
     model: ModelTable = key(default_factory=ModelTable)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HoverFile(CaseFileTables):
+    """A hover case file."""
+
+    conditions: HoverConditions
+    kinematics: HoverKinematics
+    numerics: Discretisation = key(default_factory=Discretisation)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RigidFile(CaseFileTables):
+    """A rigid-wing case file."""
+
+    motion: MotionTable
     numerics: RigidNumerics = key(default_factory=RigidNumerics)
 
 

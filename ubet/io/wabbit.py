@@ -171,6 +171,16 @@ def read_ini(path, duplicate_keys: str = "error") -> dict[str, dict]:
     return sections
 
 
+def _ini_with(path, section: str) -> tuple[dict[str, dict], str]:
+    """The solver ini at ``path`` (:func:`read_ini`) and the prefix ``"PATH: "`` of its
+    messages; a CFDDataError unless it has ``[section]``."""
+    ini = read_ini(path)
+    where = f"{path}: "
+    if section not in ini:
+        raise CFDDataError(f"{where}no [{section}] section; sections are {', '.join(ini)}")
+    return ini, where
+
+
 def _get(ini, section, key, kind, default=..., where=""):
     """``ini[section][key]`` as ``kind`` ('float', 'int', 'vector', 'str', 'bool')."""
     sec = ini.get(section)
@@ -548,11 +558,7 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
     """
     if solver not in ("WABBIT", "FLUSI"):
         raise CFDDataError(f"solver must be 'WABBIT' or 'FLUSI', got {solver!r}")
-    path = Path(path)
-    ini = read_ini(path)
-    where = f"{path}: "
-    if "Insects" not in ini:
-        raise CFDDataError(f"{where}no [Insects] section; sections are {', '.join(ini)}")
+    ini, where = _ini_with(path, "Insects")
     infile = _get(ini, "Insects", "infile", "str", None, where)
     motion_r = _get(ini, "Insects", "FlappingMotion_right", "str", "none", where)
     motion_l = _get(ini, "Insects", "FlappingMotion_left", "str", "none", where)
@@ -688,11 +694,7 @@ def read_kinematics_ini(path) -> WingAngles:
     radiant; ``convention=sisc`` negates theta. ``nfft_*`` must equal the number of
     coefficients given.
     """
-    path = Path(path)
-    ini = read_ini(path)
-    where = f"{path}: "
-    if "kinematics" not in ini:
-        raise CFDDataError(f"{where}no [kinematics] section; sections are {', '.join(ini)}")
+    ini, where = _ini_with(path, "kinematics")
     kind = _get(ini, "kinematics", "type", "str", where=where).lower()
     units = _get(ini, "kinematics", "units", "str", "degree", where).lower()
     conv = _get(ini, "kinematics", "convention", "str", "flusi", where).lower()
@@ -812,11 +814,7 @@ class WingShape:
 
 def read_wing_shape_ini(path) -> WingShape:
     """A FLUSI/WABBIT wing ini with ``[Wing] type=fourier`` -> :class:`WingShape`."""
-    path = Path(path)
-    ini = read_ini(path)
-    where = f"{path}: "
-    if "Wing" not in ini:
-        raise CFDDataError(f"{where}no [Wing] section; sections are {', '.join(ini)}")
+    ini, where = _ini_with(path, "Wing")
     kind = _get(ini, "Wing", "type", "str", where=where).lower()
     if kind != "fourier":
         raise CFDDataError(f"{where}only type=fourier wing shapes are read, got {kind!r}")
