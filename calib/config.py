@@ -64,7 +64,7 @@ from ubet.io.tables import default_of, given, key, parse
 
 from .likelihood import KINDS
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
-from .priors import FAMILIES, LIBRARY_TERMS, priors_from_toml
+from .priors import FAMILIES, LIBRARY_TERMS, PriorError, priors_from_toml
 
 __all__ = ["load_config", "case_from_table", "spec_for_run", "ConfigFile", "CalibrationTable",
            "CaseTable"]
@@ -179,10 +179,10 @@ def load_config(path) -> CalibrationSpec:
                                terms=cal.terms, priors=priors, draws=cal.draws, tune=cal.tune,
                                chains=cal.chains, cores=cal.cores,
                                target_accept=cal.target_accept)
-    except CalibrationError as err:
+    except (CalibrationError, PriorError) as err:   # the configuration's own errors
         if str(err).startswith(f"{path}:"):
             raise
-        raise CalibrationError(f"{path}: {err}") from None
+        raise type(err)(f"{path}: {err}") from None
 
 
 def case_from_table(table: dict, family: str, base: Path,

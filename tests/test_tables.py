@@ -267,6 +267,23 @@ def test_calibration_config_wrong_types(tmp_path, old, new, message):
     assert not (tmp_path / "o").exists()
 
 
+def test_calibration_config_prior_errors_name_the_file(tmp_path):
+    pytest.importorskip("pymc")
+    from calib.config import load_config
+    from calib.priors import PriorError
+
+    cfg = tmp_path / "cfg.toml"
+    cfg.write_text(CONFIG + '\n[priors.rotational_drag]\nfixed = "high"\n')
+    with pytest.raises(PriorError) as info:
+        load_config(cfg)
+    assert str(info.value) == (f"{cfg}: [priors.rotational_drag] fixed must be a finite number, "
+                               "got 'high'")
+    cfg.write_text("priors = 3\n" + CONFIG)
+    with pytest.raises(UBETError) as info:
+        load_config(cfg)
+    assert str(info.value) == f"{cfg}: [priors] must be a table, got 3 (an integer)"
+
+
 def test_calibration_config_keys_are_the_dataclass_fields(tmp_path):
     pytest.importorskip("pymc")
     from calib.config import CalibrationTable, CaseTable, load_config
