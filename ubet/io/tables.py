@@ -1,4 +1,5 @@
-"""One typed reader for the tables of every TOML file ubet reads (case, calibration, sweep).
+"""One typed reader for the tables of every TOML file ubet reads (case files, calibration and
+surrogate training configurations, sweep files).
 
 A table is described by a dataclass: its fields are the keys, their annotations the types and
 their defaults the defaults (a field without a default is a required key). :func:`parse` checks
