@@ -10,22 +10,6 @@ from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, Wi
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_DATA = ROOT / "data" / "paper_kubeetle"
 REFDATA = ROOT.parent / "shared" / "refdata"
-#: a calibration configuration whose [[case]] files do not exist: an error about them means that
-#: a check of the [calibration] values came too late
-CALIBRATION_CONFIG = """
-[calibration]
-family = "fourier"
-draws = 10
-tune = 10
-chains = 2
-cores = 1
-
-[[case]]
-name = "mine"
-case_file = "does_not_exist.toml"
-data = "does_not_exist.csv"
-channels = ["L"]
-"""
 
 
 def rectangle(span=0.05, chord=0.015, x_f=0.0):
@@ -58,3 +42,21 @@ def make_case(kinematics=None, wing=None, frequency=38.5, density=1.225, cg=(0.0
 @pytest.fixture
 def case():
     return make_case()
+
+
+#: a calibration configuration whose [[case]] files do not exist: an error about them means that
+#: a check of the [calibration] values came too late
+CALIBRATION_CONFIG = """
+[calibration]
+family = "fourier"
+draws = 10
+tune = 10
+chains = 2
+cores = 1
+
+[[case]]
+name = "mine"
+case_file = "does_not_exist.toml"
+data = "does_not_exist.csv"
+channels = ["L"]
+"""
