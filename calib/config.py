@@ -30,7 +30,6 @@ wing_file = "wing_outline.csv"               # wing-shape ini or outline CSV ins
 grid = "start"           # t = k + i/n_time ("mid": k + (i + 1/2)/n_time)
 channels = ["Fx", "Fy", "Fz"]   # Fx Fy Fz Mx My Mz (about the pivot) P L D M_xi
 n_time = 200             # model time steps per wingbeat
-channels = ["Fx", "Fy", "Fz"]
 cycle_means = { Fz = [1.24, 0.05] }   # optional extra likelihood: mean and sd of a cycle mean
 
 [[case]]                 # or your own data: a case file and a CSV time history
@@ -48,7 +47,10 @@ sigma = 1.0
 lower = 0.0
 upper = 10.0
 ```
-Paths are relative to the configuration file.
+Paths are relative to the configuration file. The keys, their types and defaults are the fields
+of :class:`ConfigFile`, :class:`CalibrationTable` and :class:`CaseTable`, read by
+:mod:`ubet.io.tables` (a wrong type is a one-line error naming the file, table, key, the type
+expected and the value given).
 """
 
 from __future__ import annotations

@@ -3,9 +3,11 @@
 Two kinds of case file (schema in the README): a hover case (``[kinematics]``, the paper's
 psi and theta_r -> :class:`~ubet.simulate.Case`) and a rigid-wing case (``[motion]``, FLUSI's
 three wing angles with stroke plane, body attitude and free stream ->
-:class:`~ubet.rigid.RigidCase`). Every table rejects unknown keys with the list of valid ones,
-and a missing required section or key is a :class:`CaseFileError`. Files a case file names
-(wing shape, kinematics) are read relative to it.
+:class:`~ubet.rigid.RigidCase`). Each table is a dataclass below (:class:`HoverFile`,
+:class:`RigidFile` and their tables), read by :mod:`ubet.io.tables`: an unknown key names the
+valid ones, a missing required section or key and a value of the wrong type are a one-line
+:class:`CaseFileError`. Files a case file names (wing shape, kinematics) are read relative
+to it.
 """
 
 from __future__ import annotations

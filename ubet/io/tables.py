@@ -16,11 +16,13 @@ silently: an int is accepted where a float is asked for, but a float is not an i
 
 Field metadata refine a key (use :func:`key`): ``low``/``high`` bound a number (or each number
 of a list), ``choices`` restricts a string (or each string of a list) to the given names with a
-"did you mean", ``doc`` is added to the error message (units, meaning), and any other metadata
-are left to the reader that owns the dataclass.
+"did you mean", ``doc`` is added to the error message (units, meaning), ``file=False`` marks a
+field that is not a key of the file (its reader fills it), and any other metadata are left to
+the reader that owns the dataclass (``run``, ``angle``: groups of keys it treats alike).
 
 Every error is one line: ``[table] key must be <expected>, got <value> (<its type>)``; the file
-is named by the reader's caller (``load_case``, ``load_config``, ``load_sweep``).
+is named by the reader's caller (``load_case``, ``load_config``, ``load_sweep``,
+``training_runs_from_config``).
 """
 
 from __future__ import annotations
