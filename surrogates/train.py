@@ -199,7 +199,8 @@ def _case(table: TrainingCase, cos, opts, base):
                 ref = run_case(folder if folder.is_absolute() else base / folder, **kw)
         except CFDDataError as err:
             raise SurrogateError(str(err)) from None
-        name = table.name or f"{ref.name}_wb{ref.provenance['cycle']}"
+        name = (f"{ref.name}_wb{ref.provenance['cycle']}" if table.name is None
+                else table.name)
         return [from_run(ref, co or Coefficients(), name, opts["channels"]) for co in cos]
     from ubet.io import load_case
     from ubet.io.reference import read_csv
@@ -222,7 +223,7 @@ def _case(table: TrainingCase, cos, opts, base):
         c = dataclasses.replace(case, induced_velocity=False, discretisation=Discretisation(
             n_time, case.discretisation.n_span), coefficients=co or case.coefficients)
         out.append(from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")},
-                              table.name or case.name))
+                              case.name if table.name is None else table.name))
     return out
 
 

@@ -348,7 +348,7 @@ def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
                             None if root == "free" else np.radians(root))
     induced = file.model.induced_velocity
     return Case(kinematics, wing, conditions, file.coefficients, file.numerics,
-                name=file.case.name or default_name,
+                name=default_name if file.case.name is None else file.case.name,
                 induced_velocity=True if induced is None else induced)
 
 
