@@ -37,13 +37,12 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ubet.errors import check_keys
 from ubet.io import read_toml
-from ubet.io.tables import key, parse
 
 from .features import (
     CHANNELS,
@@ -61,54 +60,9 @@ __all__ = ["residual_cases_from_config", "training_runs_from_config", "fit_acros
            "train_from_config", "corrected", "correct", "posterior_coefficients",
            "corrected_run", "HYPER"]
 
-
-
-@dataclass(frozen=True)
-class SurrogateTable:
-    """``[surrogate]``: the training settings (``channels`` without their ``_plus``)."""
-
-    posterior: str | None = key(None, doc="a posterior.nc, relative to the configuration")
-    n_time: int = key(100, low=8, high=100000)
-    n_members: int = key(4, low=1, high=100)
-    seed: int = key(0, low=0, high=2**32 - 1)
-    draws: int = key(4, low=0, high=1000)
-    channels: tuple[str, ...] = key(tuple(c[:-5] for c in DEFAULT_RUN_CHANNELS),
-                                    choices=tuple(c[:-5] for c in RUN_CHANNELS))
-
-    def __post_init__(self):
-        if not self.channels:
-            raise SurrogateError("channels must name one or more of "
-                                 + ", ".join(c[:-5] for c in RUN_CHANNELS))
-        if self.posterior == "":
-            raise SurrogateError("posterior must be a file name, got an empty string")
-
-
-@dataclass(frozen=True)
-class TrainingCase:
-    """One ``[[case]]``: a bundled ``reference`` (with ``refdata``), a ``run`` folder or a
-    ``case_file`` with ``data``."""
-
-    reference: str | None = None
-    cycle: int | None = key(None, low=0, high=10**6)
-    refdata: str | None = None
-    case_file: str | None = None
-    data: str | None = None
-    name: str | None = None
-    run: str | None = None
-
-
-@dataclass(frozen=True)
-class TrainingConfig:
-    """A surrogate training configuration."""
-
-    case: tuple[TrainingCase, ...]
-    surrogate: SurrogateTable = key(default_factory=SurrogateTable)
-
-    def __post_init__(self):
-        if not self.case:
-            raise SurrogateError("needs one or more [[case]] tables")
-
-
+TOP = ("surrogate", "case")
+SURROGATE = ("posterior", "n_time", "n_members", "seed", "draws", "channels")
+CASE = ("reference", "cycle", "refdata", "case_file", "data", "name", "run")
 #: the networks' settings for run-folder training (4 runs of 100 samples x 5 draws train in
 #: under a minute with the leave-one-run-out band)
 HYPER = dict(hidden=(48, 48), learning_rate=3e-3, weight_decay=1e-4, max_epochs=1500,
@@ -140,16 +94,36 @@ def training_runs_from_config(path):
     None)."""
     path = Path(path)
     data = read_toml(path, SurrogateError, "configuration file")
-    try:
-        cfg = parse(TrainingConfig, data, "", SurrogateError)
-    except SurrogateError as err:
-        raise SurrogateError(f"{path}: {err}") from None
-    base, sur = path.parent, cfg.surrogate
-    opts = {"n_time": sur.n_time, "n_members": sur.n_members, "seed": sur.seed,
-            "draws": sur.draws, "channels": tuple(f"{c}_plus" for c in sur.channels),
-            "posterior": sur.posterior}
+    check_keys(data, TOP, f"{path} (sections)", SurrogateError)
+    opts = data.get("surrogate", {})
+    if not isinstance(opts, dict):
+        raise SurrogateError(f"{path}: [surrogate] must be a table")
+    check_keys(opts, SURROGATE, "[surrogate]", SurrogateError)
+    tables = data.get("case")
+    if not isinstance(tables, list) or not tables:
+        raise SurrogateError(f"{path}: needs one or more [[case]] tables")
+    base = path.parent
+    where = f"{path}: [surrogate]"
+    chans = opts.get("channels", [c[:-5] for c in DEFAULT_RUN_CHANNELS])
+    valid = [c[:-5] for c in RUN_CHANNELS]
+    if (not isinstance(chans, list) or not chans
+            or not all(isinstance(c, str) and c in valid for c in chans)):
+        raise SurrogateError(f"{where} channels must be a list of {', '.join(valid)}; got "
+                             f"{chans!r}")
+    opts = {"n_time": _whole(opts, "n_time", 100, 8, 100000, where),
+            "n_members": _whole(opts, "n_members", 4, 1, 100, where),
+            "seed": _whole(opts, "seed", 0, 0, 2**32 - 1, where),
+            "draws": _whole(opts, "draws", 4, 0, 1000, where),
+            "channels": tuple(f"{c}_plus" for c in chans),
+            "posterior": opts.get("posterior")}
+    for k, t in enumerate(tables):
+        if not isinstance(t, dict):
+            raise SurrogateError(f"[[case]] #{k + 1} must be a table")
     post = opts["posterior"]
     if post is not None:
+        if not isinstance(post, str) or not post:
+            raise SurrogateError(f"[surrogate] posterior must be a file name (a string), got "
+                                 f"{post!r}")
         post = Path(post) if Path(post).is_absolute() else base / post
         mean, draws = posterior_coefficients(post, opts["draws"], opts["seed"])
         cos = [mean, *draws]
@@ -157,7 +131,7 @@ def training_runs_from_config(path):
     else:
         cos = [None]
     opts["coefficients"] = cos[0]
-    runs = [_case(t, cos, opts, base) for t in cfg.case]
+    runs = [_case(t, cos, opts, base) for t in tables]
     return runs, opts
 
 
@@ -168,52 +142,62 @@ def residual_cases_from_config(path):
     return [r[0] for r in runs], opts
 
 
-def _case(table: TrainingCase, cos, opts, base):
+def _whole(table, key, default, low, high, where="[surrogate]"):
+    """``table[key]`` (or ``default``) as a whole number in [low, high], else SurrogateError
+    (no bools, no truncation of 2.5)."""
+    v = table.get(key, default)
+    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
+        raise SurrogateError(f"{where} {key} must be a whole number from {low} to {high}, got "
+                             f"{v!r}")
+    return v
+
+
+def _case(table, cos, opts, base):
     from ubet import Coefficients
     from ubet.errors import CFDDataError
 
-    kinds = [k for k in ("reference", "case_file", "run") if getattr(table, k) is not None]
+    check_keys(table, CASE, "[[case]]", SurrogateError)
+    kinds = [k for k in ("reference", "case_file", "run") if k in table]
     if len(kinds) != 1:
         raise SurrogateError("each [[case]] needs one of reference = ..., run = ... or "
                              "case_file + data")
     n_time = opts["n_time"]
-    if table.reference is not None or table.run is not None:
+    if kinds[0] in ("reference", "run"):
         from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
         from ubet.io.runs import run_case
 
-        kw: dict = {"n_time": n_time}
-        if table.cycle is not None:
-            kw["cycle"] = table.cycle
+        kw = {"n_time": n_time}
+        if "cycle" in table:
+            kw["cycle"] = _whole(table, "cycle", 0, 0, 10**6, "[[case]]")
         try:
-            if table.reference is not None:
+            if kinds[0] == "reference":
                 builders = {"bumblebee": bumblebee, "housefly": housefly}
-                if table.reference not in builders:
-                    raise SurrogateError(f"unknown reference {table.reference!r}; the "
+                if table["reference"] not in builders:
+                    raise SurrogateError(f"unknown reference {table['reference']!r}; the "
                                          f"surrogate uses {', '.join(builders)}")
-                refdata = DEFAULT_REFDATA if table.refdata is None else Path(table.refdata)
-                if table.refdata is not None and not refdata.is_absolute():
+                refdata = Path(table.get("refdata", DEFAULT_REFDATA))
+                if "refdata" in table and not refdata.is_absolute():
                     refdata = base / refdata
-                ref = builders[table.reference](refdata, **kw)
+                ref = builders[table["reference"]](refdata, **kw)
             else:
-                folder = Path(table.run)
+                folder = Path(table["run"])
                 ref = run_case(folder if folder.is_absolute() else base / folder, **kw)
         except CFDDataError as err:
             raise SurrogateError(str(err)) from None
-        name = (f"{ref.name}_wb{ref.provenance['cycle']}" if table.name is None
-                else table.name)
+        name = table.get("name", f"{ref.name}_wb{ref.provenance['cycle']}")
         return [from_run(ref, co or Coefficients(), name, opts["channels"]) for co in cos]
     from ubet.io import load_case
     from ubet.io.reference import read_csv
     from ubet.simulate import Discretisation
 
-    if table.data is None:
+    if "data" not in table:
         raise SurrogateError("a [[case]] with case_file needs data = <CSV with L [N], D [N]>")
-    case = load_case(base / table.case_file)
+    case = load_case(base / table["case_file"])
     f = case.conditions.frequency
-    hist = read_csv(base / table.data, frequency=f)
+    hist = read_csv(base / table["data"], frequency=f)
     for ch in ("L", "D"):
         if ch not in hist.channels:
-            raise SurrogateError(f"{table.data} has no channel {ch}; it has "
+            raise SurrogateError(f"{table['data']} has no channel {ch}; it has "
                                  f"{', '.join(hist.channels)}")
     t = np.arange(n_time) / (n_time * f)
     k = int(np.floor(hist.time[0] * f + 1e-9))
@@ -223,7 +207,7 @@ def _case(table: TrainingCase, cos, opts, base):
         c = dataclasses.replace(case, induced_velocity=False, discretisation=Discretisation(
             n_time, case.discretisation.n_span), coefficients=co or case.coefficients)
         out.append(from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")},
-                              case.name if table.name is None else table.name))
+                              table.get("name", case.name)))
     return out
 
 

@@ -1,8 +1,8 @@
 """The typed TOML reader (ubet.io.tables) and the wrong-type errors of the readers that use it:
-case files, calibration configurations, sweep files and surrogate training configurations. A
-wrong type is one line naming the file, the table, the key, the type expected and the value
-given (as TOML writes it), and exit 2 on the command line; nothing is converted silently (a
-float is not a whole number, a boolean is not a number), only int -> float."""
+case files, calibration configurations and sweep files. A wrong type is one line naming the
+file, the table, the key, the type expected and the value given (as TOML writes it), and exit 2
+on the command line; nothing is converted silently (a float is not a whole number, a boolean is
+not a number), only int -> float."""
 
 import contextlib
 import dataclasses
@@ -353,36 +353,3 @@ def test_sweep_keys_are_the_spec_fields(tmp_path):
     assert all(type(q) is float for q in spec.quantiles)
     assert re.fullmatch(r".*chi_0\.toml", spec.case)
 
-
-# ------------------------------------------------------------------ surrogate training configs
-SURROGATE = '[surrogate]\nn_time = 50\n[[case]]\ncase_file = "nope.toml"\ndata = "nope.csv"\n'
-
-
-@pytest.mark.parametrize("old, new, message", [
-    ("n_time = 50", "n_time = 50.0",
-     "[surrogate] n_time must be a whole number from 8 to 100000, got 50.0 (a real number)"),
-    ("n_time = 50", "n_time = 50\nn_members = true",
-     "[surrogate] n_members must be a whole number from 1 to 100, got true (a boolean)"),
-    ("n_time = 50", 'n_time = 50\nchannels = ["Fz", "Fq"]',
-     "[surrogate] channels must be one of Fx, "),
-    ("n_time = 50", 'n_time = 50\nposterior = 3',
-     "[surrogate] posterior must be a string (a posterior.nc, relative to the configuration), "
-     "got 3 (an integer)"),
-    ('data = "nope.csv"', 'data = "nope.csv"\ncycle = "2"',
-     '[[case]] #1 cycle must be a whole number from 0 to 1000000, got "2" (a string)'),
-    ('data = "nope.csv"', 'data = "nope.csv"\nname = false',
-     "[[case]] #1 name must be a string, got false (a boolean)"),
-])
-def test_surrogate_config_wrong_types(tmp_path, old, new, message):
-    pytest.importorskip("torch")
-    from surrogates.features import SurrogateError
-    from surrogates.train import training_runs_from_config
-
-    cfg = tmp_path / "s.toml"
-    cfg.write_text(replaced(SURROGATE, old, new))
-    with pytest.raises(SurrogateError) as info:   # before the missing case file is read
-        training_runs_from_config(cfg)
-    assert str(info.value).startswith(f"{cfg}: {message}"), str(info.value)
-    rc, err = run("surrogate", "train", cfg, "--out", tmp_path / "s.pt")
-    assert rc == 2 and err.startswith(f"ubet surrogate: error: {cfg}: {message}"), err
-    assert err.count("\n") == 1 and list(tmp_path.iterdir()) == [cfg]

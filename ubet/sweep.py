@@ -60,7 +60,7 @@ from typing import Literal
 import numpy as np
 
 from .errors import UBETError, check_keys
-from .io.tables import key
+from .io import tables
 
 __all__ = ["SweepError", "PARAMETERS", "SweepSpec", "load_sweep", "sample_points", "apply",
            "cycle_means", "compute_chunk", "run_sweep", "open_sweep", "HOVER_CHANNELS",
@@ -110,20 +110,20 @@ class SweepSpec:
     """A parsed sweep file; paths are absolute. Its fields but ``parameters`` and ``source``
     are the keys of ``[sweep]`` (read by :func:`ubet.io.tables.check`)."""
 
-    case: str = key(doc="the base case file, relative to the sweep file")
-    parameters: tuple = key((), file=False)
+    case: str = tables.key(doc="the base case file, relative to the sweep file")
+    parameters: tuple = tables.key((), file=False)
     sampling: Literal["grid", "sobol", "lhs"] = "grid"
-    n_points: int | None = key(None, low=1)
-    seed: int = key(0, low=0)
-    chunk_size: int = key(64, low=1)
-    n_time: int = key(200, low=2)
-    n_span: int = key(20, low=2)
+    n_points: int | None = tables.key(None, low=1)
+    seed: int = tables.key(0, low=0)
+    chunk_size: int = tables.key(64, low=1)
+    n_time: int = tables.key(200, low=2)
+    n_span: int = tables.key(20, low=2)
     engine: Literal["auto", "numpy", "torch"] = "numpy"
     channels: tuple[str, ...] | None = None
     posterior: str | None = None
-    draws: int | None = key(None, low=1)
-    quantiles: tuple[float, ...] = key((0.03, 0.25, 0.5, 0.75, 0.97), low=0.0, high=1.0)
-    source: str = key("", file=False)
+    draws: int | None = tables.key(None, low=1)
+    quantiles: tuple[float, ...] = tables.key((0.03, 0.25, 0.5, 0.75, 0.97), low=0.0, high=1.0)
+    source: str = tables.key("", file=False)
 
     @property
     def names(self):
@@ -134,8 +134,8 @@ class SweepSpec:
 class RangeTable:
     """``[parameters.NAME]``: ``range`` (with ``n`` for a grid) or ``values`` (grid only)."""
 
-    range: tuple[float, float] | None = key(None, doc="[low, high]")
-    n: int | None = key(None, low=2, doc="points from low to high")
+    range: tuple[float, float] | None = tables.key(None, doc="[low, high]")
+    n: int | None = tables.key(None, low=2, doc="points from low to high")
     values: tuple[float, ...] | None = None
 
 
@@ -145,7 +145,7 @@ class SweepFile:
     (:class:`RangeTable`, NAME one of :data:`PARAMETERS`)."""
 
     sweep: dict
-    parameters: dict[str, RangeTable] = key(default_factory=dict)
+    parameters: dict[str, RangeTable] = tables.key(default_factory=dict)
 
 
 def _range(name, table: RangeTable, sampling):
@@ -185,12 +185,10 @@ def load_sweep(path) -> SweepSpec:
 
 
 def _parse(data, path):
-    from .io.tables import check, parse
-
     if isinstance(data.get("parameters"), dict):   # the names first: "did you mean"
         check_keys(data["parameters"], PARAMETERS, "[parameters]", SweepError)
-    top = parse(SweepFile, data, "", SweepError)
-    sw = check(SweepSpec, top.sweep, "[sweep]", SweepError)
+    top = tables.parse(SweepFile, data, "", SweepError)
+    sw = tables.check(SweepSpec, top.sweep, "[sweep]", SweepError)
     sampling = sw.get("sampling", "grid")
     if not top.parameters:
         raise SweepError("no [parameters.NAME] table: nothing to sweep (valid names: "
@@ -372,9 +370,9 @@ class Bands:
             raise SweepError(f"posterior bands need the calib extra (pip install -e "
                              f"\".[calib]\"): {err}") from None
         idata = load(path)
-        for attr in ("family", "priors"):
-            if attr not in idata.attrs:
-                raise SweepError(f"{path}: not a ubet posterior (no {attr!r} attribute)")
+        for key in ("family", "priors"):
+            if key not in idata.attrs:
+                raise SweepError(f"{path}: not a ubet posterior (no {key!r} attribute)")
         if int(idata.attrs.get("induced_velocity", 0)) != 0:
             raise SweepError(f"{path}: fitted with the induced velocity on, which the unit-"
                              "response bands cannot reproduce")

@@ -1,5 +1,5 @@
-"""One typed reader for the tables of every TOML file ubet reads (case files, calibration and
-surrogate training configurations, sweep files).
+"""One typed reader for the tables of the TOML files ubet reads: case files, calibration
+configurations and sweep files.
 
 A table is described by a dataclass: its fields are the keys, their annotations the types and
 their defaults the defaults (a field without a default is a required key). :func:`parse` checks
@@ -21,8 +21,7 @@ field that is not a key of the file (its reader fills it), and any other metadat
 the reader that owns the dataclass (``run``, ``angle``: groups of keys it treats alike).
 
 Every error is one line: ``[table] key must be <expected>, got <value> (<its type>)``; the file
-is named by the reader's caller (``load_case``, ``load_config``, ``load_sweep``,
-``training_runs_from_config``).
+is named by the reader's caller (``load_case``, ``load_config``, ``load_sweep``).
 """
 
 from __future__ import annotations
