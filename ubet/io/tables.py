@@ -99,9 +99,8 @@ def check(cls, table, where: str, error=CaseFileError) -> dict:
     """
     if not isinstance(table, dict):
         raise error(f"{where or 'the file'} must be a table, got {_show(table)}")
-    fields = [f for f in dataclasses.fields(cls) if f.init and f.metadata.get("file", True)]
+    fields, hints = _schema(cls)
     check_keys(table, [f.name for f in fields], where or "the file (sections)", error)
-    hints = typing.get_type_hints(cls)
     required = [f.name for f in fields
                 if f.default is _MISSING and f.default_factory is _MISSING]
     missing = [name for name in required if name not in table]
@@ -114,6 +113,14 @@ def check(cls, table, where: str, error=CaseFileError) -> dict:
                     + ", ".join(show.values()))
     return {f.name: _value(hints[f.name], table[f.name], (where, f.name), f.metadata, error)
             for f in fields if f.name in table}
+
+
+@functools.cache
+def _schema(cls) -> tuple[list, dict]:
+    """The fields of ``cls`` that are keys of the file, and every field's resolved annotation
+    (resolving them is most of the cost of a read: once per class)."""
+    fields = [f for f in dataclasses.fields(cls) if f.init and f.metadata.get("file", True)]
+    return fields, typing.get_type_hints(cls)
 
 
 def _label(at: tuple[str, str]) -> str:
@@ -237,6 +244,14 @@ def _choose(value: str, choices, at, error) -> None:
         raise error(f"{_label(at)} must be one of {', '.join(choices)}, got {_toml(value)}{did}")
 
 
+def _number_ok(tp, value, low, high) -> bool:
+    """``value`` is a ``tp`` (int, or float: an int or a finite float; never a bool) in
+    [low, high]."""
+    ok = not isinstance(value, bool) and (isinstance(value, int) or (
+        tp is float and isinstance(value, float) and math.isfinite(value)))
+    return ok and (low is None or value >= low) and (high is None or value <= high)
+
+
 def _value(tp, value, at, meta, error, index=None):
     """``value`` checked against annotation ``tp`` (``at``: the table and key), converted only
     where nothing is lost: int -> float, list -> tuple, table -> dataclass."""
@@ -251,10 +266,7 @@ def _value(tp, value, at, meta, error, index=None):
             raise _fail(at, tp, meta, value, error)
         return value
     if tp is int or tp is float:
-        ok = not isinstance(value, bool) and (isinstance(value, int) or (
-            tp is float and isinstance(value, float) and math.isfinite(value)))
-        low, high = meta.get("low"), meta.get("high")
-        if not ok or (low is not None and value < low) or (high is not None and value > high):
+        if not _number_ok(tp, value, meta.get("low"), meta.get("high")):
             raise _fail(at, tp, meta, value, error)
         return float(value) if tp is float else value
     if tp is str:
@@ -277,6 +289,11 @@ def _value(tp, value, at, meta, error, index=None):
     if origin is tuple:
         if not isinstance(value, list):
             raise _fail(at, tp, meta, value, error)
+        if len(args) == 2 and args[1] is Ellipsis and args[0] in (int, float):   # fast path
+            low, high = meta.get("low"), meta.get("high")
+            if not all(_number_ok(args[0], v, low, high) for v in value):
+                raise _fail(at, tp, meta, value, error)
+            return tuple(map(args[0], value))
         if len(args) == 2 and args[1] is Ellipsis:
             items = [args[0]] * len(value)
         elif len(value) == len(args):
