@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PAPER_DATA, make_case
+from conftest import CALIBRATION_CONFIG, PAPER_DATA, make_case
 
 from ubet import CaseFileError, UBETError
 from ubet.errors import (
@@ -150,7 +150,7 @@ def test_binary_garbage_is_one_line_naming_the_file(tmp_path):
     ("feather_axis_offset = 0.0", "feather_axis_offset = -0.06", GeometryError,
      "ahead of the leading edge"),
     ("root_rotation_deg = 90.0", "root_rotation_deg = true", CaseFileError,
-     "root_rotation_deg must be a number"),
+     "root_rotation_deg must be a real number or \"free\", got true \\(a boolean\\)"),
     ("n_time = 32", "n_time = 2", UBETError, "n_time must be a whole number >= 8"),
     ("n_time = 32", "n_time = 7", UBETError, ">= 8"),
     ("n_time = 32", "n_time = 32.0", UBETError, "whole number"),
@@ -271,28 +271,16 @@ def test_warnings_are_one_line_each(tmp_path, monkeypatch):
 
 
 # ------------------------------------------------------------------ calibration configs
-CONFIG = """
-[calibration]
-family = "fourier"
-draws = 10
-tune = 10
-chains = 2
-cores = 1
-
-[[case]]
-name = "mine"
-case_file = "does_not_exist.toml"
-data = "does_not_exist.csv"
-channels = ["L"]
-"""
+CONFIG = CALIBRATION_CONFIG
 
 
 @pytest.mark.parametrize("old, new, match", [
     ("draws = 10", "draws = 0", "draws must be a whole number from 1"),
     ("draws = 10", "draws = -5", "draws must be a whole number"),
-    ("draws = 10", 'draws = "many"', "got 'many'"),
-    ("draws = 10", "draws = 50.7", "got 50.7"),
-    ("draws = 10", "draws = true", "got True"),
+    ("draws = 10", 'draws = "many"',
+     'draws must be a whole number from 1 to 1000000, got "many" \\(a string\\)'),
+    ("draws = 10", "draws = 50.7", "draws must be a whole number.*got 50.7 \\(a real number\\)"),
+    ("draws = 10", "draws = true", "draws must be a whole number.*got true \\(a boolean\\)"),
     ("chains = 2", "chains = 0", "chains must be a whole number from 1"),
     ("cores = 1", "cores = 0", "cores must be a whole number from 1"),
     ("tune = 10", "tune = -1", "tune must be a whole number from 0"),
