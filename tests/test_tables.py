@@ -15,11 +15,11 @@ import pytest
 from conftest import CALIBRATION_CONFIG, PAPER_DATA
 
 from ubet import CaseFileError, UBETError
-from ubet.cli import main
 from ubet.io import load_case
 from ubet.io.cases import MotionTable, RigidFile
 from ubet.io.tables import check, describe, key, parse
 from ubet.sweep import SweepError, SweepSpec, load_sweep
+from ubetcli.main import main
 
 HOVER = (PAPER_DATA / "chi_0.toml").read_text() + "\n[numerics]\nn_time = 32\nn_span = 10\n"
 RIGID = """
