@@ -16,6 +16,11 @@ the constant on the sample grid (exactly the Fourier basis on a uniform grid ove
 the covariance has eigenvalues ``|phi_j|^2 s_j^2 + sigma^2`` on the basis and ``sigma^2`` off it.
 
 ``ar1``: stationary AR(1) residual with lag-one correlation rho; ``iid``: white noise.
+
+Optionally (:func:`cycle_mean_observations`) each channel's observed cycle mean enters once more
+as its own observation, ``mean(mu) ~ N(mean(y), (r |mean(y)|)^2)``, through
+:attr:`calib.model.CalibrationCase.cycle_means`: the mean is then held to about r of itself
+whatever the discrepancy model, at the price of the shape where the physics cannot match both.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["KINDS", "N_HARMONICS", "PeriodicBasis", "add_likelihood", "noise_names",
-           "pointwise", "simulate", "noise_draws"]
+           "pointwise", "simulate", "noise_draws", "cycle_mean_observations",
+           "CYCLE_MEAN_REL_SD", "CYCLE_MEAN_MIN_OVER_RMS"]
 
 KINDS = ("periodic", "ar1", "iid")
 #: harmonics of the periodic discrepancy (features down to 1/20 of a wingbeat); fewer where the
@@ -36,6 +42,33 @@ N_HARMONICS = 20
 #: housefly (wingbeat 1, Fx/Fy/Fz NRMSE of the posterior mean), K_MIN = 1: 0.14/0.21/0.38,
 #: 3: 0.12/0.28/0.23, 8: 0.062/0.18/0.185, i.i.d. noise: 0.065/0.18/0.18
 K_MIN = 8
+
+
+#: default relative sd of a cycle-mean observation: the wingbeat-to-wingbeat scatter of the CFD's
+#: own cycle means (WABBIT bumblebee, wingbeats 1 and 2: 0.7% in Fx, 1.3% in Fy, 2.2% in Fz)
+CYCLE_MEAN_REL_SD = 0.02
+#: channels whose |cycle mean| is below this fraction of their RMS get no cycle-mean observation
+#: (a relative error of a mean near zero means little; issue 8's criterion uses 0.2 RMS)
+CYCLE_MEAN_MIN_OVER_RMS = 0.2
+
+
+def cycle_mean_observations(observed, rel_sd=CYCLE_MEAN_REL_SD,
+                            min_over_rms=CYCLE_MEAN_MIN_OVER_RMS):
+    """``{channel: (mean, sd)}`` for :attr:`calib.model.CalibrationCase.cycle_means`: the cycle
+    mean of each observed channel (arrays of one wingbeat, uniform in time) with sd ``rel_sd``
+    times its magnitude, for the channels whose ``|mean| > min_over_rms * RMS``."""
+    from .model import CalibrationError  # here: calib.model imports this module
+
+    if not (np.isfinite(rel_sd) and rel_sd > 0):
+        raise CalibrationError(f"the relative sd of a cycle-mean observation must be > 0, got "
+                               f"{float(rel_sd):g}")
+    out = {}
+    for ch, y in observed.items():
+        y = np.asarray(y, float)
+        mean, rms = float(np.mean(y)), float(np.sqrt(np.mean(y**2)))
+        if abs(mean) > min_over_rms * rms:
+            out[ch] = (mean, rel_sd * abs(mean))
+    return out
 
 
 class PeriodicBasis:

@@ -45,18 +45,22 @@ PEER = {"housefly": (0.098, 0.250, 0.115), "bumblebee": (0.135, 0.212, 0.137)}
 BEFORE = {"housefly": (0.149, 0.372, 0.260), "bumblebee": (0.310, 0.359, 0.239)}
 
 
-def case(insect, cycle, refdata, family, terms, channels=CHANNELS):
+def case(insect, cycle, refdata, family, terms, channels=CHANNELS, hold_means=None):
+    """One wingbeat of a run as a calibration case; ``hold_means`` a relative sd: each channel's
+    observed cycle mean is then an observation of its own
+    (:func:`calib.likelihood.cycle_mean_observations`)."""
     ref = BUILD[insect](refdata, cycle=cycle, grid="start" if cycle > 0 else "mid")
+    observed = {c: ref.reference[c] for c in channels}
+    means = None if hold_means is None else lik.cycle_mean_observations(observed, hold_means)
 
     def run(co):
         out = ref.model(co, induced_velocity=False)
         return {c: out[c] for c in channels}
 
-    return CalibrationCase.from_run(f"{insect}_wb{cycle}", run, ref.t,
-                                    {c: ref.reference[c] for c in channels},
+    return CalibrationCase.from_run(f"{insect}_wb{cycle}", run, ref.t, observed,
                                     {c: ref.units[c] for c in channels}, family,
                                     provenance={"reference": insect, "cycle": cycle},
-                                    terms=terms, period=1.0)
+                                    cycle_means=means, terms=terms, period=1.0)
 
 
 def score(idata, spec, fitted, target, seed=0):
@@ -78,8 +82,8 @@ def score(idata, spec, fitted, target, seed=0):
     return out
 
 
-def calibrate(insect, refdata, family, terms, likelihood, draws, seed):
-    fitted = case(insect, FIT[insect], refdata, family, terms)
+def calibrate(insect, refdata, family, terms, likelihood, draws, seed, hold_means=None):
+    fitted = case(insect, FIT[insect], refdata, family, terms, hold_means=hold_means)
     spec = CalibrationSpec((fitted,), family=family, likelihood=likelihood, terms=terms,
                            draws=draws, tune=draws)
     t0 = time.perf_counter()
@@ -94,6 +98,13 @@ def main():
     parser.add_argument("--draws", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--compare", action="store_true")
+    parser.add_argument("--hold-means", type=float, default=None, metavar="REL_SD",
+                        help="add each fitted channel's observed cycle mean as an observation "
+                             "with sd REL_SD x |mean| (channels with |mean| > 0.2 RMS; "
+                             f"{lik.CYCLE_MEAN_REL_SD:g} is the CFD's wingbeat-to-wingbeat "
+                             "scatter); only the default fits, not --moments or --compare")
+    parser.add_argument("--insects", nargs="+", choices=list(BUILD), default=list(BUILD),
+                        help="runs to fit (cross-insect scores need both)")
     parser.add_argument("--moments", action="store_true",
                         help="also calibrate on forces and moments about the pivot, and score "
                              "moments, aerodynamic power and the feather moment")
@@ -101,11 +112,12 @@ def main():
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     terms = tuple(LIBRARY_TERMS)
-    res = {"default": {}, "compare": {}, "moments": {}}
+    res = {"default": {}, "compare": {}, "moments": {}, "hold_means": args.hold_means}
     fits = {}
-    for insect in BUILD:
+    for insect in args.insects:
         spec, idata, fitted, wall = calibrate(insect, args.refdata, "fourier", terms,
-                                              "periodic", args.draws, args.seed)
+                                              "periodic", args.draws, args.seed,
+                                              args.hold_means)
         fits[insect] = (spec, idata, fitted)
         r = {"wall_s": wall, "diagnostics": json.loads(idata.attrs["diagnostics"]),
              "in_sample": score(idata, spec, fitted, fitted),
@@ -114,10 +126,11 @@ def main():
              "posterior_mean": {k: float(np.mean(v)) for k, v in
                                 posterior_params(idata, spec.priors).items()}}
         res["default"][insect] = r
-    for insect in BUILD:
+    for insect in args.insects:
         spec, idata, fitted = fits[insect]
         other = next(k for k in BUILD if k != insect)
-        res["default"][insect]["cross_insect"] = score(idata, spec, fitted, fits[other][2])
+        if other in fits:
+            res["default"][insect]["cross_insect"] = score(idata, spec, fitted, fits[other][2])
     if args.moments:
         fit_ch = CHANNELS + ("Mx", "My", "Mz")
         all_ch = fit_ch + ("P", "M_xi")
@@ -176,6 +189,8 @@ def print_markdown(res):
         for label, key in (("ubet now, in-sample", "in_sample"),
                            ("ubet now, other wingbeat", "other_wingbeat"),
                            ("ubet now, fitted on the other insect", "cross_insect")):
+            if key not in r:
+                continue
             d = r[key]
             print(f"| {insect}: {label} | {_row(d)} | "
                   + " / ".join(f"{100 * d[c]['mean_error_rel']:+.1f}%" for c in CHANNELS)
