@@ -188,7 +188,7 @@ def print_markdown(res):
               f"{b[2]:.3f} | | | |")
         for label, key in (("ubet now, in-sample", "in_sample"),
                            ("ubet now, other wingbeat", "other_wingbeat"),
-                           ("ubet now, fitted on the other insect", "cross_insect")):
+                           ("ubet now, its posterior on the other insect", "cross_insect")):
             if key not in r:
                 continue
             d = r[key]
