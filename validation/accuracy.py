@@ -7,11 +7,16 @@ value kept) and linearly interpolated; NRMSE = RMS(model - CFD) / RMS(CFD); mean
 (mean model - mean CFD) / |mean CFD|; posterior mean of the coefficients.
 
     python validation/accuracy.py [--refdata ../shared/refdata] [--out validation/out]
-        [--draws 1000] [--compare]
+        [--draws 1000] [--compare] [--moments] [--hold-means 0.02] [--insects bumblebee]
+
+(from a checkout other than the one installed in the environment, put it first on the path,
+``PYTHONPATH=. python validation/accuracy.py``: the script's folder, not the checkout, is on
+sys.path, so the installed copy of ubet and calib would be imported).
 
 Prints Markdown tables (VALIDATION.md section 7) and writes accuracy.json to --out. With
 --compare it also fits the i.i.d., AR(1) and periodic likelihoods and the paper's term set and
-scores each on the wingbeat it was not fitted on.
+scores each on the wingbeat it was not fitted on. With --hold-means the default fits also
+observe each channel's cycle mean (:func:`calib.likelihood.cycle_mean_observations`).
 """
 
 from __future__ import annotations
