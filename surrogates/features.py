@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ubet.errors import UBETError
+from ubet.frames import geometric_aoa, reference_force
 
 __all__ = ["SurrogateError", "ResidualCase", "from_hover", "from_rigid", "from_run", "features",
            "FEATURE_NAMES", "CHANNELS", "RUN_CHANNELS", "DEFAULT_RUN_CHANNELS",
@@ -87,7 +88,7 @@ def from_hover(case, reference=None, name=None):
     i = int(np.argmin(np.abs(el.r - r2)))
     st = case.kinematics.evaluate(ds.time.values, f, el.r / case.wing.span)
     stroke = ds.stroke.values
-    aoa = np.where(stroke > 0, st.theta_r[i], np.pi - st.theta_r[i])
+    aoa = geometric_aoa(st.theta_r[i], stroke)
     pitch = stroke * st.dtheta_r[i]
     kin = _kin_signals(ds.psi.values, ds.dpsi.values, ds.ddpsi.values,
                        ds.attrs["flapping_amplitude_rad"], f, aoa, pitch,
@@ -96,7 +97,7 @@ def from_hover(case, reference=None, name=None):
             for c in ds.component.values}
     ref = None
     if reference is not None:
-        q = 0.5 * case.conditions.density * ds.attrs["U_m_s"] ** 2 * case.wing.area
+        q = reference_force(case.conditions.density, ds.attrs["U_m_s"], case.wing.area)
         ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
     scalars = _scalars(0.0, f, case.wing.mean_chord, ds.attrs["U_m_s"])
     return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(ref, t), CHANNELS,
@@ -123,7 +124,7 @@ def _rigid(motion, wing, frequency, density, coefficients, t, name, reference=No
 
     ds = simulate_rigid(motion, wing, frequency, density, coefficients, t=t, n_span=n_span,
                         induced_velocity=False)
-    q = 0.5 * density * ds.attrs["U_m_s"] ** 2 * wing.area
+    q = reference_force(density, ds.attrs["U_m_s"], wing.area)
     ubet = {}
     for c in ds.component.values:
         sp = stroke_plane_loads(motion, t, frequency, ds.F_body.sel(component=c).values,
@@ -165,7 +166,7 @@ def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference
     rc, ds = _rigid(s["motion"], s["wing"], s["frequency"], s["density"], coefficients, ref.t,
                     name or ref.name, None, s.get("n_span", 40))
     U, R = ds.attrs["U_m_s"], s["wing"].span
-    q = 0.5 * s["density"] * U**2 * s["wing"].area
+    q = reference_force(s["density"], U, s["wing"].area)
     model = ref.model(coefficients, induced_velocity=False)
     total = {}
     reference = {} if with_reference else None

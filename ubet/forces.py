@@ -24,6 +24,7 @@ from .coefficients import (
     rotational_coefficient,
 )
 from .errors import CoefficientError
+from .frames import geometric_aoa  # noqa: F401  (re-exported: the frames own the stroke signs)
 
 __all__ = [
     "geometric_aoa",
@@ -40,13 +41,6 @@ __all__ = [
     "spanwise_drag",
     "normal_force_moment",
 ]
-
-
-def geometric_aoa(theta_r, stroke):
-    """Geometric angle of attack theta [rad] (section 2.2.1): theta_r on the upstroke
-    (``stroke = +1``), pi - theta_r on the downstroke (``stroke = -1``)."""
-    xp = namespace(theta_r, stroke)
-    return xp.where(stroke > 0, theta_r, np.pi - theta_r)
 
 
 def induced_velocity_factor(chord, r, flapping_amplitude):

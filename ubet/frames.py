@@ -1,5 +1,16 @@
-"""Frames and signs: the stroke direction, wing frame -> lift/drag/M_f, wing frame -> body frame,
-and the normalisations of sections 2.3.3 and 3.2. The only module where stroke signs flip.
+"""Frames and signs: every frame change of the model in one place.
+
+FLUSI's passive rotation matrices and the stroke-plane frame; the hover kinematics of the paper
+as a body -> wing rotation; vectors in a frame and moments about another point; span
+integration of the section loads into body-frame forces, moments and power; the stroke
+direction and the wing frame -> lift/drag/M_f of Eqs. (18)-(20) and the stroke-plane loads of
+any rigid motion; the geometric angle of attack; and the reference velocity U = 2 Phi r2 f and
+the normalisation 1/2 rho U^2 S of sections 2.3.3 and 3.2. The only module where stroke signs
+flip.
+
+Vectors inside the forward model are triples ``(x, y, z)`` of arrays written against the array
+shim (:func:`ubet.backend.namespace`), so that the same code runs on NumPy, torch and
+PyTensor; a rotation is the triple of its rows.
 """
 
 from __future__ import annotations
@@ -8,8 +19,55 @@ import numpy as np
 
 from .backend import namespace
 
-__all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "wing_to_body",
-           "reference_velocity", "normalise"]
+__all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "geometric_aoa",
+           "reference_velocity", "reference_force", "normalise", "rot_x", "rot_y", "rot_z",
+           "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "wing_to_body"]
+
+
+# ----------------------------------------------------------------------------- rotations
+
+
+def rotation_factors(axis, a):
+    """FLUSI's passive rotation matrix about ``axis`` and its first two derivatives in the
+    angle, (..., 3, 3) each."""
+    a = np.asarray(a, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    if axis == "x":
+        R = [[o, z, z], [z, c, s], [z, -s, c]]
+        dR = [[z, z, z], [z, -s, c], [z, -c, -s]]
+        ddR = [[z, z, z], [z, -c, -s], [z, s, -c]]
+    elif axis == "y":
+        R = [[c, z, -s], [z, o, z], [s, z, c]]
+        dR = [[-s, z, -c], [z, z, z], [c, z, -s]]
+        ddR = [[-c, z, s], [z, z, z], [-s, z, -c]]
+    else:
+        R = [[c, s, z], [-s, c, z], [z, z, o]]
+        dR = [[-s, c, z], [-c, -s, z], [z, z, z]]
+        ddR = [[-c, -s, z], [s, -c, z], [z, z, z]]
+    return tuple(np.moveaxis(np.array(m), (0, 1), (-2, -1)) for m in (R, dR, ddR))
+
+
+def rot_x(a):
+    return rotation_factors("x", a)[0]
+
+
+def rot_y(a):
+    return rotation_factors("y", a)[0]
+
+
+def rot_z(a):
+    return rotation_factors("z", a)[0]
+
+
+def stroke_plane_matrix(stroke_plane, side):
+    """Body -> stroke-plane frame of FLUSI: ``Ry(eta)``, and ``Rx(pi) Ry(eta)`` for the right
+    wing. Its x row is the stroke-plane normal."""
+    S = rot_y(stroke_plane)
+    return rot_x(np.pi) @ S if side == "right" else S
+
+
+# ----------------------------------------------------------------------------- stroke signs
 
 
 def _at_reversal(dpsi):
@@ -37,6 +95,13 @@ def reversal_weight(dpsi, stroke):
     return np.where(_at_reversal(np.asarray(dpsi, float)), 0.0, stroke)
 
 
+def geometric_aoa(theta_r, stroke):
+    """Geometric angle of attack theta [rad] (section 2.2.1): theta_r on the upstroke
+    (``stroke = +1``), pi - theta_r on the downstroke (``stroke = -1``)."""
+    xp = namespace(theta_r, stroke)
+    return xp.where(stroke > 0, theta_r, np.pi - theta_r)
+
+
 def lift_drag_feather(f_zeta, f_eta, m_xi, stroke):
     """Eqs. (18)-(20): lift L = F_zeta, drag D = -stroke F_eta, pitching moment about the
     feather axis M_f = stroke M_xi (positive nose-up on either half stroke)."""
@@ -59,12 +124,36 @@ def wing_to_body(f_zeta, f_eta, rf_zeta, m_xi, psi, cg_y, cg_z):
     return x_force, y_force, f_zeta, m_cg
 
 
+def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):
+    """Lift, drag and feather moment in the sense of the paper's Eqs. (18)-(20) for any rigid
+    motion, applied the same way to model and reference: ``L`` = F . n (stroke-plane normal),
+    ``D`` = -F . e_m with e_m the direction in which the span axis moves in the stroke plane,
+    ``M_xi`` = M . e_span about the span axis through the pivot. Arrays (n_t, 3) in, (n_t,)
+    out."""
+    M, dM, _ = motion.rotation(np.asarray(t, float), frequency)
+    n = motion.stroke_normal()
+    e_m = dM[:, 1, :] - np.outer(dM[:, 1, :] @ n, n)
+    norm = np.linalg.norm(e_m, axis=1, keepdims=True)
+    e_m = np.divide(e_m, norm, out=np.zeros_like(e_m), where=norm > 0)
+    F_body, M_pivot_body = np.asarray(F_body), np.asarray(M_pivot_body)
+    return {"L": F_body @ n, "D": -np.sum(F_body * e_m, 1),
+            "M_xi": np.sum(M_pivot_body * M[:, 1, :], 1)}
+
+
+# ----------------------------------------------------------------------------- normalisation
+
+
 def reference_velocity(flapping_amplitude, r2, frequency):
     """U = 2 Psi_F r2 f [m/s], the mean velocity at r2 (section 2.3.3)."""
     return 2.0 * flapping_amplitude * r2 * frequency
 
 
+def reference_force(rho, U, area):
+    """q S = 1/2 rho U^2 S [N], the force scale of the coefficients."""
+    return 0.5 * rho * U**2 * area
+
+
 def normalise(value, rho, U, area, chord=None):
     """Force -> 2 F / (rho U^2 S); moment (``chord`` = c_bar given) -> 2 M / (rho U^2 S c_bar)."""
-    q = 0.5 * rho * U**2 * area
+    q = reference_force(rho, U, area)
     return value / (q if chord is None else q * chord)

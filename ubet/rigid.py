@@ -29,6 +29,16 @@ import xarray as xr
 from .coefficients import Coefficients, is_zero
 from .errors import KinematicsError, UBETError, positive, real_array
 from .forces import induced_velocity_factor, spanwise_drag
+from .frames import (
+    reference_force,
+    reference_velocity,
+    rot_x,
+    rot_y,
+    rot_z,
+    rotation_factors,
+    stroke_plane_loads,
+    stroke_plane_matrix,
+)
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
 from .simulate import COMPONENTS, Conditions, Discretisation, section_loads
@@ -36,38 +46,6 @@ from .simulate import COMPONENTS, Conditions, Discretisation, section_loads
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
            "section_kinematics", "simulate_rigid", "angular_velocity", "stroke_plane_loads",
            "project", "RigidCase", "simulate_case"]
-
-
-def _rot(axis, a):
-    """FLUSI's passive rotation matrices and their first two derivatives in the angle."""
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    if axis == "x":
-        R = [[o, z, z], [z, c, s], [z, -s, c]]
-        dR = [[z, z, z], [z, -s, c], [z, -c, -s]]
-        ddR = [[z, z, z], [z, -c, -s], [z, s, -c]]
-    elif axis == "y":
-        R = [[c, z, -s], [z, o, z], [s, z, c]]
-        dR = [[-s, z, -c], [z, z, z], [c, z, -s]]
-        ddR = [[-c, z, s], [z, z, z], [-s, z, -c]]
-    else:
-        R = [[c, s, z], [-s, c, z], [z, z, o]]
-        dR = [[-s, c, z], [-c, -s, z], [z, z, z]]
-        ddR = [[-c, -s, z], [s, -c, z], [z, z, z]]
-    return tuple(np.moveaxis(np.array(m), (0, 1), (-2, -1)) for m in (R, dR, ddR))
-
-
-def rot_x(a):
-    return _rot("x", a)[0]
-
-
-def rot_y(a):
-    return _rot("y", a)[0]
-
-
-def rot_z(a):
-    return _rot("z", a)[0]
 
 
 def _chain(factors):
@@ -80,7 +58,7 @@ def _chain(factors):
 
 
 def _angle_factor(axis, sign, value, d1, d2):
-    R, dR, ddR = _rot(axis, sign * value)
+    R, dR, ddR = rotation_factors(axis, sign * value)
     return R, sign * d1[:, None, None] * dR, sign * d2[:, None, None] * dR + (
         d1**2)[:, None, None] * ddR
 
@@ -149,9 +127,7 @@ class WingAngleMotion:
         ang = self.angles(t, frequency)
         n = t.size
         sign = -1.0 if self.side == "right" else 1.0
-        stroke = rot_y(self.stroke_plane)
-        if self.side == "right":
-            stroke = rot_x(np.pi) @ stroke
+        stroke = stroke_plane_matrix(self.stroke_plane, self.side)
         const = (np.broadcast_to(stroke, (n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)))
         return _chain([_angle_factor("y", sign, *ang["alpha"]),
                        _angle_factor("z", 1.0, *ang["theta"]),
@@ -163,10 +139,7 @@ class WingAngleMotion:
     def stroke_normal(self):
         """Unit normal of the stroke plane in the body frame: x of FLUSI's stroke frame (the
         positional angle phi turns the span about it)."""
-        stroke = rot_y(self.stroke_plane)
-        if self.side == "right":
-            stroke = rot_x(np.pi) @ stroke
-        return stroke[0]
+        return stroke_plane_matrix(self.stroke_plane, self.side)[0]
 
     def stroke_amplitude(self, frequency, n=4096):
         """Peak-to-peak positional angle Phi [rad] over one cycle."""
@@ -355,8 +328,8 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     F_g = F_b @ Mg.T
     M_g = M_b @ Mg.T
     F_w = np.einsum("tij,ctj->cti", M, F_b)
-    U = 2.0 * amplitude * wing.r2 * f
-    q = 0.5 * rho * U**2 * wing.area
+    U = reference_velocity(amplitude, wing.r2, f)
+    q = reference_force(rho, U, wing.area)
     dims = ("component", "time", "axis")
     data = {
         "F_body": (dims, F_b, {"units": "N", "long_name": "force on the wing, body frame"}),
@@ -391,22 +364,6 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     )
 
 
-def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):
-    """Lift, drag and feather moment in the sense of the paper's Eqs. (18)-(20) for any rigid
-    motion, applied the same way to model and reference: ``L`` = F . n (stroke-plane normal),
-    ``D`` = -F . e_m with e_m the direction in which the span axis moves in the stroke plane,
-    ``M_xi`` = M . e_span about the span axis through the pivot. Arrays (n_t, 3) in, (n_t,)
-    out."""
-    M, dM, _ = motion.rotation(np.asarray(t, float), frequency)
-    n = motion.stroke_normal()
-    e_m = dM[:, 1, :] - np.outer(dM[:, 1, :] @ n, n)
-    norm = np.linalg.norm(e_m, axis=1, keepdims=True)
-    e_m = np.divide(e_m, norm, out=np.zeros_like(e_m), where=norm > 0)
-    F_body, M_pivot_body = np.asarray(F_body), np.asarray(M_pivot_body)
-    return {"L": F_body @ n, "D": -np.sum(F_body * e_m, 1),
-            "M_xi": np.sum(M_pivot_body * M[:, 1, :], 1)}
-
-
 def project(vectors_global, motion, t, frequency, frame):
     """Global-frame vectors (n_t, 3) in the ``body``, ``stroke`` or ``wing`` frame."""
     v = np.asarray(vectors_global, float)
@@ -419,10 +376,7 @@ def project(vectors_global, motion, t, frequency, frame):
     if frame == "stroke":
         if not hasattr(motion, "stroke_plane"):
             return body
-        S = rot_y(motion.stroke_plane)
-        if motion.side == "right":
-            S = rot_x(np.pi) @ S
-        return body @ S.T
+        return body @ stroke_plane_matrix(motion.stroke_plane, motion.side).T
     raise UBETError(f"frame must be 'body', 'stroke' or 'wing', got {frame!r}")
 
 

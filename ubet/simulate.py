@@ -18,6 +18,7 @@ from .backend import namespace
 from .coefficients import Coefficients, is_zero
 from .errors import ConditionsError, UBETError, positive, within
 from .frames import (
+    geometric_aoa,
     lift_drag_feather,
     normalise,
     reference_velocity,
@@ -151,7 +152,7 @@ def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_ampl
     r, c, x_f = el.r[:, None], el.chord[:, None], el.x_f[:, None]
     theta_r = state.theta_r
     sin_r, cos_r = xp.sin(theta_r), xp.cos(theta_r)
-    theta = forces.geometric_aoa(theta_r, stroke)
+    theta = geometric_aoa(theta_r, stroke)
     v_t = xp.abs(r * state.dpsi)
     k = forces.induced_velocity_factor(c, r, flapping_amplitude) if induced_velocity else None
     a_n, a_n_pitch, a_t = forces.added_mass_acceleration_parts(
@@ -284,7 +285,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
                              {"units": "rad", "long_name": "rotation angle at the stations"}),
         "theta_r_mean": ("time", theta_mean, {"units": "rad", "long_name": "rotation angle, mean "
                                               "of the stations (as in the paper's Fig. 13)"}),
-        "aoa_mean": ("time", np.where(stroke > 0, theta_mean, np.pi - theta_mean),
+        "aoa_mean": ("time", geometric_aoa(theta_mean, stroke),
                      {"units": "rad", "long_name": "geometric angle of attack of theta_r_mean"}),
     })
     ds = xr.Dataset(
