@@ -101,3 +101,62 @@ def test_simulate_engines_agree():
     for name in ("L", "D", "M_f", "Y", "M"):
         scale = float(np.abs(a[name]).max())
         assert float(np.abs(a[name] - b[name]).max()) <= 1e-12 * scale
+
+
+def _twisted_rigid_motion():
+    """A right wing with all three angles moving, a tilted stroke plane, a body attitude, a
+    free stream and a twist that varies over the span and in time."""
+    from ubet import FourierSeries
+    from ubet.rigid import WingAngleMotion
+    from ubet.sections import Twist
+
+    motion = WingAngleMotion(FourierSeries(0.1, [1.0], [0.2]), FourierSeries(0.4, [0.3], [0.1]),
+                             FourierSeries(0.05, [0.1], [0.0]), side="right",
+                             stroke_plane=0.3, body_attitude=(0.1, 0.2, 0.05),
+                             free_stream=(0.3, 1.0, -0.2))
+    t = np.linspace(0.0, 0.5, 40, endpoint=False)
+    M, dM, ddM = motion.rotation(t, 2.0)
+    r = np.linspace(0.05, 0.95, 7)
+    w = 4.0 * np.pi
+    twist = Twist(0.2 * r[:, None] * np.sin(w * t), 0.2 * w * r[:, None] * np.cos(w * t),
+                  -0.2 * w**2 * r[:, None] * np.sin(w * t))
+    return (M, dM, ddM, r, 0.2 + 0.05 * r, 0.03 + 0.0 * r, motion.free_stream_body(), twist)
+
+
+def _flat_kinematics(sk):
+    """The section kinematics' scalars and vector components, in a fixed order."""
+    return [c for k in sorted(sk) for c in (sk[k] if isinstance(sk[k], tuple) else (sk[k],))]
+
+
+def test_section_kinematics_on_every_backend():
+    """The one motion path's section kinematics (a general twisted rigid motion in a free
+    stream) give the same values on NumPy, torch and PyTensor."""
+    from ubet.sections import Twist, section_kinematics
+
+    M, dM, ddM, r, chord, x_f, u, tw = _twisted_rigid_motion()
+    ref = _flat_kinematics(section_kinematics(M, dM, ddM, r, chord, x_f, u, tw))
+    got = {}
+    torch = pytest.importorskip("torch")
+
+    def t(a):
+        return torch.from_numpy(np.ascontiguousarray(a, dtype=float))
+
+    sk = section_kinematics(t(M), t(dM), t(ddM), t(r), t(chord), t(x_f), u,
+                            Twist(t(tw.delta), t(tw.ddelta), t(tw.dddelta)))
+    got["torch"] = [np.broadcast_to(v.numpy(), a.shape) for v, a in
+                    zip(_flat_kinematics(sk), ref)]
+    pytensor = pytest.importorskip("pytensor")
+    import pytensor.tensor as pt
+
+    sym = [pt.dtensor3("M"), pt.dtensor3("dM"), pt.dtensor3("ddM"), pt.dmatrix("delta"),
+           pt.dmatrix("ddelta"), pt.dmatrix("dddelta")]
+    sk = section_kinematics(*sym[:3], r, chord, x_f, u, Twist(*sym[3:]))
+    outs = [pt.as_tensor_variable(v) for v in _flat_kinematics(sk)]
+    fn = pytensor.function(sym, outs, on_unused_input="ignore", mode="FAST_COMPILE")
+    got["pytensor"] = [np.broadcast_to(v, a.shape) for v, a in
+                       zip(fn(M, dM, ddM, tw.delta, tw.ddelta, tw.dddelta), ref)]
+    assert len(ref) == 30  # 12 scalars and 6 vectors
+    for backend, values in got.items():
+        for i, (a, b) in enumerate(zip(values, ref)):
+            scale = max(np.max(np.abs(b)), 1e-300)
+            assert np.max(np.abs(a - b)) <= 1e-12 * scale, (backend, i)

@@ -21,7 +21,47 @@ from .backend import namespace
 
 __all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "geometric_aoa",
            "reference_velocity", "reference_force", "normalise", "rot_x", "rot_y", "rot_z",
-           "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "wing_to_body"]
+           "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "wing_to_body",
+           "rows", "stack_rows", "dot", "cross", "in_frame", "moment_about", "span_loads"]
+
+
+# ----------------------------------------------------------------------------- triples
+
+
+def dot(a, b):
+    """a . b of two triples."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a, b):
+    """a x b of two triples."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def rows(M):
+    """The rows of a rotation (n_t, 3, 3) as a triple of triples of (n_t,) arrays (a triple of
+    triples is returned as it is)."""
+    if isinstance(M, tuple):
+        return M
+    return tuple(tuple(M[:, i, j] for j in range(3)) for i in range(3))
+
+
+def stack_rows(R):
+    """The inverse of :func:`rows` for NumPy: (n_t, 3, 3)."""
+    n = max(np.size(v) for row in R for v in row)
+    return np.stack([np.stack([np.broadcast_to(np.asarray(v, float), (n,)) for v in row], -1)
+                     for row in R], 1)
+
+
+def in_frame(R, v):
+    """The triple ``v`` in the frame whose axes (in v's frame) are the rows of ``R``."""
+    return tuple(dot(axis, v) for axis in R)
+
+
+def moment_about(moment, force, point):
+    """The moment about ``point`` of a load that has ``moment`` about the origin."""
+    p_x_f = cross(point, force)
+    return tuple(m - c for m, c in zip(moment, p_x_f))
 
 
 # ----------------------------------------------------------------------------- rotations
@@ -65,6 +105,39 @@ def stroke_plane_matrix(stroke_plane, side):
     wing. Its x row is the stroke-plane normal."""
     S = rot_y(stroke_plane)
     return rot_x(np.pi) @ S if side == "right" else S
+
+
+# ----------------------------------------------------------------------------- span integration
+
+
+def span_loads(terms, sk, dr, components, spanwise=None):
+    """Span integration (midpoint rule, element width ``dr``) of the section loads of
+    :func:`ubet.sections.section_loads` in the per-element frame ``sk`` of
+    :func:`ubet.sections.section_kinematics`, for the force terms named in ``components``.
+
+    ``spanwise`` (n_span, n_t): a force per unit span along the span axis, added to the
+    translational component. Returns ``{component: {"F", "M", "M_xi", "P"}}``: the force
+    [N] and the moment about the pivot [N m] (triples, body frame), the moment about the span
+    axis [N m] and the power the wing gives the air [W] (minus the load times the section
+    velocity relative to the body, the pitching couple times the section's rate about its
+    span), each over time.
+    """
+    xp = namespace(*terms[components[0]], sk["v_t"])
+    out = {}
+    for comp in components:
+        fz, fe, mx = terms[comp]
+        F = tuple(fe * a + fz * b for a, b in zip(sk["e_eta"], sk["e_zeta"]))
+        if comp == "translational" and spanwise is not None:
+            F = tuple(f + spanwise * s for f, s in zip(F, sk["span"]))
+        Mv = tuple(m + mx * e for m, e in zip(cross(sk["point"], F), sk["e_xi"]))
+        power = dot(F, sk["v_axis"]) + mx * sk["pitch_rate"]
+        out[comp] = {
+            "F": tuple(xp.sum(v, axis=0) * dr for v in F),
+            "M": tuple(xp.sum(v, axis=0) * dr for v in Mv),
+            "M_xi": xp.sum(sk["side"] * mx, axis=0) * dr,
+            "P": -xp.sum(power, axis=0) * dr,
+        }
+    return out
 
 
 # ----------------------------------------------------------------------------- stroke signs

@@ -2,12 +2,11 @@
 attitude and a free stream, in the convention of the FLUSI/WABBIT solvers; blade-element
 velocities, angles of attack and accelerations from the full rigid-body motion.
 
-The force terms are those of the hover path (:func:`ubet.simulate.section_loads`), evaluated in
-a per-element frame that makes every section look like the paper's upstroke: ``e_eta'`` along
-the section's motion through the air, ``e_zeta'`` normal to it in the section plane on the side
-away from the trailing edge, ``e_xi' = e_eta' x e_zeta'`` (+- the span axis). The paper's hover
-case is the special case with a horizontal stroke plane, no deviation and no free stream
-(:class:`HoverMotion`), and gives the hover path's results to rounding.
+The motion gives the body -> wing rotation and its time derivatives; the section kinematics,
+force terms, span integration and frames are those of the one motion path
+(:func:`ubet.sections.motion_loads`). The paper's hover case is the special case with a
+horizontal stroke plane, no deviation and no free stream (:class:`HoverMotion`), and
+:func:`ubet.simulate.simulate` runs it on the same path.
 
 Rotation matrices are FLUSI's *passive* ones (``x_wing = M x_body``):
 ``M_wing_r = Ry(-alpha) Rz(theta) Rx(-phi) Rx(pi) Ry(eta)``,
@@ -21,27 +20,28 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from .coefficients import Coefficients, is_zero
+from .coefficients import Coefficients
 from .errors import KinematicsError, UBETError, positive, real_array
-from .forces import induced_velocity_factor, spanwise_drag
 from .frames import (
+    in_frame,
     reference_force,
     reference_velocity,
     rot_x,
     rot_y,
     rot_z,
     rotation_factors,
+    rows,
     stroke_plane_loads,
     stroke_plane_matrix,
 )
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
-from .simulate import COMPONENTS, Conditions, Discretisation, section_loads
+from .sections import COMPONENTS, Twist, motion_loads, section_kinematics
+from .simulate import Conditions, Discretisation
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
            "section_kinematics", "simulate_rigid", "angular_velocity", "stroke_plane_loads",
@@ -190,71 +190,6 @@ class HoverMotion:
         return Twist(st.theta_r - np.pi / 2, st.dtheta_r, st.ddtheta_r)
 
 
-@dataclass(frozen=True)
-class Twist:
-    """Spanwise twist delta(r, t) about +y_w and its time derivatives, arrays (n_span, n_t)."""
-
-    delta: np.ndarray
-    ddelta: np.ndarray
-    dddelta: np.ndarray
-
-
-def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | None = None):
-    """Per-element quantities for :func:`ubet.simulate.section_loads` from the rigid motion.
-
-    ``M, dM, ddM`` (n_t, 3, 3) body -> wing; ``r``, ``chord``, ``x_f`` (n_span,); ``u_inf_body``
-    the air velocity in the body frame. Returns a dict of (n_span, n_t) scalars (theta, sin,
-    cos, V_T, pitch rate, a_n) and (n_span, n_t, 3) vectors (e_eta', e_zeta', e_xi', point).
-    """
-    n_s, n_t = r.size, M.shape[0]
-    X, Y, Z = M[:, 0, :], M[:, 1, :], M[:, 2, :]
-    dX, dY, dZ = dM[:, 0, :], dM[:, 1, :], dM[:, 2, :]
-    ddX, ddY, ddZ = ddM[:, 0, :], ddM[:, 1, :], ddM[:, 2, :]
-    if twist is None:
-        zero = np.zeros((n_s, n_t))
-        twist = Twist(zero, zero, zero)
-    cd, sd = np.cos(twist.delta)[..., None], np.sin(twist.delta)[..., None]
-    w1, w2 = twist.ddelta[..., None], twist.dddelta[..., None]
-    d = -cd * X + sd * Z                                      # chord, leading -> trailing edge
-    ddd = (w2 * (sd * X + cd * Z) + w1**2 * (cd * X - sd * Z)
-           + 2.0 * w1 * (sd * dX + cd * dZ) - cd * ddX + sd * ddZ)
-    rr = r[:, None, None]
-    s_mid = (0.5 * chord - x_f)[:, None, None]
-    v = rr * dY - np.asarray(u_inf_body)                      # feather-axis point rel. to air
-    span = np.broadcast_to(Y, (n_s, n_t, 3))
-    w_perp = v - np.sum(v * span, -1, keepdims=True) * span
-    v_t = np.linalg.norm(w_perp, axis=-1)
-    # direction of motion; where the section is at rest, the motion that is starting
-    a_axis = rr * ddY
-    a_perp = a_axis - np.sum(a_axis * span, -1, keepdims=True) * span
-    scale = max(float(v_t.max()), 1e-300)
-    at_rest = v_t <= 1e-12 * scale
-    fallback = np.where((np.linalg.norm(a_perp, axis=-1) > 0)[..., None], a_perp,
-                        np.broadcast_to(Z, (n_s, n_t, 3)))
-    m = np.where(at_rest[..., None], fallback, w_perp)
-    m = m / np.linalg.norm(m, axis=-1, keepdims=True)
-    v_t = np.where(at_rest, 0.0, v_t)
-    e0 = np.cross(span, m)
-    s_l = np.where(np.sum(d * e0, -1) > 0, -1.0, 1.0)
-    e_l = s_l[..., None] * e0
-    e_xi = s_l[..., None] * span
-    sin_t = np.clip(-np.sum(d * e_l, -1), 0.0, 1.0)
-    cos_t = -np.sum(d * m, -1)
-    # wing angular velocity: [omega_w]x = M dM^T, so omega . y_w = X . dZ = -Z . dX
-    omega_span = 0.5 * (np.sum(X * dZ, -1) - np.sum(Z * dX, -1))
-    pitch = s_l * (omega_span[None, :] + twist.ddelta)
-    n_vec = np.cross(e_xi, d)
-    a_n_axis = np.sum(a_axis * n_vec, -1)
-    a_n_pitch = np.sum((s_mid * ddd) * n_vec, -1)
-    return {
-        "theta": np.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
-        "pitch_rate": pitch, "a_n": a_n_axis + a_n_pitch,   # mid-chord normal acceleration
-        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": np.sum(a_axis * d, -1),
-        "v_span": np.sum(v * span, -1), "speed": np.linalg.norm(v, axis=-1),
-        "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "point": rr * Y, "span": span,
-    }
-
-
 def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
                    coefficients: Coefficients | None = None, t=None, n_time: int = 1000,
                    n_span: int = 100, induced_velocity: bool | None = None, twist=None,
@@ -287,47 +222,19 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     if amplitude <= 0:
         raise UBETError("the wing does not flap (stroke amplitude zero): the reference velocity "
                         "U = 2 Phi r2 f and the induced-velocity factor are undefined")
-    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, twist)
-    c, x_f = el.chord[:, None], el.x_f[:, None]
-    k = induced_velocity_factor(c, el.r[:, None], amplitude) if induced_velocity else None
-    # U_t of Eq. (11): speed of the tip (r = R) through the air, normal to the span
-    w_tip = wing.span * dM[:, 1, :] - u_inf
-    w_tip = w_tip - np.sum(w_tip * M[:, 1, :], -1, keepdims=True) * M[:, 1, :]
-    v_tip = np.linalg.norm(w_tip, axis=-1)[None, :]
-    ratio = np.divide(sk["v_t"], v_tip, out=(el.r / wing.span)[:, None] + 0.0 * sk["v_t"],
-                      where=v_tip > 1e-12 * max(float(v_tip.max()), 1e-300))
-    terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
-                          sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
-                          mean_chord=float(np.mean(el.chord)), a_n_pitch=sk["a_n_pitch"],
-                          a_t=sk["a_t"])
-    F_b: Any = []
-    M_b: Any = []
-    M_xi: Any = []
-    P: Any = []
-    v_axis = el.r[:, None, None] * dM[None, :, 1, :]          # feather-axis points, body frame
-    f_span = None
-    if not is_zero(co.spanwise_drag):
-        f_span = spanwise_drag(sk["v_span"], sk["speed"], c, rho, co)
-    for comp in COMPONENTS:
-        fz, fe, mx = terms[comp]
-        F = (fe[..., None] * sk["e_eta"] + fz[..., None] * sk["e_zeta"]) * el.dr
-        if comp == "translational" and f_span is not None:
-            F = F + (f_span * el.dr)[..., None] * sk["span"]
-        Mv = np.cross(sk["point"], F) + (mx * el.dr)[..., None] * sk["e_xi"]
-        F_b.append(F.sum(0))
-        M_b.append(Mv.sum(0))
-        M_xi.append(np.sum(Mv * sk["span"], -1).sum(0))
-        # power the wing gives the air: minus the aerodynamic load times the section velocity
-        # (relative to the body), the pitching couple times the section's rate about its span
-        P.append(-(np.sum(F * v_axis, -1) + mx * el.dr * sk["pitch_rate"]).sum(0))
-    F_b = np.array([np.sum(F_b, 0), *F_b])       # (component, time, axis)
-    M_b = np.array([np.sum(M_b, 0), *M_b])
-    M_xi = np.array([np.sum(M_xi, 0), *M_xi])
-    P = np.array([np.sum(P, 0), *P])
+    loads, sk = motion_loads(M, dM, ddM, el, wing.span, u_inf, twist, amplitude, rho, co,
+                             induced_velocity)
+
+    def stacked(key, vector=True):
+        """(component, time[, axis]) with the total first."""
+        per = [np.stack(loads[c][key], -1) if vector else loads[c][key] for c in COMPONENTS]
+        return np.array([np.sum(per, 0), *per])
+
+    F_b, M_b, M_xi, P = stacked("F"), stacked("M"), stacked("M_xi", False), stacked("P", False)
     Mg = motion.body_matrix().T
     F_g = F_b @ Mg.T
     M_g = M_b @ Mg.T
-    F_w = np.einsum("tij,ctj->cti", M, F_b)
+    F_w = np.stack(in_frame(rows(M), tuple(np.moveaxis(F_b, -1, 0))), -1)
     U = reference_velocity(amplitude, wing.r2, f)
     q = reference_force(rho, U, wing.area)
     dims = ("component", "time", "axis")

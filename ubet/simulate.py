@@ -15,7 +15,7 @@ import xarray as xr
 
 from . import forces
 from .backend import namespace
-from .coefficients import Coefficients, is_zero
+from .coefficients import Coefficients
 from .errors import ConditionsError, UBETError, positive, within
 from .frames import (
     geometric_aoa,
@@ -28,10 +28,10 @@ from .frames import (
 )
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
+from .sections import COMPONENTS, section_loads
 
 __all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS"]
 
-COMPONENTS = ("translational", "rotational", "added_mass")
 
 #: plausibility bounds of the conditions (outside them a value is a typo or a unit slip, and
 #: the forces, which grow as f^2, overflow or vanish)
@@ -106,42 +106,6 @@ class Case:
     discretisation: Discretisation = field(default_factory=Discretisation)
     name: str = "case"
     induced_velocity: bool = True
-
-
-def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
-                  co: Coefficients, speed_ratio=None, mean_chord=None, a_n_pitch=None,
-                  a_t=None):
-    """The force and moment terms of one set of sections, in the hover frame of the paper.
-
-    ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
-    +1 when moving along +eta; ``v_t`` section speed [m/s]; ``dtheta_r`` pitch rate about +xi
-    [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2], or with
-    ``a_n_pitch`` given the feather axis' normal acceleration (the split of
-    :func:`ubet.forces.added_mass_force`); ``a_t`` the chordwise acceleration of the feather
-    axis (``dtheta_r`` also drives the chordwise added mass of pitching); ``k`` the factor of
-    Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
-    general rigid-wing path (:mod:`ubet.rigid`) call this, so each term exists once.
-    Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
-    """
-    phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
-    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, chord, rho, co)
-    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
-                                      co)
-    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
-                                               speed_ratio, mean_chord)
-    m_r = (co.x_cp_rotational * chord - x_f) * fn_r
-    if not is_zero(co.rotational_drag):
-        fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
-        fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
-    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
-                                               a_t)
-    m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
-    if not is_zero(co.added_mass_pitch_chordwise):  # along the chord: no M_xi
-        fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho,
-                                                       co)
-        fz_a, fe_a = fz_a + fz_c, fe_a + fe_c
-    return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
-            "added_mass": (fz_a, fe_a, m_a), "phi": phi}
 
 
 def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
