@@ -20,7 +20,6 @@ from pathlib import Path
 import numpy as np
 
 from ubet import Discretisation, simulate
-from ubet.frames import stroke_sign
 from ubet.io import load_case
 from ubet.simulate import _on_torch, wing_loads
 
@@ -50,22 +49,21 @@ def main():
     el = case.wing.elements(args.n_span)
     t = np.arange(args.n_time) / (args.n_time * f)
     st = case.kinematics.evaluate(t, f, el.r / case.wing.span)
-    sg = stroke_sign(st.dpsi, st.ddpsi)
     psi_f = case.kinematics.flapping_amplitude(f)
     rows = []
     rows.append(("numpy", "-", *median_ms(
-        lambda: wing_loads(st, el, sg, psi_f, 1.225, case.coefficients), args.repeat),
+        lambda: wing_loads(st, el, psi_f, 1.225, case.coefficients), args.repeat),
         *median_ms(lambda: simulate(case, engine="numpy"), args.repeat)))
     try:
         import torch
     except ImportError:
         torch = None
     if torch is not None:
-        tst, tel, tsg = _on_torch(st, el, sg)
+        tst, tel = _on_torch(st, el)
         for threads in (1, 2):
             torch.set_num_threads(threads)
             with torch.no_grad():
-                core = median_ms(lambda: wing_loads(tst, tel, tsg, psi_f, 1.225,
+                core = median_ms(lambda: wing_loads(tst, tel, psi_f, 1.225,
                                                     case.coefficients), args.repeat)
             rows.append(("torch", str(threads), *core,
                          *median_ms(lambda: simulate(case, engine="torch"), args.repeat)))

@@ -22,12 +22,14 @@ def setup():
     st = case.kinematics.evaluate(t, 38.5, el.r / case.wing.span)
     sg = stroke_sign(st.dpsi, st.ddpsi)
     psi_f = case.kinematics.flapping_amplitude(38.5)
-    ref = wing_loads(st, el, sg, psi_f, 1.225, Coefficients())
+    ref = wing_loads(st, el, psi_f, 1.225, Coefficients())
     return st, el, sg, psi_f, ref
 
 
 def _flat(loads):
-    return [v for comp in loads.values() for v in comp]
+    """Every load of every component (the body-frame triples by component), F_zeta first."""
+    return [a for comp in loads.values() for v in comp.values()
+            for a in (v if isinstance(v, tuple) else (v,))]
 
 
 def test_pytensor_matches_numpy(setup):
@@ -36,7 +38,7 @@ def test_pytensor_matches_numpy(setup):
 
     st, el, sg, psi_f, ref = setup
     sym = {n: pt.dscalar(n) for n in FREE}
-    out = wing_loads(st, el, sg, psi_f, 1.225, Coefficients(**sym))
+    out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym))
     fn = pytensor.function(list(sym.values()), _flat(out))
     got = fn(*[getattr(Coefficients(), n) for n in FREE])
     for a, b in zip(got, _flat(ref)):
@@ -50,7 +52,7 @@ def test_pytensor_gradient_matches_finite_differences(setup):
 
     st, el, sg, psi_f, _ = setup
     sym = {n: pt.dscalar(n) for n in FREE}
-    out = wing_loads(st, el, sg, psi_f, 1.225, Coefficients(**sym))
+    out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym))
     objective = sum(pt.sum(v**2) for v in _flat(out)[:3]) * 1e6
     grad = pytensor.function(list(sym.values()),
                              pytensor.grad(objective, list(sym.values()),
@@ -59,7 +61,7 @@ def test_pytensor_gradient_matches_finite_differences(setup):
     g = grad(*[getattr(base, n) for n in FREE])
 
     def value(co):
-        return sum(np.sum(v**2) for v in _flat(wing_loads(st, el, sg, psi_f, 1.225, co))[:3]) * 1e6
+        return sum(np.sum(v**2) for v in _flat(wing_loads(st, el, psi_f, 1.225, co))[:3]) * 1e6
 
     for name in ("cl0", "cl_rate", "cd1", "cd_shift_deg", "added_mass_factor"):
         h = 1e-6 * max(1.0, abs(getattr(base, name)))
@@ -75,20 +77,20 @@ def test_torch_matches_numpy_and_has_gradients(setup):
     st, el, sg, psi_f, ref = setup
     params = {n: torch.tensor(float(getattr(Coefficients(), n)), dtype=torch.float64,
                               requires_grad=True) for n in FREE}
-    out = wing_loads(*_on_torch(st, el, sg), psi_f, 1.225, Coefficients(**params))
+    out = wing_loads(*_on_torch(st, el), psi_f, 1.225, Coefficients(**params))
     for i, (a, b) in enumerate(zip(_flat(out), _flat(ref))):
         scale = max(np.max(np.abs(b)), 1e-300)
         err = np.max(np.abs(a.detach().numpy() - b))
         assert err <= 1e-12 * scale, (i, err, scale)
     # implicit-function gradient through the induced-velocity solve vs finite differences
-    total = out["translational"][0].sum()
+    total = out["translational"]["F_zeta"].sum()
     total.backward()
     base = Coefficients()
     h = 1e-6
-    fd = (np.sum(wing_loads(st, el, sg, psi_f, 1.225, base.replace(cd0=base.cd0 + h))
-                 ["translational"][0])
-          - np.sum(wing_loads(st, el, sg, psi_f, 1.225, base.replace(cd0=base.cd0 - h))
-                   ["translational"][0])) / (2 * h)
+    fd = (np.sum(wing_loads(st, el, psi_f, 1.225, base.replace(cd0=base.cd0 + h))
+                 ["translational"]["F_zeta"])
+          - np.sum(wing_loads(st, el, psi_f, 1.225, base.replace(cd0=base.cd0 - h))
+                   ["translational"]["F_zeta"])) / (2 * h)
     assert float(params["cd0"].grad) == pytest.approx(fd, rel=1e-6), (params["cd0"].grad, fd)
 
 
@@ -124,8 +126,10 @@ def _twisted_rigid_motion():
 
 
 def _flat_kinematics(sk):
-    """The section kinematics' scalars and vector components, in a fixed order."""
-    return [c for k in sorted(sk) for c in (sk[k] if isinstance(sk[k], tuple) else (sk[k],))]
+    """The section kinematics' scalars and vector components (not the rotation, the input), in
+    a fixed order, without the components that are the number 0."""
+    return [c for k in sorted(sk) if k != "rotation"
+            for c in (sk[k] if isinstance(sk[k], tuple) else (sk[k],)) if not isinstance(c, float)]
 
 
 def test_section_kinematics_on_every_backend():
@@ -155,7 +159,7 @@ def test_section_kinematics_on_every_backend():
     fn = pytensor.function(sym, outs, on_unused_input="ignore", mode="FAST_COMPILE")
     got["pytensor"] = [np.broadcast_to(v, a.shape) for v, a in
                        zip(fn(M, dM, ddM, tw.delta, tw.ddelta, tw.dddelta), ref)]
-    assert len(ref) == 30  # 12 scalars and 6 vectors
+    assert len(ref) == 23  # 12 scalars, v_wing, v_axis_wing, e_eta, e_zeta, e_xi: 3+3+2+2+1
     for backend, values in got.items():
         for i, (a, b) in enumerate(zip(values, ref)):
             scale = max(np.max(np.abs(b)), 1e-300)

@@ -11,6 +11,7 @@ from ubet.simulate import wing_loads
 
 RHO = 1.225
 CO = Coefficients()
+WING_FRAME = ("F_zeta", "F_eta", "M_xi")
 
 
 def dickinson_deg(alpha_deg):
@@ -59,8 +60,8 @@ def test_steady_revolving_wing_against_quadrature():
     wing, omega, theta, psi_f = rectangle(0.05, 0.015), 60.0, np.radians(50.0), 1.6
     el = wing.elements(400)
     st = _state(400, 1, omega, 0.0, theta)
-    loads = wing_loads(st, el, np.ones(1), psi_f, RHO, CO)
-    fz = loads["translational"][0][0]
+    loads = wing_loads(st, el, psi_f, RHO, CO)
+    fz = loads["translational"]["F_zeta"][0]
 
     def dfz(r):
         lam = eq1_lambda(theta, 0.015 / (4 * psi_f * r))
@@ -70,19 +71,19 @@ def test_steady_revolving_wing_against_quadrature():
                                                                      - cd * np.sin(phi))
     ref, _ = integrate.quad(dfz, 0.0, 0.05, epsabs=0, epsrel=1e-10, limit=200)
     assert fz == pytest.approx(ref, rel=2e-5)  # midpoint rule, 400 elements
-    assert loads["rotational"][0][0] == 0.0
+    assert loads["rotational"]["F_zeta"][0] == 0.0
     # the only added-mass term left is the 3D one of Eq. (7), (c/2) psi'^2 cos sin
     a_n = 0.015 / 2 * omega**2 * np.cos(theta) * np.sin(theta)
     ref_am = np.pi / 4 * RHO * 0.015**2 * a_n * np.cos(theta) * 0.05
-    assert loads["added_mass"][0][0] == pytest.approx(ref_am, rel=1e-12)
+    assert loads["added_mass"]["F_zeta"][0] == pytest.approx(ref_am, rel=1e-12)
 
 
 def test_added_mass_of_an_accelerating_vertical_plate():
     """theta_r = 90 deg, psi' = 0: dF_A = -pi/4 rho c^2 r psi'' along eta (Eq. 6-9)."""
     wing, acc = rectangle(0.05, 0.015), 2.0e4
     el = wing.elements(200)
-    loads = wing_loads(_state(200, 1, 0.0, acc, np.pi / 2), el, np.ones(1), 1.6, RHO, CO)
-    fz, fe, m, _ = (v[0] for v in loads["added_mass"])
+    loads = wing_loads(_state(200, 1, 0.0, acc, np.pi / 2), el, 1.6, RHO, CO)
+    fz, fe, m = (loads["added_mass"][k][0] for k in WING_FRAME)
     assert fe == pytest.approx(-np.pi / 4 * RHO * 0.015**2 * acc * 0.05**2 / 2, rel=1e-12)
     assert fz == pytest.approx(0.0, abs=1e-12 * abs(fe))
     # centre of pressure at mid-chord: M_xi = (c/2) F.n with F.n = -m a_n
@@ -94,16 +95,16 @@ def test_rotational_force_of_a_revolving_pitching_plate():
     (Eq. 10, 12), normal to the chord (along -eta here)."""
     wing, omega, w = rectangle(0.05, 0.015), 60.0, 300.0
     el = wing.elements(200)
-    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, np.ones(1), 1.6,
+    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, 1.6,
                        RHO, CO)
-    fz, fe, m, _ = (v[0] for v in loads["rotational"])
+    fz, fe, m = (loads["rotational"][k][0] for k in WING_FRAME)
     ref = RHO * omega * 0.75 * np.pi * w * 0.015**2 * 0.05**2 / 2
     assert fe == pytest.approx(-ref, rel=1e-12)  # the midpoint rule is exact: linear in r
     assert fz == pytest.approx(0.0, abs=1e-12 * ref)
     coeffs = CO.replace(c_rot=1.0)
-    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, np.ones(1), 1.6,
+    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, 1.6,
                        RHO, coeffs)
-    assert loads["rotational"][1][0] == pytest.approx(-ref / (0.75 * np.pi), rel=1e-12)
+    assert loads["rotational"]["F_eta"][0] == pytest.approx(-ref / (0.75 * np.pi), rel=1e-12)
 
 
 @pytest.mark.parametrize("theta_r_deg, x_f, w", [(90.0, 0.0, 300.0), (60.0, 0.004, -300.0),
@@ -117,12 +118,12 @@ def test_chordwise_added_mass_of_a_pitching_plate(theta_r_deg, x_f, w):
     span, c = 0.05, 0.015
     el = rectangle(span, c, x_f).elements(50)
     st = _state(50, 1, 0.0, 0.0, np.radians(theta_r_deg), dtheta_r=w)
-    base = wing_loads(st, el, np.ones(1), 1.6, RHO, CO)["added_mass"]
+    base = wing_loads(st, el, 1.6, RHO, CO)["added_mass"]
     th = np.radians(theta_r_deg)
     for coef in (0.2, 1.0):
-        loads = wing_loads(st, el, np.ones(1), 1.6, RHO,
+        loads = wing_loads(st, el, 1.6, RHO,
                            CO.replace(added_mass_pitch_chordwise=coef))["added_mass"]
-        fz, fe, m, _ = (a[0] - b[0] for a, b in zip(loads, base))
+        fz, fe, m = (loads[k][0] - base[k][0] for k in WING_FRAME)
         T = coef * np.pi / 4 * RHO * c**2 * (c / 2 - x_f) * w**2 * span
         scale = abs(T) + 1e-300
         assert fz == pytest.approx(-T * np.sin(th), rel=1e-12, abs=1e-14 * scale)
@@ -172,6 +173,33 @@ def test_rotational_force_with_rate_dependent_coefficient():
     co = CO.replace(c_rot=0.0, c_rot_omega=2.0)
     for psi_rate in (omega, 0.0):  # at a reversal V_T = 0 but V_T omega_hat is not
         loads = wing_loads(_state(200, 1, psi_rate, 0.0, np.pi / 2, dtheta_r=w), el,
-                           np.ones(1), 1.6, RHO, co)
+                           1.6, RHO, co)
         ref = RHO * 2.0 * 0.015**3 * w * abs(w) * 0.05 / 2
-        assert loads["rotational"][1][0] == pytest.approx(-ref, rel=1e-12)
+        assert loads["rotational"]["F_eta"][0] == pytest.approx(-ref, rel=1e-12)
+
+
+def test_hover_section_kinematics_are_the_papers():
+    """The paper's kinematics as a rigid motion (hover_rotation, theta_r as twist) give on the
+    one motion path the section quantities of section 2.2: V_T = r |psi'|, the geometric AoA
+    (theta_r on the upstroke, pi - theta_r on the downstroke), the pitch rate theta_r' about
+    the per-element xi' (sign of the stroke) and Eq. (7)'s mid-chord normal acceleration, which
+    in the per-element frame (normal n' = stroke n) is stroke a_n."""
+    from ubet.frames import geometric_aoa, hover_rotation, stroke_sign
+    from ubet.sections import Twist, section_kinematics
+
+    t = np.linspace(0.0, 1.0, 64, endpoint=False)
+    w = 2 * np.pi
+    psi, dpsi, ddpsi = 0.2 + np.cos(w * t), -w * np.sin(w * t), -w**2 * np.cos(w * t)
+    r, c, x_f = np.array([0.01, 0.03, 0.05]), np.array([0.02, 0.018, 0.01]), np.zeros(3)
+    th = np.pi / 2 + 0.6 * np.sin(w * t + 0.3) * (1 + r[:, None] / 0.05) / 2
+    dth = 0.6 * w * np.cos(w * t + 0.3) * (1 + r[:, None] / 0.05) / 2
+    ddth = -0.6 * w**2 * np.sin(w * t + 0.3) * (1 + r[:, None] / 0.05) / 2
+    sk = section_kinematics(*hover_rotation(psi, dpsi, ddpsi), r, c, x_f, np.zeros(3),
+                            Twist(th - np.pi / 2, dth, ddth))
+    stroke = stroke_sign(dpsi, ddpsi)
+    rr, cc = r[:, None], c[:, None]
+    np.testing.assert_allclose(sk["v_t"], np.abs(rr * dpsi), rtol=1e-13, atol=1e-16)
+    np.testing.assert_allclose(sk["theta"], geometric_aoa(th, stroke) + 0 * rr, atol=1e-13)
+    np.testing.assert_allclose(sk["pitch_rate"], stroke * dth, rtol=1e-13, atol=1e-14)
+    eq7 = rr * ddpsi * np.sin(th) + cc / 2 * (dpsi**2 * np.cos(th) * np.sin(th) + ddth)
+    np.testing.assert_allclose(sk["a_n"], stroke * eq7, rtol=1e-12, atol=1e-12 * np.abs(eq7).max())

@@ -18,16 +18,16 @@ def test_zero_motion_gives_zero_force():
     with pytest.raises(Exception, match="flapping amplitude is zero"):
         simulate(case)  # the normalisation is undefined: a clear error, not NaN
     # the dimensional model itself gives exactly zero loads
-    from ubet.frames import stroke_sign
     from ubet.simulate import wing_loads
 
     el = case.wing.elements(20)
     t = np.arange(50) / (50 * 38.5)
     st = still.evaluate(t, 38.5, el.r / case.wing.span)
-    loads = wing_loads(st, el, stroke_sign(st.dpsi, st.ddpsi), 1.0, 1.225, case.coefficients)
+    loads = wing_loads(st, el, 1.0, 1.225, case.coefficients)
     for comp in loads.values():
-        for arr in comp:
-            assert np.all(arr == 0.0)
+        for value in comp.values():
+            for arr in value if isinstance(value, tuple) else (value,):
+                assert np.all(arr == 0.0)
 
 
 def test_forces_scale_with_density():

@@ -8,6 +8,7 @@ import pytest
 from conftest import PAPER_DATA, make_case, rectangle, symmetric_kinematics
 
 from ubet import FourierSeries, simulate
+from ubet.frames import to_body
 from ubet.io import load_case
 from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulate_rigid
 
@@ -63,10 +64,13 @@ def test_pure_stroke_velocity_field_by_hand():
     r = np.array([0.01, 0.03])
     sk = section_kinematics(M, dM, ddM, r, np.array([0.01, 0.01]), np.zeros(2), np.zeros(3))
     span = np.stack([0 * phi, np.cos(phi), np.sin(phi)], -1)
-    np.testing.assert_allclose(np.stack(sk["span"], -1), span, atol=1e-15)
+    body = {k: np.stack(np.broadcast_arrays(*to_body(sk["rotation"], sk[k])), -1)
+            for k in ("e_eta", "e_xi")}
+    np.testing.assert_allclose(np.stack(sk["rotation"][1], -1), span, atol=1e-15)
     np.testing.assert_allclose(sk["v_t"], np.abs(r[:, None] * dphi), rtol=1e-13)
     motion_dir = np.sign(dphi)[:, None] * np.stack([0 * phi, -np.sin(phi), np.cos(phi)], -1)
-    np.testing.assert_allclose(np.stack(sk["e_eta"], -1)[1], motion_dir, atol=1e-14)
+    np.testing.assert_allclose(body["e_eta"][1], motion_dir, atol=1e-14)
+    np.testing.assert_allclose(np.abs(np.sum(body["e_xi"] * span, -1)), 1.0, atol=1e-15)
     np.testing.assert_allclose(sk["theta"], np.broadcast_to(np.pi / 2 + np.sign(dphi) * alpha,
                                                             (2, t.size)), atol=1e-13)
     # no rotation about the span axis: no rotational force
@@ -158,8 +162,9 @@ def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
     el = wing.elements(10)
     M, dM, ddM = motion.rotation(a.time.values, 1.0)
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, motion.free_stream_body())
-    f = -0.5 * 0.7 * el.chord[:, None] * sk["speed"] * sk["v_span"]
-    expect = np.sum((f * el.dr)[..., None] * np.stack(sk["span"], -1), 0)
+    speed = np.sqrt(sum(v**2 for v in sk["v_wing"]))
+    f = -0.5 * 0.7 * el.chord[:, None] * speed * sk["v_span"]
+    expect = np.sum((f * el.dr)[..., None] * np.stack(sk["rotation"][1], -1), 0)
     got = (b.F_body - a.F_body).sel(component="total").values
     np.testing.assert_allclose(got, expect, atol=1e-14 * np.abs(expect).max())
     assert np.abs(expect).max() > 0

@@ -1,7 +1,7 @@
 """Gradients for design: cycle-mean loads and aerodynamic power of a hover case as
 differentiable functions of its kinematic parameters, by torch autograd through the forward
-model itself (:func:`ubet.simulate.section_terms` on torch tensors; the induced-velocity root
-has implicit-function gradients, :func:`ubet.backend.solve_root`).
+model itself (:func:`ubet.simulate.wing_loads`, the one motion path, on torch tensors; the
+induced-velocity root has implicit-function gradients, :func:`ubet.backend.solve_root`).
 
 The parameters are those of :mod:`ubet.sweep` and mean the same (tested against
 :func:`ubet.sweep.apply` + :func:`ubet.simulate`): ``stroke_amplitude_deg`` the peak-to-peak
@@ -11,10 +11,9 @@ angle's oscillating part by k about its cycle mean scales its rates by k, and th
 scales d/dt by f; so the base kinematics are evaluated once per phase t/T and every
 kinematic state of the design space is an affine map of it, through which gradients flow.
 
-Power (the hover path's form of :mod:`ubet.rigid`'s ``P_aero``, tested equal to it):
-``P = -int (F_eta' r dpsi/dt + M_xi' dtheta_r/dt) dr`` with per-unit-span F_eta' [N/m] along
-the section's motion and M_xi' [N] about the feather axis: the power the wing gives the air
-[W], positive when flapping.
+Power: :mod:`ubet.rigid`'s ``P_aero`` (:func:`ubet.frames.span_loads`), minus the load times
+the section velocity and the pitching couple times the pitch rate, integrated over the span:
+the power the wing gives the air [W], positive when flapping.
 
 Example::
 
@@ -88,9 +87,7 @@ class HoverDesign:
         self._theta = (t(theta_fixed[:, None] + 0.0 * st.theta_r),
                        t(st.theta_r - theta_fixed[:, None]), t(st.dtheta_r), t(st.ddtheta_r))
         self._psi_ptp, self._tip_ptp = psi_ptp, tip_ptp
-        stroke = stroke_sign(st.dpsi, st.ddpsi)
-        self._stroke = t(stroke)
-        self._weight = t(reversal_weight(st.dpsi, stroke))
+        self._weight = t(reversal_weight(st.dpsi, stroke_sign(st.dpsi, st.ddpsi)))
         self._r, self._chord, self._xf = t(self.el.r), t(self.el.chord), t(self.el.x_f)
         self._tau = tau
 
@@ -128,22 +125,18 @@ class HoverDesign:
         """``{channel: torch scalar}`` for :data:`CHANNELS` (total of all components): L, D,
         M_f as :func:`ubet.simulate` gives them, Z = L, and the mean aerodynamic power P [W].
         ``coefficients`` default: the case's."""
+        from .frames import lift_drag_feather
         from .geometry import SpanElements
-        from .simulate import COMPONENTS, section_terms
+        from .simulate import COMPONENTS, wing_loads
 
-        torch = _torch()
         state, psi_f, f = self.state(stroke_amplitude_deg, rotation_amplitude_deg, frequency)
         el = SpanElements(r=self._r, dr=self.el.dr, chord=self._chord, x_f=self._xf)
         co = coefficients or self.case.coefficients
-        terms = section_terms(state, el, self._stroke, psi_f, self.case.conditions.density,
-                              co, self.case.induced_velocity)
-        fz = sum(terms[c][0] for c in COMPONENTS)
-        fe = sum(terms[c][1] for c in COMPONENTS)
-        mx = sum(terms[c][2] for c in COMPONENTS)
-        dr, r = self.el.dr, self._r[:, None]
-        F_zeta, F_eta, M_xi = (torch.sum(a, 0) * dr for a in (fz, fe, mx))
-        L, D, M_f = F_zeta, -self._weight * F_eta, self._weight * M_xi
-        P = -torch.sum(fe * r * state.dpsi + mx * state.dtheta_r, 0) * dr
+        loads = wing_loads(state, el, psi_f, self.case.conditions.density, co,
+                           self.case.induced_velocity)
+        F_zeta, F_eta, M_xi, P = (sum(loads[c][k] for c in COMPONENTS)
+                                  for k in ("F_zeta", "F_eta", "M_xi", "P"))
+        L, D, M_f = lift_drag_feather(F_zeta, F_eta, M_xi, self._weight)
         return {"L": L.mean(), "D": D.mean(), "M_f": M_f.mean(), "Z": L.mean(),
                 "P": P.mean()}
 

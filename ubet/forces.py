@@ -226,28 +226,14 @@ def normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm):
 
 
 def added_mass_acceleration(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r, ddtheta_r):
-    """Eq. (7): a_n, acceleration normal to the section at mid-chord [m/s^2].
-
-    ``a_n = r psi'' sin(theta_r) + (c/2 - x_f)(psi'^2 cos(theta_r) sin(theta_r) + theta_r'')``;
-    for the paper's wing (x_f = 0) this is Eq. (7) exactly. The sum of the two parts of
-    :func:`added_mass_acceleration_parts`.
+    """Eq. (7) written out for the paper's hover variables: a_n, the acceleration normal to the
+    section at mid-chord [m/s^2],
+    ``a_n = r psi'' sin(theta_r) + (c/2 - x_f)(psi'^2 cos(theta_r) sin(theta_r) + theta_r'')``
+    (Eq. (7) exactly for x_f = 0). The forward model takes a_n from the full rigid motion
+    (:func:`ubet.sections.section_kinematics`, equal to this in hover); this form serves the
+    two-dimensional plate of :mod:`ubet.io.refcases`.
     """
-    axis, pitch, _ = added_mass_acceleration_parts(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r,
-                                                   ddtheta_r)
-    return axis + pitch
-
-
-def added_mass_acceleration_parts(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r, ddtheta_r):
-    """The accelerations of the general added-mass terms for the paper's hover kinematics.
-
-    Returns ``(a_axis_n, a_pitch_n, a_axis_t)`` [m/s^2]: the normal acceleration of the feather
-    axis point ``r psi'' sin(theta_r)``, the normal acceleration of the mid-chord relative to
-    it ``(c/2 - x_f)(psi'^2 cos sin + theta_r'')``, and the chordwise (leading -> trailing edge)
-    acceleration of the feather-axis point ``-r psi'' cos(theta_r)``. The general rigid-wing
-    path computes the same three from the full motion (:func:`ubet.rigid.section_kinematics`).
-    """
-    return ((r * ddpsi) * sin_r, (0.5 * chord - x_f) * (dpsi**2 * (cos_r * sin_r) + ddtheta_r),
-            -(r * ddpsi) * cos_r)
+    return (r * ddpsi) * sin_r + (0.5 * chord - x_f) * (dpsi**2 * (cos_r * sin_r) + ddtheta_r)
 
 
 def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=None,

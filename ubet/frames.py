@@ -21,8 +21,9 @@ from .backend import namespace
 
 __all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "geometric_aoa",
            "reference_velocity", "reference_force", "normalise", "rot_x", "rot_y", "rot_z",
-           "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "wing_to_body",
-           "rows", "stack_rows", "dot", "cross", "in_frame", "moment_about", "span_loads"]
+           "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "hover_rotation",
+           "rows", "stack_rows", "dot", "cross", "in_frame", "to_body", "moment_about",
+           "span_loads"]
 
 
 # ----------------------------------------------------------------------------- triples
@@ -56,6 +57,11 @@ def stack_rows(R):
 def in_frame(R, v):
     """The triple ``v`` in the frame whose axes (in v's frame) are the rows of ``R``."""
     return tuple(dot(axis, v) for axis in R)
+
+
+def to_body(R, v):
+    """The triple ``v`` given in the frame of :func:`in_frame` back in v's original frame."""
+    return tuple(v[0] * R[0][j] + v[1] * R[1][j] + v[2] * R[2][j] for j in range(3))
 
 
 def moment_about(moment, force, point):
@@ -107,6 +113,24 @@ def stroke_plane_matrix(stroke_plane, side):
     return rot_x(np.pi) @ S if side == "right" else S
 
 
+def hover_rotation(psi, dpsi, ddpsi):
+    """The paper's kinematics (section 2.1) as a body -> wing rotation and its first two time
+    derivatives, each the triple of its rows: x_w = z (up), y_w = e_xi = (cos psi, sin psi, 0),
+    z_w = e_eta = (-sin psi, cos psi, 0). Any backend."""
+    xp = namespace(psi, dpsi, ddpsi)
+    c, s = xp.cos(psi), xp.sin(psi)
+    z = 0.0 * psi
+    o = z + 1.0
+    e_xi, e_eta, e_back = (c, s, z), (-s, c, z), (-c, -s, z)
+    X0 = (z, z, z)
+    M = ((z, z, o), e_xi, e_eta)
+    dM = (X0, tuple(dpsi * v for v in e_eta), tuple(dpsi * v for v in e_back))
+    d2 = dpsi * dpsi
+    ddM = (X0, tuple(ddpsi * a + d2 * b for a, b in zip(e_eta, e_back)),
+           tuple(ddpsi * a - d2 * b for a, b in zip(e_back, e_eta)))
+    return M, dM, ddM
+
+
 # ----------------------------------------------------------------------------- span integration
 
 
@@ -115,28 +139,35 @@ def span_loads(terms, sk, dr, components, spanwise=None):
     :func:`ubet.sections.section_loads` in the per-element frame ``sk`` of
     :func:`ubet.sections.section_kinematics`, for the force terms named in ``components``.
 
+    The sums are taken in the wing frame, where the feather-axis point is ``r y_w`` (its moment
+    arm) and moves with ``r`` times ``sk["v_axis_wing"]``, then turned into the body frame.
     ``spanwise`` (n_span, n_t): a force per unit span along the span axis, added to the
-    translational component. Returns ``{component: {"F", "M", "M_xi", "P"}}``: the force
-    [N] and the moment about the pivot [N m] (triples, body frame), the moment about the span
-    axis [N m] and the power the wing gives the air [W] (minus the load times the section
-    velocity relative to the body, the pitching couple times the section's rate about its
-    span), each over time.
+    translational component. Returns ``{component: {"F", "F_wing", "M", "M_xi", "P"}}``: the
+    force [N] (body and wing frame) and the moment about the pivot [N m] (body frame), triples;
+    the moment about the span axis [N m] and the power the wing gives the air [W] (minus the
+    load times the section velocity relative to the body, the pitching couple times the
+    section's rate about its span), each over time.
     """
     xp = namespace(*terms[components[0]], sk["v_t"])
+    R, r, (e_x, _, e_z), (z_x, _, z_z) = sk["rotation"], sk["r"], sk["e_eta"], sk["e_zeta"]
+
+    def integral(a):
+        return xp.sum(a, axis=0) * dr
+
     out = {}
     for comp in components:
         fz, fe, mx = terms[comp]
-        F = tuple(fe * a + fz * b for a, b in zip(sk["e_eta"], sk["e_zeta"]))
-        if comp == "translational" and spanwise is not None:
-            F = tuple(f + spanwise * s for f, s in zip(F, sk["span"]))
-        Mv = tuple(m + mx * e for m, e in zip(cross(sk["point"], F), sk["e_xi"]))
-        power = dot(F, sk["v_axis"]) + mx * sk["pitch_rate"]
-        out[comp] = {
-            "F": tuple(xp.sum(v, axis=0) * dr for v in F),
-            "M": tuple(xp.sum(v, axis=0) * dr for v in Mv),
-            "M_xi": xp.sum(sk["side"] * mx, axis=0) * dr,
-            "P": -xp.sum(power, axis=0) * dr,
-        }
+        f_x, f_z = fe * e_x + fz * z_x, fe * e_z + fz * z_z
+        f_y = spanwise if comp == "translational" else None
+        F = (integral(f_x), None if f_y is None else integral(f_y), integral(f_z))
+        rf = (integral(r * f_x), None if f_y is None else integral(r * f_y), integral(r * f_z))
+        if f_y is None:                               # no load along the span
+            F, rf = (F[0], 0.0 * F[0], F[2]), (rf[0], 0.0 * rf[0], rf[2])
+        m_span = integral(sk["side"] * mx)
+        M = (rf[2], m_span, -rf[0])                   # r y_w x F plus the couple about y_w
+        power = dot(rf, sk["v_axis_wing"]) + integral(mx * sk["pitch_rate"])
+        out[comp] = {"F": to_body(R, F), "F_wing": F, "M": to_body(R, M), "M_xi": m_span,
+                     "P": -power}
     return out
 
 
@@ -179,22 +210,6 @@ def lift_drag_feather(f_zeta, f_eta, m_xi, stroke):
     """Eqs. (18)-(20): lift L = F_zeta, drag D = -stroke F_eta, pitching moment about the
     feather axis M_f = stroke M_xi (positive nose-up on either half stroke)."""
     return f_zeta, -stroke * f_eta, stroke * m_xi
-
-
-def wing_to_body(f_zeta, f_eta, rf_zeta, m_xi, psi, cg_y, cg_z):
-    """Body-frame forces and the pitching moment about the centre of gravity (section 3.2).
-
-    Body axes x left, y backward, z up; the feather axis is at angle psi from x in the stroke
-    plane. ``rf_zeta`` is the span moment ``int r dF_zeta`` [N m]. Returns X, Y, Z [N] and
-    ``M = M_x`` about the CG at (y, z) = (cg_y, cg_z) [N m], positive nose-down (a lift behind
-    the CG gives M > 0), the sign of the paper's Table 3.
-    """
-    xp = namespace(f_zeta, f_eta, m_xi)
-    s, c = xp.sin(psi), xp.cos(psi)
-    x_force = -f_eta * s
-    y_force = f_eta * c
-    m_cg = s * rf_zeta - cg_y * f_zeta + cg_z * y_force + c * m_xi
-    return x_force, y_force, f_zeta, m_cg
 
 
 def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):

@@ -27,20 +27,20 @@ import xarray as xr
 from .coefficients import Coefficients
 from .errors import KinematicsError, UBETError, positive, real_array
 from .frames import (
-    in_frame,
+    hover_rotation,
     reference_force,
     reference_velocity,
     rot_x,
     rot_y,
     rot_z,
     rotation_factors,
-    rows,
+    stack_rows,
     stroke_plane_loads,
     stroke_plane_matrix,
 )
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
-from .sections import COMPONENTS, Twist, motion_loads, section_kinematics
+from .sections import COMPONENTS, Twist, hover_twist, motion_loads, section_kinematics
 from .simulate import Conditions, Discretisation
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
@@ -151,9 +151,10 @@ class WingAngleMotion:
 class HoverMotion:
     """The paper's kinematics (section 2.1) as a rigid-body motion of the root section.
 
-    Wing axes in the body frame: x_w = z (up, toward the leading edge of the root section whose
-    theta_r = 90 deg), y_w = e_xi = (cos psi, sin psi, 0), z_w = e_eta. The spanwise rotation
-    angle enters as the twist delta = theta_r(r, t) - 90 deg (:meth:`twist`).
+    Wing axes in the body frame (:func:`ubet.frames.hover_rotation`): x_w = z (up, toward the
+    leading edge of the root section whose theta_r = 90 deg), y_w = e_xi = (cos psi, sin psi, 0),
+    z_w = e_eta. The spanwise rotation angle enters as the twist delta = theta_r(r, t) - 90 deg
+    (:meth:`twist`, :func:`ubet.sections.hover_twist`).
     """
 
     kinematics: Kinematics
@@ -168,16 +169,7 @@ class HoverMotion:
 
     def rotation(self, t, frequency):
         psi, d1, d2 = self.kinematics.psi.evaluate(np.asarray(t, dtype=float), frequency)
-        c, s, z, o = np.cos(psi), np.sin(psi), np.zeros_like(psi), np.ones_like(psi)
-        M = np.stack([np.stack([z, z, o], -1), np.stack([c, s, z], -1),
-                      np.stack([-s, c, z], -1)], 1)
-        dM = np.stack([np.stack([z, z, z], -1), np.stack([-s, c, z], -1),
-                       np.stack([-c, -s, z], -1)], 1)
-        ddM = (d2[:, None, None] * dM
-               + (d1**2)[:, None, None] * np.stack([np.stack([z, z, z], -1),
-                                                    np.stack([-c, -s, z], -1),
-                                                    np.stack([s, -c, z], -1)], 1))
-        return M, d1[:, None, None] * dM, ddM
+        return tuple(stack_rows(R) for R in hover_rotation(psi, d1, d2))
 
     def stroke_amplitude(self, frequency):
         return self.kinematics.flapping_amplitude(frequency)
@@ -186,8 +178,7 @@ class HoverMotion:
         return np.array([0.0, 0.0, 1.0])
 
     def twist(self, t, frequency, r_over_R):
-        st = self.kinematics.evaluate(t, frequency, r_over_R)
-        return Twist(st.theta_r - np.pi / 2, st.dtheta_r, st.ddtheta_r)
+        return hover_twist(self.kinematics.evaluate(t, frequency, r_over_R))
 
 
 def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
@@ -234,7 +225,7 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     Mg = motion.body_matrix().T
     F_g = F_b @ Mg.T
     M_g = M_b @ Mg.T
-    F_w = np.stack(in_frame(rows(M), tuple(np.moveaxis(F_b, -1, 0))), -1)
+    F_w = stacked("F_wing")
     U = reference_velocity(amplitude, wing.r2, f)
     q = reference_force(rho, U, wing.area)
     dims = ("component", "time", "axis")

@@ -18,12 +18,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from . import forces
 from .backend import namespace
 from .coefficients import Coefficients, is_zero
-from .frames import cross, dot, rows, span_loads
+from .frames import dot, rows, span_loads
 
-__all__ = ["COMPONENTS", "Twist", "section_kinematics", "section_loads", "motion_loads"]
+__all__ = ["COMPONENTS", "Twist", "hover_twist", "section_kinematics", "section_loads",
+           "motion_loads"]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
 
@@ -37,68 +40,89 @@ class Twist:
     dddelta: Any
 
 
+def hover_twist(state) -> Twist:
+    """The rotation angle theta_r(r, t) of the paper's kinematics (a
+    :class:`ubet.kinematics.KinematicState`) as the twist delta = theta_r - 90 deg about the span
+    of the rotation of :func:`ubet.frames.hover_rotation` (whose root section has theta_r = 90
+    deg)."""
+    return Twist(state.theta_r - 0.5 * np.pi, state.dtheta_r, state.ddtheta_r)
+
+
 def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | None = None):
     """Per-element quantities for :func:`section_loads` from the rigid motion.
 
     ``M, dM, ddM``: the body -> wing rotation and its time derivatives, (n_t, 3, 3) arrays or
     triples of rows (:func:`ubet.frames.rows`); ``r``, ``chord``, ``x_f`` (n_span,); ``u_inf_body``
-    the air velocity in the body frame (3 components). In the wing frame the span is +y_w, the
+    the air velocity in the body frame (3 numbers). In the wing frame the span is +y_w, the
     leading edge toward +x_w, and a section twisted by delta about +y_w has its chord (leading to
-    trailing edge) along ``(-cos delta, 0, sin delta)``.
+    trailing edge) along ``d = (-cos delta, 0, sin delta)``; its point on the feather axis is
+    ``r y_w``, which moves with ``r dy_w/dt`` (rows of ``dM``) relative to the body.
 
     Returns a dict of (n_span, n_t) scalars (theta, sin, cos, v_t, pitch_rate, a_n and its parts,
-    a_t, v_span, speed, side = e_xi' . e_span) and body-frame triples (e_eta, e_zeta, e_xi, span,
-    point and v_axis: the feather-axis point and its velocity).
+    a_t, v_span, side = e_xi' . y_w), the velocity of the feather-axis point through the air
+    ``v_wing`` in wing axes, the per-element directions ``e_eta``, ``e_zeta``,
+    ``e_xi`` as triples in the wing frame (:func:`ubet.frames.to_body` turns them into the body
+    frame), the rows ``rotation`` of ``M``, ``r`` (n_span, 1) and ``v_axis_wing``, the velocity
+    of the feather-axis point per unit r in wing axes.
     """
-    (X, Y, Z), (dX, dY, dZ), (ddX, ddY, ddZ) = rows(M), rows(dM), rows(ddM)
+    R, dR, ddR = rows(M), rows(dM), rows(ddM)
+    (X, Y, Z), (dX, dY, dZ), (ddX, ddY, ddZ) = R, dR, ddR
     rr = r[:, None]
     xp = namespace(Y[0], dY[0], ddY[0], rr, chord,
                    *(() if twist is None else (twist.delta, twist.ddelta, twist.dddelta)))
-    if twist is None:
-        zero = 0.0 * (rr * dY[0])
-        twist = Twist(zero, zero, zero)
-    u = tuple(u_inf_body[i] for i in range(3))
-    cd, sd = xp.cos(twist.delta), xp.sin(twist.delta)
-    w1, w2 = twist.ddelta, twist.dddelta
-    d = tuple(sd * z - cd * x for x, z in zip(X, Z))            # chord, leading -> trailing edge
-    ddd = tuple(w2 * (sd * x + cd * z) + w1**2 * (cd * x - sd * z)
-                + 2.0 * w1 * (sd * dx + cd * dz) - cd * ddx + sd * ddz
-                for x, z, dx, dz, ddx, ddz in zip(X, Z, dX, dZ, ddX, ddZ))
-    v_axis = tuple(rr * dy for dy in dY)                       # feather-axis point, body frame
-    v = tuple(a - b for a, b in zip(v_axis, u))                # ... relative to the air
-    v_span = dot(v, Y)
-    w_perp = tuple(a - v_span * y for a, y in zip(v, Y))
-    sq = dot(w_perp, w_perp)
-    # direction of motion; where the section is at rest, the motion that is starting
-    a_axis = tuple(rr * a for a in ddY)
-    a_span = dot(a_axis, Y)
-    a_perp = tuple(a - a_span * y for a, y in zip(a_axis, Y))
+    u = [float(u_inf_body[i]) for i in range(3)]
+    still_air = not any(u)
+    # the feather-axis point's velocity through the air and acceleration, in wing axes
+    v_axis = tuple(dot(dY, axis) for axis in R)
+    vx, vy, vz = (rr * v if still_air else rr * v - dot(u, axis) for v, axis in zip(v_axis, R))
+    ax, az = rr * dot(ddY, X), rr * dot(ddY, Z)
+    # direction of motion normal to the span; where the section is at rest, the motion that is
+    # starting (and z_w where nothing moves)
+    sq = vx * vx + vz * vz
     at_rest = sq <= 1e-24 * xp.max(sq)
-    accelerating = dot(a_perp, a_perp) > 0
-    m = tuple(xp.where(at_rest, xp.where(accelerating, a, z), w)
-              for a, z, w in zip(a_perp, Z, w_perp))
-    m_norm = xp.sqrt(dot(m, m))
-    m = tuple(a / m_norm for a in m)
+    accelerating = ax * ax + az * az > 0
+    mx = xp.where(at_rest, xp.where(accelerating, ax, 0.0), vx)
+    mz = xp.where(at_rest, xp.where(accelerating, az, 1.0), vz)
+    norm = xp.sqrt(mx * mx + mz * mz)
+    mx, mz = mx / norm, mz / norm
     v_t = xp.where(at_rest, 0.0, xp.sqrt(xp.where(at_rest, 1.0, sq)))  # finite gradient at rest
-    e0 = cross(Y, m)
-    side = xp.where(dot(d, e0) > 0, -1.0, 1.0)
-    e_l = tuple(side * e for e in e0)
-    e_xi = tuple(side * y for y in Y)
-    sin_t = xp.clip(-dot(d, e_l), 0.0, 1.0)
-    cos_t = -dot(d, m)
+    if twist is None:
+        cd, sd, w1, w2 = 1.0, 0.0, 0.0, 0.0
+    else:
+        cd, sd = xp.cos(twist.delta), xp.sin(twist.delta)
+        w1, w2 = twist.ddelta, twist.dddelta
+    # chord d = (-cd, 0, sd); e0 = y_w x e_eta' = (mz, 0, -mx); e_zeta' = side e0 points away
+    # from the trailing edge
+    d_e0 = -cd * mz - sd * mx
+    side = xp.where(d_e0 > 0, -1.0, 1.0)
+    sin_t = xp.clip(-side * d_e0, 0.0, 1.0)
+    cos_t = cd * mx - sd * mz                                 # -d . e_eta'
     # wing angular velocity: [omega_w]x = M dM^T, so omega . y_w = X . dZ = -Z . dX
     omega_span = 0.5 * (dot(X, dZ) - dot(Z, dX))
     pitch = side * (omega_span + w1)
-    n_vec = cross(e_xi, d)
-    a_n_axis = dot(a_axis, n_vec)
-    a_n_pitch = (0.5 * chord - x_f)[:, None] * dot(ddd, n_vec)
+    # section normal e_xi' x d = side (sd x_w + cd z_w). The chord d = sd Z - cd X (body frame)
+    # has d'' = sd A + cd B with A = w2 X - w1^2 Z + 2 w1 dX + ddZ, B = w2 Z + w1^2 X + 2 w1 dZ
+    # - ddX; on the normal: sd^2 A.X + sd cd (A.Z + B.X) + cd^2 B.Z, grouped by the (n_t,)
+    # products of the rows
+    ss, cc, sc = sd * sd, cd * cd, sd * cd
+
+    def on_normal(xx, xz, zx, zz):
+        """sd^2 xx + sd cd (xz + zx) + cd^2 zz for time series xx = U.X, ..., zz = V.Z."""
+        return ss * xx + sc * (xz + zx) + cc * zz
+
+    XX, XZ, ZX, ZZ = dot(X, X), dot(X, Z), dot(Z, X), dot(Z, Z)
+    dd_n = (w2 * on_normal(XX, ZX, XZ, ZZ) + w1**2 * on_normal(-ZX, XX - ZZ, 0.0 * XX, XZ)
+            + 2.0 * w1 * on_normal(dot(dX, X), dot(dX, Z) + dot(dZ, X), 0.0 * XX, dot(dZ, Z))
+            + on_normal(dot(ddZ, X), dot(ddZ, Z) - dot(ddX, X), 0.0 * XX, -dot(ddX, Z)))
+    a_n_axis = side * (sd * ax + cd * az)
+    a_n_pitch = (0.5 * chord - x_f)[:, None] * side * dd_n
     return {
         "theta": xp.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
         "pitch_rate": pitch, "a_n": a_n_axis + a_n_pitch,   # mid-chord normal acceleration
-        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": dot(a_axis, d),
-        "v_span": v_span, "speed": xp.sqrt(dot(v, v)), "side": side,
-        "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "span": Y,
-        "point": tuple(rr * y for y in Y), "v_axis": v_axis,
+        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": sd * az - cd * ax,
+        "v_span": vy, "v_wing": (vx, vy, vz), "side": side,
+        "e_eta": (mx, 0.0, mz), "e_zeta": (side * mz, 0.0, -side * mx), "e_xi": (0.0, side, 0.0),
+        "rotation": R, "r": rr, "v_axis_wing": v_axis,
     }
 
 
@@ -169,5 +193,6 @@ def motion_loads(M, dM, ddM, el, span_length, u_inf_body, twist, amplitude, rho,
                           mean_chord=mean_chord, a_n_pitch=sk["a_n_pitch"], a_t=sk["a_t"])
     spanwise = None
     if not is_zero(co.spanwise_drag):
-        spanwise = forces.spanwise_drag(sk["v_span"], sk["speed"], c, rho, co)
+        speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
+        spanwise = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
     return span_loads(terms, sk, el.dr, COMPONENTS, spanwise), sk

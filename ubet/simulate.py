@@ -1,7 +1,9 @@
-"""From kinematics to forces: per-element terms -> span integration -> frames -> labelled result.
+"""The paper's hover case: its conditions and resolution, and the labelled result of one wingbeat.
 
-:func:`wing_loads` is the whole model on any backend (NumPy or PyTensor coefficients);
-:func:`simulate` runs it with NumPy and returns an ``xarray.Dataset`` of one wingbeat.
+The kinematics are the special case of a rigid-wing motion (:func:`ubet.frames.hover_rotation`)
+and run on the one motion path (:mod:`ubet.sections`): :func:`wing_loads` is the whole model on
+any backend (NumPy, torch or PyTensor); :func:`simulate` runs it on NumPy or torch and returns
+an ``xarray.Dataset`` of one wingbeat.
 """
 
 from __future__ import annotations
@@ -13,24 +15,24 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import forces
-from .backend import namespace
 from .coefficients import Coefficients
 from .errors import ConditionsError, UBETError, positive, within
 from .frames import (
     geometric_aoa,
+    hover_rotation,
     lift_drag_feather,
+    moment_about,
     normalise,
     reference_velocity,
     reversal_weight,
     stroke_sign,
-    wing_to_body,
 )
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
-from .sections import COMPONENTS, section_loads
+from .sections import COMPONENTS, hover_twist, motion_loads, section_loads
 
-__all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS"]
+__all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS",
+           "section_loads"]
 
 
 #: plausibility bounds of the conditions (outside them a value is a typo or a unit slip, and
@@ -108,39 +110,26 @@ class Case:
     induced_velocity: bool = True
 
 
-def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
-                  co: Coefficients, induced_velocity: bool = True):
-    """Per-unit-span (F_zeta, F_eta, M_xi) of each force term for the paper's hover kinematics,
-    arrays (n_span, n_time)."""
-    xp = namespace(state.theta_r, rho, *co.lift_drag_params())
-    r, c, x_f = el.r[:, None], el.chord[:, None], el.x_f[:, None]
-    theta_r = state.theta_r
-    sin_r, cos_r = xp.sin(theta_r), xp.cos(theta_r)
-    theta = geometric_aoa(theta_r, stroke)
-    v_t = xp.abs(r * state.dpsi)
-    k = forces.induced_velocity_factor(c, r, flapping_amplitude) if induced_velocity else None
-    a_n, a_n_pitch, a_t = forces.added_mass_acceleration_parts(
-        r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r, state.ddtheta_r)
-    R = el.r[-1] + 0.5 * el.dr
-    out = section_loads(theta, sin_r, cos_r, stroke, v_t, state.dtheta_r, a_n, k, c, x_f, rho,
-                        co, speed_ratio=r / R, mean_chord=xp.sum(el.chord) / el.chord.shape[0],
-                        a_n_pitch=a_n_pitch, a_t=a_t)
-    out["theta"] = theta
-    return out
-
-
-def wing_loads(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
+def wing_loads(state: KinematicState, el: SpanElements, flapping_amplitude, rho,
                co: Coefficients, induced_velocity: bool = True):
-    """Span-integrated wing-frame loads per component: ``{name: (F_zeta, F_eta, M_xi, rF_zeta)}``
-    with F [N], M_xi [N m] about the feather axis and rF_zeta = int r dF_zeta [N m], each (n_time,).
+    """The paper's hover kinematics ``state`` on the one motion path: the rotation of
+    :func:`ubet.frames.hover_rotation` with the rotation angle theta_r as twist
+    (:func:`ubet.sections.hover_twist`) through :func:`ubet.sections.motion_loads`, on any
+    backend (NumPy, torch or PyTensor arrays and coefficients).
+
+    Returns ``{component: loads}`` with span-integrated ``F_zeta``, ``F_eta`` [N] (wing frame),
+    ``M_xi`` [N m] about the feather axis, ``F_body`` and ``M_pivot`` (body-frame triples, the
+    moment about the pivot) and the aerodynamic power ``P`` [W], each over time (n_time,).
     """
-    terms = section_terms(state, el, stroke, flapping_amplitude, rho, co, induced_velocity)
-    xp = namespace(*terms["translational"])
+    M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
+    loads, _ = motion_loads(M, dM, ddM, el, el.r[-1] + 0.5 * el.dr, (0.0, 0.0, 0.0),
+                            hover_twist(state), flapping_amplitude, rho, co, induced_velocity)
     out = {}
     for name in COMPONENTS:
-        fz, fe, m = terms[name]
-        out[name] = (xp.sum(fz, axis=0) * el.dr, xp.sum(fe, axis=0) * el.dr,
-                     xp.sum(m, axis=0) * el.dr, xp.sum(fz * el.r[:, None], axis=0) * el.dr)
+        f_zeta, _, f_eta = loads[name]["F_wing"]
+        out[name] = {"F_zeta": f_zeta, "F_eta": f_eta, "M_xi": loads[name]["M_xi"],
+                     "F_body": loads[name]["F"], "M_pivot": loads[name]["M"],
+                     "P": loads[name]["P"]}
     return out
 
 
@@ -159,7 +148,7 @@ def _engine(engine: str) -> str:
     return "torch"
 
 
-def _on_torch(state: KinematicState, el: SpanElements, stroke):
+def _on_torch(state: KinematicState, el: SpanElements):
     """The same arrays as float64 torch tensors (the forward model is ~10x faster there, because
     torch's vectorised sin/cos are; results agree with NumPy to rounding)."""
     import torch
@@ -170,18 +159,19 @@ def _on_torch(state: KinematicState, el: SpanElements, stroke):
     state = dataclasses.replace(state, **{f.name: t(getattr(state, f.name))
                                           for f in dataclasses.fields(state)})
     el = SpanElements(r=t(el.r), dr=el.dr, chord=t(el.chord), x_f=t(el.x_f))
-    return state, el, t(stroke)
+    return state, el
 
 
-def loads_numpy(state, el, stroke, psi_f, rho, co, engine="auto", induced_velocity=True):
+def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True):
     """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine``."""
     if _engine(engine) == "numpy":
-        return wing_loads(state, el, stroke, psi_f, rho, co, induced_velocity)
+        return wing_loads(state, el, psi_f, rho, co, induced_velocity)
     import torch
 
     with torch.no_grad():
-        out = wing_loads(*_on_torch(state, el, stroke), psi_f, rho, co, induced_velocity)
-    return {k: tuple(v.numpy() for v in vals) for k, vals in out.items()}
+        out = wing_loads(*_on_torch(state, el), psi_f, rho, co, induced_velocity)
+    return {k: {n: tuple(x.numpy() for x in v) if isinstance(v, tuple) else v.numpy()
+                for n, v in vals.items()} for k, vals in out.items()}
 
 
 def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
@@ -204,15 +194,23 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     if psi_f <= 0:
         raise UBETError("the flapping angle psi does not vary: flapping amplitude is zero, so the "
                         "reference velocity U = 2 Psi_F r2 f and the coefficients are undefined")
-    loads = loads_numpy(state, el, stroke, psi_f, rho, case.coefficients, engine,
+    loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine,
                         case.induced_velocity)
 
     comps = ["total", *COMPONENTS]
-    stacked = np.array([np.sum([loads[c] for c in COMPONENTS], axis=0)] +
-                       [loads[c] for c in COMPONENTS])  # (component, 4, n_t)
-    fz, fe, mxi, rfz = (stacked[:, i] for i in range(4))
+
+    def stacked(name, axis=None):
+        """(component, n_t), the total first."""
+        per = [loads[c][name] if axis is None else loads[c][name][axis] for c in COMPONENTS]
+        return np.array([np.sum(per, axis=0), *per])
+
+    fz, fe, mxi = stacked("F_zeta"), stacked("F_eta"), stacked("M_xi")
     L, D, Mf = lift_drag_feather(fz, fe, mxi, reversal_weight(state.dpsi, stroke))
-    X, Y, Z, M = wing_to_body(fz, fe, rfz, mxi, state.psi, cond.cg_y, cond.cg_z)
+    X, Y, Z = (stacked("F_body", i) for i in range(3))
+    # pitching moment about the CG at (y, z) = (cg_y, cg_z), x component (positive nose-down:
+    # a lift behind the CG gives M > 0, the sign of the paper's Table 3)
+    M = moment_about(tuple(stacked("M_pivot", i) for i in range(3)), (X, Y, Z),
+                     (0.0, cond.cg_y, cond.cg_z))[0]
 
     S, cbar, r2 = wing.area, wing.mean_chord, wing.r2
     U = reference_velocity(psi_f, r2, f)
