@@ -18,9 +18,11 @@ from __future__ import annotations
 import numpy as np
 
 from .backend import namespace
+from .errors import UBETError
 
 __all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "geometric_aoa",
-           "reference_velocity", "reference_force", "normalise", "rot_x", "rot_y", "rot_z",
+           "reference_velocity", "require_flapping", "reference_force", "normalise", "rot_x",
+           "rot_y", "rot_z",
            "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "hover_rotation",
            "rows", "stack_rows", "dot", "cross", "in_frame", "to_body", "moment_about",
            "span_loads"]
@@ -234,6 +236,15 @@ def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):
 def reference_velocity(flapping_amplitude, r2, frequency):
     """U = 2 Psi_F r2 f [m/s], the mean velocity at r2 (section 2.3.3)."""
     return 2.0 * flapping_amplitude * r2 * frequency
+
+
+def require_flapping(amplitude):
+    """The stroke amplitude Phi [rad], or a one-line error where the wing does not flap."""
+    if not amplitude > 0:
+        raise UBETError("the wing does not flap: flapping amplitude is zero, so the reference "
+                        "velocity U = 2 Phi r2 f, the induced-velocity factor and the "
+                        "coefficients are undefined")
+    return amplitude
 
 
 def reference_force(rho, U, area):

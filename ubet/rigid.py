@@ -30,6 +30,7 @@ from .frames import (
     hover_rotation,
     reference_force,
     reference_velocity,
+    require_flapping,
     rot_x,
     rot_y,
     rot_z,
@@ -209,10 +210,7 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     u_inf = motion.free_stream_body()
     if induced_velocity is None:
         induced_velocity = bool(np.all(u_inf == 0))
-    amplitude = motion.stroke_amplitude(f)
-    if amplitude <= 0:
-        raise UBETError("the wing does not flap (stroke amplitude zero): the reference velocity "
-                        "U = 2 Phi r2 f and the induced-velocity factor are undefined")
+    amplitude = require_flapping(motion.stroke_amplitude(f))
     loads, sk = motion_loads(M, dM, ddM, el, wing.span, u_inf, twist, amplitude, rho, co,
                              induced_velocity)
 

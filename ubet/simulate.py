@@ -24,6 +24,7 @@ from .frames import (
     moment_about,
     normalise,
     reference_velocity,
+    require_flapping,
     reversal_weight,
     stroke_sign,
 )
@@ -190,10 +191,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     el = wing.elements(n_s)
     state = kin.evaluate(t, f, el.r / wing.span)
     stroke = stroke_sign(state.dpsi, state.ddpsi)
-    psi_f = kin.flapping_amplitude(f)
-    if psi_f <= 0:
-        raise UBETError("the flapping angle psi does not vary: flapping amplitude is zero, so the "
-                        "reference velocity U = 2 Psi_F r2 f and the coefficients are undefined")
+    psi_f = require_flapping(kin.flapping_amplitude(f))
     loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine,
                         case.induced_velocity)
 
