@@ -102,18 +102,11 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     pitch = side * (omega_span + w1)
     # section normal e_xi' x d = side (sd x_w + cd z_w). The chord d = sd Z - cd X (body frame)
     # has d'' = sd A + cd B with A = w2 X - w1^2 Z + 2 w1 dX + ddZ, B = w2 Z + w1^2 X + 2 w1 dZ
-    # - ddX; on the normal: sd^2 A.X + sd cd (A.Z + B.X) + cd^2 B.Z, grouped by the (n_t,)
-    # products of the rows
-    ss, cc, sc = sd * sd, cd * cd, sd * cd
-
-    def on_normal(xx, xz, zx, zz):
-        """sd^2 xx + sd cd (xz + zx) + cd^2 zz for time series xx = U.X, ..., zz = V.Z."""
-        return ss * xx + sc * (xz + zx) + cc * zz
-
-    XX, XZ, ZX, ZZ = dot(X, X), dot(X, Z), dot(Z, X), dot(Z, Z)
-    dd_n = (w2 * on_normal(XX, ZX, XZ, ZZ) + w1**2 * on_normal(-ZX, XX - ZZ, 0.0 * XX, XZ)
-            + 2.0 * w1 * on_normal(dot(dX, X), dot(dX, Z) + dot(dZ, X), 0.0 * XX, dot(dZ, Z))
-            + on_normal(dot(ddZ, X), dot(ddZ, Z) - dot(ddX, X), 0.0 * XX, -dot(ddX, Z)))
+    # - ddX. On the normal, with the rows orthonormal (X.X = Z.Z = 1, X.Z = 0, and so
+    # X.dX = Z.dZ = 0, X.dZ + Z.dX = 0): d'' . (sd X + cd Z) = w2 + sd^2 ddZ.X
+    # + sd cd (ddZ.Z - ddX.X) - cd^2 ddX.Z
+    dd_n = (w2 + (sd * sd) * dot(ddZ, X) + (sd * cd) * (dot(ddZ, Z) - dot(ddX, X))
+            - (cd * cd) * dot(ddX, Z))
     a_n_axis = side * (sd * ax + cd * az)
     a_n_pitch = (0.5 * chord - x_f)[:, None] * side * dd_n
     return {
