@@ -24,7 +24,7 @@ __all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "geometric_aoa
            "reference_velocity", "require_flapping", "reference_force", "normalise", "rot_x",
            "rot_y", "rot_z",
            "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "hover_rotation",
-           "rows", "stack_rows", "dot", "cross", "in_frame", "to_body", "moment_about",
+           "rows", "stack_rows", "dot", "cross", "to_body", "moment_about",
            "span_loads"]
 
 
@@ -56,13 +56,9 @@ def stack_rows(R):
                      for row in R], 1)
 
 
-def in_frame(R, v):
-    """The triple ``v`` in the frame whose axes (in v's frame) are the rows of ``R``."""
-    return tuple(dot(axis, v) for axis in R)
-
-
 def to_body(R, v):
-    """The triple ``v`` given in the frame of :func:`in_frame` back in v's original frame."""
+    """The triple ``v`` given in the frame whose axes are the rows of ``R`` (e.g. the wing
+    frame, rows of the body -> wing rotation) in the frame of those rows (the body frame)."""
     return tuple(v[0] * R[0][j] + v[1] * R[1][j] + v[2] * R[2][j] for j in range(3))
 
 
