@@ -2,12 +2,11 @@
 attitude and a free stream, in the convention of the FLUSI/WABBIT solvers; blade-element
 velocities, angles of attack and accelerations from the full rigid-body motion.
 
-The force terms are those of the hover path (:func:`ubet.simulate.section_loads`), evaluated in
-a per-element frame that makes every section look like the paper's upstroke: ``e_eta'`` along
-the section's motion through the air, ``e_zeta'`` normal to it in the section plane on the side
-away from the trailing edge, ``e_xi' = e_eta' x e_zeta'`` (+- the span axis). The paper's hover
-case is the special case with a horizontal stroke plane, no deviation and no free stream
-(:class:`HoverMotion`), and gives the hover path's results to rounding.
+The motion gives the body -> wing rotation and its time derivatives; the section kinematics,
+force terms, span integration and frames are those of the one motion path
+(:func:`ubet.sections.motion_loads`). The paper's hover case is the special case with a
+horizontal stroke plane, no deviation and no free stream (:class:`HoverMotion`), and
+:func:`ubet.simulate.simulate` runs it on the same path.
 
 Rotation matrices are FLUSI's *passive* ones (``x_wing = M x_body``):
 ``M_wing_r = Ry(-alpha) Rz(theta) Rx(-phi) Rx(pi) Ry(eta)``,
@@ -21,53 +20,33 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from .coefficients import Coefficients, is_zero
+from .coefficients import Coefficients
 from .errors import KinematicsError, UBETError, positive, real_array
-from .forces import induced_velocity_factor, spanwise_drag
+from .frames import (
+    hover_rotation,
+    reference_force,
+    reference_velocity,
+    require_flapping,
+    rot_x,
+    rot_y,
+    rot_z,
+    rotation_factors,
+    stack_rows,
+    stroke_plane_loads,
+    stroke_plane_matrix,
+)
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
-from .simulate import COMPONENTS, Conditions, Discretisation, section_loads
+from .sections import COMPONENTS, Twist, hover_twist, motion_loads, section_kinematics
+from .simulate import Conditions, Discretisation
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
            "section_kinematics", "simulate_rigid", "angular_velocity", "stroke_plane_loads",
            "project", "RigidCase", "simulate_case"]
-
-
-def _rot(axis, a):
-    """FLUSI's passive rotation matrices and their first two derivatives in the angle."""
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    if axis == "x":
-        R = [[o, z, z], [z, c, s], [z, -s, c]]
-        dR = [[z, z, z], [z, -s, c], [z, -c, -s]]
-        ddR = [[z, z, z], [z, -c, -s], [z, s, -c]]
-    elif axis == "y":
-        R = [[c, z, -s], [z, o, z], [s, z, c]]
-        dR = [[-s, z, -c], [z, z, z], [c, z, -s]]
-        ddR = [[-c, z, s], [z, z, z], [-s, z, -c]]
-    else:
-        R = [[c, s, z], [-s, c, z], [z, z, o]]
-        dR = [[-s, c, z], [-c, -s, z], [z, z, z]]
-        ddR = [[-c, -s, z], [s, -c, z], [z, z, z]]
-    return tuple(np.moveaxis(np.array(m), (0, 1), (-2, -1)) for m in (R, dR, ddR))
-
-
-def rot_x(a):
-    return _rot("x", a)[0]
-
-
-def rot_y(a):
-    return _rot("y", a)[0]
-
-
-def rot_z(a):
-    return _rot("z", a)[0]
 
 
 def _chain(factors):
@@ -80,7 +59,7 @@ def _chain(factors):
 
 
 def _angle_factor(axis, sign, value, d1, d2):
-    R, dR, ddR = _rot(axis, sign * value)
+    R, dR, ddR = rotation_factors(axis, sign * value)
     return R, sign * d1[:, None, None] * dR, sign * d2[:, None, None] * dR + (
         d1**2)[:, None, None] * ddR
 
@@ -149,9 +128,7 @@ class WingAngleMotion:
         ang = self.angles(t, frequency)
         n = t.size
         sign = -1.0 if self.side == "right" else 1.0
-        stroke = rot_y(self.stroke_plane)
-        if self.side == "right":
-            stroke = rot_x(np.pi) @ stroke
+        stroke = stroke_plane_matrix(self.stroke_plane, self.side)
         const = (np.broadcast_to(stroke, (n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)))
         return _chain([_angle_factor("y", sign, *ang["alpha"]),
                        _angle_factor("z", 1.0, *ang["theta"]),
@@ -163,10 +140,7 @@ class WingAngleMotion:
     def stroke_normal(self):
         """Unit normal of the stroke plane in the body frame: x of FLUSI's stroke frame (the
         positional angle phi turns the span about it)."""
-        stroke = rot_y(self.stroke_plane)
-        if self.side == "right":
-            stroke = rot_x(np.pi) @ stroke
-        return stroke[0]
+        return stroke_plane_matrix(self.stroke_plane, self.side)[0]
 
     def stroke_amplitude(self, frequency, n=4096):
         """Peak-to-peak positional angle Phi [rad] over one cycle."""
@@ -178,9 +152,10 @@ class WingAngleMotion:
 class HoverMotion:
     """The paper's kinematics (section 2.1) as a rigid-body motion of the root section.
 
-    Wing axes in the body frame: x_w = z (up, toward the leading edge of the root section whose
-    theta_r = 90 deg), y_w = e_xi = (cos psi, sin psi, 0), z_w = e_eta. The spanwise rotation
-    angle enters as the twist delta = theta_r(r, t) - 90 deg (:meth:`twist`).
+    Wing axes in the body frame (:func:`ubet.frames.hover_rotation`): x_w = z (up, toward the
+    leading edge of the root section whose theta_r = 90 deg), y_w = e_xi = (cos psi, sin psi, 0),
+    z_w = e_eta. The spanwise rotation angle enters as the twist delta = theta_r(r, t) - 90 deg
+    (:meth:`twist`, :func:`ubet.sections.hover_twist`).
     """
 
     kinematics: Kinematics
@@ -195,16 +170,7 @@ class HoverMotion:
 
     def rotation(self, t, frequency):
         psi, d1, d2 = self.kinematics.psi.evaluate(np.asarray(t, dtype=float), frequency)
-        c, s, z, o = np.cos(psi), np.sin(psi), np.zeros_like(psi), np.ones_like(psi)
-        M = np.stack([np.stack([z, z, o], -1), np.stack([c, s, z], -1),
-                      np.stack([-s, c, z], -1)], 1)
-        dM = np.stack([np.stack([z, z, z], -1), np.stack([-s, c, z], -1),
-                       np.stack([-c, -s, z], -1)], 1)
-        ddM = (d2[:, None, None] * dM
-               + (d1**2)[:, None, None] * np.stack([np.stack([z, z, z], -1),
-                                                    np.stack([-c, -s, z], -1),
-                                                    np.stack([s, -c, z], -1)], 1))
-        return M, d1[:, None, None] * dM, ddM
+        return tuple(stack_rows(R) for R in hover_rotation(psi, d1, d2))
 
     def stroke_amplitude(self, frequency):
         return self.kinematics.flapping_amplitude(frequency)
@@ -213,73 +179,7 @@ class HoverMotion:
         return np.array([0.0, 0.0, 1.0])
 
     def twist(self, t, frequency, r_over_R):
-        st = self.kinematics.evaluate(t, frequency, r_over_R)
-        return Twist(st.theta_r - np.pi / 2, st.dtheta_r, st.ddtheta_r)
-
-
-@dataclass(frozen=True)
-class Twist:
-    """Spanwise twist delta(r, t) about +y_w and its time derivatives, arrays (n_span, n_t)."""
-
-    delta: np.ndarray
-    ddelta: np.ndarray
-    dddelta: np.ndarray
-
-
-def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | None = None):
-    """Per-element quantities for :func:`ubet.simulate.section_loads` from the rigid motion.
-
-    ``M, dM, ddM`` (n_t, 3, 3) body -> wing; ``r``, ``chord``, ``x_f`` (n_span,); ``u_inf_body``
-    the air velocity in the body frame. Returns a dict of (n_span, n_t) scalars (theta, sin,
-    cos, V_T, pitch rate, a_n) and (n_span, n_t, 3) vectors (e_eta', e_zeta', e_xi', point).
-    """
-    n_s, n_t = r.size, M.shape[0]
-    X, Y, Z = M[:, 0, :], M[:, 1, :], M[:, 2, :]
-    dX, dY, dZ = dM[:, 0, :], dM[:, 1, :], dM[:, 2, :]
-    ddX, ddY, ddZ = ddM[:, 0, :], ddM[:, 1, :], ddM[:, 2, :]
-    if twist is None:
-        zero = np.zeros((n_s, n_t))
-        twist = Twist(zero, zero, zero)
-    cd, sd = np.cos(twist.delta)[..., None], np.sin(twist.delta)[..., None]
-    w1, w2 = twist.ddelta[..., None], twist.dddelta[..., None]
-    d = -cd * X + sd * Z                                      # chord, leading -> trailing edge
-    ddd = (w2 * (sd * X + cd * Z) + w1**2 * (cd * X - sd * Z)
-           + 2.0 * w1 * (sd * dX + cd * dZ) - cd * ddX + sd * ddZ)
-    rr = r[:, None, None]
-    s_mid = (0.5 * chord - x_f)[:, None, None]
-    v = rr * dY - np.asarray(u_inf_body)                      # feather-axis point rel. to air
-    span = np.broadcast_to(Y, (n_s, n_t, 3))
-    w_perp = v - np.sum(v * span, -1, keepdims=True) * span
-    v_t = np.linalg.norm(w_perp, axis=-1)
-    # direction of motion; where the section is at rest, the motion that is starting
-    a_axis = rr * ddY
-    a_perp = a_axis - np.sum(a_axis * span, -1, keepdims=True) * span
-    scale = max(float(v_t.max()), 1e-300)
-    at_rest = v_t <= 1e-12 * scale
-    fallback = np.where((np.linalg.norm(a_perp, axis=-1) > 0)[..., None], a_perp,
-                        np.broadcast_to(Z, (n_s, n_t, 3)))
-    m = np.where(at_rest[..., None], fallback, w_perp)
-    m = m / np.linalg.norm(m, axis=-1, keepdims=True)
-    v_t = np.where(at_rest, 0.0, v_t)
-    e0 = np.cross(span, m)
-    s_l = np.where(np.sum(d * e0, -1) > 0, -1.0, 1.0)
-    e_l = s_l[..., None] * e0
-    e_xi = s_l[..., None] * span
-    sin_t = np.clip(-np.sum(d * e_l, -1), 0.0, 1.0)
-    cos_t = -np.sum(d * m, -1)
-    # wing angular velocity: [omega_w]x = M dM^T, so omega . y_w = X . dZ = -Z . dX
-    omega_span = 0.5 * (np.sum(X * dZ, -1) - np.sum(Z * dX, -1))
-    pitch = s_l * (omega_span[None, :] + twist.ddelta)
-    n_vec = np.cross(e_xi, d)
-    a_n_axis = np.sum(a_axis * n_vec, -1)
-    a_n_pitch = np.sum((s_mid * ddd) * n_vec, -1)
-    return {
-        "theta": np.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
-        "pitch_rate": pitch, "a_n": a_n_axis + a_n_pitch,   # mid-chord normal acceleration
-        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": np.sum(a_axis * d, -1),
-        "v_span": np.sum(v * span, -1), "speed": np.linalg.norm(v, axis=-1),
-        "e_eta": m, "e_zeta": e_l, "e_xi": e_xi, "point": rr * Y, "span": span,
-    }
+        return hover_twist(self.kinematics.evaluate(t, frequency, r_over_R))
 
 
 def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
@@ -310,53 +210,22 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     u_inf = motion.free_stream_body()
     if induced_velocity is None:
         induced_velocity = bool(np.all(u_inf == 0))
-    amplitude = motion.stroke_amplitude(f)
-    if amplitude <= 0:
-        raise UBETError("the wing does not flap (stroke amplitude zero): the reference velocity "
-                        "U = 2 Phi r2 f and the induced-velocity factor are undefined")
-    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, twist)
-    c, x_f = el.chord[:, None], el.x_f[:, None]
-    k = induced_velocity_factor(c, el.r[:, None], amplitude) if induced_velocity else None
-    # U_t of Eq. (11): speed of the tip (r = R) through the air, normal to the span
-    w_tip = wing.span * dM[:, 1, :] - u_inf
-    w_tip = w_tip - np.sum(w_tip * M[:, 1, :], -1, keepdims=True) * M[:, 1, :]
-    v_tip = np.linalg.norm(w_tip, axis=-1)[None, :]
-    ratio = np.divide(sk["v_t"], v_tip, out=(el.r / wing.span)[:, None] + 0.0 * sk["v_t"],
-                      where=v_tip > 1e-12 * max(float(v_tip.max()), 1e-300))
-    terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
-                          sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
-                          mean_chord=float(np.mean(el.chord)), a_n_pitch=sk["a_n_pitch"],
-                          a_t=sk["a_t"])
-    F_b: Any = []
-    M_b: Any = []
-    M_xi: Any = []
-    P: Any = []
-    v_axis = el.r[:, None, None] * dM[None, :, 1, :]          # feather-axis points, body frame
-    f_span = None
-    if not is_zero(co.spanwise_drag):
-        f_span = spanwise_drag(sk["v_span"], sk["speed"], c, rho, co)
-    for comp in COMPONENTS:
-        fz, fe, mx = terms[comp]
-        F = (fe[..., None] * sk["e_eta"] + fz[..., None] * sk["e_zeta"]) * el.dr
-        if comp == "translational" and f_span is not None:
-            F = F + (f_span * el.dr)[..., None] * sk["span"]
-        Mv = np.cross(sk["point"], F) + (mx * el.dr)[..., None] * sk["e_xi"]
-        F_b.append(F.sum(0))
-        M_b.append(Mv.sum(0))
-        M_xi.append(np.sum(Mv * sk["span"], -1).sum(0))
-        # power the wing gives the air: minus the aerodynamic load times the section velocity
-        # (relative to the body), the pitching couple times the section's rate about its span
-        P.append(-(np.sum(F * v_axis, -1) + mx * el.dr * sk["pitch_rate"]).sum(0))
-    F_b = np.array([np.sum(F_b, 0), *F_b])       # (component, time, axis)
-    M_b = np.array([np.sum(M_b, 0), *M_b])
-    M_xi = np.array([np.sum(M_xi, 0), *M_xi])
-    P = np.array([np.sum(P, 0), *P])
+    amplitude = require_flapping(motion.stroke_amplitude(f))
+    loads, sk = motion_loads(M, dM, ddM, el, wing.span, u_inf, twist, amplitude, rho, co,
+                             induced_velocity)
+
+    def stacked(key, vector=True):
+        """(component, time[, axis]) with the total first."""
+        per = [np.stack(loads[c][key], -1) if vector else loads[c][key] for c in COMPONENTS]
+        return np.array([np.sum(per, 0), *per])
+
+    F_b, M_b, M_xi, P = stacked("F"), stacked("M"), stacked("M_xi", False), stacked("P", False)
     Mg = motion.body_matrix().T
     F_g = F_b @ Mg.T
     M_g = M_b @ Mg.T
-    F_w = np.einsum("tij,ctj->cti", M, F_b)
-    U = 2.0 * amplitude * wing.r2 * f
-    q = 0.5 * rho * U**2 * wing.area
+    F_w = stacked("F_wing")
+    U = reference_velocity(amplitude, wing.r2, f)
+    q = reference_force(rho, U, wing.area)
     dims = ("component", "time", "axis")
     data = {
         "F_body": (dims, F_b, {"units": "N", "long_name": "force on the wing, body frame"}),
@@ -391,22 +260,6 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     )
 
 
-def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):
-    """Lift, drag and feather moment in the sense of the paper's Eqs. (18)-(20) for any rigid
-    motion, applied the same way to model and reference: ``L`` = F . n (stroke-plane normal),
-    ``D`` = -F . e_m with e_m the direction in which the span axis moves in the stroke plane,
-    ``M_xi`` = M . e_span about the span axis through the pivot. Arrays (n_t, 3) in, (n_t,)
-    out."""
-    M, dM, _ = motion.rotation(np.asarray(t, float), frequency)
-    n = motion.stroke_normal()
-    e_m = dM[:, 1, :] - np.outer(dM[:, 1, :] @ n, n)
-    norm = np.linalg.norm(e_m, axis=1, keepdims=True)
-    e_m = np.divide(e_m, norm, out=np.zeros_like(e_m), where=norm > 0)
-    F_body, M_pivot_body = np.asarray(F_body), np.asarray(M_pivot_body)
-    return {"L": F_body @ n, "D": -np.sum(F_body * e_m, 1),
-            "M_xi": np.sum(M_pivot_body * M[:, 1, :], 1)}
-
-
 def project(vectors_global, motion, t, frequency, frame):
     """Global-frame vectors (n_t, 3) in the ``body``, ``stroke`` or ``wing`` frame."""
     v = np.asarray(vectors_global, float)
@@ -419,10 +272,7 @@ def project(vectors_global, motion, t, frequency, frame):
     if frame == "stroke":
         if not hasattr(motion, "stroke_plane"):
             return body
-        S = rot_y(motion.stroke_plane)
-        if motion.side == "right":
-            S = rot_x(np.pi) @ S
-        return body @ S.T
+        return body @ stroke_plane_matrix(motion.stroke_plane, motion.side).T
     raise UBETError(f"frame must be 'body', 'stroke' or 'wing', got {frame!r}")
 
 

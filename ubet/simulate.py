@@ -1,7 +1,9 @@
-"""From kinematics to forces: per-element terms -> span integration -> frames -> labelled result.
+"""The paper's hover case: its conditions and resolution, and the labelled result of one wingbeat.
 
-:func:`wing_loads` is the whole model on any backend (NumPy or PyTensor coefficients);
-:func:`simulate` runs it with NumPy and returns an ``xarray.Dataset`` of one wingbeat.
+The kinematics are the special case of a rigid-wing motion (:func:`ubet.frames.hover_rotation`)
+and run on the one motion path (:mod:`ubet.sections`): :func:`wing_loads` is the whole model on
+any backend (NumPy, torch or PyTensor); :func:`simulate` runs it on NumPy or torch and returns
+an ``xarray.Dataset`` of one wingbeat.
 """
 
 from __future__ import annotations
@@ -13,24 +15,26 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import forces
-from .backend import namespace
-from .coefficients import Coefficients, is_zero
+from .coefficients import Coefficients
 from .errors import ConditionsError, UBETError, positive, within
 from .frames import (
+    geometric_aoa,
+    hover_rotation,
     lift_drag_feather,
+    moment_about,
     normalise,
     reference_velocity,
+    require_flapping,
     reversal_weight,
     stroke_sign,
-    wing_to_body,
 )
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
+from .sections import COMPONENTS, hover_twist, motion_loads, section_loads
 
-__all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS"]
+__all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS",
+           "section_loads"]
 
-COMPONENTS = ("translational", "rotational", "added_mass")
 
 #: plausibility bounds of the conditions (outside them a value is a typo or a unit slip, and
 #: the forces, which grow as f^2, overflow or vanish)
@@ -107,75 +111,26 @@ class Case:
     induced_velocity: bool = True
 
 
-def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
-                  co: Coefficients, speed_ratio=None, mean_chord=None, a_n_pitch=None,
-                  a_t=None):
-    """The force and moment terms of one set of sections, in the hover frame of the paper.
-
-    ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
-    +1 when moving along +eta; ``v_t`` section speed [m/s]; ``dtheta_r`` pitch rate about +xi
-    [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2], or with
-    ``a_n_pitch`` given the feather axis' normal acceleration (the split of
-    :func:`ubet.forces.added_mass_force`); ``a_t`` the chordwise acceleration of the feather
-    axis (``dtheta_r`` also drives the chordwise added mass of pitching); ``k`` the factor of
-    Eq. (1), or None to switch the induced velocity off. Both the hover path below and the
-    general rigid-wing path (:mod:`ubet.rigid`) call this, so each term exists once.
-    Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
-    """
-    phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
-    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, chord, rho, co)
-    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
-                                      co)
-    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
-                                               speed_ratio, mean_chord)
-    m_r = (co.x_cp_rotational * chord - x_f) * fn_r
-    if not is_zero(co.rotational_drag):
-        fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
-        fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
-    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
-                                               a_t)
-    m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
-    if not is_zero(co.added_mass_pitch_chordwise):  # along the chord: no M_xi
-        fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho,
-                                                       co)
-        fz_a, fe_a = fz_a + fz_c, fe_a + fe_c
-    return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
-            "added_mass": (fz_a, fe_a, m_a), "phi": phi}
-
-
-def section_terms(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
-                  co: Coefficients, induced_velocity: bool = True):
-    """Per-unit-span (F_zeta, F_eta, M_xi) of each force term for the paper's hover kinematics,
-    arrays (n_span, n_time)."""
-    xp = namespace(state.theta_r, rho, *co.lift_drag_params())
-    r, c, x_f = el.r[:, None], el.chord[:, None], el.x_f[:, None]
-    theta_r = state.theta_r
-    sin_r, cos_r = xp.sin(theta_r), xp.cos(theta_r)
-    theta = forces.geometric_aoa(theta_r, stroke)
-    v_t = xp.abs(r * state.dpsi)
-    k = forces.induced_velocity_factor(c, r, flapping_amplitude) if induced_velocity else None
-    a_n, a_n_pitch, a_t = forces.added_mass_acceleration_parts(
-        r, c, x_f, state.dpsi, state.ddpsi, sin_r, cos_r, state.ddtheta_r)
-    R = el.r[-1] + 0.5 * el.dr
-    out = section_loads(theta, sin_r, cos_r, stroke, v_t, state.dtheta_r, a_n, k, c, x_f, rho,
-                        co, speed_ratio=r / R, mean_chord=xp.sum(el.chord) / el.chord.shape[0],
-                        a_n_pitch=a_n_pitch, a_t=a_t)
-    out["theta"] = theta
-    return out
-
-
-def wing_loads(state: KinematicState, el: SpanElements, stroke, flapping_amplitude, rho,
+def wing_loads(state: KinematicState, el: SpanElements, flapping_amplitude, rho,
                co: Coefficients, induced_velocity: bool = True):
-    """Span-integrated wing-frame loads per component: ``{name: (F_zeta, F_eta, M_xi, rF_zeta)}``
-    with F [N], M_xi [N m] about the feather axis and rF_zeta = int r dF_zeta [N m], each (n_time,).
+    """The paper's hover kinematics ``state`` on the one motion path: the rotation of
+    :func:`ubet.frames.hover_rotation` with the rotation angle theta_r as twist
+    (:func:`ubet.sections.hover_twist`) through :func:`ubet.sections.motion_loads`, on any
+    backend (NumPy, torch or PyTensor arrays and coefficients).
+
+    Returns ``{component: loads}`` with span-integrated ``F_zeta``, ``F_eta`` [N] (wing frame),
+    ``M_xi`` [N m] about the feather axis, ``F_body`` and ``M_pivot`` (body-frame triples, the
+    moment about the pivot) and the aerodynamic power ``P`` [W], each over time (n_time,).
     """
-    terms = section_terms(state, el, stroke, flapping_amplitude, rho, co, induced_velocity)
-    xp = namespace(*terms["translational"])
+    M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
+    loads, _ = motion_loads(M, dM, ddM, el, el.r[-1] + 0.5 * el.dr, (0.0, 0.0, 0.0),
+                            hover_twist(state), flapping_amplitude, rho, co, induced_velocity)
     out = {}
     for name in COMPONENTS:
-        fz, fe, m = terms[name]
-        out[name] = (xp.sum(fz, axis=0) * el.dr, xp.sum(fe, axis=0) * el.dr,
-                     xp.sum(m, axis=0) * el.dr, xp.sum(fz * el.r[:, None], axis=0) * el.dr)
+        f_zeta, _, f_eta = loads[name]["F_wing"]
+        out[name] = {"F_zeta": f_zeta, "F_eta": f_eta, "M_xi": loads[name]["M_xi"],
+                     "F_body": loads[name]["F"], "M_pivot": loads[name]["M"],
+                     "P": loads[name]["P"]}
     return out
 
 
@@ -194,7 +149,7 @@ def _engine(engine: str) -> str:
     return "torch"
 
 
-def _on_torch(state: KinematicState, el: SpanElements, stroke):
+def _on_torch(state: KinematicState, el: SpanElements):
     """The same arrays as float64 torch tensors (the forward model is ~10x faster there, because
     torch's vectorised sin/cos are; results agree with NumPy to rounding)."""
     import torch
@@ -205,18 +160,19 @@ def _on_torch(state: KinematicState, el: SpanElements, stroke):
     state = dataclasses.replace(state, **{f.name: t(getattr(state, f.name))
                                           for f in dataclasses.fields(state)})
     el = SpanElements(r=t(el.r), dr=el.dr, chord=t(el.chord), x_f=t(el.x_f))
-    return state, el, t(stroke)
+    return state, el
 
 
-def loads_numpy(state, el, stroke, psi_f, rho, co, engine="auto", induced_velocity=True):
+def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True):
     """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine``."""
     if _engine(engine) == "numpy":
-        return wing_loads(state, el, stroke, psi_f, rho, co, induced_velocity)
+        return wing_loads(state, el, psi_f, rho, co, induced_velocity)
     import torch
 
     with torch.no_grad():
-        out = wing_loads(*_on_torch(state, el, stroke), psi_f, rho, co, induced_velocity)
-    return {k: tuple(v.numpy() for v in vals) for k, vals in out.items()}
+        out = wing_loads(*_on_torch(state, el), psi_f, rho, co, induced_velocity)
+    return {k: {n: tuple(x.numpy() for x in v) if isinstance(v, tuple) else v.numpy()
+                for n, v in vals.items()} for k, vals in out.items()}
 
 
 def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
@@ -235,19 +191,24 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     el = wing.elements(n_s)
     state = kin.evaluate(t, f, el.r / wing.span)
     stroke = stroke_sign(state.dpsi, state.ddpsi)
-    psi_f = kin.flapping_amplitude(f)
-    if psi_f <= 0:
-        raise UBETError("the flapping angle psi does not vary: flapping amplitude is zero, so the "
-                        "reference velocity U = 2 Psi_F r2 f and the coefficients are undefined")
-    loads = loads_numpy(state, el, stroke, psi_f, rho, case.coefficients, engine,
+    psi_f = require_flapping(kin.flapping_amplitude(f))
+    loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine,
                         case.induced_velocity)
 
     comps = ["total", *COMPONENTS]
-    stacked = np.array([np.sum([loads[c] for c in COMPONENTS], axis=0)] +
-                       [loads[c] for c in COMPONENTS])  # (component, 4, n_t)
-    fz, fe, mxi, rfz = (stacked[:, i] for i in range(4))
+
+    def stacked(name, axis=None):
+        """(component, n_t), the total first."""
+        per = [loads[c][name] if axis is None else loads[c][name][axis] for c in COMPONENTS]
+        return np.array([np.sum(per, axis=0), *per])
+
+    fz, fe, mxi = stacked("F_zeta"), stacked("F_eta"), stacked("M_xi")
     L, D, Mf = lift_drag_feather(fz, fe, mxi, reversal_weight(state.dpsi, stroke))
-    X, Y, Z, M = wing_to_body(fz, fe, rfz, mxi, state.psi, cond.cg_y, cond.cg_z)
+    X, Y, Z = (stacked("F_body", i) for i in range(3))
+    # pitching moment about the CG at (y, z) = (cg_y, cg_z), x component (positive nose-down:
+    # a lift behind the CG gives M > 0, the sign of the paper's Table 3)
+    M = moment_about(tuple(stacked("M_pivot", i) for i in range(3)), (X, Y, Z),
+                     (0.0, cond.cg_y, cond.cg_z))[0]
 
     S, cbar, r2 = wing.area, wing.mean_chord, wing.r2
     U = reference_velocity(psi_f, r2, f)
@@ -284,7 +245,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
                              {"units": "rad", "long_name": "rotation angle at the stations"}),
         "theta_r_mean": ("time", theta_mean, {"units": "rad", "long_name": "rotation angle, mean "
                                               "of the stations (as in the paper's Fig. 13)"}),
-        "aoa_mean": ("time", np.where(stroke > 0, theta_mean, np.pi - theta_mean),
+        "aoa_mean": ("time", geometric_aoa(theta_mean, stroke),
                      {"units": "rad", "long_name": "geometric angle of attack of theta_r_mean"}),
     })
     ds = xr.Dataset(

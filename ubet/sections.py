@@ -1,0 +1,191 @@
+"""The one motion path of the model: a rigid (optionally twisted) wing's motion -> per-element
+section kinematics -> section loads -> span integration (:func:`ubet.frames.span_loads`).
+
+The force terms (:mod:`ubet.forces`) are evaluated in a per-element frame that makes every
+section look like the paper's upstroke: ``e_eta'`` along the section's motion through the air,
+``e_zeta'`` normal to it in the section plane on the side away from the trailing edge,
+``e_xi' = e_eta' x e_zeta'`` (+- the span axis). The paper's hover kinematics is the special
+case of a horizontal stroke plane, no deviation and no free stream
+(:func:`ubet.frames.hover_rotation`, :class:`ubet.rigid.HoverMotion`).
+
+Everything here is written against the array shim (:func:`ubet.backend.namespace`), with vectors
+as triples of arrays (:mod:`ubet.frames`): the same code runs on NumPy, torch (autograd) and
+PyTensor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import forces
+from .backend import namespace
+from .coefficients import Coefficients, is_zero
+from .frames import dot, rows, span_loads
+
+__all__ = ["COMPONENTS", "Twist", "hover_twist", "section_kinematics", "section_loads",
+           "motion_loads"]
+
+COMPONENTS = ("translational", "rotational", "added_mass")
+
+
+@dataclass(frozen=True)
+class Twist:
+    """Spanwise twist delta(r, t) about +y_w and its time derivatives, arrays (n_span, n_t)."""
+
+    delta: Any
+    ddelta: Any
+    dddelta: Any
+
+
+def hover_twist(state) -> Twist:
+    """The rotation angle theta_r(r, t) of the paper's kinematics (a
+    :class:`ubet.kinematics.KinematicState`) as the twist delta = theta_r - 90 deg about the span
+    of the rotation of :func:`ubet.frames.hover_rotation` (whose root section has theta_r = 90
+    deg)."""
+    return Twist(state.theta_r - 0.5 * np.pi, state.dtheta_r, state.ddtheta_r)
+
+
+def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | None = None):
+    """Per-element quantities for :func:`section_loads` from the rigid motion.
+
+    ``M, dM, ddM``: the body -> wing rotation and its time derivatives, (n_t, 3, 3) arrays or
+    triples of rows (:func:`ubet.frames.rows`); ``r``, ``chord``, ``x_f`` (n_span,); ``u_inf_body``
+    the air velocity in the body frame (3 numbers). In the wing frame the span is +y_w, the
+    leading edge toward +x_w, and a section twisted by delta about +y_w has its chord (leading to
+    trailing edge) along ``d = (-cos delta, 0, sin delta)``; its point on the feather axis is
+    ``r y_w``, which moves with ``r dy_w/dt`` (rows of ``dM``) relative to the body.
+
+    Returns a dict of (n_span, n_t) scalars (theta, sin, cos, v_t, pitch_rate, a_n and its parts,
+    a_t, v_span, side = e_xi' . y_w), the velocity of the feather-axis point through the air
+    ``v_wing`` in wing axes, the per-element directions ``e_eta``, ``e_zeta``,
+    ``e_xi`` as triples in the wing frame (:func:`ubet.frames.to_body` turns them into the body
+    frame), the rows ``rotation`` of ``M``, ``r`` (n_span, 1) and ``v_axis_wing``, the velocity
+    of the feather-axis point per unit r in wing axes.
+    """
+    R, dR, ddR = rows(M), rows(dM), rows(ddM)
+    (X, Y, Z), (dX, dY, dZ), (ddX, ddY, ddZ) = R, dR, ddR
+    rr = r[:, None]
+    xp = namespace(Y[0], dY[0], ddY[0], rr, chord,
+                   *(() if twist is None else (twist.delta, twist.ddelta, twist.dddelta)))
+    u = [float(u_inf_body[i]) for i in range(3)]
+    still_air = not any(u)
+    # the feather-axis point's velocity through the air and acceleration, in wing axes
+    v_axis = tuple(dot(dY, axis) for axis in R)
+    vx, vy, vz = (rr * v if still_air else rr * v - dot(u, axis) for v, axis in zip(v_axis, R))
+    ax, az = rr * dot(ddY, X), rr * dot(ddY, Z)
+    # direction of motion normal to the span; where the section is at rest, the motion that is
+    # starting (and z_w where nothing moves)
+    sq = vx * vx + vz * vz
+    at_rest = sq <= 1e-24 * xp.max(sq)
+    accelerating = ax * ax + az * az > 0
+    mx = xp.where(at_rest, xp.where(accelerating, ax, 0.0), vx)
+    mz = xp.where(at_rest, xp.where(accelerating, az, 1.0), vz)
+    norm = xp.sqrt(mx * mx + mz * mz)
+    mx, mz = mx / norm, mz / norm
+    v_t = xp.where(at_rest, 0.0, xp.sqrt(xp.where(at_rest, 1.0, sq)))  # finite gradient at rest
+    if twist is None:
+        cd, sd, w1, w2 = 1.0, 0.0, 0.0, 0.0
+    else:
+        cd, sd = xp.cos(twist.delta), xp.sin(twist.delta)
+        w1, w2 = twist.ddelta, twist.dddelta
+    # chord d = (-cd, 0, sd); e0 = y_w x e_eta' = (mz, 0, -mx); e_zeta' = side e0 points away
+    # from the trailing edge
+    d_e0 = -cd * mz - sd * mx
+    side = xp.where(d_e0 > 0, -1.0, 1.0)
+    sin_t = xp.clip(-side * d_e0, 0.0, 1.0)
+    cos_t = cd * mx - sd * mz                                 # -d . e_eta'
+    # wing angular velocity: [omega_w]x = M dM^T, so omega . y_w = X . dZ = -Z . dX
+    omega_span = 0.5 * (dot(X, dZ) - dot(Z, dX))
+    pitch = side * (omega_span + w1)
+    # section normal e_xi' x d = side (sd x_w + cd z_w). The chord d = sd Z - cd X (body frame)
+    # has d'' = sd A + cd B with A = w2 X - w1^2 Z + 2 w1 dX + ddZ, B = w2 Z + w1^2 X + 2 w1 dZ
+    # - ddX. On the normal, with the rows orthonormal (X.X = Z.Z = 1, X.Z = 0, and so
+    # X.dX = Z.dZ = 0, X.dZ + Z.dX = 0): d'' . (sd X + cd Z) = w2 + sd^2 ddZ.X
+    # + sd cd (ddZ.Z - ddX.X) - cd^2 ddX.Z
+    dd_n = (w2 + (sd * sd) * dot(ddZ, X) + (sd * cd) * (dot(ddZ, Z) - dot(ddX, X))
+            - (cd * cd) * dot(ddX, Z))
+    a_n_axis = side * (sd * ax + cd * az)
+    a_n_pitch = (0.5 * chord - x_f)[:, None] * side * dd_n
+    return {
+        "theta": xp.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
+        "pitch_rate": pitch, "a_n": a_n_axis + a_n_pitch,   # mid-chord normal acceleration
+        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": sd * az - cd * ax,
+        "v_span": vy, "v_wing": (vx, vy, vz), "side": side,
+        "e_eta": (mx, 0.0, mz), "e_zeta": (side * mz, 0.0, -side * mx), "e_xi": (0.0, side, 0.0),
+        "rotation": R, "r": rr, "v_axis_wing": v_axis,
+    }
+
+
+def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
+                  co: Coefficients, speed_ratio=None, mean_chord=None, a_n_pitch=None,
+                  a_t=None):
+    """The force and moment terms of one set of sections, in the hover frame of the paper.
+
+    ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
+    +1 when moving along +eta; ``v_t`` section speed [m/s]; ``dtheta_r`` pitch rate about +xi
+    [rad/s]; ``a_n`` mid-chord acceleration normal to the section [m/s^2], or with
+    ``a_n_pitch`` given the feather axis' normal acceleration (the split of
+    :func:`ubet.forces.added_mass_force`); ``a_t`` the chordwise acceleration of the feather
+    axis (``dtheta_r`` also drives the chordwise added mass of pitching); ``k`` the factor of
+    Eq. (1), or None to switch the induced velocity off. :func:`motion_loads` calls it in the
+    per-element frame of :func:`section_kinematics` (``stroke`` = 1), so each term exists once.
+    Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
+    """
+    phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
+    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, chord, rho, co)
+    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
+                                      co)
+    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
+                                               speed_ratio, mean_chord)
+    m_r = (co.x_cp_rotational * chord - x_f) * fn_r
+    if not is_zero(co.rotational_drag):
+        fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
+        fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
+    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
+                                               a_t)
+    m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
+    if not is_zero(co.added_mass_pitch_chordwise):  # along the chord: no M_xi
+        fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho,
+                                                       co)
+        fz_a, fe_a = fz_a + fz_c, fe_a + fe_c
+    return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
+            "added_mass": (fz_a, fe_a, m_a), "phi": phi}
+
+
+def motion_loads(M, dM, ddM, el, span_length, u_inf_body, twist, amplitude, rho,
+                 co: Coefficients, induced_velocity: bool):
+    """The whole model for one rigid motion: :func:`section_kinematics` -> :func:`section_loads`
+    -> :func:`ubet.frames.span_loads`, on any backend.
+
+    ``el``: the span elements (:class:`ubet.geometry.SpanElements`); ``span_length`` R [m];
+    ``amplitude`` the stroke amplitude Phi [rad] of the induced-velocity factor of Eq. (1) (used
+    when ``induced_velocity``). Returns ``(loads, sk)``: ``{component: {"F", "M", "M_xi",
+    "P"}}`` and the section kinematics.
+    """
+    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
+    xp = namespace(sk["v_t"], rho, *co.lift_drag_params())
+    c, x_f, r = el.chord[:, None], el.x_f[:, None], el.r[:, None]
+    k = forces.induced_velocity_factor(c, r, amplitude) if induced_velocity else None
+    ratio = mean_chord = None
+    if not is_zero(co.c_rot_omega):
+        # U_t of Eq. (11): speed of the tip (r = R) through the air, normal to the span
+        Y, dY = rows(M)[1], rows(dM)[1]
+        w = tuple(span_length * dy - u_inf_body[i] for i, dy in enumerate(dY))
+        w_span = dot(w, Y)
+        w_perp = tuple(a - w_span * y for a, y in zip(w, Y))
+        tip_sq = dot(w_perp, w_perp)
+        moving = tip_sq > 1e-24 * xp.max(tip_sq)
+        ratio = xp.where(moving, sk["v_t"] / xp.sqrt(xp.where(moving, tip_sq, 1.0)),
+                         r / span_length + 0.0 * sk["v_t"])
+        mean_chord = xp.sum(el.chord) / el.chord.shape[0]
+    terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
+                          sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
+                          mean_chord=mean_chord, a_n_pitch=sk["a_n_pitch"], a_t=sk["a_t"])
+    spanwise = None
+    if not is_zero(co.spanwise_drag):
+        speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
+        spanwise = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
+    return span_loads(terms, sk, el.dr, COMPONENTS, spanwise), sk
