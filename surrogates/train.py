@@ -42,12 +42,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ubet.errors import check_keys
+from ubet.errors import UBETError
 from ubet.io import read_toml
+from ubet.io.tables import key, parse
 
 from .features import (
     CHANNELS,
@@ -63,11 +65,89 @@ from .model import LEVEL, ResidualSurrogate
 
 __all__ = ["residual_cases_from_config", "training_runs_from_config", "fit_across_runs",
            "train_from_config", "corrected", "correct", "corrected_run", "surrogate_coefficients",
-           "HYPER"]
+           "HYPER", "SurrogateConfig", "SurrogateTable", "SurrogateCase",
+           "load_surrogate_config"]
 
-TOP = ("surrogate", "case")
-SURROGATE = ("posterior", "n_time", "n_members", "seed", "draws", "channels")
-CASE = ("reference", "cycle", "refdata", "case_file", "data", "name", "run")
+VALID_CHANNELS = tuple(c[:-5] for c in RUN_CHANNELS)   # "Fx" for "Fx_plus"
+REFERENCES = ("bumblebee", "housefly")                # the bundled runs (ubet.io.refcases)
+
+
+@dataclass(frozen=True)
+class SurrogateTable:
+    """``[surrogate]``: the training options (module docstring)."""
+
+    posterior: str | None = key(None, doc="a posterior.nc of ubet calibrate")
+    draws: int = key(4, low=0, high=1000, doc="posterior draws per case")
+    channels: tuple[str, ...] = key(tuple(c[:-5] for c in DEFAULT_RUN_CHANNELS),
+                                    choices=VALID_CHANNELS)
+    n_time: int = key(100, low=8, high=100000, doc="samples per wingbeat")
+    n_members: int = key(4, low=1, high=100, doc="ensemble size")
+    seed: int = key(0, low=0, high=2**32 - 1)
+
+    def __post_init__(self):
+        # (UBETError: parse names the table, "[surrogate]: ...")
+        if not self.channels:
+            raise UBETError(f"channels must be a list of one or more of "
+                            f"{', '.join(VALID_CHANNELS)}, got []")
+        if self.posterior == "":
+            raise UBETError('posterior must be a file name, got ""')
+
+
+@dataclass(frozen=True)
+class SurrogateCase:
+    """One ``[[case]]``: exactly one of ``reference`` (a bundled run, with ``refdata``
+    optionally), ``run`` (a solver's run folder) or ``case_file`` with ``data``; ``cycle``
+    applies to the first two. Paths are relative to the configuration file."""
+
+    reference: str | None = key(None, choices=REFERENCES)
+    run: str | None = None
+    case_file: str | None = None
+    data: str | None = key(None, doc="a CSV time history with L [N], D [N]")
+    refdata: str | None = None
+    cycle: int | None = key(None, low=0, high=10**6, doc="the wingbeat")
+    name: str | None = None
+
+    def __post_init__(self):
+        # (UBETError: parse names the case, "[[case]] #2: ...")
+        kinds = [k for k in ("reference", "run", "case_file") if getattr(self, k) is not None]
+        if len(kinds) != 1:
+            raise UBETError("needs exactly one of reference = ..., run = ... or "
+                            "case_file + data" + (f" (got {', '.join(kinds)})" if kinds else ""))
+        kind = kinds[0]
+        if kind == "case_file" and self.data is None:
+            raise UBETError("case_file needs data = <CSV with L [N], D [N]>")
+        stray = [k for k, only in (("data", "case_file"), ("refdata", "reference"))
+                 if getattr(self, k) is not None and kind != only]
+        if kind == "case_file" and self.cycle is not None:
+            stray.append("cycle")
+        if stray:
+            raise UBETError(f"{stray[0]} does not apply to a case with {kind} = ...")
+
+
+@dataclass(frozen=True)
+class SurrogateConfig:
+    """A surrogate training configuration: ``[surrogate]`` and one or more ``[[case]]``."""
+
+    case: tuple[SurrogateCase, ...]
+    surrogate: SurrogateTable = key(default_factory=SurrogateTable)
+
+    def __post_init__(self):
+        if not self.case:
+            raise SurrogateError("needs one or more [[case]] tables")
+
+
+def load_surrogate_config(path) -> SurrogateConfig:
+    """The configuration file ``path`` checked (schema: :class:`SurrogateConfig`); every error
+    is one line of SurrogateError naming the file."""
+    data = read_toml(path, SurrogateError, "configuration file")
+    try:
+        return parse(SurrogateConfig, data, "", SurrogateError)
+    except SurrogateError as err:
+        if str(err).startswith(f"{path}:"):
+            raise
+        raise SurrogateError(f"{path}: {err}") from None
+
+
 #: the networks' settings for run-folder training (4 runs of 100 samples x 5 draws train in
 #: under a minute with the leave-one-run-out band)
 HYPER = dict(hidden=(48, 48), learning_rate=3e-3, weight_decay=1e-4, max_epochs=1500,
@@ -80,49 +160,24 @@ def training_runs_from_config(path, read_posterior=None):
     None). ``read_posterior(path, draws, seed) -> (mean, [draw, ...])`` Coefficients reads the
     configuration's ``posterior`` (module docstring)."""
     path = Path(path)
-    data = read_toml(path, SurrogateError, "configuration file")
-    check_keys(data, TOP, f"{path} (sections)", SurrogateError)
-    opts = data.get("surrogate", {})
-    if not isinstance(opts, dict):
-        raise SurrogateError(f"{path}: [surrogate] must be a table")
-    check_keys(opts, SURROGATE, "[surrogate]", SurrogateError)
-    tables = data.get("case")
-    if not isinstance(tables, list) or not tables:
-        raise SurrogateError(f"{path}: needs one or more [[case]] tables")
-    base = path.parent
-    where = f"{path}: [surrogate]"
-    chans = opts.get("channels", [c[:-5] for c in DEFAULT_RUN_CHANNELS])
-    valid = [c[:-5] for c in RUN_CHANNELS]
-    if (not isinstance(chans, list) or not chans
-            or not all(isinstance(c, str) and c in valid for c in chans)):
-        raise SurrogateError(f"{where} channels must be a list of {', '.join(valid)}; got "
-                             f"{chans!r}")
-    opts = {"n_time": _whole(opts, "n_time", 100, 8, 100000, where),
-            "n_members": _whole(opts, "n_members", 4, 1, 100, where),
-            "seed": _whole(opts, "seed", 0, 0, 2**32 - 1, where),
-            "draws": _whole(opts, "draws", 4, 0, 1000, where),
-            "channels": tuple(f"{c}_plus" for c in chans),
-            "posterior": opts.get("posterior")}
-    for k, t in enumerate(tables):
-        if not isinstance(t, dict):
-            raise SurrogateError(f"[[case]] #{k + 1} must be a table")
-    post = opts["posterior"]
-    if post is not None:
-        if not isinstance(post, str) or not post:
-            raise SurrogateError(f"[surrogate] posterior must be a file name (a string), got "
-                                 f"{post!r}")
-        post = Path(post) if Path(post).is_absolute() else base / post
+    cfg = load_surrogate_config(path)
+    sur, base = cfg.surrogate, path.parent
+    opts = {"n_time": sur.n_time, "n_members": sur.n_members, "seed": sur.seed,
+            "draws": sur.draws, "channels": tuple(f"{c}_plus" for c in sur.channels),
+            "posterior": None}
+    if sur.posterior is not None:
+        post = Path(sur.posterior) if Path(sur.posterior).is_absolute() else base / sur.posterior
         if read_posterior is None:
-            raise SurrogateError(f"{where} posterior: reading it needs the calibration "
-                                 "package; train with `ubet surrogate train`, or pass "
-                                 "read_posterior=calib.predict.posterior_coefficients")
-        mean, draws = read_posterior(post, opts["draws"], opts["seed"])
+            raise SurrogateError(f"{path}: [surrogate] posterior: reading it needs the "
+                                 "calibration package; train with `ubet surrogate train`, or "
+                                 "pass read_posterior=calib.predict.posterior_coefficients")
+        mean, draws = read_posterior(post, sur.draws, sur.seed)
         cos = [mean, *draws]
         opts["posterior"] = str(post)
     else:
         cos = [None]
     opts["coefficients"] = cos[0]
-    runs = [_case(t, cos, opts, base) for t in tables]
+    runs = [_case(t, cos, opts, base) for t in cfg.case]
     return runs, opts
 
 
@@ -133,62 +188,46 @@ def residual_cases_from_config(path, read_posterior=None):
     return [r[0] for r in runs], opts
 
 
-def _whole(table, key, default, low, high, where="[surrogate]"):
-    """``table[key]`` (or ``default``) as a whole number in [low, high], else SurrogateError
-    (no bools, no truncation of 2.5)."""
-    v = table.get(key, default)
-    if isinstance(v, bool) or not isinstance(v, int) or not low <= v <= high:
-        raise SurrogateError(f"{where} {key} must be a whole number from {low} to {high}, got "
-                             f"{v!r}")
-    return v
-
-
-def _case(table, cos, opts, base):
+def _case(table: SurrogateCase, cos, opts, base):
     from ubet import Coefficients
     from ubet.errors import CFDDataError
 
-    check_keys(table, CASE, "[[case]]", SurrogateError)
-    kinds = [k for k in ("reference", "case_file", "run") if k in table]
-    if len(kinds) != 1:
-        raise SurrogateError("each [[case]] needs one of reference = ..., run = ... or "
-                             "case_file + data")
     n_time = opts["n_time"]
-    if kinds[0] in ("reference", "run"):
+    if table.case_file is None:
         from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
         from ubet.io.runs import run_case
 
         kw = {"n_time": n_time}
-        if "cycle" in table:
-            kw["cycle"] = _whole(table, "cycle", 0, 0, 10**6, "[[case]]")
+        if table.cycle is not None:
+            kw["cycle"] = table.cycle
         try:
-            if kinds[0] == "reference":
-                builders = {"bumblebee": bumblebee, "housefly": housefly}
-                if table["reference"] not in builders:
-                    raise SurrogateError(f"unknown reference {table['reference']!r}; the "
-                                         f"surrogate uses {', '.join(builders)}")
-                refdata = Path(table.get("refdata", DEFAULT_REFDATA))
-                if "refdata" in table and not refdata.is_absolute():
+            if table.reference is not None:
+                builder = {"bumblebee": bumblebee, "housefly": housefly}[table.reference]
+                refdata = Path(table.refdata or DEFAULT_REFDATA)
+                if table.refdata is not None and not refdata.is_absolute():
                     refdata = base / refdata
-                ref = builders[table["reference"]](refdata, **kw)
+                ref = builder(refdata, **kw)
             else:
-                folder = Path(table["run"])
+                folder = Path(str(table.run))
                 ref = run_case(folder if folder.is_absolute() else base / folder, **kw)
         except CFDDataError as err:
             raise SurrogateError(str(err)) from None
-        name = table.get("name", f"{ref.name}_wb{ref.provenance['cycle']}")
+        name = table.name or f"{ref.name}_wb{ref.provenance['cycle']}"
         return [from_run(ref, co or Coefficients(), name, opts["channels"]) for co in cos]
     from ubet.io import load_case
     from ubet.io.reference import read_csv
-    from ubet.simulate import Discretisation
+    from ubet.simulate import Case, Discretisation
 
-    if "data" not in table:
-        raise SurrogateError("a [[case]] with case_file needs data = <CSV with L [N], D [N]>")
-    case = load_case(base / table["case_file"])
+    case = load_case(base / table.case_file)
+    if not isinstance(case, Case):
+        raise SurrogateError(f"{table.case_file}: a rigid-wing case file; case_file + data "
+                             "trains on hover case files ([kinematics]), a run folder on "
+                             "rigid wings")
     f = case.conditions.frequency
-    hist = read_csv(base / table["data"], frequency=f)
+    hist = read_csv(base / str(table.data), frequency=f)
     for ch in ("L", "D"):
         if ch not in hist.channels:
-            raise SurrogateError(f"{table['data']} has no channel {ch}; it has "
+            raise SurrogateError(f"{table.data} has no channel {ch}; it has "
                                  f"{', '.join(hist.channels)}")
     t = np.arange(n_time) / (n_time * f)
     k = int(np.floor(hist.time[0] * f + 1e-9))
@@ -198,7 +237,7 @@ def _case(table, cos, opts, base):
         c = dataclasses.replace(case, induced_velocity=False, discretisation=Discretisation(
             n_time, case.discretisation.n_span), coefficients=co or case.coefficients)
         out.append(from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")},
-                              table.get("name", case.name)))
+                              table.name or case.name))
     return out
 
 

@@ -353,3 +353,108 @@ def test_sweep_keys_are_the_spec_fields(tmp_path):
     assert all(type(q) is float for q in spec.quantiles)
     assert re.fullmatch(r".*chi_0\.toml", spec.case)
 
+
+
+# ------------------------------------------------------------------ surrogate training configs
+SURROGATE = ('[surrogate]\nn_time = 50\nn_members = 2\n[[case]]\ncase_file = "nope.toml"\n'
+             'data = "nope.csv"\n')
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("n_members = 2", 'n_members = "five"',
+     '[surrogate] n_members must be a whole number from 1 to 100 (ensemble size), got "five" '
+     "(a string)"),
+    ("n_members = 2", "n_members = 2.5",
+     "[surrogate] n_members must be a whole number from 1 to 100 (ensemble size), got 2.5 "
+     "(a real number)"),
+    ("n_time = 50", "n_time = true",
+     "[surrogate] n_time must be a whole number from 8 to 100000 (samples per wingbeat), got "
+     "true (a boolean)"),
+    ("n_time = 50", "n_time = 50\nseed = -1",
+     "[surrogate] seed must be a whole number from 0 to 4294967295, got -1 (an integer)"),
+    ("n_time = 50", "n_time = 50\ndraws = 4.0",
+     "[surrogate] draws must be a whole number from 0 to 1000 (posterior draws per case), got "
+     "4.0 (a real number)"),
+    ("n_time = 50", 'n_time = 50\nchannels = "Fx"',
+     '[surrogate] channels must be a list of names from Fx, Fy, Fz, Mx, My, Mz, P, L, D, M_xi, '
+     'got "Fx" (a string)'),
+    ("n_time = 50", 'n_time = 50\nchannels = ["Fx", "Fq"]',
+     '[surrogate] channels must be one of Fx, Fy, Fz, Mx, My, Mz, P, L, D, M_xi, got "Fq"'),
+    ("n_time = 50", "n_time = 50\nchannels = []",
+     "[surrogate]: channels must be a list of one or more of Fx, Fy, Fz, Mx, My, Mz, P, L, D, "
+     "M_xi, got []"),
+    ("n_time = 50", "n_time = 50\nposterior = 3",
+     "[surrogate] posterior must be a string (a posterior.nc of ubet calibrate), got 3 "
+     "(an integer)"),
+    ('data = "nope.csv"', 'data = "nope.csv"\ncycle = "last"',
+     '[[case]] #1 cycle must be a whole number from 0 to 1000000 (the wingbeat), got "last" '
+     "(a string)"),
+    ('data = "nope.csv"', 'data = "nope.csv"\nname = 3',
+     "[[case]] #1 name must be a string, got 3 (an integer)"),
+    ('data = "nope.csv"', 'data = "nope.csv"\n[[case]]\nreference = "hosefly"',
+     "[[case]] #2 reference must be one of bumblebee, housefly, got \"hosefly\"; did you mean "
+     "'housefly'?"),
+    ('data = "nope.csv"', 'data = "nope.csv"\n[[case]]\nreference = "housefly"\nrun = "r"',
+     "[[case]] #2: needs exactly one of reference = ..., run = ... or case_file + data (got "
+     "reference, run)"),
+    ('data = "nope.csv"', "", "[[case]] #1: case_file needs data = <CSV with L [N], D [N]>"),
+    ('data = "nope.csv"', 'data = "nope.csv"\ncycle = 1',
+     "[[case]] #1: cycle does not apply to a case with case_file = ..."),
+    ("[[case]]", "[[cases]]", "unknown key 'cases' in the file (sections). Did you mean 'case'?"),
+])
+def test_surrogate_config_wrong_types(tmp_path, old, new, message):
+    from surrogates.features import SurrogateError
+    from surrogates.train import load_surrogate_config
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(replaced(SURROGATE, old, new))
+    # the case file does not exist: an error about it would mean the types came too late
+    with pytest.raises(SurrogateError) as info:
+        load_surrogate_config(cfg)
+    assert str(info.value).startswith(f"{cfg}: {message}"), str(info.value)
+    assert "\n" not in str(info.value)
+    pytest.importorskip("torch")
+    rc, err = run("surrogate", "train", cfg, "--out", tmp_path / "s.npz")
+    assert rc == 2 and err.startswith(f"ubet surrogate: error: {cfg}: {message}"), err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert sorted(tmp_path.iterdir()) == [cfg]
+
+
+def test_surrogate_config_keys_are_the_dataclass_fields(tmp_path):
+    from surrogates.features import SurrogateError
+    from surrogates.train import SurrogateCase, SurrogateTable, load_surrogate_config
+
+    cfg = tmp_path / "s.toml"
+    for old, new, cls in (("n_members", "members", SurrogateTable),
+                          ("case_file", "casefile", SurrogateCase)):
+        cfg.write_text(replaced(SURROGATE, old, new))
+        with pytest.raises(SurrogateError, match=f"Did you mean '{old}'") as info:
+            load_surrogate_config(cfg)
+        assert str(info.value).split("Valid keys: ")[1].split(", ") == \
+            [f.name for f in dataclasses.fields(cls)]
+    cfg.write_text(SURROGATE)    # the defaults are the dataclass's
+    c = load_surrogate_config(cfg)
+    assert c.surrogate == SurrogateTable(n_time=50, n_members=2)
+    assert c.case == (SurrogateCase(case_file="nope.toml", data="nope.csv"),)
+
+
+def test_the_bundled_surrogate_configs_read():
+    from conftest import ROOT
+
+    from surrogates.train import load_surrogate_config
+
+    files = sorted((ROOT / "data" / "surrogate").glob("*.toml"))
+    assert files
+    for f in files:
+        assert load_surrogate_config(f).case
+
+
+def test_a_surrogate_case_file_must_be_a_hover_case(tmp_path):
+    from surrogates.features import SurrogateError
+    from surrogates.train import training_runs_from_config
+
+    (tmp_path / "nope.toml").write_text(RIGID)
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SURROGATE)
+    with pytest.raises(SurrogateError, match=r"^nope.toml: a rigid-wing case file; case_file"):
+        training_runs_from_config(cfg)
