@@ -453,7 +453,10 @@ def test_a_surrogate_case_file_must_be_a_hover_case(tmp_path):
     from surrogates.features import SurrogateError
     from surrogates.train import training_runs_from_config
 
-    (tmp_path / "nope.toml").write_text(RIGID)
+    rigid = replaced(replaced(RIGID, "b = [50.0]", "a = [0.0]\nb = [50.0]"), "a = [40.0]",
+                     "a = [40.0]\nb = [0.0]")
+    (tmp_path / "nope.toml").write_text(rigid)
+    assert type(load_case(tmp_path / "nope.toml")).__name__ == "RigidCase"
     cfg = tmp_path / "s.toml"
     cfg.write_text(SURROGATE)
     with pytest.raises(SurrogateError, match=r"^nope.toml: a rigid-wing case file; case_file"):
