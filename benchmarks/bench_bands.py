@@ -12,9 +12,10 @@ without ``[numerics]``. The posterior is thinned to its first DRAWS draws (chain
 error if it has fewer). Timed per run: ``load_target``,
 ``predict_target`` (the unit responses, one forward run per linear term and centre of
 pressure, then the draws' matrix products, the noise draws and the quantiles), and apart from
-the bands ``write_prediction`` (csv, json and png). ``unit_responses`` alone is timed too, so
-the bands' own cost is ``predict_target`` minus it. ``--profile`` prints cProfile's top
-functions of one ``predict_target``.
+the bands ``write_prediction`` (csv, json and png). ``unit_responses`` alone is timed too, and
+the bands alone: ``predict_target`` on the same target with its forward runs memoised.
+``--profile`` prints cProfile's top functions of one ``predict_target`` + ``write_prediction``
+and a table of its parts.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ[_var] = "1"   # one thread per process, set before NumPy loads its BLAS
 
 import argparse  # noqa: E402
+import copy  # noqa: E402
 import cProfile  # noqa: E402
 import io  # noqa: E402
 import platform  # noqa: E402
@@ -107,6 +109,22 @@ def profile_parts(stats):
     return out
 
 
+def memoised(target):
+    """A copy of ``target`` whose forward runs are memoised (per Coefficients), so that
+    :func:`predict_target` on it, once primed, times the bands alone."""
+    cache = {}
+    run = target.run
+
+    def replay(co):
+        if co not in cache:
+            cache[co] = run(co)
+        return cache[co]
+
+    out = copy.copy(target)
+    out.run = replay
+    return out
+
+
 def timed(fn):
     t0 = time.perf_counter()
     out = fn()
@@ -138,20 +156,22 @@ def main():
     idata = thinned(load_posterior(args.posterior), args.draws)
     family = idata.attrs["family"]
     rows = {"load_target": [], "unit_responses": [], "predict_target": [],
-            "bands (predict_target - unit_responses)": [], "write_prediction": []}
+            "bands alone (predict_target, forward runs memoised)": [], "write_prediction": []}
     with tempfile.TemporaryDirectory() as tmp:
         case = case_at(args.case, tmp, args.n_time, args.n_span)
-        predict_target(idata, load_target(case))  # warm-up (imports, caches)
+        replay = memoised(load_target(case))
+        predict_target(idata, replay)  # warm-up (imports, caches) and the memo's forward runs
         for i in range(args.repeat):
             t_load, target = timed(lambda: load_target(case))
             t_resp, _ = timed(lambda: unit_responses(target.run, family, posterior_terms(idata)))
             t_pred, pred = timed(lambda: predict_target(idata, target))
+            t_bands, _ = timed(lambda: predict_target(idata, replay))
             t_write, _ = timed(lambda: write_prediction(pred, target, Path(tmp) / f"out{i}",
                                                         args.posterior))
             rows["load_target"].append(t_load)
             rows["unit_responses"].append(t_resp)
             rows["predict_target"].append(t_pred)
-            rows["bands (predict_target - unit_responses)"].append(t_pred - t_resp)
+            rows["bands alone (predict_target, forward runs memoised)"].append(t_bands)
             rows["write_prediction"].append(t_write)
         resp = unit_responses(target.run, family, posterior_terms(idata))
         n_terms, n_runs = len(resp), sum(1 + (r1 is not None) for _, r1 in resp.values())
