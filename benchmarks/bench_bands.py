@@ -190,7 +190,8 @@ def main():
     print(f"Bands on new kinematics: {case.name} at {args.n_time} x {args.n_span}, "
           f"{args.draws} draws ({family}, {idata.attrs['likelihood']}, {n_terms} linear terms, "
           f"{n_runs} forward runs), channels {', '.join(target.channels)} (predictive bands: "
-          f"{', '.join(pred['predictive'])}); median (min) of {args.repeat} runs, 1 thread")
+          f"{', '.join(pred['predictive']) or 'none'}); median (min) of {args.repeat} runs, "
+          "1 thread")
     print(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__}"
           + (f", torch {torch.__version__}" if torch else "")
