@@ -7,15 +7,16 @@ repeated runs, one thread.
 
 The case is written to a temporary folder with ``[numerics]`` N_TIME x N_SPAN: by default
 :data:`RIGID`, a rigid wing in WABBIT's units (its channels Fx, Fy, Fz are those a run-folder
-calibration fits, so they get predictive bands), or ``--case``, a hover or rigid-wing case file
-without ``[numerics]``. The posterior is thinned to its first DRAWS draws (chains stacked; an
-error if it has fewer). Timed per run: ``load_target``,
-``predict_target`` (the unit responses, one forward run per linear term and centre of
-pressure, then the draws' matrix products, the noise draws and the quantiles), and apart from
-the bands ``write_prediction`` (csv, json and png). ``unit_responses`` alone is timed too, and
-the bands alone: ``predict_target`` on the same target with its forward runs memoised.
-``--profile`` prints cProfile's top functions of one ``predict_target`` + ``write_prediction``
-and a table of its parts.
+calibration fits, so they get predictive bands), or ``--case``, a hover or rigid-wing case
+file without ``[numerics]``. The posterior is cut to DRAWS draws, the first DRAWS / chains of
+each chain (an error if it has fewer, or DRAWS is not a multiple of its chains).
+
+Timed per run: ``load_target``; ``predict_target`` (the unit responses, one forward run per
+linear term and centre of pressure, then the mean over the draws, the noise draws and the
+quantiles); ``unit_responses`` alone; the bands alone (``predict_target`` on the same target
+with its forward runs memoised); and apart from the bands ``write_prediction`` (csv, json,
+png). ``--profile`` prints cProfile's top functions of one ``predict_target`` +
+``write_prediction`` and a table of its parts.
 """
 
 from __future__ import annotations
@@ -78,6 +79,7 @@ def case_at(case, folder, n_time, n_span):
 
 
 def thinned(idata, n_draws):
+    """``idata`` with the first ``n_draws`` / chains draws of each chain."""
     n_chain, n_draw = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
     if n_chain * n_draw < n_draws:
         raise SystemExit(f"the posterior has {n_chain} x {n_draw} draws, fewer than --draws "
