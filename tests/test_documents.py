@@ -113,7 +113,7 @@ def test_the_wheel_holds_the_paper_data_and_runs_the_paper_from_an_install(tmp_p
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
-    for package in ("ubet", "calib", "surrogates"):
+    for package in ("ubet", "calib", "surrogates", "ubetcli"):
         shutil.copytree(ROOT / package, src / package,
                         ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
