@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 
 from ubet import simulate
-from ubet.rigid import simulate_rigid
+from ubet.rigid import prepare_rigid, rigid_loads
 
 from .model import CalibrationCase, CalibrationError
 
@@ -33,24 +33,28 @@ def model_unit(channel: str) -> str:
 
 
 def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHANNELS):
-    """``run(Coefficients) -> {channel: (n_t,)}`` for a rigid wing at times ``t``."""
+    """``run(Coefficients) -> {channel: (n_t,)}`` for a rigid wing at times ``t``: the
+    channels of :func:`ubet.rigid.simulate_rigid`'s total loads (induced velocity off), its
+    kinematics prepared once here (:func:`ubet.rigid.prepare_rigid`)."""
     bad = [c for c in channels if c not in RIGID_CHANNELS]
     if bad:
         raise CalibrationError(f"unknown rigid-wing channel(s) {', '.join(bad)}; valid: "
                                f"{', '.join(RIGID_CHANNELS)}")
 
+    # the kinematics once for every coefficient set; the loads as arrays, no Dataset
+    sections = prepare_rigid(motion, wing, frequency, t=t, n_span=n_span)
+
     def run(co):
-        ds = simulate_rigid(motion, wing, frequency, density, co, t=t, n_span=n_span,
-                            induced_velocity=False).sel(component="total")
+        loads = rigid_loads(sections, density, co, induced_velocity=False)
         out = {}
         for ch in channels:
             if ch == "M_xi":
-                out[ch] = ds.M_xi.values
+                out[ch] = loads["M_xi"][0]
             elif ch == "P":
-                out[ch] = ds.P_aero.values
+                out[ch] = loads["P_aero"][0]
             else:
                 var = "F_global" if ch[0] == "F" else "M_global"
-                out[ch] = ds[var].sel(axis=ch[1].lower()).values
+                out[ch] = loads[var][0, :, "xyz".index(ch[1].lower())]
         return out
 
     return run

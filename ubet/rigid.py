@@ -39,13 +39,14 @@ from .frames import (
     stroke_plane_loads,
     stroke_plane_matrix,
 )
-from .geometry import WingGeometry
+from .geometry import SpanElements, WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
 from .sections import COMPONENTS, Twist, hover_twist, motion_loads, section_kinematics
 from .simulate import Conditions, Discretisation
 
 __all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
-           "section_kinematics", "simulate_rigid", "angular_velocity", "stroke_plane_loads",
+           "section_kinematics", "RigidSections", "prepare_rigid", "rigid_loads",
+           "simulate_rigid", "angular_velocity", "stroke_plane_loads",
            "project", "RigidCase", "simulate_case"]
 
 
@@ -182,76 +183,166 @@ class HoverMotion:
         return hover_twist(self.kinematics.evaluate(t, frequency, r_over_R))
 
 
-def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
-                   coefficients: Coefficients | None = None, t=None, n_time: int = 1000,
-                   n_span: int = 100, induced_velocity: bool | None = None, twist=None,
-                   name: str = "rigid") -> xr.Dataset:
-    """Loads of a rigid (optionally twisted) wing under ``motion`` at times ``t`` [s]
-    (default: ``n_time`` steps of one cycle).
+@dataclass(frozen=True, eq=False)
+class RigidSections:
+    """The part of :func:`simulate_rigid` that the coefficients do not change, for one motion,
+    wing, frequency, time grid, span division and twist (:func:`prepare_rigid` builds it):
+    computed once, it serves every coefficient set (:func:`rigid_loads`), e.g. the unit
+    responses of a calibration, one forward run per linear term.
 
-    ``induced_velocity`` None: Eq. (1)-(2) on when there is no free stream (hover, where its
-    momentum balance applies), off otherwise. ``twist``: a :class:`Twist` or a callable
-    ``(t, f, r_over_R) -> Twist``; a :class:`HoverMotion` brings its own.
-
-    Returns a Dataset on (component, axis, time): ``F_body``, ``M_body`` (about the pivot),
-    ``F_global``, ``M_global``, ``F_wing``, ``M_xi`` (about the span axis), plus
-    ``F_body_plus``/``F_global_plus`` = F / (rho/2 U^2 S), U = 2 Phi r2 f.
+    ``t`` [s] (a read-only copy); ``elements`` the span elements; ``rotation`` the body -> wing
+    rotation and its two time derivatives, (n_t, 3, 3) each; ``twist`` the resolved
+    :class:`Twist` or None; ``twist_argument`` the ``twist`` it was prepared with;
+    ``free_stream_body`` the air velocity in the body frame (3,); ``body_matrix`` global ->
+    body; ``amplitude`` the stroke amplitude Phi [rad]; ``sk`` the section kinematics
+    (:func:`ubet.sections.section_kinematics`). Nothing in it is changed after it is built.
     """
-    co = coefficients or Coefficients()
+
+    motion: object
+    wing: WingGeometry
+    frequency: float
+    t: np.ndarray
+    elements: SpanElements
+    rotation: tuple
+    twist: Twist | None
+    twist_argument: object
+    free_stream_body: np.ndarray
+    body_matrix: np.ndarray
+    amplitude: float
+    sk: dict
+
+    @property
+    def still_air(self) -> bool:
+        """No free stream: the default of ``induced_velocity`` (Eq. (1)-(2) on)."""
+        return bool(np.all(self.free_stream_body == 0))
+
+    def check(self, motion, wing, frequency, t, n_time, n_span, twist):
+        """Raise :class:`UBETError` unless these :func:`simulate_rigid` arguments are the ones
+        the sections were prepared with (the same motion, wing and twist objects, equal
+        frequency, times and span division)."""
+        if t is None:
+            t = np.arange(n_time) / (n_time * frequency)
+        same = {"motion": motion is self.motion, "wing": wing is self.wing,
+                "frequency": frequency == self.frequency,
+                "times t": np.shape(t) == self.t.shape and bool(np.all(t == self.t)),
+                "n_span": n_span == self.elements.r.size,
+                "twist": twist is None or twist is self.twist_argument}
+        differ = [k for k, v in same.items() if not v]
+        if differ:
+            raise UBETError(f"sections were prepared with another {', '.join(differ)}; prepare "
+                            "them (ubet.rigid.prepare_rigid) from the arguments of this "
+                            "simulation")
+
+
+def prepare_rigid(motion, wing: WingGeometry, frequency: float, t=None, n_time: int = 1000,
+                  n_span: int = 100, twist=None) -> RigidSections:
+    """The coefficient-free part of :func:`simulate_rigid` with these arguments (same meaning),
+    to pass to it (``sections=``) or to :func:`rigid_loads` for many coefficient sets."""
     f = positive(frequency, "flapping frequency f [Hz]", UBETError)
-    rho = positive(density, "density rho [kg/m^3]", UBETError)
-    t = np.arange(n_time) / (n_time * f) if t is None else real_array(t, "times t [s]")
+    t = np.arange(n_time) / (n_time * f) if t is None else np.array(real_array(t, "times t [s]"))
+    t.flags.writeable = False
     el = wing.elements(n_span)
     M, dM, ddM = motion.rotation(t, f)
-    if twist is None and hasattr(motion, "twist"):
-        twist = motion.twist
-    if callable(twist):
-        twist = twist(t, f, el.r / wing.span)
-    u_inf = motion.free_stream_body()
-    if induced_velocity is None:
-        induced_velocity = bool(np.all(u_inf == 0))
+    resolved = motion.twist if twist is None and hasattr(motion, "twist") else twist
+    if callable(resolved):
+        resolved = resolved(t, f, el.r / wing.span)
+    u_inf = np.asarray(motion.free_stream_body(), dtype=float)
     amplitude = require_flapping(motion.stroke_amplitude(f))
-    loads, sk = motion_loads(M, dM, ddM, el, wing.span, u_inf, twist, amplitude, rho, co,
-                             induced_velocity)
+    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, resolved)
+    return RigidSections(motion, wing, f, t, el, (M, dM, ddM), resolved, twist, u_inf,
+                         np.asarray(motion.body_matrix(), dtype=float), amplitude, sk)
+
+
+def rigid_loads(sections: RigidSections, density: float = 1.225,
+                coefficients: Coefficients | None = None,
+                induced_velocity: bool | None = None) -> dict:
+    """The loads of :func:`simulate_rigid` as arrays, without the Dataset: ``F_body``,
+    ``M_body``, ``F_global``, ``M_global``, ``F_wing`` (component, time, axis) and ``M_xi``,
+    ``P_aero`` (component, time), components ``("total", *COMPONENTS)``; the same values and
+    units as the Dataset's variables of those names. ``induced_velocity`` None: on in still
+    air (:attr:`RigidSections.still_air`)."""
+    co = coefficients or Coefficients()
+    rho = positive(density, "density rho [kg/m^3]", UBETError)
+    if induced_velocity is None:
+        induced_velocity = sections.still_air
+    M, dM, ddM = sections.rotation
+    loads, _ = motion_loads(M, dM, ddM, sections.elements, sections.wing.span,
+                            sections.free_stream_body, sections.twist, sections.amplitude, rho,
+                            co, induced_velocity, sk=sections.sk)
 
     def stacked(key, vector=True):
         """(component, time[, axis]) with the total first."""
         per = [np.stack(loads[c][key], -1) if vector else loads[c][key] for c in COMPONENTS]
         return np.array([np.sum(per, 0), *per])
 
-    F_b, M_b, M_xi, P = stacked("F"), stacked("M"), stacked("M_xi", False), stacked("P", False)
-    Mg = motion.body_matrix().T
-    F_g = F_b @ Mg.T
-    M_g = M_b @ Mg.T
-    F_w = stacked("F_wing")
+    F_b, M_b = stacked("F"), stacked("M")
+    Mg = sections.body_matrix.T
+    return {"F_body": F_b, "M_body": M_b, "F_global": F_b @ Mg.T, "M_global": M_b @ Mg.T,
+            "F_wing": stacked("F_wing"), "M_xi": stacked("M_xi", False),
+            "P_aero": stacked("P", False)}
+
+
+def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
+                   coefficients: Coefficients | None = None, t=None, n_time: int = 1000,
+                   n_span: int = 100, induced_velocity: bool | None = None, twist=None,
+                   name: str = "rigid", sections: RigidSections | None = None) -> xr.Dataset:
+    """Loads of a rigid (optionally twisted) wing under ``motion`` at times ``t`` [s]
+    (default: ``n_time`` steps of one cycle).
+
+    ``induced_velocity`` None: Eq. (1)-(2) on when there is no free stream (hover, where its
+    momentum balance applies), off otherwise. ``twist``: a :class:`Twist` or a callable
+    ``(t, f, r_over_R) -> Twist``; a :class:`HoverMotion` brings its own. ``sections``: the
+    kinematics of these arguments prepared once (:func:`prepare_rigid`), e.g. for many
+    coefficient sets; None prepares them here (the same results either way).
+
+    Returns a Dataset on (component, axis, time): ``F_body``, ``M_body`` (about the pivot),
+    ``F_global``, ``M_global``, ``F_wing``, ``M_xi`` (about the span axis), plus
+    ``F_body_plus``/``F_global_plus`` = F / (rho/2 U^2 S), U = 2 Phi r2 f.
+    """
+    f = positive(frequency, "flapping frequency f [Hz]", UBETError)
+    rho = positive(density, "density rho [kg/m^3]", UBETError)
+    if sections is None:
+        sections = prepare_rigid(motion, wing, f, t, n_time, n_span, twist)
+    else:
+        sections.check(motion, wing, f, None if t is None else real_array(t, "times t [s]"),
+                       n_time, n_span, twist)
+    if induced_velocity is None:
+        induced_velocity = sections.still_air
+    out = rigid_loads(sections, rho, coefficients, induced_velocity)
+    t, el, sk, amplitude = sections.t, sections.elements, sections.sk, sections.amplitude
+    M, dM, _ = sections.rotation
+    F_b, F_g = out["F_body"], out["F_global"]
     U = reference_velocity(amplitude, wing.r2, f)
     q = reference_force(rho, U, wing.area)
     dims = ("component", "time", "axis")
     data = {
         "F_body": (dims, F_b, {"units": "N", "long_name": "force on the wing, body frame"}),
-        "M_body": (dims, M_b, {"units": "N m", "long_name": "moment about the pivot, body frame"}),
+        "M_body": (dims, out["M_body"], {"units": "N m",
+                                         "long_name": "moment about the pivot, body frame"}),
         "F_global": (dims, F_g, {"units": "N", "long_name": "force, global frame"}),
-        "M_global": (dims, M_g, {"units": "N m", "long_name": "moment about the pivot, global"}),
-        "F_wing": (dims, F_w, {"units": "N", "long_name": "force, wing frame (x_w leading "
-                                                         "edge, y_w span)"}),
-        "M_xi": (("component", "time"), M_xi, {"units": "N m", "long_name": "moment about the "
-                                                "span (feather) axis +y_w"}),
-        "P_aero": (("component", "time"), P, {"units": "W", "long_name": "aerodynamic power, "
-                                               "-sum of load . velocity (= -omega . M_pivot "
-                                               "for an untwisted wing)"}),
+        "M_global": (dims, out["M_global"], {"units": "N m",
+                                             "long_name": "moment about the pivot, global"}),
+        "F_wing": (dims, out["F_wing"], {"units": "N", "long_name": "force, wing frame (x_w "
+                                                                    "leading edge, y_w span)"}),
+        "M_xi": (("component", "time"), out["M_xi"], {"units": "N m", "long_name": "moment "
+                                                      "about the span (feather) axis +y_w"}),
+        "P_aero": (("component", "time"), out["P_aero"], {"units": "W", "long_name":
+                                                          "aerodynamic power, -sum of load . "
+                                                          "velocity (= -omega . M_pivot for an "
+                                                          "untwisted wing)"}),
         "omega_body": (("time", "axis"), angular_velocity(M, dM),
                        {"units": "rad s-1", "long_name": "wing angular velocity relative to "
                         "the body, body frame"}),
         "F_body_plus": (dims, F_b / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
         "F_global_plus": (dims, F_g / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
-        "aoa_r2": ("time", _at_r2(sk["theta"], el.r, wing.r2), {"units": "rad",
-                                                                 "long_name": "geometric AoA "
-                                                                 "at r2"}),
-        "v_t_r2": ("time", _at_r2(sk["v_t"], el.r, wing.r2), {"units": "m s-1"}),
+        # copies: the Dataset must not share memory with the prepared sections
+        "aoa_r2": ("time", _at_r2(sk["theta"], el.r, wing.r2).copy(),
+                   {"units": "rad", "long_name": "geometric AoA at r2"}),
+        "v_t_r2": ("time", _at_r2(sk["v_t"], el.r, wing.r2).copy(), {"units": "m s-1"}),
     }
     return xr.Dataset(
         data,
-        coords={"time": ("time", t, {"units": "s"}), "t_over_T": ("time", t * f),
+        coords={"time": ("time", t.copy(), {"units": "s"}), "t_over_T": ("time", t * f),
                 "component": ["total", *COMPONENTS], "axis": ["x", "y", "z"]},
         attrs={"case": name, "frequency_Hz": f, "density_kg_m3": rho, "U_m_s": U,
                "area_m2": wing.area, "mean_chord_m": wing.mean_chord, "r2_m": wing.r2,

@@ -156,16 +156,19 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
 
 
 def motion_loads(M, dM, ddM, el, span_length, u_inf_body, twist, amplitude, rho,
-                 co: Coefficients, induced_velocity: bool):
+                 co: Coefficients, induced_velocity: bool, sk=None):
     """The whole model for one rigid motion: :func:`section_kinematics` -> :func:`section_loads`
     -> :func:`ubet.frames.span_loads`, on any backend.
 
     ``el``: the span elements (:class:`ubet.geometry.SpanElements`); ``span_length`` R [m];
     ``amplitude`` the stroke amplitude Phi [rad] of the induced-velocity factor of Eq. (1) (used
-    when ``induced_velocity``). Returns ``(loads, sk)``: ``{component: {"F", "M", "M_xi",
-    "P"}}`` and the section kinematics.
+    when ``induced_velocity``). ``sk``: the section kinematics of this motion, elements, free
+    stream and twist (:func:`section_kinematics`) where already computed, e.g. once for many
+    coefficient sets (:class:`ubet.rigid.RigidSections`); None computes them. Returns
+    ``(loads, sk)``: ``{component: {"F", "M", "M_xi", "P"}}`` and the section kinematics.
     """
-    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
+    if sk is None:
+        sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
     xp = namespace(sk["v_t"], rho, *co.lift_drag_params())
     c, x_f, r = el.chord[:, None], el.x_f[:, None], el.r[:, None]
     k = forces.induced_velocity_factor(c, r, amplitude) if induced_velocity else None

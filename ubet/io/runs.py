@@ -23,7 +23,7 @@ import numpy as np
 from ..coefficients import Coefficients
 from ..errors import CFDDataError, check_keys
 from ..kinematics import LoggedSeries
-from ..rigid import angular_velocity, simulate_rigid, stroke_plane_loads
+from ..rigid import angular_velocity, prepare_rigid, rigid_loads, stroke_plane_loads
 from .wabbit import angle_errors_deg, read_run, wing_motion
 
 __all__ = ["ReferenceCase", "run_case", "reference_run", "REFERENCE_RUNS", "DEFAULT_REFDATA",
@@ -169,10 +169,11 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
 
     wing = run.wing
 
+    sections = prepare_rigid(motion, wing, 1.0, t=t, n_span=n_span)  # once for every co
+
     def model(co: Coefficients, induced_velocity=None):
-        ds = simulate_rigid(motion, wing, 1.0, 1.0, co, t=t, n_span=n_span,
-                            induced_velocity=induced_velocity).sel(component="total")
-        return channels(ds.F_global.values, ds.M_global.values)
+        loads = rigid_loads(sections, 1.0, co, induced_velocity)
+        return channels(loads["F_global"][0], loads["M_global"][0])
 
     units = {k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^3" if k == "P"
                  else "rho R^5 f^2") for k in reference}
