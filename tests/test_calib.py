@@ -442,3 +442,30 @@ def test_terms_without_a_response_are_not_identified():
     c = CalibrationCase.from_run("h", run, T, run(Coefficients()), {}, "fourier", terms=terms)
     names = identified(CalibrationSpec((c,), terms=terms))
     assert "spanwise_drag" not in names and "rotational_drag" in names
+
+
+def test_rigid_run_is_simulate_rigid_totals():
+    """rigid_run, its kinematics prepared once, returns exactly simulate_rigid's total loads
+    (induced velocity off) for every channel and coefficient set, in any call order."""
+    from ubet import FourierSeries
+    from ubet.rigid import WingAngleMotion, simulate_rigid
+
+    forward = WingAngleMotion(FourierSeries(0.0, [1.0], [0.1]), FourierSeries(0.3, [0.5], [0.0]),
+                              FourierSeries(0.0, [0.1], [0.0]), free_stream=(0.5, 1.5, -0.3))
+    t = np.arange(64) / 64
+    channels = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
+    run = rigid_run(forward, quarter_ellipse(), 1.0, 1.1, t, n_span=12, channels=channels)
+    sets = [Coefficients(), Coefficients().replace(cl1=1.1, spanwise_drag=0.5, c_rot_omega=0.7),
+            Coefficients()]
+    got = [run(co) for co in sets]
+    for co, out in zip(sets, got):
+        ds = simulate_rigid(forward, quarter_ellipse(), 1.0, 1.1, co, t=t, n_span=12,
+                            induced_velocity=False).sel(component="total")
+        want = {"M_xi": ds.M_xi.values, "P": ds.P_aero.values,
+                **{f"{q}{a}": ds[f"{q}_global"].sel(axis=a.lower()).values
+                   for q in "FM" for a in "xyz"}}
+        assert list(out) == list(channels)
+        for ch in channels:
+            np.testing.assert_array_equal(out[ch], want[ch], err_msg=ch)
+    for ch in channels:
+        np.testing.assert_array_equal(got[0][ch], got[2][ch])

@@ -271,3 +271,29 @@ def test_a_log_cut_off_mid_number_is_refused(refdata, tmp_path):
     with pytest.raises(CFDDataError, match="cut off"):
         read_t_file(tmp_path / "forces_rightwing.t")
     read_t_file(BUMBLEBEE / "forces_rightwing.t")     # the whole log reads
+
+
+def test_the_run_folder_model_is_simulate_rigid(refdata):
+    """The run folder's model(co), its kinematics prepared once, gives exactly the channels of
+    simulate_rigid's total global force and moment, whatever the coefficients and
+    induced-velocity choice and their order."""
+    from ubet.rigid import simulate_rigid, stroke_plane_loads
+
+    ref = housefly(refdata, n_span=12)
+    s = ref.setup
+    sets = [(Coefficients(), None), (Coefficients().replace(cl1=1.1, c_rot_omega=0.6), False),
+            (Coefficients(), True), (Coefficients(), None)]
+    got = [ref.model(co, induced_velocity=iv) for co, iv in sets]
+    for (co, iv), out in zip(sets, got):
+        ds = simulate_rigid(s["motion"], s["wing"], 1.0, 1.0, co, t=ref.t, n_span=12,
+                            induced_velocity=iv).sel(component="total")
+        F, M = ds.F_global.values, ds.M_global.values
+        for i, a in enumerate("xyz"):
+            np.testing.assert_array_equal(out[f"F{a}"], F[:, i])
+            np.testing.assert_array_equal(out[f"M{a}"], M[:, i])
+        Mb = s["motion"].body_matrix()
+        sp = stroke_plane_loads(s["motion"], ref.t, 1.0, F @ Mb.T, M @ Mb.T)
+        for ch, v in sp.items():
+            np.testing.assert_array_equal(out[ch], v, err_msg=ch)
+    for ch in got[0]:
+        np.testing.assert_array_equal(got[0][ch], got[3][ch])

@@ -175,3 +175,88 @@ def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
     h1 = simulate_rigid(hover, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=16,
                         n_span=8)
     np.testing.assert_allclose(h1.F_body.values, h0.F_body.values, atol=1e-15)
+
+
+def _forward_motion():
+    return WingAngleMotion(FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
+                           FourierSeries(0.2, [0.8], [0.1]), FourierSeries(-0.1, [0.1], [0.05]),
+                           side="right", stroke_plane=np.radians(-37.5),
+                           body_attitude=(0.0, np.radians(-24.5), np.pi),
+                           free_stream=(0.5, 0.0, -0.2))
+
+
+def _twist(t, f, r_over_R):
+    from ubet.rigid import Twist
+
+    w = 2 * np.pi * f
+    d = 0.2 * r_over_R[:, None] * np.sin(w * t)[None]
+    return Twist(d, 0.2 * w * r_over_R[:, None] * np.cos(w * t)[None], -w * w * d)
+
+
+_GENERAL = dict(added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1,
+                spanwise_drag=0.8, added_mass_pitch_chordwise=0.6, c_rot_omega=1.5)
+
+
+@pytest.mark.parametrize("kind", ["forward_twisted", "hover"])
+def test_prepared_sections_give_the_same_simulation(kind):
+    """simulate_rigid with the kinematics prepared once (prepare_rigid) equals it without, every
+    variable, coordinate and attribute, for several coefficient sets on the same sections;
+    rigid_loads gives the Dataset's arrays; nothing is shared or changed."""
+    from ubet import Coefficients
+    from ubet.rigid import prepare_rigid, rigid_loads
+
+    if kind == "hover":
+        motion, wing, f, kw = HoverMotion(symmetric_kinematics()), rectangle(), 38.5, {}
+        t = np.arange(80) / (80 * f)
+    else:
+        motion, wing, f, kw = _forward_motion(), rectangle(span=1.0, chord=0.3), 2.0, \
+            {"twist": _twist}
+        t = np.linspace(0.0, 0.5, 61)
+    t_given = t.copy()
+    sections = prepare_rigid(motion, wing, f, t=t, n_span=14, **kw)
+    sk_before = {k: np.array(v, copy=True) for k, v in sections.sk.items()
+                 if isinstance(v, np.ndarray)}
+    assert sk_before
+    for co in (Coefficients(), Coefficients().replace(**_GENERAL),
+               Coefficients().replace(cl1=1.2, x_cp_rotational=0.4)):
+        for iv in (None, False, True):
+            fresh = simulate_rigid(motion, wing, f, 1.1, co, t=t, n_span=14,
+                                   induced_velocity=iv, **kw)
+            prepared = simulate_rigid(motion, wing, f, 1.1, co, t=t, n_span=14,
+                                      induced_velocity=iv, sections=sections, **kw)
+            assert prepared.identical(fresh)
+            loads = rigid_loads(sections, 1.1, co, iv)
+            assert set(loads) == {"F_body", "M_body", "F_global", "M_global", "F_wing",
+                                  "M_xi", "P_aero"}
+            for name, value in loads.items():
+                np.testing.assert_array_equal(value, fresh[name].values)
+    prepared.aoa_r2.values[:] = 0.0        # the Dataset shares no memory with the sections
+    for k, v in sk_before.items():
+        np.testing.assert_array_equal(sections.sk[k], v)
+    np.testing.assert_array_equal(sections.t, t_given)
+    np.testing.assert_array_equal(t, t_given)    # the caller's times are not changed
+
+
+def test_prepared_sections_refuse_other_arguments():
+    from ubet import UBETError
+    from ubet.rigid import prepare_rigid
+
+    motion, wing = _forward_motion(), rectangle(span=1.0, chord=0.3)
+    sections = prepare_rigid(motion, wing, 1.0, n_time=40, n_span=10)
+    simulate_rigid(motion, wing, 1.0, n_time=40, n_span=10, sections=sections)
+    simulate_rigid(motion, wing, 1.0, t=np.arange(40) / 40, n_span=10, sections=sections)
+    bad = {"motion": dict(motion=dataclasses.replace(motion, side="left")),
+           "wing": dict(wing=rectangle(span=1.0, chord=0.3)),
+           "frequency": dict(frequency=2.0, t=np.arange(40) / 40),
+           "times t": dict(n_time=41),
+           "n_span": dict(n_span=11),
+           "twist": dict(twist=_twist)}
+    for what, change in bad.items():
+        args = {"motion": motion, "wing": wing, "frequency": 1.0, "n_time": 40, "n_span": 10,
+                **change}
+        with pytest.raises(UBETError, match=f"prepared with another {what};"):
+            simulate_rigid(sections=sections, **args)
+    with pytest.raises(UBETError, match="times t"):
+        simulate_rigid(motion, wing, 1.0, t=np.arange(40) / 41, n_span=10, sections=sections)
+    with pytest.raises(UBETError, match="density"):
+        simulate_rigid(motion, wing, 1.0, -1.0, n_time=40, n_span=10, sections=sections)
