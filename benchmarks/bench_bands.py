@@ -11,12 +11,13 @@ calibration fits, so they get predictive bands), or ``--case``, a hover or rigid
 file without ``[numerics]``. The posterior is cut to DRAWS draws, the first DRAWS / chains of
 each chain (an error if it has fewer, or DRAWS is not a multiple of its chains).
 
-Timed per run: ``load_target``; ``predict_target`` (the unit responses, one forward run per
-linear term and centre of pressure, then the mean over the draws, the noise draws and the
-quantiles); ``unit_responses`` alone; the bands alone (``predict_target`` on the same target
-with its forward runs memoised); and apart from the bands ``write_prediction`` (csv, json,
-png). ``--profile`` prints cProfile's top functions of one ``predict_target`` +
-``write_prediction`` and a table of its parts.
+Timed per run: ``load_target`` (for a rigid wing this prepares the section kinematics, once
+for all forward runs: :func:`ubet.rigid.prepare_rigid`); ``predict_target`` (the unit
+responses, one forward run per linear term and centre of pressure, then the mean over the
+draws, the noise draws and the quantiles); ``unit_responses`` alone; the bands alone
+(``predict_target`` on the same target with its forward runs memoised); and apart from the
+bands ``write_prediction`` (csv, json, png). ``--profile`` prints cProfile's top functions
+of one ``predict_target`` + ``write_prediction`` and a table of its parts.
 """
 
 from __future__ import annotations
@@ -94,7 +95,7 @@ def thinned(idata, n_draws):
 
 #: (label, file name, function): the parts of one predict_target + write_prediction
 PARTS = (("unit responses (forward runs)", "model.py", "unit_responses"),
-         ("  of which the rigid-wing kinematics", "rigid.py", "section_kinematics"),
+         ("  of which the section kinematics", "sections.py", "section_kinematics"),
          ("mean over the draws (mean_model)", "model.py", "mean_model"),
          ("noise draws (likelihood.simulate)", "likelihood.py", "simulate"),
          ("quantiles (np.quantile)", "_function_base_impl.py", "quantile"),

@@ -164,3 +164,30 @@ def test_section_kinematics_on_every_backend():
         for i, (a, b) in enumerate(zip(values, ref)):
             scale = max(np.max(np.abs(b)), 1e-300)
             assert np.max(np.abs(a - b)) <= 1e-12 * scale, (backend, i)
+
+
+@pytest.mark.parametrize("name", ["numpy", "torch"])
+def test_lift_drag_derivatives_and_values_alone(name):
+    """lift_drag's derivatives match central differences (with harmonics), and
+    ``derivatives=False`` gives the same C_L, C_D bit for bit without computing them."""
+    from ubet.backend import namespace
+    from ubet.coefficients import lift_drag
+
+    params = Coefficients().replace(cl_h4=0.2, cl_h6=-0.05, cd_h2=0.1, cd_h8=0.03,
+                                    cl_shift_deg=3.0).lift_drag_params()
+    alpha = np.linspace(-1.5, 1.5, 41)
+    if name == "torch":
+        torch = pytest.importorskip("torch")
+        alpha = torch.from_numpy(alpha)
+    xp = namespace(alpha)
+    cl, cd, dcl, dcd = lift_drag(alpha, *params, xp=xp)
+    cl0, cd0, none_l, none_d = lift_drag(alpha, *params, xp=xp, derivatives=False)
+    assert none_l is None and none_d is None
+    np.testing.assert_array_equal(np.asarray(cl0), np.asarray(cl))
+    np.testing.assert_array_equal(np.asarray(cd0), np.asarray(cd))
+    h = 1e-6
+    hi = lift_drag(alpha + h, *params, xp=xp, derivatives=False)
+    lo = lift_drag(alpha - h, *params, xp=xp, derivatives=False)
+    for d, i in ((dcl, 0), (dcd, 1)):
+        np.testing.assert_allclose(np.asarray(d), (np.asarray(hi[i]) - np.asarray(lo[i])) / (2 * h),
+                                   rtol=1e-7, atol=1e-8)

@@ -131,26 +131,33 @@ class Coefficients:
 
 
 def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shift_deg, *harmonics,
-              xp):
+              xp, derivatives=True):
     """C_L, C_D [-] and their derivatives d/d alpha [1/rad]: Dickinson et al. (1999) plus the
     harmonics of the flexible curves (``cl_h2 .. cl_h8, cd_h2 .. cd_h8`` in the order of
     :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics cost nothing).
 
     ``alpha`` is the effective angle of attack [rad] (the source's sines take degrees: the rate
-    multiplies alpha in either unit, the shift converts).
+    multiplies alpha in either unit, the shift converts). ``derivatives`` False: the
+    derivatives are not computed and returned as None (C_L, C_D unchanged).
     """
     arg_l = cl_rate * alpha - cl_shift_deg * DEG
     arg_d = cd_rate * alpha - cd_shift_deg * DEG
     cl = cl0 + cl1 * xp.sin(arg_l)
     cd = cd0 - cd1 * xp.cos(arg_d)
-    dcl, dcd = cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
+    dcl = dcd = None
+    if derivatives:
+        dcl, dcd = cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
     n = len(HARMONICS)
     for k, h in zip(HARMONICS, harmonics[:n]):
         if not is_zero(h):
-            cl, dcl = cl + h * xp.sin(k * alpha), dcl + (h * k) * xp.cos(k * alpha)
+            cl = cl + h * xp.sin(k * alpha)
+            if derivatives:
+                dcl = dcl + (h * k) * xp.cos(k * alpha)
     for k, h in zip(HARMONICS, harmonics[n:]):
         if not is_zero(h):
-            cd, dcd = cd + h * xp.cos(k * alpha), dcd - (h * k) * xp.sin(k * alpha)
+            cd = cd + h * xp.cos(k * alpha)
+            if derivatives:
+                dcd = dcd - (h * k) * xp.sin(k * alpha)
     return cl, cd, dcl, dcd
 
 

@@ -121,8 +121,8 @@ def _check_bracket(theta, k, params, xp):
     cd0, cd1, harmonics = params[4], params[5], params[8:]
     if float(cd0) - abs(float(cd1)) - sum(abs(float(h)) for h in harmonics[4:]) > 0:
         return
-    _, cd_lo, _, _ = lift_drag(theta + 0.5 * np.pi, *params, xp=xp)
-    _, cd_hi, _, _ = lift_drag(theta - 0.5 * np.pi, *params, xp=xp)
+    _, cd_lo, _, _ = lift_drag(theta + 0.5 * np.pi, *params, xp=xp, derivatives=False)
+    _, cd_hi, _, _ = lift_drag(theta - 0.5 * np.pi, *params, xp=xp, derivatives=False)
     bad = (k * cd_lo + 1.0 <= 0) | (k * cd_hi + 1.0 <= 0)
     if bool(bad.any()):
         th = float(theta[bad].reshape(-1)[0])
@@ -143,7 +143,7 @@ def _tabulated_guess(theta, k, params, xp, n_grid=65):
     smaller than the data.
     """
     if k.shape[-1] != 1 or theta.shape[-1] <= 2 * n_grid:
-        cl, cd, _, _ = lift_drag(theta, *params, xp=xp)
+        cl, cd, _, _ = lift_drag(theta, *params, xp=xp, derivatives=False)
         return _small_angle_root(k, cl, cd, xp)
     to_np = (lambda a: a.detach().cpu().numpy()) if xp.name == "torch" else np.asarray
     t_lo, t_hi = float(theta.min()), float(theta.max()) + 1e-9
@@ -151,7 +151,7 @@ def _tabulated_guess(theta, k, params, xp, n_grid=65):
     p = [float(v) for v in params]
     kg = to_np(k) + np.zeros((1, n_grid))
     grid = np.linspace(t_lo, t_hi, n_grid)[None, :] + 0.0 * kg
-    cl, cd, _, _ = lift_drag(grid, *p, xp=NUMPY)
+    cl, cd, _, _ = lift_drag(grid, *p, xp=NUMPY, derivatives=False)
     phi = _newton_bisect(_induced_residual, -0.5 * np.pi, 0.5 * np.pi,
                          _small_angle_root(kg, cl, cd, NUMPY), (grid, kg, *p), 1e-9, 200)
     cl, cd, dcl, dcd = lift_drag(grid - phi, *p, xp=NUMPY)
@@ -189,7 +189,8 @@ def translational_force(phi, theta, v_t, stroke, chord, rho, co: Coefficients):
     eta component opposes the motion (sign -stroke).
     """
     xp = namespace(phi, theta, v_t, rho, *co.lift_drag_params())
-    cl, cd, _, _ = lift_drag(theta - phi, *co.lift_drag_params(), xp=xp)
+    cl, cd, _, _ = lift_drag(theta - phi, *co.lift_drag_params(), xp=xp,
+                             derivatives=False)
     s, c = xp.sin(phi), xp.cos(phi)
     qc = (0.5 * rho * chord) * (v_t / c) ** 2
     return qc * (cl * c - cd * s), -stroke * qc * (cl * s + cd * c)
