@@ -191,3 +191,24 @@ def test_lift_drag_derivatives_and_values_alone(name):
     for d, i in ((dcl, 0), (dcd, 1)):
         np.testing.assert_allclose(np.asarray(d), (np.asarray(hi[i]) - np.asarray(lo[i])) / (2 * h),
                                    rtol=1e-7, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["numpy", "torch"])
+def test_translational_force_without_induced_velocity(name):
+    """``phi`` None (no induced velocity) gives the values of phi = 0 exactly, on either
+    backend, with harmonics in the curves."""
+    from ubet import forces
+
+    co = Coefficients().replace(cl_h4=0.2, cd_h2=0.1, cl_shift_deg=3.0)
+    rng = np.random.default_rng(3)
+    theta, v_t = rng.uniform(0.0, np.pi, (7, 50)), rng.uniform(0.0, 2.0, (7, 50))
+    chord = rng.uniform(0.01, 0.02, (7, 1))
+    if name == "torch":
+        torch = pytest.importorskip("torch")
+        theta, v_t = torch.from_numpy(theta), torch.from_numpy(v_t)
+    zero = 0.0 * theta
+    for stroke in (1.0, -1.0):
+        got = forces.translational_force(None, theta, v_t, stroke, chord, 1.2, co)
+        want = forces.translational_force(zero, theta, v_t, stroke, chord, 1.2, co)
+        for g, w in zip(got, want):
+            np.testing.assert_array_equal(np.asarray(g), np.asarray(w))

@@ -186,12 +186,15 @@ def translational_force(phi, theta, v_t, stroke, chord, rho, co: Coefficients):
     """Eqs. (3)-(5): translational force per unit span (F_zeta, F_eta) [N/m].
 
     ``q = rho/2 (V_i^2 + V_T^2) = rho/2 V_T^2 / cos^2 phi``, alpha = theta - phi (Eq. 2); the
-    eta component opposes the motion (sign -stroke).
+    eta component opposes the motion (sign -stroke). ``phi`` None: no induced velocity, phi = 0
+    (the same values as an array of zeros, without its sine and cosine).
     """
-    xp = namespace(phi, theta, v_t, rho, *co.lift_drag_params())
-    cl, cd, _, _ = lift_drag(theta - phi, *co.lift_drag_params(), xp=xp,
-                             derivatives=False)
-    s, c = xp.sin(phi), xp.cos(phi)
+    xp = namespace(theta, v_t, rho, *(() if phi is None else (phi,)), *co.lift_drag_params())
+    if phi is None:
+        alpha, s, c = theta, 0.0, 1.0
+    else:
+        alpha, s, c = theta - phi, xp.sin(phi), xp.cos(phi)
+    cl, cd, _, _ = lift_drag(alpha, *co.lift_drag_params(), xp=xp, derivatives=False)
     qc = (0.5 * rho * chord) * (v_t / c) ** 2
     return qc * (cl * c - cd * s), -stroke * qc * (cl * s + cd * c)
 

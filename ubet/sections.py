@@ -135,7 +135,8 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
     """
     phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
-    fz_t, fe_t = forces.translational_force(phi, theta, v_t, stroke, chord, rho, co)
+    fz_t, fe_t = forces.translational_force(None if k is None else phi, theta, v_t, stroke,
+                                            chord, rho, co)
     m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
                                       co)
     fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
