@@ -205,7 +205,7 @@ def test_translational_force_without_induced_velocity(name):
     chord = rng.uniform(0.01, 0.02, (7, 1))
     if name == "torch":
         torch = pytest.importorskip("torch")
-        theta, v_t = torch.from_numpy(theta), torch.from_numpy(v_t)
+        theta, v_t, chord = (torch.from_numpy(a) for a in (theta, v_t, chord))
     zero = 0.0 * theta
     for stroke in (1.0, -1.0):
         got = forces.translational_force(None, theta, v_t, stroke, chord, 1.2, co)
