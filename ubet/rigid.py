@@ -6,7 +6,9 @@ The motion gives the body -> wing rotation and its time derivatives; the section
 force terms, span integration and frames are those of the one motion path
 (:func:`ubet.sections.motion_loads`). The paper's hover case is the special case with a
 horizontal stroke plane, no deviation and no free stream (:class:`HoverMotion`), and
-:func:`ubet.simulate.simulate` runs it on the same path.
+:func:`ubet.simulate.simulate` runs it on the same path. For many coefficient sets on one motion
+(a calibration's unit responses), :func:`prepare_rigid` computes the part the coefficients do
+not change once and :func:`rigid_loads` the loads from it.
 
 Rotation matrices are FLUSI's *passive* ones (``x_wing = M x_body``):
 ``M_wing_r = Ry(-alpha) Rz(theta) Rx(-phi) Rx(pi) Ry(eta)``,
@@ -195,7 +197,8 @@ class RigidSections:
     :class:`Twist` or None; ``twist_argument`` the ``twist`` it was prepared with;
     ``free_stream_body`` the air velocity in the body frame (3,); ``body_matrix`` global ->
     body; ``amplitude`` the stroke amplitude Phi [rad]; ``sk`` the section kinematics
-    (:func:`ubet.sections.section_kinematics`). Nothing in it is changed after it is built.
+    (:func:`ubet.sections.section_kinematics`), about 17 arrays (n_span, n_t). The functions
+    that use it only read it.
     """
 
     motion: object
