@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["pm", "az", "sample", "summary", "diagnostics", "loo", "compare", "save", "load",
-           "versions", "posterior_draws"]
+__all__ = ["pm", "az", "sample", "CompiledNUTS", "summary", "diagnostics", "loo", "compare",
+           "save", "load", "versions", "posterior_draws"]
 
 # PyTensor's graph rewrite local_greedy_distributor is super-linear on large gradients
 # (PITFALLS.md); our graphs are small, but keep the known-good setting.
@@ -34,6 +34,73 @@ def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, pro
                           progressbar=progressbar, init=init,
                           compute_convergence_checks=False)
     return idata
+
+
+class CompiledNUTS:
+    """:func:`sample` for one model whose log density and gradient are compiled once, then
+    sampled any number of times, e.g. on new data swapped into the model's ``pm.Data``
+    containers. For the same seed, data and settings it draws what :func:`sample` draws
+    (tested: bit for bit on the data the model was built with, to rounding after a data swap,
+    which can change the last bit of the compiled sums): it repeats PyMC's ``init_nuts`` for ``jitter+adapt_full`` (per-chain seeds, uniform
+    jitter of the model's initial point with up to 10 retries, a dense adaptive mass matrix
+    seeded with the first chain's seed) with the compiled pieces kept between calls, and hands
+    PyMC's NUTS to ``pm.sample``. The compile (seconds to tens of seconds on a busy machine)
+    is paid once instead of per fit; with ``cores=1`` the chains also run in this process, with
+    no worker start-up."""
+
+    JITTER_RETRIES = 10   # PyMC's default jitter_max_retries
+
+    def __init__(self, model, target_accept):
+        from pymc.initial_point import make_initial_point_fn
+
+        self.model, self.target_accept = model, target_accept
+        self._fn = model.logp_dlogp_function(ravel_inputs=True)
+        self._fn.trust_input = True
+        self._jittered = make_initial_point_fn(model=model, overrides=None,
+                                               jitter_rvs=set(model.free_RVs),
+                                               return_transformed=True)
+        self._names = [v.name for v in model.value_vars]
+
+    def _logp(self, point):
+        from pymc.blocking import DictToArrayBijection
+
+        return self._fn([DictToArrayBijection.map(point).data], extra_vars={})[0]
+
+    def _start(self, seed):
+        """PyMC's ``_init_jitter`` for one chain."""
+        rng = np.random.default_rng(seed)
+        for i in range(self.JITTER_RETRIES + 1):
+            point = self._jittered(seed)
+            if np.isfinite(self._logp(point)):
+                break
+            if i == self.JITTER_RETRIES:
+                self.model.check_start_vals(point)   # says which variable is bad
+            seed = rng.integers(2**30, dtype=np.int64)
+        return point
+
+    def sample(self, *, draws, tune, chains, cores, random_seed, progressbar):
+        from pymc.blocking import DictToArrayBijection
+        from pymc.step_methods.hmc import quadpotential
+        from pymc.util import get_random_generator
+
+        # pm.sample's per-chain seeds, as it hands them to init_nuts
+        seeds = [rng.integers(2**30) for rng in get_random_generator(random_seed).spawn(chains)]
+        starts = [self._start(s) for s in seeds]
+        data = [DictToArrayBijection.map(p).data for p in starts]
+        n = data[0].size
+        potential = quadpotential.QuadPotentialFullAdapt(n, np.mean(data, axis=0), np.eye(n), 10,
+                                                         rng=seeds[0])
+        import warnings
+
+        with self.model, warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
+            step = pm.NUTS(potential=potential, model=self.model, rng=seeds[0],
+                           initial_point=starts[0], logp_dlogp_func=self._fn,
+                           target_accept=self.target_accept)
+            starts = [{k: v for k, v in p.items() if k in self._names} for p in starts]
+            return pm.sample(draws=draws, tune=tune, chains=chains, cores=cores, step=step,
+                             initvals=starts, random_seed=random_seed,
+                             progressbar=progressbar, compute_convergence_checks=False)
 
 
 def summary(idata, var_names):

@@ -31,8 +31,8 @@ from . import likelihood as lik
 from .priors import FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors, fourier_curves
 
 __all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
-           "CalibrationSpec", "build", "fit", "predict", "coefficient_curves", "mean_model",
-           "to_coefficients", "posterior_params", "posterior_mean_coefficients",
+           "CalibrationSpec", "build", "fit", "Fitter", "predict", "coefficient_curves",
+           "mean_model", "to_coefficients", "posterior_params", "posterior_mean_coefficients",
            "posterior_terms", "channel_scale", "one_period"]
 
 
@@ -332,19 +332,30 @@ def build(spec: CalibrationSpec):
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
         for case in spec.cases:
             mu = mean_graph(case.responses, params, spec.family, pt)
-            for ch, y in case.observed.items():
-                scale = channel_scale(y)
+            data = _data_values(case)
+            for ch in case.observed:
                 tag = f"{case.name}:{ch}"
-                # data as shared variables, not constants: models that differ only in their
-                # data then share PyTensor's compiled C code (no recompilation per replicate)
-                inv = pm.Data(f"inv_scale[{tag}]", np.asarray(1.0 / scale))
-                ys = pm.Data(f"y[{tag}]", y / scale)
+                # data as shared variables, not constants: a model can be refitted to new data
+                # without recompiling (:class:`Fitter`)
+                inv = pm.Data(f"inv_scale[{tag}]", data[f"inv_scale[{tag}]"])
+                ys = pm.Data(f"y[{tag}]", data[f"y[{tag}]"])
                 lik.add_likelihood(pm, spec.likelihood, tag, ys - mu[ch] * inv,
                                    bases[case.name])
             for ch, (mean, sd) in case.cycle_means.items():
                 pm.Potential(f"loglik_mean[{case.name}:{ch}]",
                              pm.logp(pm.Normal.dist(mean, sd), pm.math.mean(mu[ch])))
     return model
+
+
+def _data_values(case):
+    """The values of a case's ``pm.Data`` containers: each channel scaled by its standard
+    deviation, and the inverse scale that brings the model's mean to the same units."""
+    out = {}
+    for ch, y in case.observed.items():
+        scale = channel_scale(y)
+        out[f"inv_scale[{case.name}:{ch}]"] = np.asarray(1.0 / scale)
+        out[f"y[{case.name}:{ch}]"] = y / scale
+    return out
 
 
 def _draws(params):
@@ -393,14 +404,87 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     """Sample the posterior with PyMC's NUTS. Returns ArviZ data with posterior, sample
     stats, log likelihood, posterior predictive and observed data; the provenance (sampler,
     seed, versions, data files, timings, diagnostics) is in ``idata.attrs``."""
-    from .compat import diagnostics, sample, versions
+    from .compat import sample
 
     t0 = _time.perf_counter()
     model = build(spec)
     idata = sample(model, draws=spec.draws, tune=spec.tune, chains=spec.chains,
                    cores=spec.cores, random_seed=random_seed, target_accept=spec.target_accept,
                    progressbar=progressbar)
-    wall = _time.perf_counter() - t0
+    return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
+
+
+class Fitter:
+    """A calibration model built and compiled once and fitted to many data sets on the same
+    cases (e.g. the replicates of a parameter-recovery study): only the observed data change
+    between fits, swapped into the model's ``pm.Data`` containers. ``Fitter(spec).fit(seed)``
+    draws what :func:`fit` draws for the same spec and seed (to rounding, tested:
+    :class:`calib.compat.CompiledNUTS`); the model build
+    and the compile of its log density and gradient are paid once, and with ``spec.cores = 1``
+    the chains run in this process, one after the other, without worker processes."""
+
+    def __init__(self, spec: CalibrationSpec):
+        from .compat import CompiledNUTS
+
+        self.spec = spec
+        self.model = build(spec)
+        self._nuts = CompiledNUTS(self.model, spec.target_accept)
+
+    def _swap(self, cases):
+        """The spec with ``cases`` in place of its cases; they must differ in observed values
+        only (names, channels, time grid, unit responses, cycle-mean terms the same)."""
+        cases = tuple(cases)
+        old = self.spec.cases
+        if [c.name for c in cases] != [c.name for c in old]:
+            raise CalibrationError(f"the new cases {[c.name for c in cases]} must be the "
+                                   f"fitter's cases {[c.name for c in old]}, in that order")
+        for new, ref in zip(cases, old):
+            same = (list(new.observed) == list(ref.observed) and np.array_equal(new.t, ref.t)
+                    and new.cycle_means == ref.cycle_means
+                    and list(new.responses) == list(ref.responses)
+                    and all(_same_response(new.responses[k], ref.responses[k])
+                            for k in ref.responses))
+            if not same:
+                raise CalibrationError(
+                    f"case {new.name!r} differs from the fitted one in more than its observed "
+                    "values (channels, times, unit responses or cycle-mean terms): build a new "
+                    "Fitter for it")
+            for ch, y in new.observed.items():
+                if np.shape(y) != ref.observed[ch].shape or not np.all(np.isfinite(y)):
+                    raise CalibrationError(f"case {new.name!r}: channel {ch} must have "
+                                           f"{ref.observed[ch].size} finite samples")
+        return dataclasses.replace(self.spec, cases=cases)
+
+    def fit(self, random_seed: int = 0, progressbar: bool = True, cases=None):
+        """:func:`fit` of the spec, or of the spec with ``cases`` (same cases, new observed
+        data) in place of its cases."""
+        from .compat import pm
+
+        spec = self.spec if cases is None else self._swap(cases)
+        t0 = _time.perf_counter()
+        data = {}
+        for case in spec.cases:
+            data.update(_data_values(case))
+        pm.set_data(data, model=self.model)
+        idata = self._nuts.sample(draws=spec.draws, tune=spec.tune, chains=spec.chains,
+                                  cores=spec.cores, random_seed=random_seed,
+                                  progressbar=progressbar)
+        return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
+
+
+def _same_response(a, b):
+    r0, r1 = a
+    s0, s1 = b
+    if (r1 is None) != (s1 is None) or list(r0) != list(s0):
+        return False
+    return all(np.array_equal(r0[ch], s0[ch]) and (r1 is None or np.array_equal(r1[ch], s1[ch]))
+               for ch in r0)
+
+
+def _finish(spec, idata, random_seed, wall):
+    """The log likelihood, posterior predictive, observed data and provenance of a fit."""
+    from .compat import diagnostics, versions
+
     idata.attrs["likelihood"] = spec.likelihood
     ll = _pointwise_loglik(spec, idata)
     idata.add_groups({"log_likelihood": xr.Dataset(

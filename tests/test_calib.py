@@ -17,6 +17,7 @@ from calib.model import (  # noqa: E402
     CalibrationCase,
     CalibrationError,
     CalibrationSpec,
+    Fitter,
     fit,
     mean_model,
     predict,
@@ -195,6 +196,7 @@ def test_parameter_recovery_coverage():
         family="dickinson", likelihood="ar1", terms=()))
     hits = {n: 0 for n in names}
     n_rep = 10
+    fitter = None
     for rep in range(n_rep):
         rng = np.random.default_rng(1000 + rep)
         truth = {}
@@ -203,10 +205,11 @@ def test_parameter_recovery_coverage():
                 truth[name] = float(p)
                 continue
             truth[name] = float(_scipy_prior(p, stats).rvs(random_state=rng))
-        case = synthetic_case(f"r{rep}", run, T, truth, "dickinson", 0.05, 0.8, rng)
-        idata = fit(CalibrationSpec((case,), family="dickinson", likelihood="ar1", terms=(),
-                                    draws=200, tune=200, chains=2, cores=2),
-                    random_seed=rep, progressbar=False)
+        case = synthetic_case("rep", run, T, truth, "dickinson", 0.05, 0.8, rng)
+        if fitter is None:   # one model, compiled once; each replicate swaps in its data
+            fitter = Fitter(CalibrationSpec((case,), family="dickinson", likelihood="ar1",
+                                            terms=(), draws=200, tune=200, chains=2, cores=2))
+        idata = fitter.fit(random_seed=rep, progressbar=False, cases=(case,))
         for n in names:
             lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
             hits[n] += int(lo <= truth[n] <= hi)
@@ -216,6 +219,39 @@ def test_parameter_recovery_coverage():
     # binomial: 10 draws at p = 0.94 fall below 7 with probability 0.2%
     assert all(h >= 7 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
+
+
+def test_fitter_draws_what_fit_draws_and_swaps_only_data():
+    """A Fitter compiled on one data set and refitted to another draws what fit() draws for
+    the other: the same seeds, starts, mass matrix and NUTS, so the draws agree to rounding
+    (after a swap the compiled sums can round differently in the last bit; NUTS amplifies
+    such differences over many iterations, as it does any change of floating-point order, so
+    only a few are compared); a case that differs in more than its data is refused."""
+    import dataclasses
+
+    run = rigid_case_run(("Fx", "Fz"))
+    a, b = (synthetic_case("c", run, T, PARAMS, "dickinson", 0.05, 0.8,
+                           np.random.default_rng(seed)) for seed in (1, 2))
+    spec = CalibrationSpec((a,), family="dickinson", likelihood="ar1", terms=(), draws=3,
+                           tune=3, chains=2, cores=1)
+    fitter = Fitter(spec)
+    fitter.fit(random_seed=0, progressbar=False)
+    got = fitter.fit(random_seed=3, progressbar=False, cases=(b,))
+    ref = fit(dataclasses.replace(spec, cases=(b,)), random_seed=3, progressbar=False)
+    for v in ref.posterior.data_vars:
+        np.testing.assert_allclose(got.posterior[v].values, ref.posterior[v].values,
+                                   rtol=1e-9, atol=1e-12, err_msg=v)
+    np.testing.assert_allclose(got.log_likelihood["y"].values, ref.log_likelihood["y"].values,
+                               rtol=1e-9)
+    assert not np.allclose(got.posterior["lift_scale"].values,
+                           fitter.fit(random_seed=3, progressbar=False).posterior[
+                               "lift_scale"].values)   # the data were swapped back
+    other = synthetic_case("c", rigid_case_run(("Fx", "M_xi")), T, PARAMS, "dickinson", 0.05,
+                           0.8, np.random.default_rng(1))
+    with pytest.raises(CalibrationError, match="more than its observed values"):
+        fitter.fit(cases=(other,))
+    with pytest.raises(CalibrationError, match="must be the fitter's cases"):
+        fitter.fit(cases=(dataclasses.replace(b, name="d"),))
 
 
 def _scipy_prior(p, stats):
@@ -352,7 +388,7 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
     terms = tuple(LIBRARY_TERMS)
     priors = default_priors("fourier", terms)
     a = np.radians(np.linspace(0, 90, 19))
-    hits, n_rep, names = None, 10, None
+    hits, n_rep, names, fitter = None, 10, None, None
     for rep in range(n_rep):
         rng = np.random.default_rng(2000 + rep)
         while True:
@@ -362,13 +398,14 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
             cd = truth["cd_h0"] + sum(truth[f"cd_h{k}"] * np.cos(k * a) for k in (2, 4, 6))
             if cd.min() > 0.05:
                 break
-        case = synthetic_case(f"r{rep}", run, T, truth, "fourier", 0.05, 0.0, rng, terms=terms)
-        spec = CalibrationSpec((case,), family="fourier", likelihood="iid", terms=terms,
-                               draws=150, tune=150, chains=2, cores=2)
-        if names is None:
+        case = synthetic_case("rep", run, T, truth, "fourier", 0.05, 0.0, rng, terms=terms)
+        if fitter is None:   # one model, compiled once; each replicate swaps in its data
+            spec = CalibrationSpec((case,), family="fourier", likelihood="iid", terms=terms,
+                                   draws=150, tune=150, chains=2, cores=2)
             names = identified(spec)
             hits = {n: 0 for n in names}
-        idata = fit(spec, random_seed=rep, progressbar=False)
+            fitter = Fitter(spec)
+        idata = fitter.fit(random_seed=rep, progressbar=False, cases=(case,))
         for n in names:
             lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
             hits[n] += int(lo <= truth[n] <= hi)
