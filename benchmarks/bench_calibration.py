@@ -1,34 +1,44 @@
-"""Wall time of one calibration: 4 chains x 1000 tuning + 1000 draws (PyMC NUTS, 2 cores),
-one case (WABBIT housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the
-default model (flexible curves, the term library, periodic discrepancy); including model
-building and compilation.
+"""Wall time of one calibration: 4 chains x 1000 tuning + 1000 draws, one case (WABBIT
+housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the default model
+(flexible curves, the term library, periodic discrepancy); including model building and
+compilation.
 
-    python benchmarks/bench_calibration.py [--repeat 3]
+    python benchmarks/bench_calibration.py [--repeat 3] [--backend pymc|pymc-numba|nutpie]
+
+``pymc`` (the default, what ``calib.model.fit`` does): PyMC's NUTS on 2 cores with PyTensor's C
+backend, timed through ``fit`` (so post-processing included). ``pymc-numba``: the same sampler
+with every PyTensor function compiled by numba (``PYTENSOR_FLAGS=mode=NUMBA``). ``nutpie``:
+nutpie's NUTS (Rust) on the numba-compiled log density, 2 cores, seed i; sampling only, no
+post-processing. numba and nutpie are not dependencies of the project: install them to try.
 
 Prints the Markdown rows for BENCHMARKS.md (each run in a fresh process, so each includes
-PyTensor's compilation; its on-disk C cache is warm after the first ever run).
+PyTensor's compilation; its on-disk C cache, and numba's cache, are warm after the first ever
+run).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
 
-CHILD = r"""
+SETUP = r"""
 import json, time
 t0 = time.perf_counter()
-from calib.model import CalibrationSpec, fit
-from ubet.io.refcases import housefly
+from calib.model import CalibrationSpec, build, fit
 from calib.priors import LIBRARY_TERMS
+import ubet.io.refcases as refcases
 from validation.accuracy import case as calib_case
-case = calib_case("housefly", 1, __import__("ubet.io.refcases").io.refcases.DEFAULT_REFDATA,
-                  "fourier", tuple(LIBRARY_TERMS))
+case = calib_case("housefly", 1, refcases.DEFAULT_REFDATA, "fourier", tuple(LIBRARY_TERMS))
+spec = CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=2)
 t1 = time.perf_counter()
-idata = fit(CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=2),
-            random_seed=%d, progressbar=False)
+"""
+
+PYMC = SETUP + r"""
+idata = fit(spec, random_seed=%d, progressbar=False)
 t2 = time.perf_counter()
 d = json.loads(idata.attrs["diagnostics"])
 steps = idata.sample_stats["n_steps"].values
@@ -37,16 +47,40 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "ess_bulk_min": d["ess_bulk_min"], "mean_leapfrog": float(steps.mean())}))
 """
 
+NUTPIE = SETUP + r"""
+import arviz as az
+import nutpie
+model = build(spec)
+idata = nutpie.sample(nutpie.compile_pymc_model(model, backend="numba"), draws=1000, tune=1000,
+                      chains=4, cores=2, seed=%d, progress_bar=False, target_accept=0.95)
+t2 = time.perf_counter()
+free = spec.free
+print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
+                  "divergences": int(idata.sample_stats["diverging"].sum()),
+                  "rhat_max": float(az.rhat(idata, var_names=free).to_array().max()),
+                  "ess_bulk_min": float(az.ess(idata, var_names=free).to_array().min()),
+                  "mean_leapfrog": float(idata.sample_stats["n_steps"].mean())}))
+"""
+
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--backend", choices=("pymc", "pymc-numba", "nutpie"), default="pymc")
     args = parser.parse_args()
+    env = dict(os.environ)
+    if args.backend == "pymc-numba":
+        flags = env.get("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distributor")
+        env["PYTENSOR_FLAGS"] = f"{flags},mode=NUMBA"
+    child = NUTPIE if args.backend == "nutpie" else PYMC
     rows = []
     for i in range(args.repeat):
-        proc = subprocess.run([sys.executable, "-c", CHILD % i], capture_output=True, text=True,
-                              check=True)
+        proc = subprocess.run([sys.executable, "-c", child % i], capture_output=True, text=True,
+                              env=env)
+        if proc.returncode:
+            sys.exit(f"run {i} failed:\n{proc.stderr[-3000:]}")
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    print(f"backend {args.backend}\n")
     print("| run | total [s] | of which fit [s] | divergences | R-hat max | ESS bulk min | "
           "leapfrog steps per draw |")
     print("|---|---|---|---|---|---|---|")

@@ -326,7 +326,7 @@ def build(spec: CalibrationSpec):
     bases = _bases(spec)
     with pm.Model(coords=coords) as model:
         params = {name: (p.build(name, pm) if isinstance(p, Prior) else p)
-                  for name, p in spec.priors.items()}
+                  for name, p in (spec.priors or {}).items()}
         if spec.family == "fourier":
             _, cd = fourier_curves(_CD_GRID, params)
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
