@@ -39,14 +39,14 @@ def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, pro
 class CompiledNUTS:
     """:func:`sample` for one model whose log density and gradient are compiled once, then
     sampled any number of times, e.g. on new data swapped into the model's ``pm.Data``
-    containers. For the same seed, data and settings it draws what :func:`sample` draws
-    (tested: bit for bit on the data the model was built with, to rounding after a data swap,
-    which can change the last bit of the compiled sums): it repeats PyMC's ``init_nuts`` for ``jitter+adapt_full`` (per-chain seeds, uniform
-    jitter of the model's initial point with up to 10 retries, a dense adaptive mass matrix
-    seeded with the first chain's seed) with the compiled pieces kept between calls, and hands
-    PyMC's NUTS to ``pm.sample``. The compile (seconds to tens of seconds on a busy machine)
-    is paid once instead of per fit; with ``cores=1`` the chains also run in this process, with
-    no worker start-up."""
+    containers. For the same seed, data and settings it draws what :func:`sample` draws (to
+    rounding: after a data swap the compiled sums can differ in the last bit; tested). It
+    repeats PyMC's ``init_nuts`` for ``jitter+adapt_full`` (per-chain seeds, uniform jitter of
+    the model's initial point with up to 10 retries, a dense adaptive mass matrix seeded with
+    the first chain's seed) with the compiled pieces kept between calls, and hands PyMC's NUTS
+    to ``pm.sample``. The compile (seconds to tens of seconds on a busy machine) is paid once
+    instead of per fit; with ``cores=1`` the chains also run in this process, with no worker
+    start-up."""
 
     JITTER_RETRIES = 10   # PyMC's default jitter_max_retries
 
@@ -88,12 +88,12 @@ class CompiledNUTS:
         starts = [self._start(s) for s in seeds]
         data = [DictToArrayBijection.map(p).data for p in starts]
         n = data[0].size
-        potential = quadpotential.QuadPotentialFullAdapt(n, np.mean(data, axis=0), np.eye(n), 10,
-                                                         rng=seeds[0])
         import warnings
 
         with self.model, warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
+            potential = quadpotential.QuadPotentialFullAdapt(n, np.mean(data, axis=0),
+                                                             np.eye(n), 10, rng=seeds[0])
             step = pm.NUTS(potential=potential, model=self.model, rng=seeds[0],
                            initial_point=starts[0], logp_dlogp_func=self._fn,
                            target_accept=self.target_accept)
