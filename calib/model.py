@@ -267,7 +267,12 @@ def posterior_mean_coefficients(idata) -> Coefficients:
 def mean_model(responses, params, family):
     """``{channel: mu(t)}`` from unit responses and parameter values (floats, arrays of draws
     with a trailing axis, or PyTensor scalars). The terms are those the responses were built
-    with."""
+    with. NumPy values take the matrix form ``mu = A0 m + A1 (m x)`` (:func:`_mean_matrix`: one
+    matrix product for all draws); PyTensor ones the term-by-term sum below."""
+    terms = [t for t in terms_for(family) if t.name in responses]
+    used = [params[t.multiplier] for t in terms] + [params[t.cp] for t in terms if t.cp]
+    if terms and all(isinstance(v, (int, float, np.number, np.ndarray)) for v in used):
+        return _mean_matrix(responses, params, terms)
     out = {}
     for term in terms_for(family):
         if term.name not in responses:
@@ -278,6 +283,28 @@ def mean_model(responses, params, family):
         for ch, y0 in r0.items():
             contrib = m * (y0 if x is None else y0 + x * (r1[ch] - y0))
             out[ch] = contrib if ch not in out else out[ch] + contrib
+    return out
+
+
+def _mean_matrix(responses, params, terms):
+    """:func:`mean_model` for NumPy values: floats give ``(n_t,)``; draws, arrays ``(n, 1)`` (a
+    trailing axis, as :func:`_draws` makes them) or ``(n,)``, give ``(n, n_t)``."""
+    def column(v):
+        v = np.asarray(v, dtype=float)
+        return v.reshape(-1) if v.ndim else v
+
+    m = [column(params[t.multiplier]) for t in terms]
+    mx = [m[i] * column(params[t.cp]) if t.cp else 0.0 * m[i] for i, t in enumerate(terms)]
+    scalar = all(np.ndim(v) == 0 for v in m + mx)
+    M = np.stack(np.broadcast_arrays(*m), -1)          # (T,) or (n, T)
+    MX = np.stack(np.broadcast_arrays(*mx), -1)
+    out = {}
+    for ch in responses[terms[0].name][0]:
+        a0 = np.stack([responses[t.name][0][ch] for t in terms], -1)        # (n_t, T)
+        a1 = np.stack([responses[t.name][1][ch] - responses[t.name][0][ch] if t.cp
+                       else np.zeros_like(responses[t.name][0][ch]) for t in terms], -1)
+        mu = M @ a0.T + MX @ a1.T
+        out[ch] = mu if not scalar else np.asarray(mu)
     return out
 
 
