@@ -25,7 +25,7 @@ from __future__ import annotations
 import os
 
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-    os.environ[_var] = "1"   # one thread per process, set before NumPy loads its BLAS
+    os.environ[_var] = "1"  # one thread per process, set before NumPy loads its BLAS
 
 import argparse  # noqa: E402
 import copy  # noqa: E402
@@ -83,32 +83,35 @@ def thinned(idata, n_draws):
     """``idata`` with the first ``n_draws`` / chains draws of each chain."""
     n_chain, n_draw = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
     if n_chain * n_draw < n_draws:
-        raise SystemExit(f"the posterior has {n_chain} x {n_draw} draws, fewer than --draws "
-                         f"{n_draws}")
+        raise SystemExit(
+            f"the posterior has {n_chain} x {n_draw} draws, fewer than --draws {n_draws}"
+        )
     per_chain = -(-n_draws // n_chain)
     out = idata.isel(draw=slice(0, per_chain), groups="posterior")
     if n_chain * per_chain != n_draws:
-        raise SystemExit(f"--draws {n_draws} is not a multiple of the posterior's {n_chain} "
-                         "chains")
+        raise SystemExit(f"--draws {n_draws} is not a multiple of the posterior's {n_chain} chains")
     return out
 
 
 #: (label, file name, function): the parts of one predict_target + write_prediction
-PARTS = (("unit responses (forward runs)", "model.py", "unit_responses"),
-         ("  of which the section kinematics", "sections.py", "section_kinematics"),
-         ("mean over the draws (mean_model)", "model.py", "mean_model"),
-         ("noise draws (likelihood.simulate)", "likelihood.py", "simulate"),
-         ("quantiles (np.quantile)", "_function_base_impl.py", "quantile"),
-         ("predict_target, all", "predict.py", "predict_target"),
-         ("write_prediction (csv, json, png)", "predict.py", "write_prediction"))
+PARTS = (
+    ("unit responses (forward runs)", "model.py", "unit_responses"),
+    ("  of which the section kinematics", "sections.py", "section_kinematics"),
+    ("mean over the draws (mean_model)", "model.py", "mean_model"),
+    ("noise draws (likelihood.simulate)", "likelihood.py", "simulate"),
+    ("quantiles (np.quantile)", "_function_base_impl.py", "quantile"),
+    ("predict_target, all", "predict.py", "predict_target"),
+    ("write_prediction (csv, json, png)", "predict.py", "write_prediction"),
+)
 
 
 def profile_parts(stats):
     """Cumulative seconds of each of :data:`PARTS` in ``stats`` (pstats.Stats)."""
     out = {}
     for label, file, func in PARTS:
-        out[label] = sum(v[3] for (f, _, name), v in stats.stats.items()
-                         if name == func and Path(f).name == file)
+        out[label] = sum(
+            v[3] for (f, _, name), v in stats.stats.items() if name == func and Path(f).name == file
+        )
     return out
 
 
@@ -137,19 +140,26 @@ def timed(fn):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--posterior", required=True, help="posterior.nc of ubet calibrate")
-    parser.add_argument("--case", help="hover or rigid-wing case file without [numerics] "
-                        "(default: the rigid wing RIGID of this script)")
+    parser.add_argument(
+        "--case",
+        help="hover or rigid-wing case file without [numerics] "
+        "(default: the rigid wing RIGID of this script)",
+    )
     parser.add_argument("--n-time", type=int, default=1000)
     parser.add_argument("--n-span", type=int, default=100)
     parser.add_argument("--draws", type=int, default=1000)
     parser.add_argument("--repeat", type=int, default=5)
-    parser.add_argument("--profile", action="store_true",
-                        help="cProfile one predict_target + write_prediction: the top functions "
-                        "and a table of the parts")
+    parser.add_argument(
+        "--profile",
+        action="store_true",
+        help="cProfile one predict_target + write_prediction: the top functions "
+        "and a table of the parts",
+    )
     args = parser.parse_args()
 
     try:
         import torch
+
         torch.set_num_threads(1)
     except ImportError:
         torch = None
@@ -158,8 +168,13 @@ def main():
 
     idata = thinned(load_posterior(args.posterior), args.draws)
     family = idata.attrs["family"]
-    rows = {"load_target": [], "unit_responses": [], "predict_target": [],
-            "bands alone (predict_target, forward runs memoised)": [], "write_prediction": []}
+    rows = {
+        "load_target": [],
+        "unit_responses": [],
+        "predict_target": [],
+        "bands alone (predict_target, forward runs memoised)": [],
+        "write_prediction": [],
+    }
     with tempfile.TemporaryDirectory() as tmp:
         case = case_at(args.case, tmp, args.n_time, args.n_span)
         replay = memoised(load_target(case))
@@ -169,8 +184,9 @@ def main():
             t_resp, _ = timed(lambda: unit_responses(target.run, family, posterior_terms(idata)))
             t_pred, pred = timed(lambda: predict_target(idata, target))
             t_bands, _ = timed(lambda: predict_target(idata, replay))
-            t_write, _ = timed(lambda: write_prediction(pred, target, Path(tmp) / f"out{i}",
-                                                        args.posterior))
+            t_write, _ = timed(
+                lambda: write_prediction(pred, target, Path(tmp) / f"out{i}", args.posterior)
+            )
             rows["load_target"].append(t_load)
             rows["unit_responses"].append(t_resp)
             rows["predict_target"].append(t_pred)
@@ -190,15 +206,20 @@ def main():
             print(s.getvalue())
             parts = profile_parts(stats)
     total = [a + b for a, b in zip(rows["load_target"], rows["predict_target"])]
-    print(f"Bands on new kinematics: {case.name} at {args.n_time} x {args.n_span}, "
-          f"{args.draws} draws ({family}, {idata.attrs['likelihood']}, {n_terms} linear terms, "
-          f"{n_runs} forward runs), channels {', '.join(target.channels)} (predictive bands: "
-          f"{', '.join(pred['predictive']) or 'none'}); median (min) of {args.repeat} runs, "
-          "1 thread")
-    print(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}"
-          + (f", torch {torch.__version__}" if torch else "")
-          + ", load average (1, 5, 15 min) " + ", ".join(f"{x:.1f}" for x in os.getloadavg()))
+    print(
+        f"Bands on new kinematics: {case.name} at {args.n_time} x {args.n_span}, "
+        f"{args.draws} draws ({family}, {idata.attrs['likelihood']}, {n_terms} linear terms, "
+        f"{n_runs} forward runs), channels {', '.join(target.channels)} (predictive bands: "
+        f"{', '.join(pred['predictive']) or 'none'}); median (min) of {args.repeat} runs, "
+        "1 thread"
+    )
+    print(
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, numpy {np.__version__}"
+        + (f", torch {torch.__version__}" if torch else "")
+        + ", load average (1, 5, 15 min) "
+        + ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    )
     print()
     print("| step | median [s] | min [s] |")
     print("|---|---|---|")
@@ -206,8 +227,10 @@ def main():
         print(f"| {name} | {statistics.median(v):.3f} | {min(v):.3f} |")
     if args.profile:
         print()
-        print("Where the time goes: cProfile of one predict_target + write_prediction "
-              "(profiling adds overhead)")
+        print(
+            "Where the time goes: cProfile of one predict_target + write_prediction "
+            "(profiling adds overhead)"
+        )
         print()
         print("| part | cumulative [s] |")
         print("|---|---|")

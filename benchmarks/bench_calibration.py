@@ -37,7 +37,9 @@ spec = CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=2)
 t1 = time.perf_counter()
 """
 
-PYMC = SETUP + r"""
+PYMC = (
+    SETUP
+    + r"""
 idata = fit(spec, random_seed=%d, progressbar=False)
 t2 = time.perf_counter()
 d = json.loads(idata.attrs["diagnostics"])
@@ -46,8 +48,11 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "divergences": d["divergences"], "rhat_max": d["rhat_max"],
                   "ess_bulk_min": d["ess_bulk_min"], "mean_leapfrog": float(steps.mean())}))
 """
+)
 
-NUTPIE = SETUP + r"""
+NUTPIE = (
+    SETUP
+    + r"""
 import arviz as az
 import nutpie
 model = build(spec)
@@ -61,6 +66,7 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "ess_bulk_min": float(az.ess(idata, var_names=free).to_array().min()),
                   "mean_leapfrog": float(idata.sample_stats["n_steps"].mean())}))
 """
+)
 
 
 def main():
@@ -75,18 +81,23 @@ def main():
     child = NUTPIE if args.backend == "nutpie" else PYMC
     rows = []
     for i in range(args.repeat):
-        proc = subprocess.run([sys.executable, "-c", child % i], capture_output=True, text=True,
-                              env=env)
+        proc = subprocess.run(
+            [sys.executable, "-c", child % i], capture_output=True, text=True, env=env
+        )
         if proc.returncode:
             sys.exit(f"run {i} failed:\n{proc.stderr[-3000:]}")
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
     print(f"backend {args.backend}\n")
-    print("| run | total [s] | of which fit [s] | divergences | R-hat max | ESS bulk min | "
-          "leapfrog steps per draw |")
+    print(
+        "| run | total [s] | of which fit [s] | divergences | R-hat max | ESS bulk min | "
+        "leapfrog steps per draw |"
+    )
     print("|---|---|---|---|---|---|---|")
     for i, r in enumerate(rows):
-        print(f"| {i} | {r['total_s']:.1f} | {r['fit_s']:.1f} | {r['divergences']} | "
-              f"{r['rhat_max']:.3f} | {r['ess_bulk_min']:.0f} | {r['mean_leapfrog']:.1f} |")
+        print(
+            f"| {i} | {r['total_s']:.1f} | {r['fit_s']:.1f} | {r['divergences']} | "
+            f"{r['rhat_max']:.3f} | {r['ess_bulk_min']:.0f} | {r['mean_leapfrog']:.1f} |"
+        )
     print(f"\nmedian total: {statistics.median(r['total_s'] for r in rows):.1f} s")
 
 

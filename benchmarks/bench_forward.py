@@ -51,9 +51,14 @@ def main():
     st = case.kinematics.evaluate(t, f, el.r / case.wing.span)
     psi_f = case.kinematics.flapping_amplitude(f)
     rows = []
-    rows.append(("numpy", "-", *median_ms(
-        lambda: wing_loads(st, el, psi_f, 1.225, case.coefficients), args.repeat),
-        *median_ms(lambda: simulate(case, engine="numpy"), args.repeat)))
+    rows.append(
+        (
+            "numpy",
+            "-",
+            *median_ms(lambda: wing_loads(st, el, psi_f, 1.225, case.coefficients), args.repeat),
+            *median_ms(lambda: simulate(case, engine="numpy"), args.repeat),
+        )
+    )
     try:
         import torch
     except ImportError:
@@ -63,18 +68,30 @@ def main():
         for threads in (1, 2):
             torch.set_num_threads(threads)
             with torch.no_grad():
-                core = median_ms(lambda: wing_loads(tst, tel, psi_f, 1.225,
-                                                    case.coefficients), args.repeat)
-            rows.append(("torch", str(threads), *core,
-                         *median_ms(lambda: simulate(case, engine="torch"), args.repeat)))
-    print(f"Forward model, {args.n_time} time steps x {args.n_span} span elements, case "
-          f"{CASE.name}; median (min) of {args.repeat} runs")
-    print(f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}"
-          + (f", torch {torch.__version__}" if torch else ""))
+                core = median_ms(
+                    lambda: wing_loads(tst, tel, psi_f, 1.225, case.coefficients), args.repeat
+                )
+            rows.append(
+                (
+                    "torch",
+                    str(threads),
+                    *core,
+                    *median_ms(lambda: simulate(case, engine="torch"), args.repeat),
+                )
+            )
+    print(
+        f"Forward model, {args.n_time} time steps x {args.n_span} span elements, case "
+        f"{CASE.name}; median (min) of {args.repeat} runs"
+    )
+    print(
+        f"Machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, numpy {np.__version__}"
+        + (f", torch {torch.__version__}" if torch else "")
+    )
     print()
-    print("| engine | torch threads | wing_loads median [ms] | (min) | simulate median [ms] "
-          "| (min) |")
+    print(
+        "| engine | torch threads | wing_loads median [ms] | (min) | simulate median [ms] | (min) |"
+    )
     print("|---|---|---|---|---|---|")
     for eng, thr, a, amin, b, bmin in rows:
         print(f"| {eng} | {thr} | {a:.1f} | {amin:.1f} | {b:.1f} | {bmin:.1f} |")

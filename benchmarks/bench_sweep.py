@@ -40,17 +40,30 @@ def synthetic_posterior(path, n_draws=1000, seed=0):
     for name, p in priors.items():
         if isinstance(p, Prior):
             q = p.params
-            centre = {"normal": lambda: q["mu"], "lognormal": lambda: np.exp(q["mu"]),
-                      "truncated_normal": lambda: np.clip(q["mu"], q["lower"], q["upper"]),
-                      "halfnormal": lambda: 0.5 * q["sigma"],
-                      "beta": lambda: q["alpha"] / (q["alpha"] + q["beta"]),
-                      "uniform": lambda: 0.5 * (q["lower"] + q["upper"])}[p.dist]()
+            centre = {
+                "normal": lambda: q["mu"],
+                "lognormal": lambda: np.exp(q["mu"]),
+                "truncated_normal": lambda: np.clip(q["mu"], q["lower"], q["upper"]),
+                "halfnormal": lambda: 0.5 * q["sigma"],
+                "beta": lambda: q["alpha"] / (q["alpha"] + q["beta"]),
+                "uniform": lambda: 0.5 * (q["lower"] + q["upper"]),
+            }[p.dist]()
             post[name] = centre * (1 + 0.05 * rng.standard_normal((4, n_draws // 4)))
     idata = az.from_dict(posterior=post)
-    idata.attrs.update({"family": "fourier", "likelihood": "iid", "terms": json.dumps([]),
-                        "induced_velocity": 0,
-                        "priors": json.dumps({k: (dataclasses.asdict(v) if isinstance(v, Prior)
-                                                  else v) for k, v in priors.items()})})
+    idata.attrs.update(
+        {
+            "family": "fourier",
+            "likelihood": "iid",
+            "terms": json.dumps([]),
+            "induced_velocity": 0,
+            "priors": json.dumps(
+                {
+                    k: (dataclasses.asdict(v) if isinstance(v, Prior) else v)
+                    for k, v in priors.items()
+                }
+            ),
+        }
+    )
     idata.to_netcdf(str(path))
     return path
 
@@ -126,25 +139,42 @@ def run(spec_path, workers, tmp):
 
     t0 = time.perf_counter()
     with _ThreadEnv():
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
     t_start = time.perf_counter() - t0
     try:
-        with Client(cluster) as client:     # warm the workers: imports outside the timing
+        with Client(cluster) as client:  # warm the workers: imports outside the timing
             client.run(_warm)
         out = Path(tmp) / f"store_{workers}_{spec_path.stem}.zarr"
         with PeakRSS() as mem:
             t0 = time.perf_counter()
-            run_sweep(spec_path, out, scheduler=cluster.scheduler_address, overwrite=True,
-                      progress=False, posterior_bands=sweep_bands)
+            run_sweep(
+                spec_path,
+                out,
+                scheduler=cluster.scheduler_address,
+                overwrite=True,
+                progress=False,
+                posterior_bands=sweep_bands,
+            )
             wall = time.perf_counter() - t0
     finally:
         cluster.close()
     from ubet.sweep import open_sweep
 
     n = open_sweep(out).sizes["point"]
-    return {"workers": workers, "points": n, "wall_s": wall, "points_per_s": n / wall,
-            "cluster_start_s": t_start, "peak_rss_mib": mem.peak}
+    return {
+        "workers": workers,
+        "points": n,
+        "wall_s": wall,
+        "points_per_s": n / wall,
+        "cluster_start_s": t_start,
+        "peak_rss_mib": mem.peak,
+    }
 
 
 def main(argv=None):
@@ -158,24 +188,27 @@ def main(argv=None):
     import numpy
     import scipy
 
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {numpy.__version__}, scipy "
-          f"{scipy.__version__}, load average {os.getloadavg()[0]:.2f}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, numpy {numpy.__version__}, scipy "
+        f"{scipy.__version__}, load average {os.getloadavg()[0]:.2f}"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         post = args.posterior or synthetic_posterior(Path(tmp) / "posterior.nc", args.draws)
         plain = sweep_file(tmp, args.points, max(args.points // 16, 1))
-        bands = sweep_file(tmp, args.band_points, max(args.band_points // 8, 1), post,
-                           args.draws)
+        bands = sweep_file(tmp, args.band_points, max(args.band_points // 8, 1), post, args.draws)
         rows = []
         for w in args.workers:
             for label, spec in (("no bands", plain), (f"{args.draws}-draw bands", bands)):
                 r = run(spec, w, tmp)
                 r["what"] = label
                 rows.append(r)
-                print(f"{w} worker(s), {label:16s}: {r['points']:5d} points in "
-                      f"{r['wall_s']:7.2f} s = {r['points_per_s']:8.2f} points/s "
-                      f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min); cluster start "
-                      f"{r['cluster_start_s']:.1f} s; peak RSS {r['peak_rss_mib']:.0f} MiB")
+                print(
+                    f"{w} worker(s), {label:16s}: {r['points']:5d} points in "
+                    f"{r['wall_s']:7.2f} s = {r['points_per_s']:8.2f} points/s "
+                    f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min); cluster start "
+                    f"{r['cluster_start_s']:.1f} s; peak RSS {r['peak_rss_mib']:.0f} MiB"
+                )
     print(json.dumps(rows))
 
 

@@ -9,8 +9,20 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["pm", "az", "sample", "CompiledNUTS", "summary", "diagnostics", "loo", "compare",
-           "save", "load", "versions", "posterior_draws"]
+__all__ = [
+    "pm",
+    "az",
+    "sample",
+    "CompiledNUTS",
+    "summary",
+    "diagnostics",
+    "loo",
+    "compare",
+    "save",
+    "load",
+    "versions",
+    "posterior_draws",
+]
 
 # PyTensor's graph rewrite local_greedy_distributor is super-linear on large gradients
 # (PITFALLS.md); our graphs are small, but keep the known-good setting.
@@ -20,8 +32,18 @@ import arviz as az  # noqa: E402
 import pymc as pm  # noqa: E402
 
 
-def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, progressbar,
-           init="jitter+adapt_full"):
+def sample(
+    model,
+    *,
+    draws,
+    tune,
+    chains,
+    cores,
+    random_seed,
+    target_accept,
+    progressbar,
+    init="jitter+adapt_full",
+):
     """NUTS with PyMC's own sampler and a dense mass matrix (the coefficient factors are
     correlated: it halves the tree depth and removed the divergences seen with a diagonal one)."""
     import warnings
@@ -29,10 +51,17 @@ def sample(model, *, draws, tune, chains, cores, random_seed, target_accept, pro
     with model, warnings.catch_warnings():
         # PyMC labels its dense-mass-matrix adaptation "experimental"; it is what we use
         warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
-        idata = pm.sample(draws=draws, tune=tune, chains=chains, cores=cores,
-                          random_seed=random_seed, target_accept=target_accept,
-                          progressbar=progressbar, init=init,
-                          compute_convergence_checks=False)
+        idata = pm.sample(
+            draws=draws,
+            tune=tune,
+            chains=chains,
+            cores=cores,
+            random_seed=random_seed,
+            target_accept=target_accept,
+            progressbar=progressbar,
+            init=init,
+            compute_convergence_checks=False,
+        )
     return idata
 
 
@@ -48,7 +77,7 @@ class CompiledNUTS:
     instead of per fit; with ``cores=1`` the chains also run in this process, with no worker
     start-up."""
 
-    JITTER_RETRIES = 10   # PyMC's default jitter_max_retries
+    JITTER_RETRIES = 10  # PyMC's default jitter_max_retries
 
     def __init__(self, model, target_accept):
         from pymc.initial_point import make_initial_point_fn
@@ -56,9 +85,9 @@ class CompiledNUTS:
         self.model, self.target_accept = model, target_accept
         self._fn = model.logp_dlogp_function(ravel_inputs=True)
         self._fn.trust_input = True
-        self._jittered = make_initial_point_fn(model=model, overrides=None,
-                                               jitter_rvs=set(model.free_RVs),
-                                               return_transformed=True)
+        self._jittered = make_initial_point_fn(
+            model=model, overrides=None, jitter_rvs=set(model.free_RVs), return_transformed=True
+        )
         self._names = [v.name for v in model.value_vars]
 
     def _logp(self, point):
@@ -74,7 +103,7 @@ class CompiledNUTS:
             if np.isfinite(self._logp(point)):
                 break
             if i == self.JITTER_RETRIES:
-                self.model.check_start_vals(point)   # says which variable is bad
+                self.model.check_start_vals(point)  # says which variable is bad
             seed = rng.integers(2**30, dtype=np.int64)
         return point
 
@@ -92,15 +121,29 @@ class CompiledNUTS:
 
         with self.model, warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
-            potential = quadpotential.QuadPotentialFullAdapt(n, np.mean(data, axis=0),
-                                                             np.eye(n), 10, rng=seeds[0])
-            step = pm.NUTS(potential=potential, model=self.model, rng=seeds[0],
-                           initial_point=starts[0], logp_dlogp_func=self._fn,
-                           target_accept=self.target_accept)
+            potential = quadpotential.QuadPotentialFullAdapt(
+                n, np.mean(data, axis=0), np.eye(n), 10, rng=seeds[0]
+            )
+            step = pm.NUTS(
+                potential=potential,
+                model=self.model,
+                rng=seeds[0],
+                initial_point=starts[0],
+                logp_dlogp_func=self._fn,
+                target_accept=self.target_accept,
+            )
             starts = [{k: v for k, v in p.items() if k in self._names} for p in starts]
-            return pm.sample(draws=draws, tune=tune, chains=chains, cores=cores, step=step,
-                             initvals=starts, random_seed=random_seed,
-                             progressbar=progressbar, compute_convergence_checks=False)
+            return pm.sample(
+                draws=draws,
+                tune=tune,
+                chains=chains,
+                cores=cores,
+                step=step,
+                initvals=starts,
+                random_seed=random_seed,
+                progressbar=progressbar,
+                compute_convergence_checks=False,
+            )
 
 
 def summary(idata, var_names):
@@ -117,8 +160,9 @@ def diagnostics(idata, var_names) -> dict:
     div = int(stats["diverging"].sum()) if "diverging" in stats else 0
     bfmi = np.atleast_1d(az.bfmi(idata)).tolist()
     # PyMC's NUTS: reached_max_treedepth per draw, tree_depth the depth reached
-    saturated = (float(stats["reached_max_treedepth"].mean())
-                 if "reached_max_treedepth" in stats else 0.0)
+    saturated = (
+        float(stats["reached_max_treedepth"].mean()) if "reached_max_treedepth" in stats else 0.0
+    )
     depth = int(stats["tree_depth"].max()) if "tree_depth" in stats else None
     return {
         "rhat_max": float(max(float(rhat[v].max()) for v in rhat.data_vars)),
@@ -160,6 +204,11 @@ def versions() -> dict:
 
     import ubet
 
-    return {"ubet": ubet.__version__, "pymc": pm.__version__, "arviz": az.__version__,
-            "pytensor": pytensor.__version__, "numpy": np.__version__,
-            "scipy": scipy.__version__}
+    return {
+        "ubet": ubet.__version__,
+        "pymc": pm.__version__,
+        "arviz": az.__version__,
+        "pytensor": pytensor.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+    }

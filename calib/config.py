@@ -68,8 +68,14 @@ from .likelihood import KINDS
 from .model import CalibrationCase, CalibrationError, CalibrationSpec
 from .priors import FAMILIES, LIBRARY_TERMS, PriorError, priors_from_toml
 
-__all__ = ["load_config", "case_from_table", "spec_for_run", "ConfigFile", "CalibrationTable",
-           "CaseTable"]
+__all__ = [
+    "load_config",
+    "case_from_table",
+    "spec_for_run",
+    "ConfigFile",
+    "CalibrationTable",
+    "CaseTable",
+]
 
 
 def _spec(name):
@@ -92,9 +98,11 @@ class CalibrationTable:
 
     def __post_init__(self):
         if not 0.0 < self.target_accept < 1.0:
-            raise CalibrationError(f"target_accept must be a number between 0 and 1 "
-                                   f"(exclusive; 0.8 .. 0.99 is usual), got "
-                                   f"{self.target_accept:g}")
+            raise CalibrationError(
+                f"target_accept must be a number between 0 and 1 "
+                f"(exclusive; 0.8 .. 0.99 is usual), got "
+                f"{self.target_accept:g}"
+            )
 
 
 @dataclass(frozen=True)
@@ -123,25 +131,31 @@ class CaseTable:
 
     def __post_init__(self):
         if not self.name or set(self.name) & set("/\\"):
-            raise CalibrationError(f"name must be a string without / or \\ (it names output "
-                                   f"files), got {self.name!r}")
+            raise CalibrationError(
+                f"name must be a string without / or \\ (it names output files), got {self.name!r}"
+            )
         if not self.channels:
-            raise CalibrationError(f"case {self.name!r}: channels = [...] needs one or more "
-                                   "channels")
+            raise CalibrationError(
+                f"case {self.name!r}: channels = [...] needs one or more channels"
+            )
         for ch, (_, sd) in self.cycle_means.items():
             if not sd > 0:
-                raise CalibrationError(f"case {self.name!r}: cycle_means.{ch} must be "
-                                       f"[mean, sd > 0], got sd = {sd:g}")
+                raise CalibrationError(
+                    f"case {self.name!r}: cycle_means.{ch} must be [mean, sd > 0], got sd = {sd:g}"
+                )
         sources = [k for k in ("reference", "run", "case_file") if getattr(self, k) is not None]
         if len(sources) != 1:
             raise CalibrationError(
                 f"case {self.name!r}: give exactly one of reference = <bundled case>, run = "
                 "<solver run folder> or case_file + data"
-                + (f" (got {', '.join(sources)})" if sources else ""))
+                + (f" (got {', '.join(sources)})" if sources else "")
+            )
         extra = [k for k in self.run_keys() if getattr(self, k) is not None]
         if extra and self.case_file is not None:
-            raise CalibrationError(f"case {self.name!r}: {', '.join(extra)} apply to run "
-                                   "folders and reference runs, not to case_file + data")
+            raise CalibrationError(
+                f"case {self.name!r}: {', '.join(extra)} apply to run "
+                "folders and reference runs, not to case_file + data"
+            )
 
     @classmethod
     def run_keys(cls) -> tuple[str, ...]:
@@ -161,10 +175,14 @@ class ConfigFile:
     def __post_init__(self):
         if not self.case:
             raise CalibrationError("needs one or more [[case]] tables")
-        for i, table in enumerate(self.case):   # cheap checks first: before any case is read
+        for i, table in enumerate(self.case):  # cheap checks first: before any case is read
             name = table.get("name")
-            parse(CaseTable, table, f"[[case]] #{i + 1}"
-                  + (f" {name!r}" if isinstance(name, str) else ""), CalibrationError)
+            parse(
+                CaseTable,
+                table,
+                f"[[case]] #{i + 1}" + (f" {name!r}" if isinstance(name, str) else ""),
+                CalibrationError,
+            )
 
 
 def load_config(path) -> CalibrationSpec:
@@ -177,18 +195,27 @@ def load_config(path) -> CalibrationSpec:
         cal = cfg.calibration
         priors = priors_from_toml(cfg.priors, cal.family, cal.terms)
         cases = tuple(case_from_table(t, cal.family, path.parent, cal.terms) for t in cfg.case)
-        return CalibrationSpec(cases, family=cal.family, likelihood=cal.likelihood,
-                               terms=cal.terms, priors=priors, draws=cal.draws, tune=cal.tune,
-                               chains=cal.chains, cores=cal.cores,
-                               target_accept=cal.target_accept)
-    except (CalibrationError, PriorError) as err:   # the configuration's own errors
+        return CalibrationSpec(
+            cases,
+            family=cal.family,
+            likelihood=cal.likelihood,
+            terms=cal.terms,
+            priors=priors,
+            draws=cal.draws,
+            tune=cal.tune,
+            chains=cal.chains,
+            cores=cal.cores,
+            target_accept=cal.target_accept,
+        )
+    except (CalibrationError, PriorError) as err:  # the configuration's own errors
         if str(err).startswith(f"{path}:"):
             raise
         raise type(err)(f"{path}: {err}") from None
 
 
-def case_from_table(table: dict, family: str, base: Path,
-                    terms=tuple(LIBRARY_TERMS)) -> CalibrationCase:
+def case_from_table(
+    table: dict, family: str, base: Path, terms=tuple(LIBRARY_TERMS)
+) -> CalibrationCase:
     """One ``[[case]]`` table (schema: :class:`CaseTable`) as a
     :class:`~calib.model.CalibrationCase`; paths are relative to ``base``."""
     c = parse(CaseTable, table, "[[case]]", CalibrationError)
@@ -200,8 +227,10 @@ def case_from_table(table: dict, family: str, base: Path,
     from ubet.io.refcases import ALL, DEFAULT_REFDATA
     from ubet.io.runs import REFERENCE_RUNS, run_case
 
-    options = {"n_time": c.n_time, **{k: v for k, v in given(c).items()
-                                      if k in ("cycle", "n_span", *CaseTable.run_keys())}}
+    options = {
+        "n_time": c.n_time,
+        **{k: v for k, v in given(c).items() if k in ("cycle", "n_span", *CaseTable.run_keys())},
+    }
     for k in ("kinematics_file", "wing_file"):
         if k in options:
             options[k] = base / options[k]
@@ -213,36 +242,49 @@ def case_from_table(table: dict, family: str, base: Path,
         else:
             ref_name = c.reference
             if ref_name not in ALL:
-                raise CalibrationError(f"case {name!r}: unknown reference case {ref_name!r}; "
-                                       f"valid: {', '.join(ALL)} (or run = <your run folder>)")
+                raise CalibrationError(
+                    f"case {name!r}: unknown reference case {ref_name!r}; "
+                    f"valid: {', '.join(ALL)} (or run = <your run folder>)"
+                )
             refdata = base / c.refdata if c.refdata is not None else DEFAULT_REFDATA
             if not refdata.is_dir():
                 raise CalibrationError(f"case {name!r}: reference data not found at {refdata}")
             if ref_name not in REFERENCE_RUNS:
                 bad = [k for k in options if k != "n_time" and k != "cycle"]
                 if bad:
-                    raise CalibrationError(f"case {name!r}: {', '.join(bad)} apply to run "
-                                           f"folders, not to the reference case {ref_name!r}")
+                    raise CalibrationError(
+                        f"case {name!r}: {', '.join(bad)} apply to run "
+                        f"folders, not to the reference case {ref_name!r}"
+                    )
             ref = ALL[ref_name](refdata, **options)
             origin = {"reference": ref_name}
     except CFDDataError as err:
         raise CalibrationError(f"case {name!r}: {err}") from None
     missing = [ch for ch in channels if ch not in ref.reference]
     if missing:
-        raise CalibrationError(f"case {name!r}: the reference data have no channel "
-                               f"{', '.join(missing)}; available: {', '.join(ref.reference)}")
+        raise CalibrationError(
+            f"case {name!r}: the reference data have no channel "
+            f"{', '.join(missing)}; available: {', '.join(ref.reference)}"
+        )
     run = _select(ref.model, channels)
     return CalibrationCase.from_run(
-        name, run, ref.t, {ch: ref.reference[ch] for ch in channels},
-        {ch: ref.units[ch] for ch in channels}, family,
+        name,
+        run,
+        ref.t,
+        {ch: ref.reference[ch] for ch in channels},
+        {ch: ref.units[ch] for ch in channels},
+        family,
         provenance={**origin, "notes": list(ref.notes), **ref.provenance},
-        cycle_means=means, terms=terms)
+        cycle_means=means,
+        terms=terms,
+    )
 
 
 def _select(model, channels):
     def run(co):
         out = model(co, induced_velocity=False)
         return {c: out[c] for c in channels}
+
     return run
 
 
@@ -259,42 +301,64 @@ def _user_case(c: CaseTable, family, base, means, terms):
     if c.data is None:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
     case = load_case(base / c.case_file)
-    rigid = hasattr(case, "motion")      # a rigid-wing case file ([motion])
+    rigid = hasattr(case, "motion")  # a rigid-wing case file ([motion])
     if rigid:
         f, n_span = case.frequency, case.n_span if c.n_span is None else c.n_span
     else:
-        case = dataclasses.replace(case, discretisation=Discretisation(
-            n_time, case.discretisation.n_span if c.n_span is None else c.n_span))
+        case = dataclasses.replace(
+            case,
+            discretisation=Discretisation(
+                n_time, case.discretisation.n_span if c.n_span is None else c.n_span
+            ),
+        )
         f = case.conditions.frequency
     hist = read_csv(base / c.data, frequency=f)
     missing = [ch for ch in channels if ch not in hist.channels]
     if missing:
-        raise CalibrationError(f"case {name!r}: {c.data} has no channel "
-                               f"{', '.join(missing)}; it has {', '.join(hist.channels)}")
-    for ch in channels:    # the model's channels are SI (or normalised, '-')
+        raise CalibrationError(
+            f"case {name!r}: {c.data} has no channel "
+            f"{', '.join(missing)}; it has {', '.join(hist.channels)}"
+        )
+    for ch in channels:  # the model's channels are SI (or normalised, '-')
         want = model_unit(ch)
         if hist.units[ch] != want:
-            raise CalibrationError(f"case {name!r}: {c.data} column {ch} is in "
-                                   f"[{hist.units[ch]}], but the model's {ch} is in [{want}]; "
-                                   f"convert the column to {want}")
+            raise CalibrationError(
+                f"case {name!r}: {c.data} column {ch} is in "
+                f"[{hist.units[ch]}], but the model's {ch} is in [{want}]; "
+                f"convert the column to {want}"
+            )
     cycles = hist.complete_cycles()
     cycle = c.cycle if c.cycle is not None else (cycles[-1] if cycles else 0)
     t = np.arange(n_time) / (n_time * f)
     one = hist.cycle(cycle)
     periodic = c.periodic
-    if periodic is None:   # one wingbeat sampled without its end point: wrap around
+    if periodic is None:  # one wingbeat sampled without its end point: wrap around
         periodic = bool(one.time[-1] < t[-1] + cycle / f)
-    one = (one.resample(t + cycle / f, method="cubic", periodic=periodic)
-           if one.time.size > 3 else one)
+    one = (
+        one.resample(t + cycle / f, method="cubic", periodic=periodic) if one.time.size > 3 else one
+    )
     observed = {ch: one.channel(ch) for ch in channels}
-    run = (rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span,
-                     tuple(channels)) if rigid else hover_run(case, tuple(channels)))
-    return CalibrationCase.from_run(name, run, t, observed,
-                                    {ch: hist.units[ch] for ch in channels}, family,
-                                    provenance={"case_file": str(base / c.case_file),
-                                                "data": str(base / c.data),
-                                                "cycle": cycle}, cycle_means=means,
-                                    terms=terms, period=1.0 / f)
+    run = (
+        rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span, tuple(channels))
+        if rigid
+        else hover_run(case, tuple(channels))
+    )
+    return CalibrationCase.from_run(
+        name,
+        run,
+        t,
+        observed,
+        {ch: hist.units[ch] for ch in channels},
+        family,
+        provenance={
+            "case_file": str(base / c.case_file),
+            "data": str(base / c.data),
+            "cycle": cycle,
+        },
+        cycle_means=means,
+        terms=terms,
+        period=1.0 / f,
+    )
 
 
 def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
@@ -303,8 +367,11 @@ def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
     folder = Path(folder)
     if not folder.is_dir():
         raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
-    table = {"name": folder.resolve().name, "run": str(folder.resolve()),
-             "channels": list(channels or ("Fx", "Fy", "Fz"))}
+    table = {
+        "name": folder.resolve().name,
+        "run": str(folder.resolve()),
+        "channels": list(channels or ("Fx", "Fy", "Fz")),
+    }
     if cycle is not None:
         table["cycle"] = cycle
     case = case_from_table(table, "fourier", Path.cwd())

@@ -12,15 +12,33 @@ from ubet.rigid import prepare_rigid, rigid_loads
 
 from .model import CalibrationCase, CalibrationError
 
-__all__ = ["RIGID_CHANNELS", "HOVER_CHANNELS", "rigid_run", "hover_run", "synthetic_case",
-           "model_unit"]
+__all__ = [
+    "RIGID_CHANNELS",
+    "HOVER_CHANNELS",
+    "rigid_run",
+    "hover_run",
+    "synthetic_case",
+    "model_unit",
+]
 
 #: channels of a rigid-wing case: global-frame force, moment about the pivot, feather moment,
 #: aerodynamic power
 RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
 #: channels of a hover (paper) case: Eqs. (18)-(20) and section 3.2, dimensional or normalised
-HOVER_CHANNELS = ("L", "D", "M_f", "Y", "Z", "M", "L_plus", "D_plus", "M_f_plus", "Y_plus",
-                  "Z_plus", "M_plus")
+HOVER_CHANNELS = (
+    "L",
+    "D",
+    "M_f",
+    "Y",
+    "Z",
+    "M",
+    "L_plus",
+    "D_plus",
+    "M_f_plus",
+    "Y_plus",
+    "Z_plus",
+    "M_plus",
+)
 
 
 def model_unit(channel: str) -> str:
@@ -38,8 +56,9 @@ def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHA
     kinematics prepared once here (:func:`ubet.rigid.prepare_rigid`)."""
     bad = [c for c in channels if c not in RIGID_CHANNELS]
     if bad:
-        raise CalibrationError(f"unknown rigid-wing channel(s) {', '.join(bad)}; valid: "
-                               f"{', '.join(RIGID_CHANNELS)}")
+        raise CalibrationError(
+            f"unknown rigid-wing channel(s) {', '.join(bad)}; valid: {', '.join(RIGID_CHANNELS)}"
+        )
 
     # the kinematics once for every coefficient set; the loads as arrays, no Dataset
     sections = prepare_rigid(motion, wing, frequency, t=t, n_span=n_span)
@@ -65,8 +84,9 @@ def hover_run(case, channels=("L", "D", "M_f")):
     velocity off)."""
     bad = [c for c in channels if c not in HOVER_CHANNELS]
     if bad:
-        raise CalibrationError(f"unknown hover channel(s) {', '.join(bad)}; valid: "
-                               f"{', '.join(HOVER_CHANNELS)}")
+        raise CalibrationError(
+            f"unknown hover channel(s) {', '.join(bad)}; valid: {', '.join(HOVER_CHANNELS)}"
+        )
     base = dataclasses.replace(case, induced_velocity=False)
 
     def run(co):
@@ -76,8 +96,7 @@ def hover_run(case, channels=("L", "D", "M_f")):
     return run
 
 
-def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None,
-                   terms=()):
+def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None, terms=()):
     """Data simulated from known coefficient values ``truth`` (a dict of the model's
     parameters) with AR(1) noise of sd ``sigma_frac`` times each channel's sd; ``terms`` the
     library terms of the model (default: the paper's terms only)."""
@@ -87,10 +106,29 @@ def synthetic_case(name, run, t, truth, family, sigma_frac, rho, rng, units=None
     mu = mean_model(responses, truth, family)
     from .likelihood import simulate
 
-    observed = {ch: m + simulate("ar1", {"sigma": [sigma_frac * float(np.std(m))],
-                                         "rho": [rho]}, np.arange(m.size) / m.size, rng)[0]
-                for ch, m in mu.items()}
-    case = CalibrationCase(name, np.asarray(t, float), observed, dict(units or {}), responses,
-                           run, {"synthetic": True, "truth": truth, "sigma_frac": sigma_frac,
-                                 "rho": rho, "terms": list(terms)})
+    observed = {
+        ch: m
+        + simulate(
+            "ar1",
+            {"sigma": [sigma_frac * float(np.std(m))], "rho": [rho]},
+            np.arange(m.size) / m.size,
+            rng,
+        )[0]
+        for ch, m in mu.items()
+    }
+    case = CalibrationCase(
+        name,
+        np.asarray(t, float),
+        observed,
+        dict(units or {}),
+        responses,
+        run,
+        {
+            "synthetic": True,
+            "truth": truth,
+            "sigma_frac": sigma_frac,
+            "rho": rho,
+            "terms": list(terms),
+        },
+    )
     return case

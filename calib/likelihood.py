@@ -27,9 +27,19 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["KINDS", "N_HARMONICS", "PeriodicBasis", "add_likelihood", "noise_names",
-           "pointwise", "simulate", "noise_draws", "cycle_mean_observations",
-           "CYCLE_MEAN_REL_SD", "CYCLE_MEAN_MIN_OVER_RMS"]
+__all__ = [
+    "KINDS",
+    "N_HARMONICS",
+    "PeriodicBasis",
+    "add_likelihood",
+    "noise_names",
+    "pointwise",
+    "simulate",
+    "noise_draws",
+    "cycle_mean_observations",
+    "CYCLE_MEAN_REL_SD",
+    "CYCLE_MEAN_MIN_OVER_RMS",
+]
 
 KINDS = ("periodic", "ar1", "iid")
 #: harmonics of the periodic discrepancy (features down to 1/20 of a wingbeat); fewer where the
@@ -52,16 +62,18 @@ CYCLE_MEAN_REL_SD = 0.02
 CYCLE_MEAN_MIN_OVER_RMS = 0.2
 
 
-def cycle_mean_observations(observed, rel_sd=CYCLE_MEAN_REL_SD,
-                            min_over_rms=CYCLE_MEAN_MIN_OVER_RMS):
+def cycle_mean_observations(
+    observed, rel_sd=CYCLE_MEAN_REL_SD, min_over_rms=CYCLE_MEAN_MIN_OVER_RMS
+):
     """``{channel: (mean, sd)}`` for :attr:`calib.model.CalibrationCase.cycle_means`: the cycle
     mean of each observed channel (arrays of one wingbeat, uniform in time) with sd ``rel_sd``
     times its magnitude, for the channels whose ``|mean| > min_over_rms * RMS``."""
     from .model import CalibrationError  # here: calib.model imports this module
 
     if not (np.isfinite(rel_sd) and rel_sd > 0):
-        raise CalibrationError(f"the relative sd of a cycle-mean observation must be > 0, got "
-                               f"{float(rel_sd):g}")
+        raise CalibrationError(
+            f"the relative sd of a cycle-mean observation must be > 0, got {float(rel_sd):g}"
+        )
     out = {}
     for ch, y in observed.items():
         y = np.asarray(y, float)
@@ -119,25 +131,30 @@ def add_likelihood(pm, kind, tag, resid, basis: PeriodicBasis | None = None):
     """Add the noise parameters and the log-likelihood of the scaled residual ``resid`` (a
     PyTensor vector) to the current PyMC model."""
     names = noise_names(kind, tag)
-    sigma = pm.HalfNormal(names["sigma"], sigma=1.0)   # in units of std(y)
+    sigma = pm.HalfNormal(names["sigma"], sigma=1.0)  # in units of std(y)
     if kind == "periodic":
         tau = pm.HalfNormal(names["tau"], sigma=1.0)
         decay = pm.TruncatedNormal(names["decay"], mu=1.0, sigma=0.5, lower=0.0, upper=4.0)
         n, m = basis.Q.shape
         lam = basis.norm2 * tau**2 * pm.math.exp(-2.0 * decay * np.log(basis.k)) + sigma**2
-        z = (basis.Q * resid[:, None]).sum(axis=0)   # elementwise: no BLAS call
+        z = (basis.Q * resid[:, None]).sum(axis=0)  # elementwise: no BLAS call
         rr = pm.math.sum(resid**2)
-        ll = -0.5 * (pm.math.sum(z**2 / lam) + (rr - pm.math.sum(z**2)) / sigma**2
-                     + pm.math.sum(pm.math.log(lam)) + (n - m) * pm.math.log(sigma**2)
-                     + n * np.log(2 * np.pi))
+        ll = -0.5 * (
+            pm.math.sum(z**2 / lam)
+            + (rr - pm.math.sum(z**2)) / sigma**2
+            + pm.math.sum(pm.math.log(lam))
+            + (n - m) * pm.math.log(sigma**2)
+            + n * np.log(2 * np.pi)
+        )
     elif kind == "ar1":
         from .priors import NOISE
 
         rho = NOISE["rho"].build(names["rho"], pm)
         innov = resid[1:] - rho * resid[:-1]
         s_in = sigma * pm.math.sqrt(1.0 - rho**2)
-        ll = (pm.logp(pm.Normal.dist(0.0, sigma), resid[0])
-              + pm.math.sum(pm.logp(pm.Normal.dist(0.0, s_in), innov)))
+        ll = pm.logp(pm.Normal.dist(0.0, sigma), resid[0]) + pm.math.sum(
+            pm.logp(pm.Normal.dist(0.0, s_in), innov)
+        )
     else:
         ll = pm.math.sum(pm.logp(pm.Normal.dist(0.0, sigma), resid))
     pm.Potential(f"loglik[{tag}]", ll)
@@ -155,10 +172,19 @@ def pointwise(kind, resid, draws, basis: PeriodicBasis | None = None):
     if kind == "ar1":
         rho = draws["rho"][:, None]
         innov = resid[:, 1:] - rho * resid[:, :-1]
-        return np.concatenate([norm.logpdf(resid[:, :1], 0, sigma),
-                               norm.logpdf(innov, 0, sigma * np.sqrt(1 - rho**2))], axis=1)
-    lam = (basis.norm2[None, :] * draws["tau"][:, None] ** 2
-           * basis.k[None, :] ** (-2.0 * draws["decay"][:, None]) + sigma**2)
+        return np.concatenate(
+            [
+                norm.logpdf(resid[:, :1], 0, sigma),
+                norm.logpdf(innov, 0, sigma * np.sqrt(1 - rho**2)),
+            ],
+            axis=1,
+        )
+    lam = (
+        basis.norm2[None, :]
+        * draws["tau"][:, None] ** 2
+        * basis.k[None, :] ** (-2.0 * draws["decay"][:, None])
+        + sigma**2
+    )
     z = resid @ basis.Q
     w = resid @ basis.complement
     return np.concatenate([norm.logpdf(z, 0, np.sqrt(lam)), norm.logpdf(w, 0, sigma)], axis=1)
@@ -185,7 +211,8 @@ def simulate(kind, draws, phase, rng):
     K, k_min = int(draws.get("n_harmonics", N_HARMONICS)), int(draws.get("k_min", K_MIN))
     k = np.repeat(np.arange(k_min, K + 1), 2).astype(float)
     s = np.asarray(draws["tau"], float)[:, None] * k[None, :] ** (
-        -np.asarray(draws["decay"], float)[:, None])
+        -np.asarray(draws["decay"], float)[:, None]
+    )
     a = rng.normal(0.0, 1.0, (nd, k.size)) * s
     return a @ fourier(phase, K, k_min).T + white
 
@@ -195,9 +222,11 @@ def noise_draws(idata, tag, scale):
     data units (sigma and tau times the channel's scale)."""
     kind = idata.attrs.get("likelihood", "ar1")
     out = {"kind": kind}
-    if kind == "periodic":   # the basis the posterior was fitted with
-        out.update(n_harmonics=int(idata.attrs.get("n_harmonics", N_HARMONICS)),
-                   k_min=int(idata.attrs.get("k_min", K_MIN)))
+    if kind == "periodic":  # the basis the posterior was fitted with
+        out.update(
+            n_harmonics=int(idata.attrs.get("n_harmonics", N_HARMONICS)),
+            k_min=int(idata.attrs.get("k_min", K_MIN)),
+        )
     for key, name in noise_names(kind, tag).items():
         v = idata.posterior[name].values.reshape(-1)
         out[key] = v * scale if key in ("sigma", "tau") else v

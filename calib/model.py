@@ -30,19 +30,45 @@ from ubet.errors import UBETError
 from . import likelihood as lik
 from .priors import FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors, fourier_curves
 
-__all__ = ["CalibrationError", "Term", "terms_for", "unit_responses", "CalibrationCase",
-           "CalibrationSpec", "build", "fit", "Fitter", "predict", "coefficient_curves",
-           "mean_model", "to_coefficients", "posterior_params", "posterior_mean_coefficients",
-           "posterior_terms", "channel_scale", "one_period"]
+__all__ = [
+    "CalibrationError",
+    "Term",
+    "terms_for",
+    "unit_responses",
+    "CalibrationCase",
+    "CalibrationSpec",
+    "build",
+    "fit",
+    "Fitter",
+    "predict",
+    "coefficient_curves",
+    "mean_model",
+    "to_coefficients",
+    "posterior_params",
+    "posterior_mean_coefficients",
+    "posterior_terms",
+    "channel_scale",
+    "one_period",
+]
 
 
 class CalibrationError(UBETError):
     """Data and model that do not fit together (channels, times, settings)."""
 
 
-ZERO = dict(cl0=0.0, cl1=0.0, cd0=0.0, cd1=0.0, cm_a=0.0, cm_b=0.0, c_rot=0.0,
-            added_mass_factor=0.0, x_cp_translational=0.0, x_cp_rotational=0.0,
-            x_cp_added_mass=0.0)
+ZERO = dict(
+    cl0=0.0,
+    cl1=0.0,
+    cd0=0.0,
+    cd1=0.0,
+    cm_a=0.0,
+    cm_b=0.0,
+    c_rot=0.0,
+    added_mass_factor=0.0,
+    x_cp_translational=0.0,
+    x_cp_rotational=0.0,
+    x_cp_added_mass=0.0,
+)
 #: the basis functions of the flexible family, as ubet coefficients
 _FOURIER = {name: {("cd0" if name == "cd_h0" else name): 1.0} for name in FAMILIES["fourier"]}
 LIT = Coefficients()
@@ -80,28 +106,52 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
             Term("drag_cos2", dict(cd1=1.0, cd_rate=2.0, cd_shift_deg=0.0), "drag_amplitude", xt),
         ]
     split = "added_mass_pitch" in terms
-    library = [Term("rotational_drag", dict(rotational_drag=1.0), "rotational_drag", None)
-               ] if "rotational_drag" in terms else []
+    library = (
+        [Term("rotational_drag", dict(rotational_drag=1.0), "rotational_drag", None)]
+        if "rotational_drag" in terms
+        else []
+    )
     if split:
-        library.append(Term("added_mass_pitch", dict(added_mass_factor=0.0,
-                                                     added_mass_pitch_factor=1.0),
-                            "added_mass_pitch_factor", xa))
+        library.append(
+            Term(
+                "added_mass_pitch",
+                dict(added_mass_factor=0.0, added_mass_pitch_factor=1.0),
+                "added_mass_pitch_factor",
+                xa,
+            )
+        )
     if "added_mass_tangential" in terms:
-        library.append(Term("added_mass_tangential", dict(added_mass_tangential=1.0),
-                            "added_mass_tangential", None))
+        library.append(
+            Term(
+                "added_mass_tangential",
+                dict(added_mass_tangential=1.0),
+                "added_mass_tangential",
+                None,
+            )
+        )
     if "added_mass_pitch_chordwise" in terms:
-        library.append(Term("added_mass_pitch_chordwise", dict(added_mass_pitch_chordwise=1.0),
-                            "added_mass_pitch_chordwise", None))
+        library.append(
+            Term(
+                "added_mass_pitch_chordwise",
+                dict(added_mass_pitch_chordwise=1.0),
+                "added_mass_pitch_chordwise",
+                None,
+            )
+        )
     if "spanwise_drag" in terms:
         library.append(Term("spanwise_drag", dict(spanwise_drag=1.0), "spanwise_drag", None))
     added_mass = dict(added_mass_factor=1.0, **({"added_mass_pitch_factor": 0.0} if split else {}))
-    return curves + [
-        Term("rotational", dict(c_rot=None), "rot_scale", xr_),
-        Term("rotational_rate", dict(c_rot_omega=1.0), "rot_omega", xr_),
-        Term("added_mass", added_mass, "added_mass_factor", xa),
-        Term("cm_a", dict(cm_a=1.0), "cm_a", None),
-        Term("cm_b", dict(cm_b=1.0), "cm_b", None),
-    ] + library
+    return (
+        curves
+        + [
+            Term("rotational", dict(c_rot=None), "rot_scale", xr_),
+            Term("rotational_rate", dict(c_rot_omega=1.0), "rot_omega", xr_),
+            Term("added_mass", added_mass, "added_mass_factor", xa),
+            Term("cm_a", dict(cm_a=1.0), "cm_a", None),
+            Term("cm_b", dict(cm_b=1.0), "cm_b", None),
+        ]
+        + library
+    )
 
 
 def unit_responses(run, family: str, terms=tuple(LIBRARY_TERMS)) -> dict:
@@ -144,25 +194,47 @@ class CalibrationCase:
         return (self.t - self.t[0]) / self.period
 
     @classmethod
-    def from_run(cls, name, run, t, observed, units, family, provenance=None,
-                 cycle_means=None, terms=tuple(LIBRARY_TERMS), period=0.0):
+    def from_run(
+        cls,
+        name,
+        run,
+        t,
+        observed,
+        units,
+        family,
+        provenance=None,
+        cycle_means=None,
+        terms=tuple(LIBRARY_TERMS),
+        period=0.0,
+    ):
         observed = {k: np.asarray(v, float) for k, v in observed.items()}
         responses = unit_responses(run, family, terms)
         first = next(iter(responses.values()))[0]
         missing = [c for c in observed if c not in first]
         if missing:
-            raise CalibrationError(f"case {name!r}: the model has no channel "
-                                   f"{', '.join(missing)}; it has {', '.join(first)}")
+            raise CalibrationError(
+                f"case {name!r}: the model has no channel "
+                f"{', '.join(missing)}; it has {', '.join(first)}"
+            )
         for ch, y in observed.items():
             if y.shape != (len(t),):
                 raise CalibrationError(
                     f"case {name!r}: channel {ch} has {y.size} samples but the kinematics give "
-                    f"{len(t)} time steps; the data and kinematics do not match")
+                    f"{len(t)} time steps; the data and kinematics do not match"
+                )
             if not np.all(np.isfinite(y)):
                 raise CalibrationError(f"case {name!r}: channel {ch} has NaN or inf values")
-        return cls(name, np.asarray(t, float), observed, dict(units), responses, run,
-                   {**dict(provenance or {}), "terms": list(terms)}, dict(cycle_means or {}),
-                   float(period))
+        return cls(
+            name,
+            np.asarray(t, float),
+            observed,
+            dict(units),
+            responses,
+            run,
+            {**dict(provenance or {}), "terms": list(terms)},
+            dict(cycle_means or {}),
+            float(period),
+        )
 
 
 def one_period(t):
@@ -179,8 +251,8 @@ class CalibrationSpec:
 
     cases: tuple
     family: str = "fourier"
-    likelihood: str = "periodic"     # "periodic", "ar1" or "iid" (calib.likelihood)
-    priors: dict | None = None       # name -> Prior or float (fixed); None: defaults
+    likelihood: str = "periodic"  # "periodic", "ar1" or "iid" (calib.likelihood)
+    priors: dict | None = None  # name -> Prior or float (fixed); None: defaults
     draws: int = 1000
     tune: int = 1000
     chains: int = 4
@@ -190,8 +262,9 @@ class CalibrationSpec:
 
     def __post_init__(self):
         if self.likelihood not in lik.KINDS:
-            raise CalibrationError(f"likelihood must be one of {', '.join(lik.KINDS)}, got "
-                                   f"{self.likelihood!r}")
+            raise CalibrationError(
+                f"likelihood must be one of {', '.join(lik.KINDS)}, got {self.likelihood!r}"
+            )
         if not self.cases:
             raise CalibrationError("a calibration needs at least one case")
         names = [c.name for c in self.cases]
@@ -199,20 +272,25 @@ class CalibrationSpec:
             raise CalibrationError(f"case names must be unique, got {names}")
         for n in names:
             if not isinstance(n, str) or not n or set(n) & set("/\\"):
-                raise CalibrationError(f"case name {n!r} must be a non-empty string without / "
-                                       "or \\ (it names output files: bands_<name>.png)")
+                raise CalibrationError(
+                    f"case name {n!r} must be a non-empty string without / "
+                    "or \\ (it names output files: bands_<name>.png)"
+                )
         object.__setattr__(self, "terms", tuple(self.terms))
         for c in self.cases:
             if tuple(c.provenance.get("terms", self.terms)) != self.terms:
                 raise CalibrationError(
                     f"case {c.name!r} was reduced with the terms {c.provenance.get('terms')} "
                     f"but the calibration uses {list(self.terms)}: build the case with the "
-                    "same terms")
+                    "same terms"
+                )
         priors = dict(default_priors(self.family, self.terms))
         for k, v in (self.priors or {}).items():
             if k not in priors:
-                raise PriorError(f"unknown parameter {k!r} for family {self.family!r}; valid: "
-                                 f"{', '.join(priors)}")
+                raise PriorError(
+                    f"unknown parameter {k!r} for family {self.family!r}; valid: "
+                    f"{', '.join(priors)}"
+                )
             priors[k] = v
         object.__setattr__(self, "priors", priors)
 
@@ -224,27 +302,50 @@ class CalibrationSpec:
 def to_coefficients(params, family) -> Coefficients:
     """The ubet coefficients equivalent to calibration parameter values (floats)."""
     p = dict(params)
-    common = dict(cm_a=p["cm_a"], cm_b=p["cm_b"], c_rot=None, c_rot_scale=p["rot_scale"],
-                  c_rot_omega=p.get("rot_omega", 0.0),
-                  added_mass_factor=p["added_mass_factor"],
-                  added_mass_pitch_factor=p.get("added_mass_pitch_factor"),
-                  added_mass_tangential=p.get("added_mass_tangential", 0.0),
-                  added_mass_pitch_chordwise=p.get("added_mass_pitch_chordwise", 0.0),
-                  rotational_drag=p.get("rotational_drag", 0.0),
-                  spanwise_drag=p.get("spanwise_drag", 0.0),
-                  x_cp_translational=p["x_cp_translational"],
-                  x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])
+    common = dict(
+        cm_a=p["cm_a"],
+        cm_b=p["cm_b"],
+        c_rot=None,
+        c_rot_scale=p["rot_scale"],
+        c_rot_omega=p.get("rot_omega", 0.0),
+        added_mass_factor=p["added_mass_factor"],
+        added_mass_pitch_factor=p.get("added_mass_pitch_factor"),
+        added_mass_tangential=p.get("added_mass_tangential", 0.0),
+        added_mass_pitch_chordwise=p.get("added_mass_pitch_chordwise", 0.0),
+        rotational_drag=p.get("rotational_drag", 0.0),
+        spanwise_drag=p.get("spanwise_drag", 0.0),
+        x_cp_translational=p["x_cp_translational"],
+        x_cp_rotational=p["x_cp_rotational"],
+        x_cp_added_mass=p["x_cp_added_mass"],
+    )
     if family == "fourier":
-        return Coefficients(cl0=0.0, cl1=0.0, cd0=p["cd_h0"], cd1=0.0,
-                            **{k: p[k] for k in _FOURIER if k != "cd_h0"}, **common)
+        return Coefficients(
+            cl0=0.0,
+            cl1=0.0,
+            cd0=p["cd_h0"],
+            cd1=0.0,
+            **{k: p[k] for k in _FOURIER if k != "cd_h0"},
+            **common,
+        )
     if family == "dickinson":
-        return Coefficients(cl0=LIT.cl0 * p["lift_scale"] + p["lift_offset"],
-                            cl1=LIT.cl1 * p["lift_scale"],
-                            cd0=LIT.cd0 * p["drag_scale"] + p["drag_offset"],
-                            cd1=LIT.cd1 * p["drag_scale"], **common)
-    return Coefficients(cl0=0.0, cl1=p["lift_amplitude"], cl_rate=2.0, cl_shift_deg=0.0,
-                        cd0=p["drag_mean"], cd1=p["drag_amplitude"], cd_rate=2.0,
-                        cd_shift_deg=0.0, **common)
+        return Coefficients(
+            cl0=LIT.cl0 * p["lift_scale"] + p["lift_offset"],
+            cl1=LIT.cl1 * p["lift_scale"],
+            cd0=LIT.cd0 * p["drag_scale"] + p["drag_offset"],
+            cd1=LIT.cd1 * p["drag_scale"],
+            **common,
+        )
+    return Coefficients(
+        cl0=0.0,
+        cl1=p["lift_amplitude"],
+        cl_rate=2.0,
+        cl_shift_deg=0.0,
+        cd0=p["drag_mean"],
+        cd1=p["drag_amplitude"],
+        cd_rate=2.0,
+        cd_shift_deg=0.0,
+        **common,
+    )
 
 
 def posterior_params(idata, priors=None) -> dict:
@@ -254,8 +355,10 @@ def posterior_params(idata, priors=None) -> dict:
 
     if priors is None:
         priors = json.loads(idata.attrs["priors"])
-    return {name: (posterior_draws(idata, name) if isinstance(p, (Prior, dict)) else float(p))
-            for name, p in priors.items()}
+    return {
+        name: (posterior_draws(idata, name) if isinstance(p, (Prior, dict)) else float(p))
+        for name, p in priors.items()
+    }
 
 
 def posterior_mean_coefficients(idata) -> Coefficients:
@@ -289,6 +392,7 @@ def mean_model(responses, params, family):
 def _mean_matrix(responses, params, terms):
     """:func:`mean_model` for NumPy values: floats give ``(n_t,)``; draws, arrays ``(n, 1)`` (a
     trailing axis, as :func:`_draws` makes them) or ``(n,)``, give ``(n, n_t)``."""
+
     def column(v):
         v = np.asarray(v, dtype=float)
         return v.reshape(-1) if v.ndim else v
@@ -296,13 +400,20 @@ def _mean_matrix(responses, params, terms):
     m = [column(params[t.multiplier]) for t in terms]
     mx = [m[i] * column(params[t.cp]) if t.cp else 0.0 * m[i] for i, t in enumerate(terms)]
     scalar = all(np.ndim(v) == 0 for v in m + mx)
-    M = np.stack(np.broadcast_arrays(*m), -1)          # (T,) or (n, T)
+    M = np.stack(np.broadcast_arrays(*m), -1)  # (T,) or (n, T)
     MX = np.stack(np.broadcast_arrays(*mx), -1)
     out = {}
     for ch in responses[terms[0].name][0]:
-        a0 = np.stack([responses[t.name][0][ch] for t in terms], -1)        # (n_t, T)
-        a1 = np.stack([responses[t.name][1][ch] - responses[t.name][0][ch] if t.cp
-                       else np.zeros_like(responses[t.name][0][ch]) for t in terms], -1)
+        a0 = np.stack([responses[t.name][0][ch] for t in terms], -1)  # (n_t, T)
+        a1 = np.stack(
+            [
+                responses[t.name][1][ch] - responses[t.name][0][ch]
+                if t.cp
+                else np.zeros_like(responses[t.name][0][ch])
+                for t in terms
+            ],
+            -1,
+        )
         mu = M @ a0.T + MX @ a1.T
         out[ch] = mu if not scalar else np.asarray(mu)
     return out
@@ -316,13 +427,26 @@ def mean_graph(responses, params, family, pt):
     as :func:`mean_model` (tested)."""
     terms = [t for t in terms_for(family) if t.name in responses]
     m = pt.stack([pt.as_tensor_variable(params[t.multiplier]) for t in terms])
-    mx = pt.stack([pt.as_tensor_variable(params[t.multiplier] * params[t.cp]) if t.cp
-                   else pt.as_tensor_variable(0.0) for t in terms])
+    mx = pt.stack(
+        [
+            pt.as_tensor_variable(params[t.multiplier] * params[t.cp])
+            if t.cp
+            else pt.as_tensor_variable(0.0)
+            for t in terms
+        ]
+    )
     out = {}
     for ch in responses[terms[0].name][0]:
         a0 = np.stack([responses[t.name][0][ch] for t in terms], 1)
-        a1 = np.stack([responses[t.name][1][ch] - responses[t.name][0][ch] if t.cp
-                       else np.zeros_like(responses[t.name][0][ch]) for t in terms], 1)
+        a1 = np.stack(
+            [
+                responses[t.name][1][ch] - responses[t.name][0][ch]
+                if t.cp
+                else np.zeros_like(responses[t.name][0][ch])
+                for t in terms
+            ],
+            1,
+        )
         out[ch] = (a0 * m[None, :]).sum(axis=1) + (a1 * mx[None, :]).sum(axis=1)
     return out
 
@@ -352,8 +476,10 @@ def build(spec: CalibrationSpec):
     coords = {"case": [c.name for c in spec.cases]}
     bases = _bases(spec)
     with pm.Model(coords=coords) as model:
-        params = {name: (p.build(name, pm) if isinstance(p, Prior) else p)
-                  for name, p in (spec.priors or {}).items()}
+        params = {
+            name: (p.build(name, pm) if isinstance(p, Prior) else p)
+            for name, p in (spec.priors or {}).items()
+        }
         if spec.family == "fourier":
             _, cd = fourier_curves(_CD_GRID, params)
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
@@ -366,11 +492,12 @@ def build(spec: CalibrationSpec):
                 # without recompiling (:class:`Fitter`)
                 inv = pm.Data(f"inv_scale[{tag}]", data[f"inv_scale[{tag}]"])
                 ys = pm.Data(f"y[{tag}]", data[f"y[{tag}]"])
-                lik.add_likelihood(pm, spec.likelihood, tag, ys - mu[ch] * inv,
-                                   bases[case.name])
+                lik.add_likelihood(pm, spec.likelihood, tag, ys - mu[ch] * inv, bases[case.name])
             for ch, (mean, sd) in case.cycle_means.items():
-                pm.Potential(f"loglik_mean[{case.name}:{ch}]",
-                             pm.logp(pm.Normal.dist(mean, sd), pm.math.mean(mu[ch])))
+                pm.Potential(
+                    f"loglik_mean[{case.name}:{ch}]",
+                    pm.logp(pm.Normal.dist(mean, sd), pm.math.mean(mu[ch])),
+                )
     return model
 
 
@@ -403,8 +530,10 @@ def _pointwise_loglik(spec, idata):
         for ch, y in case.observed.items():
             scale = channel_scale(y)
             tag = f"{case.name}:{ch}"
-            draws = {k: posterior_draws(idata, name)
-                     for k, name in lik.noise_names(spec.likelihood, tag).items()}
+            draws = {
+                k: posterior_draws(idata, name)
+                for k, name in lik.noise_names(spec.likelihood, tag).items()
+            }
             resid = (y[None, :] - np.broadcast_to(mu[ch], (nc * nd, y.size))) / scale
             ll = lik.pointwise(spec.likelihood, resid, draws, bases[case.name])
             blocks.append((ll - np.log(scale)).reshape(nc, nd, -1))
@@ -435,9 +564,16 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
 
     t0 = _time.perf_counter()
     model = build(spec)
-    idata = sample(model, draws=spec.draws, tune=spec.tune, chains=spec.chains,
-                   cores=spec.cores, random_seed=random_seed, target_accept=spec.target_accept,
-                   progressbar=progressbar)
+    idata = sample(
+        model,
+        draws=spec.draws,
+        tune=spec.tune,
+        chains=spec.chains,
+        cores=spec.cores,
+        random_seed=random_seed,
+        target_accept=spec.target_accept,
+        progressbar=progressbar,
+    )
     return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
 
 
@@ -463,23 +599,30 @@ class Fitter:
         cases = tuple(cases)
         old = self.spec.cases
         if [c.name for c in cases] != [c.name for c in old]:
-            raise CalibrationError(f"the new cases {[c.name for c in cases]} must be the "
-                                   f"fitter's cases {[c.name for c in old]}, in that order")
+            raise CalibrationError(
+                f"the new cases {[c.name for c in cases]} must be the "
+                f"fitter's cases {[c.name for c in old]}, in that order"
+            )
         for new, ref in zip(cases, old):
-            same = (list(new.observed) == list(ref.observed) and np.array_equal(new.t, ref.t)
-                    and new.cycle_means == ref.cycle_means
-                    and list(new.responses) == list(ref.responses)
-                    and all(_same_response(new.responses[k], ref.responses[k])
-                            for k in ref.responses))
+            same = (
+                list(new.observed) == list(ref.observed)
+                and np.array_equal(new.t, ref.t)
+                and new.cycle_means == ref.cycle_means
+                and list(new.responses) == list(ref.responses)
+                and all(_same_response(new.responses[k], ref.responses[k]) for k in ref.responses)
+            )
             if not same:
                 raise CalibrationError(
                     f"case {new.name!r} differs from the fitted one in more than its observed "
                     "values (channels, times, unit responses or cycle-mean terms): build a new "
-                    "Fitter for it")
+                    "Fitter for it"
+                )
             for ch, y in new.observed.items():
                 if np.shape(y) != ref.observed[ch].shape or not np.all(np.isfinite(y)):
-                    raise CalibrationError(f"case {new.name!r}: channel {ch} must have "
-                                           f"{ref.observed[ch].size} finite samples")
+                    raise CalibrationError(
+                        f"case {new.name!r}: channel {ch} must have "
+                        f"{ref.observed[ch].size} finite samples"
+                    )
         return dataclasses.replace(self.spec, cases=cases)
 
     def fit(self, random_seed: int = 0, progressbar: bool = True, cases=None):
@@ -493,9 +636,14 @@ class Fitter:
         for case in spec.cases:
             data.update(_data_values(case))
         pm.set_data(data, model=self.model)
-        idata = self._nuts.sample(draws=spec.draws, tune=spec.tune, chains=spec.chains,
-                                  cores=spec.cores, random_seed=random_seed,
-                                  progressbar=progressbar)
+        idata = self._nuts.sample(
+            draws=spec.draws,
+            tune=spec.tune,
+            chains=spec.chains,
+            cores=spec.cores,
+            random_seed=random_seed,
+            progressbar=progressbar,
+        )
         return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
 
 
@@ -504,8 +652,10 @@ def _same_response(a, b):
     s0, s1 = b
     if (r1 is None) != (s1 is None) or list(r0) != list(s0):
         return False
-    return all(np.array_equal(r0[ch], s0[ch]) and (r1 is None or np.array_equal(r1[ch], s1[ch]))
-               for ch in r0)
+    return all(
+        np.array_equal(r0[ch], s0[ch]) and (r1 is None or np.array_equal(r1[ch], s1[ch]))
+        for ch in r0
+    )
 
 
 def _finish(spec, idata, random_seed, wall):
@@ -514,40 +664,65 @@ def _finish(spec, idata, random_seed, wall):
 
     idata.attrs["likelihood"] = spec.likelihood
     ll = _pointwise_loglik(spec, idata)
-    idata.add_groups({"log_likelihood": xr.Dataset(
-        {"y": (("chain", "draw", "obs"), ll)},
-        coords={"chain": idata.posterior.chain, "draw": idata.posterior.draw})})
+    idata.add_groups(
+        {
+            "log_likelihood": xr.Dataset(
+                {"y": (("chain", "draw", "obs"), ll)},
+                coords={"chain": idata.posterior.chain, "draw": idata.posterior.draw},
+            )
+        }
+    )
     params = posterior_params(idata, spec.priors)
     rng = np.random.default_rng(random_seed)
     pp, obs = {}, {}
     nc, nd = idata.posterior.sizes["chain"], idata.posterior.sizes["draw"]
     for case in spec.cases:
-        noise = {ch: lik.noise_draws(idata, f"{case.name}:{ch}", channel_scale(y))
-                 for ch, y in case.observed.items()}
+        noise = {
+            ch: lik.noise_draws(idata, f"{case.name}:{ch}", channel_scale(y))
+            for ch, y in case.observed.items()
+        }
         _, pred = _predictive(case.responses, params, noise, spec.family, rng, case.phase)
         for ch in case.observed:
-            pp[f"{case.name}:{ch}"] = (("chain", "draw", f"time_{case.name}"),
-                                       pred[ch].reshape(nc, nd, -1))
+            pp[f"{case.name}:{ch}"] = (
+                ("chain", "draw", f"time_{case.name}"),
+                pred[ch].reshape(nc, nd, -1),
+            )
             obs[f"{case.name}:{ch}"] = ((f"time_{case.name}",), case.observed[ch])
     coords = {f"time_{c.name}": c.t for c in spec.cases}
-    idata.add_groups({
-        "posterior_predictive": xr.Dataset(pp, coords={"chain": idata.posterior.chain,
-                                                       "draw": idata.posterior.draw, **coords}),
-        "observed_data": xr.Dataset(obs, coords=coords),
-    })
+    idata.add_groups(
+        {
+            "posterior_predictive": xr.Dataset(
+                pp, coords={"chain": idata.posterior.chain, "draw": idata.posterior.draw, **coords}
+            ),
+            "observed_data": xr.Dataset(obs, coords=coords),
+        }
+    )
     diag = diagnostics(idata, spec.free)
-    idata.attrs.update({
-        "sampler": "pymc.sample NUTS", "random_seed": int(random_seed),
-        "family": spec.family, "likelihood": spec.likelihood, "terms": json.dumps(spec.terms),
-        "n_harmonics": lik.N_HARMONICS, "k_min": lik.K_MIN,
-        "induced_velocity": 0,   # the unit-response reduction is exact with it off
-        "draws": spec.draws, "tune": spec.tune, "chains": spec.chains,
-        "versions": json.dumps(versions()), "wall_time_s": wall,
-        "diagnostics": json.dumps(diag),
-        "priors": json.dumps({k: (dataclasses.asdict(v) if isinstance(v, Prior) else v)
-                              for k, v in spec.priors.items()}),
-        "cases": json.dumps({c.name: c.provenance for c in spec.cases}),
-    })
+    idata.attrs.update(
+        {
+            "sampler": "pymc.sample NUTS",
+            "random_seed": int(random_seed),
+            "family": spec.family,
+            "likelihood": spec.likelihood,
+            "terms": json.dumps(spec.terms),
+            "n_harmonics": lik.N_HARMONICS,
+            "k_min": lik.K_MIN,
+            "induced_velocity": 0,  # the unit-response reduction is exact with it off
+            "draws": spec.draws,
+            "tune": spec.tune,
+            "chains": spec.chains,
+            "versions": json.dumps(versions()),
+            "wall_time_s": wall,
+            "diagnostics": json.dumps(diag),
+            "priors": json.dumps(
+                {
+                    k: (dataclasses.asdict(v) if isinstance(v, Prior) else v)
+                    for k, v in spec.priors.items()
+                }
+            ),
+            "cases": json.dumps({c.name: c.provenance for c in spec.cases}),
+        }
+    )
     return idata
 
 
@@ -556,8 +731,9 @@ def posterior_terms(idata):
     return tuple(json.loads(idata.attrs["terms"])) if "terms" in idata.attrs else ()
 
 
-def predict(idata, responses, family, phase, noise=None, random_seed=0,
-            probs=(0.03, 0.25, 0.5, 0.75, 0.97)):
+def predict(
+    idata, responses, family, phase, noise=None, random_seed=0, probs=(0.03, 0.25, 0.5, 0.75, 0.97)
+):
     """Bands on new kinematics from a posterior: ``responses`` from :func:`unit_responses` of the
     new case, ``phase`` its samples' t/T (or the number of samples of one wingbeat). Returns a
     Dataset of quantiles of the mean (``mu``) and, if ``noise`` (channel -> noise draws of

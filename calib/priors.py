@@ -16,8 +16,16 @@ import numpy as np
 
 from ubet.errors import UBETError, check_keys
 
-__all__ = ["PriorError", "Prior", "FAMILIES", "LIBRARY", "NOISE", "default_priors",
-           "priors_from_toml", "fourier_prior_means"]
+__all__ = [
+    "PriorError",
+    "Prior",
+    "FAMILIES",
+    "LIBRARY",
+    "NOISE",
+    "default_priors",
+    "priors_from_toml",
+    "fourier_prior_means",
+]
 
 
 class PriorError(UBETError):
@@ -44,25 +52,30 @@ class Prior:
 
     def __post_init__(self):
         if self.dist not in _DISTS:
-            raise PriorError(f"unknown prior distribution {self.dist!r}; allowed: "
-                             f"{', '.join(_DISTS)}")
+            raise PriorError(
+                f"unknown prior distribution {self.dist!r}; allowed: {', '.join(_DISTS)}"
+            )
         check_keys(self.params, _DISTS[self.dist], f"a {self.dist} prior", PriorError)
         missing = [k for k in _DISTS[self.dist] if k not in self.params]
         if missing:
-            raise PriorError(f"{self.dist} prior needs {', '.join(_DISTS[self.dist])}; missing "
-                             f"{', '.join(missing)}")
+            raise PriorError(
+                f"{self.dist} prior needs {', '.join(_DISTS[self.dist])}; missing "
+                f"{', '.join(missing)}"
+            )
         vals = {}
         for k, v in self.params.items():
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-                raise PriorError(f"{self.dist} prior parameter {k} must be a finite number, "
-                                 f"got {v!r}")
+                raise PriorError(
+                    f"{self.dist} prior parameter {k} must be a finite number, got {v!r}"
+                )
             vals[k] = float(v)
         for k in ("sigma", "alpha", "beta"):
             if k in vals and vals[k] <= 0:
                 raise PriorError(f"{self.dist} prior parameter {k} must be > 0, got {vals[k]}")
         if "lower" in vals and vals["lower"] >= vals["upper"]:
-            raise PriorError(f"{self.dist} prior needs lower < upper, got {vals['lower']} and "
-                             f"{vals['upper']}")
+            raise PriorError(
+                f"{self.dist} prior needs lower < upper, got {vals['lower']} and {vals['upper']}"
+            )
         object.__setattr__(self, "params", vals)
 
     def build(self, name, pm):
@@ -70,8 +83,9 @@ class Prior:
         if self.dist == "normal":
             return pm.Normal(name, mu=p["mu"], sigma=p["sigma"])
         if self.dist == "truncated_normal":
-            return pm.TruncatedNormal(name, mu=p["mu"], sigma=p["sigma"], lower=p["lower"],
-                                      upper=p["upper"])
+            return pm.TruncatedNormal(
+                name, mu=p["mu"], sigma=p["sigma"], lower=p["lower"], upper=p["upper"]
+            )
         if self.dist == "lognormal":
             return pm.LogNormal(name, mu=p["mu"], sigma=p["sigma"])
         if self.dist == "halfnormal":
@@ -115,8 +129,10 @@ FAMILIES = {
     # flexible curves: C_L = sum cl_hk sin(k alpha), C_D = cd_h0 + sum cd_hk cos(k alpha),
     # k in FOURIER_HARMONICS (the plate's symmetries hold for any weights; a GP-like smoothness
     # prior centred on Dickinson's curves, C_D > 0 enforced on a grid)
-    "fourier": (*(f"cl_h{k}" for k in FOURIER_HARMONICS),
-                *(f"cd_h{k}" for k in (0, *FOURIER_HARMONICS))),
+    "fourier": (
+        *(f"cl_h{k}" for k in FOURIER_HARMONICS),
+        *(f"cd_h{k}" for k in (0, *FOURIER_HARMONICS)),
+    ),
     # scale/offset about Dickinson et al. (1999)
     "dickinson": ("lift_scale", "lift_offset", "drag_scale", "drag_offset"),
     # C_L = lift_amplitude sin(2 alpha), C_D = drag_mean - drag_amplitude cos(2 alpha)
@@ -125,46 +141,70 @@ FAMILIES = {
 }
 
 _COMMON = {
-    "cm_a": Prior("normal", {"mu": 1.451, "sigma": 0.5},
-                  "Han et al. hawkmoth fit, Eq. (15); sd about a third of the value: the wing "
-                  "shape and Reynolds number differ from the robotic hawkmoth"),
+    "cm_a": Prior(
+        "normal",
+        {"mu": 1.451, "sigma": 0.5},
+        "Han et al. hawkmoth fit, Eq. (15); sd about a third of the value: the wing "
+        "shape and Reynolds number differ from the robotic hawkmoth",
+    ),
     "cm_b": Prior("normal", {"mu": 1.256, "sigma": 0.5}, "as cm_a"),
-    "rot_scale": Prior("normal", {"mu": 1.0, "sigma": 0.4},
-                       "scale on c_rot = pi(0.75 - x_f/c) (Eq. 12); Sane & Dickinson measured "
-                       "values within about 40% of the theory over their range of rotation rates"),
+    "rot_scale": Prior(
+        "normal",
+        {"mu": 1.0, "sigma": 0.4},
+        "scale on c_rot = pi(0.75 - x_f/c) (Eq. 12); Sane & Dickinson measured "
+        "values within about 40% of the theory over their range of rotation rates",
+    ),
     # slope of c_rot in the rotation rate of Eq. (11); fixed at the paper's 0 unless a prior is
     # given, e.g. [priors.rot_omega] dist = "normal", mu = 0, sigma = 3 (Sane & Dickinson 2002
     # saw c_rot rise by about 1 over omega_hat = 0.17-0.37)
     "rot_omega": 0.0,
-    "added_mass_factor": Prior("truncated_normal", {"mu": 1.0, "sigma": 0.3, "lower": 0.0,
-                                                    "upper": 3.0},
-                               "multiplies the cylinder added mass pi/4 rho c^2 (Eq. 6); the "
-                               "flat-plate potential-flow value is 1, real wings within ~30%"),
-    "x_cp_translational": Prior("truncated_normal", {"mu": 0.1946, "sigma": 0.1, "lower": 0.0,
-                                                     "upper": 1.0},
-                                "offset of Eqs. (16)-(17) in chords from the leading edge; "
-                                "translational centres of pressure lie in 0.1-0.5 c"),
-    "x_cp_rotational": Prior("truncated_normal", {"mu": 0.5, "sigma": 0.15, "lower": 0.0,
-                                                  "upper": 1.0},
-                             "the paper assumes mid-chord and names it a likely error source"),
-    "x_cp_added_mass": Prior("truncated_normal", {"mu": 0.5, "sigma": 0.15, "lower": 0.0,
-                                                  "upper": 1.0}, "as x_cp_rotational"),
+    "added_mass_factor": Prior(
+        "truncated_normal",
+        {"mu": 1.0, "sigma": 0.3, "lower": 0.0, "upper": 3.0},
+        "multiplies the cylinder added mass pi/4 rho c^2 (Eq. 6); the "
+        "flat-plate potential-flow value is 1, real wings within ~30%",
+    ),
+    "x_cp_translational": Prior(
+        "truncated_normal",
+        {"mu": 0.1946, "sigma": 0.1, "lower": 0.0, "upper": 1.0},
+        "offset of Eqs. (16)-(17) in chords from the leading edge; "
+        "translational centres of pressure lie in 0.1-0.5 c",
+    ),
+    "x_cp_rotational": Prior(
+        "truncated_normal",
+        {"mu": 0.5, "sigma": 0.15, "lower": 0.0, "upper": 1.0},
+        "the paper assumes mid-chord and names it a likely error source",
+    ),
+    "x_cp_added_mass": Prior(
+        "truncated_normal",
+        {"mu": 0.5, "sigma": 0.15, "lower": 0.0, "upper": 1.0},
+        "as x_cp_rotational",
+    ),
 }
 
 _FAMILY = {
     "dickinson": {
-        "lift_scale": Prior("normal", {"mu": 1.0, "sigma": 0.3},
-                            "Dickinson's C_L was measured on a Drosophila wing at Re ~ 200; "
-                            "other wings and Re differ by up to ~30% in peak C_L"),
-        "lift_offset": Prior("normal", {"mu": 0.0, "sigma": 0.2},
-                             "shift of the whole curve, of the order of the scatter between "
-                             "published C_L(alpha) fits"),
+        "lift_scale": Prior(
+            "normal",
+            {"mu": 1.0, "sigma": 0.3},
+            "Dickinson's C_L was measured on a Drosophila wing at Re ~ 200; "
+            "other wings and Re differ by up to ~30% in peak C_L",
+        ),
+        "lift_offset": Prior(
+            "normal",
+            {"mu": 0.0, "sigma": 0.2},
+            "shift of the whole curve, of the order of the scatter between "
+            "published C_L(alpha) fits",
+        ),
         "drag_scale": Prior("normal", {"mu": 1.0, "sigma": 0.3}, "as lift_scale"),
         "drag_offset": Prior("normal", {"mu": 0.0, "sigma": 0.2}, "as lift_offset"),
     },
     "sine": {
-        "lift_amplitude": Prior("normal", {"mu": 1.2, "sigma": 0.4},
-                                "Wang et al. (2004) quasi-steady fit, 1.2 sin(2 alpha)"),
+        "lift_amplitude": Prior(
+            "normal",
+            {"mu": 1.2, "sigma": 0.4},
+            "Wang et al. (2004) quasi-steady fit, 1.2 sin(2 alpha)",
+        ),
         "drag_mean": Prior("normal", {"mu": 1.4, "sigma": 0.4}, "Wang et al. (2004): 1.4"),
         "drag_amplitude": Prior("normal", {"mu": 1.0, "sigma": 0.4}, "Wang et al. (2004): 1.0"),
     },
@@ -173,50 +213,66 @@ _FAMILY = {
 #: The term library beyond the paper's three terms, each linear in its coefficient; a
 #: calibration switches them on by name (``terms = [...]`` in the config; default: all).
 LIBRARY = {
-    "rotational_drag": Prior("truncated_normal", {"mu": 3.46, "sigma": 1.5, "lower": 0.0,
-                                                  "upper": 10.0},
-                             "C_rd of the rotational drag (Cai et al. 2021): each chord point "
-                             "moving normal to the wing meets the drag of a plate broadside, "
-                             "Dickinson's C_D(90 deg) = 3.46; sd wide, the value of a rotating "
-                             "plate is not well known"),
-    "added_mass_pitch_factor": Prior("truncated_normal", {"mu": 1.0, "sigma": 0.5,
-                                                          "lower": 0.0, "upper": 3.0},
-                                     "added mass of the angular acceleration (Whitney & Wood "
-                                     "2010 Eq. 2.40), the flat-plate value is 1; wider than "
-                                     "added_mass_factor: fitted values of 0.3-0.7 are reported"),
-    "spanwise_drag": Prior("truncated_normal", {"mu": 0.1, "sigma": 0.5, "lower": 0.0,
-                                                "upper": 5.0},
-                           "C_sf of the drag of the spanwise flow (forward flight): skin "
-                           "friction of both sides at Re ~ 1000 is about 0.1; the edges add "
-                           "pressure drag, so the sd is wide"),
-    "added_mass_tangential": Prior("normal", {"mu": 0.0, "sigma": 0.5},
-                                   "chordwise added mass (van Veen et al. 2022 keep such a "
-                                   "term); zero for a flat plate in potential flow, so centred "
-                                   "on 0"),
+    "rotational_drag": Prior(
+        "truncated_normal",
+        {"mu": 3.46, "sigma": 1.5, "lower": 0.0, "upper": 10.0},
+        "C_rd of the rotational drag (Cai et al. 2021): each chord point "
+        "moving normal to the wing meets the drag of a plate broadside, "
+        "Dickinson's C_D(90 deg) = 3.46; sd wide, the value of a rotating "
+        "plate is not well known",
+    ),
+    "added_mass_pitch_factor": Prior(
+        "truncated_normal",
+        {"mu": 1.0, "sigma": 0.5, "lower": 0.0, "upper": 3.0},
+        "added mass of the angular acceleration (Whitney & Wood "
+        "2010 Eq. 2.40), the flat-plate value is 1; wider than "
+        "added_mass_factor: fitted values of 0.3-0.7 are reported",
+    ),
+    "spanwise_drag": Prior(
+        "truncated_normal",
+        {"mu": 0.1, "sigma": 0.5, "lower": 0.0, "upper": 5.0},
+        "C_sf of the drag of the spanwise flow (forward flight): skin "
+        "friction of both sides at Re ~ 1000 is about 0.1; the edges add "
+        "pressure drag, so the sd is wide",
+    ),
+    "added_mass_tangential": Prior(
+        "normal",
+        {"mu": 0.0, "sigma": 0.5},
+        "chordwise added mass (van Veen et al. 2022 keep such a "
+        "term); zero for a flat plate in potential flow, so centred "
+        "on 0",
+    ),
     # Weakly informative: potential flow gives 1 (Kirchhoff), plain least squares on the WABBIT
     # housefly and bumblebee 0.20-0.22 (VALIDATION.md section 7); mu 0.5, sd 0.5 holds both
     # within 1 sd. Lower bound 0: the force is -omega x P of a momentum of the plate's own
     # motion, and a separated flow can shed it but not reverse it.
-    "added_mass_pitch_chordwise": Prior("truncated_normal", {"mu": 0.5, "sigma": 0.5,
-                                                             "lower": 0.0, "upper": 3.0},
-                                        "chordwise added mass of the pitching wing (Kirchhoff's "
-                                        "-omega x P): 1 in potential flow, about 0.2 fitted to "
-                                        "CFD of insect wings; centred between, sd covers both"),
+    "added_mass_pitch_chordwise": Prior(
+        "truncated_normal",
+        {"mu": 0.5, "sigma": 0.5, "lower": 0.0, "upper": 3.0},
+        "chordwise added mass of the pitching wing (Kirchhoff's "
+        "-omega x P): 1 in potential flow, about 0.2 fitted to "
+        "CFD of insect wings; centred between, sd covers both",
+    ),
 }
 #: which library term each parameter switches on
-LIBRARY_TERMS = {"rotational_drag": "rotational_drag",
-                 "added_mass_pitch": "added_mass_pitch_factor",
-                 "added_mass_tangential": "added_mass_tangential",
-                 "added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
-                 "spanwise_drag": "spanwise_drag"}
+LIBRARY_TERMS = {
+    "rotational_drag": "rotational_drag",
+    "added_mass_pitch": "added_mass_pitch_factor",
+    "added_mass_tangential": "added_mass_tangential",
+    "added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
+    "spanwise_drag": "spanwise_drag",
+}
 
 NOISE = {
     "sigma": "half-normal on each channel's noise scale with sd equal to the channel's own "
-             "standard deviation (weakly informative, in the data's units)",
-    "rho": Prior("beta", {"alpha": 8.0, "beta": 1.0},
-                 "AR(1) coefficient of the residual: blade-element residuals at 100+ samples "
-                 "per cycle are strongly autocorrelated (whole reversal events are missed), "
-                 "so the prior favours rho near 1 (mean 0.89)"),
+    "standard deviation (weakly informative, in the data's units)",
+    "rho": Prior(
+        "beta",
+        {"alpha": 8.0, "beta": 1.0},
+        "AR(1) coefficient of the residual: blade-element residuals at 100+ samples "
+        "per cycle are strongly autocorrelated (whole reversal events are missed), "
+        "so the prior favours rho near 1 (mean 0.89)",
+    ),
 }
 
 
@@ -239,8 +295,9 @@ def fourier_prior_means() -> dict[str, float]:
     cl, cd, _, _ = lift_drag(a, *Coefficients().lift_drag_params(), xp=NUMPY)
     ks = FOURIER_HARMONICS
     wl = np.linalg.lstsq(np.column_stack([np.sin(k * a) for k in ks]), cl, rcond=None)[0]
-    wd = np.linalg.lstsq(np.column_stack([np.ones_like(a)] + [np.cos(k * a) for k in ks]), cd,
-                         rcond=None)[0]
+    wd = np.linalg.lstsq(
+        np.column_stack([np.ones_like(a)] + [np.cos(k * a) for k in ks]), cd, rcond=None
+    )[0]
     out = {f"cl_h{k}": float(w) for k, w in zip(ks, wl)}
     out.update({f"cd_h{k}": float(w) for k, w in zip((0, *ks), wd)})
     return out
@@ -252,9 +309,12 @@ def _fourier_family():
     for name, mu in means.items():
         k = int(name.split("_h")[1])
         sd = 0.6 if k == 0 else _gp_sd(k)
-        out[name] = Prior("normal", {"mu": mu, "sigma": sd},
-                          f"Dickinson et al. (1999) projected on the basis; sd {sd:.2f} from a "
-                          "squared-exponential GP over alpha (sd 0.6, length-scale 25 deg)")
+        out[name] = Prior(
+            "normal",
+            {"mu": mu, "sigma": sd},
+            f"Dickinson et al. (1999) projected on the basis; sd {sd:.2f} from a "
+            "squared-exponential GP over alpha (sd 0.6, length-scale 25 deg)",
+        )
     return out
 
 
@@ -264,33 +324,43 @@ _FAMILY["fourier"] = _fourier_family()
 def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
     """The default priors of a family with the library ``terms`` switched on."""
     if family not in FAMILIES:
-        raise PriorError(f"unknown coefficient family {family!r}; allowed: "
-                         f"{', '.join(FAMILIES)}")
+        raise PriorError(f"unknown coefficient family {family!r}; allowed: {', '.join(FAMILIES)}")
     bad = [t for t in terms if t not in LIBRARY_TERMS]
     if bad:
-        raise PriorError(f"unknown library term(s) {', '.join(map(repr, bad))}; allowed: "
-                         f"{', '.join(LIBRARY_TERMS)}")
-    return {**_FAMILY[family], **_COMMON, **{LIBRARY_TERMS[t]: LIBRARY[LIBRARY_TERMS[t]]
-                                             for t in terms}}
+        raise PriorError(
+            f"unknown library term(s) {', '.join(map(repr, bad))}; allowed: "
+            f"{', '.join(LIBRARY_TERMS)}"
+        )
+    return {
+        **_FAMILY[family],
+        **_COMMON,
+        **{LIBRARY_TERMS[t]: LIBRARY[LIBRARY_TERMS[t]] for t in terms},
+    }
 
 
-def priors_from_toml(table: dict, family: str = "fourier",
-                     terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
+def priors_from_toml(
+    table: dict, family: str = "fourier", terms=tuple(LIBRARY_TERMS)
+) -> dict[str, Prior]:
     """Defaults with ``table`` overriding: ``{name: {dist = "...", <params>}}``; a parameter can
     be fixed with ``{fixed = value}``."""
     priors = dict(default_priors(family, terms))
     check_keys(table, list(priors), f"[priors] (family {family!r})", PriorError)
     for name, spec in table.items():
         if not isinstance(spec, dict):
-            raise PriorError(f"[priors.{name}] must be a table like {{dist = \"normal\", mu = 1, "
-                             f"sigma = 0.2}} or {{fixed = 1.0}}")
+            raise PriorError(
+                f'[priors.{name}] must be a table like {{dist = "normal", mu = 1, '
+                f"sigma = 0.2}} or {{fixed = 1.0}}"
+            )
         spec = dict(spec)
         if "fixed" in spec:
             if len(spec) != 1:
                 raise PriorError(f"[priors.{name}] fixed = value takes no other keys")
             value = spec["fixed"]
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-                    not np.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not np.isfinite(value)
+            ):
                 raise PriorError(f"[priors.{name}] fixed must be a finite number, got {value!r}")
             priors[name] = float(value)
             continue
@@ -299,4 +369,3 @@ def priors_from_toml(table: dict, family: str = "fourier",
         dist = spec.pop("dist")
         priors[name] = Prior(dist, spec, "user override")
     return priors
-

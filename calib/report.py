@@ -25,19 +25,40 @@ from .model import (  # noqa: E402
 )
 from .priors import Prior  # noqa: E402
 
-__all__ = ["bands", "coverage", "cycle_mean_band", "before_after", "prior_posterior", "band_figure",
-           "curves_figure", "pair_figure", "run_calibration", "literature_params"]
+__all__ = [
+    "bands",
+    "coverage",
+    "cycle_mean_band",
+    "before_after",
+    "prior_posterior",
+    "band_figure",
+    "curves_figure",
+    "pair_figure",
+    "run_calibration",
+    "literature_params",
+]
 
 
 def literature_params(family):
     """Parameter values that reproduce the literature coefficients (the 'before')."""
-    p = {"cm_a": LIT.cm_a, "cm_b": LIT.cm_b, "rot_scale": 1.0, "rot_omega": 0.0,
-         "added_mass_factor": 1.0,
-         "x_cp_translational": LIT.x_cp_translational, "x_cp_rotational": 0.5,
-         "x_cp_added_mass": 0.5}
+    p = {
+        "cm_a": LIT.cm_a,
+        "cm_b": LIT.cm_b,
+        "rot_scale": 1.0,
+        "rot_omega": 0.0,
+        "added_mass_factor": 1.0,
+        "x_cp_translational": LIT.x_cp_translational,
+        "x_cp_rotational": 0.5,
+        "x_cp_added_mass": 0.5,
+    }
     # the paper's model: no rotational drag or tangential added mass, one added-mass factor
-    p.update(rotational_drag=0.0, added_mass_pitch_factor=1.0, added_mass_tangential=0.0,
-             added_mass_pitch_chordwise=0.0, spanwise_drag=0.0)
+    p.update(
+        rotational_drag=0.0,
+        added_mass_pitch_factor=1.0,
+        added_mass_tangential=0.0,
+        added_mass_pitch_chordwise=0.0,
+        spanwise_drag=0.0,
+    )
     if family == "fourier":
         from .priors import fourier_prior_means
 
@@ -60,8 +81,10 @@ def coverage(idata, case, channel):
     """Fraction of the reference samples inside the 94% and 50% predictive bands."""
     q = bands(idata, case, channel)["y"]
     obs = case.observed[channel]
-    return {"inside_94": band_scores(q[0], q[3], obs)["inside"],
-            "inside_50": band_scores(q[1], q[2], obs)["inside"]}
+    return {
+        "inside_94": band_scores(q[0], q[3], obs)["inside"],
+        "inside_50": band_scores(q[1], q[2], obs)["inside"],
+    }
 
 
 def cycle_mean_band(idata, case, channel):
@@ -69,18 +92,19 @@ def cycle_mean_band(idata, case, channel):
     y = idata.posterior_predictive[f"{case.name}:{channel}"].values
     m = y.reshape(-1, y.shape[-1]).mean(axis=1)
     q = np.quantile(m, [0.03, 0.25, 0.5, 0.75, 0.97])
-    return {"reference": float(np.mean(case.observed[channel])),
-            "quantiles": [float(v) for v in q]}
+    return {"reference": float(np.mean(case.observed[channel])), "quantiles": [float(v) for v in q]}
 
 
 def before_after(spec: CalibrationSpec, idata, case=None, observed=None):
     """Per case and channel: metrics with the literature coefficients and with the posterior
     mean. ``case``/``observed`` evaluate another case (prediction) instead of the fitted ones."""
     post = {k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()}
-    lit = {**literature_params(spec.family), **{k: v for k, v in spec.priors.items()
-                                                 if not isinstance(v, Prior)}}
+    lit = {
+        **literature_params(spec.family),
+        **{k: v for k, v in spec.priors.items() if not isinstance(v, Prior)},
+    }
     out = {}
-    for c in ([case] if case is not None else spec.cases):
+    for c in [case] if case is not None else spec.cases:
         obs = observed if observed is not None else c.observed
         before = metrics(mean_model(c.responses, lit, spec.family), obs)
         after = metrics(mean_model(c.responses, post, spec.family), obs)
@@ -96,16 +120,30 @@ def prior_posterior(idata, spec):
             continue
         d = idata.posterior[name].values.reshape(-1)
         lo, hi = np.quantile(d, [0.03, 0.97])
-        rows.append({"parameter": name, "prior": f"{p.dist}{p.params}",
-                     "prior_mean": p.mean(), "post_mean": float(d.mean()),
-                     "post_sd": float(d.std()), "eti94_lo": float(lo), "eti94_hi": float(hi)})
+        rows.append(
+            {
+                "parameter": name,
+                "prior": f"{p.dist}{p.params}",
+                "prior_mean": p.mean(),
+                "post_mean": float(d.mean()),
+                "post_sd": float(d.std()),
+                "eti94_lo": float(lo),
+                "eti94_hi": float(hi),
+            }
+        )
     return rows
 
 
 def band_figure(idata, case, channels=None):
     channels = list(channels or case.observed)
-    fig, axes = plt.subplots(len(channels), 1, figsize=(6.5, 1.9 * len(channels) + 0.6),
-                             sharex=True, squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(
+        len(channels),
+        1,
+        figsize=(6.5, 1.9 * len(channels) + 0.6),
+        sharex=True,
+        squeeze=False,
+        constrained_layout=True,
+    )
     n = case.t.size
     period = (case.t[-1] - case.t[0]) * n / (n - 1) if n > 1 else 1.0  # one wingbeat
     tt = (case.t - case.t[0]) / period
@@ -148,13 +186,17 @@ def curves_figure(idata, family):
 def pair_figure(idata, var_names):
     import arviz as az
 
-    axes = az.plot_pair(idata, var_names=var_names, kind="kde", marginals=True,
-                        figsize=(1.6 * len(var_names), 1.6 * len(var_names)))
+    axes = az.plot_pair(
+        idata,
+        var_names=var_names,
+        kind="kde",
+        marginals=True,
+        figsize=(1.6 * len(var_names), 1.6 * len(var_names)),
+    )
     return np.atleast_1d(axes).ravel()[0].figure
 
 
-def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
-                    overwrite=False):
+def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True, overwrite=False):
     """Fit and write posterior.nc, summary.json, diagnostics, figures to ``out``."""
     from ubet.io import check_writable
 
@@ -176,16 +218,17 @@ def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
         "warnings": _warnings(diag),
         "parameters": prior_posterior(idata, spec),
         "before_after": before_after(spec, idata),
-        "coverage": {c.name: {ch: coverage(idata, c, ch) for ch in c.observed}
-                     for c in spec.cases},
-        "cycle_means": {c.name: {ch: cycle_mean_band(idata, c, ch) for ch in c.observed}
-                        for c in spec.cases},
-        "sampler": idata.attrs["sampler"], "random_seed": random_seed,
-        "versions": json.loads(idata.attrs["versions"]), "wall_time_s": idata.attrs[
-            "wall_time_s"],
+        "coverage": {c.name: {ch: coverage(idata, c, ch) for ch in c.observed} for c in spec.cases},
+        "cycle_means": {
+            c.name: {ch: cycle_mean_band(idata, c, ch) for ch in c.observed} for c in spec.cases
+        },
+        "sampler": idata.attrs["sampler"],
+        "random_seed": random_seed,
+        "versions": json.loads(idata.attrs["versions"]),
+        "wall_time_s": idata.attrs["wall_time_s"],
         "identified_by_channels": identified(spec),
     }
-    summary = _json_safe(summary)   # NaN (R-hat of one chain) -> null: strict JSON
+    summary = _json_safe(summary)  # NaN (R-hat of one chain) -> null: strict JSON
     with atomic_path(out / "summary.json") as tmp:
         tmp.write_text(json.dumps(summary, indent=2, allow_nan=False))
     for c in spec.cases:
@@ -209,15 +252,18 @@ def identified(spec):
     for c in spec.cases:
         terms = terms_for(spec.family, spec.terms)
         # rounding-level responses (e.g. spanwise drag in hover, 1e-17) inform nothing
-        scale = {ch: max(max(np.max(np.abs(c.responses[t.name][0][ch])) for t in terms), 1e-300)
-                 for ch in c.observed}
+        scale = {
+            ch: max(max(np.max(np.abs(c.responses[t.name][0][ch])) for t in terms), 1e-300)
+            for ch in c.observed
+        }
         for term in terms:
             r0, r1 = c.responses[term.name]
             for ch in c.observed:
                 if np.max(np.abs(r0[ch])) > 1e-12 * scale[ch]:
                     names.add(term.multiplier)
                 if term.cp and np.max(np.abs(r1[ch] - r0[ch])) > 1e-12 * max(
-                        np.max(np.abs(r0[ch])), 1e-300):
+                    np.max(np.abs(r0[ch])), 1e-300
+                ):
                     names.add(term.cp)
     return sorted(n for n in names if n in spec.free)
 
@@ -240,8 +286,10 @@ def _finite(v):
 def _warnings(diag):
     w = []
     if not _finite(diag["rhat_max"]):
-        w.append("R-hat is undefined (written as null): it needs 2 or more chains (chains = 1 "
-                 "cannot show that chains agree)")
+        w.append(
+            "R-hat is undefined (written as null): it needs 2 or more chains (chains = 1 "
+            "cannot show that chains agree)"
+        )
     elif diag["rhat_max"] > 1.01:
         w.append(f"R-hat up to {diag['rhat_max']:.3f} (> 1.01): chains disagree")
     for key, what in (("ess_bulk_min", "bulk"), ("ess_tail_min", "tail")):
@@ -253,10 +301,14 @@ def _warnings(diag):
         w.append(f"{diag['divergences']} divergent transitions after tuning")
     bfmi = [b for b in diag["bfmi"] if _finite(b)]
     if bfmi and min(bfmi) < 0.3:
-        w.append(f"BFMI down to {min(bfmi):.2f} (< 0.3): the energy diagnostic says the "
-                 "sampler explores the tails poorly")
+        w.append(
+            f"BFMI down to {min(bfmi):.2f} (< 0.3): the energy diagnostic says the "
+            "sampler explores the tails poorly"
+        )
     if diag.get("treedepth_saturated", 0.0) > 0.01:
-        w.append(f"{100 * diag['treedepth_saturated']:.0f}% of draws hit the maximum tree "
-                 f"depth ({diag.get('treedepth_max')}): the posterior is badly scaled or "
-                 "strongly correlated; sampling is slow and may be incomplete")
+        w.append(
+            f"{100 * diag['treedepth_saturated']:.0f}% of draws hit the maximum tree "
+            f"depth ({diag.get('treedepth_max')}): the posterior is badly scaled or "
+            "strongly correlated; sampling is slow and may be incomplete"
+        )
     return w

@@ -25,9 +25,9 @@ class Bands:
     the leading edge) and a1 their change to the trailing edge (see calib.model)."""
 
     family: str
-    terms: tuple          # library terms the posterior was fitted with
-    M: np.ndarray         # (draws, n_linear_terms): the multipliers
-    MX: np.ndarray        # (draws, n_linear_terms): multiplier times centre of pressure
+    terms: tuple  # library terms the posterior was fitted with
+    M: np.ndarray  # (draws, n_linear_terms): the multipliers
+    MX: np.ndarray  # (draws, n_linear_terms): multiplier times centre of pressure
     quantiles: tuple
 
     @classmethod
@@ -41,8 +41,10 @@ class Bands:
             if key not in idata.attrs:
                 raise SweepError(f"{path}: not a ubet posterior (no {key!r} attribute)")
         if int(idata.attrs.get("induced_velocity", 0)) != 0:
-            raise SweepError(f"{path}: fitted with the induced velocity on, which the unit-"
-                             "response bands cannot reproduce")
+            raise SweepError(
+                f"{path}: fitted with the induced velocity on, which the unit-"
+                "response bands cannot reproduce"
+            )
         family, terms = idata.attrs["family"], posterior_terms(idata)
         params = posterior_params(idata)
         n = max(np.size(v) for v in params.values())
@@ -52,8 +54,7 @@ class Bands:
         p = {k: np.broadcast_to(np.asarray(v, float), (n,))[idx] for k, v in params.items()}
         lin = terms_for(family, terms)
         M = np.stack([p[t.multiplier] for t in lin], 1)
-        MX = np.stack([p[t.multiplier] * p[t.cp] if t.cp else np.zeros(idx.size)
-                       for t in lin], 1)
+        MX = np.stack([p[t.multiplier] * p[t.cp] if t.cp else np.zeros(idx.size) for t in lin], 1)
         return cls(family, tuple(terms), M, MX, tuple(quantiles))
 
     def draws_of(self, case, channels) -> np.ndarray:
@@ -61,14 +62,22 @@ class Bands:
         if case_kind(case) == "hover":
             run = hover_run(case, channels)
         else:
-            run = rigid_run(case.motion, case.wing, case.frequency, case.density,
-                            case.times(), case.n_span, channels)
+            run = rigid_run(
+                case.motion,
+                case.wing,
+                case.frequency,
+                case.density,
+                case.times(),
+                case.n_span,
+                channels,
+            )
         resp = unit_responses(run, self.family, self.terms)
         lin = terms_for(self.family, self.terms)
         out = np.empty((self.M.shape[0], len(channels)))
         for j, ch in enumerate(channels):
             a0 = np.array([np.mean(resp[t.name][0][ch]) for t in lin])
-            a1 = np.array([np.mean(resp[t.name][1][ch]) - a0[i] if t.cp else 0.0
-                           for i, t in enumerate(lin)])
+            a1 = np.array(
+                [np.mean(resp[t.name][1][ch]) - a0[i] if t.cp else 0.0 for i, t in enumerate(lin)]
+            )
             out[:, j] = self.M @ a0 + self.MX @ a1
         return out

@@ -42,8 +42,12 @@ def optimise(design, budget, lift_scale):
             out = design.cycle_means(**dict(zip(names, v)))
             gL = torch.autograd.grad(out["L"], v, retain_graph=True)
             gP = torch.autograd.grad(out["P"], v)
-            cache[key] = (out["L"].item(), np.array([g.item() for g in gL]),
-                          out["P"].item(), np.array([g.item() for g in gP]))
+            cache[key] = (
+                out["L"].item(),
+                np.array([g.item() for g in gL]),
+                out["P"].item(),
+                np.array([g.item() for g in gP]),
+            )
         return cache[key]
 
     def objective(x):
@@ -58,18 +62,23 @@ def optimise(design, budget, lift_scale):
 
     x0 = np.array([design.base[k] for k in names])
     path = [x0]
-    res = minimize(objective, x0, jac=True, method="SLSQP", bounds=list(BOUNDS.values()),
-                   constraints=[{"type": "ineq", "fun": power_margin,
-                                 "jac": power_margin_grad}],
-                   callback=lambda x: path.append(np.array(x)), options={"ftol": 1e-10})
+    res = minimize(
+        objective,
+        x0,
+        jac=True,
+        method="SLSQP",
+        bounds=list(BOUNDS.values()),
+        constraints=[{"type": "ineq", "fun": power_margin, "jac": power_margin_grad}],
+        callback=lambda x: path.append(np.array(x)),
+        options={"ftol": 1e-10},
+    )
     rows = [list(x) + [evaluate(x)[0], evaluate(x)[2]] for x in path]
     return np.array(rows), res, len(cache)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", default=str(ROOT / "ubet" / "data" / "paper_kubeetle"
-                                           / "chi_0.toml"))
+    ap.add_argument("--case", default=str(ROOT / "ubet" / "data" / "paper_kubeetle" / "chi_0.toml"))
     ap.add_argument("--posterior", help="posterior.nc: use its posterior-mean coefficients")
     ap.add_argument("--out", default="design_lift_per_power.png")
     ap.add_argument("--grid", type=int, default=15, help="grid points per axis of the figure")
@@ -84,8 +93,11 @@ def main(argv=None):
         from calib.compat import load
         from calib.model import posterior_mean_coefficients
 
-        case = dataclasses.replace(case, coefficients=posterior_mean_coefficients(
-            load(args.posterior)), induced_velocity=False)
+        case = dataclasses.replace(
+            case,
+            coefficients=posterior_mean_coefficients(load(args.posterior)),
+            induced_velocity=False,
+        )
         label = f"UBET, posterior-mean coefficients of {Path(args.posterior).name}"
     design = HoverDesign(case, n_time=200, n_span=20)
     base = design.cycle_means()
@@ -95,14 +107,18 @@ def main(argv=None):
     path, res, n_eval = optimise(design, budget, design_L0)
     t_opt = time.perf_counter() - t0
     best = path[-1]
-    print(f"base: stroke {design.base['stroke_amplitude_deg']:.1f} deg, rotation "
-          f"{design.base['rotation_amplitude_deg']:.1f} deg: L = {design_L0 * 1e3:.3f} mN, "
-          f"P = {budget * 1e3:.2f} mW, L/P = {design_L0 / budget:.4f} N/W")
-    print(f"optimum at P <= P_base: stroke {best[0]:.1f} deg, rotation {best[1]:.1f} deg: "
-          f"L = {best[2] * 1e3:.3f} mN ({100 * (best[2] / design_L0 - 1):+.1f}%), "
-          f"P = {best[3] * 1e3:.2f} mW, L/P = {best[2] / best[3]:.4f} N/W "
-          f"(SLSQP: {res.nit} iterations, {n_eval} evaluations with gradients, {t_opt:.1f} s; "
-          f"{res.message})")
+    print(
+        f"base: stroke {design.base['stroke_amplitude_deg']:.1f} deg, rotation "
+        f"{design.base['rotation_amplitude_deg']:.1f} deg: L = {design_L0 * 1e3:.3f} mN, "
+        f"P = {budget * 1e3:.2f} mW, L/P = {design_L0 / budget:.4f} N/W"
+    )
+    print(
+        f"optimum at P <= P_base: stroke {best[0]:.1f} deg, rotation {best[1]:.1f} deg: "
+        f"L = {best[2] * 1e3:.3f} mN ({100 * (best[2] / design_L0 - 1):+.1f}%), "
+        f"P = {best[3] * 1e3:.2f} mW, L/P = {best[2] / best[3]:.4f} N/W "
+        f"(SLSQP: {res.nit} iterations, {n_eval} evaluations with gradients, {t_opt:.1f} s; "
+        f"{res.message})"
+    )
 
     import matplotlib
 
@@ -117,8 +133,10 @@ def main(argv=None):
             out = design.cycle_means(stroke_amplitude_deg=S[idx], rotation_amplitude_deg=R[idx])
             L[idx], P[idx] = float(out["L"]), float(out["P"])
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), constrained_layout=True)
-    for ax, Z, title in ((axes[0], L * 1e3, "mean lift L [mN]"),
-                         (axes[1], L / P, "lift per power L/P [N/W]")):
+    for ax, Z, title in (
+        (axes[0], L * 1e3, "mean lift L [mN]"),
+        (axes[1], L / P, "lift per power L/P [N/W]"),
+    ):
         cs = ax.contourf(S, R, Z, levels=20, cmap="viridis")
         fig.colorbar(cs, ax=ax, label=title)
         ax.contour(S, R, P, levels=[budget], colors="w", linestyles="--")
@@ -129,8 +147,11 @@ def main(argv=None):
         ax.set_ylabel("rotation amplitude at r/R = 0.75 (peak to peak) [deg]")
         ax.set_title(title)
     axes[0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(f"{case.name}: maximise mean lift at the base power (white dashed: "
-                 f"P = {budget * 1e3:.1f} mW); {label}", fontsize=9)
+    fig.suptitle(
+        f"{case.name}: maximise mean lift at the base power (white dashed: "
+        f"P = {budget * 1e3:.1f} mW); {label}",
+        fontsize=9,
+    )
     fig.savefig(args.out, dpi=110)
     plt.close(fig)
     print(f"wrote {args.out}")

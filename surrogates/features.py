@@ -18,14 +18,36 @@ import numpy as np
 from ubet.errors import UBETError
 from ubet.frames import geometric_aoa, reference_force
 
-__all__ = ["SurrogateError", "ResidualCase", "from_hover", "from_rigid", "from_run", "features",
-           "FEATURE_NAMES", "CHANNELS", "RUN_CHANNELS", "DEFAULT_RUN_CHANNELS",
-           "reversal_windows", "LAGS", "channel_label"]
+__all__ = [
+    "SurrogateError",
+    "ResidualCase",
+    "from_hover",
+    "from_rigid",
+    "from_run",
+    "features",
+    "FEATURE_NAMES",
+    "CHANNELS",
+    "RUN_CHANNELS",
+    "DEFAULT_RUN_CHANNELS",
+    "reversal_windows",
+    "LAGS",
+    "channel_label",
+]
 
 CHANNELS = ("L_plus", "D_plus")
 #: every channel of a run folder (:func:`ubet.io.runs.run_case`), normalised
-RUN_CHANNELS = ("Fx_plus", "Fy_plus", "Fz_plus", "Mx_plus", "My_plus", "Mz_plus", "P_plus",
-                "L_plus", "D_plus", "M_xi_plus")
+RUN_CHANNELS = (
+    "Fx_plus",
+    "Fy_plus",
+    "Fz_plus",
+    "Mx_plus",
+    "My_plus",
+    "Mz_plus",
+    "P_plus",
+    "L_plus",
+    "D_plus",
+    "M_xi_plus",
+)
 #: what a surrogate trained on run folders corrects unless told otherwise
 DEFAULT_RUN_CHANNELS = ("Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_plus")
 LAGS = tuple(np.round(np.arange(1, 11) * 0.05, 2))  # t/T of the preceding half stroke
@@ -90,18 +112,28 @@ def from_hover(case, reference=None, name=None):
     stroke = ds.stroke.values
     aoa = geometric_aoa(st.theta_r[i], stroke)
     pitch = stroke * st.dtheta_r[i]
-    kin = _kin_signals(ds.psi.values, ds.dpsi.values, ds.ddpsi.values,
-                       ds.attrs["flapping_amplitude_rad"], f, aoa, pitch,
-                       np.abs(r2 * ds.dpsi.values), ds.attrs["U_m_s"])
-    ubet = {str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS}
-            for c in ds.component.values}
+    kin = _kin_signals(
+        ds.psi.values,
+        ds.dpsi.values,
+        ds.ddpsi.values,
+        ds.attrs["flapping_amplitude_rad"],
+        f,
+        aoa,
+        pitch,
+        np.abs(r2 * ds.dpsi.values),
+        ds.attrs["U_m_s"],
+    )
+    ubet = {
+        str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS} for c in ds.component.values
+    }
     ref = None
     if reference is not None:
         q = reference_force(case.conditions.density, ds.attrs["U_m_s"], case.wing.area)
         ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
     scalars = _scalars(0.0, f, case.wing.mean_chord, ds.attrs["U_m_s"])
-    return ResidualCase(name or case.name, t, stroke, kin, ubet, _check_ref(ref, t), CHANNELS,
-                        scalars)
+    return ResidualCase(
+        name or case.name, t, stroke, kin, ubet, _check_ref(ref, t), CHANNELS, scalars
+    )
 
 
 def _scalars(u_inf, f, mean_chord, U):
@@ -110,41 +142,53 @@ def _scalars(u_inf, f, mean_chord, U):
     return {"advance_ratio": float(u_inf) / U, "reduced_frequency": np.pi * f * mean_chord / U}
 
 
-def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None,
-               n_span=40):
+def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None, n_span=40):
     """A rigid-wing case (:mod:`ubet.rigid`), induced velocity off; ``reference`` holds the
     stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`)."""
-    return _rigid(motion, wing, frequency, density, coefficients, t, name, reference,
-                  n_span)[0]
+    return _rigid(motion, wing, frequency, density, coefficients, t, name, reference, n_span)[0]
 
 
 def _rigid(motion, wing, frequency, density, coefficients, t, name, reference=None, n_span=40):
     from ubet.frames import stroke_sign
     from ubet.rigid import simulate_rigid, stroke_plane_loads
 
-    ds = simulate_rigid(motion, wing, frequency, density, coefficients, t=t, n_span=n_span,
-                        induced_velocity=False)
+    ds = simulate_rigid(
+        motion, wing, frequency, density, coefficients, t=t, n_span=n_span, induced_velocity=False
+    )
     q = reference_force(density, ds.attrs["U_m_s"], wing.area)
     ubet = {}
     for c in ds.component.values:
-        sp = stroke_plane_loads(motion, t, frequency, ds.F_body.sel(component=c).values,
-                                ds.M_body.sel(component=c).values)
+        sp = stroke_plane_loads(
+            motion,
+            t,
+            frequency,
+            ds.F_body.sel(component=c).values,
+            ds.M_body.sel(component=c).values,
+        )
         ubet[str(c)] = {"L_plus": sp["L"] / q, "D_plus": sp["D"] / q}
     phi, dphi, ddphi = motion.phi.evaluate(np.asarray(t), frequency)
     stroke = stroke_sign(dphi, ddphi)
     tt = np.asarray(t) * frequency
     tt = tt - np.floor(tt[0])
     aoa = ds.aoa_r2.values
-    kin = _kin_signals(phi, dphi, ddphi, ds.attrs["stroke_amplitude_rad"],
-                       frequency, aoa, np.gradient(aoa, np.asarray(t)),
-                       ds.v_t_r2.values, ds.attrs["U_m_s"])
+    kin = _kin_signals(
+        phi,
+        dphi,
+        ddphi,
+        ds.attrs["stroke_amplitude_rad"],
+        frequency,
+        aoa,
+        np.gradient(aoa, np.asarray(t)),
+        ds.v_t_r2.values,
+        ds.attrs["U_m_s"],
+    )
     ref = None
     if reference is not None:
         ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
-    scalars = _scalars(np.linalg.norm(motion.free_stream_body()), frequency, wing.mean_chord,
-                       ds.attrs["U_m_s"])
-    return ResidualCase(name, tt, stroke, kin, ubet, _check_ref(ref, tt), CHANNELS,
-                        scalars), ds
+    scalars = _scalars(
+        np.linalg.norm(motion.free_stream_body()), frequency, wing.mean_chord, ds.attrs["U_m_s"]
+    )
+    return ResidualCase(name, tt, stroke, kin, ubet, _check_ref(ref, tt), CHANNELS, scalars), ds
 
 
 def _scale(channel, q, U, R):
@@ -160,27 +204,45 @@ def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference
     docstring). ``channels``: a subset of :data:`RUN_CHANNELS`."""
     bad = [c for c in channels if c not in RUN_CHANNELS]
     if bad or not channels:
-        raise SurrogateError(f"unknown run channel {', '.join(bad) or '(none given)'}; valid: "
-                             f"{', '.join(RUN_CHANNELS)}")
+        raise SurrogateError(
+            f"unknown run channel {', '.join(bad) or '(none given)'}; valid: "
+            f"{', '.join(RUN_CHANNELS)}"
+        )
     s = ref.setup
-    rc, ds = _rigid(s["motion"], s["wing"], s["frequency"], s["density"], coefficients, ref.t,
-                    name or ref.name, None, s.get("n_span", 40))
+    rc, ds = _rigid(
+        s["motion"],
+        s["wing"],
+        s["frequency"],
+        s["density"],
+        coefficients,
+        ref.t,
+        name or ref.name,
+        None,
+        s.get("n_span", 40),
+    )
     U, R = ds.attrs["U_m_s"], s["wing"].span
     q = reference_force(s["density"], U, s["wing"].area)
     model = ref.model(coefficients, induced_velocity=False)
     total = {}
     reference = {} if with_reference else None
     for ch in channels:
-        raw = ch[:-len("_plus")]
+        raw = ch[: -len("_plus")]
         k = _scale(raw, q, U, R)
         total[ch] = np.asarray(model[raw], float) / k
         if with_reference:
             reference[ch] = np.asarray(ref.reference[raw], float) / k
     ubet = {c: dict(v) for c, v in rc.ubet.items()}
     ubet["total"] = {**ubet["total"], **total}
-    return ResidualCase(rc.name, rc.t_over_T, rc.stroke, rc.kin, ubet,
-                        _check_ref(reference, rc.t_over_T, channels), tuple(channels),
-                        rc.scalars)
+    return ResidualCase(
+        rc.name,
+        rc.t_over_T,
+        rc.stroke,
+        rc.kin,
+        ubet,
+        _check_ref(reference, rc.t_over_T, channels),
+        tuple(channels),
+        rc.scalars,
+    )
 
 
 def channel_label(channel):
@@ -224,11 +286,29 @@ def _since_reversal(t, stroke):
 
 
 FEATURE_NAMES = (
-    ("advance_ratio", "reduced_frequency", "phase", "since_reversal", "stroke", "angle", "rate",
-     "acceleration", "aoa", "pitch_rate",
-     "speed", "L_trans", "L_rot", "L_am", "D_trans", "D_rot", "D_am")
-    + tuple(f"L_lag{lag:.2f}" for lag in LAGS) + tuple(f"D_lag{lag:.2f}" for lag in LAGS)
-    + tuple(f"aoa_lag{lag:.2f}" for lag in LAGS))
+    (
+        "advance_ratio",
+        "reduced_frequency",
+        "phase",
+        "since_reversal",
+        "stroke",
+        "angle",
+        "rate",
+        "acceleration",
+        "aoa",
+        "pitch_rate",
+        "speed",
+        "L_trans",
+        "L_rot",
+        "L_am",
+        "D_trans",
+        "D_rot",
+        "D_am",
+    )
+    + tuple(f"L_lag{lag:.2f}" for lag in LAGS)
+    + tuple(f"D_lag{lag:.2f}" for lag in LAGS)
+    + tuple(f"aoa_lag{lag:.2f}" for lag in LAGS)
+)
 
 
 def features(case: ResidualCase) -> np.ndarray:
@@ -241,10 +321,14 @@ def features(case: ResidualCase) -> np.ndarray:
     since, phase = _since_reversal(t, case.stroke)
     comp = case.ubet
     sc = case.scalars
-    cols = [np.full(n, float(sc.get("advance_ratio", 0.0))),
-            np.full(n, float(sc.get("reduced_frequency", 0.0))), phase, since, case.stroke]
-    cols += [case.kin[k] for k in (
-        "angle", "rate", "acceleration", "aoa", "pitch_rate", "speed")]
+    cols = [
+        np.full(n, float(sc.get("advance_ratio", 0.0))),
+        np.full(n, float(sc.get("reduced_frequency", 0.0))),
+        phase,
+        since,
+        case.stroke,
+    ]
+    cols += [case.kin[k] for k in ("angle", "rate", "acceleration", "aoa", "pitch_rate", "speed")]
     for ch in ("L_plus", "D_plus"):
         cols += [comp[c][ch] for c in ("translational", "rotational", "added_mass")]
     for series in (comp["total"]["L_plus"], comp["total"]["D_plus"], case.kin["aoa"]):
@@ -266,4 +350,3 @@ def reversal_windows(case: ResidualCase, half_width=0.05):
         d = np.abs(((t - t[i]) + 0.5) % 1.0 - 0.5)
         mask |= d <= half_width
     return mask
-

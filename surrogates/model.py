@@ -29,8 +29,14 @@ import numpy as np
 
 from .features import SurrogateError
 
-__all__ = ["ResidualSurrogate", "ExtrapolationWarning", "FORMAT", "LEVEL", "read_payload",
-           "write_payload"]
+__all__ = [
+    "ResidualSurrogate",
+    "ExtrapolationWarning",
+    "FORMAT",
+    "LEVEL",
+    "read_payload",
+    "write_payload",
+]
 
 #: the file format: an ``.npz`` archive of plain numeric arrays (every network weight, scaler,
 #: distance reference and band array) and one JSON header (entry ``header``, UTF-8 bytes: the
@@ -59,9 +65,18 @@ def _torch():
 
 
 class ResidualSurrogate:
-    def __init__(self, hidden=(64, 64), n_members=5, learning_rate=3e-3, weight_decay=1e-4,
-                 max_epochs=3000, patience=150, validation_fraction=0.2, random_state=0,
-                 progress=False):
+    def __init__(
+        self,
+        hidden=(64, 64),
+        n_members=5,
+        learning_rate=3e-3,
+        weight_decay=1e-4,
+        max_epochs=3000,
+        patience=150,
+        validation_fraction=0.2,
+        random_state=0,
+        progress=False,
+    ):
         self.hidden = tuple(hidden)
         self.n_members = n_members
         self.learning_rate = learning_rate
@@ -74,10 +89,20 @@ class ResidualSurrogate:
 
     # -- scikit-learn protocol
     def get_params(self, deep=True):
-        return {k: getattr(self, k) for k in ("hidden", "n_members", "learning_rate",
-                                               "weight_decay", "max_epochs", "patience",
-                                               "validation_fraction", "random_state",
-                                               "progress")}
+        return {
+            k: getattr(self, k)
+            for k in (
+                "hidden",
+                "n_members",
+                "learning_rate",
+                "weight_decay",
+                "max_epochs",
+                "patience",
+                "validation_fraction",
+                "random_state",
+                "progress",
+            )
+        }
 
     def _net(self, n_in, n_out):
         torch = _torch()
@@ -131,7 +156,7 @@ class ResidualSurrogate:
         gap = np.abs(p[:, None] - p[None, :])
         gap = np.minimum(gap, 1.0 - gap)
         d = _pairwise(ref, ref)
-        d[gap < 0.1] = np.inf      # also another run's same phase: two runs may be one motion
+        d[gap < 0.1] = np.inf  # also another run's same phase: two runs may be one motion
         nn = d.min(1)
         nn = nn[np.isfinite(nn)]
         scale = float(np.median(nn)) if nn.size else 1.0
@@ -158,8 +183,9 @@ class ResidualSurrogate:
             xt, yt = torch.from_numpy(Xs[~val]), torch.from_numpy(ys[~val])
             xv, yv = torch.from_numpy(Xs[val]), torch.from_numpy(ys[val])
             net = self._net(X.shape[1], y.shape[1])
-            opt = torch.optim.Adam(net.parameters(), lr=self.learning_rate,
-                                   weight_decay=self.weight_decay)
+            opt = torch.optim.Adam(
+                net.parameters(), lr=self.learning_rate, weight_decay=self.weight_decay
+            )
             best, best_state, wait, hist = np.inf, None, 0, []
             for _ in range(self.max_epochs):
                 opt.zero_grad()
@@ -190,8 +216,9 @@ class ResidualSurrogate:
         if X.ndim != 2:
             raise SurrogateError(f"X must be 2-D (samples, features), got shape {X.shape}")
         if hasattr(self, "n_features_in_") and X.shape[1] != self.n_features_in_:
-            raise SurrogateError(f"X has {X.shape[1]} features, the surrogate was trained on "
-                                 f"{self.n_features_in_}")
+            raise SurrogateError(
+                f"X has {X.shape[1]} features, the surrogate was trained on {self.n_features_in_}"
+            )
         if not np.all(np.isfinite(X)):
             raise SurrogateError("X holds NaN or inf")
         if y is None:
@@ -216,16 +243,21 @@ class ResidualSurrogate:
             j = np.flatnonzero(out.any(0))
             names = getattr(self, "feature_names_", None)
             which = ", ".join(names[k] if names else str(k) for k in j[:5])
-            warnings.warn(f"surrogate asked to predict outside its training inputs "
-                          f"({out.any(1).mean():.0%} of the samples; features {which}): "
-                          "its correction and band there are extrapolations",
-                          ExtrapolationWarning, stacklevel=3)
+            warnings.warn(
+                f"surrogate asked to predict outside its training inputs "
+                f"({out.any(1).mean():.0%} of the samples; features {which}): "
+                "its correction and band there are extrapolations",
+                ExtrapolationWarning,
+                stacklevel=3,
+            )
         Xs = torch.from_numpy((X - self.x_mean_) / self.x_std_)
         with torch.no_grad():
             out = np.stack([m(Xs).numpy() * self.y_std_ + self.y_mean_ for m in self.members_])
         if not np.all(np.isfinite(out)):
-            raise SurrogateError("the surrogate's output is not finite (its weights or scalers "
-                                 "overflow for these inputs)")
+            raise SurrogateError(
+                "the surrogate's output is not finite (its weights or scalers "
+                "overflow for these inputs)"
+            )
         return out
 
     def predict(self, X):
@@ -248,8 +280,10 @@ class ResidualSurrogate:
         """Store the conformal band (per output: ``q`` the quantile of |r - c| / (sd (1 + d))
         and ``q_fallback`` of |r| / ``fallback_scale`` on held-out runs) and the distances
         ``d_ok`` < ``d_max`` between which the correction tapers to zero."""
-        arr = {k: np.asarray(v, float).reshape(-1) for k, v in
-               (("q", q), ("q_fallback", q_fallback), ("fallback_scale", fallback_scale))}
+        arr = {
+            k: np.asarray(v, float).reshape(-1)
+            for k, v in (("q", q), ("q_fallback", q_fallback), ("fallback_scale", fallback_scale))
+        }
         k = self.y_mean_.size
         for name, v in arr.items():
             if v.shape != (k,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
@@ -257,8 +291,13 @@ class ResidualSurrogate:
         d_ok, d_max = float(d_ok), float(d_max)
         if not (np.isfinite(d_ok) and np.isfinite(d_max) and 0 < d_ok < d_max):
             raise SurrogateError(f"band distances need 0 < d_ok < d_max, got {d_ok}, {d_max}")
-        self.band_ = {**arr, "d_ok": d_ok, "d_max": d_max, "level": LEVEL,
-                      "n_calibration": int(n_calibration)}
+        self.band_ = {
+            **arr,
+            "d_ok": d_ok,
+            "d_max": d_max,
+            "level": LEVEL,
+            "n_calibration": int(n_calibration),
+        }
         return self
 
     def predict_band(self, X):
@@ -280,14 +319,21 @@ class ResidualSurrogate:
             fall = band["q_fallback"] * band["fallback_scale"]
             half = w[:, None] * band["q"] * sd + (1.0 - w[:, None]) * fall
         corr = w[:, None] * mean
-        sd = w[:, None] * sd + (1.0 - w[:, None]) * (
-            band["fallback_scale"] if band else 0.0)
+        sd = w[:, None] * sd + (1.0 - w[:, None]) * (band["fallback_scale"] if band else 0.0)
         for name, v in (("correction", corr), ("half", half), ("sd", sd)):
             if not np.all(np.isfinite(v)):
-                raise SurrogateError(f"the surrogate's {name} is not finite (overflowing "
-                                     "inputs?); nothing predicted")
-        return {"mean": mean, "weight": w, "correction": corr, "sd": sd, "half": half,
-                "distance": np.minimum(d, 1e6), "conformal": band is not None}
+                raise SurrogateError(
+                    f"the surrogate's {name} is not finite (overflowing inputs?); nothing predicted"
+                )
+        return {
+            "mean": mean,
+            "weight": w,
+            "correction": corr,
+            "sd": sd,
+            "half": half,
+            "distance": np.minimum(d, 1e6),
+            "conformal": band is not None,
+        }
 
     # -- persistence
     def save(self, path, overwrite=False):
@@ -299,17 +345,33 @@ class ResidualSurrogate:
         if path.exists() and not overwrite:
             raise SurrogateError(f"{path} exists; pass overwrite=True (--overwrite)")
         payload = {
-            "format": FORMAT, "ubet_version": ubet.__version__, "params": self.get_params(),
-            "state": [{k: v.detach().cpu().numpy() for k, v in m.state_dict().items()}
-                      for m in self.members_],
-            "arrays": {k: np.array(getattr(self, k), dtype=float)
-                       for k in ("x_mean_", "x_std_", "y_mean_", "y_std_", "x_min_", "x_max_",
-                                 "sigma_aleatoric_")},
-            "n_features_in": self.n_features_in_, "n_outputs": int(self.y_mean_.size),
+            "format": FORMAT,
+            "ubet_version": ubet.__version__,
+            "params": self.get_params(),
+            "state": [
+                {k: v.detach().cpu().numpy() for k, v in m.state_dict().items()}
+                for m in self.members_
+            ],
+            "arrays": {
+                k: np.array(getattr(self, k), dtype=float)
+                for k in (
+                    "x_mean_",
+                    "x_std_",
+                    "y_mean_",
+                    "y_std_",
+                    "x_min_",
+                    "x_max_",
+                    "sigma_aleatoric_",
+                )
+            },
+            "n_features_in": self.n_features_in_,
+            "n_outputs": int(self.y_mean_.size),
             "feature_names": _plain(getattr(self, "feature_names_", None)),
             "channels": _plain(getattr(self, "channels_", None)),
-            "distance": {"reference": np.array(self.x_reference_, float),
-                         "scale": float(self.distance_scale_)},
+            "distance": {
+                "reference": np.array(self.x_reference_, float),
+                "scale": float(self.distance_scale_),
+            },
             "band": None if getattr(self, "band_", None) is None else dict(self.band_),
             "coefficients": _plain_values(getattr(self, "coefficients_", None)),
             "provenance": _plain_values(getattr(self, "provenance_", None)),
@@ -330,15 +392,15 @@ class ResidualSurrogate:
         try:
             return cls._from_payload(payload)
         except SurrogateError as err:
-            raise SurrogateError(f"{path}: a {FORMAT} file with broken content: "
-                                 f"{' '.join(str(err).split())[:300]}") from None
-        except (KeyError, IndexError, TypeError, ValueError, AttributeError,
-                RuntimeError) as err:
+            raise SurrogateError(
+                f"{path}: a {FORMAT} file with broken content: {' '.join(str(err).split())[:300]}"
+            ) from None
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError, RuntimeError) as err:
             # a missing entry, a wrong type, a size mismatch in load_state_dict
-            what = f"no entry {err}" if isinstance(err, KeyError) else " ".join(
-                str(err).split())[:200]
-            raise SurrogateError(f"{path}: a {FORMAT} file with broken content ({what})"
-                                 ) from None
+            what = (
+                f"no entry {err}" if isinstance(err, KeyError) else " ".join(str(err).split())[:200]
+            )
+            raise SurrogateError(f"{path}: a {FORMAT} file with broken content ({what})") from None
 
     @classmethod
     def _from_payload(cls, payload):
@@ -349,13 +411,14 @@ class ResidualSurrogate:
         n_in, n_out = payload["n_features_in"], payload["n_outputs"]
         for name, v in (("n_features_in", n_in), ("n_outputs", n_out)):
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise SurrogateError(f"{name} must be a whole number >= 1, got "
-                                     f"{v if isinstance(v, int) else type(v).__name__}")
+                raise SurrogateError(
+                    f"{name} must be a whole number >= 1, got "
+                    f"{v if isinstance(v, int) else type(v).__name__}"
+                )
         arrays = payload["arrays"]
         if not isinstance(arrays, dict):
             raise SurrogateError("arrays is not a table")
-        for k in ("x_mean_", "x_std_", "x_min_", "x_max_", "y_mean_", "y_std_",
-                  "sigma_aleatoric_"):
+        for k in ("x_mean_", "x_std_", "x_min_", "x_max_", "y_mean_", "y_std_", "sigma_aleatoric_"):
             v = arrays[k]
             v = np.asarray(v.numpy() if hasattr(v, "numpy") else v, dtype=float)
             n, what = (n_in, "inputs") if k.startswith("x") else (n_out, "outputs")
@@ -372,33 +435,46 @@ class ResidualSurrogate:
         self.n_features_in_ = n_in
         self.feature_names_ = payload["feature_names"]
         self.channels_ = payload["channels"]
-        if self.channels_ is not None and (not isinstance(self.channels_, list) or len(
-                self.channels_) != n_out or not all(isinstance(c, str) for c in self.channels_)):
+        if self.channels_ is not None and (
+            not isinstance(self.channels_, list)
+            or len(self.channels_) != n_out
+            or not all(isinstance(c, str) for c in self.channels_)
+        ):
             raise SurrogateError(f"channels must be {n_out} names")
         dist = payload["distance"]
         ref = _array(dist["reference"], "distance reference")
         if ref.ndim != 2 or ref.shape[1] != n_in or ref.shape[0] < 1:
             raise SurrogateError(f"distance reference must be (m, {n_in}), got {ref.shape}")
         scale = dist["scale"]
-        if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (
-                np.isfinite(scale) and scale > 0):
+        if (
+            isinstance(scale, bool)
+            or not isinstance(scale, (int, float))
+            or not (np.isfinite(scale) and scale > 0)
+        ):
             raise SurrogateError(f"distance scale must be a positive number, got {scale!r}")
         self.x_reference_, self.distance_scale_ = ref, float(scale)
         band = payload["band"]
         if band is not None:
             if not isinstance(band, dict):
                 raise SurrogateError("band is not a table")
-            self.set_band(_array(band["q"], "band q"), _array(band["q_fallback"], "band q"),
-                          _array(band["fallback_scale"], "band scale"),
-                          _number(band["d_ok"], "d_ok"), _number(band["d_max"], "d_max"),
-                          _number(band["n_calibration"], "n_calibration"))
+            self.set_band(
+                _array(band["q"], "band q"),
+                _array(band["q_fallback"], "band q"),
+                _array(band["fallback_scale"], "band scale"),
+                _number(band["d_ok"], "d_ok"),
+                _number(band["d_max"], "d_max"),
+                _number(band["n_calibration"], "n_calibration"),
+            )
         co = payload.get("coefficients")
         if co is not None:
             if not isinstance(co, dict) or not all(
-                    isinstance(k, str) and (v is None or (isinstance(v, (int, float)) and
-                                                          not isinstance(v, bool) and
-                                                          np.isfinite(v)))
-                    for k, v in co.items()):
+                isinstance(k, str)
+                and (
+                    v is None
+                    or (isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v))
+                )
+                for k, v in co.items()
+            ):
                 raise SurrogateError("coefficients must be a table of names and numbers")
             self.coefficients_ = co
         prov = payload.get("provenance")
@@ -411,8 +487,9 @@ class ResidualSurrogate:
         torch = _torch()
         self.members_ = []
         for state in states:
-            if not isinstance(state, dict) or not all(isinstance(v, np.ndarray)
-                                                      for v in state.values()):
+            if not isinstance(state, dict) or not all(
+                isinstance(v, np.ndarray) for v in state.values()
+            ):
                 raise SurrogateError("a network's weights are not a table of arrays")
             net = self._net(self.n_features_in_, n_out)
             net.load_state_dict({k: torch.from_numpy(np.array(v)) for k, v in state.items()})
@@ -431,7 +508,7 @@ def write_payload(payload, path):
     arrays: dict = {}
 
     def encode(v):
-        if hasattr(v, "detach"):                    # a torch tensor
+        if hasattr(v, "detach"):  # a torch tensor
             v = v.detach().cpu().numpy()
         if isinstance(v, np.ndarray):
             if v.dtype.kind not in "biuf":
@@ -450,8 +527,9 @@ def write_payload(payload, path):
     try:
         header = json.dumps(encode(payload), allow_nan=False).encode()
     except (TypeError, ValueError) as err:
-        raise SurrogateError(f"the surrogate cannot be written as JSON and arrays ({err})"
-                             ) from None
+        raise SurrogateError(
+            f"the surrogate cannot be written as JSON and arrays ({err})"
+        ) from None
     buf = io.BytesIO()
     np.savez(buf, **{_HEADER: np.frombuffer(header, dtype=np.uint8)}, **arrays)
     from ubet.io import atomic_path
@@ -473,26 +551,34 @@ def read_payload(path):
         names = None
     if names is None or f"{_HEADER}.npy" not in names:
         if names and any(n.endswith("data.pkl") for n in names):
-            raise SurrogateError(f"{path} is a torch (pickle) file, the surrogate format of "
-                                 "ubet-residual-surrogate/3 and before, which is not read any "
-                                 "more (it could run code); retrain it with `ubet surrogate "
-                                 "train`")
-        raise SurrogateError(f"{path} is not a readable surrogate file (not an .npz archive "
-                             f"with a {_HEADER}); {hint}")
+            raise SurrogateError(
+                f"{path} is a torch (pickle) file, the surrogate format of "
+                "ubet-residual-surrogate/3 and before, which is not read any "
+                "more (it could run code); retrain it with `ubet surrogate "
+                "train`"
+            )
+        raise SurrogateError(
+            f"{path} is not a readable surrogate file (not an .npz archive "
+            f"with a {_HEADER}); {hint}"
+        )
     try:
         with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files if f"{k}.npy" in names}   # .npy entries only
+            data = {k: z[k] for k in z.files if f"{k}.npy" in names}  # .npy entries only
         header = json.loads(data.pop(_HEADER).tobytes().decode())
     except Exception as err:  # noqa: BLE001 - zip, npy, UTF-8 and JSON each have their own
-        raise SurrogateError(f"{path} is not a readable surrogate file ({type(err).__name__}: "
-                             f"{' '.join(str(err).split())[:160]}); {hint}") from None
+        raise SurrogateError(
+            f"{path} is not a readable surrogate file ({type(err).__name__}: "
+            f"{' '.join(str(err).split())[:160]}); {hint}"
+        ) from None
 
     def decode(v):
         if isinstance(v, dict):
             if set(v) == {_ARRAY}:
                 if v[_ARRAY] not in data:
-                    raise SurrogateError(f"{path} is not a readable surrogate file (the header "
-                                         f"names an array {v[_ARRAY]!r} it does not hold)")
+                    raise SurrogateError(
+                        f"{path} is not a readable surrogate file (the header "
+                        f"names an array {v[_ARRAY]!r} it does not hold)"
+                    )
                 return data[v[_ARRAY]]
             return {k: decode(x) for k, x in v.items()}
         if isinstance(v, list):
@@ -509,9 +595,9 @@ def _pairwise(A, B, chunk=512):
     out = np.empty((A.shape[0], B.shape[0]))
     bb = np.sum(B**2, 1)
     for i in range(0, A.shape[0], chunk):
-        a = A[i:i + chunk]
+        a = A[i : i + chunk]
         d2 = np.sum(a**2, 1)[:, None] + bb[None, :] - 2.0 * a @ B.T
-        out[i:i + chunk] = np.sqrt(np.maximum(d2, 0.0) / max(A.shape[1], 1))
+        out[i : i + chunk] = np.sqrt(np.maximum(d2, 0.0) / max(A.shape[1], 1))
     return out
 
 

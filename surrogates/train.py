@@ -63,13 +63,24 @@ from .features import (
 )
 from .model import LEVEL, ResidualSurrogate
 
-__all__ = ["residual_cases_from_config", "training_runs_from_config", "fit_across_runs",
-           "train_from_config", "corrected", "correct", "corrected_run", "surrogate_coefficients",
-           "HYPER", "SurrogateConfig", "SurrogateTable", "SurrogateCase",
-           "load_surrogate_config"]
+__all__ = [
+    "residual_cases_from_config",
+    "training_runs_from_config",
+    "fit_across_runs",
+    "train_from_config",
+    "corrected",
+    "correct",
+    "corrected_run",
+    "surrogate_coefficients",
+    "HYPER",
+    "SurrogateConfig",
+    "SurrogateTable",
+    "SurrogateCase",
+    "load_surrogate_config",
+]
 
-VALID_CHANNELS = tuple(c[:-5] for c in RUN_CHANNELS)   # "Fx" for "Fx_plus"
-REFERENCES = ("bumblebee", "housefly")                # the bundled runs (ubet.io.refcases)
+VALID_CHANNELS = tuple(c[:-5] for c in RUN_CHANNELS)  # "Fx" for "Fx_plus"
+REFERENCES = ("bumblebee", "housefly")  # the bundled runs (ubet.io.refcases)
 
 
 @dataclass(frozen=True)
@@ -78,8 +89,9 @@ class SurrogateTable:
 
     posterior: str | None = key(None, doc="a posterior.nc of ubet calibrate")
     draws: int = key(4, low=0, high=1000, doc="posterior draws per case")
-    channels: tuple[str, ...] = key(tuple(c[:-5] for c in DEFAULT_RUN_CHANNELS),
-                                    choices=VALID_CHANNELS)
+    channels: tuple[str, ...] = key(
+        tuple(c[:-5] for c in DEFAULT_RUN_CHANNELS), choices=VALID_CHANNELS
+    )
     n_time: int = key(100, low=8, high=100000, doc="samples per wingbeat")
     n_members: int = key(4, low=1, high=100, doc="ensemble size")
     seed: int = key(0, low=0, high=2**32 - 1)
@@ -87,8 +99,9 @@ class SurrogateTable:
     def __post_init__(self):
         # (UBETError: parse names the table, "[surrogate]: ...")
         if not self.channels:
-            raise UBETError(f"channels must be a list of one or more of "
-                            f"{', '.join(VALID_CHANNELS)}, got []")
+            raise UBETError(
+                f"channels must be a list of one or more of {', '.join(VALID_CHANNELS)}, got []"
+            )
         if self.posterior == "":
             raise UBETError('posterior must be a file name, got ""')
 
@@ -111,13 +124,18 @@ class SurrogateCase:
         # (UBETError: parse names the case, "[[case]] #2: ...")
         kinds = [k for k in ("reference", "run", "case_file") if getattr(self, k) is not None]
         if len(kinds) != 1:
-            raise UBETError("needs exactly one of reference = ..., run = ... or "
-                            "case_file + data" + (f" (got {', '.join(kinds)})" if kinds else ""))
+            raise UBETError(
+                "needs exactly one of reference = ..., run = ... or "
+                "case_file + data" + (f" (got {', '.join(kinds)})" if kinds else "")
+            )
         kind = kinds[0]
         if kind == "case_file" and self.data is None:
             raise UBETError("case_file needs data = <CSV with L [N], D [N]>")
-        stray = [k for k, only in (("data", "case_file"), ("refdata", "reference"))
-                 if getattr(self, k) is not None and kind != only]
+        stray = [
+            k
+            for k, only in (("data", "case_file"), ("refdata", "reference"))
+            if getattr(self, k) is not None and kind != only
+        ]
         if kind == "case_file" and self.cycle is not None:
             stray.append("cycle")
         if stray:
@@ -150,8 +168,7 @@ def load_surrogate_config(path) -> SurrogateConfig:
 
 #: the networks' settings for run-folder training (4 runs of 100 samples x 5 draws train in
 #: under a minute with the leave-one-run-out band)
-HYPER = dict(hidden=(48, 48), learning_rate=3e-3, weight_decay=1e-4, max_epochs=1500,
-             patience=100)
+HYPER = dict(hidden=(48, 48), learning_rate=3e-3, weight_decay=1e-4, max_epochs=1500, patience=100)
 
 
 def training_runs_from_config(path, read_posterior=None):
@@ -162,15 +179,22 @@ def training_runs_from_config(path, read_posterior=None):
     path = Path(path)
     cfg = load_surrogate_config(path)
     sur, base = cfg.surrogate, path.parent
-    opts = {"n_time": sur.n_time, "n_members": sur.n_members, "seed": sur.seed,
-            "draws": sur.draws, "channels": tuple(f"{c}_plus" for c in sur.channels),
-            "posterior": None}
+    opts = {
+        "n_time": sur.n_time,
+        "n_members": sur.n_members,
+        "seed": sur.seed,
+        "draws": sur.draws,
+        "channels": tuple(f"{c}_plus" for c in sur.channels),
+        "posterior": None,
+    }
     if sur.posterior is not None:
         post = Path(sur.posterior) if Path(sur.posterior).is_absolute() else base / sur.posterior
         if read_posterior is None:
-            raise SurrogateError(f"{path}: [surrogate] posterior: reading it needs the "
-                                 "calibration package; train with `ubet surrogate train`, or "
-                                 "pass read_posterior=calib.predict.posterior_coefficients")
+            raise SurrogateError(
+                f"{path}: [surrogate] posterior: reading it needs the "
+                "calibration package; train with `ubet surrogate train`, or "
+                "pass read_posterior=calib.predict.posterior_coefficients"
+            )
         mean, draws = read_posterior(post, sur.draws, sur.seed)
         cos = [mean, *draws]
         opts["posterior"] = str(post)
@@ -220,24 +244,32 @@ def _case(table: SurrogateCase, cos, opts, base):
 
     case = load_case(base / table.case_file)
     if not isinstance(case, Case):
-        raise SurrogateError(f"{table.case_file}: a rigid-wing case file; case_file + data "
-                             "trains on hover case files ([kinematics]), a run folder on "
-                             "rigid wings")
+        raise SurrogateError(
+            f"{table.case_file}: a rigid-wing case file; case_file + data "
+            "trains on hover case files ([kinematics]), a run folder on "
+            "rigid wings"
+        )
     f = case.conditions.frequency
     hist = read_csv(base / str(table.data), frequency=f)
     for ch in ("L", "D"):
         if ch not in hist.channels:
-            raise SurrogateError(f"{table.data} has no channel {ch}; it has "
-                                 f"{', '.join(hist.channels)}")
+            raise SurrogateError(
+                f"{table.data} has no channel {ch}; it has {', '.join(hist.channels)}"
+            )
     t = np.arange(n_time) / (n_time * f)
     k = int(np.floor(hist.time[0] * f + 1e-9))
     ref = hist.resample(t + k / f, method="cubic", periodic=True)
     out = []
     for co in cos:
-        c = dataclasses.replace(case, induced_velocity=False, discretisation=Discretisation(
-            n_time, case.discretisation.n_span), coefficients=co or case.coefficients)
-        out.append(from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")},
-                              table.name or case.name))
+        c = dataclasses.replace(
+            case,
+            induced_velocity=False,
+            discretisation=Discretisation(n_time, case.discretisation.n_span),
+            coefficients=co or case.coefficients,
+        )
+        out.append(
+            from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")}, table.name or case.name)
+        )
     return out
 
 
@@ -245,7 +277,7 @@ def _run_arrays(cases, channels):
     """Inputs, cycle-mean-free residuals (the targets) and raw residuals of one run's cases
     (draws), interleaved in time (sample i of every draw side by side, so that a contiguous
     validation block is a block of phase across all draws)."""
-    X = np.stack([features(c) for c in cases], 1)                          # (n, draws, p)
+    X = np.stack([features(c) for c in cases], 1)  # (n, draws, p)
     R = np.stack([np.column_stack([c.residual[ch] for ch in channels]) for c in cases], 1)
     Y = R - R.mean(0, keepdims=True)
     n, k = X.shape[:2]
@@ -275,14 +307,19 @@ def fit_across_runs(runs, channels, random_state=0, n_members=4, progress=False,
         X = np.concatenate([arrays[i][0] for i in idx])
         Y = np.concatenate([arrays[i][1] for i in idx])
         g = np.concatenate([np.full(len(arrays[i][0]), i) for i in idx])
-        sur = ResidualSurrogate(n_members=n_members, random_state=random_state,
-                                progress=progress, **hyper).fit(X, Y, g)
+        sur = ResidualSurrogate(
+            n_members=n_members, random_state=random_state, progress=progress, **hyper
+        ).fit(X, Y, g)
         sur.feature_names_ = list(FEATURE_NAMES)
         return sur
 
     sur = fit(range(len(runs)))
-    summary = {"runs": [r[0].name for r in runs], "draws_per_run": len(runs[0]),
-               "samples": int(sum(len(a[0]) for a in arrays)), "channels": list(channels)}
+    summary = {
+        "runs": [r[0].name for r in runs],
+        "draws_per_run": len(runs[0]),
+        "samples": int(sum(len(a[0]) for a in arrays)),
+        "channels": list(channels),
+    }
     if len(runs) >= 2:
         s_sur, s_ubet, dist = [], [], []
         for k in range(len(runs)):
@@ -301,13 +338,21 @@ def fit_across_runs(runs, channels, random_state=0, n_members=4, progress=False,
         s_sur, s_ubet, dist = (np.concatenate(v) for v in (s_sur, s_ubet, dist))
         d_ok = float(np.max(dist))
         scale_all = np.sqrt(np.mean(np.concatenate([a[2] for a in arrays]) ** 2, 0))
-        sur.set_band(_conformal_quantile(s_sur), _conformal_quantile(s_ubet), scale_all,
-                     d_ok, 2.0 * d_ok, len(s_sur))
-        summary["band"] = {"q": dict(zip(channels, sur.band_["q"].tolist())),
-                           "q_fallback": dict(zip(channels, sur.band_["q_fallback"].tolist())),
-                           "d_ok": d_ok, "d_max": 2.0 * d_ok,
-                           "calibration": "leave-one-run-out split conformal, "
-                           f"{len(s_sur)} held-out samples"}
+        sur.set_band(
+            _conformal_quantile(s_sur),
+            _conformal_quantile(s_ubet),
+            scale_all,
+            d_ok,
+            2.0 * d_ok,
+            len(s_sur),
+        )
+        summary["band"] = {
+            "q": dict(zip(channels, sur.band_["q"].tolist())),
+            "q_fallback": dict(zip(channels, sur.band_["q_fallback"].tolist())),
+            "d_ok": d_ok,
+            "d_max": 2.0 * d_ok,
+            "calibration": f"leave-one-run-out split conformal, {len(s_sur)} held-out samples",
+        }
     else:
         summary["band"] = "not calibrated (one run): 1.88 sd of ensemble spread and scatter"
     sur.feature_names_ = list(FEATURE_NAMES)
@@ -338,22 +383,31 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
         for c in r:
             X, R = features(c), np.column_stack([c.residual[ch] for ch in channels])
             if not (np.all(np.isfinite(X)) and np.all(np.isfinite(R))):
-                raise SurrogateError("the training features or residuals are not finite (the "
-                                     "cases' inputs overflow); nothing was trained")
-    sur, summary = fit_across_runs(runs, channels, random_state=opts["seed"],
-                                   n_members=opts["n_members"], progress=progress)
+                raise SurrogateError(
+                    "the training features or residuals are not finite (the "
+                    "cases' inputs overflow); nothing was trained"
+                )
+    sur, summary = fit_across_runs(
+        runs, channels, random_state=opts["seed"], n_members=opts["n_members"], progress=progress
+    )
     summary["cases"] = summary.pop("runs")
     if opts["coefficients"] is not None:
         sur.coefficients_ = dataclasses.asdict(opts["coefficients"])
-    sur.provenance_ = {"posterior": opts["posterior"] or "none (literature coefficients)",
-                       "cases": summary["cases"], "draws": opts["draws"], "seed": opts["seed"],
-                       "config": str(Path(path).resolve())}
+    sur.provenance_ = {
+        "posterior": opts["posterior"] or "none (literature coefficients)",
+        "cases": summary["cases"],
+        "draws": opts["draws"],
+        "seed": opts["seed"],
+        "config": str(Path(path).resolve()),
+    }
     summary["posterior"] = opts["posterior"]
-    try:   # strict JSON, checked before anything is written
+    try:  # strict JSON, checked before anything is written
         text = json.dumps(summary, indent=2, allow_nan=False)
     except ValueError:
-        raise SurrogateError(f"the training summary is not finite ({summary['sigma_aleatoric']}"
-                             "); nothing was written") from None
+        raise SurrogateError(
+            f"the training summary is not finite ({summary['sigma_aleatoric']}"
+            "); nothing was written"
+        ) from None
     sur.save(out, overwrite=overwrite)
     with atomic_path(sidecar) as tmp:
         tmp.write_text(text)
@@ -382,8 +436,10 @@ def correct(rc, surrogate: ResidualSurrogate):
     names = surrogate.channels_ or list(CHANNELS)
     chans = [c for c in names if c in rc.ubet["total"]]
     if not chans:
-        raise SurrogateError(f"the surrogate corrects {', '.join(names)}; this case has "
-                             f"{', '.join(rc.ubet['total'])}")
+        raise SurrogateError(
+            f"the surrogate corrects {', '.join(names)}; this case has "
+            f"{', '.join(rc.ubet['total'])}"
+        )
     b = surrogate.predict_band(features(rc))
     out = {}
     for ch in chans:
@@ -391,29 +447,48 @@ def correct(rc, surrogate: ResidualSurrogate):
         c = b["correction"][:, j]
         base = rc.ubet["total"][ch]
         value = base + (c - c.mean())
-        out[ch] = {"ubet": base, "corrected": value, "sd": b["sd"][:, j],
-                   "lo": value - b["half"][:, j], "hi": value + b["half"][:, j]}
+        out[ch] = {
+            "ubet": base,
+            "corrected": value,
+            "sd": b["sd"][:, j],
+            "lo": value - b["half"][:, j],
+            "hi": value + b["half"][:, j],
+        }
     w = b["weight"]
-    info = {"weight": w, "distance": b["distance"], "conformal": b["conformal"],
-            "fallback_share": float(np.mean(w < 1.0)), "notes": []}
+    info = {
+        "weight": w,
+        "distance": b["distance"],
+        "conformal": b["conformal"],
+        "fallback_share": float(np.mean(w < 1.0)),
+        "notes": [],
+    }
     if np.all(w == 0):
-        info["notes"].append("every input lies beyond the range the surrogate's band was "
-                             "calibrated for: the prediction is calibrated UBET alone, with its "
-                             "own conformal band (no correction)")
+        info["notes"].append(
+            "every input lies beyond the range the surrogate's band was "
+            "calibrated for: the prediction is calibrated UBET alone, with its "
+            "own conformal band (no correction)"
+        )
     elif np.any(w < 1):
-        info["notes"].append(f"{np.mean(w < 1):.0%} of the samples lie beyond the calibrated "
-                             "range: there the correction tapers off to calibrated UBET")
+        info["notes"].append(
+            f"{np.mean(w < 1):.0%} of the samples lie beyond the calibrated "
+            "range: there the correction tapers off to calibrated UBET"
+        )
     if not b["conformal"]:
-        info["notes"].append("the band is not conformally calibrated (trained on one run): "
-                             "1.88 sd of the ensemble spread and scatter")
+        info["notes"].append(
+            "the band is not conformally calibrated (trained on one run): "
+            "1.88 sd of the ensemble spread and scatter"
+        )
     return out, info
 
 
 def corrected(case, surrogate: ResidualSurrogate):
     """Surrogate-corrected L+ and D+ of a hover case: ``{channel: (ubet, corrected, sd)}``
     (the surrogate's calibrated coefficients where it holds them, else the case's)."""
-    case = dataclasses.replace(case, induced_velocity=False, coefficients=surrogate_coefficients(
-        surrogate, case.coefficients))
+    case = dataclasses.replace(
+        case,
+        induced_velocity=False,
+        coefficients=surrogate_coefficients(surrogate, case.coefficients),
+    )
     out, _ = correct(from_hover(case), surrogate)
     return {ch: (v["ubet"], v["corrected"], v["sd"]) for ch, v in out.items()}
 
@@ -426,6 +501,8 @@ def corrected_run(ref, surrogate: ResidualSurrogate):
     co = surrogate_coefficients(surrogate, Coefficients())
     chans = [c for c in (surrogate.channels_ or ()) if c in RUN_CHANNELS]
     if not chans:
-        raise SurrogateError("this surrogate corrects hover channels (L+, D+) only; train it on "
-                             "run folders to correct a run")
+        raise SurrogateError(
+            "this surrogate corrects hover channels (L+, D+) only; train it on "
+            "run folders to correct a run"
+        )
     return correct(from_run(ref, co, channels=chans, with_reference=False), surrogate)

@@ -9,7 +9,7 @@ from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, Wi
 from ubet.paper import DEFAULT_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER_DATA = DEFAULT_DATA   # the package data (ubet/data/paper_kubeetle)
+PAPER_DATA = DEFAULT_DATA  # the package data (ubet/data/paper_kubeetle)
 REFDATA = ROOT.parent / "shared" / "refdata"
 
 
@@ -26,18 +26,32 @@ def symmetric_kinematics(amplitude_deg=50.0, pitch_deg=(24.0, 30.0, 36.0), harmo
     """psi = A cos(2 pi t f) (downstroke first), theta_r = 90 + d sin + h sin(3.), so that the
     upstroke mirrors the downstroke exactly: theta_r(t + T/2) = 180 deg - theta_r(t)."""
     psi = FourierSeries.from_degrees(0.0, [0.0], [amplitude_deg])
-    rot = tuple(FourierSeries.from_degrees(90.0, [d, 0.0, harmonic3], [0.0, 0.0, 0.0])
-                for d in pitch_deg)
+    rot = tuple(
+        FourierSeries.from_degrees(90.0, [d, 0.0, harmonic3], [0.0, 0.0, 0.0]) for d in pitch_deg
+    )
     return Kinematics(psi, (0.25, 0.5, 0.75), rot)
 
 
-def make_case(kinematics=None, wing=None, frequency=38.5, density=1.225, cg=(0.0, -0.0072),
-              n_time=200, n_span=40, **coefficients):
+def make_case(
+    kinematics=None,
+    wing=None,
+    frequency=38.5,
+    density=1.225,
+    cg=(0.0, -0.0072),
+    n_time=200,
+    n_span=40,
+    **coefficients,
+):
     from ubet import Coefficients
 
-    return Case(kinematics or symmetric_kinematics(), wing or quarter_ellipse(),
-                Conditions(frequency, density, *cg), Coefficients(**coefficients),
-                Discretisation(n_time, n_span), name="test")
+    return Case(
+        kinematics or symmetric_kinematics(),
+        wing or quarter_ellipse(),
+        Conditions(frequency, density, *cg),
+        Coefficients(**coefficients),
+        Discretisation(n_time, n_span),
+        name="test",
+    )
 
 
 @pytest.fixture

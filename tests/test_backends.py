@@ -10,8 +10,11 @@ from ubet.frames import stroke_sign
 from ubet.simulate import wing_loads
 
 # c_rot and added_mass_pitch_factor default to None; spanwise_drag has no effect in hover
-FREE = [n for n in Coefficients.names()
-        if n not in ("c_rot", "added_mass_pitch_factor", "spanwise_drag")]
+FREE = [
+    n
+    for n in Coefficients.names()
+    if n not in ("c_rot", "added_mass_pitch_factor", "spanwise_drag")
+]
 
 
 @pytest.fixture(scope="module")
@@ -28,8 +31,12 @@ def setup():
 
 def _flat(loads):
     """Every load of every component (the body-frame triples by component), F_zeta first."""
-    return [a for comp in loads.values() for v in comp.values()
-            for a in (v if isinstance(v, tuple) else (v,))]
+    return [
+        a
+        for comp in loads.values()
+        for v in comp.values()
+        for a in (v if isinstance(v, tuple) else (v,))
+    ]
 
 
 def test_pytensor_matches_numpy(setup):
@@ -54,9 +61,10 @@ def test_pytensor_gradient_matches_finite_differences(setup):
     sym = {n: pt.dscalar(n) for n in FREE}
     out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym))
     objective = sum(pt.sum(v**2) for v in _flat(out)[:3]) * 1e6
-    grad = pytensor.function(list(sym.values()),
-                             pytensor.grad(objective, list(sym.values()),
-                                           disconnected_inputs="ignore"))
+    grad = pytensor.function(
+        list(sym.values()),
+        pytensor.grad(objective, list(sym.values()), disconnected_inputs="ignore"),
+    )
     base = Coefficients()
     g = grad(*[getattr(base, n) for n in FREE])
 
@@ -65,8 +73,10 @@ def test_pytensor_gradient_matches_finite_differences(setup):
 
     for name in ("cl0", "cl_rate", "cd1", "cd_shift_deg", "added_mass_factor"):
         h = 1e-6 * max(1.0, abs(getattr(base, name)))
-        fd = (value(base.replace(**{name: getattr(base, name) + h}))
-              - value(base.replace(**{name: getattr(base, name) - h}))) / (2 * h)
+        fd = (
+            value(base.replace(**{name: getattr(base, name) + h}))
+            - value(base.replace(**{name: getattr(base, name) - h}))
+        ) / (2 * h)
         assert g[FREE.index(name)] == pytest.approx(fd, rel=1e-6, abs=1e-9), name
 
 
@@ -75,8 +85,10 @@ def test_torch_matches_numpy_and_has_gradients(setup):
     from ubet.simulate import _on_torch
 
     st, el, sg, psi_f, ref = setup
-    params = {n: torch.tensor(float(getattr(Coefficients(), n)), dtype=torch.float64,
-                              requires_grad=True) for n in FREE}
+    params = {
+        n: torch.tensor(float(getattr(Coefficients(), n)), dtype=torch.float64, requires_grad=True)
+        for n in FREE
+    }
     out = wing_loads(*_on_torch(st, el), psi_f, 1.225, Coefficients(**params))
     for i, (a, b) in enumerate(zip(_flat(out), _flat(ref))):
         scale = max(np.max(np.abs(b)), 1e-300)
@@ -87,10 +99,18 @@ def test_torch_matches_numpy_and_has_gradients(setup):
     total.backward()
     base = Coefficients()
     h = 1e-6
-    fd = (np.sum(wing_loads(st, el, psi_f, 1.225, base.replace(cd0=base.cd0 + h))
-                 ["translational"]["F_zeta"])
-          - np.sum(wing_loads(st, el, psi_f, 1.225, base.replace(cd0=base.cd0 - h))
-                   ["translational"]["F_zeta"])) / (2 * h)
+    fd = (
+        np.sum(
+            wing_loads(st, el, psi_f, 1.225, base.replace(cd0=base.cd0 + h))["translational"][
+                "F_zeta"
+            ]
+        )
+        - np.sum(
+            wing_loads(st, el, psi_f, 1.225, base.replace(cd0=base.cd0 - h))["translational"][
+                "F_zeta"
+            ]
+        )
+    ) / (2 * h)
     assert float(params["cd0"].grad) == pytest.approx(fd, rel=1e-6), (params["cd0"].grad, fd)
 
 
@@ -112,24 +132,37 @@ def _twisted_rigid_motion():
     from ubet.rigid import WingAngleMotion
     from ubet.sections import Twist
 
-    motion = WingAngleMotion(FourierSeries(0.1, [1.0], [0.2]), FourierSeries(0.4, [0.3], [0.1]),
-                             FourierSeries(0.05, [0.1], [0.0]), side="right",
-                             stroke_plane=0.3, body_attitude=(0.1, 0.2, 0.05),
-                             free_stream=(0.3, 1.0, -0.2))
+    motion = WingAngleMotion(
+        FourierSeries(0.1, [1.0], [0.2]),
+        FourierSeries(0.4, [0.3], [0.1]),
+        FourierSeries(0.05, [0.1], [0.0]),
+        side="right",
+        stroke_plane=0.3,
+        body_attitude=(0.1, 0.2, 0.05),
+        free_stream=(0.3, 1.0, -0.2),
+    )
     t = np.linspace(0.0, 0.5, 40, endpoint=False)
     M, dM, ddM = motion.rotation(t, 2.0)
     r = np.linspace(0.05, 0.95, 7)
     w = 4.0 * np.pi
-    twist = Twist(0.2 * r[:, None] * np.sin(w * t), 0.2 * w * r[:, None] * np.cos(w * t),
-                  -0.2 * w**2 * r[:, None] * np.sin(w * t))
+    twist = Twist(
+        0.2 * r[:, None] * np.sin(w * t),
+        0.2 * w * r[:, None] * np.cos(w * t),
+        -0.2 * w**2 * r[:, None] * np.sin(w * t),
+    )
     return (M, dM, ddM, r, 0.2 + 0.05 * r, 0.03 + 0.0 * r, motion.free_stream_body(), twist)
 
 
 def _flat_kinematics(sk):
     """The section kinematics' scalars and vector components (not the rotation, the input), in
     a fixed order, without the components that are the number 0."""
-    return [c for k in sorted(sk) if k != "rotation"
-            for c in (sk[k] if isinstance(sk[k], tuple) else (sk[k],)) if not isinstance(c, float)]
+    return [
+        c
+        for k in sorted(sk)
+        if k != "rotation"
+        for c in (sk[k] if isinstance(sk[k], tuple) else (sk[k],))
+        if not isinstance(c, float)
+    ]
 
 
 def test_section_kinematics_on_every_backend():
@@ -145,20 +178,35 @@ def test_section_kinematics_on_every_backend():
     def t(a):
         return torch.from_numpy(np.ascontiguousarray(a, dtype=float))
 
-    sk = section_kinematics(t(M), t(dM), t(ddM), t(r), t(chord), t(x_f), u,
-                            Twist(t(tw.delta), t(tw.ddelta), t(tw.dddelta)))
-    got["torch"] = [np.broadcast_to(v.numpy(), a.shape) for v, a in
-                    zip(_flat_kinematics(sk), ref)]
+    sk = section_kinematics(
+        t(M),
+        t(dM),
+        t(ddM),
+        t(r),
+        t(chord),
+        t(x_f),
+        u,
+        Twist(t(tw.delta), t(tw.ddelta), t(tw.dddelta)),
+    )
+    got["torch"] = [np.broadcast_to(v.numpy(), a.shape) for v, a in zip(_flat_kinematics(sk), ref)]
     pytensor = pytest.importorskip("pytensor")
     import pytensor.tensor as pt
 
-    sym = [pt.dtensor3("M"), pt.dtensor3("dM"), pt.dtensor3("ddM"), pt.dmatrix("delta"),
-           pt.dmatrix("ddelta"), pt.dmatrix("dddelta")]
+    sym = [
+        pt.dtensor3("M"),
+        pt.dtensor3("dM"),
+        pt.dtensor3("ddM"),
+        pt.dmatrix("delta"),
+        pt.dmatrix("ddelta"),
+        pt.dmatrix("dddelta"),
+    ]
     sk = section_kinematics(*sym[:3], r, chord, x_f, u, Twist(*sym[3:]))
     outs = [pt.as_tensor_variable(v) for v in _flat_kinematics(sk)]
     fn = pytensor.function(sym, outs, on_unused_input="ignore", mode="FAST_COMPILE")
-    got["pytensor"] = [np.broadcast_to(v, a.shape) for v, a in
-                       zip(fn(M, dM, ddM, tw.delta, tw.ddelta, tw.dddelta), ref)]
+    got["pytensor"] = [
+        np.broadcast_to(v, a.shape)
+        for v, a in zip(fn(M, dM, ddM, tw.delta, tw.ddelta, tw.dddelta), ref)
+    ]
     assert len(ref) == 23  # 12 scalars, v_wing, v_axis_wing, e_eta, e_zeta, e_xi: 3+3+2+2+1
     for backend, values in got.items():
         for i, (a, b) in enumerate(zip(values, ref)):
@@ -173,8 +221,11 @@ def test_lift_drag_derivatives_and_values_alone(name):
     from ubet.backend import namespace
     from ubet.coefficients import lift_drag
 
-    params = Coefficients().replace(cl_h4=0.2, cl_h6=-0.05, cd_h2=0.1, cd_h8=0.03,
-                                    cl_shift_deg=3.0).lift_drag_params()
+    params = (
+        Coefficients()
+        .replace(cl_h4=0.2, cl_h6=-0.05, cd_h2=0.1, cd_h8=0.03, cl_shift_deg=3.0)
+        .lift_drag_params()
+    )
     alpha = np.linspace(-1.5, 1.5, 41)
     if name == "torch":
         torch = pytest.importorskip("torch")
@@ -189,8 +240,9 @@ def test_lift_drag_derivatives_and_values_alone(name):
     hi = lift_drag(alpha + h, *params, xp=xp, derivatives=False)
     lo = lift_drag(alpha - h, *params, xp=xp, derivatives=False)
     for d, i in ((dcl, 0), (dcd, 1)):
-        np.testing.assert_allclose(np.asarray(d), (np.asarray(hi[i]) - np.asarray(lo[i])) / (2 * h),
-                                   rtol=1e-7, atol=1e-8)
+        np.testing.assert_allclose(
+            np.asarray(d), (np.asarray(hi[i]) - np.asarray(lo[i])) / (2 * h), rtol=1e-7, atol=1e-8
+        )
 
 
 @pytest.mark.parametrize("name", ["numpy", "torch"])

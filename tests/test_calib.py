@@ -32,30 +32,57 @@ T = np.arange(120) / (120 * 38.5)
 
 
 def rigid_case_run(channels=("Fx", "Fz", "M_xi")):
-    return rigid_run(HoverMotion(symmetric_kinematics()), quarter_ellipse(), 38.5, 1.225, T,
-                     n_span=20, channels=channels)
+    return rigid_run(
+        HoverMotion(symmetric_kinematics()),
+        quarter_ellipse(),
+        38.5,
+        1.225,
+        T,
+        n_span=20,
+        channels=channels,
+    )
 
 
-PARAMS = dict(lift_scale=1.2, lift_offset=0.1, drag_scale=0.9, drag_offset=-0.05, cm_a=1.3,
-              cm_b=1.1, rot_scale=1.1, rot_omega=0.0, added_mass_factor=0.8,
-              x_cp_translational=0.25, x_cp_rotational=0.45, x_cp_added_mass=0.55)
+PARAMS = dict(
+    lift_scale=1.2,
+    lift_offset=0.1,
+    drag_scale=0.9,
+    drag_offset=-0.05,
+    cm_a=1.3,
+    cm_b=1.1,
+    rot_scale=1.1,
+    rot_omega=0.0,
+    added_mass_factor=0.8,
+    x_cp_translational=0.25,
+    x_cp_rotational=0.45,
+    x_cp_added_mass=0.55,
+)
 
 
 def direct_coefficients(p):
     """The same parameters as ubet.Coefficients (possible because x_f = 0)."""
-    return Coefficients(cl0=0.225 * p["lift_scale"] + p["lift_offset"],
-                        cl1=1.58 * p["lift_scale"], cd0=1.92 * p["drag_scale"] + p["drag_offset"],
-                        cd1=1.55 * p["drag_scale"], cm_a=p["cm_a"], cm_b=p["cm_b"],
-                        c_rot=0.75 * np.pi * p["rot_scale"],
-                        added_mass_factor=p["added_mass_factor"],
-                        x_cp_translational=p["x_cp_translational"],
-                        x_cp_rotational=p["x_cp_rotational"], x_cp_added_mass=p["x_cp_added_mass"])
+    return Coefficients(
+        cl0=0.225 * p["lift_scale"] + p["lift_offset"],
+        cl1=1.58 * p["lift_scale"],
+        cd0=1.92 * p["drag_scale"] + p["drag_offset"],
+        cd1=1.55 * p["drag_scale"],
+        cm_a=p["cm_a"],
+        cm_b=p["cm_b"],
+        c_rot=0.75 * np.pi * p["rot_scale"],
+        added_mass_factor=p["added_mass_factor"],
+        x_cp_translational=p["x_cp_translational"],
+        x_cp_rotational=p["x_cp_rotational"],
+        x_cp_added_mass=p["x_cp_added_mass"],
+    )
 
 
 @pytest.mark.parametrize("runner", ["rigid", "hover"])
 def test_unit_response_model_is_the_physics(runner):
-    run = rigid_case_run() if runner == "rigid" else hover_run(
-        make_case(n_time=120, n_span=20), ("L", "D", "M_f", "M"))
+    run = (
+        rigid_case_run()
+        if runner == "rigid"
+        else hover_run(make_case(n_time=120, n_span=20), ("L", "D", "M_f", "M"))
+    )
     mu = mean_model(unit_responses(run, "dickinson", ()), PARAMS, "dickinson")
     direct = run(direct_coefficients(PARAMS))
     for ch in direct:
@@ -66,31 +93,52 @@ def test_sine_family_is_the_physics():
     run = rigid_case_run()
     p = dict(PARAMS, lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9)
     mu = mean_model(unit_responses(run, "sine", ()), p, "sine")
-    co = Coefficients(cl0=0.0, cl1=1.1, cl_rate=2.0, cl_shift_deg=0.0, cd0=1.5, cd1=0.9,
-                      cd_rate=2.0, cd_shift_deg=0.0, cm_a=p["cm_a"], cm_b=p["cm_b"],
-                      c_rot=0.75 * np.pi * p["rot_scale"], added_mass_factor=0.8,
-                      x_cp_translational=0.25, x_cp_rotational=0.45, x_cp_added_mass=0.55)
+    co = Coefficients(
+        cl0=0.0,
+        cl1=1.1,
+        cl_rate=2.0,
+        cl_shift_deg=0.0,
+        cd0=1.5,
+        cd1=0.9,
+        cd_rate=2.0,
+        cd_shift_deg=0.0,
+        cm_a=p["cm_a"],
+        cm_b=p["cm_b"],
+        c_rot=0.75 * np.pi * p["rot_scale"],
+        added_mass_factor=0.8,
+        x_cp_translational=0.25,
+        x_cp_rotational=0.45,
+        x_cp_added_mass=0.55,
+    )
     direct = run(co)
     for ch in direct:
         assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch]))
 
 
-@pytest.mark.parametrize("spec, match", [
-    (("gamma", {"a": 1}), "unknown prior distribution 'gamma'"),
-    (("normal", {"mu": 1.0}), "missing sigma"),
-    (("normal", {"mu": 1.0, "sigma": -1.0}), "sigma must be > 0"),
-    (("normal", {"mu": np.nan, "sigma": 1.0}), "finite number"),
-    (("truncated_normal", {"mu": 0.5, "sigma": 0.1, "lower": 1.0, "upper": 0.0}), "lower < upper"),
-    (("normal", {"mu": 1.0, "sigma": 1.0, "sd": 2.0}), "unknown key 'sd'"),
-])
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        (("gamma", {"a": 1}), "unknown prior distribution 'gamma'"),
+        (("normal", {"mu": 1.0}), "missing sigma"),
+        (("normal", {"mu": 1.0, "sigma": -1.0}), "sigma must be > 0"),
+        (("normal", {"mu": np.nan, "sigma": 1.0}), "finite number"),
+        (
+            ("truncated_normal", {"mu": 0.5, "sigma": 0.1, "lower": 1.0, "upper": 0.0}),
+            "lower < upper",
+        ),
+        (("normal", {"mu": 1.0, "sigma": 1.0, "sd": 2.0}), "unknown key 'sd'"),
+    ],
+)
 def test_invalid_priors(spec, match):
     with pytest.raises(PriorError, match=match):
         Prior(*spec)
 
 
 def test_prior_overrides_from_toml():
-    p = priors_from_toml({"lift_scale": {"dist": "normal", "mu": 0.8, "sigma": 0.1},
-                          "cm_a": {"fixed": 1.0}}, "dickinson")
+    p = priors_from_toml(
+        {"lift_scale": {"dist": "normal", "mu": 0.8, "sigma": 0.1}, "cm_a": {"fixed": 1.0}},
+        "dickinson",
+    )
     assert p["lift_scale"].params == {"mu": 0.8, "sigma": 0.1} and p["cm_a"] == 1.0
     with pytest.raises(PriorError, match="Did you mean 'lift_scale'"):
         priors_from_toml({"lift_scal": {"dist": "normal", "mu": 1, "sigma": 1}}, "dickinson")
@@ -122,13 +170,20 @@ CONFIG = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("old, new, match", [
-    ("draws = 100", "drawz = 100", "Did you mean 'draws'"),
-    ('channels = ["Fx", "Fz"]', 'channels = ["Fx", "Fw"]', "no channel Fw"),
-    ('reference = "housefly"', 'reference = "mosquito"', "unknown reference case"),
-    ('channels = ["Fx", "Fz"]', "", "missing key 'channels' in \\[\\[case\\]\\] #1 'hf'"),
-    ('reference = "housefly"', 'reference = "housefly"\ncase_file = "x.toml"', "exactly one of"),
-])
+@pytest.mark.parametrize(
+    "old, new, match",
+    [
+        ("draws = 100", "drawz = 100", "Did you mean 'draws'"),
+        ('channels = ["Fx", "Fz"]', 'channels = ["Fx", "Fw"]', "no channel Fw"),
+        ('reference = "housefly"', 'reference = "mosquito"', "unknown reference case"),
+        ('channels = ["Fx", "Fz"]', "", "missing key 'channels' in \\[\\[case\\]\\] #1 'hf'"),
+        (
+            'reference = "housefly"',
+            'reference = "housefly"\ncase_file = "x.toml"',
+            "exactly one of",
+        ),
+    ],
+)
 def test_bad_config(tmp_path, old, new, match):
     if not REFDATA.is_dir():
         pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
@@ -147,19 +202,38 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
 
     rng = np.random.default_rng(0)
     case = synthetic_case("syn", rigid_case_run(), T, PARAMS, "dickinson", 0.05, 0.8, rng)
-    spec = CalibrationSpec((case,), family="dickinson", likelihood="ar1", terms=(), draws=150,
-                           tune=150, chains=2, cores=1)
+    spec = CalibrationSpec(
+        (case,),
+        family="dickinson",
+        likelihood="ar1",
+        terms=(),
+        draws=150,
+        tune=150,
+        chains=2,
+        cores=1,
+    )
     idata = fit(spec, random_seed=11, progressbar=False)
-    for group in ("posterior", "posterior_predictive", "observed_data", "log_likelihood",
-                  "sample_stats"):
+    for group in (
+        "posterior",
+        "posterior_predictive",
+        "observed_data",
+        "log_likelihood",
+        "sample_stats",
+    ):
         assert group in idata.groups()
     assert idata.attrs["random_seed"] == 11 and "pymc" in json.loads(idata.attrs["versions"])
-    assert set(json.loads(idata.attrs["diagnostics"])) >= {"rhat_max", "ess_bulk_min",
-                                                           "ess_tail_min", "divergences", "bfmi"}
+    assert set(json.loads(idata.attrs["diagnostics"])) >= {
+        "rhat_max",
+        "ess_bulk_min",
+        "ess_tail_min",
+        "divergences",
+        "bfmi",
+    }
     path = save(idata, tmp_path / "post.nc")
     back = load(path)
-    np.testing.assert_allclose(back.posterior["lift_scale"].values,
-                               idata.posterior["lift_scale"].values)
+    np.testing.assert_allclose(
+        back.posterior["lift_scale"].values, idata.posterior["lift_scale"].values
+    )
     assert np.isfinite(az.loo(idata).elpd_loo)
     cov = coverage(idata, case, "Fx")
     y = idata.posterior_predictive["syn:Fx"].values.reshape(-1, T.size)
@@ -172,15 +246,26 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
     # the model at the posterior draws
     from calib.model import mean_model, posterior_params
 
-    new = rigid_run(HoverMotion(symmetric_kinematics(amplitude_deg=40.0)), quarter_ellipse(),
-                    30.0, 1.225, T, n_span=20, channels=("Fz",))
+    new = rigid_run(
+        HoverMotion(symmetric_kinematics(amplitude_deg=40.0)),
+        quarter_ellipse(),
+        30.0,
+        1.225,
+        T,
+        n_span=20,
+        channels=("Fz",),
+    )
     responses = unit_responses(new, "dickinson", ())
     ds = predict(idata, responses, "dickinson", T.size)
     q = ds["mu:Fz"].values
     draws = {k: np.asarray(v).reshape(-1)[:, None] for k, v in posterior_params(idata).items()}
     direct = mean_model(responses, draws, "dickinson")["Fz"]
-    np.testing.assert_allclose(q, np.quantile(direct, ds["quantile"].values, axis=0),
-                               rtol=1e-10, atol=1e-12 * np.abs(direct).max())
+    np.testing.assert_allclose(
+        q,
+        np.quantile(direct, ds["quantile"].values, axis=0),
+        rtol=1e-10,
+        atol=1e-12 * np.abs(direct).max(),
+    )
 
 
 @pytest.mark.slow
@@ -191,9 +276,18 @@ def test_parameter_recovery_coverage():
 
     run = rigid_case_run()
     priors = default_priors("dickinson", ())
-    names = identified(CalibrationSpec((synthetic_case(
-        "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)),),
-        family="dickinson", likelihood="ar1", terms=()))
+    names = identified(
+        CalibrationSpec(
+            (
+                synthetic_case(
+                    "probe", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(0)
+                ),
+            ),
+            family="dickinson",
+            likelihood="ar1",
+            terms=(),
+        )
+    )
     hits = {n: 0 for n in names}
     n_rep = 10
     fitter = None
@@ -206,9 +300,19 @@ def test_parameter_recovery_coverage():
                 continue
             truth[name] = float(_scipy_prior(p, stats).rvs(random_state=rng))
         case = synthetic_case("rep", run, T, truth, "dickinson", 0.05, 0.8, rng)
-        if fitter is None:   # one model, compiled once; each replicate swaps in its data
-            fitter = Fitter(CalibrationSpec((case,), family="dickinson", likelihood="ar1",
-                                            terms=(), draws=200, tune=200, chains=2, cores=2))
+        if fitter is None:  # one model, compiled once; each replicate swaps in its data
+            fitter = Fitter(
+                CalibrationSpec(
+                    (case,),
+                    family="dickinson",
+                    likelihood="ar1",
+                    terms=(),
+                    draws=200,
+                    tune=200,
+                    chains=2,
+                    cores=2,
+                )
+            )
         idata = fitter.fit(random_seed=rep, progressbar=False, cases=(case,))
         for n in names:
             lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
@@ -230,24 +334,38 @@ def test_fitter_draws_what_fit_draws_and_swaps_only_data():
     import dataclasses
 
     run = rigid_case_run(("Fx", "Fz"))
-    a, b = (synthetic_case("c", run, T, PARAMS, "dickinson", 0.05, 0.8,
-                           np.random.default_rng(seed)) for seed in (1, 2))
-    spec = CalibrationSpec((a,), family="dickinson", likelihood="ar1", terms=(), draws=3,
-                           tune=3, chains=2, cores=1)
+    a, b = (
+        synthetic_case("c", run, T, PARAMS, "dickinson", 0.05, 0.8, np.random.default_rng(seed))
+        for seed in (1, 2)
+    )
+    spec = CalibrationSpec(
+        (a,), family="dickinson", likelihood="ar1", terms=(), draws=3, tune=3, chains=2, cores=1
+    )
     fitter = Fitter(spec)
     fitter.fit(random_seed=0, progressbar=False)
     got = fitter.fit(random_seed=3, progressbar=False, cases=(b,))
     ref = fit(dataclasses.replace(spec, cases=(b,)), random_seed=3, progressbar=False)
     for v in ref.posterior.data_vars:
-        np.testing.assert_allclose(got.posterior[v].values, ref.posterior[v].values,
-                                   rtol=1e-9, atol=1e-12, err_msg=v)
-    np.testing.assert_allclose(got.log_likelihood["y"].values, ref.log_likelihood["y"].values,
-                               rtol=1e-9)
-    assert not np.allclose(got.posterior["lift_scale"].values,
-                           fitter.fit(random_seed=3, progressbar=False).posterior[
-                               "lift_scale"].values)   # the data were swapped back
-    other = synthetic_case("c", rigid_case_run(("Fx", "M_xi")), T, PARAMS, "dickinson", 0.05,
-                           0.8, np.random.default_rng(1))
+        np.testing.assert_allclose(
+            got.posterior[v].values, ref.posterior[v].values, rtol=1e-9, atol=1e-12, err_msg=v
+        )
+    np.testing.assert_allclose(
+        got.log_likelihood["y"].values, ref.log_likelihood["y"].values, rtol=1e-9
+    )
+    assert not np.allclose(
+        got.posterior["lift_scale"].values,
+        fitter.fit(random_seed=3, progressbar=False).posterior["lift_scale"].values,
+    )  # the data were swapped back
+    other = synthetic_case(
+        "c",
+        rigid_case_run(("Fx", "M_xi")),
+        T,
+        PARAMS,
+        "dickinson",
+        0.05,
+        0.8,
+        np.random.default_rng(1),
+    )
     with pytest.raises(CalibrationError, match="more than its observed values"):
         fitter.fit(cases=(other,))
     with pytest.raises(CalibrationError, match="must be the fitter's cases"):
@@ -268,8 +386,10 @@ def test_parameters_map_onto_coefficients():
     from calib.model import to_coefficients
 
     run = rigid_case_run()
-    for family, extra in (("dickinson", {"rot_omega": 0.7}),
-                          ("sine", dict(lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9))):
+    for family, extra in (
+        ("dickinson", {"rot_omega": 0.7}),
+        ("sine", dict(lift_amplitude=1.1, drag_mean=1.5, drag_amplitude=0.9)),
+    ):
         p = dict(PARAMS, **extra)
         mu = mean_model(unit_responses(run, family, ()), p, family)
         direct = run(to_coefficients(p, family))
@@ -282,8 +402,16 @@ def test_cycle_mean_likelihood_is_in_the_model():
 
     rng = np.random.default_rng(0)
     case = synthetic_case("syn", rigid_case_run(("Fz",)), T, PARAMS, "dickinson", 0.05, 0.8, rng)
-    case = CalibrationCase(case.name, case.t, case.observed, case.units, case.responses, case.run,
-                           case.provenance, {"Fz": (float(np.mean(case.observed["Fz"])), 1e-3)})
+    case = CalibrationCase(
+        case.name,
+        case.t,
+        case.observed,
+        case.units,
+        case.responses,
+        case.run,
+        case.provenance,
+        {"Fz": (float(np.mean(case.observed["Fz"])), 1e-3)},
+    )
     model = build(CalibrationSpec((case,), family="dickinson", terms=()))
     names = [p.name for p in model.potentials]
     assert "loglik_mean[syn:Fz]" in names and "loglik[syn:Fz]" in names
@@ -294,15 +422,23 @@ def test_cycle_mean_likelihood_is_in_the_model():
     m0, d = float(np.mean(case.observed["Fz"])), 3e-3
 
     def potential(mean):
-        c = CalibrationCase(case.name, case.t, case.observed, case.units, case.responses,
-                            case.run, case.provenance, {"Fz": (mean, 1e-3)})
+        c = CalibrationCase(
+            case.name,
+            case.t,
+            case.observed,
+            case.units,
+            case.responses,
+            case.run,
+            case.provenance,
+            {"Fz": (mean, 1e-3)},
+        )
         mod = build(CalibrationSpec((c,), family="dickinson", terms=()))
         pot = next(p for p in mod.potentials if p.name == "loglik_mean[syn:Fz]")
-        pot = mod.replace_rvs_by_values([pot])[0]    # a function of the values, not draws
+        pot = mod.replace_rvs_by_values([pot])[0]  # a function of the values, not draws
         return float(mod.compile_fn(pot, inputs=mod.value_vars, on_unused_input="ignore")(point))
 
     second = potential(m0 + d) + potential(m0 - d) - 2 * potential(m0)
-    assert second == pytest.approx(-(d / 1e-3) ** 2, rel=1e-9)
+    assert second == pytest.approx(-((d / 1e-3) ** 2), rel=1e-9)
 
 
 def test_flexible_family_and_term_library_are_the_physics():
@@ -313,13 +449,33 @@ def test_flexible_family_and_term_library_are_the_physics():
     from ubet.rigid import WingAngleMotion
 
     run = rigid_case_run()
-    p = {**PARAMS, **fourier_prior_means(), "cl_h4": 0.2, "cd_h6": -0.1, "rotational_drag": 2.5,
-         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "rot_omega": 0.4,
-         "spanwise_drag": 0.5, "added_mass_pitch_chordwise": 0.4}
-    forward = WingAngleMotion(FourierSeries(0.0, [1.0], [0.1]), FourierSeries(0.3, [0.5], [0.0]),
-                              FourierSeries(0.0, [0.1], [0.0]), free_stream=(0.5, 1.5, -0.3))
-    fwd = rigid_run(forward, quarter_ellipse(), 1.0, 1.0, np.arange(64) / 64, n_span=12,
-                    channels=("Fx", "Fy", "Fz", "Mx", "M_xi", "P"))
+    p = {
+        **PARAMS,
+        **fourier_prior_means(),
+        "cl_h4": 0.2,
+        "cd_h6": -0.1,
+        "rotational_drag": 2.5,
+        "added_mass_pitch_factor": 0.6,
+        "added_mass_tangential": 0.3,
+        "rot_omega": 0.4,
+        "spanwise_drag": 0.5,
+        "added_mass_pitch_chordwise": 0.4,
+    }
+    forward = WingAngleMotion(
+        FourierSeries(0.0, [1.0], [0.1]),
+        FourierSeries(0.3, [0.5], [0.0]),
+        FourierSeries(0.0, [0.1], [0.0]),
+        free_stream=(0.5, 1.5, -0.3),
+    )
+    fwd = rigid_run(
+        forward,
+        quarter_ellipse(),
+        1.0,
+        1.0,
+        np.arange(64) / 64,
+        n_span=12,
+        channels=("Fx", "Fy", "Fz", "Mx", "M_xi", "P"),
+    )
     for r in (run, fwd):
         mu = mean_model(unit_responses(r, "fourier"), p, "fourier")
         direct = r(to_coefficients(p, "fourier"))
@@ -327,9 +483,22 @@ def test_flexible_family_and_term_library_are_the_physics():
             assert np.max(np.abs(mu[ch] - direct[ch])) <= 1e-12 * np.max(np.abs(direct[ch])), ch
     # with the pitch term off, added mass is the paper's single factor
     mu0 = mean_model(unit_responses(run, "fourier", ("rotational_drag",)), p, "fourier")
-    direct0 = run(to_coefficients({k: v for k, v in p.items() if k not in (
-        "added_mass_pitch_factor", "added_mass_tangential", "spanwise_drag",
-        "added_mass_pitch_chordwise")}, "fourier"))
+    direct0 = run(
+        to_coefficients(
+            {
+                k: v
+                for k, v in p.items()
+                if k
+                not in (
+                    "added_mass_pitch_factor",
+                    "added_mass_tangential",
+                    "spanwise_drag",
+                    "added_mass_pitch_chordwise",
+                )
+            },
+            "fourier",
+        )
+    )
     for ch in direct0:
         assert np.max(np.abs(mu0[ch] - direct0[ch])) <= 1e-12 * np.max(np.abs(direct0[ch]))
 
@@ -350,8 +519,11 @@ def test_periodic_likelihood_is_the_gaussian_process_density():
     vals = {"sigma": 0.3, "tau": 0.7, "decay": 1.3}
     with pm.Model() as model:
         lik.add_likelihood(pm, "periodic", "c", pt.as_tensor_variable(r), basis)
-    point = {"sigma[c]_log__": np.log(vals["sigma"]), "tau[c]_log__": np.log(vals["tau"]),
-             "decay[c]_interval__": np.log(vals["decay"] / (4.0 - vals["decay"]))}
+    point = {
+        "sigma[c]_log__": np.log(vals["sigma"]),
+        "tau[c]_log__": np.log(vals["tau"]),
+        "decay[c]_interval__": np.log(vals["decay"] / (4.0 - vals["decay"])),
+    }
     (graph,) = model.replace_rvs_by_values([model.potentials[0]])
     pot = model.compile_fn(graph, inputs=model.value_vars, on_unused_input="ignore")(point)
     K, k0 = basis.n_harmonics, lik.K_MIN
@@ -368,8 +540,12 @@ def test_periodic_discrepancy_has_zero_cycle_mean():
     from calib import likelihood as lik
 
     phase = np.arange(200) / 200
-    e = lik.simulate("periodic", {"sigma": np.zeros(50), "tau": np.full(50, 2.0),
-                                  "decay": np.full(50, 0.5)}, phase, np.random.default_rng(0))
+    e = lik.simulate(
+        "periodic",
+        {"sigma": np.zeros(50), "tau": np.full(50, 2.0), "decay": np.full(50, 0.5)},
+        phase,
+        np.random.default_rng(0),
+    )
     assert np.std(e) > 0.5 and np.max(np.abs(e.mean(axis=1))) < 1e-12
 
 
@@ -392,16 +568,29 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
     for rep in range(n_rep):
         rng = np.random.default_rng(2000 + rep)
         while True:
-            truth = {n: (float(p) if not isinstance(p, Prior) else
-                         float(_scipy_prior(p, stats).rvs(random_state=rng)))
-                     for n, p in priors.items()}
+            truth = {
+                n: (
+                    float(p)
+                    if not isinstance(p, Prior)
+                    else float(_scipy_prior(p, stats).rvs(random_state=rng))
+                )
+                for n, p in priors.items()
+            }
             cd = truth["cd_h0"] + sum(truth[f"cd_h{k}"] * np.cos(k * a) for k in (2, 4, 6))
             if cd.min() > 0.05:
                 break
         case = synthetic_case("rep", run, T, truth, "fourier", 0.05, 0.0, rng, terms=terms)
-        if fitter is None:   # one model, compiled once; each replicate swaps in its data
-            spec = CalibrationSpec((case,), family="fourier", likelihood="iid", terms=terms,
-                                   draws=150, tune=150, chains=2, cores=2)
+        if fitter is None:  # one model, compiled once; each replicate swaps in its data
+            spec = CalibrationSpec(
+                (case,),
+                family="fourier",
+                likelihood="iid",
+                terms=terms,
+                draws=150,
+                tune=150,
+                chains=2,
+                cores=2,
+            )
             names = identified(spec)
             hits = {n: 0 for n in names}
             fitter = Fitter(spec)
@@ -411,8 +600,14 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
             hits[n] += int(lo <= truth[n] <= hi)
     rates = {n: h / n_rep for n, h in hits.items()}
     print("coverage of the 94% intervals:", rates)
-    assert {"rotational_drag", "added_mass_pitch_factor", "added_mass_tangential",
-            "added_mass_pitch_chordwise", "cl_h2", "cd_h0"} <= set(names)
+    assert {
+        "rotational_drag",
+        "added_mass_pitch_factor",
+        "added_mass_tangential",
+        "added_mass_pitch_chordwise",
+        "cl_h2",
+        "cd_h0",
+    } <= set(names)
     pooled = sum(hits.values()) / (n_rep * len(names))
     # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
     assert all(h >= 7 for h in hits.values()), rates
@@ -430,17 +625,24 @@ def test_calibrate_command_line_with_the_default_model(tmp_path):
     from ubetcli.main import main
 
     config = tmp_path / "c.toml"
-    config.write_text(CONFIG.replace("REFDATA", str(REFDATA)).replace(
-        "draws = 100", "draws = 100\ntune = 100\nchains = 2"))
+    config.write_text(
+        CONFIG.replace("REFDATA", str(REFDATA)).replace(
+            "draws = 100", "draws = 100\ntune = 100\nchains = 2"
+        )
+    )
     out = tmp_path / "out"
     assert main(["calibrate", str(config), "--out", str(out), "--no-progress"]) in (0, None)
     for name in ("posterior.nc", "summary.json", "curves.png", "bands_hf.png"):
         assert (out / name).is_file(), name
     idata = load(out / "posterior.nc")
     assert idata.attrs["family"] == "fourier" and idata.attrs["likelihood"] == "periodic"
-    assert json.loads(idata.attrs["terms"]) == ["rotational_drag", "added_mass_pitch",
-                                                "added_mass_tangential",
-                                                "added_mass_pitch_chordwise", "spanwise_drag"]
+    assert json.loads(idata.attrs["terms"]) == [
+        "rotational_drag",
+        "added_mass_pitch",
+        "added_mass_tangential",
+        "added_mass_pitch_chordwise",
+        "spanwise_drag",
+    ]
     assert idata.attrs["induced_velocity"] == 0
     summary = json.loads((out / "summary.json").read_text())
     assert "rotational_drag" in summary["identified_by_channels"]
@@ -457,9 +659,16 @@ def test_mean_graph_is_the_mean_model():
 
     run = rigid_case_run()
     responses = unit_responses(run, "fourier")
-    p = {**PARAMS, **fourier_prior_means(), "rotational_drag": 2.5, "rot_omega": 0.3,
-         "added_mass_pitch_factor": 0.6, "added_mass_tangential": 0.3, "spanwise_drag": 0.5,
-         "added_mass_pitch_chordwise": 0.4}
+    p = {
+        **PARAMS,
+        **fourier_prior_means(),
+        "rotational_drag": 2.5,
+        "rot_omega": 0.3,
+        "added_mass_pitch_factor": 0.6,
+        "added_mass_tangential": 0.3,
+        "spanwise_drag": 0.5,
+        "added_mass_pitch_chordwise": 0.4,
+    }
     sym = {k: pt.dscalar(k) for k in p}
     graph = mean_graph(responses, sym, "fourier", pt)
     fn = pytensor.function(list(sym.values()), list(graph.values()), on_unused_input="ignore")
@@ -487,20 +696,32 @@ def test_rigid_run_is_simulate_rigid_totals():
     from ubet import FourierSeries
     from ubet.rigid import WingAngleMotion, simulate_rigid
 
-    forward = WingAngleMotion(FourierSeries(0.0, [1.0], [0.1]), FourierSeries(0.3, [0.5], [0.0]),
-                              FourierSeries(0.0, [0.1], [0.0]), free_stream=(0.5, 1.5, -0.3))
+    forward = WingAngleMotion(
+        FourierSeries(0.0, [1.0], [0.1]),
+        FourierSeries(0.3, [0.5], [0.0]),
+        FourierSeries(0.0, [0.1], [0.0]),
+        free_stream=(0.5, 1.5, -0.3),
+    )
     t = np.arange(64) / 64
     channels = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
     run = rigid_run(forward, quarter_ellipse(), 1.0, 1.1, t, n_span=12, channels=channels)
-    sets = [Coefficients(), Coefficients().replace(cl1=1.1, spanwise_drag=0.5, c_rot_omega=0.7),
-            Coefficients()]
+    sets = [
+        Coefficients(),
+        Coefficients().replace(cl1=1.1, spanwise_drag=0.5, c_rot_omega=0.7),
+        Coefficients(),
+    ]
     got = [run(co) for co in sets]
     for co, out in zip(sets, got):
-        ds = simulate_rigid(forward, quarter_ellipse(), 1.0, 1.1, co, t=t, n_span=12,
-                            induced_velocity=False).sel(component="total")
-        want = {"M_xi": ds.M_xi.values, "P": ds.P_aero.values,
-                **{f"{q}{a}": ds[f"{q}_global"].sel(axis=a.lower()).values
-                   for q in "FM" for a in "xyz"}}
+        ds = simulate_rigid(
+            forward, quarter_ellipse(), 1.0, 1.1, co, t=t, n_span=12, induced_velocity=False
+        ).sel(component="total")
+        want = {
+            "M_xi": ds.M_xi.values,
+            "P": ds.P_aero.values,
+            **{
+                f"{q}{a}": ds[f"{q}_global"].sel(axis=a.lower()).values for q in "FM" for a in "xyz"
+            },
+        }
         assert list(out) == list(channels)
         for ch in channels:
             np.testing.assert_array_equal(out[ch], want[ch], err_msg=ch)

@@ -62,8 +62,10 @@ def test_good_case_loads(tmp_path):
 
 
 def test_time_table_series(tmp_path):
-    text = GOOD.replace("a0 = 0.0\na = [0.0]\nb = [50.0]",
-                        "t_over_T = [0.0, 0.25, 0.5, 0.75, 1.0]\nvalue = [50, 0, -50, 0, 50]")
+    text = GOOD.replace(
+        "a0 = 0.0\na = [0.0]\nb = [50.0]",
+        "t_over_T = [0.0, 0.25, 0.5, 0.75, 1.0]\nvalue = [50, 0, -50, 0, 50]",
+    )
     case = load_case(write(tmp_path, text))
     assert np.degrees(case.kinematics.flapping_amplitude(30.0)) == pytest.approx(100.0, rel=0.05)
 
@@ -75,12 +77,15 @@ def test_bundled_paper_cases_load():
         assert case.wing.r2 == pytest.approx(0.030, rel=1e-6)
 
 
-@pytest.mark.parametrize("old, new, match", [
-    ("[numerics]", "[numerix]", "unknown key 'numerix'.*Did you mean 'numerics'"),
-    ("density = 1.2", "densty = 1.2", "unknown key 'densty' in \\[conditions\\].*density"),
-    ("c_rot = 2.0", "c_rott = 2.0", "Did you mean 'c_rot'"),
-    ("station = 0.5", "stationn = 0.5", "unknown key 'stationn'"),
-])
+@pytest.mark.parametrize(
+    "old, new, match",
+    [
+        ("[numerics]", "[numerix]", "unknown key 'numerix'.*Did you mean 'numerics'"),
+        ("density = 1.2", "densty = 1.2", "unknown key 'densty' in \\[conditions\\].*density"),
+        ("c_rot = 2.0", "c_rott = 2.0", "Did you mean 'c_rot'"),
+        ("station = 0.5", "stationn = 0.5", "unknown key 'stationn'"),
+    ],
+)
 def test_unknown_keys_name_the_valid_ones(tmp_path, old, new, match):
     with pytest.raises(CaseFileError, match=match):
         load_case(write(tmp_path, GOOD.replace(old, new)))
@@ -113,16 +118,28 @@ def test_missing_key_and_bad_toml(tmp_path):
         load_case(tmp_path / "nope.toml")
 
 
-@pytest.mark.parametrize("old, new, error, match", [
-    ("frequency = 30.0", "frequency = 0.0", ConditionsError, "frequency f \\[Hz\\] must be > 0"),
-    ("frequency = 30.0", "frequency = -5.0", ConditionsError, "must be > 0"),
-    ("density = 1.2", "density = 0", ConditionsError, "density"),
-    ("span = 0.05", "span = -0.05", GeometryError, "span R \\[m\\] must be > 0"),
-    ("chord = [0.015, 0.015, 0.0]", "chord = [0.015, -0.015, 0.0]", GeometryError,
-     "chord must be > 0"),
-    ("station = 0.5", "station = 1.5", KinematicsError, "\\(0, 1\\]"),
-    ("cg_position = [0.0, -0.005]", "cg_position = [-0.005]", CaseFileError, "\\[y, z\\]"),
-])
+@pytest.mark.parametrize(
+    "old, new, error, match",
+    [
+        (
+            "frequency = 30.0",
+            "frequency = 0.0",
+            ConditionsError,
+            "frequency f \\[Hz\\] must be > 0",
+        ),
+        ("frequency = 30.0", "frequency = -5.0", ConditionsError, "must be > 0"),
+        ("density = 1.2", "density = 0", ConditionsError, "density"),
+        ("span = 0.05", "span = -0.05", GeometryError, "span R \\[m\\] must be > 0"),
+        (
+            "chord = [0.015, 0.015, 0.0]",
+            "chord = [0.015, -0.015, 0.0]",
+            GeometryError,
+            "chord must be > 0",
+        ),
+        ("station = 0.5", "station = 1.5", KinematicsError, "\\(0, 1\\]"),
+        ("cg_position = [0.0, -0.005]", "cg_position = [-0.005]", CaseFileError, "\\[y, z\\]"),
+    ],
+)
 def test_bad_values_name_the_file_and_the_problem(tmp_path, old, new, error, match):
     path = write(tmp_path, GOOD.replace(old, new))
     with pytest.raises(error, match=match) as info:

@@ -23,9 +23,11 @@ def dickinson_deg(alpha_deg):
 
 def eq1_lambda(theta, k):
     """Root lambda = V_i / V_T of Eq. (1) written literally, by Brent's method."""
+
     def f(lam):
         cl, cd = dickinson_deg(np.degrees(theta - np.arctan(lam)))
         return k * np.sqrt(lam**2 + 1) * (cl - cd * lam) - lam**2
+
     return optimize.brentq(f, 0.0, 50.0, xtol=1e-15, rtol=1e-15)
 
 
@@ -48,10 +50,16 @@ def test_induced_angle_solves_equation_1_in_its_original_form():
 
 def _state(n_span, n_t, dpsi, ddpsi, theta_r, dtheta_r=0.0, ddtheta_r=0.0):
     ones = np.ones((n_span, n_t))
-    return KinematicState(t=np.zeros(n_t), psi=np.zeros(n_t), dpsi=np.full(n_t, dpsi),
-                          ddpsi=np.full(n_t, ddpsi), theta_r=theta_r * ones,
-                          dtheta_r=dtheta_r * ones, ddtheta_r=ddtheta_r * ones,
-                          theta_r_stations=np.zeros((1, n_t)))
+    return KinematicState(
+        t=np.zeros(n_t),
+        psi=np.zeros(n_t),
+        dpsi=np.full(n_t, dpsi),
+        ddpsi=np.full(n_t, ddpsi),
+        theta_r=theta_r * ones,
+        dtheta_r=dtheta_r * ones,
+        ddtheta_r=ddtheta_r * ones,
+        theta_r_stations=np.zeros((1, n_t)),
+    )
 
 
 def test_steady_revolving_wing_against_quadrature():
@@ -67,8 +75,15 @@ def test_steady_revolving_wing_against_quadrature():
         lam = eq1_lambda(theta, 0.015 / (4 * psi_f * r))
         phi = np.arctan(lam)
         cl, cd = dickinson_deg(np.degrees(theta - phi))
-        return 0.5 * RHO * 0.015 * (r * omega) ** 2 * (1 + lam**2) * (cl * np.cos(phi)
-                                                                     - cd * np.sin(phi))
+        return (
+            0.5
+            * RHO
+            * 0.015
+            * (r * omega) ** 2
+            * (1 + lam**2)
+            * (cl * np.cos(phi) - cd * np.sin(phi))
+        )
+
     ref, _ = integrate.quad(dfz, 0.0, 0.05, epsabs=0, epsrel=1e-10, limit=200)
     assert fz == pytest.approx(ref, rel=2e-5)  # midpoint rule, 400 elements
     assert loads["rotational"]["F_zeta"][0] == 0.0
@@ -95,20 +110,19 @@ def test_rotational_force_of_a_revolving_pitching_plate():
     (Eq. 10, 12), normal to the chord (along -eta here)."""
     wing, omega, w = rectangle(0.05, 0.015), 60.0, 300.0
     el = wing.elements(200)
-    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, 1.6,
-                       RHO, CO)
+    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, 1.6, RHO, CO)
     fz, fe, m = (loads["rotational"][k][0] for k in WING_FRAME)
     ref = RHO * omega * 0.75 * np.pi * w * 0.015**2 * 0.05**2 / 2
     assert fe == pytest.approx(-ref, rel=1e-12)  # the midpoint rule is exact: linear in r
     assert fz == pytest.approx(0.0, abs=1e-12 * ref)
     coeffs = CO.replace(c_rot=1.0)
-    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, 1.6,
-                       RHO, coeffs)
+    loads = wing_loads(_state(200, 1, omega, 0.0, np.pi / 2, dtheta_r=w), el, 1.6, RHO, coeffs)
     assert loads["rotational"]["F_eta"][0] == pytest.approx(-ref / (0.75 * np.pi), rel=1e-12)
 
 
-@pytest.mark.parametrize("theta_r_deg, x_f, w", [(90.0, 0.0, 300.0), (60.0, 0.004, -300.0),
-                                                (130.0, 0.0075, 250.0)])
+@pytest.mark.parametrize(
+    "theta_r_deg, x_f, w", [(90.0, 0.0, 300.0), (60.0, 0.004, -300.0), (130.0, 0.0075, 250.0)]
+)
 def test_chordwise_added_mass_of_a_pitching_plate(theta_r_deg, x_f, w):
     """psi' = psi'' = 0, theta_r' = w, theta_r'' = 0 (pure pitching about the feather axis):
     Kirchhoff's -omega x P of P = m' (c/2 - x_f) w n is T = C pi/4 rho c^2 (c/2 - x_f) w^2 per
@@ -121,8 +135,9 @@ def test_chordwise_added_mass_of_a_pitching_plate(theta_r_deg, x_f, w):
     base = wing_loads(st, el, 1.6, RHO, CO)["added_mass"]
     th = np.radians(theta_r_deg)
     for coef in (0.2, 1.0):
-        loads = wing_loads(st, el, 1.6, RHO,
-                           CO.replace(added_mass_pitch_chordwise=coef))["added_mass"]
+        loads = wing_loads(st, el, 1.6, RHO, CO.replace(added_mass_pitch_chordwise=coef))[
+            "added_mass"
+        ]
         fz, fe, m = (loads[k][0] - base[k][0] for k in WING_FRAME)
         T = coef * np.pi / 4 * RHO * c**2 * (c / 2 - x_f) * w**2 * span
         scale = abs(T) + 1e-300
@@ -138,8 +153,9 @@ def test_translational_moment_is_equations_16_and_17(theta_r_deg, stroke):
     theta_r = np.radians(theta_r_deg)
     theta = theta_r if stroke > 0 else np.pi - theta_r
     c, r_dpsi, fz, fe = 0.02, 2.5, 0.7, -0.3
-    got = forces.translational_moment(fz, fe, np.sin(theta_r), np.cos(theta_r), stroke, r_dpsi,
-                                      c, 0.0, RHO, CO)
+    got = forces.translational_moment(
+        fz, fe, np.sin(theta_r), np.cos(theta_r), stroke, r_dpsi, c, 0.0, RHO, CO
+    )
     cm = 1.451 * np.sin(theta) * np.cos(theta) - 1.256 * np.sin(theta)  # Eq. (15)
     q = 0.5 * RHO * r_dpsi**2 * c**2
     if stroke < 0:  # Eq. (16), downstroke
@@ -172,8 +188,7 @@ def test_rotational_force_with_rate_dependent_coefficient():
     el = wing.elements(200)
     co = CO.replace(c_rot=0.0, c_rot_omega=2.0)
     for psi_rate in (omega, 0.0):  # at a reversal V_T = 0 but V_T omega_hat is not
-        loads = wing_loads(_state(200, 1, psi_rate, 0.0, np.pi / 2, dtheta_r=w), el,
-                           1.6, RHO, co)
+        loads = wing_loads(_state(200, 1, psi_rate, 0.0, np.pi / 2, dtheta_r=w), el, 1.6, RHO, co)
         ref = RHO * 2.0 * 0.015**3 * w * abs(w) * 0.05 / 2
         assert loads["rotational"]["F_eta"][0] == pytest.approx(-ref, rel=1e-12)
 
@@ -189,13 +204,14 @@ def test_hover_section_kinematics_are_the_papers():
 
     t = np.linspace(0.0, 1.0, 64, endpoint=False)
     w = 2 * np.pi
-    psi, dpsi, ddpsi = 0.2 + np.cos(w * t), -w * np.sin(w * t), -w**2 * np.cos(w * t)
+    psi, dpsi, ddpsi = 0.2 + np.cos(w * t), -w * np.sin(w * t), -(w**2) * np.cos(w * t)
     r, c, x_f = np.array([0.01, 0.03, 0.05]), np.array([0.02, 0.018, 0.01]), np.zeros(3)
     th = np.pi / 2 + 0.6 * np.sin(w * t + 0.3) * (1 + r[:, None] / 0.05) / 2
     dth = 0.6 * w * np.cos(w * t + 0.3) * (1 + r[:, None] / 0.05) / 2
     ddth = -0.6 * w**2 * np.sin(w * t + 0.3) * (1 + r[:, None] / 0.05) / 2
-    sk = section_kinematics(*hover_rotation(psi, dpsi, ddpsi), r, c, x_f, np.zeros(3),
-                            Twist(th - np.pi / 2, dth, ddth))
+    sk = section_kinematics(
+        *hover_rotation(psi, dpsi, ddpsi), r, c, x_f, np.zeros(3), Twist(th - np.pi / 2, dth, ddth)
+    )
     stroke = stroke_sign(dpsi, ddpsi)
     rr, cc = r[:, None], c[:, None]
     np.testing.assert_allclose(sk["v_t"], np.abs(rr * dpsi), rtol=1e-13, atol=1e-16)

@@ -20,15 +20,29 @@ from calib.model import (  # noqa: E402
 from ubet.rigid import HoverMotion  # noqa: E402
 
 T = np.arange(120) / (120 * 38.5)
-PARAMS = dict(lift_scale=1.2, lift_offset=0.1, drag_scale=0.9, drag_offset=-0.05, cm_a=1.3,
-              cm_b=1.1, rot_scale=1.1, rot_omega=0.0, added_mass_factor=0.8,
-              x_cp_translational=0.25, x_cp_rotational=0.45, x_cp_added_mass=0.55)
+PARAMS = dict(
+    lift_scale=1.2,
+    lift_offset=0.1,
+    drag_scale=0.9,
+    drag_offset=-0.05,
+    cm_a=1.3,
+    cm_b=1.1,
+    rot_scale=1.1,
+    rot_omega=0.0,
+    added_mass_factor=0.8,
+    x_cp_translational=0.25,
+    x_cp_rotational=0.45,
+    x_cp_added_mass=0.55,
+)
 
 
 def test_cycle_mean_observations_are_the_means_with_relative_sd():
     t = np.arange(200) / 200
-    obs = {"a": 2.0 + np.sin(2 * np.pi * t), "b": -0.5 + 3 * np.cos(2 * np.pi * t),
-           "c": 0.1 + np.sin(2 * np.pi * t)}    # |mean| 0.14 RMS: left out
+    obs = {
+        "a": 2.0 + np.sin(2 * np.pi * t),
+        "b": -0.5 + 3 * np.cos(2 * np.pi * t),
+        "c": 0.1 + np.sin(2 * np.pi * t),
+    }  # |mean| 0.14 RMS: left out
     out = lik.cycle_mean_observations(obs, 0.05)
     assert set(out) == {"a", "b"}
     assert out["a"] == pytest.approx((2.0, 0.1), rel=1e-12)
@@ -42,8 +56,16 @@ def test_cycle_mean_observations_are_the_means_with_relative_sd():
 def _map_mean(case, means):
     from calib.compat import pm
 
-    c = CalibrationCase(case.name, case.t, case.observed, case.units, case.responses, case.run,
-                        case.provenance, means)
+    c = CalibrationCase(
+        case.name,
+        case.t,
+        case.observed,
+        case.units,
+        case.responses,
+        case.run,
+        case.provenance,
+        means,
+    )
     spec = CalibrationSpec((c,), family="dickinson", likelihood="periodic", terms=())
     with build(spec):
         point = pm.find_MAP(progressbar=False, seed=0)
@@ -58,16 +80,24 @@ def test_held_cycle_mean_is_recovered_where_the_shape_cannot_be():
     periodic discrepancy's K_MIN, so only the white noise sees it) and a mean offset. Fitted
     without the cycle-mean observation, the mean misses by more than 3%; with it (sd 1%), it
     is recovered to within 2% (two MAP fits: about 40 s of CPU, mostly compilation)."""
-    run = rigid_run(HoverMotion(symmetric_kinematics()), quarter_ellipse(), 38.5, 1.225, T,
-                    n_span=20, channels=("Fz",))
+    run = rigid_run(
+        HoverMotion(symmetric_kinematics()),
+        quarter_ellipse(),
+        38.5,
+        1.225,
+        T,
+        n_span=20,
+        channels=("Fz",),
+    )
     rng = np.random.default_rng(3)
     case = synthetic_case("syn", run, T, PARAMS, "dickinson", 0.02, 0.0, rng)
     y = case.observed["Fz"]
     phase = np.arange(T.size) / T.size
     s = float(np.std(y))
     y = y + 0.4 * s * np.cos(2 * np.pi * 3 * phase + 0.5) + 0.15 * abs(float(np.mean(y)))
-    case = CalibrationCase(case.name, case.t, {"Fz": y}, case.units, case.responses, case.run,
-                           case.provenance)
+    case = CalibrationCase(
+        case.name, case.t, {"Fz": y}, case.units, case.responses, case.run, case.provenance
+    )
     target = float(np.mean(y))
     free = _map_mean(case, {})
     held = _map_mean(case, lik.cycle_mean_observations({"Fz": y}, 0.01))

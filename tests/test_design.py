@@ -1,7 +1,6 @@
 """ubet.design: the differentiable cycle means are the forward model's (simulate, and the
 rigid-wing path's aerodynamic power), and their autograd gradients match finite differences."""
 
-
 import pytest
 
 torch = pytest.importorskip("torch")
@@ -28,11 +27,19 @@ def test_cycle_means_are_simulate_and_rigid_power(design):
     ds = simulate(case, engine="numpy").sel(component="total")
     for ch in ("L", "D", "M_f", "Z"):
         assert out[ch].item() == pytest.approx(float(ds[ch].mean()), rel=1e-12)
-    rigid = simulate_rigid(HoverMotion(case.kinematics), case.wing, POINT["frequency"],
-                           case.conditions.density, case.coefficients, n_time=48, n_span=10)
-    assert out["P"].item() == pytest.approx(float(rigid.P_aero.sel(component="total").mean()),
-                                            rel=1e-10)
-    assert out["P"].item() > 0      # the flapping wing gives power to the air
+    rigid = simulate_rigid(
+        HoverMotion(case.kinematics),
+        case.wing,
+        POINT["frequency"],
+        case.conditions.density,
+        case.coefficients,
+        n_time=48,
+        n_span=10,
+    )
+    assert out["P"].item() == pytest.approx(
+        float(rigid.P_aero.sel(component="total").mean()), rel=1e-10
+    )
+    assert out["P"].item() > 0  # the flapping wing gives power to the air
 
 
 def test_base_point_is_the_base_case(design):

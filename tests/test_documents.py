@@ -28,8 +28,10 @@ def test_every_table_is_regenerated_or_marked_measured():
 def test_an_unmarked_table_and_an_unknown_block_are_reported(tmp_path):
     for doc in doctables.DOCUMENTS:
         shutil.copy(ROOT / doc, tmp_path / doc)
-    extra = ("\n| a | b |\n|---|---|\n| 1 | 2 |\n\n<!-- table: nobody_writes_this -->\n\n"
-             "| c |\n|---|\n| 3 |\n\n<!-- /table -->\n")
+    extra = (
+        "\n| a | b |\n|---|---|\n| 1 | 2 |\n\n<!-- table: nobody_writes_this -->\n\n"
+        "| c |\n|---|\n| 3 |\n\n<!-- /table -->\n"
+    )
     with (tmp_path / "BENCHMARKS.md").open("a") as fh:
         fh.write(extra)
     found = doctables.problems(tmp_path)
@@ -37,8 +39,7 @@ def test_an_unmarked_table_and_an_unknown_block_are_reported(tmp_path):
     assert "neither regenerated" in found[0] and "BENCHMARKS.md:" in found[0]
     assert "no script writes table 'nobody_writes_this'" in found[1]
     text = (tmp_path / "VALIDATION.md").read_text()
-    (tmp_path / "VALIDATION.md").write_text(text.replace("<!-- table: reference_baseline -->",
-                                                         ""))
+    (tmp_path / "VALIDATION.md").write_text(text.replace("<!-- table: reference_baseline -->", ""))
     found = doctables.problems(tmp_path)
     assert any("'reference_baseline'" in p and "is missing" in p for p in found)
     assert any("not closed" in p for p in found)
@@ -60,8 +61,9 @@ def test_compare_allows_a_rounding_flip_and_nothing_more():
     assert len(doctables.compare(doc, doc.replace("0.151", "0.1510"))) == 1
     assert len(doctables.compare(doc, doc.replace("+15.8%", "+15.8"))) == 1
     assert len(doctables.compare(doc, doc.replace("| x", "| y"))) == 1
-    assert doctables.compare(doc, doc + "\n| z | 1 |") == ["the document has 3 rows, the "
-                                                           "script writes 4"]
+    assert doctables.compare(doc, doc + "\n| z | 1 |") == [
+        "the document has 3 rows, the script writes 4"
+    ]
 
 
 def test_paper_table_reproduces():
@@ -107,30 +109,56 @@ def test_the_wheel_holds_the_paper_data_and_runs_the_paper_from_an_install(tmp_p
     setuptools = pytest.importorskip("setuptools")
     version = tuple(int(v) for v in setuptools.__version__.split(".")[:2])
     if version < (70, 1) and importlib.util.find_spec("wheel") is None:
-        pytest.skip(f"setuptools {setuptools.__version__} builds wheels only with the 'wheel' "
-                    "package, which is not installed (no network to fetch it)")
+        pytest.skip(
+            f"setuptools {setuptools.__version__} builds wheels only with the 'wheel' "
+            "package, which is not installed (no network to fetch it)"
+        )
     src = tmp_path / "src"
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
     for package in ("ubet", "calib", "surrogates", "ubetcli"):
-        shutil.copytree(ROOT / package, src / package,
-                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                    "--no-index", "-q", str(src), "-w", str(tmp_path / "wheel")],
-                   check=True, capture_output=True, timeout=300)
+        shutil.copytree(
+            ROOT / package, src / package, ignore=shutil.ignore_patterns("__pycache__", "*.pyc")
+        )
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-q",
+            str(src),
+            "-w",
+            str(tmp_path / "wheel"),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
+    )
     (wheel,) = (tmp_path / "wheel").glob("ubet-*.whl")
     with zipfile.ZipFile(wheel) as zf:
         names = set(zf.namelist())
         for name in PAPER_FILES:
             assert f"ubet/data/paper_kubeetle/{name}" in names
         zf.extractall(tmp_path / "site")
-    script = ("import sys, ubet; from ubet.paper import DEFAULT_DATA, run_paper; "
-              "rows = run_paper(sys.argv[1], engine='numpy', figures=False); "
-              "print(ubet.__file__); print(DEFAULT_DATA); print(len(rows))")
+    script = (
+        "import sys, ubet; from ubet.paper import DEFAULT_DATA, run_paper; "
+        "rows = run_paper(sys.argv[1], engine='numpy', figures=False); "
+        "print(ubet.__file__); print(DEFAULT_DATA); print(len(rows))"
+    )
     env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
-    run = subprocess.run([sys.executable, "-c", script, str(tmp_path / "out")], cwd=tmp_path,
-                         env=env, capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path / "out")],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr
     module, data, n_rows = run.stdout.split()
     assert Path(module).is_relative_to(tmp_path / "site")

@@ -24,14 +24,51 @@ REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
 BUMBLEBEE = REFDATA / "adaptive-cfd__QSM-insects" / "example_CFD_data"
 CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "P", "L", "D", "M_xi")
 # flusi.f90 initialize_time_series_files: the headers FLUSI writes, '(A15,1x)' per column
-PART_HEADER = ("%          time", "Forcex", "Forcey", "Forcez", "Forcex_unst", "Forcey_unst",
-               "Forcez_unst", "Momentx", "Momenty", "Momentz", "Momentx_unst", "Momenty_unst",
-               "Momentz_unst", "Aero_Power", "Inert power")
-KINE_HEADER = ("%          time", "xc_body_g", "yc_body_g", "zc_body_g", "psi", "beta", "gamma",
-               "eta_stroke", "alpha_l", "phi_l", "theta_l", "alpha_r", "phi_r", "theta_r",
-               "rot_l_w_x", "rot_l_w_y", "rot_l_w_z", "rot_r_w_x", "rot_r_w_y", "rot_r_w_z",
-               "rot_dt_l_w_x", "rot_dt_l_w_y", "rot_dt_l_w_z", "rot_dt_r_w_x", "rot_dt_r_w_y",
-               "rot_dt_r_w_z")
+PART_HEADER = (
+    "%          time",
+    "Forcex",
+    "Forcey",
+    "Forcez",
+    "Forcex_unst",
+    "Forcey_unst",
+    "Forcez_unst",
+    "Momentx",
+    "Momenty",
+    "Momentz",
+    "Momentx_unst",
+    "Momenty_unst",
+    "Momentz_unst",
+    "Aero_Power",
+    "Inert power",
+)
+KINE_HEADER = (
+    "%          time",
+    "xc_body_g",
+    "yc_body_g",
+    "zc_body_g",
+    "psi",
+    "beta",
+    "gamma",
+    "eta_stroke",
+    "alpha_l",
+    "phi_l",
+    "theta_l",
+    "alpha_r",
+    "phi_r",
+    "theta_r",
+    "rot_l_w_x",
+    "rot_l_w_y",
+    "rot_l_w_z",
+    "rot_r_w_x",
+    "rot_r_w_y",
+    "rot_r_w_z",
+    "rot_dt_l_w_x",
+    "rot_dt_l_w_y",
+    "rot_dt_l_w_z",
+    "rot_dt_r_w_x",
+    "rot_dt_r_w_y",
+    "rot_dt_r_w_z",
+)
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +99,7 @@ def flusi_folder(src, dest, origin=(16.0, 16.0, 16.0), header=True):
         if p.name != "PARAMS.ini":
             shutil.copy(p, dest / p.name)
     text = (src / "PARAMS.ini").read_text()
-    insects = text[text.index("[Insects]"):text.index("[FreeFlightSolver]")]
+    insects = text[text.index("[Insects]") : text.index("[FreeFlightSolver]")]
     wabbit = read_ini(src / "PARAMS.ini")
     u = wabbit["ACM-new"]["u_mean_set"]
     geometry = "".join(f"{k}={v:g};\n" for k, v in zip(("x0", "y0", "z0"), origin))
@@ -74,7 +111,10 @@ def flusi_folder(src, dest, origin=(16.0, 16.0, 16.0), header=True):
         "[Penalization]\niPenalization=1;\niMoving=1;\niMask=Insect;\neps=1.0e-3;\n"
         "unst_corrections=0;\n\n"
         "[MeanFlow]\niMeanFlow_x=fixed;\niMeanFlow_y=fixed;\niMeanFlow_z=fixed;\n"
-        + "".join(f"u{c}={v:g};\n" for c, v in zip("xyz", u)) + "\n" + insects)
+        + "".join(f"u{c}={v:g};\n" for c, v in zip("xyz", u))
+        + "\n"
+        + insects
+    )
     kin = _table(src / "kinematics.t")
     lines = _rows(kin[:, 0], kin[:, 1:].T)
     if header:
@@ -108,14 +148,22 @@ def test_a_flusi_folder_is_the_wabbit_case(bumblebee, tmp_path, side):
     co = Coefficients()
     m, mw = ref.model(co, induced_velocity=False), wabbit.model(co, induced_velocity=False)
     for ch in CHANNELS:
-        np.testing.assert_allclose(ref.reference[ch], wabbit.reference[ch], rtol=0,
-                                   atol=1e-12 * np.abs(wabbit.reference[ch]).max())
+        np.testing.assert_allclose(
+            ref.reference[ch],
+            wabbit.reference[ch],
+            rtol=0,
+            atol=1e-12 * np.abs(wabbit.reference[ch]).max(),
+        )
         np.testing.assert_allclose(m[ch], mw[ch], rtol=0, atol=1e-12 * np.abs(mw[ch]).max())
     part = f"forces_part{FLUSI_COLOURS[side]}.t"
     notes = " | ".join(ref.notes)
-    for said in (f"FLUSI {part} (the {side} wing, mask colour", "Force + Force_unst",
-                 "the _unst columns are all 0", f"so they are about the {side}-wing pivot",
-                 "FLUSI header names read as"):
+    for said in (
+        f"FLUSI {part} (the {side} wing, mask colour",
+        "Force + Force_unst",
+        "the _unst columns are all 0",
+        f"so they are about the {side}-wing pivot",
+        "FLUSI header names read as",
+    ):
         assert said in notes, said
     assert ref.provenance["layout"].startswith(f"FLUSI {part}")
 
@@ -128,13 +176,16 @@ def test_torques_about_another_origin_are_moved_to_the_pivot(bumblebee, tmp_path
     folder = flusi_folder(bumblebee, tmp_path / "flusi", origin=(0.0, 0.0, 0.0), header=False)
     ref, wabbit = run_case(folder), run_case(bumblebee)
     for ch in ("Fx", "Fz", "Mx", "My", "Mz", "P"):
-        np.testing.assert_allclose(ref.reference[ch], wabbit.reference[ch], rtol=0,
-                                   atol=1e-6 * np.abs(wabbit.reference[ch]).max())
+        np.testing.assert_allclose(
+            ref.reference[ch],
+            wabbit.reference[ch],
+            rtol=0,
+            atol=1e-6 * np.abs(wabbit.reference[ch]).max(),
+        )
     raw = read_t_file(folder / "forces_part3.t")
-    assert np.abs(raw["My"]).max() > 10 * np.abs(wabbit.reference["My"]).max()   # far off
-    assert any("moved to the right-wing pivot" in n and "offset up to 16 R" in n
-               for n in ref.notes)
-    assert not any("FLUSI header names" in n for n in ref.notes)     # headerless logs
+    assert np.abs(raw["My"]).max() > 10 * np.abs(wabbit.reference["My"]).max()  # far off
+    assert any("moved to the right-wing pivot" in n and "offset up to 16 R" in n for n in ref.notes)
+    assert not any("FLUSI header names" in n for n in ref.notes)  # headerless logs
 
 
 def test_flusi_params_are_read(bumblebee, tmp_path):
@@ -142,8 +193,11 @@ def test_flusi_params_are_read(bumblebee, tmp_path):
     s, w = run.setup, read_run(bumblebee).setup
     assert s.solver == "FLUSI" and s.moment_origin == (16.0, 16.0, 16.0)
     assert (s.time_max, s.nu, s.u_mean) == (w.time_max, w.nu, w.u_mean)
-    assert (s.x_pivot_r, s.eta0_deg, s.yawpitchroll_0_deg) == (w.x_pivot_r, w.eta0_deg,
-                                                              w.yawpitchroll_0_deg)
+    assert (s.x_pivot_r, s.eta0_deg, s.yawpitchroll_0_deg) == (
+        w.x_pivot_r,
+        w.eta0_deg,
+        w.yawpitchroll_0_deg,
+    )
     assert run.kinematics.channels.keys() == read_run(bumblebee).kinematics.channels.keys()
 
 
@@ -157,16 +211,27 @@ def _old_13_columns(d):
     (d / "forces_part3.t").write_text("\n".join(_rows(t[:, 0], t[:, 1:13].T)) + "\n")
 
 
-@pytest.mark.parametrize("change, kwargs, match", [
-    (lambda d: (d / "forces_part3.t").unlink(), {},
-     (r"no forces_part3\.t; a FLUSI run folder needs forces_part3\.t, the log of the right "
-      r"wing \(mask colour 3; the folder has forces_part1\.t, forces_part2\.t\)")),
-    (lambda d: (d / "forces_part2.t").unlink(), {"side": "left"},
-     r"no forces_part2\.t.*left wing \(mask colour 2"),
-    (lambda d: (d / "kinematics.t").unlink(), {}, r"no kinematics\.t"),
-    (_drop_geometry_origin, {}, r"no \[Geometry\] x0, y0, z0.*add x0=\.\.\.; y0=\.\.\.; z0="),
-    (_old_13_columns, {}, r"13 columns.*only the 15-column forces_part<N>\.t"),
-])
+@pytest.mark.parametrize(
+    "change, kwargs, match",
+    [
+        (
+            lambda d: (d / "forces_part3.t").unlink(),
+            {},
+            (
+                r"no forces_part3\.t; a FLUSI run folder needs forces_part3\.t, the log of the right "
+                r"wing \(mask colour 3; the folder has forces_part1\.t, forces_part2\.t\)"
+            ),
+        ),
+        (
+            lambda d: (d / "forces_part2.t").unlink(),
+            {"side": "left"},
+            r"no forces_part2\.t.*left wing \(mask colour 2",
+        ),
+        (lambda d: (d / "kinematics.t").unlink(), {}, r"no kinematics\.t"),
+        (_drop_geometry_origin, {}, r"no \[Geometry\] x0, y0, z0.*add x0=\.\.\.; y0=\.\.\.; z0="),
+        (_old_13_columns, {}, r"13 columns.*only the 15-column forces_part<N>\.t"),
+    ],
+)
 def test_broken_flusi_folders_say_what_to_do(bumblebee, tmp_path, change, kwargs, match):
     folder = flusi_folder(bumblebee, tmp_path / "flusi")
     change(folder)
@@ -175,18 +240,25 @@ def test_broken_flusi_folders_say_what_to_do(bumblebee, tmp_path, change, kwargs
     assert "\n" not in str(err.value)
 
 
-@pytest.mark.parametrize("meanflow, u, said", [
-    ("iMeanFlow_x=fixed;\nux=0.5;\niMeanFlow_y=fixed;\nuy=0;\niMeanFlow_z=fixed;\nuz=0;",
-     (0.5, 0.0, 0.0), None),
-    ("iMeanFlow=1;", (1.0, 1.0, 1.0), None),                 # old files; FLUSI's default u = 1
-    ("iMeanFlow_x=free;\nux=0.5;", (0.0, 0.0, 0.0), "iMeanFlow_x=free (not imposed)"),
-])
+@pytest.mark.parametrize(
+    "meanflow, u, said",
+    [
+        (
+            "iMeanFlow_x=fixed;\nux=0.5;\niMeanFlow_y=fixed;\nuy=0;\niMeanFlow_z=fixed;\nuz=0;",
+            (0.5, 0.0, 0.0),
+            None,
+        ),
+        ("iMeanFlow=1;", (1.0, 1.0, 1.0), None),  # old files; FLUSI's default u = 1
+        ("iMeanFlow_x=free;\nux=0.5;", (0.0, 0.0, 0.0), "iMeanFlow_x=free (not imposed)"),
+    ],
+)
 def test_flusi_mean_flow(tmp_path, meanflow, u, said):
     from ubet.io.wabbit import read_params
 
-    (tmp_path / "PARAMS.ini").write_text(f"[Time]\nTmax=2;\n\n[MeanFlow]\n{meanflow}\n\n"
-                                         "[Insects]\nBodyMotion=tethered;\n")
+    (tmp_path / "PARAMS.ini").write_text(
+        f"[Time]\nTmax=2;\n\n[MeanFlow]\n{meanflow}\n\n[Insects]\nBodyMotion=tethered;\n"
+    )
     s = read_params(tmp_path / "PARAMS.ini", solver="FLUSI")
     assert s.u_mean == u and s.time_max == 2.0 and s.moment_origin is None
-    assert s.x_pivot_r == (0.0, -0.1, 0.0)            # FLUSI's default (0, -b_body, 0)
+    assert s.x_pivot_r == (0.0, -0.1, 0.0)  # FLUSI's default (0, -b_body, 0)
     assert (said is None) == (not s.notes) and (said is None or said in s.notes[0])

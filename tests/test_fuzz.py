@@ -39,9 +39,16 @@ SCALE = float(os.environ.get("UBET_FUZZ_SCALE", "1"))
 def fuzz(n):
     """Settings of one property: ``n`` examples (times UBET_FUZZ_SCALE), no deadline, no
     example database (nothing is written to the checkout)."""
-    return settings(max_examples=max(1, int(n * SCALE)), deadline=None, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much,
-                                           HealthCheck.data_too_large])
+    return settings(
+        max_examples=max(1, int(n * SCALE)),
+        deadline=None,
+        database=None,
+        suppress_health_check=[
+            HealthCheck.too_slow,
+            HealthCheck.filter_too_much,
+            HealthCheck.data_too_large,
+        ],
+    )
 
 
 # ---------------------------------------------------------------------- helpers
@@ -57,7 +64,7 @@ def toml_value(v):
             return "inf" if v > 0 else "-inf"
         return repr(v)
     if isinstance(v, str):
-        return json.dumps(v)          # a JSON string is a TOML basic string
+        return json.dumps(v)  # a JSON string is a TOML basic string
     if isinstance(v, list):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
@@ -68,8 +75,9 @@ def toml_value(v):
 def to_toml(data: dict) -> str:
     """A small TOML writer for the shapes here: top-level scalars, tables of values, inline
     tables and arrays of inline tables."""
-    head = [f"{json.dumps(k)} = {toml_value(v)}" for k, v in data.items()
-            if not isinstance(v, dict)]
+    head = [
+        f"{json.dumps(k)} = {toml_value(v)}" for k, v in data.items() if not isinstance(v, dict)
+    ]
     body = []
     for k, v in data.items():
         if isinstance(v, dict):
@@ -112,21 +120,65 @@ def at(node, path):
 
 
 # extreme and odd values of every TOML type
-EXTREMES = [0, -1, 1, 2, 7, 8, 3, 2**31, 2**63 - 1, -2**63, 10**11, 0.0, -0.0, 1e-300,
-            -1e-300, 1e300, -1e300, 1e308, -1e308, 5e-324, 1e200, 1e6, -1e6, 360.0, 720.0,
-            math.nan, math.inf, -math.inf, True, False, "", "free", "1.0", "ünïcødé\u0000",
-            "../../etc/passwd", "a/b", [], [1e300], [[]], [math.nan], [True], ["x"], {},
-            {"a0": 1}, [{}]]
+EXTREMES = [
+    0,
+    -1,
+    1,
+    2,
+    7,
+    8,
+    3,
+    2**31,
+    2**63 - 1,
+    -(2**63),
+    10**11,
+    0.0,
+    -0.0,
+    1e-300,
+    -1e-300,
+    1e300,
+    -1e300,
+    1e308,
+    -1e308,
+    5e-324,
+    1e200,
+    1e6,
+    -1e6,
+    360.0,
+    720.0,
+    math.nan,
+    math.inf,
+    -math.inf,
+    True,
+    False,
+    "",
+    "free",
+    "1.0",
+    "ünïcødé\u0000",
+    "../../etc/passwd",
+    "a/b",
+    [],
+    [1e300],
+    [[]],
+    [math.nan],
+    [True],
+    ["x"],
+    {},
+    {"a0": 1},
+    [{}],
+]
 VALUES = st.one_of(
     st.sampled_from(EXTREMES),
     st.floats(allow_nan=True, allow_infinity=True),
     st.integers(-10, 64),
     st.text(max_size=6),
-    st.lists(st.one_of(st.floats(-1e3, 1e3), st.sampled_from([1e300, -1e300, 0.0])),
-             max_size=6),
-    st.dictionaries(st.sampled_from(["a0", "a", "b", "station", "x"]),
-                    st.sampled_from([0.0, 1.0, [1.0], "x"]), max_size=3),
-).map(copy.deepcopy)     # a fresh copy: sampled lists are shared objects, and get appended to
+    st.lists(st.one_of(st.floats(-1e3, 1e3), st.sampled_from([1e300, -1e300, 0.0])), max_size=6),
+    st.dictionaries(
+        st.sampled_from(["a0", "a", "b", "station", "x"]),
+        st.sampled_from([0.0, 1.0, [1.0], "x"]),
+        max_size=3,
+    ),
+).map(copy.deepcopy)  # a fresh copy: sampled lists are shared objects, and get appended to
 
 
 @st.composite
@@ -153,8 +205,21 @@ def mutated(draw, base: dict):
         elif op == "drop":
             del parent[key]
         elif op == "rename" and isinstance(parent, dict):
-            new = draw(st.sampled_from([str(key) + "x", str(key).upper(), str(key)[:-1] or "k",
-                                        "n_time", "span", "chord", "frequency", "a", "psi_deg"]))
+            new = draw(
+                st.sampled_from(
+                    [
+                        str(key) + "x",
+                        str(key).upper(),
+                        str(key)[:-1] or "k",
+                        "n_time",
+                        "span",
+                        "chord",
+                        "frequency",
+                        "a",
+                        "psi_deg",
+                    ]
+                )
+            )
             parent.setdefault(new, parent.pop(key))
         elif op == "append" and isinstance(parent[key], list):
             parent[key].append(draw(VALUES))
@@ -167,14 +232,14 @@ def damaged_text(draw, text: str):
     raw = text.encode()
     kind = draw(st.sampled_from(["cut", "splice", "line"]))
     if kind == "cut":
-        return raw[:draw(st.integers(0, len(raw)))]
+        return raw[: draw(st.integers(0, len(raw)))]
     if kind == "splice":
         i = draw(st.integers(0, len(raw)))
         j = draw(st.integers(i, min(len(raw), i + 40)))
         return raw[:i] + draw(st.binary(max_size=40)) + raw[j:]
     lines = text.splitlines(keepends=True)
     k = draw(st.integers(0, len(lines) - 1))
-    return "".join(lines[:k] + lines[k + 1:]).encode()
+    return "".join(lines[:k] + lines[k + 1 :]).encode()
 
 
 # ---------------------------------------------------------------------- case files
@@ -213,9 +278,12 @@ hermite_slope = [0.0, 0.0, 0.0, 0.0]
 n_time = 16
 n_span = 8
 """)
-CASE_INPUTS = st.one_of(mutated(BASE_CASE).map(lambda d: to_toml(d).encode()),
-                        mutated(BASE_RIGID).map(lambda d: to_toml(d).encode()),
-                        damaged_text(BASE_TEXT), damaged_text(to_toml(BASE_RIGID)))
+CASE_INPUTS = st.one_of(
+    mutated(BASE_CASE).map(lambda d: to_toml(d).encode()),
+    mutated(BASE_RIGID).map(lambda d: to_toml(d).encode()),
+    damaged_text(BASE_TEXT),
+    damaged_text(to_toml(BASE_RIGID)),
+)
 
 
 def check_case(path):
@@ -224,8 +292,7 @@ def check_case(path):
 
     try:
         case = load_case(path)
-        ds = simulate_case(case) if isinstance(case, RigidCase) else simulate(case,
-                                                                              engine="numpy")
+        ds = simulate_case(case) if isinstance(case, RigidCase) else simulate(case, engine="numpy")
         check_finite(ds)
     except UBETError as err:
         assert_one_line(err)
@@ -261,7 +328,7 @@ def _finite_csv(path):
         assert rows[0].startswith("t [s],"), rows[0]
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
         assert np.all(np.isfinite(data)), path
-    else:   # summary.csv: quantity, unit, one value per component
+    else:  # summary.csv: quantity, unit, one value per component
         for row in rows[1:]:
             assert all(np.isfinite(float(x)) for x in row.split(",")[2:]), row
 
@@ -283,8 +350,18 @@ def test_cli_predict_exit_0_with_finite_files_or_exit_2_one_line(raw, existing):
             out.mkdir()
             for n in names:
                 (out / n).write_text(f"earlier {n}\n")
-        rc, stdout, err = run_cli(["predict", path, "--out", out, "--no-figures", "--engine",
-                                   "numpy", *(["--overwrite"] if existing else [])])
+        rc, stdout, err = run_cli(
+            [
+                "predict",
+                path,
+                "--out",
+                out,
+                "--no-figures",
+                "--engine",
+                "numpy",
+                *(["--overwrite"] if existing else []),
+            ]
+        )
         assert digest(path) == before
         lines = [line for line in err.splitlines() if not line.startswith("warning: ")]
         if rc == 0:
@@ -305,11 +382,19 @@ def test_cli_predict_exit_0_with_finite_files_or_exit_2_one_line(raw, existing):
 
 
 # ---------------------------------------------------------------------- calibration configs
-BASE_CONFIG = {"calibration": {"family": "fourier", "likelihood": "periodic",
-                               "terms": ["rotational_drag"], "draws": 100, "tune": 100,
-                               "chains": 2, "cores": 1, "target_accept": 0.9},
-               "case": [{"name": "mine", "case_file": "c.toml", "data": "d.csv",
-                         "channels": ["L"]}]}
+BASE_CONFIG = {
+    "calibration": {
+        "family": "fourier",
+        "likelihood": "periodic",
+        "terms": ["rotational_drag"],
+        "draws": 100,
+        "tune": 100,
+        "chains": 2,
+        "cores": 1,
+        "target_accept": 0.9,
+    },
+    "case": [{"name": "mine", "case_file": "c.toml", "data": "d.csv", "channels": ["L"]}],
+}
 
 
 def _stub_case(table, family, base, terms=()):
@@ -321,8 +406,11 @@ def _stub_case(table, family, base, terms=()):
 
 
 @fuzz(400)
-@given(st.one_of(mutated(BASE_CONFIG).map(lambda d: to_toml(d).encode()),
-                 damaged_text(to_toml(BASE_CONFIG))))
+@given(
+    st.one_of(
+        mutated(BASE_CONFIG).map(lambda d: to_toml(d).encode()), damaged_text(to_toml(BASE_CONFIG))
+    )
+)
 def test_calibration_configs_parse_or_fail_in_one_line(raw):
     pytest.importorskip("pymc")
     from calib.config import load_config
@@ -347,14 +435,49 @@ def test_calibration_configs_parse_or_fail_in_one_line(raw):
 
 
 # ---------------------------------------------------------------------- CSV files
-CELLS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
-                  st.floats(-1e3, 1e3).map(lambda x: f"{x:.6g}"),
-                  st.integers(-5, 5).map(str),
-                  st.sampled_from(["", " ", "nan", "inf", "-inf", "1e400", "1,5", "1.2.3",
-                                   "0x10", "1e", "--1", "\"2\"", "NaN", "1_000", "١"]))
-HEADERS = st.sampled_from(["t [s]", "t/T [-]", "time [s]", "L [N]", "D [N]", "M_f [N m]",
-                           "L+ [-]", "L [deg]", "L", "[N]", "t [ms]", "L [N", "x [m_body g]",
-                           "L [N]", " D [N] "])
+CELLS = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.floats(-1e3, 1e3).map(lambda x: f"{x:.6g}"),
+    st.integers(-5, 5).map(str),
+    st.sampled_from(
+        [
+            "",
+            " ",
+            "nan",
+            "inf",
+            "-inf",
+            "1e400",
+            "1,5",
+            "1.2.3",
+            "0x10",
+            "1e",
+            "--1",
+            '"2"',
+            "NaN",
+            "1_000",
+            "١",
+        ]
+    ),
+)
+HEADERS = st.sampled_from(
+    [
+        "t [s]",
+        "t/T [-]",
+        "time [s]",
+        "L [N]",
+        "D [N]",
+        "M_f [N m]",
+        "L+ [-]",
+        "L [deg]",
+        "L",
+        "[N]",
+        "t [ms]",
+        "L [N",
+        "x [m_body g]",
+        "L [N]",
+        " D [N] ",
+    ]
+)
 
 
 @st.composite
@@ -370,8 +493,10 @@ def csv_files(draw):
         t = sorted(set(t))
     rows = []
     for ti in t:
-        cells = [repr(ti)] + [draw(CELLS) if draw(st.integers(0, 5)) == 0
-                              else f"{draw(st.floats(-10, 10)):.6g}" for _ in range(n - 1)]
+        cells = [repr(ti)] + [
+            draw(CELLS) if draw(st.integers(0, 5)) == 0 else f"{draw(st.floats(-10, 10)):.6g}"
+            for _ in range(n - 1)
+        ]
         if draw(st.integers(0, 15)) == 0:
             cells = cells[:-1] if len(cells) > 1 else cells + ["1"]
         rows.append(",".join(cells))
@@ -399,13 +524,20 @@ def test_csv_files_read_finite_or_fail_in_one_line(raw, frequency):
 
 
 # ---------------------------------------------------------------------- .t files
-T_NAMES = ["forces_rightwing.t", "moments_rightwing.t", "kinematics.t", "meanflow.t",
-           "forces.t", "other.t"]
-T_CELLS = st.one_of(st.floats(-1e3, 1e3).map(lambda x: f"{x:.8e}"),
-                    st.floats(-1e3, 1e3).map(lambda x: f"{x:.8e}".replace("e", "d")),
-                    st.floats(allow_nan=True, allow_infinity=True).map(repr),
-                    st.sampled_from(["1.2345e", "NaN", "*******", "1.0D+00", "", "-", "1e-400",
-                                     "1e400", "0.5.5"]))
+T_NAMES = [
+    "forces_rightwing.t",
+    "moments_rightwing.t",
+    "kinematics.t",
+    "meanflow.t",
+    "forces.t",
+    "other.t",
+]
+T_CELLS = st.one_of(
+    st.floats(-1e3, 1e3).map(lambda x: f"{x:.8e}"),
+    st.floats(-1e3, 1e3).map(lambda x: f"{x:.8e}".replace("e", "d")),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.sampled_from(["1.2345e", "NaN", "*******", "1.0D+00", "", "-", "1e-400", "1e400", "0.5.5"]),
+)
 
 
 @st.composite
@@ -416,23 +548,24 @@ def t_files(draw):
     n_cols = draw(st.sampled_from([2, 4, 5, 7, 8, 9]))
     lines = []
     if draw(st.booleans()):
-        heads = ["time", "phi (rad)", "alpha (rad)", "theta (rad)", "Fx", "psi (deg)",
-                 "eta_stroke"]
-        lines.append("% " + " ".join(draw(st.lists(st.sampled_from(heads), min_size=1,
-                                                   max_size=n_cols + 1))))
+        heads = ["time", "phi (rad)", "alpha (rad)", "theta (rad)", "Fx", "psi (deg)", "eta_stroke"]
+        lines.append(
+            "% " + " ".join(draw(st.lists(st.sampled_from(heads), min_size=1, max_size=n_cols + 1)))
+        )
     t = sorted(draw(st.lists(st.floats(0.0, 3.0), min_size=0, max_size=10)))
-    if draw(st.booleans()) and t:      # a restart: time goes back
+    if draw(st.booleans()) and t:  # a restart: time goes back
         t = t + [t[0]]
     for ti in t:
-        cells = [f"{ti:.8e}"] + [draw(T_CELLS) if draw(st.integers(0, 6)) == 0
-                                 else f"{draw(st.floats(-5, 5)):.8e}"
-                                 for _ in range(n_cols - 1)]
+        cells = [f"{ti:.8e}"] + [
+            draw(T_CELLS) if draw(st.integers(0, 6)) == 0 else f"{draw(st.floats(-5, 5)):.8e}"
+            for _ in range(n_cols - 1)
+        ]
         if draw(st.integers(0, 12)) == 0:
             cells = cells[:-1]
         lines.append("  ".join(cells))
     text = "\n".join(lines) + "\n"
-    if draw(st.integers(0, 5)) == 0:   # a log cut off mid-line, as by a crashed run
-        text = text[:draw(st.integers(0, len(text)))]
+    if draw(st.integers(0, 5)) == 0:  # a log cut off mid-line, as by a crashed run
+        text = text[: draw(st.integers(0, len(text)))]
     return name, text.encode()
 
 
@@ -472,10 +605,27 @@ def surrogate_payload():
 
 
 def _array_values():
-    return st.sampled_from([np.zeros(3, np.float32), np.zeros(0), np.full(3, np.nan),
-                            np.ones((2, 2)), np.full(3, 1e308), np.zeros(2, np.int64),
-                            np.full(2, -1.0), np.array(5.0), None, 0, -1, 3, "x", [], {}, True,
-                            1e300])
+    return st.sampled_from(
+        [
+            np.zeros(3, np.float32),
+            np.zeros(0),
+            np.full(3, np.nan),
+            np.ones((2, 2)),
+            np.full(3, 1e308),
+            np.zeros(2, np.int64),
+            np.full(2, -1.0),
+            np.array(5.0),
+            None,
+            0,
+            -1,
+            3,
+            "x",
+            [],
+            {},
+            True,
+            1e300,
+        ]
+    )
 
 
 def test_surrogate_files_load_and_predict_finite_or_fail_in_one_line(surrogate_payload):

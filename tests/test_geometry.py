@@ -28,19 +28,23 @@ def test_elements_are_midpoints_and_integrate_the_area():
 
 
 def test_outlines_give_chord_and_feather_axis():
-    w = WingGeometry.from_outlines(0.05, [0, 0.5, 1], [-0.002, -0.003, -0.001],
-                                   [0.010, 0.012, 0.004])
+    w = WingGeometry.from_outlines(
+        0.05, [0, 0.5, 1], [-0.002, -0.003, -0.001], [0.010, 0.012, 0.004]
+    )
     np.testing.assert_allclose(w.chord, [0.012, 0.015, 0.005])
     np.testing.assert_allclose(w.feather_axis_offset, [0.002, 0.003, 0.001])
     el = w.elements(2)
     np.testing.assert_allclose(el.x_f, [0.0025, 0.002])
 
 
-@pytest.mark.parametrize("chord, match", [
-    ((0.01, -0.01, 0.0), "chord must be > 0"),
-    ((0.01, 0.0, 0.0), "chord must be > 0"),
-    ((-0.01, 0.01, 0.0), "chord must be > 0"),
-])
+@pytest.mark.parametrize(
+    "chord, match",
+    [
+        ((0.01, -0.01, 0.0), "chord must be > 0"),
+        ((0.01, 0.0, 0.0), "chord must be > 0"),
+        ((-0.01, 0.01, 0.0), "chord must be > 0"),
+    ],
+)
 def test_bad_chord(chord, match):
     with pytest.raises(GeometryError, match=match):
         WingGeometry(0.05, (0.0, 0.5, 1.0), chord)

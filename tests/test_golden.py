@@ -25,14 +25,16 @@ GOLDEN = {  # cycle means: total, translational, rotational, added_mass
 @pytest.fixture(scope="module")
 def pinned():
     case = load_case(PAPER_DATA / "chi_0.toml")
-    return simulate(dataclasses.replace(case, discretisation=Discretisation(200, 40)),
-                    engine="numpy")
+    return simulate(
+        dataclasses.replace(case, discretisation=Discretisation(200, 40)), engine="numpy"
+    )
 
 
 @pytest.mark.parametrize("name", sorted(GOLDEN))
 def test_cycle_means(pinned, name):
-    np.testing.assert_allclose(pinned[name].mean("time").values, GOLDEN[name], rtol=1e-9,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        pinned[name].mean("time").values, GOLDEN[name], rtol=1e-9, atol=1e-12
+    )
 
 
 def test_instantaneous_values(pinned):

@@ -1,7 +1,6 @@
 """Invariants of the model: zero motion, scaling with density and frequency, added-mass mean,
 mirror symmetry of a symmetric stroke, frames."""
 
-
 import numpy as np
 import pytest
 from conftest import make_case, symmetric_kinematics
@@ -12,8 +11,11 @@ FORCES = ("F_zeta", "F_eta", "L", "D", "Y", "Z", "M_xi", "M_f", "M")
 
 
 def test_zero_motion_gives_zero_force():
-    still = Kinematics(FourierSeries.from_degrees(10.0, [0.0], [0.0]), (0.5,),
-                       (FourierSeries.from_degrees(70.0, [0.0], [0.0]),))
+    still = Kinematics(
+        FourierSeries.from_degrees(10.0, [0.0], [0.0]),
+        (0.5,),
+        (FourierSeries.from_degrees(70.0, [0.0], [0.0]),),
+    )
     case = make_case(still)
     with pytest.raises(Exception, match="flapping amplitude is zero"):
         simulate(case)  # the normalisation is undefined: a clear error, not NaN
@@ -34,8 +36,9 @@ def test_forces_scale_with_density():
     a = simulate(make_case(density=1.225))
     b = simulate(make_case(density=2.5))
     for name in FORCES:
-        np.testing.assert_allclose(b[name].values, a[name].values * (2.5 / 1.225),
-                                   rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(
+            b[name].values, a[name].values * (2.5 / 1.225), rtol=1e-10, atol=1e-14
+        )
     # normalised coefficients do not change
     np.testing.assert_allclose(b.L_plus.values, a.L_plus.values, rtol=1e-10, atol=1e-12)
 
@@ -71,8 +74,9 @@ def test_mirror_symmetry_of_a_symmetric_stroke():
     half = n // 2
     for name in ("L", "D", "M_f"):
         v = ds[name].values
-        np.testing.assert_allclose(np.roll(v, -half, axis=1), v, rtol=1e-9,
-                                   atol=1e-9 * np.abs(v).max())
+        np.testing.assert_allclose(
+            np.roll(v, -half, axis=1), v, rtol=1e-9, atol=1e-9 * np.abs(v).max()
+        )
     # body frame: the upstroke mirrors the downstroke in the stroke plane, so Y flips sign
     y = ds.Y.values
     np.testing.assert_allclose(np.roll(y, -half, axis=1), -y, atol=1e-9 * np.abs(y).max())
@@ -82,10 +86,10 @@ def test_mirror_symmetry_of_a_symmetric_stroke():
 def test_components_sum_to_total():
     ds = simulate(make_case())
     for name in FORCES + ("L_plus", "M_plus"):
-        parts = ds[name].sel(component=["translational", "rotational", "added_mass"]).sum(
-            "component")
-        np.testing.assert_allclose(ds[name].sel(component="total"), parts, rtol=1e-12,
-                                   atol=1e-15)
+        parts = (
+            ds[name].sel(component=["translational", "rotational", "added_mass"]).sum("component")
+        )
+        np.testing.assert_allclose(ds[name].sel(component="total"), parts, rtol=1e-12, atol=1e-15)
 
 
 def test_lift_equals_vertical_force_and_cg_moment_transfer():
@@ -121,9 +125,12 @@ def test_a_sample_at_reversal_does_not_bias_cycle_means():
 
     coarse = simulate(make_case(n_time=200, n_span=20), engine="numpy")
     assert float(abs(coarse.dpsi.values[0])) <= 1e-12 * float(abs(coarse.dpsi).max())
-    fine = simulate(dataclasses.replace(make_case(n_time=200, n_span=20),
-                                        discretisation=Discretisation(20001, 20)),
-                    engine="numpy")
+    fine = simulate(
+        dataclasses.replace(
+            make_case(n_time=200, n_span=20), discretisation=Discretisation(20001, 20)
+        ),
+        engine="numpy",
+    )
     for name in ("D", "M_f"):
         a = float(coarse[name].sel(component="total").mean())
         b = float(fine[name].sel(component="total").mean())

@@ -18,8 +18,9 @@ def test_fourier_derivatives_match_finite_differences():
     np.testing.assert_allclose(d1, (vp - vm) / (2 * h), rtol=1e-6, atol=1e-6)
     np.testing.assert_allclose(d2, (d1p - d1m) / (2 * h), rtol=1e-6, atol=1e-3)
     # the paper's form: a0 + a_i sin + b_i cos, degrees in, radians out
-    np.testing.assert_allclose(s.evaluate(np.array([0.0]), f)[0],
-                               np.radians(5.0 + 40.0 + 2.0 - 1.0 + 0.3))
+    np.testing.assert_allclose(
+        s.evaluate(np.array([0.0]), f)[0], np.radians(5.0 + 40.0 + 2.0 - 1.0 + 0.3)
+    )
 
 
 def test_periodic_table_reproduces_a_smooth_history():
@@ -61,8 +62,9 @@ def test_span_spline_is_the_not_a_knot_cubic_spline():
 def test_one_station_at_tip_is_linear():
     kin = Kinematics(FourierSeries(0, [0], [0.5]), (1.0,), (FourierSeries(1.0, [], []),))
     w_root, W = kin.span_weights(np.array([0.0, 0.5, 1.0]))
-    np.testing.assert_allclose(w_root * kin.root_rotation + W[:, 0] * 1.0,
-                               [np.pi / 2, 0.5 * (np.pi / 2 + 1.0), 1.0])
+    np.testing.assert_allclose(
+        w_root * kin.root_rotation + W[:, 0] * 1.0, [np.pi / 2, 0.5 * (np.pi / 2 + 1.0), 1.0]
+    )
 
 
 def test_stroke_sign_and_reversal_rule():
@@ -81,12 +83,15 @@ def test_flapping_amplitude_is_peak_to_peak():
     assert np.degrees(kin.flapping_amplitude(38.5)) == pytest.approx(100.0, rel=1e-6)
 
 
-@pytest.mark.parametrize("stations, match", [
-    ((0.0, 0.5, 0.75), r"\(0, 1\]"),
-    ((0.25, 0.5, 1.2), r"\(0, 1\]"),
-    ((0.5, 0.25, 0.75), "strictly increasing"),
-    ((0.25, 0.25, 0.75), "strictly increasing"),
-])
+@pytest.mark.parametrize(
+    "stations, match",
+    [
+        ((0.0, 0.5, 0.75), r"\(0, 1\]"),
+        ((0.25, 0.5, 1.2), r"\(0, 1\]"),
+        ((0.5, 0.25, 0.75), "strictly increasing"),
+        ((0.25, 0.25, 0.75), "strictly increasing"),
+    ],
+)
 def test_bad_stations(stations, match):
     rot = tuple(FourierSeries(1.0, [], []) for _ in stations)
     with pytest.raises(KinematicsError, match=match):
@@ -124,11 +129,15 @@ def test_free_root_one_station_is_untwisted_and_two_extrapolate():
     s = FourierSeries.from_degrees(70.0, [10.0], [0.0])
     kin = Kinematics(FourierSeries(0, [0], [0.5]), (0.7,), (s,), root_rotation=None)
     st = kin.evaluate(np.linspace(0, 0.1, 5), 10.0, np.array([0.0, 0.3, 1.0]))
-    np.testing.assert_allclose(st.theta_r, np.broadcast_to(st.theta_r_stations[0], (3, 5)),
-                               atol=1e-14)
-    kin2 = Kinematics(FourierSeries(0, [0], [0.5]), (0.4, 0.8), (FourierSeries(1.0, [], []),
-                                                               FourierSeries(2.0, [], [])),
-                      root_rotation=None)
+    np.testing.assert_allclose(
+        st.theta_r, np.broadcast_to(st.theta_r_stations[0], (3, 5)), atol=1e-14
+    )
+    kin2 = Kinematics(
+        FourierSeries(0, [0], [0.5]),
+        (0.4, 0.8),
+        (FourierSeries(1.0, [], []), FourierSeries(2.0, [], [])),
+        root_rotation=None,
+    )
     w_root, W = kin2.span_weights(np.array([0.0, 0.4, 0.8, 1.0]))
     np.testing.assert_allclose(W @ [1.0, 2.0], [0.0, 1.0, 2.0, 2.5], atol=1e-13)
     assert np.all(w_root == 0)

@@ -41,15 +41,19 @@ def imported_modules(source: str, module: str, is_package: bool = False) -> list
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
-                base = base[:len(base) - (node.level - 1)] if node.level > 1 else base
+                base = base[: len(base) - (node.level - 1)] if node.level > 1 else base
                 name = ".".join(base + ([node.module] if node.module else []))
             else:
                 name = node.module or ""
             out.append((node.lineno, name))
-            if node.module is None or node.level:   # from . import x: x may be a module
+            if node.module is None or node.level:  # from . import x: x may be a module
                 out += [(node.lineno, f"{name}.{a.name}") for a in node.names]
-        elif isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant) \
-                and isinstance(node.args[0].value, str):
+        elif (
+            isinstance(node, ast.Call)
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+        ):
             f = node.func
             fname = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", "")
             if fname in ("import_module", "__import__"):
@@ -66,8 +70,10 @@ def violations(source: str, module: str, is_package: bool = False) -> list[str]:
         if top in OUTSIDE:
             bad.append(f"{module}:{line} imports {name} (scripts and tests are not importable)")
         elif top in LAYERS and top != own and LAYERS[top] >= LAYERS[own]:
-            bad.append(f"{module}:{line} imports {name} ({top} is layer {LAYERS[top]}, "
-                       f"{own} layer {LAYERS[own]})")
+            bad.append(
+                f"{module}:{line} imports {name} ({top} is layer {LAYERS[top]}, "
+                f"{own} layer {LAYERS[own]})"
+            )
     return bad
 
 
@@ -78,7 +84,7 @@ def package_modules():
 
 def test_every_package_module_respects_the_layers():
     paths = list(package_modules())
-    assert len(paths) > 30      # the walk found the packages
+    assert len(paths) > 30  # the walk found the packages
     bad = []
     for path in paths:
         bad += violations(path.read_text(), module_name(path), path.name == "__init__.py")
@@ -99,27 +105,42 @@ def test_the_command_line_is_the_only_package_importing_all_three():
     assert seen["calib"] == {"calib", "ubet"} and seen["surrogates"] == {"surrogates", "ubet"}
 
 
-@pytest.mark.parametrize("source, module, expected", [
-    ("def f():\n    from calib.model import x\n", "ubet.sweep", "ubet.sweep:2 imports calib.model"),
-    ("import surrogates.train\n", "calib.predict", "calib.predict:1 imports surrogates.train"),
-    ("from calib import predict\n", "surrogates.train", "surrogates.train:1 imports calib"),
-    ("def f():\n    import ubetcli.main\n", "ubet.io.cases", "ubet.io.cases:2 imports ubetcli"),
-    ("import importlib\nm = importlib.import_module('calib.sweep')\n", "ubet.sweep",
-     "ubet.sweep:2 imports calib.sweep"),
-    ("from ..cli import main\n", "ubet.io.runs", "ubet.io.runs:1 imports ubet.cli"),  # allowed
-    ("from validation.accuracy import x\n", "calib.report", "calib.report:1 imports validation"),
-])
+@pytest.mark.parametrize(
+    "source, module, expected",
+    [
+        (
+            "def f():\n    from calib.model import x\n",
+            "ubet.sweep",
+            "ubet.sweep:2 imports calib.model",
+        ),
+        ("import surrogates.train\n", "calib.predict", "calib.predict:1 imports surrogates.train"),
+        ("from calib import predict\n", "surrogates.train", "surrogates.train:1 imports calib"),
+        ("def f():\n    import ubetcli.main\n", "ubet.io.cases", "ubet.io.cases:2 imports ubetcli"),
+        (
+            "import importlib\nm = importlib.import_module('calib.sweep')\n",
+            "ubet.sweep",
+            "ubet.sweep:2 imports calib.sweep",
+        ),
+        ("from ..cli import main\n", "ubet.io.runs", "ubet.io.runs:1 imports ubet.cli"),  # allowed
+        (
+            "from validation.accuracy import x\n",
+            "calib.report",
+            "calib.report:1 imports validation",
+        ),
+    ],
+)
 def test_the_check_finds_lazy_relative_and_dynamic_imports(source, module, expected):
     bad = violations(source, module)
-    if module == "ubet.io.runs":      # a relative import inside ubet stays inside ubet
+    if module == "ubet.io.runs":  # a relative import inside ubet stays inside ubet
         assert not bad and (1, "ubet.cli") in imported_modules(source, module)
     else:
         assert len(bad) == 1 and bad[0].startswith(expected), bad
 
 
 def test_upward_and_sideways_imports_are_allowed_only_from_above():
-    assert not violations("from calib.predict import x\nimport surrogates\nimport ubet\n",
-                          "ubetcli.compose")
+    assert not violations(
+        "from calib.predict import x\nimport surrogates\nimport ubet\n", "ubetcli.compose"
+    )
     assert not violations("from ubet.io import read_toml\n", "surrogates.train")
     assert violations("from ubetcli.compose import x\n", "calib.predict")
 
@@ -135,12 +156,15 @@ def test_pyproject_ships_the_layers_and_the_console_script_on_top():
 def test_importing_all_of_ubet_loads_no_higher_package():
     """At run time too: every module of ubet imported, nothing of calib, surrogates or the
     command line is loaded."""
-    code = ("import pkgutil, importlib, sys, ubet\n"
-            "for m in pkgutil.walk_packages(ubet.__path__, 'ubet.'):\n"
-            "    importlib.import_module(m.name)\n"
-            "print(sorted({n.split('.')[0] for n in sys.modules} & {'calib', 'surrogates', "
-            "'ubetcli'}))\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                          text=True, timeout=300)
+    code = (
+        "import pkgutil, importlib, sys, ubet\n"
+        "for m in pkgutil.walk_packages(ubet.__path__, 'ubet.'):\n"
+        "    importlib.import_module(m.name)\n"
+        "print(sorted({n.split('.')[0] for n in sys.modules} & {'calib', 'surrogates', "
+        "'ubetcli'}))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"

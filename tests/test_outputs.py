@@ -22,12 +22,12 @@ def test_timeseries_csv_has_units_and_round_trips(ds, tmp_path):
     path = write_timeseries_csv(ds, tmp_path / "ts.csv")
     header = path.read_text().splitlines()[0].split(",")
     assert header[:3] == ["t [s]", "t/T [-]", "psi [deg]"]
-    for col in ("L [N]", "L_trans [N]", "L_rot [N]", "L_am [N]", "M_f [N m]", "L+ [-]",
-                "M+ [-]"):
+    for col in ("L [N]", "L_trans [N]", "L_rot [N]", "L_am [N]", "M_f [N m]", "L+ [-]", "M+ [-]"):
         assert col in header
     data = np.loadtxt(path, delimiter=",", skiprows=1)
-    np.testing.assert_allclose(data[:, header.index("L [N]")],
-                               ds.L.sel(component="total").values, rtol=1e-9)
+    np.testing.assert_allclose(
+        data[:, header.index("L [N]")], ds.L.sel(component="total").values, rtol=1e-9
+    )
 
 
 def test_outputs_are_not_overwritten(ds, tmp_path):
@@ -51,8 +51,9 @@ def test_summary_csv(ds, tmp_path):
     text = write_summary_csv(ds, tmp_path / "s.csv").read_text().splitlines()
     assert text[0] == "quantity,unit,total,translational,rotational,added_mass"
     row = next(line for line in text if line.startswith("L+,"))
-    assert float(row.split(",")[2]) == pytest.approx(float(ds.L_plus.sel(
-        component="total").mean()), rel=1e-6)
+    assert float(row.split(",")[2]) == pytest.approx(
+        float(ds.L_plus.sel(component="total").mean()), rel=1e-6
+    )
 
 
 def test_cli_predict_writes_files_and_refuses_to_overwrite(tmp_path, capsys):
@@ -73,9 +74,16 @@ def test_cli_bad_case_file_is_one_clear_line(tmp_path, capsys):
     assert "missing section [wing]" in err and "Traceback" not in err
 
 
-@pytest.mark.parametrize("args", [["--help"], ["paper", "--help"], ["predict", "--help"],
-                                  ["calibrate", "--help"], ["surrogate", "--help"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--help"],
+        ["paper", "--help"],
+        ["predict", "--help"],
+        ["calibrate", "--help"],
+        ["surrogate", "--help"],
+    ],
+)
 def test_help_on_every_subcommand(args):
-    proc = subprocess.run([sys.executable, "-m", "ubetcli", *args], capture_output=True,
-                          text=True)
+    proc = subprocess.run([sys.executable, "-m", "ubetcli", *args], capture_output=True, text=True)
     assert proc.returncode == 0 and "usage: ubet" in proc.stdout

@@ -43,8 +43,9 @@ def solver_layout(src, dest, pointer=True, empty_wing=True):
 def _cut_rows(path, t0, t1):
     """Remove the log rows with t0 <= t < t1 (a restart that resumed too late)."""
     lines = path.read_text().splitlines()
-    keep = [ln for ln in lines if ln.lstrip().startswith("%")
-            or not t0 <= float(ln.split()[0]) < t1]
+    keep = [
+        ln for ln in lines if ln.lstrip().startswith("%") or not t0 <= float(ln.split()[0]) < t1
+    ]
     path.write_text("\n".join(keep) + "\n")
 
 
@@ -61,11 +62,16 @@ def test_a_solver_layout_folder_is_the_bundled_case(refdata, tmp_path):
         np.testing.assert_array_equal(ref.reference[ch], bundled.reference[ch])
         np.testing.assert_allclose(m[ch], mb[ch], rtol=0, atol=1e-12 * np.abs(mb[ch]).max())
     notes = " | ".join(ref.notes)
-    for said in ("'kine.ini' is a pointer", "'WING_musca_noAlula.ini' is empty",
-                 "solver restart", "spike", "written again",
-                 "the model is driven by the logged angles"):
+    for said in (
+        "'kine.ini' is a pointer",
+        "'WING_musca_noAlula.ini' is empty",
+        "solver restart",
+        "spike",
+        "written again",
+        "the model is driven by the logged angles",
+    ):
         assert said in notes, said
-    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before   # nothing modified
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == before  # nothing modified
 
 
 def test_the_bumblebee_folder_chooses_its_ini(refdata):
@@ -76,23 +82,32 @@ def test_the_bumblebee_folder_chooses_its_ini(refdata):
 
 
 def test_wingbeat_zero_falls_back_to_mid_points(refdata):
-    ref = run_case(HOUSEFLY, cycle=0)       # the logs start after t = 0
+    ref = run_case(HOUSEFLY, cycle=0)  # the logs start after t = 0
     assert ref.provenance["grid"] == "mid" and abs(ref.t[0] - 0.5 / 200) < 1e-15
 
 
-@pytest.mark.parametrize("change, kwargs, match", [
-    (lambda d: (d / "kine.ini").write_text("nothing_here.ini\n"), {},
-     "pointer file.*nothing_here.ini.*does not exist"),
-    (lambda d: (d / "forces_rightwing.t").unlink(), {}, "no forces_rightwing.t"),
-    (lambda d: (d / "PARAMS.ini").unlink(), {}, "no PARAMS.ini"),
-    (lambda d: None, {"cycle": 5}, "wingbeat 5 is not covered by the logs"),
-    (lambda d: None, {"side": "left"}, "no forces_leftwing.t"),
-    (lambda d: None, {"wing_file": "KINE"}, "not a WABBIT wing-shape ini"),
-    (lambda d: None, {"kinematics": "fourier"}, "kinematics must be"),
-    (lambda d: _cut_rows(d / "forces_rightwing.t", 1.40, 1.45), {}, "gap of 0.05"),
-    (lambda d: (d / "WING_musca_noAlula_outline_digitized.csv").unlink(), {},
-     "no planform could be read.*give wing_file"),
-])
+@pytest.mark.parametrize(
+    "change, kwargs, match",
+    [
+        (
+            lambda d: (d / "kine.ini").write_text("nothing_here.ini\n"),
+            {},
+            "pointer file.*nothing_here.ini.*does not exist",
+        ),
+        (lambda d: (d / "forces_rightwing.t").unlink(), {}, "no forces_rightwing.t"),
+        (lambda d: (d / "PARAMS.ini").unlink(), {}, "no PARAMS.ini"),
+        (lambda d: None, {"cycle": 5}, "wingbeat 5 is not covered by the logs"),
+        (lambda d: None, {"side": "left"}, "no forces_leftwing.t"),
+        (lambda d: None, {"wing_file": "KINE"}, "not a WABBIT wing-shape ini"),
+        (lambda d: None, {"kinematics": "fourier"}, "kinematics must be"),
+        (lambda d: _cut_rows(d / "forces_rightwing.t", 1.40, 1.45), {}, "gap of 0.05"),
+        (
+            lambda d: (d / "WING_musca_noAlula_outline_digitized.csv").unlink(),
+            {},
+            "no planform could be read.*give wing_file",
+        ),
+    ],
+)
 def test_broken_folders_say_what_to_do(refdata, tmp_path, change, kwargs, match):
     folder = solver_layout(HOUSEFLY, tmp_path / "run")
     change(folder)
@@ -110,26 +125,35 @@ def test_config_run_equals_the_bundled_reference(refdata, tmp_path):
 
     solver_layout(HOUSEFLY, tmp_path / "run")
     cfg = tmp_path / "cal.toml"
-    cfg.write_text('[[case]]\nname = "mine"\nrun = "run"\nchannels = ["Fx", "Fz"]\n\n'
-                   f'[[case]]\nname = "bundled"\nreference = "housefly"\nrefdata = "{refdata}"\n'
-                   'channels = ["Fx", "Fz"]\n')
+    cfg.write_text(
+        '[[case]]\nname = "mine"\nrun = "run"\nchannels = ["Fx", "Fz"]\n\n'
+        f'[[case]]\nname = "bundled"\nreference = "housefly"\nrefdata = "{refdata}"\n'
+        'channels = ["Fx", "Fz"]\n'
+    )
     spec = load_config(cfg)
     mine, bundled = spec.cases
     for ch in ("Fx", "Fz"):
         np.testing.assert_array_equal(mine.observed[ch], bundled.observed[ch])
         for term, (r0, _) in mine.responses.items():
-            np.testing.assert_allclose(r0[ch], bundled.responses[term][0][ch], rtol=0,
-                                       atol=1e-12 * max(np.abs(r0[ch]).max(), 1e-300))
+            np.testing.assert_allclose(
+                r0[ch],
+                bundled.responses[term][0][ch],
+                rtol=0,
+                atol=1e-12 * max(np.abs(r0[ch]).max(), 1e-300),
+            )
     assert mine.provenance["run"].endswith("run")
 
 
-@pytest.mark.parametrize("body, match", [
-    ('run = "run"\nchannels = ["Fq"]', "no channel Fq"),
-    ('run = "run"\ncase_file = "x.toml"\nchannels = ["Fx"]', "exactly one of"),
-    ('run = "nowhere"\nchannels = ["Fx"]', "not a folder"),
-    ('run = "run"\ncycle = 9\nchannels = ["Fx"]', "wingbeat 9 is not covered"),
-    ('reference = "robofly"\nside = "left"\nchannels = ["F_vertical"]', "apply to run folders"),
-])
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        ('run = "run"\nchannels = ["Fq"]', "no channel Fq"),
+        ('run = "run"\ncase_file = "x.toml"\nchannels = ["Fx"]', "exactly one of"),
+        ('run = "nowhere"\nchannels = ["Fx"]', "not a folder"),
+        ('run = "run"\ncycle = 9\nchannels = ["Fx"]', "wingbeat 9 is not covered"),
+        ('reference = "robofly"\nside = "left"\nchannels = ["F_vertical"]', "apply to run folders"),
+    ],
+)
 def test_bad_run_cases_in_a_config(refdata, tmp_path, body, match):
     from calib.config import load_config
     from calib.model import CalibrationError
@@ -151,17 +175,31 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
 
     solver_layout(HOUSEFLY, tmp_path / "housefly")
     bee = shutil.copytree(BUMBLEBEE, tmp_path / "bumblebee")
-    flusi_folder(BUMBLEBEE, tmp_path / "bumblebee_flusi")    # the same run as FLUSI writes it
+    flusi_folder(BUMBLEBEE, tmp_path / "bumblebee_flusi")  # the same run as FLUSI writes it
     cfg = tmp_path / "cal.toml"
-    cfg.write_text('[calibration]\ndraws = 150\ntune = 150\nchains = 2\ncores = 1\n\n'
-                   '[[case]]\nname = "housefly"\nrun = "housefly"\n'
-                   'channels = ["Fx", "Fy", "Fz"]\n\n'
-                   '[[case]]\nname = "bee_flusi"\nrun = "bumblebee_flusi"\ncycle = 1\n'
-                   'channels = ["Fx", "Fz"]\n')
+    cfg.write_text(
+        "[calibration]\ndraws = 150\ntune = 150\nchains = 2\ncores = 1\n\n"
+        '[[case]]\nname = "housefly"\nrun = "housefly"\n'
+        'channels = ["Fx", "Fy", "Fz"]\n\n'
+        '[[case]]\nname = "bee_flusi"\nrun = "bumblebee_flusi"\ncycle = 1\n'
+        'channels = ["Fx", "Fz"]\n'
+    )
     cal, pred, val, val0 = (tmp_path / n for n in ("cal", "pred", "val", "val0"))
     assert main(["calibrate", str(cfg), "--out", str(cal), "--no-progress"]) == 0
-    assert main(["calibrate", "--predict", str(bee), "--posterior", str(cal / "posterior.nc"),
-                 "--out", str(pred)]) == 0
+    assert (
+        main(
+            [
+                "calibrate",
+                "--predict",
+                str(bee),
+                "--posterior",
+                str(cal / "posterior.nc"),
+                "--out",
+                str(pred),
+            ]
+        )
+        == 0
+    )
     meta = json.loads((pred / "prediction.json").read_text())
     assert meta["target"]["kind"] == "run" and meta["target"]["cycle"] == 2
     assert set(meta["bands"]) == {"coefficient", "predictive"}
@@ -174,22 +212,57 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
         assert s["predictive_width_94_over_rms"] > s["coefficient_width_94_over_rms"]
         assert s["predictive_inside_94"] >= s["coefficient_inside_94"]
     assert (val / "validation.png").stat().st_size > 0
-    assert main(["validate", str(cal / "posterior.nc"), "--against", str(tmp_path / "housefly"),
-                 "--cycle", "0", "--out", str(val0)]) == 0
+    assert (
+        main(
+            [
+                "validate",
+                str(cal / "posterior.nc"),
+                "--against",
+                str(tmp_path / "housefly"),
+                "--cycle",
+                "0",
+                "--out",
+                str(val0),
+            ]
+        )
+        == 0
+    )
     assert (val0 / "prediction.csv").is_file() and (val0 / "scores.csv").is_file()
     # the third band kind: surrogate-corrected, from a surrogate trained on the two run folders
     (tmp_path / "s.toml").write_text(
-        '[surrogate]\nn_time = 100\nn_members = 1\nseed = 1\n'
+        "[surrogate]\nn_time = 100\nn_members = 1\nseed = 1\n"
         '[[case]]\nreference = "bumblebee"\ncycle = 2\n'
         f'refdata = "{REFDATA}"\n[[case]]\nreference = "housefly"\ncycle = 1\n'
-        f'refdata = "{REFDATA}"\n')
+        f'refdata = "{REFDATA}"\n'
+    )
     sur, spred, sval = tmp_path / "s.npz", tmp_path / "spred", tmp_path / "sval"
-    assert main(["surrogate", "train", str(tmp_path / "s.toml"), "--out", str(sur),
-                 "--no-progress"]) == 0
-    assert main(["calibrate", "--predict", str(bee), "--cycle", "1", "--posterior",
-                 str(cal / "posterior.nc"), "--surrogate", str(sur), "--out", str(spred)]) == 0
+    assert (
+        main(["surrogate", "train", str(tmp_path / "s.toml"), "--out", str(sur), "--no-progress"])
+        == 0
+    )
+    assert (
+        main(
+            [
+                "calibrate",
+                "--predict",
+                str(bee),
+                "--cycle",
+                "1",
+                "--posterior",
+                str(cal / "posterior.nc"),
+                "--surrogate",
+                str(sur),
+                "--out",
+                str(spred),
+            ]
+        )
+        == 0
+    )
     assert set(json.loads((spred / "prediction.json").read_text())["bands"]) == {
-        "coefficient", "predictive", "surrogate"}
+        "coefficient",
+        "predictive",
+        "surrogate",
+    }
     assert main(["validate", str(spred), "--against", str(bee), "--out", str(sval)]) == 0
     s = json.loads((sval / "scores.json").read_text())["scores"]["Fz"]
     assert 0 <= s["surrogate_inside_94"] <= 1 and np.isfinite(s["surrogate_nrmse"])
@@ -200,12 +273,34 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
 
 
 def test_validate_errors(refdata, tmp_path, capsys):
-    assert main(["validate", str(tmp_path / "none"), "--against", str(HOUSEFLY),
-                 "--out", str(tmp_path / "o")]) == 2
+    assert (
+        main(
+            [
+                "validate",
+                str(tmp_path / "none"),
+                "--against",
+                str(HOUSEFLY),
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 2
+    )
     assert "does not exist" in capsys.readouterr().err
     (tmp_path / "p").mkdir()
-    assert main(["validate", str(tmp_path / "p"), "--against", str(HOUSEFLY),
-                 "--out", str(tmp_path / "o")]) == 2
+    assert (
+        main(
+            [
+                "validate",
+                str(tmp_path / "p"),
+                "--against",
+                str(HOUSEFLY),
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 2
+    )
     assert "no prediction.json" in capsys.readouterr().err
 
 
@@ -227,12 +322,19 @@ def test_user_csv_in_other_units_is_refused(tmp_path):
     case = root / "ubet" / "data" / "paper_kubeetle" / "chi_0.toml"
     t = np.linspace(0.0, 2.0 / 38.5, 201)
     for unit in ("deg", "m_body g"):
-        (tmp_path / "d.csv").write_text(f"t [s],L [{unit}]\n" + "\n".join(
-            f"{x:.12g},{np.sin(2 * np.pi * 38.5 * x):.12g}" for x in t) + "\n")
-        (tmp_path / "c.toml").write_text(f'[[case]]\nname = "w"\ncase_file = "{case}"\n'
-                                         'data = "d.csv"\nchannels = ["L"]\n')
-        with pytest.raises(CalibrationError, match=r"column L is in \[.*\], but the model's L "
-                                                   r"is in \[N\]"):
+        (tmp_path / "d.csv").write_text(
+            f"t [s],L [{unit}]\n"
+            + "\n".join(f"{x:.12g},{np.sin(2 * np.pi * 38.5 * x):.12g}" for x in t)
+            + "\n"
+        )
+        (tmp_path / "c.toml").write_text(
+            f'[[case]]\nname = "w"\ncase_file = "{case}"\ndata = "d.csv"\nchannels = ["L"]\n'
+        )
+        with pytest.raises(
+            CalibrationError,
+            match=r"column L is in \[.*\], but the model's L "
+            r"is in \[N\]",
+        ):
             load_config(tmp_path / "c.toml")
 
 
@@ -243,8 +345,10 @@ def test_one_wingbeat_of_own_data_wraps_around(tmp_path):
     from calib.model import CalibrationError
 
     root = Path(__file__).resolve().parents[1] / "data" / "reference_uvlm"
-    text = (f'[[case]]\nname = "uv"\ncase_file = "{root / "uvlm_base.toml"}"\n'
-            f'data = "{root / "uvlm_base.csv"}"\nchannels = ["L", "D"]\n')
+    text = (
+        f'[[case]]\nname = "uv"\ncase_file = "{root / "uvlm_base.toml"}"\n'
+        f'data = "{root / "uvlm_base.csv"}"\nchannels = ["L", "D"]\n'
+    )
     (tmp_path / "c.toml").write_text(text)
     case = load_config(tmp_path / "c.toml").cases[0]
     from ubet.io.reference import read_csv
@@ -270,7 +374,7 @@ def test_a_log_cut_off_mid_number_is_refused(refdata, tmp_path):
     (tmp_path / "forces_rightwing.t").write_text("\n".join(lines[:-1] + [" ".join(cells)]))
     with pytest.raises(CFDDataError, match="cut off"):
         read_t_file(tmp_path / "forces_rightwing.t")
-    read_t_file(BUMBLEBEE / "forces_rightwing.t")     # the whole log reads
+    read_t_file(BUMBLEBEE / "forces_rightwing.t")  # the whole log reads
 
 
 def test_the_run_folder_model_is_simulate_rigid(refdata):
@@ -281,12 +385,17 @@ def test_the_run_folder_model_is_simulate_rigid(refdata):
 
     ref = housefly(refdata, n_span=12)
     s = ref.setup
-    sets = [(Coefficients(), None), (Coefficients().replace(cl1=1.1, c_rot_omega=0.6), False),
-            (Coefficients(), True), (Coefficients(), None)]
+    sets = [
+        (Coefficients(), None),
+        (Coefficients().replace(cl1=1.1, c_rot_omega=0.6), False),
+        (Coefficients(), True),
+        (Coefficients(), None),
+    ]
     got = [ref.model(co, induced_velocity=iv) for co, iv in sets]
     for (co, iv), out in zip(sets, got):
-        ds = simulate_rigid(s["motion"], s["wing"], 1.0, 1.0, co, t=ref.t, n_span=12,
-                            induced_velocity=iv).sel(component="total")
+        ds = simulate_rigid(
+            s["motion"], s["wing"], 1.0, 1.0, co, t=ref.t, n_span=12, induced_velocity=iv
+        ).sel(component="total")
         F, M = ds.F_global.values, ds.M_global.values
         for i, a in enumerate("xyz"):
             np.testing.assert_array_equal(out[f"F{a}"], F[:, i])

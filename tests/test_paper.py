@@ -24,8 +24,7 @@ KNOWN_MISSES = {("chi_m10", "M_f+"): "ours -1.37 vs the paper's -1.63 (+15.8%)"}
 @pytest.mark.parametrize("quantity", ["L+", "D+", "M_f+"])
 def test_within_15_percent_of_the_papers_ubet(rows, case, quantity, request):
     if (case, quantity) in KNOWN_MISSES:
-        request.applymarker(pytest.mark.xfail(reason=KNOWN_MISSES[(case, quantity)],
-                                              strict=True))
+        request.applymarker(pytest.mark.xfail(reason=KNOWN_MISSES[(case, quantity)], strict=True))
     row = rows[(case, quantity)]
     assert abs(row["diff_percent"]) <= 15.0, row
 

@@ -9,12 +9,15 @@ from ubet import Coefficients
 from ubet.io.refcases import ALL, QSM
 from ubet.io.wabbit import read_run, wing_motion
 
-pytestmark = pytest.mark.skipif(not REFDATA.is_dir(), reason=f"reference data not found at "
-                                f"{REFDATA}: these tests need ../shared/refdata")
+pytestmark = pytest.mark.skipif(
+    not REFDATA.is_dir(),
+    reason=f"reference data not found at {REFDATA}: these tests need ../shared/refdata",
+)
 
 
-@pytest.mark.parametrize("folder, t_min", [("example_CFD_data", 0.0),
-                                           ("phi120.00_phim20.00_dTau0.05", 1.8967)])
+@pytest.mark.parametrize(
+    "folder, t_min", [("example_CFD_data", 0.0), ("phi120.00_phim20.00_dTau0.05", 1.8967)]
+)
 def test_wing_angular_velocity_matches_the_solver_log(folder, t_min):
     """FLUSI's rotation matrices rebuilt from the angles give the wing angular velocity the
     solver logged (rot_rel_r_w, wing frame). For the housefly only after the restart at
@@ -59,27 +62,33 @@ def test_wabbit_wing_moments_are_about_the_pivot():
     folder = REFDATA / QSM / "example_CFD_data"
     run = read_run(folder)
     t = np.linspace(2.0, 2.995, 200)
-    power = read_t_file(folder / "aero_power.t", names=["P_aero", "P_inertial"],
-                        units={"P_aero": "rho R^5 f^3", "P_inertial": "rho R^5 f^3"},
-                        restarts="supersede")
+    power = read_t_file(
+        folder / "aero_power.t",
+        names=["P_aero", "P_inertial"],
+        units={"P_aero": "rho R^5 f^3", "P_inertial": "rho R^5 f^3"},
+        restarts="supersede",
+    )
     p_ref = np.interp(t, power.time, power.channel("P_aero"))
     total, total_centre = 0.0, 0.0
     for side in ("right", "left"):
         motion = wing_motion(run, side)
-        moments = read_t_file(folder / f"moments_{side}wing.t",
-                              names=["Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"],
-                              restarts="supersede")
-        M = np.stack([np.interp(t, moments.time, moments.channel(c)) for c in ("Mx", "My", "Mz")],
-                     -1)
-        forces = read_t_file(folder / f"forces_{side}wing.t", names=["Fx", "Fy", "Fz"],
-                             restarts="supersede")
-        F = np.stack([np.interp(t, forces.time, forces.channel(c)) for c in ("Fx", "Fy", "Fz")],
-                     -1)
+        moments = read_t_file(
+            folder / f"moments_{side}wing.t",
+            names=["Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"],
+            restarts="supersede",
+        )
+        M = np.stack(
+            [np.interp(t, moments.time, moments.channel(c)) for c in ("Mx", "My", "Mz")], -1
+        )
+        forces = read_t_file(
+            folder / f"forces_{side}wing.t", names=["Fx", "Fy", "Fz"], restarts="supersede"
+        )
+        F = np.stack([np.interp(t, forces.time, forces.channel(c)) for c in ("Fx", "Fy", "Fz")], -1)
         Mb = motion.body_matrix()
         Mw, dMw, _ = motion.rotation(t, 1.0)
         omega_g = angular_velocity(Mw, dMw) @ Mb
         total = total - np.sum(M * omega_g, 1)
-        lever = Mb.T @ np.asarray(motion.pivot)          # body centre -> pivot, global frame
+        lever = Mb.T @ np.asarray(motion.pivot)  # body centre -> pivot, global frame
         total_centre = total_centre - np.sum((M - np.cross(lever, F)) * omega_g, 1)
     rms = np.sqrt(np.mean(p_ref**2))
     assert np.sqrt(np.mean((total - p_ref) ** 2)) < 1e-4 * rms

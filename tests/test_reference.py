@@ -16,11 +16,15 @@ from ubet.io.reference import (
 )
 
 REFDATA = Path(__file__).resolve().parents[1].parent / "shared" / "refdata"
-ROBOFLY = ("xijunke__Conceptual-design-and-application-of-insect-bioinspired-FWMAV/"
-           "aeroforce_for_steady_wingbeat_sheet1.csv")
+ROBOFLY = (
+    "xijunke__Conceptual-design-and-application-of-insect-bioinspired-FWMAV/"
+    "aeroforce_for_steady_wingbeat_sheet1.csv"
+)
 PLATE = "barbagroup__petibm-examples"
-OUTLINE = ("adaptive-cfd__QSM-insects/phi120.00_phim20.00_dTau0.05/"
-           "WING_musca_noAlula_outline_digitized.csv")
+OUTLINE = (
+    "adaptive-cfd__QSM-insects/phi120.00_phim20.00_dTau0.05/"
+    "WING_musca_noAlula_outline_digitized.csv"
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,8 +37,15 @@ def refdata():
 def sine_history(f=2.0, t_end=1.6, n=801, t0=0.0, **kw):
     """L = sin(2 pi f t) [N] sampled on [t0, t_end], frequency f [Hz]."""
     t = np.linspace(t0, t_end, n)
-    return TimeHistory(t, {"L": np.sin(2 * np.pi * f * t), "M_f": np.cos(2 * np.pi * f * t)},
-                       {"L": "N", "M_f": "N m"}, "wing", "s", f, **kw)
+    return TimeHistory(
+        t,
+        {"L": np.sin(2 * np.pi * f * t), "M_f": np.cos(2 * np.pi * f * t)},
+        {"L": "N", "M_f": "N m"},
+        "wing",
+        "s",
+        f,
+        **kw,
+    )
 
 
 # ------------------------------------------------------------------ construction and validation
@@ -57,10 +68,13 @@ def test_non_finite_values_name_channel_and_row(bad, row):
         TimeHistory(t, {"Fz": y}, {"Fz": "N"})
 
 
-@pytest.mark.parametrize("t, kind, at", [
-    ([0.0, 0.1, 0.3, 0.2, 0.4], "time goes backwards", "row 3"),
-    ([0.0, 0.1, 0.1, 0.2, 0.4], "duplicate time", "row 2"),
-])
+@pytest.mark.parametrize(
+    "t, kind, at",
+    [
+        ([0.0, 0.1, 0.3, 0.2, 0.4], "time goes backwards", "row 3"),
+        ([0.0, 0.1, 0.1, 0.2, 0.4], "duplicate time", "row 2"),
+    ],
+)
 def test_time_must_increase_strictly(t, kind, at):
     with pytest.raises(CFDDataError, match=f"{kind} at {at}"):
         TimeHistory(t, {"L": np.zeros(5)}, {"L": "N"})
@@ -77,21 +91,25 @@ def test_unknown_unit_lists_the_allowed_ones():
 
 
 def test_unit_aliases_and_whitespace_are_normalised():
-    th = TimeHistory(np.arange(3.0), {"w": np.zeros(3), "M": np.zeros(3)},
-                     {"w": "rad s-1", "M": "N  m"})
+    th = TimeHistory(
+        np.arange(3.0), {"w": np.zeros(3), "M": np.zeros(3)}, {"w": "rad s-1", "M": "N  m"}
+    )
     assert th.units == {"w": "rad/s", "M": "N m"}
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"units": {}}, "no unit given for channel"),
-    ({"units": {"L": "N", "D": "N"}}, "units given for channel.*'D'.*not in the data"),
-    ({"frame": "lab"}, "frame must be one of"),
-    ({"time_units": "ms"}, "time_units must be one of"),
-    ({"time_units": "1/f", "frequency": 2.0}, "frequency = 1"),
-    ({"frequency": -1.0}, "frequency must be a finite number > 0"),
-    ({"channels": {}}, "at least one channel"),
-    ({"wing": "bumblebee"}, "wing must be a WingGeometry"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"units": {}}, "no unit given for channel"),
+        ({"units": {"L": "N", "D": "N"}}, "units given for channel.*'D'.*not in the data"),
+        ({"frame": "lab"}, "frame must be one of"),
+        ({"time_units": "ms"}, "time_units must be one of"),
+        ({"time_units": "1/f", "frequency": 2.0}, "frequency = 1"),
+        ({"frequency": -1.0}, "frequency must be a finite number > 0"),
+        ({"channels": {}}, "at least one channel"),
+        ({"wing": "bumblebee"}, "wing must be a WingGeometry"),
+    ],
+)
 def test_bad_metadata_is_rejected(kwargs, match):
     args = dict(time=np.arange(3.0), channels={"L": np.zeros(3)}, units={"L": "N"})
     args.update(kwargs)
@@ -114,7 +132,7 @@ def test_missing_channel_lists_the_available_ones():
 
 # ------------------------------------------------------------------ cycles and trimming
 def test_cycles_are_windows_of_one_period():
-    th = sine_history(f=2.0, t_end=1.6)        # 3.2 wingbeats: 0, 1, 2 complete
+    th = sine_history(f=2.0, t_end=1.6)  # 3.2 wingbeats: 0, 1, 2 complete
     assert th.complete_cycles() == [0, 1, 2]
     assert th.n_cycles == 3
     c = th.cycle(1)
@@ -122,12 +140,14 @@ def test_cycles_are_windows_of_one_period():
     assert c.time.size == 250
     assert c.provenance["trimmed"] == [
         "kept wingbeat 1: 250 samples with 0.5 <= t < 1 [s]; dropped 250 samples before and "
-        "301 after"]
-    assert th.provenance["trimmed"] == []      # the original is unchanged
+        "301 after"
+    ]
+    assert th.provenance["trimmed"] == []  # the original is unchanged
     last = th.last_full_cycle()
     assert last.time[0] == pytest.approx(1.0)
-    with pytest.raises(CFDDataError, match="wingbeat 3 was asked for.*complete wingbeats: "
-                                           "\\[0, 1, 2\\]"):
+    with pytest.raises(
+        CFDDataError, match="wingbeat 3 was asked for.*complete wingbeats: \\[0, 1, 2\\]"
+    ):
         th.cycle(3)
 
 
@@ -146,7 +166,7 @@ def test_a_cycle_starting_late_is_not_complete():
 
 
 def test_drop_transient_records_what_it_dropped():
-    th = sine_history(n=801)                   # dt = 0.002
+    th = sine_history(n=801)  # dt = 0.002
     d = th.drop_transient(0.005)
     assert d.time[0] == pytest.approx(0.006)
     assert d.provenance["trimmed"] == ["dropped 3 samples t < 0.005 [s] (start-up transient)"]
@@ -158,12 +178,13 @@ def test_drop_transient_records_what_it_dropped():
 
 def test_periodic_cubic_resampling_wraps_around_one_wingbeat():
     c = sine_history(f=2.0, n=801).cycle(1)
-    t_new = np.linspace(0.0, 2.0, 97)          # four periods, far outside the wingbeat
+    t_new = np.linspace(0.0, 2.0, 97)  # four periods, far outside the wingbeat
     r = c.resample(t_new, method="cubic", periodic=True)
     np.testing.assert_allclose(r["L"], np.sin(4 * np.pi * t_new), atol=1e-7)
     np.testing.assert_allclose(r["M_f"], np.cos(4 * np.pi * t_new), atol=1e-7)
-    assert r.provenance["trimmed"][-1] == ("resampled 250 -> 97 samples (cubic, periodic over "
-                                           "one wingbeat)")
+    assert r.provenance["trimmed"][-1] == (
+        "resampled 250 -> 97 samples (cubic, periodic over one wingbeat)"
+    )
     lin = c.resample(t_new, periodic=True)
     np.testing.assert_allclose(lin["L"], np.sin(4 * np.pi * t_new), atol=1e-3)
 
@@ -199,28 +220,50 @@ def test_to_xarray_and_netcdf_round_trip(tmp_path):
 
 def test_netcdf_two_dimensional_variables_are_split(tmp_path):
     import xarray as xr
-    ds = xr.Dataset({"L": (("component", "time"), np.ones((2, 4)), {"units": "N"})},
-                    coords={"time": ("time", np.arange(4.0), {"units": "s"}),
-                            "component": ["total", "rotational"]},
-                    attrs={"frequency_Hz": 30.0})
+
+    ds = xr.Dataset(
+        {"L": (("component", "time"), np.ones((2, 4)), {"units": "N"})},
+        coords={
+            "time": ("time", np.arange(4.0), {"units": "s"}),
+            "component": ["total", "rotational"],
+        },
+        attrs={"frequency_Hz": 30.0},
+    )
     ds.to_netcdf(tmp_path / "sim.nc", engine="h5netcdf")
     th = read_netcdf(tmp_path / "sim.nc")
     assert list(th.channels) == ["L_total", "L_rotational"] and th.frequency == 30.0
 
 
-@pytest.mark.parametrize("make, match", [
-    (lambda xr: xr.Dataset({"L": ("step", np.ones(3), {"units": "N"})}), "no 'time' dimension"),
-    (lambda xr: xr.Dataset({"L": ("time", np.ones(3))},
-                           coords={"time": ("time", np.arange(3.0), {"units": "s"})}),
-     "'L' has no 'units'"),
-    (lambda xr: xr.Dataset({"L": ("time", np.ones(3), {"units": "N"})},
-                           coords={"time": ("time", np.arange(3.0))}), "needs a 'units'"),
-    (lambda xr: xr.Dataset({"L": ("time", [0.0, np.nan, 1.0], {"units": "N"})},
-                           coords={"time": ("time", np.arange(3.0), {"units": "s"})}),
-     "channel 'L' holds nan at row 1"),
-])
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda xr: xr.Dataset({"L": ("step", np.ones(3), {"units": "N"})}), "no 'time' dimension"),
+        (
+            lambda xr: xr.Dataset(
+                {"L": ("time", np.ones(3))},
+                coords={"time": ("time", np.arange(3.0), {"units": "s"})},
+            ),
+            "'L' has no 'units'",
+        ),
+        (
+            lambda xr: xr.Dataset(
+                {"L": ("time", np.ones(3), {"units": "N"})},
+                coords={"time": ("time", np.arange(3.0))},
+            ),
+            "needs a 'units'",
+        ),
+        (
+            lambda xr: xr.Dataset(
+                {"L": ("time", [0.0, np.nan, 1.0], {"units": "N"})},
+                coords={"time": ("time", np.arange(3.0), {"units": "s"})},
+            ),
+            "channel 'L' holds nan at row 1",
+        ),
+    ],
+)
 def test_broken_netcdf_files_are_rejected(tmp_path, make, match):
     import xarray as xr
+
     make(xr).to_netcdf(tmp_path / "bad.nc", engine="h5netcdf")
     with pytest.raises(CFDDataError, match=match):
         read_netcdf(tmp_path / "bad.nc")
@@ -243,13 +286,13 @@ HEADER = "t [s],t/T [-],L [N],M_f [N m]"
 def with_value(rows, k, text):
     cells = rows[k].split(",")
     cells[2] = text
-    return rows[:k] + [",".join(cells)] + rows[k + 1:]
+    return rows[:k] + [",".join(cells)] + rows[k + 1 :]
 
 
 def test_csv_with_units_in_the_header(tmp_path):
     th = read_csv(write_csv(tmp_path / "a.csv", HEADER, good_rows()))
     assert th.units == {"t/T": "-", "L": "N", "M_f": "N m"}
-    assert th.frequency == pytest.approx(10.0)        # from the t/T column
+    assert th.frequency == pytest.approx(10.0)  # from the t/T column
     assert th.n_cycles == 2
     assert th.provenance["source"].endswith("a.csv")
     only = read_csv(tmp_path / "a.csv", channels=["L"])
@@ -258,19 +301,25 @@ def test_csv_with_units_in_the_header(tmp_path):
     assert tt.time_units == "1/f" and tt.frequency == 1.0
 
 
-@pytest.mark.parametrize("header, rows, match", [
-    (HEADER, lambda r: with_value(r, 5, "nan"), "channel 'L' holds nan at row 5 .*t = 0.05"),
-    (HEADER, lambda r: with_value(r, 6, "-inf"), "channel 'L' holds -inf at row 6"),
-    (HEADER, lambda r: r[:3] + [r[4], r[3]] + r[5:], "time goes backwards at row 4"),
-    (HEADER, lambda r: r[:3] + [r[3], r[3]] + r[5:], "duplicate time at row 4"),
-    (HEADER, lambda r: r[:6] + ["0.06,0.6,0.1"] + r[7:], "line 8 has 3 values but the table "
-                                                         "has 4 columns"),
-    (HEADER, lambda r: r[:2] + ["0.02,0.2,abc,0.02"] + r[3:], "line 4, column 3: 'abc' is not"),
-    ("t [s],t/T [-],L [newton],M_f [N m]", lambda r: r, "unknown unit 'newton'"),
-    ("t [s],t/T [-],L,M_f [N m]", lambda r: r, "header column 3 is 'L'"),
-    ("time_s [s],L [N],M_f [N m],x [m]", lambda r: r, "first column must be the time"),
-    ("t [s],L [N],L [N],x [m]", lambda r: r, "repeated column name"),
-])
+@pytest.mark.parametrize(
+    "header, rows, match",
+    [
+        (HEADER, lambda r: with_value(r, 5, "nan"), "channel 'L' holds nan at row 5 .*t = 0.05"),
+        (HEADER, lambda r: with_value(r, 6, "-inf"), "channel 'L' holds -inf at row 6"),
+        (HEADER, lambda r: r[:3] + [r[4], r[3]] + r[5:], "time goes backwards at row 4"),
+        (HEADER, lambda r: r[:3] + [r[3], r[3]] + r[5:], "duplicate time at row 4"),
+        (
+            HEADER,
+            lambda r: r[:6] + ["0.06,0.6,0.1"] + r[7:],
+            "line 8 has 3 values but the table has 4 columns",
+        ),
+        (HEADER, lambda r: r[:2] + ["0.02,0.2,abc,0.02"] + r[3:], "line 4, column 3: 'abc' is not"),
+        ("t [s],t/T [-],L [newton],M_f [N m]", lambda r: r, "unknown unit 'newton'"),
+        ("t [s],t/T [-],L,M_f [N m]", lambda r: r, "header column 3 is 'L'"),
+        ("time_s [s],L [N],M_f [N m],x [m]", lambda r: r, "first column must be the time"),
+        ("t [s],L [N],L [N],x [m]", lambda r: r, "repeated column name"),
+    ],
+)
 def test_broken_csv_files_are_rejected(tmp_path, header, rows, match):
     path = write_csv(tmp_path / "bad.csv", header, rows(good_rows()))
     with pytest.raises(CFDDataError, match=match):
@@ -286,8 +335,10 @@ def test_csv_missing_channel_and_missing_file(tmp_path):
 
 
 # ------------------------------------------------------------------ wing outline table
-OUTLINE_HEAD = ("# Units: wing length R = 1. Feather (rotation) axis is x=0;\n"
-                "# x > 0 toward the leading edge.\nr,x_le,x_te,chord\n")
+OUTLINE_HEAD = (
+    "# Units: wing length R = 1. Feather (rotation) axis is x=0;\n"
+    "# x > 0 toward the leading edge.\nr,x_le,x_te,chord\n"
+)
 
 
 def test_outline_table_is_flipped_to_x_toward_the_trailing_edge(tmp_path):
@@ -299,15 +350,23 @@ def test_outline_table_is_flipped_to_x_toward_the_trailing_edge(tmp_path):
     assert w.span == 0.01
 
 
-@pytest.mark.parametrize("body, match", [
-    ("0,-0.01,0.01,0.02\n0.5,-0.05,0.15,0.2\n1,0,0.02,0.02\n", "comment says x > 0 toward the "
-                                                               "leading edge"),
-    ("0,0.01,-0.01,0.02\n0.5,0.05,-0.15,0.3\n1,0.0,-0.02,0.02\n", "differs from \\|x_le - x_te\\|"),
-    ("0,0.01,-0.01,0.02\n0.5,-0.05,0.15,0.2\n1,0.0,-0.02,0.02\n", "changes side at r = 0.5"),
-    ("0,0.01,-0.01,0.02\n0.5,nan,-0.15,0.2\n1,0.0,-0.02,0.02\n", "column 'x_le' holds nan"),
-    ("0,0.01,-0.01,0.02\n0.5,0.05,-0.15,0.2\n0.9,0.0,-0.02,0.02\n", "from 0 to 1"),
-    ("0,0.01,-0.01,0.02\n0.5,0.05,-0.15\n1,0.0,-0.02,0.02\n", "line 3 has 3 values"),
-])
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        (
+            "0,-0.01,0.01,0.02\n0.5,-0.05,0.15,0.2\n1,0,0.02,0.02\n",
+            "comment says x > 0 toward the leading edge",
+        ),
+        (
+            "0,0.01,-0.01,0.02\n0.5,0.05,-0.15,0.3\n1,0.0,-0.02,0.02\n",
+            "differs from \\|x_le - x_te\\|",
+        ),
+        ("0,0.01,-0.01,0.02\n0.5,-0.05,0.15,0.2\n1,0.0,-0.02,0.02\n", "changes side at r = 0.5"),
+        ("0,0.01,-0.01,0.02\n0.5,nan,-0.15,0.2\n1,0.0,-0.02,0.02\n", "column 'x_le' holds nan"),
+        ("0,0.01,-0.01,0.02\n0.5,0.05,-0.15,0.2\n0.9,0.0,-0.02,0.02\n", "from 0 to 1"),
+        ("0,0.01,-0.01,0.02\n0.5,0.05,-0.15\n1,0.0,-0.02,0.02\n", "line 3 has 3 values"),
+    ],
+)
 def test_broken_outline_tables_are_rejected(tmp_path, body, match):
     path = tmp_path / "w.csv"
     path.write_text(OUTLINE_HEAD + body)
@@ -319,7 +378,7 @@ def test_broken_outline_tables_are_rejected(tmp_path, body, match):
 def test_housefly_outline_area_and_leading_edge(refdata):
     w = read_outline_csv(refdata / OUTLINE)
     assert w.span == 1.0
-    assert w.area == pytest.approx(0.313, abs=0.002)          # refdata README: about 0.313 R^2
+    assert w.area == pytest.approx(0.313, abs=0.002)  # refdata README: about 0.313 R^2
     x_f = np.asarray(w.feather_axis_offset)
     r = np.asarray(w.r_over_R)
     # the straight, thick leading edge lies a few % of R ahead of the rotation axis
@@ -334,10 +393,11 @@ def test_robofly_measurement_loads_one_wingbeat(refdata):
     assert th.units == {"Fx": "m_body g", "Fy": "m_body g", "Fz": "m_body g"}
     assert th.n_cycles == 1
     means = [th[c].mean() for c in ("Fx", "Fy", "Fz")]
-    np.testing.assert_allclose(means, [0.037, -0.014, -1.021], atol=1e-3)   # README section 2
+    np.testing.assert_allclose(means, [0.037, -0.014, -1.021], atol=1e-3)  # README section 2
     assert th.frame == "unknown" and "MEASURED" in th.provenance["data"]
-    one = th.last_full_cycle().resample(np.linspace(0, 1 / 188.7, 64, endpoint=False),
-                                        method="cubic", periodic=True)
+    one = th.last_full_cycle().resample(
+        np.linspace(0, 1 / 188.7, 64, endpoint=False), method="cubic", periodic=True
+    )
     assert one.time.size == 64
 
 

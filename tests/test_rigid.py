@@ -16,37 +16,63 @@ from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulat
 def _hover_pair(case):
     n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
     a = simulate(case, engine="numpy")
-    b = simulate_rigid(HoverMotion(case.kinematics), case.wing, case.conditions.frequency,
-                       case.conditions.density, case.coefficients, n_time=n_t, n_span=n_s)
+    b = simulate_rigid(
+        HoverMotion(case.kinematics),
+        case.wing,
+        case.conditions.frequency,
+        case.conditions.density,
+        case.coefficients,
+        n_time=n_t,
+        n_span=n_s,
+    )
     return a, b
 
 
-@pytest.mark.parametrize("source", ["symmetric", "chi_p20", "rate_dependent_c_rot",
-                                    "general_terms"])
+@pytest.mark.parametrize(
+    "source", ["symmetric", "chi_p20", "rate_dependent_c_rot", "general_terms"]
+)
 def test_hover_special_case_equals_the_hover_path(source):
-    case = make_case(n_time=200, n_span=40) if source != "chi_p20" else dataclasses.replace(
-        load_case(PAPER_DATA / f"{source}.toml"),
-        discretisation=make_case(n_time=200, n_span=40).discretisation)
+    case = (
+        make_case(n_time=200, n_span=40)
+        if source != "chi_p20"
+        else dataclasses.replace(
+            load_case(PAPER_DATA / f"{source}.toml"),
+            discretisation=make_case(n_time=200, n_span=40).discretisation,
+        )
+    )
     if source == "rate_dependent_c_rot":
         case = dataclasses.replace(case, coefficients=case.coefficients.replace(c_rot_omega=1.5))
     if source == "general_terms":  # the library terms: split, tangential and pitching
         # chordwise added mass, drags
-        case = dataclasses.replace(case, coefficients=case.coefficients.replace(
-            added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1,
-            spanwise_drag=0.8, added_mass_pitch_chordwise=0.6))
+        case = dataclasses.replace(
+            case,
+            coefficients=case.coefficients.replace(
+                added_mass_pitch_factor=0.4,
+                added_mass_tangential=0.7,
+                rotational_drag=2.1,
+                spanwise_drag=0.8,
+                added_mass_pitch_chordwise=0.6,
+            ),
+        )
     a, b = _hover_pair(case)
     psi = a.psi.values
     e_eta = np.stack([-np.sin(psi), np.cos(psi), 0 * psi], -1)
-    got = {"F_zeta": b.F_body.sel(axis="z").values,
-           "F_eta": np.einsum("cti,ti->ct", b.F_body.values, e_eta),
-           "M_xi": b.M_xi.values}
+    got = {
+        "F_zeta": b.F_body.sel(axis="z").values,
+        "F_eta": np.einsum("cti,ti->ct", b.F_body.values, e_eta),
+        "M_xi": b.M_xi.values,
+    }
     for name, value in got.items():
         ref = a[name].values
         assert np.max(np.abs(value - ref)) <= 1e-12 * np.max(np.abs(ref)), name
     # pitching moment about the pivot from the body-frame vector = the hover path's M with the
     # CG at the pivot
-    a0 = simulate(dataclasses.replace(case, conditions=dataclasses.replace(
-        case.conditions, cg_y=0.0, cg_z=0.0)), engine="numpy")
+    a0 = simulate(
+        dataclasses.replace(
+            case, conditions=dataclasses.replace(case.conditions, cg_y=0.0, cg_z=0.0)
+        ),
+        engine="numpy",
+    )
     mx = b.M_body.sel(axis="x").values
     assert np.max(np.abs(mx - a0.M.values)) <= 1e-12 * np.max(np.abs(a0.M.values))
 
@@ -56,23 +82,30 @@ def test_pure_stroke_velocity_field_by_hand():
     (0, cos phi, sin phi), the feather-axis point moves with r phi' (0, -sin phi, cos phi), and
     the geometric AoA is 90 deg + sign(phi') alpha."""
     f, alpha = 2.0, np.radians(25.0)
-    motion = WingAngleMotion(FourierSeries(0.1, [1.0], [0.2]), FourierSeries(alpha, [], []),
-                             FourierSeries(0.0, [], []), side="left")
+    motion = WingAngleMotion(
+        FourierSeries(0.1, [1.0], [0.2]),
+        FourierSeries(alpha, [], []),
+        FourierSeries(0.0, [], []),
+        side="left",
+    )
     t = np.linspace(0, 1 / f, 37, endpoint=False)
     M, dM, ddM = motion.rotation(t, f)
     phi, dphi, ddphi = motion.phi.evaluate(t, f)
     r = np.array([0.01, 0.03])
     sk = section_kinematics(M, dM, ddM, r, np.array([0.01, 0.01]), np.zeros(2), np.zeros(3))
     span = np.stack([0 * phi, np.cos(phi), np.sin(phi)], -1)
-    body = {k: np.stack(np.broadcast_arrays(*to_body(sk["rotation"], sk[k])), -1)
-            for k in ("e_eta", "e_xi")}
+    body = {
+        k: np.stack(np.broadcast_arrays(*to_body(sk["rotation"], sk[k])), -1)
+        for k in ("e_eta", "e_xi")
+    }
     np.testing.assert_allclose(np.stack(sk["rotation"][1], -1), span, atol=1e-15)
     np.testing.assert_allclose(sk["v_t"], np.abs(r[:, None] * dphi), rtol=1e-13)
     motion_dir = np.sign(dphi)[:, None] * np.stack([0 * phi, -np.sin(phi), np.cos(phi)], -1)
     np.testing.assert_allclose(body["e_eta"][1], motion_dir, atol=1e-14)
     np.testing.assert_allclose(np.abs(np.sum(body["e_xi"] * span, -1)), 1.0, atol=1e-15)
-    np.testing.assert_allclose(sk["theta"], np.broadcast_to(np.pi / 2 + np.sign(dphi) * alpha,
-                                                            (2, t.size)), atol=1e-13)
+    np.testing.assert_allclose(
+        sk["theta"], np.broadcast_to(np.pi / 2 + np.sign(dphi) * alpha, (2, t.size)), atol=1e-13
+    )
     # no rotation about the span axis: no rotational force
     np.testing.assert_allclose(sk["pitch_rate"], 0.0, atol=1e-12)
     # mid-chord point p = r e_s + s d with d' = -sin(alpha) phi' e_s: its acceleration on the
@@ -83,25 +116,34 @@ def test_pure_stroke_velocity_field_by_hand():
 
 
 def test_rotation_derivatives_match_finite_differences():
-    motion = WingAngleMotion(FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
-                             FourierSeries(0.2, [0.8], [0.1]), FourierSeries(-0.1, [0.1], [0.05]),
-                             side="right", stroke_plane=np.radians(-37.5),
-                             body_attitude=(0.0, np.radians(-24.5), np.pi))
+    motion = WingAngleMotion(
+        FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
+        FourierSeries(0.2, [0.8], [0.1]),
+        FourierSeries(-0.1, [0.1], [0.05]),
+        side="right",
+        stroke_plane=np.radians(-37.5),
+        body_attitude=(0.0, np.radians(-24.5), np.pi),
+    )
     t, h = np.linspace(0, 1, 11), 1e-6
     M, dM, ddM = motion.rotation(t, 1.0)
     Mp, dMp, _ = motion.rotation(t + h, 1.0)
     Mm, dMm, _ = motion.rotation(t - h, 1.0)
     np.testing.assert_allclose(dM, (Mp - Mm) / (2 * h), atol=1e-7)
     np.testing.assert_allclose(ddM, (dMp - dMm) / (2 * h), atol=1e-5)
-    np.testing.assert_allclose(M @ np.swapaxes(M, 1, 2), np.broadcast_to(np.eye(3), M.shape),
-                               atol=1e-14)
+    np.testing.assert_allclose(
+        M @ np.swapaxes(M, 1, 2), np.broadcast_to(np.eye(3), M.shape), atol=1e-14
+    )
 
 
 def test_free_stream_switches_off_the_induced_velocity():
     wing = rectangle()
-    motion = WingAngleMotion(FourierSeries(0.0, [1.0], [0.0]), FourierSeries(0.3, [], []),
-                             FourierSeries(0.0, [], []), side="left",
-                             free_stream=(0.5, 0.0, 0.0))
+    motion = WingAngleMotion(
+        FourierSeries(0.0, [1.0], [0.0]),
+        FourierSeries(0.3, [], []),
+        FourierSeries(0.0, [], []),
+        side="left",
+        free_stream=(0.5, 0.0, 0.0),
+    )
     ds = simulate_rigid(motion, wing, 20.0, n_time=50, n_span=10)
     assert ds.attrs["induced_velocity"] == 0
     assert np.all(np.isfinite(ds.F_body.values))
@@ -126,11 +168,15 @@ def test_aerodynamic_power_is_minus_omega_dot_moment_for_a_rigid_wing():
     -omega . M_pivot, with omega from the rotation matrices; per component and in total."""
     from ubet.rigid import angular_velocity
 
-    motion = WingAngleMotion(FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
-                             FourierSeries(0.2, [0.8], [0.1]), FourierSeries(-0.1, [0.1], [0.05]),
-                             side="right", stroke_plane=np.radians(-37.5),
-                             body_attitude=(0.0, np.radians(-24.5), np.pi),
-                             free_stream=(0.5, 0.0, -0.2))
+    motion = WingAngleMotion(
+        FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
+        FourierSeries(0.2, [0.8], [0.1]),
+        FourierSeries(-0.1, [0.1], [0.05]),
+        side="right",
+        stroke_plane=np.radians(-37.5),
+        body_attitude=(0.0, np.radians(-24.5), np.pi),
+        free_stream=(0.5, 0.0, -0.2),
+    )
     ds = simulate_rigid(motion, rectangle(), 1.0, 1.0, n_time=64, n_span=20)
     M, dM, _ = motion.rotation(ds.time.values, 1.0)
     omega = angular_velocity(M, dM)
@@ -141,8 +187,11 @@ def test_aerodynamic_power_is_minus_omega_dot_moment_for_a_rigid_wing():
         assert np.max(np.abs(ds.P_aero.sel(component=comp).values - p)) <= 1e-12 * scale, comp
     # omega in the wing frame is what a solver logs (checked against WABBIT in test_refcases)
     W = M @ np.swapaxes(dM, 1, 2)
-    np.testing.assert_allclose(np.einsum("tij,tj->ti", M, omega),
-                               np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1), atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("tij,tj->ti", M, omega),
+        np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1),
+        atol=1e-12,
+    )
 
 
 def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
@@ -151,14 +200,17 @@ def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
     the pivot, no power), and zero in hover."""
     from ubet import Coefficients
 
-    motion = WingAngleMotion(FourierSeries(0.0, [1.0], [0.0]), FourierSeries(0.3, [], []),
-                             FourierSeries(0.0, [], []), side="right",
-                             free_stream=(0.0, 2.0, -0.5))
+    motion = WingAngleMotion(
+        FourierSeries(0.0, [1.0], [0.0]),
+        FourierSeries(0.3, [], []),
+        FourierSeries(0.0, [], []),
+        side="right",
+        free_stream=(0.0, 2.0, -0.5),
+    )
     wing = rectangle(span=1.0, chord=0.3)
     co = Coefficients()
     a = simulate_rigid(motion, wing, 1.0, 1.0, co, n_time=32, n_span=10)
-    b = simulate_rigid(motion, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=32,
-                       n_span=10)
+    b = simulate_rigid(motion, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=32, n_span=10)
     el = wing.elements(10)
     M, dM, ddM = motion.rotation(a.time.values, 1.0)
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, motion.free_stream_body())
@@ -172,17 +224,20 @@ def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
     np.testing.assert_allclose(b.P_aero.values, a.P_aero.values, atol=1e-13)
     hover = HoverMotion(symmetric_kinematics())
     h0 = simulate_rigid(hover, wing, 1.0, 1.0, co, n_time=16, n_span=8)
-    h1 = simulate_rigid(hover, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=16,
-                        n_span=8)
+    h1 = simulate_rigid(hover, wing, 1.0, 1.0, co.replace(spanwise_drag=0.7), n_time=16, n_span=8)
     np.testing.assert_allclose(h1.F_body.values, h0.F_body.values, atol=1e-15)
 
 
 def _forward_motion():
-    return WingAngleMotion(FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
-                           FourierSeries(0.2, [0.8], [0.1]), FourierSeries(-0.1, [0.1], [0.05]),
-                           side="right", stroke_plane=np.radians(-37.5),
-                           body_attitude=(0.0, np.radians(-24.5), np.pi),
-                           free_stream=(0.5, 0.0, -0.2))
+    return WingAngleMotion(
+        FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),
+        FourierSeries(0.2, [0.8], [0.1]),
+        FourierSeries(-0.1, [0.1], [0.05]),
+        side="right",
+        stroke_plane=np.radians(-37.5),
+        body_attitude=(0.0, np.radians(-24.5), np.pi),
+        free_stream=(0.5, 0.0, -0.2),
+    )
 
 
 def _twist(t, f, r_over_R):
@@ -193,8 +248,14 @@ def _twist(t, f, r_over_R):
     return Twist(d, 0.2 * w * r_over_R[:, None] * np.cos(w * t)[None], -w * w * d)
 
 
-_GENERAL = dict(added_mass_pitch_factor=0.4, added_mass_tangential=0.7, rotational_drag=2.1,
-                spanwise_drag=0.8, added_mass_pitch_chordwise=0.6, c_rot_omega=1.5)
+_GENERAL = dict(
+    added_mass_pitch_factor=0.4,
+    added_mass_tangential=0.7,
+    rotational_drag=2.1,
+    spanwise_drag=0.8,
+    added_mass_pitch_chordwise=0.6,
+    c_rot_omega=1.5,
+)
 
 
 @pytest.mark.parametrize("kind", ["forward_twisted", "hover"])
@@ -209,32 +270,58 @@ def test_prepared_sections_give_the_same_simulation(kind):
         motion, wing, f, kw = HoverMotion(symmetric_kinematics()), rectangle(), 38.5, {}
         t = np.arange(80) / (80 * f)
     else:
-        motion, wing, f, kw = _forward_motion(), rectangle(span=1.0, chord=0.3), 2.0, \
-            {"twist": _twist}
+        motion, wing, f, kw = (
+            _forward_motion(),
+            rectangle(span=1.0, chord=0.3),
+            2.0,
+            {"twist": _twist},
+        )
         t = np.linspace(0.0, 0.5, 61)
     t_given = t.copy()
     sections = prepare_rigid(motion, wing, f, t=t, n_span=14, **kw)
-    sk_before = {k: np.array(v, copy=True) for k, v in sections.sk.items()
-                 if isinstance(v, np.ndarray)}
+    sk_before = {
+        k: np.array(v, copy=True) for k, v in sections.sk.items() if isinstance(v, np.ndarray)
+    }
     assert sk_before
-    for co in (Coefficients(), Coefficients().replace(**_GENERAL),
-               Coefficients().replace(cl1=1.2, x_cp_rotational=0.4)):
+    for co in (
+        Coefficients(),
+        Coefficients().replace(**_GENERAL),
+        Coefficients().replace(cl1=1.2, x_cp_rotational=0.4),
+    ):
         for iv in (None, False, True):
-            fresh = simulate_rigid(motion, wing, f, 1.1, co, t=t, n_span=14,
-                                   induced_velocity=iv, **kw)
-            prepared = simulate_rigid(motion, wing, f, 1.1, co, t=t, n_span=14,
-                                      induced_velocity=iv, sections=sections, **kw)
+            fresh = simulate_rigid(
+                motion, wing, f, 1.1, co, t=t, n_span=14, induced_velocity=iv, **kw
+            )
+            prepared = simulate_rigid(
+                motion,
+                wing,
+                f,
+                1.1,
+                co,
+                t=t,
+                n_span=14,
+                induced_velocity=iv,
+                sections=sections,
+                **kw,
+            )
             assert prepared.identical(fresh)
             loads = rigid_loads(sections, 1.1, co, iv)
-            assert set(loads) == {"F_body", "M_body", "F_global", "M_global", "F_wing",
-                                  "M_xi", "P_aero"}
+            assert set(loads) == {
+                "F_body",
+                "M_body",
+                "F_global",
+                "M_global",
+                "F_wing",
+                "M_xi",
+                "P_aero",
+            }
             for name, value in loads.items():
                 np.testing.assert_array_equal(value, fresh[name].values)
-    prepared.aoa_r2.values[:] = 0.0        # the Dataset shares no memory with the sections
+    prepared.aoa_r2.values[:] = 0.0  # the Dataset shares no memory with the sections
     for k, v in sk_before.items():
         np.testing.assert_array_equal(sections.sk[k], v)
     np.testing.assert_array_equal(sections.t, t_given)
-    np.testing.assert_array_equal(t, t_given)    # the caller's times are not changed
+    np.testing.assert_array_equal(t, t_given)  # the caller's times are not changed
 
 
 def test_prepared_sections_refuse_other_arguments():
@@ -245,15 +332,23 @@ def test_prepared_sections_refuse_other_arguments():
     sections = prepare_rigid(motion, wing, 1.0, n_time=40, n_span=10)
     simulate_rigid(motion, wing, 1.0, n_time=40, n_span=10, sections=sections)
     simulate_rigid(motion, wing, 1.0, t=np.arange(40) / 40, n_span=10, sections=sections)
-    bad = {"motion": dict(motion=dataclasses.replace(motion, side="left")),
-           "wing": dict(wing=rectangle(span=1.0, chord=0.3)),
-           "frequency": dict(frequency=2.0, t=np.arange(40) / 40),
-           "times t": dict(n_time=41),
-           "n_span": dict(n_span=11),
-           "twist": dict(twist=_twist)}
+    bad = {
+        "motion": dict(motion=dataclasses.replace(motion, side="left")),
+        "wing": dict(wing=rectangle(span=1.0, chord=0.3)),
+        "frequency": dict(frequency=2.0, t=np.arange(40) / 40),
+        "times t": dict(n_time=41),
+        "n_span": dict(n_span=11),
+        "twist": dict(twist=_twist),
+    }
     for what, change in bad.items():
-        args = {"motion": motion, "wing": wing, "frequency": 1.0, "n_time": 40, "n_span": 10,
-                **change}
+        args = {
+            "motion": motion,
+            "wing": wing,
+            "frequency": 1.0,
+            "n_time": 40,
+            "n_span": 10,
+            **change,
+        }
         with pytest.raises(UBETError, match=f"prepared with another {what};"):
             simulate_rigid(sections=sections, **args)
     with pytest.raises(UBETError, match="times t"):

@@ -27,9 +27,12 @@ def test_reversal_is_finite_and_silent():
 
 @pytest.mark.parametrize("theta_r_deg", [0.0, 1.0, 45.0, 90.0, 135.0, 179.0, 180.0])
 def test_extreme_fixed_pitch(theta_r_deg):
-    kin = Kinematics(FourierSeries.from_degrees(0.0, [0.0], [80.0]), (0.5,),
-                     (FourierSeries.from_degrees(theta_r_deg, [], []),),
-                     root_rotation=np.radians(theta_r_deg))
+    kin = Kinematics(
+        FourierSeries.from_degrees(0.0, [0.0], [80.0]),
+        (0.5,),
+        (FourierSeries.from_degrees(theta_r_deg, [], []),),
+        root_rotation=np.radians(theta_r_deg),
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ds = simulate(make_case(kin, n_time=200, n_span=30))
@@ -37,9 +40,14 @@ def test_extreme_fixed_pitch(theta_r_deg):
 
 
 def test_large_pitch_amplitude_and_twist():
-    kin = Kinematics(FourierSeries.from_degrees(0.0, [5.0], [85.0]), (0.3, 0.6, 0.9),
-                     tuple(FourierSeries.from_degrees(90.0, [a], [b]) for a, b in
-                           ((80.0, 5.0), (85.0, -10.0), (89.0, 20.0))))
+    kin = Kinematics(
+        FourierSeries.from_degrees(0.0, [5.0], [85.0]),
+        (0.3, 0.6, 0.9),
+        tuple(
+            FourierSeries.from_degrees(90.0, [a], [b])
+            for a, b in ((80.0, 5.0), (85.0, -10.0), (89.0, 20.0))
+        ),
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ds = simulate(make_case(kin, n_time=300, n_span=50))

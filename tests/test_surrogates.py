@@ -36,7 +36,7 @@ def data():
     win = reversal_windows(rc)
     # a synthetic "wake capture" residual: a bump right after each reversal
     since = X[:, FEATURE_NAMES.index("since_reversal")]
-    y = np.column_stack([np.exp(-((since - 0.08) / 0.06) ** 2), 0.5 * np.sin(2 * np.pi * since)])
+    y = np.column_stack([np.exp(-(((since - 0.08) / 0.06) ** 2)), 0.5 * np.sin(2 * np.pi * since)])
     return rc, X, y, win
 
 
@@ -75,7 +75,7 @@ def test_save_load_round_trip_and_bad_files(data, tmp_path):
         ResidualSurrogate.load(tmp_path / "bad.npz")
     payload = read_payload(path)
     assert payload["ubet_version"] == ubet.__version__
-    payload["ubet_version"] = "0.0.1"           # another release, the same format: loads
+    payload["ubet_version"] = "0.0.1"  # another release, the same format: loads
     write_payload(payload, tmp_path / "old.npz")
     old = ResidualSurrogate.load(tmp_path / "old.npz")
     np.testing.assert_array_equal(old.predict(X), s.predict(X))
@@ -115,8 +115,9 @@ class _Exploit:
         return (pathlib.Path.touch, (pathlib.Path(_Exploit.target),))
 
 
-@pytest.mark.parametrize("how", ["torch file", "bare pickle", "object array in the npz",
-                                 "pickle as the header"])
+@pytest.mark.parametrize(
+    "how", ["torch file", "bare pickle", "object array in the npz", "pickle as the header"]
+)
 def test_loading_a_surrogate_file_cannot_run_code(data, tmp_path, how):
     """Pickles that would create a file when unpickled, in every place a file could hide one,
     are refused in one line, and nothing runs."""
@@ -132,13 +133,14 @@ def test_loading_a_surrogate_file_cannot_run_code(data, tmp_path, how):
         evil.write_bytes(pickle.dumps(_Exploit()))
     else:
         _, X, y, _ = data
-        good = read_payload(ResidualSurrogate(random_state=1, **FAST).fit(X, y).save(
-            tmp_path / "s.npz"))
+        good = read_payload(
+            ResidualSurrogate(random_state=1, **FAST).fit(X, y).save(tmp_path / "s.npz")
+        )
         with np.load(tmp_path / "s.npz", allow_pickle=False) as z:
             entries = {k: z[k] for k in z.files}
         bomb = np.array([_Exploit()], dtype=object)
         if how == "object array in the npz":
-            entries["a0"] = bomb          # np.savez pickles object arrays
+            entries["a0"] = bomb  # np.savez pickles object arrays
         else:
             entries["header"] = bomb
         np.savez(evil, **entries)
@@ -147,7 +149,6 @@ def test_loading_a_surrogate_file_cannot_run_code(data, tmp_path, how):
         ResidualSurrogate.load(evil)
     assert "\n" not in str(info.value)
     assert not (tmp_path / "pwned").exists()
-
 
 
 def test_bad_inputs_and_extrapolation_warning(data):
@@ -175,7 +176,7 @@ def test_distance_widens_the_band_and_far_inputs_fall_back(data):
     far[:, FEATURE_NAMES.index("speed")] = 10 * far[:, FEATURE_NAMES.index("speed")] + 5
     d_far = s.ood_distance(far)
     assert np.median(d_in) < 1.0 and np.all(d_far > 5 * np.median(d_in))
-    b = s.predict_band(X)                     # not calibrated: 1.88 sd, no fallback
+    b = s.predict_band(X)  # not calibrated: 1.88 sd, no fallback
     assert not b["conformal"] and np.all(b["weight"] == 1)
     np.testing.assert_allclose(b["half"], 1.88 * b["sd"])
     s.set_band([1.5, 1.5], [2.0, 2.0], [0.3, 0.2], d_ok=1.0, d_max=2.0, n_calibration=100)
@@ -186,12 +187,12 @@ def test_distance_widens_the_band_and_far_inputs_fall_back(data):
     bi = s.predict_band(X)
     assert np.all(bi["weight"] == 1)
     np.testing.assert_allclose(bi["half"], 1.5 * bi["sd"])
-    mean, sd = s.predict_dist(X)               # the band grows with the distance
+    mean, sd = s.predict_dist(X)  # the band grows with the distance
     np.testing.assert_allclose(bi["sd"], sd * (1 + d_in)[:, None])
     with pytest.raises(SurrogateError, match="d_ok < d_max"):
         s.set_band([1, 1], [1, 1], [1, 1], 2.0, 1.0, 10)
     huge = X.copy()
-    huge[:, 0] = 1e300                         # never a non-finite value: finite or an error
+    huge[:, 0] = 1e300  # never a non-finite value: finite or an error
     with pytest.warns(ExtrapolationWarning):
         try:
             out = s.predict_band(huge)
@@ -209,12 +210,13 @@ def _synthetic_runs(n_time=60):
         case = make_case(n_time=n_time, n_span=16, cl1=1.7 * scale, cd1=1.6 * scale)
         rc = from_hover(case)
         since = features(rc)[:, FEATURE_NAMES.index("since_reversal")]
-        bump = np.exp(-((since - 0.06) / 0.04) ** 2)
-        ref = {"L": (rc.ubet["total"]["L_plus"] + 0.5 * bump + 0.1 * k),
-               "D": (rc.ubet["total"]["D_plus"] - 0.3 * bump)}
+        bump = np.exp(-(((since - 0.06) / 0.04) ** 2))
+        ref = {
+            "L": (rc.ubet["total"]["L_plus"] + 0.5 * bump + 0.1 * k),
+            "D": (rc.ubet["total"]["D_plus"] - 0.3 * bump),
+        }
         ds_q = _q(case)
-        runs.append([from_hover(case, {"L": ref["L"] * ds_q, "D": ref["D"] * ds_q},
-                                f"run{k}")])
+        runs.append([from_hover(case, {"L": ref["L"] * ds_q, "D": ref["D"] * ds_q}, f"run{k}")])
     return runs
 
 
@@ -229,14 +231,15 @@ def test_leave_one_run_out_band_zero_mean_correction_and_file(tmp_path):
     from surrogates.train import correct, fit_across_runs
 
     runs = _synthetic_runs()
-    sur, summary = fit_across_runs(runs, CHANNELS, random_state=0, n_members=2,
-                                   hidden=(16, 16), max_epochs=400, patience=50)
+    sur, summary = fit_across_runs(
+        runs, CHANNELS, random_state=0, n_members=2, hidden=(16, 16), max_epochs=400, patience=50
+    )
     assert sur.band_["n_calibration"] == 3 * 60 and summary["band"]["d_max"] > 0
     assert np.all(sur.band_["q"] > 0) and np.all(sur.band_["q_fallback"] > 0)
     out, info = correct(runs[1][0], sur)
     for ch in CHANNELS:
         v = out[ch]
-        assert abs(np.mean(v["corrected"] - v["ubet"])) < 1e-12     # zero mean over a wingbeat
+        assert abs(np.mean(v["corrected"] - v["ubet"])) < 1e-12  # zero mean over a wingbeat
         assert np.all(v["lo"] <= v["corrected"]) and np.all(v["corrected"] <= v["hi"])
         assert all(np.all(np.isfinite(v[k])) for k in v)
     # the bump is learnt: the corrected L+ is closer to the reference than UBET alone
@@ -266,11 +269,15 @@ def test_run_folder_channels_are_the_reference_normalised():
     assert rc.channels == RUN_CHANNELS
     model = ref.model(Coefficients(), induced_velocity=False)
     q = model["Fz"] / rc.ubet["total"]["Fz_plus"]
-    np.testing.assert_allclose(q, q[0])                  # one q for every sample
+    np.testing.assert_allclose(q, q[0])  # one q for every sample
     np.testing.assert_allclose(rc.reference["L_plus"] * q[0], ref.reference["L"])
     # the stroke-plane L of the inputs is the model's L (one definition)
-    np.testing.assert_allclose(rc.ubet["total"]["L_plus"] * q[0], model["L"], rtol=1e-9,
-                               atol=1e-12 * np.max(np.abs(model["L"])))
+    np.testing.assert_allclose(
+        rc.ubet["total"]["L_plus"] * q[0],
+        model["L"],
+        rtol=1e-9,
+        atol=1e-12 * np.max(np.abs(model["L"])),
+    )
     X = features(rc)
     assert X.shape == (40, len(FEATURE_NAMES)) and np.all(np.isfinite(X))
     assert X[0, FEATURE_NAMES.index("advance_ratio")] > 0
@@ -288,9 +295,11 @@ def test_a_posterior_in_the_configuration_is_read_by_the_reader_handed_in(tmp_pa
     from ubet import Coefficients
 
     cfg = tmp_path / "s.toml"
-    cfg.write_text(f'[surrogate]\nposterior = "cal/posterior.nc"\ndraws = 2\nseed = 5\n'
-                   f'n_time = 16\n[[case]]\nreference = "housefly"\ncycle = 1\n'
-                   f'refdata = "{REFDATA}"\n')
+    cfg.write_text(
+        f'[surrogate]\nposterior = "cal/posterior.nc"\ndraws = 2\nseed = 5\n'
+        f'n_time = 16\n[[case]]\nreference = "housefly"\ncycle = 1\n'
+        f'refdata = "{REFDATA}"\n'
+    )
     with pytest.raises(SurrogateError, match="read_posterior=calib.predict.posterior_coeff"):
         training_runs_from_config(cfg)
     if not REFDATA.is_dir():
@@ -306,7 +315,7 @@ def test_a_posterior_in_the_configuration_is_read_by_the_reader_handed_in(tmp_pa
     assert calls == [(tmp_path / "cal" / "posterior.nc", 2, 5)]
     assert len(runs) == 1 and len(runs[0]) == 3 and opts["coefficients"] is mean
     lift = [float(np.ptp(rc.ubet["total"]["L_plus"])) for rc in runs[0]]
-    assert lift[0] != lift[1] != lift[2]          # each case on its own coefficients
+    assert lift[0] != lift[1] != lift[2]  # each case on its own coefficients
 
 
 def test_the_command_line_reads_a_training_posterior_with_calib(tmp_path):
@@ -345,17 +354,17 @@ refdata = "{REFDATA}"
 
     t0 = time.perf_counter()
     sur, summary = train_from_config(cfg, tmp_path / "s.npz", progress=False)
-    assert time.perf_counter() - t0 < 60                     # the issue: <= 1 minute
+    assert time.perf_counter() - t0 < 60  # the issue: <= 1 minute
     assert summary["samples"] == 200 and (tmp_path / "s.npz.json").is_file()
     assert sur.channels_ == ["Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_plus"]
-    assert isinstance(summary["band"], dict)                 # two runs: a conformal band
+    assert isinstance(summary["band"], dict)  # two runs: a conformal band
     case = load_case(PAPER_DATA / "chi_0.toml")
     with pytest.warns(ExtrapolationWarning):  # a KUBeetle is far from the WABBIT insects
         out = corrected(case, sur)
     assert set(out) == {"L_plus", "D_plus"}
     base, value, sd = out["L_plus"]
     assert base.shape == value.shape == sd.shape and np.all(sd > 0)
-    assert abs(np.mean(value - base)) < 1e-9 * np.max(np.abs(base))    # zero-mean correction
+    assert abs(np.mean(value - base)) < 1e-9 * np.max(np.abs(base))  # zero-mean correction
     from ubet.errors import UBETError
 
     with pytest.raises(UBETError, match="exists"):
@@ -365,9 +374,23 @@ refdata = "{REFDATA}"
     from ubetcli.main import main
 
     folder = REFDATA / REFERENCE_RUNS["housefly"]["run"]
-    assert main(["predict", "--run", str(folder), "--cycle", "1", "--out",
-                 str(tmp_path / "o"), "--surrogate", str(tmp_path / "s.npz"),
-                 "--no-figures"]) == 0
+    assert (
+        main(
+            [
+                "predict",
+                "--run",
+                str(folder),
+                "--cycle",
+                "1",
+                "--out",
+                str(tmp_path / "o"),
+                "--surrogate",
+                str(tmp_path / "s.npz"),
+                "--no-figures",
+            ]
+        )
+        == 0
+    )
     import pandas as pd
 
     df = pd.read_csv(tmp_path / "o" / "corrected.csv")

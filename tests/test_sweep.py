@@ -48,10 +48,14 @@ range = [70.0, 110.0]
 
 def sweep_file(tmp_path, sampling="grid", extra="", name="s.toml", case=CHI0):
     grid = sampling == "grid"
-    text = SWEEP.format(case=case, sampling=sampling, extra=extra,
-                        stroke="range = [80.0, 120.0]\nn = 2" if grid else "range = [80.0, 120.0]",
-                        rot_n="n = 2" if grid else "",
-                        span="values = [0.8, 1.0]" if grid else "range = [0.8, 1.2]")
+    text = SWEEP.format(
+        case=case,
+        sampling=sampling,
+        extra=extra,
+        stroke="range = [80.0, 120.0]\nn = 2" if grid else "range = [80.0, 120.0]",
+        rot_n="n = 2" if grid else "",
+        span="values = [0.8, 1.0]" if grid else "range = [0.8, 1.2]",
+    )
     p = tmp_path / name
     p.write_text(text)
     return p
@@ -81,15 +85,16 @@ def test_grid_sweep_equals_direct_simulate(tmp_path):
         case = apply(base, values, 24, 6)
         # the mapping onto the case: amplitudes (peak to peak) and span as asked
         assert np.degrees(case.kinematics.flapping_amplitude(1.0)) == pytest.approx(
-            values["stroke_amplitude_deg"], rel=1e-9)
+            values["stroke_amplitude_deg"], rel=1e-9
+        )
         tip = case.kinematics.rotation[-1].evaluate(np.arange(4096) / 4096, 1.0)[0]
-        assert np.degrees(np.ptp(tip)) == pytest.approx(values["rotation_amplitude_deg"],
-                                                        rel=1e-9)
+        assert np.degrees(np.ptp(tip)) == pytest.approx(values["rotation_amplitude_deg"], rel=1e-9)
         assert case.wing.span == pytest.approx(values["span_scale"] * base.wing.span)
         direct = simulate(case, engine="numpy").sel(component="total")
         for ch in ("L", "D", "M_f", "L_plus"):
-            assert float(ds[ch][i]) == pytest.approx(float(direct[ch].mean()), rel=1e-12,
-                                                     abs=1e-300)
+            assert float(ds[ch][i]) == pytest.approx(
+                float(direct[ch].mean()), rel=1e-12, abs=1e-300
+            )
     # grid order: first parameter slowest
     assert list(ds.stroke_amplitude_deg.values) == [80.0] * 4 + [120.0] * 4
 
@@ -137,7 +142,8 @@ def test_rigid_sweep_equals_direct_simulate_case(tmp_path):
     case_path = tmp_path / "rigid.toml"
     case_path.write_text(RIGID)
     p = tmp_path / "r.toml"
-    p.write_text(textwrap.dedent(f"""
+    p.write_text(
+        textwrap.dedent(f"""
         [sweep]
         case = "{case_path}"
         chunk_size = 3
@@ -149,10 +155,12 @@ def test_rigid_sweep_equals_direct_simulate_case(tmp_path):
         values = [90.0, 120.0]
         [parameters.chord_scale]
         values = [1.0, 1.5]
-        """))
+        """)
+    )
     spec = load_sweep(p)
-    ds = open_sweep(run_sweep(spec, tmp_path / "r.zarr", scheduler="synchronous",
-                              progress=False)).load()
+    ds = open_sweep(
+        run_sweep(spec, tmp_path / "r.zarr", scheduler="synchronous", progress=False)
+    ).load()
     base = load_case(case_path)
     channels = ds.attrs["channels"]
     assert channels[-1] == "P"
@@ -161,10 +169,8 @@ def test_rigid_sweep_equals_direct_simulate_case(tmp_path):
         assert case.motion.stroke_plane == pytest.approx(np.radians(float(ds.stroke_plane_deg[i])))
         d = simulate_case(case).sel(component="total")
         assert float(ds.P[i]) == pytest.approx(float(d.P_aero.mean()), rel=1e-12)
-        assert float(ds.Fz[i]) == pytest.approx(float(d.F_global.sel(axis="z").mean()),
-                                                rel=1e-12)
-        assert float(ds.Mx[i]) == pytest.approx(float(d.M_global.sel(axis="x").mean()),
-                                                rel=1e-12)
+        assert float(ds.Fz[i]) == pytest.approx(float(d.F_global.sel(axis="z").mean()), rel=1e-12)
+        assert float(ds.Mx[i]) == pytest.approx(float(d.M_global.sel(axis="x").mean()), rel=1e-12)
 
 
 def test_local_cluster_gives_the_synchronous_store(tmp_path):
@@ -186,8 +192,7 @@ def test_stopped_sweep_resumes_to_the_same_store(tmp_path):
 
     part = tmp_path / "part.zarr"
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(spec, part, scheduler="synchronous", progress=False,
-                  _after_chunk=stop_after_two)
+        run_sweep(spec, part, scheduler="synchronous", progress=False, _after_chunk=stop_after_two)
     ds = open_sweep(part).load()
     assert ds.done.values.tolist() == [1, 1, 0, 0] and not ds.attrs["complete"]
     assert np.isnan(ds.L.values[4:]).all()
@@ -197,9 +202,8 @@ def test_stopped_sweep_resumes_to_the_same_store(tmp_path):
     g = zarr.open_group(str(part), mode="r+")
     g["L"][4:6] = [1e9, -1e9]
     computed = []
-    run_sweep(spec, part, scheduler="synchronous", progress=False,
-              _after_chunk=computed.append)
-    assert computed == [2, 3]          # finished chunks are not recomputed
+    run_sweep(spec, part, scheduler="synchronous", progress=False, _after_chunk=computed.append)
+    assert computed == [2, 3]  # finished chunks are not recomputed
     same_store(full, part)
     assert open_sweep(part).attrs["complete"]
 
@@ -207,8 +211,9 @@ def test_stopped_sweep_resumes_to_the_same_store(tmp_path):
 def test_killed_sweep_resumes_to_the_same_store(tmp_path):
     """A sweep process killed (SIGKILL) between chunks resumes to the uninterrupted store."""
     spec_path = sweep_file(tmp_path)
-    full = run_sweep(load_sweep(spec_path), tmp_path / "full.zarr", scheduler="synchronous",
-                     progress=False)
+    full = run_sweep(
+        load_sweep(spec_path), tmp_path / "full.zarr", scheduler="synchronous", progress=False
+    )
     part = tmp_path / "part.zarr"
     code = textwrap.dedent(f"""
         import time
@@ -239,43 +244,81 @@ def test_killed_sweep_resumes_to_the_same_store(tmp_path):
 def test_a_store_of_another_sweep_is_refused_unless_overwrite(tmp_path, capsys):
     a = sweep_file(tmp_path)
     out = tmp_path / "s.zarr"
-    assert main(["sweep", str(a), "--out", str(out), "--scheduler", "synchronous",
-                 "--no-progress"]) == 0
+    assert (
+        main(["sweep", str(a), "--out", str(out), "--scheduler", "synchronous", "--no-progress"])
+        == 0
+    )
     b = sweep_file(tmp_path, extra="seed = 1", name="b.toml")
     assert main(["sweep", str(b), "--out", str(out), "--scheduler", "synchronous"]) == 2
     assert "holds a different sweep" in capsys.readouterr().err
-    assert main(["sweep", str(b), "--out", str(out), "--scheduler", "synchronous",
-                 "--overwrite", "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                str(b),
+                "--out",
+                str(out),
+                "--scheduler",
+                "synchronous",
+                "--overwrite",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     (tmp_path / "plain").mkdir()
-    assert main(["sweep", str(a), "--out", str(tmp_path / "plain"), "--scheduler",
-                 "synchronous"]) == 2
+    assert (
+        main(["sweep", str(a), "--out", str(tmp_path / "plain"), "--scheduler", "synchronous"]) == 2
+    )
     assert "not a ubet sweep store" in capsys.readouterr().err
 
 
 # ---------------------------------------------------------------------------- bad input
 BAD = {
     "no_case": ("[sweep]\nsampling = 'grid'\n", "missing key 'case' in [sweep]"),
-    "unknown_key": ("[sweep]\ncase = '{case}'\nchunks = 3\n[parameters.frequency]\n"
-                    "values = [30.0]\n", "chunk_size"),
-    "unknown_parameter": ("[sweep]\ncase = '{case}'\n[parameters.stroke_amplitude]\n"
-                          "values = [30.0]\n", "stroke_amplitude_deg"),
+    "unknown_key": (
+        "[sweep]\ncase = '{case}'\nchunks = 3\n[parameters.frequency]\nvalues = [30.0]\n",
+        "chunk_size",
+    ),
+    "unknown_parameter": (
+        "[sweep]\ncase = '{case}'\n[parameters.stroke_amplitude]\nvalues = [30.0]\n",
+        "stroke_amplitude_deg",
+    ),
     "no_parameters": ("[sweep]\ncase = '{case}'\n", "nothing to sweep"),
-    "bad_sampling": ("[sweep]\ncase = '{case}'\nsampling = 'random'\n"
-                     "[parameters.frequency]\nrange = [30.0, 40.0]\n", "sampling must be"),
-    "sobol_no_n": ("[sweep]\ncase = '{case}'\nsampling = 'sobol'\n"
-                   "[parameters.frequency]\nrange = [30.0, 40.0]\n", "needs n_points"),
-    "grid_no_n": ("[sweep]\ncase = '{case}'\n[parameters.frequency]\nrange = [30.0, 40.0]\n",
-                  "needs n"),
-    "reversed_range": ("[sweep]\ncase = '{case}'\n[parameters.frequency]\n"
-                       "range = [40.0, 30.0]\nn = 2\n", "low < high"),
-    "missing_case_file": ("[sweep]\ncase = 'nowhere.toml'\n[parameters.frequency]\n"
-                          "values = [30.0]\n", "does not exist"),
-    "rigid_only_parameter": ("[sweep]\ncase = '{case}'\n[parameters.stroke_plane_deg]\n"
-                             "values = [10.0]\n", "do not apply to a hover case"),
-    "bad_channel": ("[sweep]\ncase = '{case}'\nchannels = ['Fz']\n[parameters.frequency]\n"
-                    "values = [30.0]\n", "not cycle means of a hover case"),
-    "negative_amplitude": ("[sweep]\ncase = '{case}'\n[parameters.stroke_amplitude_deg]\n"
-                           "values = [-10.0]\n", "must be > 0"),
+    "bad_sampling": (
+        "[sweep]\ncase = '{case}'\nsampling = 'random'\n"
+        "[parameters.frequency]\nrange = [30.0, 40.0]\n",
+        "sampling must be",
+    ),
+    "sobol_no_n": (
+        "[sweep]\ncase = '{case}'\nsampling = 'sobol'\n"
+        "[parameters.frequency]\nrange = [30.0, 40.0]\n",
+        "needs n_points",
+    ),
+    "grid_no_n": (
+        "[sweep]\ncase = '{case}'\n[parameters.frequency]\nrange = [30.0, 40.0]\n",
+        "needs n",
+    ),
+    "reversed_range": (
+        "[sweep]\ncase = '{case}'\n[parameters.frequency]\nrange = [40.0, 30.0]\nn = 2\n",
+        "low < high",
+    ),
+    "missing_case_file": (
+        "[sweep]\ncase = 'nowhere.toml'\n[parameters.frequency]\nvalues = [30.0]\n",
+        "does not exist",
+    ),
+    "rigid_only_parameter": (
+        "[sweep]\ncase = '{case}'\n[parameters.stroke_plane_deg]\nvalues = [10.0]\n",
+        "do not apply to a hover case",
+    ),
+    "bad_channel": (
+        "[sweep]\ncase = '{case}'\nchannels = ['Fz']\n[parameters.frequency]\nvalues = [30.0]\n",
+        "not cycle means of a hover case",
+    ),
+    "negative_amplitude": (
+        "[sweep]\ncase = '{case}'\n[parameters.stroke_amplitude_deg]\nvalues = [-10.0]\n",
+        "must be > 0",
+    ),
     "not_toml": ("[sweep\ncase = 1\n", "not valid TOML"),
 }
 
@@ -285,8 +328,20 @@ def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, name):
     text, expect = BAD[name]
     p = tmp_path / "bad.toml"
     p.write_text(text.format(case=CHI0))
-    assert main(["sweep", str(p), "--out", str(tmp_path / "o.zarr"), "--scheduler",
-                 "synchronous", "--no-progress"]) == 2
+    assert (
+        main(
+            [
+                "sweep",
+                str(p),
+                "--out",
+                str(tmp_path / "o.zarr"),
+                "--scheduler",
+                "synchronous",
+                "--no-progress",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and expect in err, err
     assert not (tmp_path / "o.zarr").exists()
@@ -295,8 +350,9 @@ def test_bad_sweep_files_are_one_line_errors(tmp_path, capsys, name):
 def test_unreachable_scheduler_is_an_error(tmp_path):
     pytest.importorskip("distributed")
     with pytest.raises(SweepError, match="cannot reach the dask scheduler"):
-        run_sweep(sweep_file(tmp_path), tmp_path / "o.zarr", scheduler="tcp://127.0.0.1:1",
-                  progress=False)
+        run_sweep(
+            sweep_file(tmp_path), tmp_path / "o.zarr", scheduler="tcp://127.0.0.1:1", progress=False
+        )
 
 
 # ------------------------------------------------------------------------ posterior bands
@@ -313,18 +369,32 @@ def synthetic_posterior(path, n_draws=6, seed=0):
         if not isinstance(p, Prior):
             continue
         q = p.params
-        centre = {"normal": lambda: q["mu"], "lognormal": lambda: np.exp(q["mu"]),
-                  "truncated_normal": lambda: np.clip(q["mu"], q["lower"], q["upper"]),
-                  "halfnormal": lambda: 0.5 * q["sigma"],
-                  "beta": lambda: q["alpha"] / (q["alpha"] + q["beta"]),
-                  "uniform": lambda: 0.5 * (q["lower"] + q["upper"])}[p.dist]()
-        post[name] = centre * (1 + 0.05 * rng.standard_normal((1, n_draws))) + \
-            0.01 * rng.standard_normal((1, n_draws))
+        centre = {
+            "normal": lambda: q["mu"],
+            "lognormal": lambda: np.exp(q["mu"]),
+            "truncated_normal": lambda: np.clip(q["mu"], q["lower"], q["upper"]),
+            "halfnormal": lambda: 0.5 * q["sigma"],
+            "beta": lambda: q["alpha"] / (q["alpha"] + q["beta"]),
+            "uniform": lambda: 0.5 * (q["lower"] + q["upper"]),
+        }[p.dist]()
+        post[name] = centre * (
+            1 + 0.05 * rng.standard_normal((1, n_draws))
+        ) + 0.01 * rng.standard_normal((1, n_draws))
     idata = az.from_dict(posterior=post)
-    idata.attrs.update({"family": "fourier", "likelihood": "iid", "terms": json.dumps([]),
-                        "induced_velocity": 0,
-                        "priors": json.dumps({k: (dataclasses.asdict(v) if isinstance(v, Prior)
-                                                  else v) for k, v in priors.items()})})
+    idata.attrs.update(
+        {
+            "family": "fourier",
+            "likelihood": "iid",
+            "terms": json.dumps([]),
+            "induced_velocity": 0,
+            "priors": json.dumps(
+                {
+                    k: (dataclasses.asdict(v) if isinstance(v, Prior) else v)
+                    for k, v in priors.items()
+                }
+            ),
+        }
+    )
     idata.to_netcdf(str(path))
     return post, priors
 
@@ -334,16 +404,24 @@ def test_posterior_bands_are_quantiles_of_direct_draws(tmp_path):
     from calib.model import to_coefficients
 
     post, priors = synthetic_posterior(tmp_path / "posterior.nc")
-    spec_path = sweep_file(tmp_path, extra=f"posterior = '{tmp_path / 'posterior.nc'}'\n"
-                           "quantiles = [0.0, 0.5, 1.0]")
+    spec_path = sweep_file(
+        tmp_path, extra=f"posterior = '{tmp_path / 'posterior.nc'}'\nquantiles = [0.0, 0.5, 1.0]"
+    )
     spec = load_sweep(spec_path)
-    with pytest.raises(SweepError, match="posterior_bands"):   # ubet does not import calib
+    with pytest.raises(SweepError, match="posterior_bands"):  # ubet does not import calib
         run_sweep(spec, tmp_path / "p.zarr", scheduler="synchronous", progress=False)
     assert not (tmp_path / "p.zarr").exists()
     from calib.sweep import Bands
 
-    ds = open_sweep(run_sweep(spec, tmp_path / "p.zarr", scheduler="synchronous",
-                              progress=False, posterior_bands=Bands.from_posterior)).load()
+    ds = open_sweep(
+        run_sweep(
+            spec,
+            tmp_path / "p.zarr",
+            scheduler="synchronous",
+            progress=False,
+            posterior_bands=Bands.from_posterior,
+        )
+    ).load()
     assert ds["L_q"].shape == (8, 3)
     np.testing.assert_array_equal(ds["quantile"].values, [0.0, 0.5, 1.0])
     base = load_case(CHI0)
@@ -352,11 +430,13 @@ def test_posterior_bands_are_quantiles_of_direct_draws(tmp_path):
         case = dataclasses.replace(case, induced_velocity=False)
         draws = []
         for d in range(6):
-            params = {k: (float(post[k][0, d]) if k in post else float(v))
-                      for k, v in priors.items()}
-            s = simulate(dataclasses.replace(case, coefficients=to_coefficients(params,
-                                                                                "fourier")),
-                         engine="numpy").sel(component="total")
+            params = {
+                k: (float(post[k][0, d]) if k in post else float(v)) for k, v in priors.items()
+            }
+            s = simulate(
+                dataclasses.replace(case, coefficients=to_coefficients(params, "fourier")),
+                engine="numpy",
+            ).sel(component="total")
             draws.append([float(s[ch].mean()) for ch in ("L", "D")])
         q = np.quantile(np.array(draws), [0.0, 0.5, 1.0], axis=0)
         np.testing.assert_allclose(ds.L_q.values[i], q[:, 0], rtol=1e-9)

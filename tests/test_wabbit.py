@@ -84,18 +84,21 @@ def test_ini_values_vectors_strings_and_matrices(tmp_path):
     np.testing.assert_array_equal(ini["Wing"]["column"], [1, 2, 3])
 
 
-@pytest.mark.parametrize("text, match", [
-    ("[kinematics]\nnfft_phi 1;\n", "line 2: 'nfft_phi 1;' is neither a comment"),
-    ("[kinematics\nnfft_phi=1;\n", "line 1: malformed section header"),
-    ("nfft_phi=1;\n[kinematics]\n", "line 1: key 'nfft_phi' comes before any \\[Section\\]"),
-    ("[Wing]\nai=(/ 1 2\n 3\n", "line 2: '\\(/' opened for 'ai' is never closed"),
-    ("[Wing]\nai=(/ 1 2\n 3 4 5 /)\n", "rows of the \\(/ ... /\\) matrix differ in length"),
-    ("[Wing]\nai=(/ 1 x 3 /)\n", "must hold numbers only; found '1 x 3'"),
-    ("[Wing]\nai=(/ 1 2 /) 3\n", "unexpected '3' after '/\\)'"),
-    ("[Wing]\n=3\n", "line 2: '=3' has no key"),
-    ("[Wing]\na=1\na=2\n", "line 3: key 'a' is given twice in \\[Wing\\]"),
-    ("; only comments\n", "no \\[Section\\] found"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("[kinematics]\nnfft_phi 1;\n", "line 2: 'nfft_phi 1;' is neither a comment"),
+        ("[kinematics\nnfft_phi=1;\n", "line 1: malformed section header"),
+        ("nfft_phi=1;\n[kinematics]\n", "line 1: key 'nfft_phi' comes before any \\[Section\\]"),
+        ("[Wing]\nai=(/ 1 2\n 3\n", "line 2: '\\(/' opened for 'ai' is never closed"),
+        ("[Wing]\nai=(/ 1 2\n 3 4 5 /)\n", "rows of the \\(/ ... /\\) matrix differ in length"),
+        ("[Wing]\nai=(/ 1 x 3 /)\n", "must hold numbers only; found '1 x 3'"),
+        ("[Wing]\nai=(/ 1 2 /) 3\n", "unexpected '3' after '/\\)'"),
+        ("[Wing]\n=3\n", "line 2: '=3' has no key"),
+        ("[Wing]\na=1\na=2\n", "line 3: key 'a' is given twice in \\[Wing\\]"),
+        ("; only comments\n", "no \\[Section\\] found"),
+    ],
+)
 def test_malformed_ini_lines_are_rejected(tmp_path, text, match):
     path = tmp_path / "bad.ini"
     path.write_text(text)
@@ -111,9 +114,13 @@ def test_duplicate_keys_can_follow_the_solver(tmp_path):
 
 def test_every_refdata_ini_parses(refdata):
     flusi = refdata / "pseudospectators__FLUSI"
-    for path in [*(refdata / BUMBLEBEE).glob("*.ini"), *(refdata / HOUSEFLY).glob("*.ini"),
-                 flusi / "fruitfly_fry_kinematics.ini", flusi / "bumblebee_new_kinematics.ini",
-                 flusi / "kinematics_fourier_extracted.ini"]:
+    for path in [
+        *(refdata / BUMBLEBEE).glob("*.ini"),
+        *(refdata / HOUSEFLY).glob("*.ini"),
+        flusi / "fruitfly_fry_kinematics.ini",
+        flusi / "bumblebee_new_kinematics.ini",
+        flusi / "kinematics_fourier_extracted.ini",
+    ]:
         assert read_ini(path), path
     # the third-party extraction repeats 'comment=' lines: readable the way the solver reads
     with pytest.raises(CFDDataError, match="key 'comment' is given twice"):
@@ -146,27 +153,34 @@ def test_forces_and_moments_layouts(tmp_path):
     mw = read_t_file(write_t(tmp_path / "moments_rightwing.t", m))
     assert list(mw.channels) == ["Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"]
     assert "not documented" in mw.provenance["notes"][0]
-    assert list(read_t_file(write_t(tmp_path / "moments.t", forces_rows())).channels) == \
-        ["Mx", "My", "Mz"]
+    assert list(read_t_file(write_t(tmp_path / "moments.t", forces_rows())).channels) == [
+        "Mx",
+        "My",
+        "Mz",
+    ]
 
 
 def test_header_names_units_and_fortran_exponents(tmp_path):
     path = tmp_path / "kinematics.t"
-    path.write_text("%  time   psi (rad)   eta_stroke   rot_rel_r_w_x\n"
-                    " 0.0 1.0 2.0 3.0\n 0.5 1.0-100 2.0 3.0\n")
+    path.write_text(
+        "%  time   psi (rad)   eta_stroke   rot_rel_r_w_x\n 0.0 1.0 2.0 3.0\n 0.5 1.0-100 2.0 3.0\n"
+    )
     th = read_t_file(path)
     assert th.units == {"psi": "rad", "eta": "rad", "rot_rel_r_w_x": "rad f"}
     assert th["psi"][1] == 1e-100
     assert th.frame == "mixed" and "eta_stroke" in th.provenance["notes"][0]
 
 
-@pytest.mark.parametrize("mutate, match", [
-    (lambda r: r.__setitem__((7, 2), np.nan), "channel 'Fy' holds nan at row 7"),
-    (lambda r: r.__setitem__((3, 1), np.inf), "channel 'Fx' holds inf at row 3"),
-    (lambda r: r.__setitem__((5, 0), 0.01), "time goes back at line 6 .*restarts='supersede'"),
-    (lambda r: r.__setitem__((5, 0), r[4, 0]), "time repeats at line 6"),
-    (lambda r: r.__setitem__((2, 0), np.nan), "line 3: the time is nan"),
-])
+@pytest.mark.parametrize(
+    "mutate, match",
+    [
+        (lambda r: r.__setitem__((7, 2), np.nan), "channel 'Fy' holds nan at row 7"),
+        (lambda r: r.__setitem__((3, 1), np.inf), "channel 'Fx' holds inf at row 3"),
+        (lambda r: r.__setitem__((5, 0), 0.01), "time goes back at line 6 .*restarts='supersede'"),
+        (lambda r: r.__setitem__((5, 0), r[4, 0]), "time repeats at line 6"),
+        (lambda r: r.__setitem__((2, 0), np.nan), "line 3: the time is nan"),
+    ],
+)
 def test_broken_t_files_are_rejected(tmp_path, mutate, match):
     rows = forces_rows()
     mutate(rows)
@@ -190,32 +204,37 @@ def test_t_file_rows_of_different_length_and_unknown_layout(tmp_path):
 
 
 def test_restarts_supersede_overwritten_rows_and_record_it(tmp_path):
-    rows = forces_rows(n=30, dt=0.1)                    # t = 0 .. 2.9
+    rows = forces_rows(n=30, dt=0.1)  # t = 0 .. 2.9
     restart = forces_rows(n=30, dt=0.1)[12:] + [0.0, 10, 10, 10]
-    again = restart[-1:] + [0.0, 5, 0, 0]                 # t = 2.9 written again, other value
-    rows = np.vstack([rows[:25], restart, again])          # back to t = 1.2, repeat at the end
+    again = restart[-1:] + [0.0, 5, 0, 0]  # t = 2.9 written again, other value
+    rows = np.vstack([rows[:25], restart, again])  # back to t = 1.2, repeat at the end
     path = write_t(tmp_path / "forces_rightwing.t", rows)
     th = read_t_file(path, restarts="supersede")
     np.testing.assert_allclose(th.time, np.arange(30) * 0.1, atol=1e-12)
-    assert th["Fx"][12] == pytest.approx(10 + np.sin(2 * np.pi * 1.2))   # the restarted run
+    assert th["Fx"][12] == pytest.approx(10 + np.sin(2 * np.pi * 1.2))  # the restarted run
     trimmed = th.provenance["trimmed"]
-    assert trimmed[0].startswith("solver restart at data row 25 (0-based): time goes back from "
-                                 "t = 2.4 to 1.2; dropped the 13 earlier rows")
+    assert trimmed[0].startswith(
+        "solver restart at data row 25 (0-based): time goes back from "
+        "t = 2.4 to 1.2; dropped the 13 earlier rows"
+    )
     assert trimmed[1].startswith("dropped data row 42 (0-based): t = 2.9 written again in row 43")
-    assert th["Fx"][-1] == pytest.approx(again[0, 1])                     # the last one wins
+    assert th["Fx"][-1] == pytest.approx(again[0, 1])  # the last one wins
 
 
 # ------------------------------------------------------------------ kinematics conventions
 def kinematics_ini(tmp_path, body, kind="fourier", units="degree", convention="flusi"):
     path = tmp_path / "kine.ini"
-    path.write_text(f"[kinematics]\ntype={kind};\nunits={units};\nconvention={convention};\n"
-                    + body)
+    path.write_text(
+        f"[kinematics]\ntype={kind};\nunits={units};\nconvention={convention};\n" + body
+    )
     return path
 
 
-FOURIER = ("nfft_phi=1;\na0_phi=48;\nai_phi=57.5;\nbi_phi=0;\nnfft_alpha=2;\na0_alpha=30;\n"
-           "ai_alpha=0 1;\nbi_alpha=67.9 0;\nnfft_theta=0;\na0_theta=-12.5;\nai_theta=;\n"
-           "bi_theta=;\n")
+FOURIER = (
+    "nfft_phi=1;\na0_phi=48;\nai_phi=57.5;\nbi_phi=0;\nnfft_alpha=2;\na0_alpha=30;\n"
+    "ai_alpha=0 1;\nbi_alpha=67.9 0;\nnfft_theta=0;\na0_theta=-12.5;\nai_theta=;\n"
+    "bi_theta=;\n"
+)
 
 
 def test_fourier_kinematics_use_a0_over_2_and_degrees(tmp_path):
@@ -224,12 +243,12 @@ def test_fourier_kinematics_use_a0_over_2_and_degrees(tmp_path):
     alpha, phi, theta = ang.evaluate(t)
     w = 2 * np.pi * t
     np.testing.assert_allclose(np.degrees(phi), 24 + 57.5 * np.cos(w), atol=1e-12)
-    np.testing.assert_allclose(np.degrees(alpha), 15 + 67.9 * np.sin(w) + np.cos(2 * w),
-                               atol=1e-12)
+    np.testing.assert_allclose(np.degrees(alpha), 15 + 67.9 * np.sin(w) + np.cos(2 * w), atol=1e-12)
     np.testing.assert_allclose(np.degrees(theta), -6.25, atol=1e-12)
     dalpha = ang.evaluate(t, 1)[0]
-    np.testing.assert_allclose(np.degrees(dalpha), 2 * np.pi * (67.9 * np.cos(w)
-                                                                - 2 * np.sin(2 * w)), atol=1e-9)
+    np.testing.assert_allclose(
+        np.degrees(dalpha), 2 * np.pi * (67.9 * np.cos(w) - 2 * np.sin(2 * w)), atol=1e-9
+    )
     sisc = read_kinematics_ini(kinematics_ini(tmp_path, FOURIER, convention="sisc"))
     np.testing.assert_allclose(sisc.evaluate(t)[2], -theta)
     rad = read_kinematics_ini(kinematics_ini(tmp_path, FOURIER, units="radiant"))
@@ -240,28 +259,35 @@ def test_hermite_interpolant_passes_nodes_with_their_slopes():
     n = 20
     tau = np.arange(n) / n
     h = PeriodicHermite(tuple(np.sin(2 * np.pi * tau)), tuple(2 * np.pi * np.cos(2 * np.pi * tau)))
-    v, d1, d2 = h.evaluate(tau + 3.0)                  # periodic: t = 3 + tau
+    v, d1, d2 = h.evaluate(tau + 3.0)  # periodic: t = 3 + tau
     np.testing.assert_allclose(v, np.sin(2 * np.pi * tau), atol=1e-12)
     np.testing.assert_allclose(d1, 2 * np.pi * np.cos(2 * np.pi * tau), atol=1e-9)
     t = np.linspace(0, 1, 1001)
     v, d1, d2 = h.evaluate(t)
-    np.testing.assert_allclose(v, np.sin(2 * np.pi * t), atol=3e-5)   # O(h^4) interpolation
+    np.testing.assert_allclose(v, np.sin(2 * np.pi * t), atol=3e-5)  # O(h^4) interpolation
     eps = 1e-6
     fd1 = (h.evaluate(t + eps)[0] - h.evaluate(t - eps)[0]) / (2 * eps)
     np.testing.assert_allclose(d1, fd1, atol=1e-6)
-    inner = np.abs(np.mod(t * n, 1.0) - 0.5) < 0.45        # 2nd derivative jumps at the nodes
+    inner = np.abs(np.mod(t * n, 1.0) - 0.5) < 0.45  # 2nd derivative jumps at the nodes
     fd2 = (h.evaluate(t + eps)[1] - h.evaluate(t - eps)[1]) / (2 * eps)
     np.testing.assert_allclose(d2[inner], fd2[inner], atol=1e-4)
     np.testing.assert_allclose(h.evaluate(t, frequency=2.0)[1], 2 * h.evaluate(2 * t)[1])
 
 
-@pytest.mark.parametrize("body, kind, match", [
-    ("nfft_phi=2;\nai_phi=1;\nbi_phi=1 2;\n", "fourier", "ai_phi has 1 values but nfft_phi = 2"),
-    ("nfft_alpha=1;\nai_alpha=1;\nbi_alpha=1;\n", "hermite", "need nfft_alpha >= 2 nodes"),
-    ("nfft_phi=1.5;\n", "fourier", "nfft_phi must be a whole number"),
-    ("nfft_phi=1;\nai_phi=x;\nbi_phi=1;\n", "fourier", "ai_phi must be numbers"),
-    ("", "chebyshev", "type must be fourier or hermite"),
-])
+@pytest.mark.parametrize(
+    "body, kind, match",
+    [
+        (
+            "nfft_phi=2;\nai_phi=1;\nbi_phi=1 2;\n",
+            "fourier",
+            "ai_phi has 1 values but nfft_phi = 2",
+        ),
+        ("nfft_alpha=1;\nai_alpha=1;\nbi_alpha=1;\n", "hermite", "need nfft_alpha >= 2 nodes"),
+        ("nfft_phi=1.5;\n", "fourier", "nfft_phi must be a whole number"),
+        ("nfft_phi=1;\nai_phi=x;\nbi_phi=1;\n", "fourier", "ai_phi must be numbers"),
+        ("", "chebyshev", "type must be fourier or hermite"),
+    ],
+)
 def test_broken_kinematics_ini_is_rejected(tmp_path, body, kind, match):
     with pytest.raises(CFDDataError, match=match):
         read_kinematics_ini(kinematics_ini(tmp_path, body, kind=kind))
@@ -286,7 +312,7 @@ def test_run_setup_from_params(bumblebee, housefly):
     assert (h.right_wing, h.left_wing, h.body_type) == (True, False, "nobody")
     assert h.motion_right == "from_file::kine.ini" and h.kinematics_file_right == "kine.ini"
     assert h.u_mean == (-0.248, 0.0, -0.6) and h.eta0_deg == -35.0
-    assert h.restart_time == pytest.approx(1.896682)     # input_files=ux_000001896682.h5
+    assert h.restart_time == pytest.approx(1.896682)  # input_files=ux_000001896682.h5
 
 
 def test_each_run_loads_into_time_histories(bumblebee, housefly):
@@ -323,7 +349,7 @@ def test_bumblebee_angles_match_the_solver_log(bumblebee):
     for side in ("right", "left"):
         err = angle_errors_deg(bumblebee, side)
         assert max(err.values()) < TOL_DEG, (side, err)
-        assert max(err.values()) < 1e-4, (side, err)     # the log's own print precision
+        assert max(err.values()) < 1e-4, (side, err)  # the log's own print precision
 
 
 def test_housefly_angles_match_the_solver_log(housefly):
@@ -354,8 +380,11 @@ def test_housefly_angles_match_the_solver_log(housefly):
         assert log.time[-1] < t_end and abs(log.time[-1] - t_end) < 1e-3
     assert housefly.forces["Fx"][-1] > 0.5
     spikes = [n for n in housefly.provenance["notes"] if "spike" in n]
-    assert [n.split(":")[0] for n in spikes] == ["forces_rightwing.t", "moments_rightwing.t",
-                                                  "kinematics.t"], spikes
+    assert [n.split(":")[0] for n in spikes] == [
+        "forces_rightwing.t",
+        "moments_rightwing.t",
+        "kinematics.t",
+    ], spikes
     # so the default window (whole log) finds only the documented feathering-angle offset
     default = angle_errors_deg(housefly)
     assert default["phi"] < TOL_DEG and default["theta"] < TOL_DEG, default
@@ -378,8 +407,9 @@ def test_angle_rates_match_the_logged_angular_velocity(run_name, request):
     w = np.stack([log[f"rot_rel_r_w_{c}"][keep] for c in "xyz"])
     wdot = np.stack([log[f"rot_dt_r_w_{c}"][keep] for c in "xyz"])
     w2 = da**2 + dp**2 + dth**2 - 2 * da * dp * np.sin(th)
-    dw2 = 2 * (da * dda + dp * ddp + dth * ddth) - 2 * (dda * dp * np.sin(th) + da * ddp
-                                                        * np.sin(th) + da * dp * dth * np.cos(th))
+    dw2 = 2 * (da * dda + dp * ddp + dth * ddth) - 2 * (
+        dda * dp * np.sin(th) + da * ddp * np.sin(th) + da * dp * dth * np.cos(th)
+    )
     np.testing.assert_allclose(np.sqrt(w2), np.linalg.norm(w, axis=0), atol=1e-4)
     np.testing.assert_allclose(dw2, 2 * np.sum(w * wdot, axis=0), atol=1e-6 * np.abs(dw2).max())
 
@@ -387,13 +417,13 @@ def test_angle_rates_match_the_logged_angular_velocity(run_name, request):
 # ------------------------------------------------------------------ planforms
 def test_bumblebee_wing_shape_area_and_span(refdata, bumblebee):
     shape = read_wing_shape_ini(refdata / BUMBLEBEE / "bumblebee_wing_shape.ini")
-    assert shape.area == pytest.approx(0.303, abs=5e-4)       # refdata README: about 0.303 R^2
+    assert shape.area == pytest.approx(0.303, abs=5e-4)  # refdata README: about 0.303 R^2
     x, y = shape.contour()
-    assert y.max() == pytest.approx(1.0, abs=1e-3)            # tip at R = 1 from the pivot
-    assert 0.0 < y.min() < 0.06                                # root just outboard of the pivot
+    assert y.max() == pytest.approx(1.0, abs=1e-3)  # tip at R = 1 from the pivot
+    assert 0.0 < y.min() < 0.06  # root just outboard of the pivot
     wing = bumblebee.wing
     assert wing.span == pytest.approx(y.max())
-    assert wing.area == pytest.approx(shape.area, abs=3e-4)   # includes the tiny root ramp
+    assert wing.area == pytest.approx(shape.area, abs=3e-4)  # includes the tiny root ramp
     r, c = np.asarray(wing.r_over_R), np.asarray(wing.chord)
     assert c[0] == 0.0 and c[-1] == 0.0 and np.all(c[1:-1] > 0)
     assert r[1] * wing.span == pytest.approx(y.min(), abs=1e-4)
@@ -407,8 +437,10 @@ def test_leading_edge_is_the_side_the_wing_moves_toward(bumblebee):
     toward_plus_x = -w[2]
     speed = np.linalg.norm(w, axis=0)
     assert np.mean(toward_plus_x > 0) > 0.95
-    assert np.sum(np.clip(toward_plus_x, None, 0) * speed) / np.sum(np.abs(toward_plus_x)
-                                                                     * speed) > -1e-3
+    assert (
+        np.sum(np.clip(toward_plus_x, None, 0) * speed) / np.sum(np.abs(toward_plus_x) * speed)
+        > -1e-3
+    )
     # hence the feather axis lies behind the leading edge over most of the span
     x_f = np.asarray(bumblebee.wing.feather_axis_offset)
     r = np.asarray(bumblebee.wing.r_over_R)
@@ -422,12 +454,15 @@ def test_housefly_planform_from_the_outline_table(housefly):
 
 def test_wing_shape_ini_errors(tmp_path):
     path = tmp_path / "w.ini"
-    path.write_text("[Wing]\ntype=fourier\na0_wings=0.6\nai_wings=(/0.1 0.2/)\n"
-                    "bi_wings=(/0.1/)\nx0w=0\ny0w=0.5\n")
+    path.write_text(
+        "[Wing]\ntype=fourier\na0_wings=0.6\nai_wings=(/0.1 0.2/)\n"
+        "bi_wings=(/0.1/)\nx0w=0\ny0w=0.5\n"
+    )
     with pytest.raises(CFDDataError, match="ai_wings has 2 values, bi_wings 1"):
         read_wing_shape_ini(path)
-    path.write_text("[Wing]\ntype=fourier\na0_wings=0.2\nai_wings=(/0.3/)\nbi_wings=(/0/)\n"
-                    "x0w=0\ny0w=0.5\n")
+    path.write_text(
+        "[Wing]\ntype=fourier\na0_wings=0.2\nai_wings=(/0.3/)\nbi_wings=(/0/)\nx0w=0\ny0w=0.5\n"
+    )
     with pytest.raises(CFDDataError, match="R\\(theta\\) <= 0"):
         read_wing_shape_ini(path).to_geometry()
 
@@ -443,8 +478,9 @@ def test_run_folder_errors(tmp_path, refdata):
     with pytest.raises(CFDDataError, match="no PARAMS.ini"):
         read_run(tmp_path)
     (tmp_path / "PARAMS.ini").write_text((refdata / HOUSEFLY / "PARAMS.ini").read_text())
-    with pytest.raises(CFDDataError, match="names kinematics file 'kine.ini'.*give the kinematics "
-                                           "file"):
+    with pytest.raises(
+        CFDDataError, match="names kinematics file 'kine.ini'.*give the kinematics file"
+    ):
         read_run(tmp_path)
     with pytest.raises(CFDDataError, match="no \\[Insects\\] section"):
         (tmp_path / "P2.ini").write_text("[Time]\ntime_max=1\n")

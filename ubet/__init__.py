@@ -2,13 +2,13 @@
 
 from .coefficients import Coefficients
 from .errors import (
-                     CaseFileError,
-                     CoefficientError,
-                     ConditionsError,
-                     GeometryError,
-                     KinematicsError,
-                     OutputExistsError,
-                     UBETError,
+    CaseFileError,
+    CoefficientError,
+    ConditionsError,
+    GeometryError,
+    KinematicsError,
+    OutputExistsError,
+    UBETError,
 )
 from .geometry import WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable
@@ -17,8 +17,21 @@ from .simulate import Case, Conditions, Discretisation, simulate
 __version__ = "0.1.0"
 
 __all__ = [
-    "Case", "Coefficients", "Conditions", "Discretisation", "FourierSeries", "Kinematics",
-    "PeriodicTable", "WingGeometry", "simulate", "UBETError", "KinematicsError",
-    "GeometryError", "ConditionsError", "CoefficientError", "CaseFileError",
-    "OutputExistsError", "__version__",
+    "Case",
+    "Coefficients",
+    "Conditions",
+    "Discretisation",
+    "FourierSeries",
+    "Kinematics",
+    "PeriodicTable",
+    "WingGeometry",
+    "simulate",
+    "UBETError",
+    "KinematicsError",
+    "GeometryError",
+    "ConditionsError",
+    "CoefficientError",
+    "CaseFileError",
+    "OutputExistsError",
+    "__version__",
 ]

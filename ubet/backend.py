@@ -18,8 +18,14 @@ import types
 
 import numpy as np
 
-__all__ = ["namespace", "is_symbolic", "is_backend_value", "solve_root", "NUMPY",
-           "ConvergenceError"]
+__all__ = [
+    "namespace",
+    "is_symbolic",
+    "is_backend_value",
+    "solve_root",
+    "NUMPY",
+    "ConvergenceError",
+]
 
 
 class ConvergenceError(RuntimeError):
@@ -147,8 +153,10 @@ def _newton_bisect(residual, lo, hi, x0, params, tol, max_iter):
     xp = namespace(x0, *params)
     x = x0.reshape(-1) + 0.0
     n = x.shape[0]
-    full = [p.reshape(-1) if getattr(p, "ndim", 0) and p.reshape(-1).shape[0] == n else p
-            for p in (_broadcast(p, x0, xp) for p in params)]
+    full = [
+        p.reshape(-1) if getattr(p, "ndim", 0) and p.reshape(-1).shape[0] == n else p
+        for p in (_broadcast(p, x0, xp) for p in params)
+    ]
     lo_a, hi_a = x * 0.0 + lo, x * 0.0 + hi
     step_old = x * 0.0 + (hi - lo)
     idx = None

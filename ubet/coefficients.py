@@ -15,8 +15,14 @@ import numpy as np
 from .backend import is_backend_value
 from .errors import CoefficientError, real
 
-__all__ = ["Coefficients", "lift_drag", "pitching_coefficient", "rotational_coefficient",
-           "LIFT_DRAG_FIELDS", "is_zero"]
+__all__ = [
+    "Coefficients",
+    "lift_drag",
+    "pitching_coefficient",
+    "rotational_coefficient",
+    "LIFT_DRAG_FIELDS",
+    "is_zero",
+]
 
 DEG = np.pi / 180.0
 #: the largest magnitude a numeric coefficient may have (a plausibility bound: beyond it the
@@ -24,9 +30,24 @@ DEG = np.pi / 180.0
 MAX_MAGNITUDE = 1e6
 
 #: Fields of :class:`Coefficients` that define C_L(alpha) and C_D(alpha), in call order.
-LIFT_DRAG_FIELDS = ("cl0", "cl1", "cl_rate", "cl_shift_deg", "cd0", "cd1", "cd_rate",
-                    "cd_shift_deg", "cl_h2", "cl_h4", "cl_h6", "cl_h8", "cd_h2", "cd_h4",
-                    "cd_h6", "cd_h8")
+LIFT_DRAG_FIELDS = (
+    "cl0",
+    "cl1",
+    "cl_rate",
+    "cl_shift_deg",
+    "cd0",
+    "cd1",
+    "cd_rate",
+    "cd_shift_deg",
+    "cl_h2",
+    "cl_h4",
+    "cl_h6",
+    "cl_h8",
+    "cd_h2",
+    "cd_h4",
+    "cd_h6",
+    "cd_h8",
+)
 #: the harmonics of the flexible curves: sin(k alpha) in C_L, cos(k alpha) in C_D
 HARMONICS = (2, 4, 6, 8)
 
@@ -93,14 +114,17 @@ class Coefficients:
     def __post_init__(self):
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if is_backend_value(v) or (f.name in ("c_rot", "added_mass_pitch_factor")
-                                       and v is None):
+            if is_backend_value(v) or (
+                f.name in ("c_rot", "added_mass_pitch_factor") and v is None
+            ):
                 continue
             v = real(v, f"coefficient {f.name}", CoefficientError)
             if abs(v) > MAX_MAGNITUDE:
-                raise CoefficientError(f"coefficient {f.name} = {v:g} is beyond +-"
-                                       f"{MAX_MAGNITUDE:g}; no force coefficient is that large "
-                                       "(the paper's are of order 1)")
+                raise CoefficientError(
+                    f"coefficient {f.name} = {v:g} is beyond +-"
+                    f"{MAX_MAGNITUDE:g}; no force coefficient is that large "
+                    "(the paper's are of order 1)"
+                )
             object.__setattr__(self, f.name, v)
         for name in ("x_cp_translational", "x_cp_rotational", "x_cp_added_mass"):
             v = getattr(self, name)
@@ -130,8 +154,20 @@ class Coefficients:
         return tuple(getattr(self, name) for name in LIFT_DRAG_FIELDS)
 
 
-def lift_drag(alpha, cl0, cl1, cl_rate, cl_shift_deg, cd0, cd1, cd_rate, cd_shift_deg, *harmonics,
-              xp, derivatives=True):
+def lift_drag(
+    alpha,
+    cl0,
+    cl1,
+    cl_rate,
+    cl_shift_deg,
+    cd0,
+    cd1,
+    cd_rate,
+    cd_shift_deg,
+    *harmonics,
+    xp,
+    derivatives=True,
+):
     """C_L, C_D [-] and their derivatives d/d alpha [1/rad]: Dickinson et al. (1999) plus the
     harmonics of the flexible curves (``cl_h2 .. cl_h8, cd_h2 .. cd_h8`` in the order of
     :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics cost nothing).

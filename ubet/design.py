@@ -62,30 +62,37 @@ class HoverDesign:
         from .sweep import _cycle_mean_and_ptp
 
         if hasattr(case, "motion"):
-            raise UBETError("ubet.design takes a hover case ([kinematics]); rigid-wing cases run "
-                            "on NumPy only")
+            raise UBETError(
+                "ubet.design takes a hover case ([kinematics]); rigid-wing cases run on NumPy only"
+            )
         Discretisation(n_time, n_span)
         torch = _torch()
         self.case, self.n_time, self.n_span = case, n_time, n_span
         kin, wing = case.kinematics, case.wing
         self.el = wing.elements(n_span)
         tau = np.arange(n_time) / n_time
-        st = kin.evaluate(tau, 1.0, self.el.r / wing.span)    # d/dtau: rates per unit phase
+        st = kin.evaluate(tau, 1.0, self.el.r / wing.span)  # d/dtau: rates per unit phase
         psi_mean, psi_ptp = _cycle_mean_and_ptp(kin.psi)
         tip_mean, tip_ptp = _cycle_mean_and_ptp(kin.rotation[-1])
         if psi_ptp <= 0 or tip_ptp <= 0:
             raise UBETError("the base case's flapping or rotation angle does not vary")
-        self.base = {"stroke_amplitude_deg": float(np.degrees(psi_ptp)),
-                     "rotation_amplitude_deg": float(np.degrees(tip_ptp)),
-                     "frequency": case.conditions.frequency}
+        self.base = {
+            "stroke_amplitude_deg": float(np.degrees(psi_ptp)),
+            "rotation_amplitude_deg": float(np.degrees(tip_ptp)),
+            "frequency": case.conditions.frequency,
+        }
         means = np.array([_cycle_mean_and_ptp(s)[0] for s in kin.rotation])
         w_root, W = kin.span_weights(self.el.r / wing.span)
         root = 0.0 if kin.root_rotation is None else kin.root_rotation
-        theta_fixed = w_root * root + W @ means                 # (n_span,)
+        theta_fixed = w_root * root + W @ means  # (n_span,)
         t = lambda a: torch.as_tensor(np.ascontiguousarray(a, float), dtype=torch.float64)  # noqa: E731
         self._psi = (psi_mean, t(st.psi - psi_mean), t(st.dpsi), t(st.ddpsi))
-        self._theta = (t(theta_fixed[:, None] + 0.0 * st.theta_r),
-                       t(st.theta_r - theta_fixed[:, None]), t(st.dtheta_r), t(st.ddtheta_r))
+        self._theta = (
+            t(theta_fixed[:, None] + 0.0 * st.theta_r),
+            t(st.theta_r - theta_fixed[:, None]),
+            t(st.dtheta_r),
+            t(st.ddtheta_r),
+        )
         self._psi_ptp, self._tip_ptp = psi_ptp, tip_ptp
         self._weight = t(reversal_weight(st.dpsi, stroke_sign(st.dpsi, st.ddpsi)))
         self._r, self._chord, self._xf = t(self.el.r), t(self.el.chord), t(self.el.x_f)
@@ -103,25 +110,40 @@ class HoverDesign:
         f = p["frequency"]
         m, psi, dpsi, ddpsi = self._psi
         fixed, theta, dtheta, ddtheta = self._theta
-        state = KinematicState(t=torch.as_tensor(self._tau, dtype=torch.float64) / f,
-                               psi=m + ks * psi, dpsi=ks * f * dpsi, ddpsi=ks * f**2 * ddpsi,
-                               theta_r=fixed + kr * theta, dtheta_r=kr * f * dtheta,
-                               ddtheta_r=kr * f**2 * ddtheta, theta_r_stations=None)
+        state = KinematicState(
+            t=torch.as_tensor(self._tau, dtype=torch.float64) / f,
+            psi=m + ks * psi,
+            dpsi=ks * f * dpsi,
+            ddpsi=ks * f**2 * ddpsi,
+            theta_r=fixed + kr * theta,
+            dtheta_r=kr * f * dtheta,
+            ddtheta_r=kr * f**2 * ddtheta,
+            theta_r_stations=None,
+        )
         return state, ks * self._psi_ptp, f
 
     def _params(self, stroke, rotation, frequency):
         torch = _torch()
-        given = {"stroke_amplitude_deg": stroke, "rotation_amplitude_deg": rotation,
-                 "frequency": frequency}
+        given = {
+            "stroke_amplitude_deg": stroke,
+            "rotation_amplitude_deg": rotation,
+            "frequency": frequency,
+        }
         out = {}
         for k, v in given.items():
             v = self.base[k] if v is None else v
-            out[k] = v if isinstance(v, torch.Tensor) else torch.tensor(float(v),
-                                                                        dtype=torch.float64)
+            out[k] = (
+                v if isinstance(v, torch.Tensor) else torch.tensor(float(v), dtype=torch.float64)
+            )
         return out
 
-    def cycle_means(self, stroke_amplitude_deg=None, rotation_amplitude_deg=None,
-                    frequency=None, coefficients=None) -> dict:
+    def cycle_means(
+        self,
+        stroke_amplitude_deg=None,
+        rotation_amplitude_deg=None,
+        frequency=None,
+        coefficients=None,
+    ) -> dict:
         """``{channel: torch scalar}`` for :data:`CHANNELS` (total of all components): L, D,
         M_f as :func:`ubet.simulate` gives them, Z = L, and the mean aerodynamic power P [W].
         ``coefficients`` default: the case's."""
@@ -132,21 +154,21 @@ class HoverDesign:
         state, psi_f, f = self.state(stroke_amplitude_deg, rotation_amplitude_deg, frequency)
         el = SpanElements(r=self._r, dr=self.el.dr, chord=self._chord, x_f=self._xf)
         co = coefficients or self.case.coefficients
-        loads = wing_loads(state, el, psi_f, self.case.conditions.density, co,
-                           self.case.induced_velocity)
-        F_zeta, F_eta, M_xi, P = (sum(loads[c][k] for c in COMPONENTS)
-                                  for k in ("F_zeta", "F_eta", "M_xi", "P"))
+        loads = wing_loads(
+            state, el, psi_f, self.case.conditions.density, co, self.case.induced_velocity
+        )
+        F_zeta, F_eta, M_xi, P = (
+            sum(loads[c][k] for c in COMPONENTS) for k in ("F_zeta", "F_eta", "M_xi", "P")
+        )
         L, D, M_f = lift_drag_feather(F_zeta, F_eta, M_xi, self._weight)
-        return {"L": L.mean(), "D": D.mean(), "M_f": M_f.mean(), "Z": L.mean(),
-                "P": P.mean()}
+        return {"L": L.mean(), "D": D.mean(), "M_f": M_f.mean(), "Z": L.mean(), "P": P.mean()}
 
     def case_at(self, **values):
         """The :class:`~ubet.simulate.Case` these parameters stand for (through
         :func:`ubet.sweep.apply`), for checks and for the NumPy path."""
         from .sweep import apply
 
-        return apply(self.case, {k: float(v) for k, v in values.items()}, self.n_time,
-                     self.n_span)
+        return apply(self.case, {k: float(v) for k, v in values.items()}, self.n_time, self.n_span)
 
     def replace(self, **changes):
         """A design of ``dataclasses.replace(case, **changes)`` (e.g. other coefficients)."""

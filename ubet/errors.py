@@ -89,8 +89,10 @@ def within(value, name: str, low: float, high: float, error=UBETError, hint: str
     (the plausibility bounds of case inputs: outside them the input is a typo or a unit slip)."""
     value = real(value, name, error)
     if not low <= value <= high:
-        raise error(f"{name} = {value:g} is outside the plausible range {low:g} .. {high:g}"
-                    + (f"; {hint}" if hint else ""))
+        raise error(
+            f"{name} = {value:g} is outside the plausible range {low:g} .. {high:g}"
+            + (f"; {hint}" if hint else "")
+        )
     return value
 
 

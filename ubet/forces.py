@@ -105,9 +105,15 @@ def _solve_induced(theta, k, params, tol):
         # rare: elements whose tabulated guess was not close enough; safeguarded Newton there
         kf = (k + 0.0 * theta).reshape(-1)
         try:
-            xr = _newton_bisect(_induced_residual, -0.5 * np.pi, 0.5 * np.pi,
-                                xp.clip(x.reshape(-1)[idx], -1.5, 1.5),
-                                (theta.reshape(-1)[idx], kf[idx], *params), tol, 200)
+            xr = _newton_bisect(
+                _induced_residual,
+                -0.5 * np.pi,
+                0.5 * np.pi,
+                xp.clip(x.reshape(-1)[idx], -1.5, 1.5),
+                (theta.reshape(-1)[idx], kf[idx], *params),
+                tol,
+                200,
+            )
         except ConvergenceError as err:
             raise ConvergenceError(f"induced-velocity equation (1)-(2): {err}") from None
         x = x.reshape(-1)
@@ -152,8 +158,15 @@ def _tabulated_guess(theta, k, params, xp, n_grid=65):
     kg = to_np(k) + np.zeros((1, n_grid))
     grid = np.linspace(t_lo, t_hi, n_grid)[None, :] + 0.0 * kg
     cl, cd, _, _ = lift_drag(grid, *p, xp=NUMPY, derivatives=False)
-    phi = _newton_bisect(_induced_residual, -0.5 * np.pi, 0.5 * np.pi,
-                         _small_angle_root(kg, cl, cd, NUMPY), (grid, kg, *p), 1e-9, 200)
+    phi = _newton_bisect(
+        _induced_residual,
+        -0.5 * np.pi,
+        0.5 * np.pi,
+        _small_angle_root(kg, cl, cd, NUMPY),
+        (grid, kg, *p),
+        1e-9,
+        200,
+    )
     cl, cd, dcl, dcd = lift_drag(grid - phi, *p, xp=NUMPY)
     g_theta = kg * (dcl * np.cos(phi) - dcd * np.sin(phi)) / (1.0 + kg)
     _, g_phi = _induced_residual(phi, grid, kg, *p)
@@ -169,10 +182,9 @@ def _tabulated_guess(theta, k, params, xp, n_grid=65):
     j = i + 1
     w2 = w * w
     v = 1.0 - w
-    return (v * v * ((1.0 + 2.0 * w) * xp.take_along_axis(phi, i, 1)
-                     + w * xp.take_along_axis(slope, i, 1))
-            + w2 * ((3.0 - 2.0 * w) * xp.take_along_axis(phi, j, 1)
-                    - v * xp.take_along_axis(slope, j, 1)))
+    return v * v * (
+        (1.0 + 2.0 * w) * xp.take_along_axis(phi, i, 1) + w * xp.take_along_axis(slope, i, 1)
+    ) + w2 * ((3.0 - 2.0 * w) * xp.take_along_axis(phi, j, 1) - v * xp.take_along_axis(slope, j, 1))
 
 
 def _small_angle_root(k, cl, cd, xp):
@@ -199,8 +211,9 @@ def translational_force(phi, theta, v_t, stroke, chord, rho, co: Coefficients):
     return qc * (cl * c - cd * s), -stroke * qc * (cl * s + cd * c)
 
 
-def translational_moment(f_zeta, f_eta, sin_r, cos_r, stroke, r_dpsi, chord, x_f, rho,
-                         co: Coefficients):
+def translational_moment(
+    f_zeta, f_eta, sin_r, cos_r, stroke, r_dpsi, chord, x_f, rho, co: Coefficients
+):
     """Eqs. (16)-(17): translational moment about the feather axis per unit span [N m / m].
 
     ``stroke C_M rho/2 (r dpsi)^2 c^2`` (C_M of Eq. 15 is positive nose-up, which is +M_xi on
@@ -211,7 +224,8 @@ def translational_moment(f_zeta, f_eta, sin_r, cos_r, stroke, r_dpsi, chord, x_f
     cm = pitching_coefficient(sin_r, stroke * cos_r, co)
     arm = co.x_cp_translational * chord - x_f
     return (stroke * cm) * (0.5 * rho) * (r_dpsi * chord) ** 2 + normal_force_moment(
-        f_zeta, f_eta, sin_r, cos_r, arm)
+        f_zeta, f_eta, sin_r, cos_r, arm
+    )
 
 
 def spanwise_drag(v_span, speed, chord, rho, co: Coefficients):
@@ -240,8 +254,7 @@ def added_mass_acceleration(r, chord, x_f, dpsi, ddpsi, sin_r, cos_r, ddtheta_r)
     return (r * ddpsi) * sin_r + (0.5 * chord - x_f) * (dpsi**2 * (cos_r * sin_r) + ddtheta_r)
 
 
-def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=None,
-                     a_t=None):
+def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=None, a_t=None):
     """Added-mass force per unit span (F_zeta, F_eta) [N/m] and its normal part ``F . n``
     [N/m], with the mass ``pi/4 rho c^2`` per unit span of Eq. (6).
 
@@ -258,12 +271,16 @@ def added_mass_force(a_n, sin_r, cos_r, chord, rho, co: Coefficients, a_n_pitch=
     m = 0.25 * np.pi * rho * chord**2
     if a_n_pitch is None:
         if co.added_mass_pitch_factor is not None:
-            raise CoefficientError("added_mass_pitch_factor needs the split normal acceleration "
-                                   "(pass a_n_pitch)")
+            raise CoefficientError(
+                "added_mass_pitch_factor needs the split normal acceleration (pass a_n_pitch)"
+            )
         f_n = (co.added_mass_factor * m) * a_n
     else:
-        pitch = (co.added_mass_factor if co.added_mass_pitch_factor is None
-                 else co.added_mass_pitch_factor)
+        pitch = (
+            co.added_mass_factor
+            if co.added_mass_pitch_factor is None
+            else co.added_mass_pitch_factor
+        )
         f_n = m * (co.added_mass_factor * a_n + pitch * a_n_pitch)
     f_zeta, f_eta = f_n * cos_r, -f_n * sin_r
     if a_t is not None and not is_zero(co.added_mass_tangential):
@@ -299,8 +316,12 @@ def added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coef
     rotation products of the added mass. ``dtheta_r`` [rad/s] is the section's rate of pitch
     about its span axis (either sign); the force has no moment about the feather axis.
     """
-    tension = (0.25 * np.pi * rho * co.added_mass_pitch_chordwise) * chord**2 * (
-        0.5 * chord - x_f) * dtheta_r**2
+    tension = (
+        (0.25 * np.pi * rho * co.added_mass_pitch_chordwise)
+        * chord**2
+        * (0.5 * chord - x_f)
+        * dtheta_r**2
+    )
     return along_chord(tension, sin_r, cos_r)
 
 
@@ -324,8 +345,18 @@ def rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients):
     return -f_n * cos_r, f_n * sin_r, q * i3
 
 
-def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficients,
-                     speed_ratio=None, mean_chord=None):
+def rotational_force(
+    v_t,
+    dtheta_r,
+    sin_r,
+    cos_r,
+    chord,
+    x_f,
+    rho,
+    co: Coefficients,
+    speed_ratio=None,
+    mean_chord=None,
+):
     """Eqs. (10), (13), (14): rotational force per unit span (F_zeta, F_eta) [N/m] and the normal
     force ``F . n`` [N/m]; ``F_rot = rho V_T c_rot theta_r' c^2`` with c_rot of Eq. (12).
 
@@ -337,9 +368,11 @@ def rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co: Coefficie
     f_rot = (rho * rotational_coefficient(chord, x_f, co) * chord**2) * (v_t * dtheta_r)
     if not is_zero(co.c_rot_omega):
         if speed_ratio is None or mean_chord is None:
-            raise CoefficientError("c_rot_omega needs the rotation rate of Eq. (11): pass "
-                                   "speed_ratio and mean_chord")
+            raise CoefficientError(
+                "c_rot_omega needs the rotation rate of Eq. (11): pass speed_ratio and mean_chord"
+            )
         xp = namespace(dtheta_r)
         f_rot = f_rot + (rho * co.c_rot_omega * chord**2) * (
-            speed_ratio * mean_chord * xp.abs(dtheta_r) * dtheta_r)
+            speed_ratio * mean_chord * xp.abs(dtheta_r) * dtheta_r
+        )
     return f_rot * cos_r, -f_rot * sin_r, -f_rot

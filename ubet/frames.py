@@ -20,12 +20,30 @@ import numpy as np
 from .backend import namespace
 from .errors import UBETError
 
-__all__ = ["stroke_sign", "reversal_weight", "lift_drag_feather", "geometric_aoa",
-           "reference_velocity", "require_flapping", "reference_force", "normalise", "rot_x",
-           "rot_y", "rot_z",
-           "rotation_factors", "stroke_plane_matrix", "stroke_plane_loads", "hover_rotation",
-           "rows", "stack_rows", "dot", "cross", "to_body", "moment_about",
-           "span_loads"]
+__all__ = [
+    "stroke_sign",
+    "reversal_weight",
+    "lift_drag_feather",
+    "geometric_aoa",
+    "reference_velocity",
+    "require_flapping",
+    "reference_force",
+    "normalise",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rotation_factors",
+    "stroke_plane_matrix",
+    "stroke_plane_loads",
+    "hover_rotation",
+    "rows",
+    "stack_rows",
+    "dot",
+    "cross",
+    "to_body",
+    "moment_about",
+    "span_loads",
+]
 
 
 # ----------------------------------------------------------------------------- triples
@@ -52,8 +70,9 @@ def rows(M):
 def stack_rows(R):
     """The inverse of :func:`rows` for NumPy: (n_t, 3, 3)."""
     n = max(np.size(v) for row in R for v in row)
-    return np.stack([np.stack([np.broadcast_to(np.asarray(v, float), (n,)) for v in row], -1)
-                     for row in R], 1)
+    return np.stack(
+        [np.stack([np.broadcast_to(np.asarray(v, float), (n,)) for v in row], -1) for row in R], 1
+    )
 
 
 def to_body(R, v):
@@ -124,8 +143,11 @@ def hover_rotation(psi, dpsi, ddpsi):
     M = ((z, z, o), e_xi, e_eta)
     dM = (X0, tuple(dpsi * v for v in e_eta), tuple(dpsi * v for v in e_back))
     d2 = dpsi * dpsi
-    ddM = (X0, tuple(ddpsi * a + d2 * b for a, b in zip(e_eta, e_back)),
-           tuple(ddpsi * a - d2 * b for a, b in zip(e_back, e_eta)))
+    ddM = (
+        X0,
+        tuple(ddpsi * a + d2 * b for a, b in zip(e_eta, e_back)),
+        tuple(ddpsi * a - d2 * b for a, b in zip(e_back, e_eta)),
+    )
     return M, dM, ddM
 
 
@@ -159,13 +181,18 @@ def span_loads(terms, sk, dr, components, spanwise=None):
         f_y = spanwise if comp == "translational" else None
         F = (integral(f_x), None if f_y is None else integral(f_y), integral(f_z))
         rf = (integral(r * f_x), None if f_y is None else integral(r * f_y), integral(r * f_z))
-        if f_y is None:                               # no load along the span
+        if f_y is None:  # no load along the span
             F, rf = (F[0], 0.0 * F[0], F[2]), (rf[0], 0.0 * rf[0], rf[2])
         m_span = integral(sk["side"] * mx)
-        M = (rf[2], m_span, -rf[0])                   # r y_w x F plus the couple about y_w
+        M = (rf[2], m_span, -rf[0])  # r y_w x F plus the couple about y_w
         power = dot(rf, sk["v_axis_wing"]) + integral(mx * sk["pitch_rate"])
-        out[comp] = {"F": to_body(R, F), "F_wing": F, "M": to_body(R, M), "M_xi": m_span,
-                     "P": -power}
+        out[comp] = {
+            "F": to_body(R, F),
+            "F_wing": F,
+            "M": to_body(R, M),
+            "M_xi": m_span,
+            "P": -power,
+        }
     return out
 
 
@@ -222,8 +249,11 @@ def stroke_plane_loads(motion, t, frequency, F_body, M_pivot_body):
     norm = np.linalg.norm(e_m, axis=1, keepdims=True)
     e_m = np.divide(e_m, norm, out=np.zeros_like(e_m), where=norm > 0)
     F_body, M_pivot_body = np.asarray(F_body), np.asarray(M_pivot_body)
-    return {"L": F_body @ n, "D": -np.sum(F_body * e_m, 1),
-            "M_xi": np.sum(M_pivot_body * M[:, 1, :], 1)}
+    return {
+        "L": F_body @ n,
+        "D": -np.sum(F_body * e_m, 1),
+        "M_xi": np.sum(M_pivot_body * M[:, 1, :], 1),
+    }
 
 
 # ----------------------------------------------------------------------------- normalisation
@@ -237,9 +267,11 @@ def reference_velocity(flapping_amplitude, r2, frequency):
 def require_flapping(amplitude):
     """The stroke amplitude Phi [rad], or a one-line error where the wing does not flap."""
     if not amplitude > 0:
-        raise UBETError("the wing does not flap: flapping amplitude is zero, so the reference "
-                        "velocity U = 2 Phi r2 f, the induced-velocity factor and the "
-                        "coefficients are undefined")
+        raise UBETError(
+            "the wing does not flap: flapping amplitude is zero, so the reference "
+            "velocity U = 2 Phi r2 f, the induced-velocity factor and the "
+            "coefficients are undefined"
+        )
     return amplitude
 
 

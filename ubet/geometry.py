@@ -22,14 +22,18 @@ def _plausible(R, r, c, xf):
     """Raise :class:`GeometryError` for a span, chord or feather-axis offset outside the
     plausibility bounds above."""
     if not SPAN_RANGE[0] <= R <= SPAN_RANGE[1]:
-        raise GeometryError(f"wing span R [m] = {R:g} is outside the plausible range "
-                            f"{SPAN_RANGE[0]:g} .. {SPAN_RANGE[1]:g} m (lengths are in metres)")
+        raise GeometryError(
+            f"wing span R [m] = {R:g} is outside the plausible range "
+            f"{SPAN_RANGE[0]:g} .. {SPAN_RANGE[1]:g} m (lengths are in metres)"
+        )
     c_max = float(np.max(c))
     if c_max > MAX_CHORD_OVER_SPAN * R:
-        raise GeometryError(f"the largest chord, {c_max:g} m, is {c_max / R:.3g} times the span "
-                            f"R = {R:g} m; at most {MAX_CHORD_OVER_SPAN:g} R is plausible for a "
-                            "blade-element model (chords and span are both in metres)")
-    outside = np.maximum(-xf, xf - c) / c_max   # > 0: ahead of the LE or behind the TE
+        raise GeometryError(
+            f"the largest chord, {c_max:g} m, is {c_max / R:.3g} times the span "
+            f"R = {R:g} m; at most {MAX_CHORD_OVER_SPAN:g} R is plausible for a "
+            "blade-element model (chords and span are both in metres)"
+        )
+    outside = np.maximum(-xf, xf - c) / c_max  # > 0: ahead of the LE or behind the TE
     k = int(np.argmax(outside))
     if outside[k] > MAX_FEATHER_AXIS_OUTSIDE:
         where = "ahead of the leading edge" if xf[k] < 0 else "behind the trailing edge"
@@ -37,7 +41,8 @@ def _plausible(R, r, c, xf):
             f"feather-axis offset x_f = {xf[k]:g} m at r/R = {r[k]:g} lies {outside[k]:.3g} "
             f"largest chords ({c_max:g} m) {where} (the chord there is {c[k]:g} m); the "
             f"feather axis must lie within {MAX_FEATHER_AXIS_OUTSIDE:g} largest chord of the "
-            "section (x_f is measured from the leading edge back, in metres)")
+            "section (x_f is measured from the leading edge back, in metres)"
+        )
 
 
 @dataclass(frozen=True)
@@ -95,7 +100,7 @@ class WingGeometry:
         # chord > 0 inside the span; zeros are allowed at the tip and in a root cut-out
         # (leading zeros, e.g. a wing that starts some way out from the pivot)
         first = int(np.argmax(c > 0)) if np.any(c > 0) else c.size
-        inner = c[max(first, 1):-1]
+        inner = c[max(first, 1) : -1]
         if np.any(c < 0) or np.any(inner <= 0):
             bad = np.flatnonzero(c < 0)
             k = int(bad[0]) if bad.size else max(first, 1) + int(np.argmax(inner <= 0))
@@ -105,8 +110,9 @@ class WingGeometry:
             )
         if np.all(c == 0):
             raise GeometryError("chord is zero everywhere; the wing has no area")
-        xf = real_array(np.atleast_1d(self.feather_axis_offset), "feather-axis offset x_f [m]",
-                        GeometryError)
+        xf = real_array(
+            np.atleast_1d(self.feather_axis_offset), "feather-axis offset x_f [m]", GeometryError
+        )
         if xf.size not in (1, r.size):
             raise GeometryError(
                 f"feather-axis offset x_f must be a scalar or one value per chord station "
@@ -116,8 +122,9 @@ class WingGeometry:
         object.__setattr__(self, "span", R)
         object.__setattr__(self, "r_over_R", tuple(r.tolist()))
         object.__setattr__(self, "chord", tuple(c.tolist()))
-        object.__setattr__(self, "feather_axis_offset",
-                           float(xf[0]) if xf.size == 1 else tuple(xf.tolist()))
+        object.__setattr__(
+            self, "feather_axis_offset", float(xf[0]) if xf.size == 1 else tuple(xf.tolist())
+        )
 
     @classmethod
     def from_outlines(cls, span, r_over_R, x_leading, x_trailing):
@@ -159,6 +166,7 @@ class WingGeometry:
         dr = self.span / n
         r = (np.arange(n) + 0.5) * dr
         x = r / self.span
-        xf = np.interp(x, self.r_over_R, np.broadcast_to(self.feather_axis_offset,
-                                                         (len(self.r_over_R),)))
+        xf = np.interp(
+            x, self.r_over_R, np.broadcast_to(self.feather_axis_offset, (len(self.r_over_R),))
+        )
         return SpanElements(r=r, dr=dr, chord=np.interp(x, self.r_over_R, self.chord), x_f=xf)

@@ -20,8 +20,14 @@ from scipy.interpolate import CubicSpline
 
 from .errors import KinematicsError, real, real_array
 
-__all__ = ["FourierSeries", "PeriodicTable", "LoggedSeries", "Kinematics", "KinematicState",
-           "check_angle_range"]
+__all__ = [
+    "FourierSeries",
+    "PeriodicTable",
+    "LoggedSeries",
+    "Kinematics",
+    "KinematicState",
+    "check_angle_range",
+]
 
 #: plausibility bounds of a wing angle [deg]: its amplitude (half the peak-to-peak range over a
 #: wingbeat) and its values; beyond them the input is a typo or radians given as degrees
@@ -119,8 +125,9 @@ class PeriodicTable:
 
     @classmethod
     def from_degrees(cls, tau, values_deg):
-        return cls(tau, tuple(np.radians(real_array(values_deg, "time table values",
-                                                    KinematicsError))))
+        return cls(
+            tau, tuple(np.radians(real_array(values_deg, "time table values", KinematicsError)))
+        )
 
     def evaluate(self, t, frequency):
         """Value [rad], first [rad/s] and second [rad/s^2] time derivatives at times t [s]."""
@@ -144,8 +151,10 @@ class LoggedSeries:
         t = real_array(self.t, "logged times", KinematicsError)
         v = real_array(self.values, "logged angles", KinematicsError)
         if t.ndim != 1 or t.shape != v.shape or t.size < 4:
-            raise KinematicsError(f"a logged angle needs as many times as values, at least 4; "
-                                  f"got {t.size} times and {v.size} values")
+            raise KinematicsError(
+                f"a logged angle needs as many times as values, at least 4; "
+                f"got {t.size} times and {v.size} values"
+            )
         if np.any(np.diff(t) <= 0):
             raise KinematicsError("logged times must be strictly increasing")
         object.__setattr__(self, "t", t)
@@ -156,8 +165,10 @@ class LoggedSeries:
         t = np.asarray(t, dtype=float)
         tol = 2.0 * float(np.max(np.diff(self.t)))
         if t.size and (t.min() < self.t[0] - tol or t.max() > self.t[-1] + tol):
-            raise KinematicsError(f"times {t.min():g} .. {t.max():g} reach outside the logged "
-                                  f"angles ({self.t[0]:g} .. {self.t[-1]:g})")
+            raise KinematicsError(
+                f"times {t.min():g} .. {t.max():g} reach outside the logged "
+                f"angles ({self.t[0]:g} .. {self.t[-1]:g})"
+            )
         s = self._spline
         return s(t), s(t, 1), s(t, 2)
 
@@ -176,13 +187,17 @@ def check_angle_range(series, name: str, error=KinematicsError, n: int = 512) ->
         raise error(f"{name} overflows (its coefficients are too large for double precision)")
     amplitude = 0.5 * float(deg.max() - deg.min())
     if amplitude > MAX_AMPLITUDE_DEG:
-        raise error(f"{name} has an amplitude of {amplitude:.4g} deg (half its range "
-                    f"{deg.min():.4g} .. {deg.max():.4g} deg); at most {MAX_AMPLITUDE_DEG:g} deg "
-                    "is plausible (angles in case files are in degrees)")
+        raise error(
+            f"{name} has an amplitude of {amplitude:.4g} deg (half its range "
+            f"{deg.min():.4g} .. {deg.max():.4g} deg); at most {MAX_AMPLITUDE_DEG:g} deg "
+            "is plausible (angles in case files are in degrees)"
+        )
     peak = float(np.max(np.abs(deg)))
     if peak > MAX_ANGLE_DEG:
-        raise error(f"{name} reaches {peak:.4g} deg; angles beyond +-{MAX_ANGLE_DEG:g} deg are "
-                    "not plausible (angles in case files are in degrees)")
+        raise error(
+            f"{name} reaches {peak:.4g} deg; angles beyond +-{MAX_ANGLE_DEG:g} deg are "
+            "not plausible (angles in case files are in degrees)"
+        )
 
 
 @dataclass(frozen=True)
@@ -237,7 +252,8 @@ class Kinematics:
             )
         if np.any(np.diff(s) <= 0):
             raise KinematicsError(
-                f"span stations r/R must be strictly increasing; got {s.tolist()}")
+                f"span stations r/R must be strictly increasing; got {s.tolist()}"
+            )
         if len(self.rotation) != s.size:
             raise KinematicsError(
                 f"{s.size} span stations but {len(self.rotation)} rotation-angle series; give one "
@@ -251,14 +267,19 @@ class Kinematics:
         object.__setattr__(self, "stations", tuple(s.tolist()))
         object.__setattr__(self, "rotation", tuple(self.rotation))
         if self.root_rotation is not None:
-            object.__setattr__(self, "root_rotation",
-                               real(self.root_rotation, "root rotation angle", KinematicsError))
+            object.__setattr__(
+                self,
+                "root_rotation",
+                real(self.root_rotation, "root rotation angle", KinematicsError),
+            )
         check_angle_range(self.psi, "flapping angle psi")
         for s_i, series in zip(s, self.rotation):
             check_angle_range(series, f"rotation angle theta_r at r/R = {s_i:g}")
         if self.root_rotation is not None and abs(np.degrees(self.root_rotation)) > MAX_ANGLE_DEG:
-            raise KinematicsError(f"root rotation angle {np.degrees(self.root_rotation):.4g} deg "
-                                  f"is beyond +-{MAX_ANGLE_DEG:g} deg")
+            raise KinematicsError(
+                f"root rotation angle {np.degrees(self.root_rotation):.4g} deg "
+                f"is beyond +-{MAX_ANGLE_DEG:g} deg"
+            )
 
     def flapping_amplitude(self, frequency: float = 1.0, n: int = 4096) -> float:
         """Psi_F = max(psi) - min(psi) over a cycle [rad] (peak to peak, as in U = 2 Psi_F r2 f)."""
@@ -308,7 +329,12 @@ class Kinematics:
         root = 0.0 if self.root_rotation is None else self.root_rotation
         theta = w_root[:, None] * root + W @ st[:, 0]
         return KinematicState(
-            t=t, psi=psi, dpsi=dpsi, ddpsi=ddpsi,
-            theta_r=theta, dtheta_r=W @ st[:, 1], ddtheta_r=W @ st[:, 2],
+            t=t,
+            psi=psi,
+            dpsi=dpsi,
+            ddpsi=ddpsi,
+            theta_r=theta,
+            dtheta_r=W @ st[:, 1],
+            ddtheta_r=W @ st[:, 2],
             theta_r_stations=st[:, 0],
         )

@@ -10,24 +10,41 @@ from .errors import UBETError
 from .io import check_writable, load_case, write_netcdf
 from .simulate import simulate
 
-__all__ = ["DEFAULT_DATA", "CASES", "read_tables", "run_paper", "format_comparison",
-           "comparison_markdown"]
+__all__ = [
+    "DEFAULT_DATA",
+    "CASES",
+    "read_tables",
+    "run_paper",
+    "format_comparison",
+    "comparison_markdown",
+]
 
 # The package data (ubet/data/paper_kubeetle, in the wheel too). ``files`` of a regular package
 # installed as files (pip always unpacks wheels) is a file-system path.
 DEFAULT_DATA = Path(str(files("ubet") / "data" / "paper_kubeetle"))
-CASES = {"chi_m10": "chi = -10 deg (nose-up)", "chi_0": "chi = 0 deg (normal)",
-         "chi_p20": "chi = 20 deg (nose-down)"}
-_VARIABLE = {"L+": "L_plus", "D+": "D_plus", "M_f+": "M_f_plus", "Z+": "Z_plus",
-             "Y+": "Y_plus", "M+": "M_plus"}
+CASES = {
+    "chi_m10": "chi = -10 deg (nose-up)",
+    "chi_0": "chi = 0 deg (normal)",
+    "chi_p20": "chi = 20 deg (nose-down)",
+}
+_VARIABLE = {
+    "L+": "L_plus",
+    "D+": "D_plus",
+    "M_f+": "M_f_plus",
+    "Z+": "Z_plus",
+    "Y+": "Y_plus",
+    "M+": "M_plus",
+}
 
 
 def read_tables(data_dir=DEFAULT_DATA):
     """Rows of ``paper_tables.csv``: case, chi_deg, table, quantity, ubet, cfd."""
     path = Path(data_dir) / "paper_tables.csv"
     if not path.is_file():
-        raise UBETError(f"paper tables not found at {path}; pass the folder of the bundled paper "
-                        f"data ({DEFAULT_DATA}) with --data")
+        raise UBETError(
+            f"paper tables not found at {path}; pass the folder of the bundled paper "
+            f"data ({DEFAULT_DATA}) with --data"
+        )
     with path.open() as fh:
         rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     for row in rows:
@@ -60,12 +77,24 @@ def run_paper(out_dir, data_dir=DEFAULT_DATA, overwrite=False, engine="auto", fi
         row["ours"] = float(ds[_VARIABLE[row["quantity"]]].sel(component="total").mean())
         row["diff_percent"] = 100.0 * (row["ours"] - row["ubet"]) / abs(row["ubet"])
     with (out_dir / "paper_comparison.csv").open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=["case", "chi_deg", "table", "quantity", "ours",
-                                                "ubet", "diff_percent", "cfd"])
+        writer = csv.DictWriter(
+            fh,
+            fieldnames=[
+                "case",
+                "chi_deg",
+                "table",
+                "quantity",
+                "ours",
+                "ubet",
+                "diff_percent",
+                "cfd",
+            ],
+        )
         writer.writeheader()
         for row in rows:
-            writer.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v)
-                             for k, v in row.items()})
+            writer.writerow(
+                {k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in row.items()}
+            )
     (out_dir / "paper_comparison.md").write_text(comparison_markdown(rows) + "\n")
     if figures:
         import matplotlib.pyplot as plt
@@ -86,7 +115,7 @@ def _shown(rows):
     """The rows shown in the comparison tables, case by case in the order of ``CASES``: all
     but Table 3's Z+ (identical to L+)."""
     shown = [r for r in rows if not (r["table"] == "3" and r["quantity"] == "Z+")]
-    return sorted(shown, key=lambda r: list(CASES).index(r["case"]))   # stable: table order kept
+    return sorted(shown, key=lambda r: list(CASES).index(r["case"]))  # stable: table order kept
 
 
 def _diff(row) -> str:
@@ -99,11 +128,14 @@ def _diff(row) -> str:
 
 def format_comparison(rows) -> str:
     """A plain-text table of the comparison for the terminal."""
-    lines = [f"{'case':8s} {'mean':5s} {'ours':>8s} {'paper UBET':>11s} {'diff':>8s} "
-             f"{'paper CFD':>10s}"]
+    lines = [
+        f"{'case':8s} {'mean':5s} {'ours':>8s} {'paper UBET':>11s} {'diff':>8s} {'paper CFD':>10s}"
+    ]
     for row in _shown(rows):
-        lines.append(f"{row['case']:8s} {row['quantity']:5s} {row['ours']:8.3f} "
-                     f"{row['ubet']:11.2f} {_diff(row):>8s} {row['cfd']:10.2f}")
+        lines.append(
+            f"{row['case']:8s} {row['quantity']:5s} {row['ours']:8.3f} "
+            f"{row['ubet']:11.2f} {_diff(row):>8s} {row['cfd']:10.2f}"
+        )
     return "\n".join(lines)
 
 
@@ -115,6 +147,8 @@ def comparison_markdown(rows) -> str:
     for row in _shown(rows):
         label = CASES[row["case"]] if row["case"] != previous else ""
         previous = row["case"]
-        lines.append(f"| {label} | {row['quantity']} | {row['ours']:.3f} | {row['ubet']:.2f} | "
-                     f"{_diff(row)} | {row['cfd']:.2f} |")
+        lines.append(
+            f"| {label} | {row['quantity']} | {row['ours']:.3f} | {row['ubet']:.2f} | "
+            f"{_diff(row)} | {row['cfd']:.2f} |"
+        )
     return "\n".join(lines)

@@ -10,13 +10,29 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_kinematics", "plot_components", "figure_forces", "figure_body", "figure_rigid",
-           "figure_bands"]
+__all__ = [
+    "plot_kinematics",
+    "plot_components",
+    "figure_forces",
+    "figure_body",
+    "figure_rigid",
+    "figure_bands",
+]
 
-_STYLE = {"total": dict(color="k", lw=1.8), "translational": dict(color="C0", ls="--"),
-          "rotational": dict(color="C3", ls="-."), "added_mass": dict(color="C2", ls=":")}
-_LABEL = {"L_plus": "$L^+$", "D_plus": "$D^+$", "M_f_plus": "$M_f^+$", "Y_plus": "$Y^+$",
-          "Z_plus": "$Z^+$", "M_plus": "$M^+$"}
+_STYLE = {
+    "total": dict(color="k", lw=1.8),
+    "translational": dict(color="C0", ls="--"),
+    "rotational": dict(color="C3", ls="-."),
+    "added_mass": dict(color="C2", ls=":"),
+}
+_LABEL = {
+    "L_plus": "$L^+$",
+    "D_plus": "$D^+$",
+    "M_f_plus": "$M_f^+$",
+    "Y_plus": "$Y^+$",
+    "Z_plus": "$Z^+$",
+    "M_plus": "$M^+$",
+}
 
 
 def _axes(ax):
@@ -51,8 +67,9 @@ def plot_components(ds, name, ax=None, reference=None):
     fig, ax = _axes(ax)
     t = ds.t_over_T.values
     for comp in ds.component.values:
-        ax.plot(t, ds[name].sel(component=comp), label=str(comp).replace("_", " "),
-                **_STYLE[str(comp)])
+        ax.plot(
+            t, ds[name].sel(component=comp), label=str(comp).replace("_", " "), **_STYLE[str(comp)]
+        )
     if reference is not None:
         rt, rv, rlabel = reference
         ax.plot(rt, rv, color="C1", lw=1.4, label=rlabel)
@@ -78,8 +95,14 @@ def figure_forces(ds, title=None):
 
 def figure_body(cases: dict, title="Body-frame force and moment (Fig. 14)"):
     """Y+ and M+ for each case in ``{label: Dataset}``, side by side."""
-    fig, axes = plt.subplots(2, len(cases), figsize=(4 * len(cases), 5.5), sharex=True,
-                             squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(
+        2,
+        len(cases),
+        figsize=(4 * len(cases), 5.5),
+        sharex=True,
+        squeeze=False,
+        constrained_layout=True,
+    )
     for j, (label, ds) in enumerate(cases.items()):
         for i, name in enumerate(("Y_plus", "M_plus")):
             plot_components(ds, name, axes[i, j])
@@ -115,16 +138,20 @@ def figure_bands(phase, rows, title):
     widest first, "predictive" lighter than "coefficient"), the model's ``mean`` and, where
     given, the ``reference``. ``rows``: dicts with channel, unit, mean, bands, reference
     (optional) and title."""
-    fig, axes = plt.subplots(len(rows), 1, figsize=(6.5, 1.9 * len(rows) + 0.6), sharex=True,
-                             squeeze=False, constrained_layout=True)
-    shade = {"surrogate": ("C2", 0.25), "predictive": ("C0", 0.18),
-             "coefficient": ("C0", 0.45)}
+    fig, axes = plt.subplots(
+        len(rows),
+        1,
+        figsize=(6.5, 1.9 * len(rows) + 0.6),
+        sharex=True,
+        squeeze=False,
+        constrained_layout=True,
+    )
+    shade = {"surrogate": ("C2", 0.25), "predictive": ("C0", 0.18), "coefficient": ("C0", 0.45)}
     for ax, row in zip(axes[:, 0], rows):
         for kind, (color, alpha) in shade.items():
             if kind in row["bands"]:
                 lo, hi = row["bands"][kind]
-                ax.fill_between(phase, lo, hi, color=color, alpha=alpha, lw=0,
-                                label=f"94% {kind}")
+                ax.fill_between(phase, lo, hi, color=color, alpha=alpha, lw=0, label=f"94% {kind}")
         ax.plot(phase, row["mean"], color="C0", lw=1.2, label="model (posterior mean)")
         if row.get("reference") is not None:
             ax.plot(phase, row["reference"], color="C1", lw=1.2, label="reference")

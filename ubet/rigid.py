@@ -46,10 +46,24 @@ from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_ra
 from .sections import COMPONENTS, Twist, hover_twist, motion_loads, section_kinematics
 from .simulate import Conditions, Discretisation
 
-__all__ = ["rot_x", "rot_y", "rot_z", "WingAngleMotion", "HoverMotion", "Twist",
-           "section_kinematics", "RigidSections", "prepare_rigid", "rigid_loads",
-           "simulate_rigid", "angular_velocity", "stroke_plane_loads",
-           "project", "RigidCase", "simulate_case"]
+__all__ = [
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "WingAngleMotion",
+    "HoverMotion",
+    "Twist",
+    "section_kinematics",
+    "RigidSections",
+    "prepare_rigid",
+    "rigid_loads",
+    "simulate_rigid",
+    "angular_velocity",
+    "stroke_plane_loads",
+    "project",
+    "RigidCase",
+    "simulate_case",
+]
 
 
 def _chain(factors):
@@ -63,8 +77,11 @@ def _chain(factors):
 
 def _angle_factor(axis, sign, value, d1, d2):
     R, dR, ddR = rotation_factors(axis, sign * value)
-    return R, sign * d1[:, None, None] * dR, sign * d2[:, None, None] * dR + (
-        d1**2)[:, None, None] * ddR
+    return (
+        R,
+        sign * d1[:, None, None] * dR,
+        sign * d2[:, None, None] * dR + (d1**2)[:, None, None] * ddR,
+    )
 
 
 _SERIES = (FourierSeries, PeriodicTable)
@@ -103,16 +120,20 @@ class WingAngleMotion:
             raise KinematicsError(f"side must be 'right' or 'left', got {self.side!r}")
         for name in ("phi", "alpha", "theta"):
             if not hasattr(getattr(self, name), "evaluate"):
-                raise KinematicsError(f"{name} must be a series with evaluate(t, f), such as "
-                                      "FourierSeries or PeriodicTable")
+                raise KinematicsError(
+                    f"{name} must be a series with evaluate(t, f), such as "
+                    "FourierSeries or PeriodicTable"
+                )
         for name in ("body_attitude", "pivot", "free_stream"):
             v = real_array(getattr(self, name), name, KinematicsError)
             if v.shape != (3,):
                 raise KinematicsError(f"{name} must have 3 components, got {v.shape}")
             object.__setattr__(self, name, tuple(v.tolist()))
-        object.__setattr__(self, "stroke_plane",
-                           float(real_array([self.stroke_plane], "stroke_plane",
-                                            KinematicsError)[0]))
+        object.__setattr__(
+            self,
+            "stroke_plane",
+            float(real_array([self.stroke_plane], "stroke_plane", KinematicsError)[0]),
+        )
         for name in ("phi", "alpha", "theta"):
             check_angle_range(getattr(self, name), f"wing angle {name}")
 
@@ -122,8 +143,9 @@ class WingAngleMotion:
         return rot_x(psi) @ rot_y(beta) @ rot_z(gamma)
 
     def angles(self, t, frequency):
-        return {name: getattr(self, name).evaluate(t, frequency)
-                for name in ("phi", "alpha", "theta")}
+        return {
+            name: getattr(self, name).evaluate(t, frequency) for name in ("phi", "alpha", "theta")
+        }
 
     def rotation(self, t, frequency):
         """Body -> wing rotation M(t) and its first two time derivatives, (n_t, 3, 3) each."""
@@ -133,9 +155,14 @@ class WingAngleMotion:
         sign = -1.0 if self.side == "right" else 1.0
         stroke = stroke_plane_matrix(self.stroke_plane, self.side)
         const = (np.broadcast_to(stroke, (n, 3, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3, 3)))
-        return _chain([_angle_factor("y", sign, *ang["alpha"]),
-                       _angle_factor("z", 1.0, *ang["theta"]),
-                       _angle_factor("x", sign, *ang["phi"]), const])
+        return _chain(
+            [
+                _angle_factor("y", sign, *ang["alpha"]),
+                _angle_factor("z", 1.0, *ang["theta"]),
+                _angle_factor("x", sign, *ang["phi"]),
+                const,
+            ]
+        )
 
     def free_stream_body(self):
         return self.body_matrix() @ np.asarray(self.free_stream)
@@ -225,20 +252,32 @@ class RigidSections:
         frequency, times and span division)."""
         if t is None:
             t = np.arange(n_time) / (n_time * frequency)
-        same = {"motion": motion is self.motion, "wing": wing is self.wing,
-                "frequency": frequency == self.frequency,
-                "times t": np.shape(t) == self.t.shape and bool(np.all(t == self.t)),
-                "n_span": n_span == self.elements.r.size,
-                "twist": twist is None or twist is self.twist_argument}
+        same = {
+            "motion": motion is self.motion,
+            "wing": wing is self.wing,
+            "frequency": frequency == self.frequency,
+            "times t": np.shape(t) == self.t.shape and bool(np.all(t == self.t)),
+            "n_span": n_span == self.elements.r.size,
+            "twist": twist is None or twist is self.twist_argument,
+        }
         differ = [k for k, v in same.items() if not v]
         if differ:
-            raise UBETError(f"sections were prepared with another {', '.join(differ)}; prepare "
-                            "them (ubet.rigid.prepare_rigid) from the arguments of this "
-                            "simulation")
+            raise UBETError(
+                f"sections were prepared with another {', '.join(differ)}; prepare "
+                "them (ubet.rigid.prepare_rigid) from the arguments of this "
+                "simulation"
+            )
 
 
-def prepare_rigid(motion, wing: WingGeometry, frequency: float, t=None, n_time: int = 1000,
-                  n_span: int = 100, twist=None) -> RigidSections:
+def prepare_rigid(
+    motion,
+    wing: WingGeometry,
+    frequency: float,
+    t=None,
+    n_time: int = 1000,
+    n_span: int = 100,
+    twist=None,
+) -> RigidSections:
     """The coefficient-free part of :func:`simulate_rigid` with these arguments (same meaning),
     to pass to it (``sections=``) or to :func:`rigid_loads` for many coefficient sets."""
     f = positive(frequency, "flapping frequency f [Hz]", UBETError)
@@ -252,13 +291,28 @@ def prepare_rigid(motion, wing: WingGeometry, frequency: float, t=None, n_time: 
     u_inf = np.asarray(motion.free_stream_body(), dtype=float)
     amplitude = require_flapping(motion.stroke_amplitude(f))
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, resolved)
-    return RigidSections(motion, wing, f, t, el, (M, dM, ddM), resolved, twist, u_inf,
-                         np.asarray(motion.body_matrix(), dtype=float), amplitude, sk)
+    return RigidSections(
+        motion,
+        wing,
+        f,
+        t,
+        el,
+        (M, dM, ddM),
+        resolved,
+        twist,
+        u_inf,
+        np.asarray(motion.body_matrix(), dtype=float),
+        amplitude,
+        sk,
+    )
 
 
-def rigid_loads(sections: RigidSections, density: float = 1.225,
-                coefficients: Coefficients | None = None,
-                induced_velocity: bool | None = None) -> dict:
+def rigid_loads(
+    sections: RigidSections,
+    density: float = 1.225,
+    coefficients: Coefficients | None = None,
+    induced_velocity: bool | None = None,
+) -> dict:
     """The loads of :func:`simulate_rigid` as arrays, without the Dataset: ``F_body``,
     ``M_body``, ``F_global``, ``M_global``, ``F_wing`` (component, time, axis) and ``M_xi``,
     ``P_aero`` (component, time), components ``("total", *COMPONENTS)``; the same values and
@@ -269,9 +323,20 @@ def rigid_loads(sections: RigidSections, density: float = 1.225,
     if induced_velocity is None:
         induced_velocity = sections.still_air
     M, dM, ddM = sections.rotation
-    loads, _ = motion_loads(M, dM, ddM, sections.elements, sections.wing.span,
-                            sections.free_stream_body, sections.twist, sections.amplitude, rho,
-                            co, induced_velocity, sk=sections.sk)
+    loads, _ = motion_loads(
+        M,
+        dM,
+        ddM,
+        sections.elements,
+        sections.wing.span,
+        sections.free_stream_body,
+        sections.twist,
+        sections.amplitude,
+        rho,
+        co,
+        induced_velocity,
+        sk=sections.sk,
+    )
 
     def stacked(key, vector=True):
         """(component, time[, axis]) with the total first."""
@@ -280,15 +345,31 @@ def rigid_loads(sections: RigidSections, density: float = 1.225,
 
     F_b, M_b = stacked("F"), stacked("M")
     Mg = sections.body_matrix.T
-    return {"F_body": F_b, "M_body": M_b, "F_global": F_b @ Mg.T, "M_global": M_b @ Mg.T,
-            "F_wing": stacked("F_wing"), "M_xi": stacked("M_xi", False),
-            "P_aero": stacked("P", False)}
+    return {
+        "F_body": F_b,
+        "M_body": M_b,
+        "F_global": F_b @ Mg.T,
+        "M_global": M_b @ Mg.T,
+        "F_wing": stacked("F_wing"),
+        "M_xi": stacked("M_xi", False),
+        "P_aero": stacked("P", False),
+    }
 
 
-def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float = 1.225,
-                   coefficients: Coefficients | None = None, t=None, n_time: int = 1000,
-                   n_span: int = 100, induced_velocity: bool | None = None, twist=None,
-                   name: str = "rigid", sections: RigidSections | None = None) -> xr.Dataset:
+def simulate_rigid(
+    motion,
+    wing: WingGeometry,
+    frequency: float,
+    density: float = 1.225,
+    coefficients: Coefficients | None = None,
+    t=None,
+    n_time: int = 1000,
+    n_span: int = 100,
+    induced_velocity: bool | None = None,
+    twist=None,
+    name: str = "rigid",
+    sections: RigidSections | None = None,
+) -> xr.Dataset:
     """Loads of a rigid (optionally twisted) wing under ``motion`` at times ``t`` [s]
     (default: ``n_time`` steps of one cycle).
 
@@ -307,8 +388,15 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     if sections is None:
         sections = prepare_rigid(motion, wing, f, t, n_time, n_span, twist)
     else:
-        sections.check(motion, wing, f, None if t is None else real_array(t, "times t [s]"),
-                       n_time, n_span, twist)
+        sections.check(
+            motion,
+            wing,
+            f,
+            None if t is None else real_array(t, "times t [s]"),
+            n_time,
+            n_span,
+            twist,
+        )
     if induced_velocity is None:
         induced_velocity = sections.still_air
     out = rigid_loads(sections, rho, coefficients, induced_velocity)
@@ -320,37 +408,75 @@ def simulate_rigid(motion, wing: WingGeometry, frequency: float, density: float 
     dims = ("component", "time", "axis")
     data = {
         "F_body": (dims, F_b, {"units": "N", "long_name": "force on the wing, body frame"}),
-        "M_body": (dims, out["M_body"], {"units": "N m",
-                                         "long_name": "moment about the pivot, body frame"}),
+        "M_body": (
+            dims,
+            out["M_body"],
+            {"units": "N m", "long_name": "moment about the pivot, body frame"},
+        ),
         "F_global": (dims, F_g, {"units": "N", "long_name": "force, global frame"}),
-        "M_global": (dims, out["M_global"], {"units": "N m",
-                                             "long_name": "moment about the pivot, global"}),
-        "F_wing": (dims, out["F_wing"], {"units": "N", "long_name": "force, wing frame (x_w "
-                                                                    "leading edge, y_w span)"}),
-        "M_xi": (("component", "time"), out["M_xi"], {"units": "N m", "long_name": "moment "
-                                                      "about the span (feather) axis +y_w"}),
-        "P_aero": (("component", "time"), out["P_aero"], {"units": "W", "long_name":
-                                                          "aerodynamic power, -sum of load . "
-                                                          "velocity (= -omega . M_pivot for an "
-                                                          "untwisted wing)"}),
-        "omega_body": (("time", "axis"), angular_velocity(M, dM),
-                       {"units": "rad s-1", "long_name": "wing angular velocity relative to "
-                        "the body, body frame"}),
+        "M_global": (
+            dims,
+            out["M_global"],
+            {"units": "N m", "long_name": "moment about the pivot, global"},
+        ),
+        "F_wing": (
+            dims,
+            out["F_wing"],
+            {"units": "N", "long_name": "force, wing frame (x_w leading edge, y_w span)"},
+        ),
+        "M_xi": (
+            ("component", "time"),
+            out["M_xi"],
+            {"units": "N m", "long_name": "moment about the span (feather) axis +y_w"},
+        ),
+        "P_aero": (
+            ("component", "time"),
+            out["P_aero"],
+            {
+                "units": "W",
+                "long_name": "aerodynamic power, -sum of load . "
+                "velocity (= -omega . M_pivot for an "
+                "untwisted wing)",
+            },
+        ),
+        "omega_body": (
+            ("time", "axis"),
+            angular_velocity(M, dM),
+            {
+                "units": "rad s-1",
+                "long_name": "wing angular velocity relative to the body, body frame",
+            },
+        ),
         "F_body_plus": (dims, F_b / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
         "F_global_plus": (dims, F_g / q, {"units": "1", "long_name": "2 F / (rho U^2 S)"}),
         # copies: the Dataset must not share memory with the prepared sections
-        "aoa_r2": ("time", _at_r2(sk["theta"], el.r, wing.r2).copy(),
-                   {"units": "rad", "long_name": "geometric AoA at r2"}),
+        "aoa_r2": (
+            "time",
+            _at_r2(sk["theta"], el.r, wing.r2).copy(),
+            {"units": "rad", "long_name": "geometric AoA at r2"},
+        ),
         "v_t_r2": ("time", _at_r2(sk["v_t"], el.r, wing.r2).copy(), {"units": "m s-1"}),
     }
     return xr.Dataset(
         data,
-        coords={"time": ("time", t.copy(), {"units": "s"}), "t_over_T": ("time", t * f),
-                "component": ["total", *COMPONENTS], "axis": ["x", "y", "z"]},
-        attrs={"case": name, "frequency_Hz": f, "density_kg_m3": rho, "U_m_s": U,
-               "area_m2": wing.area, "mean_chord_m": wing.mean_chord, "r2_m": wing.r2,
-               "stroke_amplitude_rad": amplitude, "induced_velocity": int(induced_velocity),
-               "model": "UBET, general rigid-wing kinematics (FLUSI convention)"},
+        coords={
+            "time": ("time", t.copy(), {"units": "s"}),
+            "t_over_T": ("time", t * f),
+            "component": ["total", *COMPONENTS],
+            "axis": ["x", "y", "z"],
+        },
+        attrs={
+            "case": name,
+            "frequency_Hz": f,
+            "density_kg_m3": rho,
+            "U_m_s": U,
+            "area_m2": wing.area,
+            "mean_chord_m": wing.mean_chord,
+            "r2_m": wing.r2,
+            "stroke_amplitude_rad": amplitude,
+            "induced_velocity": int(induced_velocity),
+            "model": "UBET, general rigid-wing kinematics (FLUSI convention)",
+        },
     )
 
 
@@ -411,13 +537,18 @@ class RigidCase:
         Discretisation(self.n_time, self.n_span)
         object.__setattr__(self, "frequency", cond.frequency)
         object.__setattr__(self, "density", cond.density)
-        if isinstance(self.cycle, bool) or not isinstance(self.cycle, (int, np.integer)) \
-                or self.cycle < 0:
-            raise UBETError(f"cycle must be an integer >= 0 (the wingbeat simulated), got "
-                            f"{self.cycle!r}")
+        if (
+            isinstance(self.cycle, bool)
+            or not isinstance(self.cycle, (int, np.integer))
+            or self.cycle < 0
+        ):
+            raise UBETError(
+                f"cycle must be an integer >= 0 (the wingbeat simulated), got {self.cycle!r}"
+            )
         if self.induced_velocity not in (None, True, False):
-            raise UBETError(f"induced_velocity must be None, True or False, got "
-                            f"{self.induced_velocity!r}")
+            raise UBETError(
+                f"induced_velocity must be None, True or False, got {self.induced_velocity!r}"
+            )
 
     def times(self) -> np.ndarray:
         """t = (cycle + i/n_time)/f [s], i = 0..n_time-1."""
@@ -429,15 +560,33 @@ def simulate_case(case: RigidCase) -> xr.Dataset:
     angles ``phi``, ``alpha``, ``theta`` [rad] and the case's description, source and
     provenance (JSON) added."""
     t, f = case.times(), case.frequency
-    ds = simulate_rigid(case.motion, case.wing, f, case.density, case.coefficients, t=t,
-                        n_span=case.n_span, induced_velocity=case.induced_velocity,
-                        name=case.name)
-    long = {"phi": "positional (stroke) angle", "alpha": "feathering angle",
-            "theta": "deviation angle"}
+    ds = simulate_rigid(
+        case.motion,
+        case.wing,
+        f,
+        case.density,
+        case.coefficients,
+        t=t,
+        n_span=case.n_span,
+        induced_velocity=case.induced_velocity,
+        name=case.name,
+    )
+    long = {
+        "phi": "positional (stroke) angle",
+        "alpha": "feathering angle",
+        "theta": "deviation angle",
+    }
     for key, (value, _, _) in case.motion.angles(t, f).items():
         ds[key] = ("time", value, {"units": "rad", "long_name": long[key] + " (FLUSI)"})
-    ds.attrs.update({"description": case.description, "source": case.source,
-                     "side": case.motion.side, "cycle": int(case.cycle),
-                     "n_time": case.n_time, "n_span": case.n_span,
-                     "provenance": json.dumps(case.provenance)})
+    ds.attrs.update(
+        {
+            "description": case.description,
+            "source": case.source,
+            "side": case.motion.side,
+            "cycle": int(case.cycle),
+            "n_time": case.n_time,
+            "n_span": case.n_span,
+            "provenance": json.dumps(case.provenance),
+        }
+    )
     return ds

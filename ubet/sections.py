@@ -25,8 +25,14 @@ from .backend import namespace
 from .coefficients import Coefficients, is_zero
 from .frames import dot, rows, span_loads
 
-__all__ = ["COMPONENTS", "Twist", "hover_twist", "section_kinematics", "section_loads",
-           "motion_loads"]
+__all__ = [
+    "COMPONENTS",
+    "Twist",
+    "hover_twist",
+    "section_kinematics",
+    "section_loads",
+    "motion_loads",
+]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
 
@@ -68,8 +74,14 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     R, dR, ddR = rows(M), rows(dM), rows(ddM)
     (X, Y, Z), (dX, dY, dZ), (ddX, ddY, ddZ) = R, dR, ddR
     rr = r[:, None]
-    xp = namespace(Y[0], dY[0], ddY[0], rr, chord,
-                   *(() if twist is None else (twist.delta, twist.ddelta, twist.dddelta)))
+    xp = namespace(
+        Y[0],
+        dY[0],
+        ddY[0],
+        rr,
+        chord,
+        *(() if twist is None else (twist.delta, twist.ddelta, twist.dddelta)),
+    )
     u = [float(u_inf_body[i]) for i in range(3)]
     still_air = not any(u)
     # the feather-axis point's velocity through the air and acceleration, in wing axes
@@ -96,7 +108,7 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     d_e0 = -cd * mz - sd * mx
     side = xp.where(d_e0 > 0, -1.0, 1.0)
     sin_t = xp.clip(-side * d_e0, 0.0, 1.0)
-    cos_t = cd * mx - sd * mz                                 # -d . e_eta'
+    cos_t = cd * mx - sd * mz  # -d . e_eta'
     # wing angular velocity: [omega_w]x = M dM^T, so omega . y_w = X . dZ = -Z . dX
     omega_span = 0.5 * (dot(X, dZ) - dot(Z, dX))
     pitch = side * (omega_span + w1)
@@ -105,23 +117,54 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     # - ddX. On the normal, with the rows orthonormal (X.X = Z.Z = 1, X.Z = 0, and so
     # X.dX = Z.dZ = 0, X.dZ + Z.dX = 0): d'' . (sd X + cd Z) = w2 + sd^2 ddZ.X
     # + sd cd (ddZ.Z - ddX.X) - cd^2 ddX.Z
-    dd_n = (w2 + (sd * sd) * dot(ddZ, X) + (sd * cd) * (dot(ddZ, Z) - dot(ddX, X))
-            - (cd * cd) * dot(ddX, Z))
+    dd_n = (
+        w2
+        + (sd * sd) * dot(ddZ, X)
+        + (sd * cd) * (dot(ddZ, Z) - dot(ddX, X))
+        - (cd * cd) * dot(ddX, Z)
+    )
     a_n_axis = side * (sd * ax + cd * az)
     a_n_pitch = (0.5 * chord - x_f)[:, None] * side * dd_n
     return {
-        "theta": xp.arctan2(sin_t, cos_t), "sin": sin_t, "cos": cos_t, "v_t": v_t,
-        "pitch_rate": pitch, "a_n": a_n_axis + a_n_pitch,   # mid-chord normal acceleration
-        "a_n_axis": a_n_axis, "a_n_pitch": a_n_pitch, "a_t": sd * az - cd * ax,
-        "v_span": vy, "v_wing": (vx, vy, vz), "side": side,
-        "e_eta": (mx, 0.0, mz), "e_zeta": (side * mz, 0.0, -side * mx), "e_xi": (0.0, side, 0.0),
-        "rotation": R, "r": rr, "v_axis_wing": v_axis,
+        "theta": xp.arctan2(sin_t, cos_t),
+        "sin": sin_t,
+        "cos": cos_t,
+        "v_t": v_t,
+        "pitch_rate": pitch,
+        "a_n": a_n_axis + a_n_pitch,  # mid-chord normal acceleration
+        "a_n_axis": a_n_axis,
+        "a_n_pitch": a_n_pitch,
+        "a_t": sd * az - cd * ax,
+        "v_span": vy,
+        "v_wing": (vx, vy, vz),
+        "side": side,
+        "e_eta": (mx, 0.0, mz),
+        "e_zeta": (side * mz, 0.0, -side * mx),
+        "e_xi": (0.0, side, 0.0),
+        "rotation": R,
+        "r": rr,
+        "v_axis_wing": v_axis,
     }
 
 
-def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f, rho,
-                  co: Coefficients, speed_ratio=None, mean_chord=None, a_n_pitch=None,
-                  a_t=None):
+def section_loads(
+    theta,
+    sin_r,
+    cos_r,
+    stroke,
+    v_t,
+    dtheta_r,
+    a_n,
+    k,
+    chord,
+    x_f,
+    rho,
+    co: Coefficients,
+    speed_ratio=None,
+    mean_chord=None,
+    a_n_pitch=None,
+    a_t=None,
+):
     """The force and moment terms of one set of sections, in the hover frame of the paper.
 
     ``theta`` geometric AoA [rad]; ``sin_r``, ``cos_r`` of the rotation angle theta_r; ``stroke``
@@ -135,29 +178,44 @@ def section_loads(theta, sin_r, cos_r, stroke, v_t, dtheta_r, a_n, k, chord, x_f
     Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
     """
     phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
-    fz_t, fe_t = forces.translational_force(None if k is None else phi, theta, v_t, stroke,
-                                            chord, rho, co)
-    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho,
-                                      co)
-    fz_r, fe_r, fn_r = forces.rotational_force(v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co,
-                                               speed_ratio, mean_chord)
+    fz_t, fe_t = forces.translational_force(
+        None if k is None else phi, theta, v_t, stroke, chord, rho, co
+    )
+    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho, co)
+    fz_r, fe_r, fn_r = forces.rotational_force(
+        v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co, speed_ratio, mean_chord
+    )
     m_r = (co.x_cp_rotational * chord - x_f) * fn_r
     if not is_zero(co.rotational_drag):
         fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
         fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
-    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch,
-                                               a_t)
+    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch, a_t)
     m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
     if not is_zero(co.added_mass_pitch_chordwise):  # along the chord: no M_xi
-        fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho,
-                                                       co)
+        fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
         fz_a, fe_a = fz_a + fz_c, fe_a + fe_c
-    return {"translational": (fz_t, fe_t, m_t), "rotational": (fz_r, fe_r, m_r),
-            "added_mass": (fz_a, fe_a, m_a), "phi": phi}
+    return {
+        "translational": (fz_t, fe_t, m_t),
+        "rotational": (fz_r, fe_r, m_r),
+        "added_mass": (fz_a, fe_a, m_a),
+        "phi": phi,
+    }
 
 
-def motion_loads(M, dM, ddM, el, span_length, u_inf_body, twist, amplitude, rho,
-                 co: Coefficients, induced_velocity: bool, sk=None):
+def motion_loads(
+    M,
+    dM,
+    ddM,
+    el,
+    span_length,
+    u_inf_body,
+    twist,
+    amplitude,
+    rho,
+    co: Coefficients,
+    induced_velocity: bool,
+    sk=None,
+):
     """The whole model for one rigid motion: :func:`section_kinematics` -> :func:`section_loads`
     -> :func:`ubet.frames.span_loads`, on any backend.
 
@@ -182,12 +240,30 @@ def motion_loads(M, dM, ddM, el, span_length, u_inf_body, twist, amplitude, rho,
         w_perp = tuple(a - w_span * y for a, y in zip(w, Y))
         tip_sq = dot(w_perp, w_perp)
         moving = tip_sq > 1e-24 * xp.max(tip_sq)
-        ratio = xp.where(moving, sk["v_t"] / xp.sqrt(xp.where(moving, tip_sq, 1.0)),
-                         r / span_length + 0.0 * sk["v_t"])
+        ratio = xp.where(
+            moving,
+            sk["v_t"] / xp.sqrt(xp.where(moving, tip_sq, 1.0)),
+            r / span_length + 0.0 * sk["v_t"],
+        )
         mean_chord = xp.sum(el.chord) / el.chord.shape[0]
-    terms = section_loads(sk["theta"], sk["sin"], sk["cos"], 1.0, sk["v_t"], sk["pitch_rate"],
-                          sk["a_n_axis"], k, c, x_f, rho, co, speed_ratio=ratio,
-                          mean_chord=mean_chord, a_n_pitch=sk["a_n_pitch"], a_t=sk["a_t"])
+    terms = section_loads(
+        sk["theta"],
+        sk["sin"],
+        sk["cos"],
+        1.0,
+        sk["v_t"],
+        sk["pitch_rate"],
+        sk["a_n_axis"],
+        k,
+        c,
+        x_f,
+        rho,
+        co,
+        speed_ratio=ratio,
+        mean_chord=mean_chord,
+        a_n_pitch=sk["a_n_pitch"],
+        a_t=sk["a_t"],
+    )
     spanwise = None
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))

@@ -32,14 +32,21 @@ from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
 from .sections import COMPONENTS, hover_twist, motion_loads, section_loads
 
-__all__ = ["Conditions", "Case", "Discretisation", "wing_loads", "simulate", "COMPONENTS",
-           "section_loads"]
+__all__ = [
+    "Conditions",
+    "Case",
+    "Discretisation",
+    "wing_loads",
+    "simulate",
+    "COMPONENTS",
+    "section_loads",
+]
 
 
 #: plausibility bounds of the conditions (outside them a value is a typo or a unit slip, and
 #: the forces, which grow as f^2, overflow or vanish)
-FREQUENCY_RANGE = (1e-3, 1e5)     # [Hz]
-DENSITY_RANGE = (1e-6, 1e5)       # [kg/m^3]
+FREQUENCY_RANGE = (1e-3, 1e5)  # [Hz]
+DENSITY_RANGE = (1e-6, 1e5)  # [kg/m^3]
 #: the resolution: at least 8 time steps per wingbeat, and a memory cap on n_time x n_span
 #: (the forward model holds a few dozen float64 arrays of n_span x n_time: measured 200 bytes
 #: per element-step on NumPy, 550 on torch)
@@ -60,18 +67,38 @@ class Conditions:
 
     def __post_init__(self):
         f = positive(self.frequency, "flapping frequency f [Hz]", ConditionsError)
-        object.__setattr__(self, "frequency", within(
-            f, "flapping frequency f [Hz]", *FREQUENCY_RANGE, ConditionsError,
-            "insects beat at 5 .. 1000 Hz, robotic wings in oil at 0.1 Hz, non-dimensional "
-            "runs at 1"))
+        object.__setattr__(
+            self,
+            "frequency",
+            within(
+                f,
+                "flapping frequency f [Hz]",
+                *FREQUENCY_RANGE,
+                ConditionsError,
+                "insects beat at 5 .. 1000 Hz, robotic wings in oil at 0.1 Hz, non-dimensional "
+                "runs at 1",
+            ),
+        )
         rho = positive(self.density, "air density rho [kg/m^3]", ConditionsError)
-        object.__setattr__(self, "density", within(
-            rho, "air density rho [kg/m^3]", *DENSITY_RANGE, ConditionsError,
-            "air is 1.225, water 1000, non-dimensional runs 1"))
+        object.__setattr__(
+            self,
+            "density",
+            within(
+                rho,
+                "air density rho [kg/m^3]",
+                *DENSITY_RANGE,
+                ConditionsError,
+                "air is 1.225, water 1000, non-dimensional runs 1",
+            ),
+        )
         for name in ("cg_y", "cg_z"):
-            object.__setattr__(self, name, within(getattr(self, name),
-                                                  f"centre of gravity {name} [m]", -1e3, 1e3,
-                                                  ConditionsError))
+            object.__setattr__(
+                self,
+                name,
+                within(
+                    getattr(self, name), f"centre of gravity {name} [m]", -1e3, 1e3, ConditionsError
+                ),
+            )
 
 
 @dataclass(frozen=True)
@@ -85,9 +112,10 @@ class Discretisation:
         for name, low in (("n_time", MIN_TIME_STEPS), ("n_span", 2)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < low:
-                raise UBETError(f"{name} must be a whole number >= {low}, got {v!r}"
-                                + (" (fewer time steps cannot resolve a wingbeat)"
-                                   if name == "n_time" else ""))
+                raise UBETError(
+                    f"{name} must be a whole number >= {low}, got {v!r}"
+                    + (" (fewer time steps cannot resolve a wingbeat)" if name == "n_time" else "")
+                )
         steps = int(self.n_time) * int(self.n_span)
         if steps > MAX_ELEMENT_STEPS:
             raise UBETError(
@@ -95,7 +123,8 @@ class Discretisation:
                 f"would need about {steps * BYTES_PER_ELEMENT_STEP / 2**30:.3g} GiB of memory; "
                 f"at most {MAX_ELEMENT_STEPS:.0e} are allowed (about "
                 f"{MAX_ELEMENT_STEPS * BYTES_PER_ELEMENT_STEP / 2**30:.0f} GiB); lower n_time or "
-                "n_span (the defaults 1000 x 100 suffice for cycle means)")
+                "n_span (the defaults 1000 x 100 suffice for cycle means)"
+            )
 
 
 @dataclass(frozen=True)
@@ -111,8 +140,14 @@ class Case:
     induced_velocity: bool = True
 
 
-def wing_loads(state: KinematicState, el: SpanElements, flapping_amplitude, rho,
-               co: Coefficients, induced_velocity: bool = True):
+def wing_loads(
+    state: KinematicState,
+    el: SpanElements,
+    flapping_amplitude,
+    rho,
+    co: Coefficients,
+    induced_velocity: bool = True,
+):
     """The paper's hover kinematics ``state`` on the one motion path: the rotation of
     :func:`ubet.frames.hover_rotation` with the rotation angle theta_r as twist
     (:func:`ubet.sections.hover_twist`) through :func:`ubet.sections.motion_loads`, on any
@@ -123,14 +158,30 @@ def wing_loads(state: KinematicState, el: SpanElements, flapping_amplitude, rho,
     moment about the pivot) and the aerodynamic power ``P`` [W], each over time (n_time,).
     """
     M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
-    loads, _ = motion_loads(M, dM, ddM, el, el.r[-1] + 0.5 * el.dr, (0.0, 0.0, 0.0),
-                            hover_twist(state), flapping_amplitude, rho, co, induced_velocity)
+    loads, _ = motion_loads(
+        M,
+        dM,
+        ddM,
+        el,
+        el.r[-1] + 0.5 * el.dr,
+        (0.0, 0.0, 0.0),
+        hover_twist(state),
+        flapping_amplitude,
+        rho,
+        co,
+        induced_velocity,
+    )
     out = {}
     for name in COMPONENTS:
         f_zeta, _, f_eta = loads[name]["F_wing"]
-        out[name] = {"F_zeta": f_zeta, "F_eta": f_eta, "M_xi": loads[name]["M_xi"],
-                     "F_body": loads[name]["F"], "M_pivot": loads[name]["M"],
-                     "P": loads[name]["P"]}
+        out[name] = {
+            "F_zeta": f_zeta,
+            "F_eta": f_eta,
+            "M_xi": loads[name]["M_xi"],
+            "F_body": loads[name]["F"],
+            "M_pivot": loads[name]["M"],
+            "P": loads[name]["P"],
+        }
     return out
 
 
@@ -143,8 +194,9 @@ def _engine(engine: str) -> str:
         import torch  # noqa: F401
     except ImportError:
         if engine == "torch":
-            raise UBETError("engine='torch' needs torch installed (pip install "
-                            "torch==2.13.0)") from None
+            raise UBETError(
+                "engine='torch' needs torch installed (pip install torch==2.13.0)"
+            ) from None
         return "numpy"
     return "torch"
 
@@ -157,8 +209,9 @@ def _on_torch(state: KinematicState, el: SpanElements):
     def t(a):
         return torch.from_numpy(np.ascontiguousarray(a, dtype=float))
 
-    state = dataclasses.replace(state, **{f.name: t(getattr(state, f.name))
-                                          for f in dataclasses.fields(state)})
+    state = dataclasses.replace(
+        state, **{f.name: t(getattr(state, f.name)) for f in dataclasses.fields(state)}
+    )
     el = SpanElements(r=t(el.r), dr=el.dr, chord=t(el.chord), x_f=t(el.x_f))
     return state, el
 
@@ -171,8 +224,13 @@ def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True)
 
     with torch.no_grad():
         out = wing_loads(*_on_torch(state, el), psi_f, rho, co, induced_velocity)
-    return {k: {n: tuple(x.numpy() for x in v) if isinstance(v, tuple) else v.numpy()
-                for n, v in vals.items()} for k, vals in out.items()}
+    return {
+        k: {
+            n: tuple(x.numpy() for x in v) if isinstance(v, tuple) else v.numpy()
+            for n, v in vals.items()
+        }
+        for k, vals in out.items()
+    }
 
 
 def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
@@ -192,8 +250,7 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     state = kin.evaluate(t, f, el.r / wing.span)
     stroke = stroke_sign(state.dpsi, state.ddpsi)
     psi_f = require_flapping(kin.flapping_amplitude(f))
-    loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine,
-                        case.induced_velocity)
+    loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine, case.induced_velocity)
 
     comps = ["total", *COMPONENTS]
 
@@ -207,8 +264,9 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     X, Y, Z = (stacked("F_body", i) for i in range(3))
     # pitching moment about the CG at (y, z) = (cg_y, cg_z), x component (positive nose-down:
     # a lift behind the CG gives M > 0, the sign of the paper's Table 3)
-    M = moment_about(tuple(stacked("M_pivot", i) for i in range(3)), (X, Y, Z),
-                     (0.0, cond.cg_y, cond.cg_z))[0]
+    M = moment_about(
+        tuple(stacked("M_pivot", i) for i in range(3)), (X, Y, Z), (0.0, cond.cg_y, cond.cg_z)
+    )[0]
 
     S, cbar, r2 = wing.area, wing.mean_chord, wing.r2
     U = reference_velocity(psi_f, r2, f)
@@ -216,13 +274,16 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     forces_ = {"F_zeta": fz, "F_eta": fe, "L": L, "D": D, "X": X, "Y": Y, "Z": Z}
     moments = {"M_xi": mxi, "M_f": Mf, "M": M}
     long = {
-        "F_zeta": "wing-frame force along the flapping axis", "F_eta": "wing-frame force "
-        "normal to the feather axis in the stroke plane", "L": "lift (Eq. 18)",
-        "D": "drag (Eqs. 19-20)", "X": "body-frame lateral force (x, left)",
-        "Y": "body-frame horizontal force (y, backward)", "Z": "body-frame vertical force",
-        "M_xi": "moment about the feather axis (+xi)", "M_f": "pitching moment about the "
-        "feather axis, nose-up positive (Eqs. 19-20)", "M": "pitching moment about the centre "
-        "of gravity, nose-down positive (section 3.2)",
+        "F_zeta": "wing-frame force along the flapping axis",
+        "F_eta": "wing-frame force normal to the feather axis in the stroke plane",
+        "L": "lift (Eq. 18)",
+        "D": "drag (Eqs. 19-20)",
+        "X": "body-frame lateral force (x, left)",
+        "Y": "body-frame horizontal force (y, backward)",
+        "Z": "body-frame vertical force",
+        "M_xi": "moment about the feather axis (+xi)",
+        "M_f": "pitching moment about the feather axis, nose-up positive (Eqs. 19-20)",
+        "M": "pitching moment about the centre of gravity, nose-down positive (section 3.2)",
     }
     data: dict[str, Any] = {}
     for k, v in forces_.items():
@@ -230,34 +291,66 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     for k, v in moments.items():
         data[k] = (dims, v, {"units": "N m", "long_name": long[k]})
     for k in ("L", "D", "Y", "Z"):
-        data[k + "_plus"] = (dims, normalise(forces_[k], rho, U, S),
-                             {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S)"})
+        data[k + "_plus"] = (
+            dims,
+            normalise(forces_[k], rho, U, S),
+            {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S)"},
+        )
     for k in ("M_f", "M"):
-        data[k + "_plus"] = (dims, normalise(moments[k], rho, U, S, cbar),
-                             {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S c_bar)"})
+        data[k + "_plus"] = (
+            dims,
+            normalise(moments[k], rho, U, S, cbar),
+            {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S c_bar)"},
+        )
     theta_mean = state.theta_r_stations.mean(axis=0)
-    data.update({
-        "psi": ("time", state.psi, {"units": "rad", "long_name": "flapping angle"}),
-        "dpsi": ("time", state.dpsi, {"units": "rad s-1"}),
-        "ddpsi": ("time", state.ddpsi, {"units": "rad s-2"}),
-        "stroke": ("time", stroke, {"units": "1", "long_name": "+1 upstroke, -1 downstroke"}),
-        "theta_r_stations": (("station", "time"), state.theta_r_stations,
-                             {"units": "rad", "long_name": "rotation angle at the stations"}),
-        "theta_r_mean": ("time", theta_mean, {"units": "rad", "long_name": "rotation angle, mean "
-                                              "of the stations (as in the paper's Fig. 13)"}),
-        "aoa_mean": ("time", geometric_aoa(theta_mean, stroke),
-                     {"units": "rad", "long_name": "geometric angle of attack of theta_r_mean"}),
-    })
+    data.update(
+        {
+            "psi": ("time", state.psi, {"units": "rad", "long_name": "flapping angle"}),
+            "dpsi": ("time", state.dpsi, {"units": "rad s-1"}),
+            "ddpsi": ("time", state.ddpsi, {"units": "rad s-2"}),
+            "stroke": ("time", stroke, {"units": "1", "long_name": "+1 upstroke, -1 downstroke"}),
+            "theta_r_stations": (
+                ("station", "time"),
+                state.theta_r_stations,
+                {"units": "rad", "long_name": "rotation angle at the stations"},
+            ),
+            "theta_r_mean": (
+                "time",
+                theta_mean,
+                {
+                    "units": "rad",
+                    "long_name": "rotation angle, mean of the stations (as in the paper's Fig. 13)",
+                },
+            ),
+            "aoa_mean": (
+                "time",
+                geometric_aoa(theta_mean, stroke),
+                {"units": "rad", "long_name": "geometric angle of attack of theta_r_mean"},
+            ),
+        }
+    )
     ds = xr.Dataset(
         data,
-        coords={"time": ("time", t, {"units": "s"}), "component": list(comps),
-                "t_over_T": ("time", t * f, {"units": "1"}),
-                "station": ("station", np.asarray(kin.stations), {"units": "1",
-                                                                  "long_name": "r/R"})},
+        coords={
+            "time": ("time", t, {"units": "s"}),
+            "component": list(comps),
+            "t_over_T": ("time", t * f, {"units": "1"}),
+            "station": ("station", np.asarray(kin.stations), {"units": "1", "long_name": "r/R"}),
+        },
         attrs={
-            "case": case.name, "frequency_Hz": f, "density_kg_m3": rho, "span_m": wing.span,
-            "area_m2": S, "mean_chord_m": cbar, "r2_m": r2, "flapping_amplitude_rad": psi_f,
-            "U_m_s": U, "cg_y_m": cond.cg_y, "cg_z_m": cond.cg_z, "n_time": n_t, "n_span": n_s,
+            "case": case.name,
+            "frequency_Hz": f,
+            "density_kg_m3": rho,
+            "span_m": wing.span,
+            "area_m2": S,
+            "mean_chord_m": cbar,
+            "r2_m": r2,
+            "flapping_amplitude_rad": psi_f,
+            "U_m_s": U,
+            "cg_y_m": cond.cg_y,
+            "cg_z_m": cond.cg_z,
+            "n_time": n_t,
+            "n_span": n_s,
             "model": "UBET (Truong et al.), one wing",
             "induced_velocity": int(case.induced_velocity),
         },

@@ -64,9 +64,20 @@ import numpy as np
 from .errors import UBETError, check_keys
 from .io import tables
 
-__all__ = ["SweepError", "PARAMETERS", "SweepSpec", "load_sweep", "sample_points", "apply",
-           "cycle_means", "compute_chunk", "run_sweep", "open_sweep", "HOVER_CHANNELS",
-           "RIGID_CHANNELS"]
+__all__ = [
+    "SweepError",
+    "PARAMETERS",
+    "SweepSpec",
+    "load_sweep",
+    "sample_points",
+    "apply",
+    "cycle_means",
+    "compute_chunk",
+    "run_sweep",
+    "open_sweep",
+    "HOVER_CHANNELS",
+    "RIGID_CHANNELS",
+]
 
 
 class SweepError(UBETError):
@@ -78,8 +89,11 @@ PARAMETERS = {
     "frequency": (("hover", "rigid"), "flapping frequency f [Hz]"),
     "density": (("hover", "rigid"), "air density rho [kg/m^3]"),
     "stroke_amplitude_deg": (("hover", "rigid"), "peak-to-peak flapping angle [deg]"),
-    "rotation_amplitude_deg": (("hover", "rigid"), "peak-to-peak rotation angle at the "
-                               "outermost station (rigid: feathering angle alpha) [deg]"),
+    "rotation_amplitude_deg": (
+        ("hover", "rigid"),
+        "peak-to-peak rotation angle at the "
+        "outermost station (rigid: feathering angle alpha) [deg]",
+    ),
     "span_scale": (("hover", "rigid"), "wing length R times this factor [-]"),
     "chord_scale": (("hover", "rigid"), "chord and feather-axis offset times this factor [-]"),
     "stroke_plane_deg": (("rigid",), "stroke-plane angle eta [deg]"),
@@ -88,9 +102,24 @@ PARAMETERS = {
 HOVER_CHANNELS = ("L", "D", "M_f", "Y", "Z", "M", "L_plus", "D_plus")
 #: cycle means stored for a rigid-wing case: global force, moment about the pivot, power
 RIGID_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "M_xi", "P")
-UNITS = {"L": "N", "D": "N", "Y": "N", "Z": "N", "M_f": "N m", "M": "N m", "L_plus": "1",
-         "D_plus": "1", "Fx": "N", "Fy": "N", "Fz": "N", "Mx": "N m", "My": "N m",
-         "Mz": "N m", "M_xi": "N m", "P": "W"}
+UNITS = {
+    "L": "N",
+    "D": "N",
+    "Y": "N",
+    "Z": "N",
+    "M_f": "N m",
+    "M": "N m",
+    "L_plus": "1",
+    "D_plus": "1",
+    "Fx": "N",
+    "Fy": "N",
+    "Fz": "N",
+    "Mx": "N m",
+    "My": "N m",
+    "Mz": "N m",
+    "M_xi": "N m",
+    "P": "W",
+}
 _FORMAT = "ubet-sweep/1"
 
 
@@ -154,8 +183,10 @@ def _range(name, table: RangeTable, sampling):
     where = f"[parameters.{name}]"
     if table.values is not None:
         if sampling != "grid":
-            raise SweepError(f"{where}: values = [...] is for sampling = \"grid\"; {sampling} "
-                             "needs range = [low, high]")
+            raise SweepError(
+                f'{where}: values = [...] is for sampling = "grid"; {sampling} '
+                "needs range = [low, high]"
+            )
         if table.range is not None or table.n is not None:
             raise SweepError(f"{where}: give either values or range (+ n), not both")
         if not table.values:
@@ -187,20 +218,22 @@ def load_sweep(path) -> SweepSpec:
 
 
 def _parse(data, path):
-    if isinstance(data.get("parameters"), dict):   # the names first: "did you mean"
+    if isinstance(data.get("parameters"), dict):  # the names first: "did you mean"
         check_keys(data["parameters"], PARAMETERS, "[parameters]", SweepError)
     top = tables.parse(SweepFile, data, "", SweepError)
     sw = tables.check(SweepSpec, top.sweep, "[sweep]", SweepError)
     sampling = sw.get("sampling", "grid")
     if not top.parameters:
-        raise SweepError("no [parameters.NAME] table: nothing to sweep (valid names: "
-                         f"{', '.join(PARAMETERS)})")
+        raise SweepError(
+            f"no [parameters.NAME] table: nothing to sweep (valid names: {', '.join(PARAMETERS)})"
+        )
     ranges = tuple(_range(k, v, sampling) for k, v in top.parameters.items())
     if sampling == "grid" and "n_points" in sw:
-        raise SweepError("[sweep] n_points is for sobol/lhs; a grid has the product of its "
-                         "parameters' n")
+        raise SweepError(
+            "[sweep] n_points is for sobol/lhs; a grid has the product of its parameters' n"
+        )
     if sampling != "grid" and "n_points" not in sw:
-        raise SweepError(f"[sweep] sampling = \"{sampling}\" needs n_points")
+        raise SweepError(f'[sweep] sampling = "{sampling}" needs n_points')
     case = (path.parent / sw["case"]).resolve()
     if not case.is_file():
         raise SweepError(f"[sweep] case {sw['case']!r} does not exist (looked for {case})")
@@ -208,8 +241,9 @@ def _parse(data, path):
     if "posterior" in sw:
         posterior = (path.parent / sw["posterior"]).resolve()
         if not posterior.is_file():
-            raise SweepError(f"[sweep] posterior {sw['posterior']!r} does not exist "
-                             f"(looked for {posterior})")
+            raise SweepError(
+                f"[sweep] posterior {sw['posterior']!r} does not exist (looked for {posterior})"
+            )
         sw["posterior"] = str(posterior)
     if sw.get("channels") == ():
         raise SweepError("[sweep] channels must be a non-empty list of names")
@@ -220,17 +254,22 @@ def sample_points(spec: SweepSpec) -> np.ndarray:
     """The sweep's points, (n_points, n_parameters) in the order of ``spec.names``: a grid (the
     first parameter varies slowest) or a scrambled Sobol/Latin-hypercube sample, seeded."""
     if spec.sampling == "grid":
-        axes = [np.asarray(p.values) if p.values is not None else np.linspace(p.low, p.high, p.n)
-                for p in spec.parameters]
+        axes = [
+            np.asarray(p.values) if p.values is not None else np.linspace(p.low, p.high, p.n)
+            for p in spec.parameters
+        ]
         return np.array(list(itertools.product(*axes)), dtype=float).reshape(-1, len(axes))
     from scipy.stats import qmc
 
     d = len(spec.parameters)
-    engine = (qmc.Sobol(d, scramble=True, rng=spec.seed) if spec.sampling == "sobol"
-              else qmc.LatinHypercube(d, rng=spec.seed))
+    engine = (
+        qmc.Sobol(d, scramble=True, rng=spec.seed)
+        if spec.sampling == "sobol"
+        else qmc.LatinHypercube(d, rng=spec.seed)
+    )
     import warnings
 
-    with warnings.catch_warnings():   # Sobol's "not a power of 2" balance warning
+    with warnings.catch_warnings():  # Sobol's "not a power of 2" balance warning
         warnings.simplefilter("ignore", UserWarning)
         unit = engine.random(spec.n_points)
     return qmc.scale(unit, [p.low for p in spec.parameters], [p.high for p in spec.parameters])
@@ -252,21 +291,22 @@ def scale_series(series, factor):
     from .kinematics import FourierSeries, PeriodicTable
 
     if isinstance(series, FourierSeries):
-        return FourierSeries(series.a0, tuple(factor * a for a in series.a),
-                             tuple(factor * b for b in series.b))
+        return FourierSeries(
+            series.a0, tuple(factor * a for a in series.a), tuple(factor * b for b in series.b)
+        )
     if isinstance(series, PeriodicTable):
         mean, _ = _cycle_mean_and_ptp(series)
-        return PeriodicTable(series.tau, tuple(mean + factor * (v - mean)
-                                               for v in series.values))
-    raise SweepError(f"cannot scale the amplitude of a {type(series).__name__} (a logged "
-                     "angle); give the angle as a Fourier series or periodic table")
+        return PeriodicTable(series.tau, tuple(mean + factor * (v - mean) for v in series.values))
+    raise SweepError(
+        f"cannot scale the amplitude of a {type(series).__name__} (a logged "
+        "angle); give the angle as a Fourier series or periodic table"
+    )
 
 
 def _amplitude_factor(series, target_deg, what):
     _, ptp = _cycle_mean_and_ptp(series)
     if ptp <= 0:
-        raise SweepError(f"the base case's {what} does not vary, so its amplitude cannot be "
-                         "scaled")
+        raise SweepError(f"the base case's {what} does not vary, so its amplitude cannot be scaled")
     if not target_deg > 0:
         raise SweepError(f"{what} amplitude must be > 0 deg, got {target_deg!r}")
     return np.radians(target_deg) / ptp
@@ -280,8 +320,9 @@ def _scaled_wing(wing, values):
         raise SweepError(f"span_scale and chord_scale must be > 0, got {s!r}, {c!r}")
     xf = wing.feather_axis_offset
     xf = c * xf if np.ndim(xf) == 0 else tuple(c * v for v in xf)
-    return dataclasses.replace(wing, span=s * wing.span,
-                               chord=tuple(c * v for v in wing.chord), feather_axis_offset=xf)
+    return dataclasses.replace(
+        wing, span=s * wing.span, chord=tuple(c * v for v in wing.chord), feather_axis_offset=xf
+    )
 
 
 def apply(case, values: dict, n_time=None, n_span=None):
@@ -290,8 +331,10 @@ def apply(case, values: dict, n_time=None, n_span=None):
     kind = case_kind(case)
     bad = [k for k in values if kind not in PARAMETERS.get(k, ((),))[0]]
     if bad:
-        raise SweepError(f"parameter(s) {', '.join(bad)} do not apply to a {kind} case; valid: "
-                         + ", ".join(k for k, (kinds, _) in PARAMETERS.items() if kind in kinds))
+        raise SweepError(
+            f"parameter(s) {', '.join(bad)} do not apply to a {kind} case; valid: "
+            + ", ".join(k for k, (kinds, _) in PARAMETERS.items() if kind in kinds)
+        )
     wing = _scaled_wing(case.wing, values)
     if kind == "hover":
         from .simulate import Discretisation
@@ -301,30 +344,42 @@ def apply(case, values: dict, n_time=None, n_span=None):
             k = _amplitude_factor(kin.psi, values["stroke_amplitude_deg"], "flapping angle psi")
             kin = dataclasses.replace(kin, psi=scale_series(kin.psi, k))
         if "rotation_amplitude_deg" in values:
-            k = _amplitude_factor(kin.rotation[-1], values["rotation_amplitude_deg"],
-                                  "rotation angle at the outermost station")
-            kin = dataclasses.replace(kin, rotation=tuple(scale_series(s, k)
-                                                          for s in kin.rotation))
-        cond = dataclasses.replace(cond, **{k: values[k] for k in ("frequency", "density")
-                                            if k in values})
+            k = _amplitude_factor(
+                kin.rotation[-1],
+                values["rotation_amplitude_deg"],
+                "rotation angle at the outermost station",
+            )
+            kin = dataclasses.replace(kin, rotation=tuple(scale_series(s, k) for s in kin.rotation))
+        cond = dataclasses.replace(
+            cond, **{k: values[k] for k in ("frequency", "density") if k in values}
+        )
         disc = case.discretisation
         disc = Discretisation(n_time or disc.n_time, n_span or disc.n_span)
-        return dataclasses.replace(case, kinematics=kin, wing=wing, conditions=cond,
-                                   discretisation=disc)
+        return dataclasses.replace(
+            case, kinematics=kin, wing=wing, conditions=cond, discretisation=disc
+        )
     motion = case.motion
     if "stroke_amplitude_deg" in values:
         k = _amplitude_factor(motion.phi, values["stroke_amplitude_deg"], "positional angle phi")
         motion = dataclasses.replace(motion, phi=scale_series(motion.phi, k))
     if "rotation_amplitude_deg" in values:
-        k = _amplitude_factor(motion.alpha, values["rotation_amplitude_deg"],
-                              "feathering angle alpha")
+        k = _amplitude_factor(
+            motion.alpha, values["rotation_amplitude_deg"], "feathering angle alpha"
+        )
         motion = dataclasses.replace(motion, alpha=scale_series(motion.alpha, k))
     if "stroke_plane_deg" in values:
-        motion = dataclasses.replace(motion, stroke_plane=float(np.radians(
-            values["stroke_plane_deg"])))
+        motion = dataclasses.replace(
+            motion, stroke_plane=float(np.radians(values["stroke_plane_deg"]))
+        )
     extra = {k: values[k] for k in ("frequency", "density") if k in values}
-    return dataclasses.replace(case, motion=motion, wing=wing, n_time=n_time or case.n_time,
-                               n_span=n_span or case.n_span, **extra)
+    return dataclasses.replace(
+        case,
+        motion=motion,
+        wing=wing,
+        n_time=n_time or case.n_time,
+        n_span=n_span or case.n_span,
+        **extra,
+    )
 
 
 # ------------------------------------------------------------------------ one point, a chunk
@@ -359,7 +414,7 @@ def compute_chunk(base, names, points, channels, n_time, n_span, engine="numpy",
         try:
             import torch
 
-            torch.set_num_threads(1)    # one thread per worker: no oversubscription
+            torch.set_num_threads(1)  # one thread per worker: no oversubscription
         except ImportError:
             pass
     means = np.empty((len(points), len(channels)))
@@ -392,36 +447,77 @@ def _create_store(path, spec, names, points, channels, fingerprint):
     n, cs = len(points), spec.chunk_size
     n_chunks = -(-n // cs)
     g = zarr.open_group(str(path), mode="w")
-    g.attrs.update({"format": _FORMAT, "fingerprint": fingerprint, "complete": False,
-                    "sweep": json.dumps(dataclasses.asdict(spec), default=str),
-                    "case": spec.case, "kind": "", "channels": list(channels),
-                    "parameters": list(names), "posterior": spec.posterior or "",
-                    "n_time": spec.n_time, "n_span": spec.n_span, "engine": spec.engine,
-                    "ubet_version": _version(), "created": time.strftime("%Y-%m-%dT%H:%M:%S")})
+    g.attrs.update(
+        {
+            "format": _FORMAT,
+            "fingerprint": fingerprint,
+            "complete": False,
+            "sweep": json.dumps(dataclasses.asdict(spec), default=str),
+            "case": spec.case,
+            "kind": "",
+            "channels": list(channels),
+            "parameters": list(names),
+            "posterior": spec.posterior or "",
+            "n_time": spec.n_time,
+            "n_span": spec.n_span,
+            "engine": spec.engine,
+            "ubet_version": _version(),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
+    )
     for j, name in enumerate(names):
-        a = g.create_array(name, shape=(n,), chunks=(cs,), dtype="float64",
-                           dimension_names=("point",),
-                           attributes={"long_name": PARAMETERS[name][1]})
+        a = g.create_array(
+            name,
+            shape=(n,),
+            chunks=(cs,),
+            dtype="float64",
+            dimension_names=("point",),
+            attributes={"long_name": PARAMETERS[name][1]},
+        )
         a[:] = points[:, j]
     for ch in channels:
-        g.create_array(ch, shape=(n,), chunks=(cs,), dtype="float64", fill_value=np.nan,
-                       dimension_names=("point",),
-                       attributes={"units": UNITS.get(ch, ""), "long_name": f"cycle mean of "
-                                   f"{ch} (UBET, total)"})
+        g.create_array(
+            ch,
+            shape=(n,),
+            chunks=(cs,),
+            dtype="float64",
+            fill_value=np.nan,
+            dimension_names=("point",),
+            attributes={
+                "units": UNITS.get(ch, ""),
+                "long_name": f"cycle mean of {ch} (UBET, total)",
+            },
+        )
     if spec.posterior:
         nq = len(spec.quantiles)
-        q = g.create_array("quantile", shape=(nq,), chunks=(nq,), dtype="float64",
-                           dimension_names=("quantile",))
+        q = g.create_array(
+            "quantile", shape=(nq,), chunks=(nq,), dtype="float64", dimension_names=("quantile",)
+        )
         q[:] = np.asarray(spec.quantiles)
         for ch in channels:
-            g.create_array(f"{ch}_q", shape=(n, nq), chunks=(cs, nq), dtype="float64",
-                           fill_value=np.nan, dimension_names=("point", "quantile"),
-                           attributes={"units": UNITS.get(ch, ""), "long_name": f"quantiles "
-                                       f"of the cycle mean of {ch} over the posterior draws "
-                                       "(calibrated model, induced velocity off)"})
-    g.create_array("done", shape=(n_chunks,), chunks=(1,), dtype="uint8", fill_value=0,
-                   dimension_names=("chunk",),
-                   attributes={"long_name": "1 once every array of the chunk is written"})
+            g.create_array(
+                f"{ch}_q",
+                shape=(n, nq),
+                chunks=(cs, nq),
+                dtype="float64",
+                fill_value=np.nan,
+                dimension_names=("point", "quantile"),
+                attributes={
+                    "units": UNITS.get(ch, ""),
+                    "long_name": f"quantiles "
+                    f"of the cycle mean of {ch} over the posterior draws "
+                    "(calibrated model, induced velocity off)",
+                },
+            )
+    g.create_array(
+        "done",
+        shape=(n_chunks,),
+        chunks=(1,),
+        dtype="uint8",
+        fill_value=0,
+        dimension_names=("chunk",),
+        attributes={"long_name": "1 once every array of the chunk is written"},
+    )
     return g
 
 
@@ -450,12 +546,15 @@ def _open_for_resume(path, fingerprint, overwrite):
     except Exception:
         g, same = None, False
     if g is None or g.attrs.get("format") != _FORMAT:
-        raise SweepError(f"{path} exists and is not a ubet sweep store; choose another --out "
-                         "or pass --overwrite")
+        raise SweepError(
+            f"{path} exists and is not a ubet sweep store; choose another --out or pass --overwrite"
+        )
     if not same:
-        raise SweepError(f"{path} holds a different sweep (other settings, base case or "
-                         "posterior); pass --overwrite to start it again or choose another "
-                         "--out")
+        raise SweepError(
+            f"{path} holds a different sweep (other settings, base case or "
+            "posterior); pass --overwrite to start it again or choose another "
+            "--out"
+        )
     return g
 
 
@@ -466,12 +565,20 @@ def _write_chunk(g, k, cs, channels, result, bands):
         g[ch][lo:hi] = result["means"][:, j]
         if bands is not None:
             g[f"{ch}_q"][lo:hi, :] = result["quantiles"][:, j, :]
-    g["done"][k] = 1      # only now: the chunk is complete
+    g["done"][k] = 1  # only now: the chunk is complete
 
 
 # ---------------------------------------------------------------------------- the sweep
-def run_sweep(spec_or_path, out, scheduler=None, workers=None, overwrite=False,
-              progress=True, posterior_bands=None, _after_chunk=None):
+def run_sweep(
+    spec_or_path,
+    out,
+    scheduler=None,
+    workers=None,
+    overwrite=False,
+    progress=True,
+    posterior_bands=None,
+    _after_chunk=None,
+):
     """Run a sweep into the Zarr store ``out`` and return its path.
 
     ``scheduler``: None for a new dask.distributed LocalCluster of ``workers`` processes with
@@ -495,17 +602,21 @@ def run_sweep(spec_or_path, out, scheduler=None, workers=None, overwrite=False,
     channels = tuple(spec.channels or valid)
     bad = [c for c in channels if c not in valid]
     if bad:
-        raise SweepError(f"channel(s) {', '.join(bad)} are not cycle means of a {kind} case; "
-                         f"valid: {', '.join(valid)}")
+        raise SweepError(
+            f"channel(s) {', '.join(bad)} are not cycle means of a {kind} case; "
+            f"valid: {', '.join(valid)}"
+        )
     names = spec.names
     points = sample_points(spec)
-    apply(base, dict(zip(names, points[0])), spec.n_time, spec.n_span)   # fail early
+    apply(base, dict(zip(names, points[0])), spec.n_time, spec.n_span)  # fail early
     bands = None
     if spec.posterior:
         if posterior_bands is None:
-            raise SweepError("[sweep] posterior: bands need the calibration package; run the "
-                             "sweep with `ubet sweep`, or pass posterior_bands="
-                             "calib.sweep.Bands.from_posterior")
+            raise SweepError(
+                "[sweep] posterior: bands need the calibration package; run the "
+                "sweep with `ubet sweep`, or pass posterior_bands="
+                "calib.sweep.Bands.from_posterior"
+            )
         bands = posterior_bands(spec.posterior, spec.draws, spec.seed, spec.quantiles)
     fp = _fingerprint(spec, channels)
     g = _open_for_resume(out, fp, overwrite)
@@ -520,12 +631,21 @@ def run_sweep(spec_or_path, out, scheduler=None, workers=None, overwrite=False,
     try:
         if scheduler == "synchronous":
             for k in todo:
-                res = compute_chunk(base, names, points[k * cs:(k + 1) * cs], channels,
-                                    spec.n_time, spec.n_span, spec.engine, bands)
+                res = compute_chunk(
+                    base,
+                    names,
+                    points[k * cs : (k + 1) * cs],
+                    channels,
+                    spec.n_time,
+                    spec.n_span,
+                    spec.engine,
+                    bands,
+                )
                 _finish(g, k, cs, channels, res, bands, bar, _after_chunk)
         elif todo:
-            _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers, bar,
-                             _after_chunk)
+            _run_distributed(
+                g, base, points, todo, cs, args, bands, scheduler, workers, bar, _after_chunk
+            )
     finally:
         bar.close()
     if int(np.asarray(g["done"][:]).sum()) == len(done):
@@ -570,30 +690,50 @@ def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers,
 
         from dask.distributed import Client, LocalCluster, as_completed
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise SweepError(f"sweeps need dask.distributed (pip install -e \".[sweep]\"), or "
-                         f"--scheduler synchronous: {err}") from None
+        raise SweepError(
+            f'sweeps need dask.distributed (pip install -e ".[sweep]"), or '
+            f"--scheduler synchronous: {err}"
+        ) from None
     names, channels, n_time, n_span, engine = args
     cluster = None
     try:
         if scheduler is None:
             n = workers or os.cpu_count() or 1
             with _ThreadEnv():
-                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
+                cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
             client = Client(cluster)
         else:
             try:
                 client = Client(scheduler, timeout="5s")
             except (OSError, TimeoutError) as err:
-                raise SweepError(f"cannot reach the dask scheduler at {scheduler!r}: "
-                                 f"{err}") from None
+                raise SweepError(
+                    f"cannot reach the dask scheduler at {scheduler!r}: {err}"
+                ) from None
         with client:
             base_f = client.scatter(base, broadcast=True)
             bands_f = client.scatter(bands, broadcast=True) if bands is not None else None
-            futures = {client.submit(compute_chunk, base_f, names, points[k * cs:(k + 1) * cs],
-                                     channels, n_time, n_span, engine, bands_f,
-                                     key=f"ubet-sweep-chunk-{k}-{id(g)}", pure=False): k
-                       for k in todo}
+            futures = {
+                client.submit(
+                    compute_chunk,
+                    base_f,
+                    names,
+                    points[k * cs : (k + 1) * cs],
+                    channels,
+                    n_time,
+                    n_span,
+                    engine,
+                    bands_f,
+                    key=f"ubet-sweep-chunk-{k}-{id(g)}",
+                    pure=False,
+                ): k
+                for k in todo
+            }
             for fut in as_completed(futures):
                 k = futures[fut]
                 res = fut.result()

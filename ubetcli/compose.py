@@ -25,11 +25,14 @@ def surrogate_bands(target, mean, surrogate, notes):
     from surrogates.train import corrected_run, surrogate_coefficients
 
     if target.reference is None:
-        raise CalibrationError("--surrogate corrects run folders (their kinematics and wing); "
-                               "for a hover case file use `ubet predict CASE --surrogate`")
+        raise CalibrationError(
+            "--surrogate corrects run folders (their kinematics and wing); "
+            "for a hover case file use `ubet predict CASE --surrogate`"
+        )
     out_s, info = corrected_run(target.reference, surrogate)
-    model_s = target.reference.model(surrogate_coefficients(surrogate, Coefficients()),
-                                     induced_velocity=False)
+    model_s = target.reference.model(
+        surrogate_coefficients(surrogate, Coefficients()), induced_velocity=False
+    )
     notes.extend(f"surrogate: {n}" for n in info["notes"])
     bands = {}
     for ch in target.channels:
@@ -38,12 +41,19 @@ def surrogate_bands(target, mean, surrogate, notes):
             notes.append(f"{ch}: the surrogate does not correct this channel")
             continue
         base = s["ubet"]
-        scale = float(np.dot(model_s[ch], base) / np.dot(base, base))   # units per normalised
+        scale = float(np.dot(model_s[ch], base) / np.dot(base, base))  # units per normalised
         value = mean[ch] + (s["corrected"] - base) * scale
         lo = value - (s["corrected"] - s["lo"]) * scale
         hi = value + (s["hi"] - s["corrected"]) * scale
-        bands[ch] = np.stack([lo, value - (value - lo) * _Q50_OVER_Q94, value,
-                              value + (hi - value) * _Q50_OVER_Q94, hi])
+        bands[ch] = np.stack(
+            [
+                lo,
+                value - (value - lo) * _Q50_OVER_Q94,
+                value,
+                value + (hi - value) * _Q50_OVER_Q94,
+                hi,
+            ]
+        )
     return bands
 
 
@@ -55,8 +65,10 @@ def posterior_reader(path, draws, seed):
     try:
         from calib.predict import posterior_coefficients
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise SurrogateError("a posterior in the configuration needs the calib extra (pip "
-                             f"install -e '.[calib]'): {err}") from None
+        raise SurrogateError(
+            "a posterior in the configuration needs the calib extra (pip "
+            f"install -e '.[calib]'): {err}"
+        ) from None
     return posterior_coefficients(path, draws, seed, error=SurrogateError)
 
 
@@ -68,6 +80,7 @@ def sweep_bands(path, draws, seed, quantiles):
     except ImportError as err:  # pragma: no cover - depends on the install
         from ubet.sweep import SweepError
 
-        raise SweepError(f"posterior bands need the calib extra (pip install -e "
-                         f"\".[calib]\"): {err}") from None
+        raise SweepError(
+            f'posterior bands need the calib extra (pip install -e ".[calib]"): {err}'
+        ) from None
     return Bands.from_posterior(path, draws, seed, quantiles)

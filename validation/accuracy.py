@@ -62,10 +62,18 @@ def case(insect, cycle, refdata, family, terms, channels=CHANNELS, hold_means=No
         out = ref.model(co, induced_velocity=False)
         return {c: out[c] for c in channels}
 
-    return CalibrationCase.from_run(f"{insect}_wb{cycle}", run, ref.t, observed,
-                                    {c: ref.units[c] for c in channels}, family,
-                                    provenance={"reference": insect, "cycle": cycle},
-                                    cycle_means=means, terms=terms, period=1.0)
+    return CalibrationCase.from_run(
+        f"{insect}_wb{cycle}",
+        run,
+        ref.t,
+        observed,
+        {c: ref.units[c] for c in channels},
+        family,
+        provenance={"reference": insect, "cycle": cycle},
+        cycle_means=means,
+        terms=terms,
+        period=1.0,
+    )
 
 
 def score(idata, spec, fitted, target, seed=0):
@@ -74,10 +82,11 @@ def score(idata, spec, fitted, target, seed=0):
     post = {k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()}
     mu = mean_model(target.responses, post, spec.family)
     m = metrics(mu, target.observed)
-    noise = {ch: lik.noise_draws(idata, f"{fitted.name}:{ch}", channel_scale(fitted.observed[ch]))
-             for ch in target.observed}
-    ds = predict(idata, target.responses, spec.family, target.phase, noise=noise,
-                 random_seed=seed)
+    noise = {
+        ch: lik.noise_draws(idata, f"{fitted.name}:{ch}", channel_scale(fitted.observed[ch]))
+        for ch in target.observed
+    }
+    ds = predict(idata, target.responses, spec.family, target.phase, noise=noise, random_seed=seed)
     out = {}
     for ch, y in target.observed.items():
         q = ds[f"y:{ch}"].values
@@ -89,8 +98,9 @@ def score(idata, spec, fitted, target, seed=0):
 
 def calibrate(insect, refdata, family, terms, likelihood, draws, seed, hold_means=None):
     fitted = case(insect, FIT[insect], refdata, family, terms, hold_means=hold_means)
-    spec = CalibrationSpec((fitted,), family=family, likelihood=likelihood, terms=terms,
-                           draws=draws, tune=draws)
+    spec = CalibrationSpec(
+        (fitted,), family=family, likelihood=likelihood, terms=terms, draws=draws, tune=draws
+    )
     t0 = time.perf_counter()
     idata = fit(spec, random_seed=seed, progressbar=False)
     return spec, idata, fitted, time.perf_counter() - t0
@@ -103,16 +113,29 @@ def main():
     parser.add_argument("--draws", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--compare", action="store_true")
-    parser.add_argument("--hold-means", type=float, default=None, metavar="REL_SD",
-                        help="add each fitted channel's observed cycle mean as an observation "
-                             "with sd REL_SD x |mean| (channels with |mean| > 0.2 RMS; "
-                             f"{lik.CYCLE_MEAN_REL_SD:g} is the CFD's wingbeat-to-wingbeat "
-                             "scatter); only the default fits, not --moments or --compare")
-    parser.add_argument("--insects", nargs="+", choices=list(BUILD), default=list(BUILD),
-                        help="runs to fit (cross-insect scores need both)")
-    parser.add_argument("--moments", action="store_true",
-                        help="also calibrate on forces and moments about the pivot, and score "
-                             "moments, aerodynamic power and the feather moment")
+    parser.add_argument(
+        "--hold-means",
+        type=float,
+        default=None,
+        metavar="REL_SD",
+        help="add each fitted channel's observed cycle mean as an observation "
+        "with sd REL_SD x |mean| (channels with |mean| > 0.2 RMS; "
+        f"{lik.CYCLE_MEAN_REL_SD:g} is the CFD's wingbeat-to-wingbeat "
+        "scatter); only the default fits, not --moments or --compare",
+    )
+    parser.add_argument(
+        "--insects",
+        nargs="+",
+        choices=list(BUILD),
+        default=list(BUILD),
+        help="runs to fit (cross-insect scores need both)",
+    )
+    parser.add_argument(
+        "--moments",
+        action="store_true",
+        help="also calibrate on forces and moments about the pivot, and score "
+        "moments, aerodynamic power and the feather moment",
+    )
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -120,16 +143,28 @@ def main():
     res = {"default": {}, "compare": {}, "moments": {}, "hold_means": args.hold_means}
     fits = {}
     for insect in args.insects:
-        spec, idata, fitted, wall = calibrate(insect, args.refdata, "fourier", terms,
-                                              "periodic", args.draws, args.seed,
-                                              args.hold_means)
+        spec, idata, fitted, wall = calibrate(
+            insect,
+            args.refdata,
+            "fourier",
+            terms,
+            "periodic",
+            args.draws,
+            args.seed,
+            args.hold_means,
+        )
         fits[insect] = (spec, idata, fitted)
-        r = {"wall_s": wall, "diagnostics": json.loads(idata.attrs["diagnostics"]),
-             "in_sample": score(idata, spec, fitted, fitted),
-             "other_wingbeat": score(idata, spec, fitted,
-                                     case(insect, OTHER[insect], args.refdata, "fourier", terms)),
-             "posterior_mean": {k: float(np.mean(v)) for k, v in
-                                posterior_params(idata, spec.priors).items()}}
+        r = {
+            "wall_s": wall,
+            "diagnostics": json.loads(idata.attrs["diagnostics"]),
+            "in_sample": score(idata, spec, fitted, fitted),
+            "other_wingbeat": score(
+                idata, spec, fitted, case(insect, OTHER[insect], args.refdata, "fourier", terms)
+            ),
+            "posterior_mean": {
+                k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()
+            },
+        }
         res["default"][insect] = r
     for insect in args.insects:
         spec, idata, fitted = fits[insect]
@@ -141,37 +176,47 @@ def main():
         all_ch = fit_ch + ("P", "M_xi")
         for insect in BUILD:
             fitted = case(insect, FIT[insect], args.refdata, "fourier", terms, fit_ch)
-            spec = CalibrationSpec((fitted,), family="fourier", likelihood="periodic",
-                                   terms=terms, draws=min(args.draws, 500),
-                                   tune=min(args.draws, 500))
+            spec = CalibrationSpec(
+                (fitted,),
+                family="fourier",
+                likelihood="periodic",
+                terms=terms,
+                draws=min(args.draws, 500),
+                tune=min(args.draws, 500),
+            )
             idata = fit(spec, random_seed=args.seed, progressbar=False)
             r = {}
             for label, cyc in (("in_sample", FIT[insect]), ("other_wingbeat", OTHER[insect])):
                 target = case(insect, cyc, args.refdata, "fourier", terms, all_ch)
-                post = {k: float(np.mean(v))
-                        for k, v in posterior_params(idata, spec.priors).items()}
+                post = {
+                    k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()
+                }
                 m = metrics(mean_model(target.responses, post, "fourier"), target.observed)
                 r[label] = {ch: {"nrmse": m[ch]["nrmse"], "corr": m[ch]["corr"]} for ch in all_ch}
             r["diagnostics"] = json.loads(idata.attrs["diagnostics"])
-            r["posterior_mean"] = {k: float(np.mean(v)) for k, v in
-                                   posterior_params(idata, spec.priors).items()}
+            r["posterior_mean"] = {
+                k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()
+            }
             res["moments"][insect] = r
     if args.compare:
         for insect in BUILD:
             held = {}
             for label, family, t, likelihood in (
-                    ("paper terms, dickinson, ar1 (before)", "dickinson", (), "ar1"),
-                    ("library, fourier, iid", "fourier", terms, "iid"),
-                    ("library, fourier, ar1", "fourier", terms, "ar1"),
-                    ("library, dickinson, periodic", "dickinson", terms, "periodic"),
-                    ("library, fourier, periodic", "fourier", terms, "periodic")):
-                spec, idata, fitted, wall = calibrate(insect, args.refdata, family, t,
-                                                      likelihood, min(args.draws, 500),
-                                                      args.seed)
+                ("paper terms, dickinson, ar1 (before)", "dickinson", (), "ar1"),
+                ("library, fourier, iid", "fourier", terms, "iid"),
+                ("library, fourier, ar1", "fourier", terms, "ar1"),
+                ("library, dickinson, periodic", "dickinson", terms, "periodic"),
+                ("library, fourier, periodic", "fourier", terms, "periodic"),
+            ):
+                spec, idata, fitted, wall = calibrate(
+                    insect, args.refdata, family, t, likelihood, min(args.draws, 500), args.seed
+                )
                 target = case(insect, OTHER[insect], args.refdata, family, t)
-                held[label] = {"in_sample": score(idata, spec, fitted, fitted),
-                               "other_wingbeat": score(idata, spec, fitted, target),
-                               "wall_s": wall}
+                held[label] = {
+                    "in_sample": score(idata, spec, fitted, fitted),
+                    "other_wingbeat": score(idata, spec, fitted, target),
+                    "wall_s": wall,
+                }
             res["compare"][insect] = held
     (out / "accuracy.json").write_text(json.dumps(res, indent=2))
     print_markdown(res)
@@ -182,32 +227,46 @@ def _row(d):
 
 
 def print_markdown(res):
-    print("| run (fitted wingbeat), Fx / Fy / Fz | NRMSE | cycle-mean error | inside 94% band "
-          "| band width / RMS |")
+    print(
+        "| run (fitted wingbeat), Fx / Fy / Fz | NRMSE | cycle-mean error | inside 94% band "
+        "| band width / RMS |"
+    )
     print("|---|---|---|---|---|")
     for insect, r in res["default"].items():
         p, b = PEER[insect], BEFORE[insect]
-        print(f"| {insect}: QSM-insects peer, least squares | {p[0]:.3f} / {p[1]:.3f} / "
-              f"{p[2]:.3f} | | | |")
-        print(f"| {insect}: ubet before (paper terms, AR(1)) | {b[0]:.3f} / {b[1]:.3f} / "
-              f"{b[2]:.3f} | | | |")
-        for label, key in (("ubet now, in-sample", "in_sample"),
-                           ("ubet now, other wingbeat", "other_wingbeat"),
-                           ("ubet now, its posterior on the other insect", "cross_insect")):
+        print(
+            f"| {insect}: QSM-insects peer, least squares | {p[0]:.3f} / {p[1]:.3f} / "
+            f"{p[2]:.3f} | | | |"
+        )
+        print(
+            f"| {insect}: ubet before (paper terms, AR(1)) | {b[0]:.3f} / {b[1]:.3f} / "
+            f"{b[2]:.3f} | | | |"
+        )
+        for label, key in (
+            ("ubet now, in-sample", "in_sample"),
+            ("ubet now, other wingbeat", "other_wingbeat"),
+            ("ubet now, its posterior on the other insect", "cross_insect"),
+        ):
             if key not in r:
                 continue
             d = r[key]
-            print(f"| {insect}: {label} | {_row(d)} | "
-                  + " / ".join(f"{100 * d[c]['mean_error_rel']:+.1f}%" for c in CHANNELS)
-                  + " | " + " / ".join(f"{100 * d[c]['inside_94']:.0f}%" for c in CHANNELS)
-                  + " | " + " / ".join(f"{d[c]['width_94_over_rms']:.2f}" for c in CHANNELS)
-                  + " |")
+            print(
+                f"| {insect}: {label} | {_row(d)} | "
+                + " / ".join(f"{100 * d[c]['mean_error_rel']:+.1f}%" for c in CHANNELS)
+                + " | "
+                + " / ".join(f"{100 * d[c]['inside_94']:.0f}%" for c in CHANNELS)
+                + " | "
+                + " / ".join(f"{d[c]['width_94_over_rms']:.2f}" for c in CHANNELS)
+                + " |"
+            )
     print()
     for insect, r in res["default"].items():
         d = r["diagnostics"]
-        print(f"- {insect}: NUTS 4 x ({'{'}draws{'}'} + tune) in {r['wall_s']:.0f} s, R-hat max "
-              f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
-              f"{d['divergences']}")
+        print(
+            f"- {insect}: NUTS 4 x ({'{'}draws{'}'} + tune) in {r['wall_s']:.0f} s, R-hat max "
+            f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
+            f"{d['divergences']}"
+        )
     if res["moments"]:
         chans = list(next(iter(res["moments"].values()))["in_sample"])
         print("\nCalibrated on forces and moments (P and M_xi not fitted):\n")
@@ -215,18 +274,27 @@ def print_markdown(res):
         print("|---|" + "---|" * len(chans))
         for insect, r in res["moments"].items():
             for label in ("in_sample", "other_wingbeat"):
-                print(f"| {insect} {label.replace('_', ' ')} | "
-                      + " | ".join(f"{r[label][c]['nrmse']:.3f}" for c in chans) + " |")
+                print(
+                    f"| {insect} {label.replace('_', ' ')} | "
+                    + " | ".join(f"{r[label][c]['nrmse']:.3f}" for c in chans)
+                    + " |"
+                )
     if res["compare"]:
-        print("\n| run | model | in-sample NRMSE | other-wingbeat NRMSE | other wingbeat inside "
-              "94% | width / RMS |")
+        print(
+            "\n| run | model | in-sample NRMSE | other-wingbeat NRMSE | other wingbeat inside "
+            "94% | width / RMS |"
+        )
         print("|---|---|---|---|---|---|")
         for insect, held in res["compare"].items():
             for label, h in held.items():
                 o = h["other_wingbeat"]
-                print(f"| {insect} | {label} | {_row(h['in_sample'])} | {_row(o)} | "
-                      + " / ".join(f"{100 * o[c]['inside_94']:.0f}%" for c in CHANNELS) + " | "
-                      + " / ".join(f"{o[c]['width_94_over_rms']:.2f}" for c in CHANNELS) + " |")
+                print(
+                    f"| {insect} | {label} | {_row(h['in_sample'])} | {_row(o)} | "
+                    + " / ".join(f"{100 * o[c]['inside_94']:.0f}%" for c in CHANNELS)
+                    + " | "
+                    + " / ".join(f"{o[c]['width_94_over_rms']:.2f}" for c in CHANNELS)
+                    + " |"
+                )
 
 
 if __name__ == "__main__":

@@ -45,12 +45,16 @@ def predicted(idata, spec, fitted, new, seed=0):
     from calib.likelihood import noise_draws
     from calib.model import channel_scale
 
-    noise = {ch: noise_draws(idata, f"{fitted.name}:{ch}", channel_scale(fitted.observed[ch]))
-             for ch in CHANNELS}
+    noise = {
+        ch: noise_draws(idata, f"{fitted.name}:{ch}", channel_scale(fitted.observed[ch]))
+        for ch in CHANNELS
+    }
     ds = predict(idata, new.responses, spec.family, new.phase, noise=noise, random_seed=seed)
     out = {}
-    post = {k: float(idata.posterior[k].mean()) if k in idata.posterior else v
-            for k, v in spec.priors.items()}
+    post = {
+        k: float(idata.posterior[k].mean()) if k in idata.posterior else v
+        for k, v in spec.priors.items()
+    }
     from calib.model import mean_model
     from calib.report import literature_params
 
@@ -60,8 +64,11 @@ def predicted(idata, spec, fitted, new, seed=0):
     for ch in CHANNELS:
         q = ds[f"y:{ch}"].values
         obs = new.observed[ch]
-        out[ch] = {"before": before[ch], "after": after[ch],
-                   "inside_94": float(np.mean((obs >= q[0]) & (obs <= q[4])))}
+        out[ch] = {
+            "before": before[ch],
+            "after": after[ch],
+            "inside_94": float(np.mean((obs >= q[0]) & (obs <= q[4]))),
+        }
     return out
 
 
@@ -86,10 +93,12 @@ def main():
         fig.savefig(out / f"calib_{insect}_bands.png", dpi=110)
         curves_figure(idata, "dickinson").savefig(out / f"calib_{insect}_curves.png", dpi=110)
         results[insect] = {
-            "wall_s": wall, "diagnostics": json.loads(idata.attrs["diagnostics"]),
+            "wall_s": wall,
+            "diagnostics": json.loads(idata.attrs["diagnostics"]),
             "before_after": before_after(spec, idata)[case.name],
             "coverage": {ch: coverage(idata, case, ch) for ch in CHANNELS},
-            "parameters": prior_posterior(idata, spec), "identified": identified(spec),
+            "parameters": prior_posterior(idata, spec),
+            "identified": identified(spec),
         }
     for insect in BUILD:
         spec, idata, case = fits[insect]
@@ -97,19 +106,22 @@ def main():
         results[insect]["other_cycle"] = predicted(idata, spec, case, other)
         for target in BUILD:
             if target != insect:
-                results[insect][f"predict_{target}"] = predicted(idata, spec, case,
-                                                                 fits[target][2])
+                results[insect][f"predict_{target}"] = predicted(idata, spec, case, fits[target][2])
     # PSIS-LOO: families and likelihoods on the housefly
     loo = {}
     for family in ("dickinson", "sine"):
         for lik in ("ar1", "iid"):
             case = calib_case("housefly", args.refdata, 1, family)
-            idata = fit(CalibrationSpec((case,), family=family, likelihood=lik, terms=()),
-                        random_seed=args.seed, progressbar=False)
+            idata = fit(
+                CalibrationSpec((case,), family=family, likelihood=lik, terms=()),
+                random_seed=args.seed,
+                progressbar=False,
+            )
             loo[f"{family}/{lik}"] = idata
     cmp = az.compare(loo, ic="loo")
     results["loo"] = cmp[["rank", "elpd_loo", "p_loo", "elpd_diff", "dse", "warning"]].to_dict(
-        "index")
+        "index"
+    )
     (out / "calibration_results.json").write_text(json.dumps(results, indent=2, default=float))
     print_markdown(results)
 
@@ -118,27 +130,35 @@ def print_markdown(res):
     for insect in BUILD:
         r = res[insect]
         d = r["diagnostics"]
-        print(f"### {insect} (fit on wingbeat {FIT_CYCLE[insect]}, {r['wall_s']:.0f} s, R-hat max "
-              f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
-              f"{d['divergences']})\n")
-        print("| channel | NRMSE before | NRMSE after | mean error before | after | inside 94% "
-              "band | other wingbeat NRMSE before -> after (inside 94%) |")
+        print(
+            f"### {insect} (fit on wingbeat {FIT_CYCLE[insect]}, {r['wall_s']:.0f} s, R-hat max "
+            f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
+            f"{d['divergences']})\n"
+        )
+        print(
+            "| channel | NRMSE before | NRMSE after | mean error before | after | inside 94% "
+            "band | other wingbeat NRMSE before -> after (inside 94%) |"
+        )
         print("|---|---|---|---|---|---|---|")
         for ch in CHANNELS:
             ba, oc = r["before_after"][ch], r["other_cycle"][ch]
-            print(f"| {ch} | {ba['before']['nrmse']:.3f} | {ba['after']['nrmse']:.3f} | "
-                  f"{ba['before']['mean_error']:+.3f} | {ba['after']['mean_error']:+.3f} | "
-                  f"{100 * r['coverage'][ch]['inside_94']:.0f}% | "
-                  f"{oc['before']['nrmse']:.3f} -> {oc['after']['nrmse']:.3f} "
-                  f"({100 * oc['inside_94']:.0f}%) |")
+            print(
+                f"| {ch} | {ba['before']['nrmse']:.3f} | {ba['after']['nrmse']:.3f} | "
+                f"{ba['before']['mean_error']:+.3f} | {ba['after']['mean_error']:+.3f} | "
+                f"{100 * r['coverage'][ch]['inside_94']:.0f}% | "
+                f"{oc['before']['nrmse']:.3f} -> {oc['after']['nrmse']:.3f} "
+                f"({100 * oc['inside_94']:.0f}%) |"
+            )
         print()
         print("| parameter | prior mean | posterior mean | sd | 94% interval |")
         print("|---|---|---|---|---|")
         for p in r["parameters"]:
             if "post_mean" in p:
                 mark = "" if p["parameter"] in r["identified"] else " (not in these channels)"
-                print(f"| {p['parameter']}{mark} | {p['prior_mean']:.3f} | {p['post_mean']:.3f} "
-                      f"| {p['post_sd']:.3f} | {p['eti94_lo']:.3f} .. {p['eti94_hi']:.3f} |")
+                print(
+                    f"| {p['parameter']}{mark} | {p['prior_mean']:.3f} | {p['post_mean']:.3f} "
+                    f"| {p['post_sd']:.3f} | {p['eti94_lo']:.3f} .. {p['eti94_hi']:.3f} |"
+                )
         print()
     print("Cross-insect prediction (posterior of one, kinematics and CFD of the other):\n")
     print("| fitted on | predicted | channel | NRMSE literature | NRMSE calibrated | inside 94% |")
@@ -149,14 +169,18 @@ def print_markdown(res):
                 continue
             for ch in CHANNELS:
                 p = res[insect][f"predict_{target}"][ch]
-                print(f"| {insect} | {target} | {ch} | {p['before']['nrmse']:.3f} | "
-                      f"{p['after']['nrmse']:.3f} | {100 * p['inside_94']:.0f}% |")
+                print(
+                    f"| {insect} | {target} | {ch} | {p['before']['nrmse']:.3f} | "
+                    f"{p['after']['nrmse']:.3f} | {100 * p['inside_94']:.0f}% |"
+                )
     print("\nPSIS-LOO (housefly, wingbeat 1):\n")
     print("| model | rank | elpd_loo | p_loo | elpd_diff | dse | warning |")
     print("|---|---|---|---|---|---|---|")
     for k, v in res["loo"].items():
-        print(f"| {k} | {v['rank']} | {v['elpd_loo']:.1f} | {v['p_loo']:.1f} | "
-              f"{v['elpd_diff']:.1f} | {v['dse']:.1f} | {v['warning']} |")
+        print(
+            f"| {k} | {v['rank']} | {v['elpd_loo']:.1f} | {v['p_loo']:.1f} | "
+            f"{v['elpd_diff']:.1f} | {v['dse']:.1f} | {v['warning']} |"
+        )
 
 
 if __name__ == "__main__":

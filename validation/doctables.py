@@ -82,19 +82,24 @@ class Table:
 
     document: str
     command: str
-    build: Callable[[Path], str]     # refdata folder -> the Markdown table
-    refdata: bool                    # needs ../shared/refdata
-    slow: bool = False               # a minute or more: a slow test
+    build: Callable[[Path], str]  # refdata folder -> the Markdown table
+    refdata: bool  # needs ../shared/refdata
+    slow: bool = False  # a minute or more: a slow test
 
 
 TABLES = {
-    "paper_comparison": Table("VALIDATION.md", "ubet paper --out paper_out --overwrite",
-                              _paper, refdata=False),
-    "reference_baseline": Table("VALIDATION.md",
-                                "python validation/reference_baseline.py --overwrite",
-                                _baseline, refdata=True),
-    "term_library_lstsq": Table("VALIDATION.md", "python validation/term_library_lstsq.py",
-                                _lstsq, refdata=True, slow=True),
+    "paper_comparison": Table(
+        "VALIDATION.md", "ubet paper --out paper_out --overwrite", _paper, refdata=False
+    ),
+    "reference_baseline": Table(
+        "VALIDATION.md",
+        "python validation/reference_baseline.py --overwrite",
+        _baseline,
+        refdata=True,
+    ),
+    "term_library_lstsq": Table(
+        "VALIDATION.md", "python validation/term_library_lstsq.py", _lstsq, refdata=True, slow=True
+    ),
 }
 
 
@@ -103,10 +108,10 @@ class DocTable:
     """One Markdown table of a document: where it is and how it is marked."""
 
     document: str
-    line: int                        # 1-based line of its header row
+    line: int  # 1-based line of its header row
     text: str
-    generated: str | None            # the marker's name
-    command: str | None              # of a measured table
+    generated: str | None  # the marker's name
+    command: str | None  # of a measured table
     commit: str | None
 
 
@@ -122,15 +127,24 @@ def tables(document: str, text: str) -> list[DocTable]:
             inside = m["name"]
         elif not fence and _END.match(line):
             inside = None
-        elif (not fence and line.startswith("|") and i + 1 < len(lines)
-              and _RULE.match(lines[i + 1])):
+        elif (
+            not fence and line.startswith("|") and i + 1 < len(lines) and _RULE.match(lines[i + 1])
+        ):
             j = i
             while j < len(lines) and lines[j].startswith("|"):
                 j += 1
             above = next((s for s in reversed(lines[:i]) if s.strip()), "")
             m = MEASURED.match(above)
-            found.append(DocTable(document, i + 1, "\n".join(lines[i:j]), inside,
-                                  m["command"] if m else None, m["commit"] if m else None))
+            found.append(
+                DocTable(
+                    document,
+                    i + 1,
+                    "\n".join(lines[i:j]),
+                    inside,
+                    m["command"] if m else None,
+                    m["commit"] if m else None,
+                )
+            )
             i = j
             continue
         i += 1
@@ -150,20 +164,27 @@ def problems(root: Path = ROOT) -> list[str]:
         found = tables(doc, text)
         for t in found:
             if t.generated is None and t.commit is None:
-                out.append(f"{doc}:{t.line}: table neither regenerated (<!-- table: NAME --> "
-                           "block) nor marked 'Measured with `COMMAND` at commit `HASH`'")
+                out.append(
+                    f"{doc}:{t.line}: table neither regenerated (<!-- table: NAME --> "
+                    "block) nor marked 'Measured with `COMMAND` at commit `HASH`'"
+                )
             elif t.generated is not None and t.generated not in TABLES:
-                out.append(f"{doc}:{t.line}: no script writes table {t.generated!r}; known: "
-                           f"{', '.join(TABLES)}")
+                out.append(
+                    f"{doc}:{t.line}: no script writes table {t.generated!r}; known: "
+                    f"{', '.join(TABLES)}"
+                )
             elif t.generated is not None and TABLES[t.generated].document != doc:
-                out.append(f"{doc}:{t.line}: table {t.generated!r} belongs in "
-                           f"{TABLES[t.generated].document}")
+                out.append(
+                    f"{doc}:{t.line}: table {t.generated!r} belongs in "
+                    f"{TABLES[t.generated].document}"
+                )
         for name in starts:
             if sum(t.generated == name for t in found) != 1:
                 out.append(f"{doc}: block {name!r} must hold exactly one table")
     for name, spec in TABLES.items():
-        if name not in {t.generated for t in tables(spec.document,
-                                                    (root / spec.document).read_text())}:
+        if name not in {
+            t.generated for t in tables(spec.document, (root / spec.document).read_text())
+        }:
             out.append(f"{spec.document}: table {name!r} (written by {spec.command}) is missing")
     return out
 
@@ -178,8 +199,9 @@ def document_table(name: str, root: Path = ROOT) -> str:
 
 
 def _cells(table: str) -> list[list[str]]:
-    return [[c.strip() for c in row.strip().strip("|").split("|")]
-            for row in table.strip().splitlines()]
+    return [
+        [c.strip() for c in row.strip().strip("|").split("|")] for row in table.strip().splitlines()
+    ]
 
 
 def _same_cell(a: str, b: str) -> bool:
@@ -193,7 +215,7 @@ def _same_cell(a: str, b: str) -> bool:
         decimals = len(x[1] or "")
         if decimals != len(y[1] or ""):
             return False
-        if abs(float(x[0]) - float(y[0])) > 1.5 * 10.0 ** -decimals:
+        if abs(float(x[0]) - float(y[0])) > 1.5 * 10.0**-decimals:
             return False
     return True
 
@@ -211,8 +233,10 @@ def compare(document: str, regenerated: str) -> list[str]:
             continue
         for j, (a, b) in enumerate(zip(ro, rn, strict=True), start=1):
             if not _same_cell(a, b):
-                diffs.append(f"row {i} ({ro[0] or rn[0]!s}), column {j} ({old[0][j - 1]}): "
-                             f"document {a!r}, script {b!r}")
+                diffs.append(
+                    f"row {i} ({ro[0] or rn[0]!s}), column {j} ({old[0][j - 1]}): "
+                    f"document {a!r}, script {b!r}"
+                )
     return diffs
 
 
@@ -239,6 +263,7 @@ def write(name: str, refdata: Path = REFDATA, root: Path = ROOT) -> bool:
 def commits_exist(root: Path = ROOT) -> list[str] | None:
     """Measured tables whose commit is not in this repository's history; None where the history
     cannot tell (no git, or a shallow clone)."""
+
     def git(*args):
         return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True)
 
@@ -259,17 +284,25 @@ def commits_exist(root: Path = ROOT) -> list[str] | None:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = parser.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--check", nargs="*", metavar="NAME",
-                      help="regenerate and compare these tables (default: all)")
-    mode.add_argument("--write", nargs="+", metavar="NAME", choices=list(TABLES),
-                      help="replace these tables in their documents by the scripts' output")
+    mode.add_argument(
+        "--check",
+        nargs="*",
+        metavar="NAME",
+        help="regenerate and compare these tables (default: all)",
+    )
+    mode.add_argument(
+        "--write",
+        nargs="+",
+        metavar="NAME",
+        choices=list(TABLES),
+        help="replace these tables in their documents by the scripts' output",
+    )
     parser.add_argument("--refdata", default=str(REFDATA))
     args = parser.parse_args(argv)
     if args.write:
         for name in args.write:
             changed = write(name, Path(args.refdata))
-            print(f"{name}: {'rewritten' if changed else 'unchanged'} in "
-                  f"{TABLES[name].document}")
+            print(f"{name}: {'rewritten' if changed else 'unchanged'} in {TABLES[name].document}")
         return 0
     failed = problems()
     for name in args.check or list(TABLES):
@@ -281,7 +314,7 @@ def main(argv=None):
             continue
         try:
             diffs = check(name, Path(args.refdata))
-        except KeyError as err:          # no block in the document: problems() says so
+        except KeyError as err:  # no block in the document: problems() says so
             print(f"{name}: not checked ({err.args[0]})")
             continue
         failed += [f"{name}: {d}" for d in diffs]

@@ -26,8 +26,14 @@ from ubet.io.scores import metrics  # noqa: E402
 
 def figure(case, model):
     chans = list(case.reference)
-    fig, axes = plt.subplots(len(chans), 1, figsize=(6.5, 1.9 * len(chans) + 0.6), sharex=True,
-                             squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(
+        len(chans),
+        1,
+        figsize=(6.5, 1.9 * len(chans) + 0.6),
+        sharex=True,
+        squeeze=False,
+        constrained_layout=True,
+    )
     for ax, ch in zip(axes[:, 0], chans):
         ax.plot(case.t_over_T, case.reference[ch], color="C1", lw=1.5, label="reference")
         ax.plot(case.t_over_T, model[ch], color="k", lw=1.2, label="UBET, literature coeffs")
@@ -39,15 +45,19 @@ def figure(case, model):
     return fig
 
 
-HEADER = ("| case | channel | NRMSE | mean ref | mean UBET | mean error | corr |\n"
-          "|---|---|---|---|---|---|---|")
+HEADER = (
+    "| case | channel | NRMSE | mean ref | mean UBET | mean error | corr |\n"
+    "|---|---|---|---|---|---|---|"
+)
 
 
 def rows(name, case, model):
     """The table's rows of one case."""
-    return [f"| {name} | {ch} | {m['nrmse']:.2f} | {m['mean_ref']:.3f} | "
-            f"{m['mean_model']:.3f} | {m['mean_error']:+.3f} | {m['corr']:.2f} |"
-            for ch, m in metrics(model, case.reference).items()]
+    return [
+        f"| {name} | {ch} | {m['nrmse']:.2f} | {m['mean_ref']:.3f} | "
+        f"{m['mean_model']:.3f} | {m['mean_error']:+.3f} | {m['corr']:.2f} |"
+        for ch, m in metrics(model, case.reference).items()
+    ]
 
 
 def table(refdata=DEFAULT_REFDATA):

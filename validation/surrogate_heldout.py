@@ -28,8 +28,12 @@ from surrogates.features import DEFAULT_RUN_CHANNELS, channel_label, from_run, r
 from surrogates.train import correct, fit_across_runs
 from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 
-RUNS = (("housefly", housefly, 0), ("housefly", housefly, 1), ("bumblebee", bumblebee, 1),
-        ("bumblebee", bumblebee, 2))
+RUNS = (
+    ("housefly", housefly, 0),
+    ("housefly", housefly, 1),
+    ("bumblebee", bumblebee, 1),
+    ("bumblebee", bumblebee, 2),
+)
 
 
 def rms(x):
@@ -43,9 +47,14 @@ def build(refdata, posterior, draws, n_train, n_eval, seed, channels):
         ref_t = builder(refdata, cycle=cyc, n_time=n_train)
         ref_e = builder(refdata, cycle=cyc, n_time=n_eval)
         name = f"{insect}_wb{cyc}"
-        items.append({"name": name, "insect": insect,
-                      "train": [from_run(ref_t, co, name, channels) for co in [mean, *draw_cos]],
-                      "eval": from_run(ref_e, mean, name, channels)})
+        items.append(
+            {
+                "name": name,
+                "insect": insect,
+                "train": [from_run(ref_t, co, name, channels) for co in [mean, *draw_cos]],
+                "eval": from_run(ref_e, mean, name, channels),
+            }
+        )
     return items
 
 
@@ -57,15 +66,24 @@ def score(sur, item, channels):
     for ch in channels:
         ref, o = rc.reference[ch], out[ch]
         r0, r1 = ref - o["ubet"], ref - o["corrected"]
-        rows.append({"case": item["name"], "channel": ch,
-                     "rev_ubet": rms(r0[win]), "rev_corr": rms(r1[win]),
-                     "nrmse_ubet": rms(r0) / rms(ref), "nrmse_corr": rms(r1) / rms(ref),
-                     "inside94": float(np.mean((ref >= o["lo"]) & (ref <= o["hi"]))),
-                     "band_width_over_rms": float(np.mean(o["hi"] - o["lo"]) / rms(ref))})
-    return rows, {"fallback_share": info["fallback_share"],
-                  "mean_weight": float(np.mean(info["weight"])),
-                  "distance_median": float(np.median(info["distance"])),
-                  "notes": info["notes"]}
+        rows.append(
+            {
+                "case": item["name"],
+                "channel": ch,
+                "rev_ubet": rms(r0[win]),
+                "rev_corr": rms(r1[win]),
+                "nrmse_ubet": rms(r0) / rms(ref),
+                "nrmse_corr": rms(r1) / rms(ref),
+                "inside94": float(np.mean((ref >= o["lo"]) & (ref <= o["hi"]))),
+                "band_width_over_rms": float(np.mean(o["hi"] - o["lo"]) / rms(ref)),
+            }
+        )
+    return rows, {
+        "fallback_share": info["fallback_share"],
+        "mean_weight": float(np.mean(info["weight"])),
+        "distance_median": float(np.median(info["distance"])),
+        "notes": info["notes"],
+    }
 
 
 def main():
@@ -80,50 +98,82 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(1)
     channels = DEFAULT_RUN_CHANNELS
-    items = build(args.refdata, args.posterior, args.draws, args.n_train, args.n_eval,
-                  args.seed, channels)
+    items = build(
+        args.refdata, args.posterior, args.draws, args.n_train, args.n_eval, args.seed, channels
+    )
     splits = []
     for it in items:
-        splits.append((f"leave one run out: {it['name']}", [i for i in items if i is not it],
-                       [it]))
+        splits.append((f"leave one run out: {it['name']}", [i for i in items if i is not it], [it]))
     for insect in ("housefly", "bumblebee"):
-        splits.append((f"leave one insect out: {insect}",
-                       [i for i in items if i["insect"] != insect],
-                       [i for i in items if i["insect"] == insect]))
+        splits.append(
+            (
+                f"leave one insect out: {insect}",
+                [i for i in items if i["insect"] != insect],
+                [i for i in items if i["insect"] == insect],
+            )
+        )
     results = []
     for label, train, test in splits:
-        sur, summary = fit_across_runs([i["train"] for i in train], channels,
-                                       random_state=args.seed)
+        sur, summary = fit_across_runs(
+            [i["train"] for i in train], channels, random_state=args.seed
+        )
         for it in test:
             rows, info = score(sur, it, channels)
-            results.append({"split": label, "train": [i["name"] for i in train],
-                            "test": it["name"], "train_s": summary["train_s"],
-                            "band": summary["band"], "rows": rows, **info})
-            print(f"{label}: {it['name']} trained in {summary['train_s']:.0f} s, fallback "
-                  f"{info['fallback_share']:.0%}", flush=True)
+            results.append(
+                {
+                    "split": label,
+                    "train": [i["name"] for i in train],
+                    "test": it["name"],
+                    "train_s": summary["train_s"],
+                    "band": summary["band"],
+                    "rows": rows,
+                    **info,
+                }
+            )
+            print(
+                f"{label}: {it['name']} trained in {summary['train_s']:.0f} s, fallback "
+                f"{info['fallback_share']:.0%}",
+                flush=True,
+            )
     Path(args.out).mkdir(parents=True, exist_ok=True)
-    (Path(args.out) / "surrogate_heldout.json").write_text(json.dumps(
-        {"posterior": str(args.posterior), "draws": args.draws, "n_train": args.n_train,
-         "n_eval": args.n_eval, "seed": args.seed, "results": results}, indent=2))
+    (Path(args.out) / "surrogate_heldout.json").write_text(
+        json.dumps(
+            {
+                "posterior": str(args.posterior),
+                "draws": args.draws,
+                "n_train": args.n_train,
+                "n_eval": args.n_eval,
+                "seed": args.seed,
+                "results": results,
+            },
+            indent=2,
+        )
+    )
     print()
-    print("| held out (trained on) | channel | reversal RMS UBET | corrected | change | NRMSE "
-          "UBET | corrected | change | inside 94% | width / RMS |")
+    print(
+        "| held out (trained on) | channel | reversal RMS UBET | corrected | change | NRMSE "
+        "UBET | corrected | change | inside 94% | width / RMS |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         lab = f"{r['test']} ({', '.join(r['train'])})"
         for x in r["rows"]:
-            print(f"| {lab} | {channel_label(x['channel'])} | {x['rev_ubet']:.3f} | "
-                  f"{x['rev_corr']:.3f} | {100 * (x['rev_corr'] / x['rev_ubet'] - 1):+.0f}% | "
-                  f"{x['nrmse_ubet']:.3f} | {x['nrmse_corr']:.3f} | "
-                  f"{100 * (x['nrmse_corr'] / x['nrmse_ubet'] - 1):+.0f}% | "
-                  f"{100 * x['inside94']:.0f}% | {x['band_width_over_rms']:.2f} |")
+            print(
+                f"| {lab} | {channel_label(x['channel'])} | {x['rev_ubet']:.3f} | "
+                f"{x['rev_corr']:.3f} | {100 * (x['rev_corr'] / x['rev_ubet'] - 1):+.0f}% | "
+                f"{x['nrmse_ubet']:.3f} | {x['nrmse_corr']:.3f} | "
+                f"{100 * (x['nrmse_corr'] / x['nrmse_ubet'] - 1):+.0f}% | "
+                f"{100 * x['inside94']:.0f}% | {x['band_width_over_rms']:.2f} |"
+            )
             lab = ""
     print()
     for r in results:
-        print(f"- {r['split']}, {r['test']}: training {r['train_s']:.0f} s; median distance "
-              f"{r['distance_median']:.2f} (d_ok {r['band']['d_ok']:.2f}); samples beyond the "
-              f"calibrated range {100 * r['fallback_share']:.0f}% (mean weight "
-              f"{r['mean_weight']:.2f})" + (f"; {r['notes'][0]}" if r["notes"] else ""))
+        print(
+            f"- {r['split']}, {r['test']}: training {r['train_s']:.0f} s; median distance "
+            f"{r['distance_median']:.2f} (d_ok {r['band']['d_ok']:.2f}); samples beyond the "
+            f"calibrated range {100 * r['fallback_share']:.0f}% (mean weight "
+            f"{r['mean_weight']:.2f})" + (f"; {r['notes'][0]}" if r["notes"] else "")
+        )
 
 
 if __name__ == "__main__":

@@ -25,20 +25,27 @@ SETS = {
     "paper's terms, sine curves": ("sine", ()),
     "+ added mass split (Whitney & Wood)": ("sine", ("added_mass_pitch",)),
     "+ rotational drag (Cai et al.)": ("sine", ("added_mass_pitch", "rotational_drag")),
-    "+ tangential added mass": ("sine", ("added_mass_pitch", "rotational_drag",
-                                         "added_mass_tangential")),
-    "+ spanwise drag": ("sine", ("added_mass_pitch", "rotational_drag",
-                                 "added_mass_tangential", "spanwise_drag")),
+    "+ tangential added mass": (
+        "sine",
+        ("added_mass_pitch", "rotational_drag", "added_mass_tangential"),
+    ),
+    "+ spanwise drag": (
+        "sine",
+        ("added_mass_pitch", "rotational_drag", "added_mass_tangential", "spanwise_drag"),
+    ),
     "+ chordwise added mass of pitching (Kirchhoff)": ("sine", tuple(LIBRARY_TERMS)),
     "flexible curves, paper's terms": ("fourier", ()),
     "flexible curves + library without spanwise drag": (
-        "fourier", ("added_mass_pitch", "rotational_drag", "added_mass_tangential")),
+        "fourier",
+        ("added_mass_pitch", "rotational_drag", "added_mass_tangential"),
+    ),
     "flexible curves + library without chordwise added mass of pitching": (
-        "fourier", ("added_mass_pitch", "rotational_drag", "added_mass_tangential",
-                    "spanwise_drag")),
+        "fourier",
+        ("added_mass_pitch", "rotational_drag", "added_mass_tangential", "spanwise_drag"),
+    ),
     "flexible curves + library (default)": ("fourier", tuple(LIBRARY_TERMS)),
 }
-SKIP = ("cm_a", "cm_b", "rotational_rate")   # no force (C_M) or fixed at 0 (rate-dependent)
+SKIP = ("cm_a", "cm_b", "rotational_rate")  # no force (C_M) or fixed at 0 (rate-dependent)
 
 
 def columns(c, family, terms):
@@ -55,8 +62,10 @@ def lstsq(c, cols, names):
 
 def table(refdata=DEFAULT_REFDATA):
     """The Markdown table of VALIDATION.md section 7 (term library evidence)."""
-    lines = ["| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | "
-             "bumblebee wb1 |", "|---|---|---|---|---|"]
+    lines = [
+        "| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | bumblebee wb1 |",
+        "|---|---|---|---|---|",
+    ]
     for label, (family, terms) in SETS.items():
         cells = []
         for insect in ("housefly", "bumblebee"):

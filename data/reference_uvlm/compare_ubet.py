@@ -33,12 +33,14 @@ def compare(toml: Path) -> dict:
     f = case.conditions.frequency
     t = ref.time
     state = case.kinematics.evaluate(t, f, np.array([1.0]))
-    angle_err = max(np.max(np.abs(np.degrees(state.psi) - ref["psi"])),
-                    np.max(np.abs(np.degrees(state.theta_r[0]) - ref["theta_r"])))
+    angle_err = max(
+        np.max(np.abs(np.degrees(state.psi) - ref["psi"])),
+        np.max(np.abs(np.degrees(state.theta_r[0]) - ref["theta_r"])),
+    )
     on = simulate(case, engine="numpy")
     off = simulate(dataclasses.replace(case, induced_velocity=False), engine="numpy")
     tt = on.time.values
-    away = np.abs(np.sin(2 * np.pi * f * t)) > 0.5          # |t/T - reversal| > T/12
+    away = np.abs(np.sin(2 * np.pi * f * t)) > 0.5  # |t/T - reversal| > T/12
     row = {"name": case.name, "angle_err_deg": float(angle_err), "t": t, "t_over_T": t * f}
     for ch in CHANNELS:
         u_on = on[ch].sel(component="total").values
@@ -53,8 +55,10 @@ def compare(toml: Path) -> dict:
 
 def plot(rows, out: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     out.mkdir(parents=True, exist_ok=True)
     for r in rows:
         fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
@@ -83,18 +87,24 @@ def main(argv=None) -> int:
         print(f"error: no NAME.toml with NAME.csv in {args.folder}", file=sys.stderr)
         return 2
     rows = [compare(q) for q in tomls]
-    print("cycle means, one wing: UVLM | ubet (default, induced velocity on) | ubet (induced "
-          "velocity off); sign agreement and correlation are UVLM vs ubet (on)")
-    print(f"{'case':20s} {'L [mN]':>22s} {'D [mN]':>22s} {'M_f [uN m]':>22s} "
-          f"{'sign L/D/Mf':>14s} {'corr L/D/Mf':>16s} {'angle err':>9s}")
+    print(
+        "cycle means, one wing: UVLM | ubet (default, induced velocity on) | ubet (induced "
+        "velocity off); sign agreement and correlation are UVLM vs ubet (on)"
+    )
+    print(
+        f"{'case':20s} {'L [mN]':>22s} {'D [mN]':>22s} {'M_f [uN m]':>22s} "
+        f"{'sign L/D/Mf':>14s} {'corr L/D/Mf':>16s} {'angle err':>9s}"
+    )
     for r in rows:
         cells = []
         for ch, s in zip(CHANNELS, (1e3, 1e3, 1e6)):
             cells.append(" / ".join(f"{v * s:6.2f}" for v in r[ch]))
         sign = "/".join(f"{r[ch + '_sign']:.2f}" for ch in CHANNELS)
         corr = "/".join(f"{r[ch + '_corr']:.2f}" for ch in CHANNELS)
-        print(f"{r['name']:20s} {cells[0]:>22s} {cells[1]:>22s} {cells[2]:>22s} {sign:>14s} "
-              f"{corr:>16s} {r['angle_err_deg']:9.1e}")
+        print(
+            f"{r['name']:20s} {cells[0]:>22s} {cells[1]:>22s} {cells[2]:>22s} {sign:>14s} "
+            f"{corr:>16s} {r['angle_err_deg']:9.1e}"
+        )
     if args.plot:
         plot(rows, args.plot)
     return 0

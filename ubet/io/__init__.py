@@ -4,17 +4,27 @@ folders (:mod:`.wabbit`), run folders as model cases (:mod:`.runs`) and the bund
 cases (:mod:`.refcases`)."""
 
 from .cases import (
-                    atomic_path,
-                    case_from_dict,
-                    check_finite,
-                    check_output_dir,
-                    check_writable,
-                    load_case,
-                    read_toml,
-                    write_netcdf,
-                    write_summary_csv,
-                    write_timeseries_csv,
+    atomic_path,
+    case_from_dict,
+    check_finite,
+    check_output_dir,
+    check_writable,
+    load_case,
+    read_toml,
+    write_netcdf,
+    write_summary_csv,
+    write_timeseries_csv,
 )
 
-__all__ = ["read_toml", "load_case", "case_from_dict", "write_timeseries_csv", "write_summary_csv",
-           "write_netcdf", "check_writable", "check_output_dir", "check_finite", "atomic_path"]
+__all__ = [
+    "read_toml",
+    "load_case",
+    "case_from_dict",
+    "write_timeseries_csv",
+    "write_summary_csv",
+    "write_netcdf",
+    "check_writable",
+    "check_output_dir",
+    "check_finite",
+    "atomic_path",
+]

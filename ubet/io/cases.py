@@ -49,9 +49,20 @@ from .wabbit import (
     read_wing_shape_ini,
 )
 
-__all__ = ["read_toml", "load_case", "case_from_dict", "rigid_case_from_dict",
-           "write_timeseries_csv", "write_summary_csv", "write_netcdf", "check_writable",
-           "check_output_dir", "check_finite", "atomic_path"]
+__all__ = [
+    "read_toml",
+    "load_case",
+    "case_from_dict",
+    "rigid_case_from_dict",
+    "write_timeseries_csv",
+    "write_summary_csv",
+    "write_netcdf",
+    "check_writable",
+    "check_output_dir",
+    "check_finite",
+    "atomic_path",
+]
+
 
 # ------------------------------------------------------------------ the tables of a case file
 # (read by ubet.io.tables: these dataclasses are the only list of keys and their types; None is
@@ -79,7 +90,8 @@ class HoverConditions(RigidConditions):
 
     cg_position: tuple[float, float] = key(
         (default_of(Conditions, "cg_y"), default_of(Conditions, "cg_z")),
-        doc="[y, z] in metres, y backward, z up from the wing pivot")
+        doc="[y, z] in metres, y backward, z up from the wing pivot",
+    )
 
 
 @dataclass(frozen=True)
@@ -120,17 +132,20 @@ class RotationTable(SeriesTable):
 class HoverKinematics:
     """``[kinematics]`` of a hover case file (the paper's psi and theta_r)."""
 
-    psi_deg: SeriesTable = key(doc="a0, a, b (Fourier) or t_over_T, value (a periodic time "
-                               "table), in degrees")
+    psi_deg: SeriesTable = key(
+        doc="a0, a, b (Fourier) or t_over_T, value (a periodic time table), in degrees"
+    )
     rotation_deg: tuple[RotationTable, ...] = key(
-        doc="one or more [[kinematics.rotation_deg]] tables, each with a station r/R and a "
-            "series")
+        doc="one or more [[kinematics.rotation_deg]] tables, each with a station r/R and a series"
+    )
     root_rotation_deg: float | Literal["free"] = 90.0
 
     def __post_init__(self):
         if not self.rotation_deg:
-            raise CaseFileError("[kinematics] needs one or more [[kinematics.rotation_deg]] "
-                                "tables, each with a station r/R and a series")
+            raise CaseFileError(
+                "[kinematics] needs one or more [[kinematics.rotation_deg]] "
+                "tables, each with a station r/R and a series"
+            )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -152,10 +167,12 @@ class MotionTable:
     body_roll_deg: float = 0.0
     body_pitch_deg: float = 0.0
     body_yaw_deg: float = 0.0
-    pivot: tuple[float, float, float] = key(default_of(WingAngleMotion, "pivot"),
-                                            doc="[x, y, z] in the body frame [m]")
-    free_stream: tuple[float, float, float] = key(default_of(WingAngleMotion, "free_stream"),
-                                                  doc="[x, y, z] in the global frame [m/s]")
+    pivot: tuple[float, float, float] = key(
+        default_of(WingAngleMotion, "pivot"), doc="[x, y, z] in the body frame [m]"
+    )
+    free_stream: tuple[float, float, float] = key(
+        default_of(WingAngleMotion, "free_stream"), doc="[x, y, z] in the global frame [m/s]"
+    )
     phi_deg: AngleTable | None = key(None, angle=True)
     alpha_deg: AngleTable | None = key(None, angle=True)
     theta_deg: AngleTable | None = key(None, angle=True)
@@ -217,15 +234,15 @@ def read_toml(path, error=CaseFileError, what="case file") -> dict:
     """A TOML file as a dict, or ``error`` saying that it is missing or malformed."""
     path = Path(path)
     if path.is_dir():
-        raise error(f"{what} {str(path)!r} is a folder, not a file; give the {what} (TOML) "
-                    "itself")
+        raise error(f"{what} {str(path)!r} is a folder, not a file; give the {what} (TOML) itself")
     if not path.is_file():
         raise error(f"{what} {str(path)!r} does not exist")
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError as err:
-        raise error(f"{path}: not a text file (byte {err.start} is not UTF-8); give the {what} "
-                    "(TOML)") from None
+        raise error(
+            f"{path}: not a text file (byte {err.start} is not UTF-8); give the {what} (TOML)"
+        ) from None
     except tomllib.TOMLDecodeError as err:
         raise error(f"{path}: not valid TOML: {' '.join(str(err).split())}") from None
     except OSError as err:
@@ -240,8 +257,9 @@ def load_case(path) -> Case | RigidCase:
     data = read_toml(path)
     try:
         if "motion" in data:
-            return rigid_case_from_dict(data, base=path.parent, default_name=path.stem,
-                                        provenance={"case file": str(path)})
+            return rigid_case_from_dict(
+                data, base=path.parent, default_name=path.stem, provenance={"case file": str(path)}
+            )
         return case_from_dict(data, default_name=path.stem, base=path.parent)
     except UBETError as err:
         raise type(err)(f"{path}: {err}") from None
@@ -294,9 +312,11 @@ def _wing(table: WingTable, base) -> tuple[WingGeometry, dict]:
         key = files[0]
         others = [k for k in keys if k not in ("span", key)]
         if others:
-            raise CaseFileError(f"[wing] gives {key} and {', '.join(others)}; give the "
-                                "planform one way: a chord table (r_over_R with chord or "
-                                "leading_edge and trailing_edge), shape_ini or outline_csv")
+            raise CaseFileError(
+                f"[wing] gives {key} and {', '.join(others)}; give the "
+                "planform one way: a chord table (r_over_R with chord or "
+                "leading_edge and trailing_edge), shape_ini or outline_csv"
+            )
         path = _file(keys[key], key, base, "wing")
         span = table.span
         if span is not None:
@@ -307,7 +327,7 @@ def _wing(table: WingTable, base) -> tuple[WingGeometry, dict]:
             else:
                 shape = read_wing_shape_ini(path)
                 wing = shape.to_geometry()
-                if span is not None:   # scale the shape so that its tip lies at r = span
+                if span is not None:  # scale the shape so that its tip lies at r = span
                     wing = shape.to_geometry(span_scale=span / wing.span)
         return wing, {f"[wing] {key}": str(path)}
     for k in ("span", "r_over_R"):
@@ -315,20 +335,30 @@ def _wing(table: WingTable, base) -> tuple[WingGeometry, dict]:
             raise CaseFileError(f"missing key {k!r} in [wing]")
     outlines = "leading_edge" in keys or "trailing_edge" in keys
     if "chord" in keys and outlines:
-        raise CaseFileError("[wing] gives chord and outlines; give either chord (with "
-                            "feather_axis_offset) or leading_edge and trailing_edge")
+        raise CaseFileError(
+            "[wing] gives chord and outlines; give either chord (with "
+            "feather_axis_offset) or leading_edge and trailing_edge"
+        )
     if "chord" in keys:
-        return WingGeometry(keys["span"], keys["r_over_R"], keys["chord"],
-                            keys.get("feather_axis_offset",
-                                     default_of(WingGeometry, "feather_axis_offset"))), {}
+        return WingGeometry(
+            keys["span"],
+            keys["r_over_R"],
+            keys["chord"],
+            keys.get("feather_axis_offset", default_of(WingGeometry, "feather_axis_offset")),
+        ), {}
     if "leading_edge" in keys and "trailing_edge" in keys:
         if "feather_axis_offset" in keys:
-            raise CaseFileError("[wing] feather_axis_offset is implied by the outlines (they are "
-                                "measured from the feather axis); remove it")
-        return WingGeometry.from_outlines(table.span, table.r_over_R, table.leading_edge,
-                                          table.trailing_edge), {}
-    raise CaseFileError("[wing] needs chord = [...], leading_edge and trailing_edge, "
-                        "shape_ini = \"FILE.ini\" or outline_csv = \"FILE.csv\"")
+            raise CaseFileError(
+                "[wing] feather_axis_offset is implied by the outlines (they are "
+                "measured from the feather axis); remove it"
+            )
+        return WingGeometry.from_outlines(
+            table.span, table.r_over_R, table.leading_edge, table.trailing_edge
+        ), {}
+    raise CaseFileError(
+        "[wing] needs chord = [...], leading_edge and trailing_edge, "
+        'shape_ini = "FILE.ini" or outline_csv = "FILE.csv"'
+    )
 
 
 def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
@@ -336,34 +366,54 @@ def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
     (schema: :class:`HoverFile`); files it names are read relative to ``base``."""
     file = parse(HoverFile, data, "", CaseFileError)
     cond = file.conditions
-    conditions = Conditions(frequency=cond.frequency, density=cond.density,
-                            cg_y=cond.cg_position[0], cg_z=cond.cg_position[1])
+    conditions = Conditions(
+        frequency=cond.frequency,
+        density=cond.density,
+        cg_y=cond.cg_position[0],
+        cg_z=cond.cg_position[1],
+    )
     wing, _ = _wing(file.wing, base)
     kin = file.kinematics
     psi = _series(kin.psi_deg, "kinematics.psi_deg")
-    series = tuple(_series(entry, f"kinematics.rotation_deg #{i + 1}")
-                   for i, entry in enumerate(kin.rotation_deg))
+    series = tuple(
+        _series(entry, f"kinematics.rotation_deg #{i + 1}")
+        for i, entry in enumerate(kin.rotation_deg)
+    )
     root = kin.root_rotation_deg
-    kinematics = Kinematics(psi, tuple(e.station for e in kin.rotation_deg), series,
-                            None if root == "free" else np.radians(root))
+    kinematics = Kinematics(
+        psi,
+        tuple(e.station for e in kin.rotation_deg),
+        series,
+        None if root == "free" else np.radians(root),
+    )
     induced = file.model.induced_velocity
-    return Case(kinematics, wing, conditions, file.coefficients, file.numerics,
-                name=default_name if file.case.name is None else file.case.name,
-                induced_velocity=True if induced is None else induced)
+    return Case(
+        kinematics,
+        wing,
+        conditions,
+        file.coefficients,
+        file.numerics,
+        name=default_name if file.case.name is None else file.case.name,
+        induced_velocity=True if induced is None else induced,
+    )
 
 
 def _angle(table: AngleTable, where):
     """One wing angle [deg] of ``[motion]``: a Fourier series, a periodic time table or
     Hermite nodes -> a series in radians."""
     hermite = _marked(AngleTable, "hermite")
-    forms = {"Fourier series (a0, a, b)": ("a0", "a", "b"),
-             "periodic time table (t_over_T, value)": ("t_over_T", "value"),
-             f"Hermite nodes ({', '.join(hermite)})": hermite}
+    forms = {
+        "Fourier series (a0, a, b)": ("a0", "a", "b"),
+        "periodic time table (t_over_T, value)": ("t_over_T", "value"),
+        f"Hermite nodes ({', '.join(hermite)})": hermite,
+    }
     keys = given(table)
     named = [form for form, ks in forms.items() if any(k in keys for k in ks)]
     if len(named) != 1:
-        raise CaseFileError(f"[{where}] must give one of: {', '.join(forms)}, in degrees; got "
-                            f"{' and '.join(named) if named else 'none'}")
+        raise CaseFileError(
+            f"[{where}] must give one of: {', '.join(forms)}, in degrees; got "
+            f"{' and '.join(named) if named else 'none'}"
+        )
     with _at(f"[{where}]"):
         if not named[0].startswith("Hermite"):
             return _series(table, where)
@@ -379,10 +429,15 @@ def _logged_angles(history, suffix, frequency, where, periodic):
     ``periodic`` and the history covers exactly one wingbeat, else splined logs
     (:class:`~ubet.kinematics.LoggedSeries`). A missing theta is no deviation (0)."""
     f = frequency
-    if history.time_units == "s" and history.frequency is not None \
-            and abs(history.frequency - f) > 1e-9 * f:
-        raise CaseFileError(f"{where}: its t/T column says f = {history.frequency:g} Hz, "
-                            f"[conditions] frequency = {f:g} Hz")
+    if (
+        history.time_units == "s"
+        and history.frequency is not None
+        and abs(history.frequency - f) > 1e-9 * f
+    ):
+        raise CaseFileError(
+            f"{where}: its t/T column says f = {history.frequency:g} Hz, "
+            f"[conditions] frequency = {f:g} Hz"
+        )
     tau = history.time if history.time_units == "1/f" else history.time * f
     one_cycle = periodic and abs(tau[0]) < 1e-9 and abs(tau[-1] - 1.0) < 1e-9
     series = {}
@@ -392,17 +447,20 @@ def _logged_angles(history, suffix, frequency, where, periodic):
             if q == "theta" and not suffix:
                 series[q] = FourierSeries(0.0, (), ())
                 continue
-            raise CaseFileError(f"{where}: no column {name!r} (columns: "
-                                f"{', '.join(history.channels)})")
+            raise CaseFileError(
+                f"{where}: no column {name!r} (columns: {', '.join(history.channels)})"
+            )
         unit = history.units[name]
         if unit not in ("deg", "rad"):
-            raise CaseFileError(f"{where}: column {name!r} is in [{unit}]; angles must be in "
-                                "[deg] or [rad]")
+            raise CaseFileError(
+                f"{where}: column {name!r} is in [{unit}]; angles must be in [deg] or [rad]"
+            )
         v = history.channels[name]
         v = np.radians(v) if unit == "deg" else np.asarray(v)
         with _at(f"{where}: column {name!r}"):
-            series[q] = (PeriodicTable(tuple(tau), tuple(v)) if one_cycle
-                         else LoggedSeries(tau / f, v))
+            series[q] = (
+                PeriodicTable(tuple(tau), tuple(v)) if one_cycle else LoggedSeries(tau / f, v)
+            )
     return series
 
 
@@ -416,7 +474,8 @@ def _motion(table: MotionTable, base, frequency) -> tuple[dict, dict, list]:
         raise CaseFileError(
             "[motion] needs the wing angles one way: kinematics_ini, angles_csv, kinematics_log "
             "or the tables [motion.phi_deg], [motion.alpha_deg] (and [motion.theta_deg]); got "
-            + (", ".join(files + tables) or "none"))
+            + (", ".join(files + tables) or "none")
+        )
     read: dict = {}
     notes: list = []
     if tables:
@@ -440,23 +499,35 @@ def _motion(table: MotionTable, base, frequency) -> tuple[dict, dict, list]:
                 log = read_t_file(path, restarts="supersede")
                 notes += log.provenance["trimmed"]
                 log = drop_end_spikes(log, path, notes)  # WABBIT's row at time_max
-                angles = _logged_angles(log, "_" + table.side[0], frequency, where,
-                                        periodic=False)
-    attitude = tuple(np.radians((table.body_roll_deg, table.body_pitch_deg,
-                                 table.body_yaw_deg)).tolist())
-    return dict(side=table.side, stroke_plane=float(np.radians(table.stroke_plane_deg)),
-                body_attitude=attitude, pivot=table.pivot, free_stream=table.free_stream,
-                **angles), read, notes
+                angles = _logged_angles(log, "_" + table.side[0], frequency, where, periodic=False)
+    attitude = tuple(
+        np.radians((table.body_roll_deg, table.body_pitch_deg, table.body_yaw_deg)).tolist()
+    )
+    return (
+        dict(
+            side=table.side,
+            stroke_plane=float(np.radians(table.stroke_plane_deg)),
+            body_attitude=attitude,
+            pivot=table.pivot,
+            free_stream=table.free_stream,
+            **angles,
+        ),
+        read,
+        notes,
+    )
 
 
-def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
-                         provenance: dict | None = None) -> RigidCase:
+def rigid_case_from_dict(
+    data: dict, base=".", default_name: str = "case", provenance: dict | None = None
+) -> RigidCase:
     """Build a :class:`~ubet.rigid.RigidCase` from the parsed TOML mapping of a rigid-wing
     case file (``[motion]``; schema: :class:`RigidFile`); files it names are read relative to
     ``base``."""
     if "kinematics" in data:
-        raise CaseFileError("the case file has [kinematics] (the paper's hover kinematics) and "
-                            "[motion] (rigid-wing kinematics); give one of them")
+        raise CaseFileError(
+            "the case file has [kinematics] (the paper's hover kinematics) and "
+            "[motion] (rigid-wing kinematics); give one of them"
+        )
     file = parse(RigidFile, data, "", CaseFileError)
     f = positive(file.conditions.frequency, "[conditions] frequency f [Hz]", CaseFileError)
     rho = positive(file.conditions.density, "[conditions] density rho [kg/m^3]", CaseFileError)
@@ -470,9 +541,20 @@ def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
         prov["notes"] = notes
     meta, numerics = given(file.case), file.numerics
     with _at("[numerics]"):
-        case = RigidCase(motion, wing, f, rho, file.coefficients, numerics.n_time,
-                         numerics.n_span, file.model.induced_velocity, numerics.cycle,
-                         name=meta.pop("name", default_name), provenance=prov, **meta)
+        case = RigidCase(
+            motion,
+            wing,
+            f,
+            rho,
+            file.coefficients,
+            numerics.n_time,
+            numerics.n_span,
+            file.model.induced_velocity,
+            numerics.cycle,
+            name=meta.pop("name", default_name),
+            provenance=prov,
+            **meta,
+        )
     for q in ("phi", "alpha", "theta"):
         series = getattr(motion, q)
         if isinstance(series, LoggedSeries):
@@ -483,7 +565,8 @@ def rigid_case_from_dict(data: dict, base=".", default_name: str = "case",
                     f"[numerics] cycle = {case.cycle}: the logged angles ({q}) cover t/T = "
                     f"{series.t[0] * f:g} .. {series.t[-1] * f:g}; wingbeat {case.cycle} and "
                     "t = 0 (the stroke amplitude of U = 2 Phi r2 f is taken over wingbeat 0) "
-                    "must lie inside") from None
+                    "must lie inside"
+                ) from None
     return case
 
 
@@ -494,20 +577,22 @@ def check_output_dir(folder) -> Path:
     is left behind. Returns the folder."""
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
-        raise OutputError(f"output folder {str(folder)!r} is a file, not a folder; choose "
-                          "another output folder")
+        raise OutputError(
+            f"output folder {str(folder)!r} is a file, not a folder; choose another output folder"
+        )
     anchor = folder
     while not anchor.exists():
         if anchor.is_symlink():
-            raise OutputError(f"output folder {str(folder)!r}: {str(anchor)!r} is a broken "
-                              "link")
+            raise OutputError(f"output folder {str(folder)!r}: {str(anchor)!r} is a broken link")
         if anchor.parent == anchor:
             break
         anchor = anchor.parent
     if anchor.exists() and not anchor.is_dir():
-        raise OutputError(f"output folder {str(folder)!r} lies under {str(anchor)!r}, which is "
-                          "a file, not a folder; choose another output folder")
-    try:   # only creating something tells (root may write where permissions say no; /proc)
+        raise OutputError(
+            f"output folder {str(folder)!r} lies under {str(anchor)!r}, which is "
+            "a file, not a folder; choose another output folder"
+        )
+    try:  # only creating something tells (root may write where permissions say no; /proc)
         if anchor == folder:
             fd, probe = tempfile.mkstemp(dir=folder, prefix=".ubet-probe-")
             os.close(fd)
@@ -515,9 +600,11 @@ def check_output_dir(folder) -> Path:
         else:
             os.rmdir(tempfile.mkdtemp(dir=anchor, prefix=".ubet-probe-"))
     except OSError as err:
-        raise OutputError(f"cannot write to output folder {str(folder)!r}: creating anything in "
-                          f"{str(anchor)!r} fails ({err.strerror or err}); choose another "
-                          "output folder") from None
+        raise OutputError(
+            f"cannot write to output folder {str(folder)!r}: creating anything in "
+            f"{str(anchor)!r} fails ({err.strerror or err}); choose another "
+            "output folder"
+        ) from None
     return folder
 
 
@@ -528,8 +615,10 @@ def check_writable(paths, overwrite: bool) -> None:
     paths = [Path(p) for p in paths]
     folders = [p for p in paths if p.is_dir()]
     if folders:
-        raise OutputError(f"output {', '.join(map(str, folders))} is a folder where a file "
-                          "belongs; choose another output name")
+        raise OutputError(
+            f"output {', '.join(map(str, folders))} is a folder where a file "
+            "belongs; choose another output name"
+        )
     for folder in dict.fromkeys(p.parent for p in paths):
         check_output_dir(folder)
     existing = [str(p) for p in paths if p.exists() or p.is_symlink()]
@@ -571,7 +660,8 @@ def check_finite(ds: xr.Dataset) -> None:
                 f"the result {name}{f' [{unit}]' if unit else ''} is not finite in "
                 f"{int(bad.sum())} of {values.size} values (first {float(values[bad][0])}): the "
                 "inputs overflow double precision (check frequency, sizes, coefficients); "
-                "nothing was written")
+                "nothing was written"
+            )
 
 
 def _check_columns(cols: dict) -> None:
@@ -579,24 +669,50 @@ def _check_columns(cols: dict) -> None:
         values = np.asarray(values, dtype=float)
         bad = ~np.isfinite(values)
         if np.any(bad):
-            raise NonFiniteError(f"column {label} is not finite in {int(bad.sum())} of "
-                                 f"{values.size} rows (first {float(values[bad][0])}): the inputs "
-                                 "overflow double precision; nothing was written")
+            raise NonFiniteError(
+                f"column {label} is not finite in {int(bad.sum())} of "
+                f"{values.size} rows (first {float(values[bad][0])}): the inputs "
+                "overflow double precision; nothing was written"
+            )
 
 
 _SHORT = {"total": "", "translational": "_trans", "rotational": "_rot", "added_mass": "_am"}
-_UNITS = {"N": "N", "N m": "N m", "1": "-", "W": "W", "rad s-1": "rad/s", "m s-1": "m/s",
-          "rad": "deg"}
+_UNITS = {
+    "N": "N",
+    "N m": "N m",
+    "1": "-",
+    "W": "W",
+    "rad s-1": "rad/s",
+    "m s-1": "m/s",
+    "rad": "deg",
+}
 # rigid-wing results (ubet.rigid.simulate_case), in this order in the CSV files
-_RIGID = ("phi", "alpha", "theta", "F_global", "M_global", "F_body", "M_body", "F_wing", "M_xi",
-          "P_aero", "F_global_plus", "F_body_plus", "omega_body", "aoa_r2", "v_t_r2")
+_RIGID = (
+    "phi",
+    "alpha",
+    "theta",
+    "F_global",
+    "M_global",
+    "F_body",
+    "M_body",
+    "F_wing",
+    "M_xi",
+    "P_aero",
+    "F_global_plus",
+    "F_body_plus",
+    "omega_body",
+    "aoa_r2",
+    "v_t_r2",
+)
 
 
 def _label(name, unit, comp=None, axis=None):
     """Column name with unit: ``L_trans [N]``, ``L+ [-]``, ``F_global_x+_am [-]``."""
     base, plus = (name[:-5], "+") if name.endswith("_plus") else (name, "")
-    return (f"{base}{'_' + axis if axis else ''}{plus}{_SHORT[str(comp)] if comp else ''} "
-            f"[{_UNITS[unit]}]")
+    return (
+        f"{base}{'_' + axis if axis else ''}{plus}{_SHORT[str(comp)] if comp else ''} "
+        f"[{_UNITS[unit]}]"
+    )
 
 
 def _is_rigid(ds: xr.Dataset) -> bool:
@@ -610,10 +726,11 @@ def _rigid_columns(ds: xr.Dataset, names=_RIGID):
     for name in names:
         var = ds[name]
         unit = var.attrs["units"]
-        for comp in (var.component.values if "component" in var.dims else [None]):
-            for axis in (var.axis.values if "axis" in var.dims else [None]):
-                v = var.sel({k: x for k, x in (("component", comp), ("axis", axis))
-                             if x is not None}).values
+        for comp in var.component.values if "component" in var.dims else [None]:
+            for axis in var.axis.values if "axis" in var.dims else [None]:
+                v = var.sel(
+                    {k: x for k, x in (("component", comp), ("axis", axis)) if x is not None}
+                ).values
                 cols[_label(name, unit, comp, axis)] = np.degrees(v) if unit == "rad" else v
     return cols
 
@@ -623,18 +740,35 @@ def _columns(ds: xr.Dataset):
     if _is_rigid(ds):
         return {**cols, **_rigid_columns(ds, [n for n in _RIGID if n in ds])}
     f = ds.attrs["frequency_Hz"]
-    cols.update({
-        "psi [deg]": np.degrees(ds.psi.values),
-        "dpsi+ [-]": ds.dpsi.values / f,
-        "theta_r_mean [deg]": np.degrees(ds.theta_r_mean.values),
-        "aoa_mean [deg]": np.degrees(ds.aoa_mean.values),
-        "stroke [-]": ds.stroke.values,
-    })
-    for name in ("F_zeta", "F_eta", "M_xi", "L", "D", "M_f", "X", "Y", "Z", "M", "L_plus",
-                 "D_plus", "M_f_plus", "Y_plus", "Z_plus", "M_plus"):
+    cols.update(
+        {
+            "psi [deg]": np.degrees(ds.psi.values),
+            "dpsi+ [-]": ds.dpsi.values / f,
+            "theta_r_mean [deg]": np.degrees(ds.theta_r_mean.values),
+            "aoa_mean [deg]": np.degrees(ds.aoa_mean.values),
+            "stroke [-]": ds.stroke.values,
+        }
+    )
+    for name in (
+        "F_zeta",
+        "F_eta",
+        "M_xi",
+        "L",
+        "D",
+        "M_f",
+        "X",
+        "Y",
+        "Z",
+        "M",
+        "L_plus",
+        "D_plus",
+        "M_f_plus",
+        "Y_plus",
+        "Z_plus",
+        "M_plus",
+    ):
         for comp in ds.component.values:
-            cols[_label(name, ds[name].attrs["units"], comp)] = ds[name].sel(
-                component=comp).values
+            cols[_label(name, ds[name].attrs["units"], comp)] = ds[name].sel(component=comp).values
     return cols
 
 
@@ -661,12 +795,34 @@ def write_summary_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
     means = ds.mean("time")
     lines = ["quantity,unit," + ",".join(str(c) for c in ds.component.values)]
     if _is_rigid(ds):
-        rows = [(name, axis) for name in _RIGID if "component" in ds[name].dims
-                for axis in (ds.axis.values if "axis" in ds[name].dims else [None])]
+        rows = [
+            (name, axis)
+            for name in _RIGID
+            if "component" in ds[name].dims
+            for axis in (ds.axis.values if "axis" in ds[name].dims else [None])
+        ]
     else:
-        rows = [(name, None) for name in ("L", "D", "M_f", "X", "Y", "Z", "M", "L_plus",
-                                          "D_plus", "M_f_plus", "Y_plus", "Z_plus", "M_plus",
-                                          "F_zeta", "F_eta", "M_xi")]
+        rows = [
+            (name, None)
+            for name in (
+                "L",
+                "D",
+                "M_f",
+                "X",
+                "Y",
+                "Z",
+                "M",
+                "L_plus",
+                "D_plus",
+                "M_f_plus",
+                "Y_plus",
+                "Z_plus",
+                "M_plus",
+                "F_zeta",
+                "F_eta",
+                "M_xi",
+            )
+        ]
     for name, axis in rows:
         label, unit = _label(name, ds[name].attrs["units"], axis=axis)[:-1].split(" [")
         m = means[name] if axis is None else means[name].sel(axis=axis)

@@ -22,8 +22,15 @@ from ..simulate import COMPONENTS, Case, Conditions, Discretisation, section_loa
 from .reference import read_flapping_plate, read_robofly_csv
 from .runs import DEFAULT_REFDATA, ReferenceCase, reference_run
 
-__all__ = ["DEFAULT_REFDATA", "ReferenceCase", "bumblebee", "housefly",
-           "robofly", "flapping_plate", "ALL"]
+__all__ = [
+    "DEFAULT_REFDATA",
+    "ReferenceCase",
+    "bumblebee",
+    "housefly",
+    "robofly",
+    "flapping_plate",
+    "ALL",
+]
 
 QSM = "adaptive-cfd__QSM-insects"
 
@@ -42,16 +49,22 @@ def housefly(refdata=DEFAULT_REFDATA, **options):
 
 # Muijres et al. 2014 steady wingbeat, Ke et al.'s Fourier fits (refdata README F.1)
 _ROBOFLY_STROKE = (3.9008, [4.2642, -2.9492, 0.3639, 0.2098], [65.0445, 3.5806, 0.1319, 0.7844])
-_ROBOFLY_ROT = (4.2936, [59.6529, 1.6095, 9.8057, 5.8064, -2.8749, 0.6686, -0.6137, -1.0007],
-                [1.8536, 5.1852, -8.4569, 3.9562, -3.0337, -2.8771, 0.8649, 0.0771])
+_ROBOFLY_ROT = (
+    4.2936,
+    [59.6529, 1.6095, 9.8057, 5.8064, -2.8749, 0.6686, -0.6137, -1.0007],
+    [1.8536, 5.1852, -8.4569, 3.9562, -3.0337, -2.8771, 0.8649, 0.0771],
+)
 _ROBOFLY_T0 = 0.0052824335  # s, time origin of the kinematics relative to the force data
 
 
 def robofly(refdata=DEFAULT_REFDATA, n_time=400, n_span=60):
     """Refdata 2: measured robotic-fly forces (both wings, body weights) of Muijres et al. 2014
     against the hover model on Ke et al.'s kinematics fits and planform."""
-    path = Path(refdata) / ("xijunke__Conceptual-design-and-application-of-insect-bioinspired-"
-                            "FWMAV") / "aeroforce_for_steady_wingbeat_sheet1.csv"
+    path = (
+        Path(refdata)
+        / ("xijunke__Conceptual-design-and-application-of-insect-bioinspired-FWMAV")
+        / "aeroforce_for_steady_wingbeat_sheet1.csv"
+    )
     data = read_robofly_csv(path)
     f = data.frequency
     # stroke phi -> the paper's psi; rotation psi_rot with AoA = 90 deg - psi_rot sign(phi'),
@@ -63,29 +76,41 @@ def robofly(refdata=DEFAULT_REFDATA, n_time=400, n_span=60):
     rot = _shifted(90.0 + r0, ra, rb, shift)  # theta_r = 90 + [..] since psi_rot = -[..]
     kin = Kinematics(psi, (1.0,), (rot,), root_rotation=None)  # rigid, untwisted wing
     wing = _fruitfly_wing()
-    case = Case(kin, wing, Conditions(f), Coefficients(), Discretisation(n_time, n_span),
-                name="robofly")
+    case = Case(
+        kin, wing, Conditions(f), Coefficients(), Discretisation(n_time, n_span), name="robofly"
+    )
     t = np.arange(n_time) / (n_time * f)
     ref = data.resample(t, method="cubic", periodic=True)
     weight = 1.8e-6 * 9.81
 
     def model(co, induced_velocity=None):
         iv = True if induced_velocity is None else induced_velocity
-        ds = simulate(dataclasses.replace(case, coefficients=co, induced_velocity=iv),
-                      engine="numpy").sel(component="total")
+        ds = simulate(
+            dataclasses.replace(case, coefficients=co, induced_velocity=iv), engine="numpy"
+        ).sel(component="total")
         return {"F_vertical": 2.0 * ds.Z.values / weight}
 
     reference = {"F_vertical": -ref.channel("Fz")}
-    notes = ("two wings (the data are probably both wings; lateral forces cancel)",
-             "vertical force = -Fz of the file (the source code negates Fz; its mean is about "
-             "-1 body weight); the horizontal channels are not compared: their frame and sign "
-             "are undocumented",
-             "kinematics: Ke et al.'s Fourier fits, time origin t0 = 5.2824 ms, no deviation, "
-             "no twist, horizontal stroke plane; hover with the induced velocity of Eq. (1)",
-             "wing: R = 3.004 mm from a root offset of 0.3289 mm, Ke et al.'s chord "
-             "polynomial, feather axis at 0.3567 c")
-    return ReferenceCase("robofly", t, t * f, reference, {"F_vertical": "m_body g"}, model,
-                         notes, {"source": str(path), **dict(data.provenance)})
+    notes = (
+        "two wings (the data are probably both wings; lateral forces cancel)",
+        "vertical force = -Fz of the file (the source code negates Fz; its mean is about "
+        "-1 body weight); the horizontal channels are not compared: their frame and sign "
+        "are undocumented",
+        "kinematics: Ke et al.'s Fourier fits, time origin t0 = 5.2824 ms, no deviation, "
+        "no twist, horizontal stroke plane; hover with the induced velocity of Eq. (1)",
+        "wing: R = 3.004 mm from a root offset of 0.3289 mm, Ke et al.'s chord "
+        "polynomial, feather axis at 0.3567 c",
+    )
+    return ReferenceCase(
+        "robofly",
+        t,
+        t * f,
+        reference,
+        {"F_vertical": "m_body g"},
+        model,
+        notes,
+        {"source": str(path), **dict(data.provenance)},
+    )
 
 
 def _shifted(a0, a, b, phase):
@@ -135,22 +160,39 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
         sin_r, cos_r = np.sin(th), np.cos(th)
         theta = forces.geometric_aoa(th, stroke)
         a_n = forces.added_mass_acceleration(1.0, c, 0.0, 0.0 * dx, ddx, sin_r, cos_r, ddth)
-        out = section_loads(theta, sin_r, cos_r, stroke, np.abs(dx), dth, a_n, None, c, 0.0,
-                            1.0, co)
+        out = section_loads(
+            theta, sin_r, cos_r, stroke, np.abs(dx), dth, a_n, None, c, 0.0, 1.0, co
+        )
         fz = sum(out[k][0] for k in COMPONENTS)
         fe = sum(out[k][1] for k in COMPONENTS)
         q = 0.5 * u_max**2 * c
         return {"C_L": fz / (q * 1.2), "C_D": -stroke * fe / (q * 1.4)}
 
     tt = t * f
-    reference = {"C_L": np.interp(tt, cl.time, cl.channel("C_L")),
-                 "C_D": np.interp(tt, cd.time, cd.channel("C_D"))}
-    notes = ("two-dimensional: the per-unit-span section model, no induced velocity",
-             f"digitised {source} data, wingbeat {cycle}, linearly interpolated",
-             "x(t) and alpha(t) from the repository's scripts (refdata README section 3)")
-    return ReferenceCase(f"plate_{source}", t, tt - cycle, reference, {"C_L": "1", "C_D": "1"},
-                         model, notes, {"CL": dict(cl.provenance), "CD": dict(cd.provenance)})
+    reference = {
+        "C_L": np.interp(tt, cl.time, cl.channel("C_L")),
+        "C_D": np.interp(tt, cd.time, cd.channel("C_D")),
+    }
+    notes = (
+        "two-dimensional: the per-unit-span section model, no induced velocity",
+        f"digitised {source} data, wingbeat {cycle}, linearly interpolated",
+        "x(t) and alpha(t) from the repository's scripts (refdata README section 3)",
+    )
+    return ReferenceCase(
+        f"plate_{source}",
+        t,
+        tt - cycle,
+        reference,
+        {"C_L": "1", "C_D": "1"},
+        model,
+        notes,
+        {"CL": dict(cl.provenance), "CD": dict(cd.provenance)},
+    )
 
 
-ALL = {"bumblebee": bumblebee, "housefly": housefly, "robofly": robofly,
-       "plate_EXP": flapping_plate}
+ALL = {
+    "bumblebee": bumblebee,
+    "housefly": housefly,
+    "robofly": robofly,
+    "plate_EXP": flapping_plate,
+}

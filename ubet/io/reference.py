@@ -46,8 +46,18 @@ from scipy.interpolate import CubicSpline
 from ..errors import CFDDataError
 from ..geometry import WingGeometry
 
-__all__ = ["TimeHistory", "UNITS", "UNIT_ALIASES", "TIME_UNITS", "FRAMES", "read_csv",
-           "read_netcdf", "read_outline_csv", "read_robofly_csv", "read_flapping_plate"]
+__all__ = [
+    "TimeHistory",
+    "UNITS",
+    "UNIT_ALIASES",
+    "TIME_UNITS",
+    "FRAMES",
+    "read_csv",
+    "read_netcdf",
+    "read_outline_csv",
+    "read_robofly_csv",
+    "read_flapping_plate",
+]
 
 UNITS = {
     "s": "second",
@@ -182,26 +192,35 @@ class TimeHistory:
         t = _float_vector(self.time, "time")
         _check_time(t)
         if self.time_units not in TIME_UNITS:
-            raise CFDDataError(f"time_units must be one of {', '.join(map(repr, TIME_UNITS))}, "
-                               f"got {self.time_units!r}")
+            raise CFDDataError(
+                f"time_units must be one of {', '.join(map(repr, TIME_UNITS))}, "
+                f"got {self.time_units!r}"
+            )
         if not isinstance(self.channels, Mapping) or not self.channels:
-            raise CFDDataError("a time history needs at least one channel (a mapping name -> "
-                               "values)")
+            raise CFDDataError(
+                "a time history needs at least one channel (a mapping name -> values)"
+            )
         if not isinstance(self.units, Mapping):
             raise CFDDataError("units must be a mapping channel name -> unit string")
         missing = [n for n in self.channels if n not in self.units]
         if missing:
-            raise CFDDataError(f"no unit given for channel(s) {', '.join(map(repr, missing))}; "
-                               "every channel needs a unit")
+            raise CFDDataError(
+                f"no unit given for channel(s) {', '.join(map(repr, missing))}; "
+                "every channel needs a unit"
+            )
         extra = [n for n in self.units if n not in self.channels]
         if extra:
-            raise CFDDataError(f"units given for channel(s) {', '.join(map(repr, extra))} that "
-                               f"are not in the data; channels: {', '.join(self.channels)}")
+            raise CFDDataError(
+                f"units given for channel(s) {', '.join(map(repr, extra))} that "
+                f"are not in the data; channels: {', '.join(self.channels)}"
+            )
         channels, units = {}, {}
         for name, values in self.channels.items():
             if not isinstance(name, str) or not name.strip() or name == "time":
-                raise CFDDataError(f"channel names must be non-empty strings other than 'time' "
-                                   f"(the time axis), got {name!r}")
+                raise CFDDataError(
+                    f"channel names must be non-empty strings other than 'time' "
+                    f"(the time axis), got {name!r}"
+                )
             arr = _float_vector(values, f"channel {name!r}")
             if arr.size != t.size:
                 raise CFDDataError(
@@ -213,19 +232,25 @@ class TimeHistory:
             channels[name] = arr
             units[name] = _unit(self.units[name], name)
         if self.frame not in FRAMES:
-            raise CFDDataError(f"frame must be one of {', '.join(map(repr, FRAMES))}, got "
-                               f"{self.frame!r}")
+            raise CFDDataError(
+                f"frame must be one of {', '.join(map(repr, FRAMES))}, got {self.frame!r}"
+            )
         f = self.frequency
         if f is not None:
-            if isinstance(f, bool) or not isinstance(f, (int, float, np.floating, np.integer)) \
-                    or not np.isfinite(f) or f <= 0:
+            if (
+                isinstance(f, bool)
+                or not isinstance(f, (int, float, np.floating, np.integer))
+                or not np.isfinite(f)
+                or f <= 0
+            ):
                 raise CFDDataError(f"frequency must be a finite number > 0 or None, got {f!r}")
             f = float(f)
         if self.time_units == "1/f" and f != 1.0:
             raise CFDDataError(f"time in wingbeat periods ('1/f') means frequency = 1; got {f!r}")
         if self.wing is not None and not isinstance(self.wing, WingGeometry):
-            raise CFDDataError(f"wing must be a WingGeometry or None, got "
-                               f"{type(self.wing).__name__}")
+            raise CFDDataError(
+                f"wing must be a WingGeometry or None, got {type(self.wing).__name__}"
+            )
         if not isinstance(self.provenance, Mapping):
             raise CFDDataError("provenance must be a mapping (source files, solver, notes)")
         prov = dict(self.provenance)
@@ -239,9 +264,11 @@ class TimeHistory:
 
     # ------------------------------------------------------------------ access
     def __repr__(self):
-        return (f"TimeHistory({self.time.size} samples, t = {self.time[0]:g} .. "
-                f"{self.time[-1]:g} [{self.time_units}], frame {self.frame!r}, channels "
-                f"{', '.join(f'{n} [{u}]' for n, u in self.units.items())})")
+        return (
+            f"TimeHistory({self.time.size} samples, t = {self.time[0]:g} .. "
+            f"{self.time[-1]:g} [{self.time_units}], frame {self.frame!r}, channels "
+            f"{', '.join(f'{n} [{u}]' for n, u in self.units.items())})"
+        )
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.channel(name)
@@ -249,8 +276,9 @@ class TimeHistory:
     def channel(self, name: str) -> np.ndarray:
         """The values of channel ``name``; :class:`CFDDataError` listing the channels if absent."""
         if name not in self.channels:
-            raise CFDDataError(f"no channel {name!r}; available channels: "
-                               f"{', '.join(self.channels)}")
+            raise CFDDataError(
+                f"no channel {name!r}; available channels: {', '.join(self.channels)}"
+            )
         return self.channels[name]
 
     def select(self, *names: str) -> TimeHistory:
@@ -260,8 +288,11 @@ class TimeHistory:
             self.channel(n)
         rest = [n for n in self.channels if n not in names]
         note = f"dropped channels {', '.join(rest)}" if rest else None
-        return self._replace(note, channels={n: self.channels[n] for n in names},
-                             units={n: self.units[n] for n in names})
+        return self._replace(
+            note,
+            channels={n: self.channels[n] for n in names},
+            units={n: self.units[n] for n in names},
+        )
 
     @property
     def t_over_T(self) -> np.ndarray:
@@ -271,23 +302,34 @@ class TimeHistory:
     def _replace(self, note: str | None = None, **changes) -> TimeHistory:
         prov = dict(self.provenance)
         prov["trimmed"] = list(self.provenance["trimmed"]) + ([note] if note else [])
-        kw = dict(time=self.time, channels=self.channels, units=self.units, frame=self.frame,
-                  time_units=self.time_units, frequency=self.frequency,
-                  kinematics=self.kinematics, wing=self.wing, provenance=prov)
+        kw = dict(
+            time=self.time,
+            channels=self.channels,
+            units=self.units,
+            frame=self.frame,
+            time_units=self.time_units,
+            frequency=self.frequency,
+            kinematics=self.kinematics,
+            wing=self.wing,
+            provenance=prov,
+        )
         kw.update(changes)
         return TimeHistory(**kw)
 
     def _subset(self, keep: np.ndarray, note: str) -> TimeHistory:
         if np.count_nonzero(keep) < 2:
             raise CFDDataError(f"{note}: fewer than 2 samples would remain")
-        return self._replace(note, time=self.time[keep],
-                             channels={n: v[keep] for n, v in self.channels.items()})
+        return self._replace(
+            note, time=self.time[keep], channels={n: v[keep] for n, v in self.channels.items()}
+        )
 
     # ------------------------------------------------------------------ cycles
     def _frequency(self, what: str) -> float:
         if self.frequency is None:
-            raise CFDDataError(f"{what} needs the wingbeat frequency, which this time history "
-                               "does not have; build it (or call the reader) with frequency=")
+            raise CFDDataError(
+                f"{what} needs the wingbeat frequency, which this time history "
+                "does not have; build it (or call the reader) with frequency="
+            )
         return self.frequency
 
     def _tolerance(self) -> float:
@@ -303,8 +345,11 @@ class TimeHistory:
         tol = self._tolerance()
         first = int(np.floor(self.time[0] * f))
         last = int(np.floor(self.time[-1] * f))
-        return [k for k in range(first, last + 1)
-                if self.time[0] <= k / f + tol and self.time[-1] >= (k + 1) / f - tol]
+        return [
+            k
+            for k in range(first, last + 1)
+            if self.time[0] <= k / f + tol and self.time[-1] >= (k + 1) / f - tol
+        ]
 
     @property
     def n_cycles(self) -> int:
@@ -332,9 +377,12 @@ class TimeHistory:
         keep = (self.time >= t0) & (self.time < t1)
         before = int(np.count_nonzero(self.time < t0))
         after = int(np.count_nonzero(self.time >= t1))
-        return self._subset(keep, f"kept wingbeat {k}: {int(keep.sum())} samples with {t0:g} <= "
-                                  f"t < {t1:g} [{self.time_units}]; dropped {before} samples "
-                                  f"before and {after} after")
+        return self._subset(
+            keep,
+            f"kept wingbeat {k}: {int(keep.sum())} samples with {t0:g} <= "
+            f"t < {t1:g} [{self.time_units}]; dropped {before} samples "
+            f"before and {after} after",
+        )
 
     def last_full_cycle(self) -> TimeHistory:
         """The last complete wingbeat (see :meth:`cycle`)."""
@@ -349,8 +397,9 @@ class TimeHistory:
             raise CFDDataError(f"t_end must be a finite number, got {t_end!r}")
         keep = self.time >= t_end
         n = int(np.count_nonzero(~keep))
-        return self._subset(keep, f"dropped {n} samples t < {t_end:g} [{self.time_units}] "
-                                  f"({reason})")
+        return self._subset(
+            keep, f"dropped {n} samples t < {t_end:g} [{self.time_units}] ({reason})"
+        )
 
     def resample(self, t_new, method: str = "linear", periodic: bool = False) -> TimeHistory:
         """Values at the times ``t_new`` by linear or cubic interpolation.
@@ -392,8 +441,10 @@ class TimeHistory:
                 out[name] = np.interp(x, tt, y)
             else:
                 out[name] = CubicSpline(tt, y, bc_type="periodic" if periodic else "not-a-knot")(x)
-        note = (f"resampled {t.size} -> {t_new.size} samples ({method}"
-                f"{', periodic over one wingbeat' if periodic else ''})")
+        note = (
+            f"resampled {t.size} -> {t_new.size} samples ({method}"
+            f"{', periodic over one wingbeat' if periodic else ''})"
+        )
         return self._replace(note, time=t_new, channels=out)
 
     # ------------------------------------------------------------------ output
@@ -401,16 +452,22 @@ class TimeHistory:
         """xarray Dataset with dim ``time``; units in each variable's attrs, provenance (JSON)
         and frame/frequency in the Dataset attrs (writable to netCDF as it is)."""
         data = {n: ("time", v.copy(), {"units": self.units[n]}) for n, v in self.channels.items()}
-        attrs: dict[str, Any] = {"frame": self.frame, "time_units": self.time_units,
-                 "provenance": json.dumps(self.provenance, default=str)}
+        attrs: dict[str, Any] = {
+            "frame": self.frame,
+            "time_units": self.time_units,
+            "provenance": json.dumps(self.provenance, default=str),
+        }
         if self.frequency is not None:
             attrs["frequency"] = self.frequency
         if self.kinematics is not None:
             attrs["kinematics"] = repr(self.kinematics)
         if self.wing is not None:
             attrs["wing"] = repr(self.wing)
-        return xr.Dataset(data, coords={"time": ("time", self.time.copy(),
-                                                 {"units": self.time_units})}, attrs=attrs)
+        return xr.Dataset(
+            data,
+            coords={"time": ("time", self.time.copy(), {"units": self.time_units})},
+            attrs=attrs,
+        )
 
 
 # ---------------------------------------------------------------------- generic readers
@@ -447,8 +504,10 @@ def _table(rows, n_cols: int, path, first_line: int) -> np.ndarray:
     for i, row in enumerate(rows):
         line = first_line + i
         if len(row) != n_cols:
-            raise CFDDataError(f"{path}: line {line} has {len(row)} values but the table has "
-                               f"{n_cols} columns; every row must have one value per column")
+            raise CFDDataError(
+                f"{path}: line {line} has {len(row)} values but the table has "
+                f"{n_cols} columns; every row must have one value per column"
+            )
         out.append([_number(c, f"{path}: line {line}, column {j + 1}") for j, c in enumerate(row)])
     if not out:
         raise CFDDataError(f"{path}: no data rows")
@@ -486,16 +545,21 @@ def _read_text(path) -> str:
 def _csv_rows(path) -> list:
     """Non-empty rows of a CSV file, or a CFDDataError naming it."""
     try:
-        return [r for r in csv.reader(io.StringIO(_read_text(path), newline=""))
-                if any(c.strip() for c in r)]
+        return [
+            r
+            for r in csv.reader(io.StringIO(_read_text(path), newline=""))
+            if any(c.strip() for c in r)
+        ]
     except csv.Error as err:
         raise CFDDataError(f"{path}: not a readable CSV file ({err})") from None
 
 
 def _time_axis(name: str, unit: str, path) -> str:
     if name not in _TIME_NAMES:
-        raise CFDDataError(f"{path}: the first column must be the time, named one of "
-                           f"{', '.join(_TIME_NAMES)}; got {name!r}")
+        raise CFDDataError(
+            f"{path}: the first column must be the time, named one of "
+            f"{', '.join(_TIME_NAMES)}; got {name!r}"
+        )
     if unit == "s" and name in ("t", "time"):
         return "s"
     if (name == "t/T" and unit in ("-", "1")) or unit == "1/f":
@@ -503,8 +567,13 @@ def _time_axis(name: str, unit: str, path) -> str:
     raise CFDDataError(f"{path}: time column '{name} [{unit}]' must be 't [s]' or 't/T [-]'")
 
 
-def read_csv(path, frequency: float | None = None, frame: str = "unknown",
-             channels=None, provenance: Mapping | None = None) -> TimeHistory:
+def read_csv(
+    path,
+    frequency: float | None = None,
+    frame: str = "unknown",
+    channels=None,
+    provenance: Mapping | None = None,
+) -> TimeHistory:
     """A CSV with one header row of ``name [unit]`` columns, the first being the time.
 
     This is the format ubet writes (``t [s], t/T [-], L [N], ...``). The time column is
@@ -532,14 +601,20 @@ def read_csv(path, frequency: float | None = None, frame: str = "unknown",
     if channels is not None:
         missing = [c for c in channels if c not in cols]
         if missing:
-            raise CFDDataError(f"{path}: no column(s) {', '.join(map(repr, missing))}; "
-                               f"available: {', '.join(cols)}")
+            raise CFDDataError(
+                f"{path}: no column(s) {', '.join(map(repr, missing))}; "
+                f"available: {', '.join(cols)}"
+            )
         cols = {c: cols[c] for c in channels}
         unit_of = {c: unit_of[c] for c in channels}
     prov = {"source": str(path), "format": "csv with units in the header"}
     prov.update(provenance or {})
-    return _with_path(path, lambda: TimeHistory(data[:, 0], cols, unit_of, frame, time_units,
-                                                frequency, provenance=prov))
+    return _with_path(
+        path,
+        lambda: TimeHistory(
+            data[:, 0], cols, unit_of, frame, time_units, frequency, provenance=prov
+        ),
+    )
 
 
 def read_netcdf(path) -> TimeHistory:
@@ -558,12 +633,15 @@ def read_netcdf(path) -> TimeHistory:
     except (OSError, ValueError) as err:
         raise CFDDataError(f"{path}: not a readable netCDF file ({err})") from None
     if "time" not in ds.dims:
-        raise CFDDataError(f"{path}: no 'time' dimension; dimensions are "
-                           f"{', '.join(map(str, ds.dims))}")
+        raise CFDDataError(
+            f"{path}: no 'time' dimension; dimensions are {', '.join(map(str, ds.dims))}"
+        )
     time_unit = ds["time"].attrs.get("units")
     if time_unit not in TIME_UNITS:
-        raise CFDDataError(f"{path}: the time coordinate needs a 'units' attribute of "
-                           f"{' or '.join(map(repr, TIME_UNITS))}, got {time_unit!r}")
+        raise CFDDataError(
+            f"{path}: the time coordinate needs a 'units' attribute of "
+            f"{' or '.join(map(repr, TIME_UNITS))}, got {time_unit!r}"
+        )
     channels, units, skipped = {}, {}, []
     for name, var in ds.data_vars.items():
         if "time" not in var.dims:
@@ -582,8 +660,10 @@ def read_netcdf(path) -> TimeHistory:
                 channels[key] = var.isel({other: j}).values
                 units[key] = var.attrs["units"]
         else:
-            raise CFDDataError(f"{path}: variable {name!r} has dims {var.dims}; only time "
-                               "series (time) or (time, one label dimension) can be read")
+            raise CFDDataError(
+                f"{path}: variable {name!r} has dims {var.dims}; only time "
+                "series (time) or (time, one label dimension) can be read"
+            )
     attrs = ds.attrs
     prov = {}
     if "provenance" in attrs:
@@ -595,9 +675,18 @@ def read_netcdf(path) -> TimeHistory:
     if skipped:
         prov["not_read"] = skipped
     freq = attrs.get("frequency", attrs.get("frequency_Hz"))
-    return _with_path(path, lambda: TimeHistory(
-        ds["time"].values, channels, units, attrs.get("frame", "unknown"), time_unit,
-        None if freq is None else float(freq), provenance=prov))
+    return _with_path(
+        path,
+        lambda: TimeHistory(
+            ds["time"].values,
+            channels,
+            units,
+            attrs.get("frame", "unknown"),
+            time_unit,
+            None if freq is None else float(freq),
+            provenance=prov,
+        ),
+    )
 
 
 def read_outline_csv(path, span: float = 1.0) -> WingGeometry:
@@ -621,33 +710,44 @@ def read_outline_csv(path, span: float = 1.0) -> WingGeometry:
     needed = ("r", "x_le", "x_te")
     missing = [n for n in needed if n not in header]
     if missing:
-        raise CFDDataError(f"{path}: outline table needs columns {', '.join(needed)} (chord "
-                           f"optional); missing {', '.join(missing)}; header is {header}")
+        raise CFDDataError(
+            f"{path}: outline table needs columns {', '.join(needed)} (chord "
+            f"optional); missing {', '.join(missing)}; header is {header}"
+        )
     data = _table([line.split(",") for line in body[1:]], len(header), path, first_line=2)
     col = {h: data[:, j] for j, h in enumerate(header)}
     r, x_le, x_te = col["r"], col["x_le"], col["x_te"]
     for name in header:
         _with_path(path, lambda: _check_finite(col[name], f"column {name!r}"))
     if abs(r[0]) > 1e-9 or abs(r[-1] - 1.0) > 1e-9 or np.any(np.diff(r) <= 0):
-        raise CFDDataError(f"{path}: r must increase strictly from 0 to 1 (units of the wing "
-                           f"length R); got {r[0]:g} .. {r[-1]:g}")
+        raise CFDDataError(
+            f"{path}: r must increase strictly from 0 to 1 (units of the wing "
+            f"length R); got {r[0]:g} .. {r[-1]:g}"
+        )
     width = x_le - x_te
     toward_le = bool(np.all(width > 0))
     if not (toward_le or np.all(width < 0)):
         k = int(np.argmax(np.sign(width) != np.sign(np.median(width))))
-        raise CFDDataError(f"{path}: the leading edge changes side at r = {r[k]:g} (x_le = "
-                           f"{x_le[k]:g}, x_te = {x_te[k]:g}); the outline crosses itself")
-    said = re.search(r"x\s*>\s*0\s+(?:toward|towards)\s+the\s+(leading|trailing)\s+edge",
-                     comments, re.IGNORECASE)
+        raise CFDDataError(
+            f"{path}: the leading edge changes side at r = {r[k]:g} (x_le = "
+            f"{x_le[k]:g}, x_te = {x_te[k]:g}); the outline crosses itself"
+        )
+    said = re.search(
+        r"x\s*>\s*0\s+(?:toward|towards)\s+the\s+(leading|trailing)\s+edge", comments, re.IGNORECASE
+    )
     if said and (said.group(1).lower() == "leading") != toward_le:
-        raise CFDDataError(f"{path}: the comment says x > 0 toward the {said.group(1)} edge, "
-                           "but the data put the other edge at larger x")
+        raise CFDDataError(
+            f"{path}: the comment says x > 0 toward the {said.group(1)} edge, "
+            "but the data put the other edge at larger x"
+        )
     if "chord" in col:
         miss = np.abs(col["chord"] - np.abs(width))
         k = int(np.argmax(miss))
         if miss[k] > 1e-3:
-            raise CFDDataError(f"{path}: chord {col['chord'][k]:g} at r = {r[k]:g} differs from "
-                               f"|x_le - x_te| = {abs(width[k]):g}")
+            raise CFDDataError(
+                f"{path}: chord {col['chord'][k]:g} at r = {r[k]:g} differs from "
+                f"|x_le - x_te| = {abs(width[k]):g}"
+            )
     sign = -1.0 if toward_le else 1.0
     return WingGeometry.from_outlines(span, r, sign * x_le * span, sign * x_te * span)
 
@@ -668,27 +768,40 @@ def read_robofly_csv(path, frequency: float = 188.7) -> TimeHistory:
     prov = {
         "source": str(path),
         "origin": "xijunke/Conceptual-design-and-application-of-insect-bioinspired-FWMAV, "
-                  "aeroforce_for_steady_wingbeat.xlsx sheet 1 (lossless CSV export)",
+        "aeroforce_for_steady_wingbeat.xlsx sheet 1 (lossless CSV export)",
         "data": "MEASURED, dynamically scaled robotic fly, Muijres, Elzinga, Melis & Dickinson "
-                "2014, Science 344:172; Butterworth-filtered mean steady wingbeat",
+        "2014, Science 344:172; Butterworth-filtered mean steady wingbeat",
         "notes": "forces / (m_body g), m_body = 1.8 mg; probably both wings; frame and signs "
-                 "undocumented (source code negates Fx and Fz); time at fly scale",
+        "undocumented (source code negates Fx and Fz); time at fly scale",
     }
-    return _with_path(path, lambda: TimeHistory(
-        data[:, 0], {"Fx": data[:, 1], "Fy": data[:, 2], "Fz": data[:, 3]},
-        {"Fx": "m_body g", "Fy": "m_body g", "Fz": "m_body g"}, "unknown", "s", frequency,
-        kinematics={"reference": "refdata README section F.1 (Ke et al. Fourier fits)",
-                    "frequency_Hz": frequency}, provenance=prov))
+    return _with_path(
+        path,
+        lambda: TimeHistory(
+            data[:, 0],
+            {"Fx": data[:, 1], "Fy": data[:, 2], "Fz": data[:, 3]},
+            {"Fx": "m_body g", "Fy": "m_body g", "Fz": "m_body g"},
+            "unknown",
+            "s",
+            frequency,
+            kinematics={
+                "reference": "refdata README section F.1 (Ke et al. Fourier fits)",
+                "frequency_Hz": frequency,
+            },
+            provenance=prov,
+        ),
+    )
 
 
 _PLATE_SOURCES = {
     "EXP": "DIGITIZED: robotic-wing experiment of Wang, Birch & Dickinson 2004 (JEB 207:449), "
-           "digitised by Li, Dong & Liu 2015",
+    "digitised by Li, Dong & Liu 2015",
     "VVPM": "DIGITIZED: viscous vortex particle method of Eldredge 2007, digitised by Li et al.",
     "current": "SOLVER: Li, Dong & Liu 2015 immersed-boundary CFD",
 }
-_PLATE_NORMS = {"C_L": "C_L = F_L / (0.5 rho U_max^2 c * 1.2)",
-                "C_D": "C_D = F_D / (0.5 rho U_max^2 c * 1.4); sign flipped each half stroke"}
+_PLATE_NORMS = {
+    "C_L": "C_L = F_L / (0.5 rho U_max^2 c * 1.2)",
+    "C_D": "C_D = F_D / (0.5 rho U_max^2 c * 1.4); sign flipped each half stroke",
+}
 
 
 def read_flapping_plate(path, drop_unordered: bool = False) -> TimeHistory:
@@ -717,8 +830,10 @@ def read_flapping_plate(path, drop_unordered: bool = False) -> TimeHistory:
         for i in range(t.size):
             if t[i] <= last:
                 keep[i] = False
-                notes.append(f"dropped digitised point {i} (t/T = {t[i]:g}, {name} = {c[i]:g}): "
-                             f"not after the previous kept time t/T = {last:g}")
+                notes.append(
+                    f"dropped digitised point {i} (t/T = {t[i]:g}, {name} = {c[i]:g}): "
+                    f"not after the previous kept time t/T = {last:g}"
+                )
             else:
                 last = t[i]
         t, c = t[keep], c[keep]
@@ -730,8 +845,16 @@ def read_flapping_plate(path, drop_unordered: bool = False) -> TimeHistory:
         "normalisation": _PLATE_NORMS[name],
         "trimmed": notes,
     }
-    kin = {"x": "x(t) = (A0/2) cos(2 pi f t), A0 = 2.8 c", "alpha":
-           "alpha(t) = pi/2 + (pi/4) sin(2 pi f t)", "Re": 75, "section": "ellipse, t/c = 0.1",
-           "reference": "Wang, Birch & Dickinson 2004"}
-    return _with_path(path, lambda: TimeHistory(t, {name: c}, {name: "-"}, "flow", "1/f", 1.0,
-                                                kinematics=kin, provenance=prov))
+    kin = {
+        "x": "x(t) = (A0/2) cos(2 pi f t), A0 = 2.8 c",
+        "alpha": "alpha(t) = pi/2 + (pi/4) sin(2 pi f t)",
+        "Re": 75,
+        "section": "ellipse, t/c = 0.1",
+        "reference": "Wang, Birch & Dickinson 2004",
+    }
+    return _with_path(
+        path,
+        lambda: TimeHistory(
+            t, {name: c}, {name: "-"}, "flow", "1/f", 1.0, kinematics=kin, provenance=prov
+        ),
+    )

@@ -26,14 +26,30 @@ from ..kinematics import LoggedSeries
 from ..rigid import angular_velocity, prepare_rigid, rigid_loads, stroke_plane_loads
 from .wabbit import angle_errors_deg, read_run, wing_motion
 
-__all__ = ["ReferenceCase", "run_case", "reference_run", "REFERENCE_RUNS", "DEFAULT_REFDATA",
-           "RUN_OPTIONS", "KINEMATICS_TOLERANCE_DEG"]
+__all__ = [
+    "ReferenceCase",
+    "run_case",
+    "reference_run",
+    "REFERENCE_RUNS",
+    "DEFAULT_REFDATA",
+    "RUN_OPTIONS",
+    "KINEMATICS_TOLERANCE_DEG",
+]
 
-DEFAULT_REFDATA = Path(os.environ.get("UBET_REFDATA") or
-                       Path(__file__).resolve().parents[3] / "shared" / "refdata")
+DEFAULT_REFDATA = Path(
+    os.environ.get("UBET_REFDATA") or Path(__file__).resolve().parents[3] / "shared" / "refdata"
+)
 #: the keyword options of :func:`run_case` a configuration may set
-RUN_OPTIONS = ("cycle", "side", "kinematics", "kinematics_file", "wing_file", "n_time",
-               "n_span", "grid")
+RUN_OPTIONS = (
+    "cycle",
+    "side",
+    "kinematics",
+    "kinematics_file",
+    "wing_file",
+    "n_time",
+    "n_span",
+    "grid",
+)
 #: the kinematics ini drives the model (kinematics = "auto") where it reproduces every angle the
 #: solver logged over the wingbeat to within this [deg]; else the logged angles do
 KINEMATICS_TOLERANCE_DEG = 0.1
@@ -74,22 +90,39 @@ def _grid(times, cycle, n_time, grid, folder):
     if cycle is None:
         cycle = int(np.floor(last - (n_time - 1 + off) / n_time))
         if cycle < first:
-            raise CFDDataError(f"{folder}: the logs (t = {first:g} .. {last:g} wingbeats) do not "
-                               "cover a whole wingbeat")
+            raise CFDDataError(
+                f"{folder}: the logs (t = {first:g} .. {last:g} wingbeats) do not "
+                "cover a whole wingbeat"
+            )
     if isinstance(cycle, bool) or not isinstance(cycle, (int, np.integer)):
         raise CFDDataError(f"cycle must be a whole wingbeat number, got {cycle!r}")
     t = cycle + (np.arange(n_time) + off) / n_time
     if t[-1] >= last or t[0] < first:
-        hint = (" (the logs start after t = 0: use grid = 'mid' for wingbeat 0)"
-                if grid == "start" and t[0] < first <= t[0] + 0.5 / n_time else "")
-        raise CFDDataError(f"{folder}: wingbeat {cycle} is not covered by the logs "
-                           f"(t = {first:g} .. {last:g}){hint}")
+        hint = (
+            " (the logs start after t = 0: use grid = 'mid' for wingbeat 0)"
+            if grid == "start" and t[0] < first <= t[0] + 0.5 / n_time
+            else ""
+        )
+        raise CFDDataError(
+            f"{folder}: wingbeat {cycle} is not covered by the logs "
+            f"(t = {first:g} .. {last:g}){hint}"
+        )
     return int(cycle), t, grid
 
 
-def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
-             kinematics_file=None, wing_file=None, n_time=200, n_span=40, grid="auto",
-             notes=()) -> ReferenceCase:
+def run_case(
+    folder,
+    name=None,
+    cycle=None,
+    side="right",
+    kinematics="auto",
+    kinematics_file=None,
+    wing_file=None,
+    n_time=200,
+    n_span=40,
+    grid="auto",
+    notes=(),
+) -> ReferenceCase:
     """A WABBIT/FLUSI run folder as a :class:`ReferenceCase` of one wing (``side``).
 
     ``cycle``: the wingbeat [k, k+1) compared (default: the last whole one the logs cover);
@@ -113,39 +146,53 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
     run = read_run(folder, kinematics_file, wing_file=wing_file, side=side)
     if run.wing is None:
         said = "; ".join(run.provenance["notes"])
-        raise CFDDataError(f"{folder}: no planform could be read ({said}); "
-                           "give wing_file = <wing-shape ini or outline CSV>")
+        raise CFDDataError(
+            f"{folder}: no planform could be read ({said}); "
+            "give wing_file = <wing-shape ini or outline CSV>"
+        )
     notes = tuple(notes) + tuple(run.provenance["notes"])
     cycle, t, grid = _grid(run.forces.time, cycle, n_time, grid, folder)
     angles = run.angles_right if side == "right" else run.angles_left
     log = run.kinematics
     use_log = kinematics == "log" or angles is None
     if kinematics == "ini" and angles is None:
-        raise CFDDataError(f"{folder}: the {side} wing has no kinematics ini to rebuild; use "
-                           "kinematics = 'log'")
+        raise CFDDataError(
+            f"{folder}: the {side} wing has no kinematics ini to rebuild; use kinematics = 'log'"
+        )
     if kinematics == "auto" and angles is not None:
         err = angle_errors_deg(run, side, t_min=cycle, t_max=cycle + 1)
         worst = max(err, key=lambda k: err[k])
         use_log = err[worst] > KINEMATICS_TOLERANCE_DEG
         if use_log:
-            notes += (f"kinematics: the ini differs from the logged angles by up to "
-                      f"{err[worst]:.3g} deg ({worst}) in wingbeat {cycle}; the model is driven "
-                      "by the logged angles (kinematics.t), splined",)
+            notes += (
+                f"kinematics: the ini differs from the logged angles by up to "
+                f"{err[worst]:.3g} deg ({worst}) in wingbeat {cycle}; the model is driven "
+                "by the logged angles (kinematics.t), splined",
+            )
         else:
-            notes += (f"kinematics: the ini, which reproduces the logged angles of wingbeat "
-                      f"{cycle} to {err[worst]:.2g} deg",)
+            notes += (
+                f"kinematics: the ini, which reproduces the logged angles of wingbeat "
+                f"{cycle} to {err[worst]:.2g} deg",
+            )
     elif use_log:
         notes += ("kinematics: the angles the solver logged (kinematics.t), splined",)
     else:
         notes += ("kinematics: the ini (kinematics = 'ini')",)
     if use_log:
-        missing = [f"{a}_{side[0]}" for a in ("alpha", "phi", "theta")
-                   if f"{a}_{side[0]}" not in log.channels]
+        missing = [
+            f"{a}_{side[0]}"
+            for a in ("alpha", "phi", "theta")
+            if f"{a}_{side[0]}" not in log.channels
+        ]
         if missing:
-            raise CFDDataError(f"{folder}: kinematics.t has no column {', '.join(missing)}; "
-                               "kinematics = 'log' needs the logged angles")
-        series = {a: LoggedSeries(log.time, log.channel(f"{a}_{side[0]}"))
-                  for a in ("alpha", "phi", "theta")}
+            raise CFDDataError(
+                f"{folder}: kinematics.t has no column {', '.join(missing)}; "
+                "kinematics = 'log' needs the logged angles"
+            )
+        series = {
+            a: LoggedSeries(log.time, log.channel(f"{a}_{side[0]}"))
+            for a in ("alpha", "phi", "theta")
+        }
         motion = wing_motion(run, side, series)
     else:
         motion = wing_motion(run, side)
@@ -156,14 +203,21 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
     Mg = np.stack([ref_m.channel(c) for c in ("Mx", "My", "Mz")], -1)
     Mb = motion.body_matrix()
     M_, dM_, _ = motion.rotation(t, 1.0)
-    omega_g = angular_velocity(M_, dM_) @ Mb           # body -> global: v_g = Mb^T v_b
+    omega_g = angular_velocity(M_, dM_) @ Mb  # body -> global: v_g = Mb^T v_b
 
     def channels(F, M_pivot):
         """Global force and moment about the wing pivot -> the compared channels."""
         sp = stroke_plane_loads(motion, t, 1.0, F @ Mb.T, M_pivot @ Mb.T)
-        return {"Fx": F[:, 0], "Fy": F[:, 1], "Fz": F[:, 2], "Mx": M_pivot[:, 0],
-                "My": M_pivot[:, 1], "Mz": M_pivot[:, 2], "P": -np.sum(M_pivot * omega_g, 1),
-                **sp}
+        return {
+            "Fx": F[:, 0],
+            "Fy": F[:, 1],
+            "Fz": F[:, 2],
+            "Mx": M_pivot[:, 0],
+            "My": M_pivot[:, 1],
+            "Mz": M_pivot[:, 2],
+            "P": -np.sum(M_pivot * omega_g, 1),
+            **sp,
+        }
 
     reference = channels(Fg, Mg)
 
@@ -175,14 +229,19 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
         loads = rigid_loads(sections, 1.0, co, induced_velocity)
         return channels(loads["F_global"][0], loads["M_global"][0])
 
-    units = {k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^3" if k == "P"
-                 else "rho R^5 f^2") for k in reference}
+    units = {
+        k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^3" if k == "P" else "rho R^5 f^2")
+        for k in reference
+    }
     notes += (
         f"{side} wing, global frame, non-dimensional (rho = R = f = 1)",
         f"moments Mx, My, Mz: about the {side}-wing pivot, global frame ("
-        + (f"WABBIT's moments_{side}wing.t columns 1-3)" if run.provenance["solver"] == "WABBIT"
-           else f"FLUSI's {run.provenance['layout'].split()[1]} Torque + Torque_unst, referred "
-                "to the pivot)"),
+        + (
+            f"WABBIT's moments_{side}wing.t columns 1-3)"
+            if run.provenance["solver"] == "WABBIT"
+            else f"FLUSI's {run.provenance['layout'].split()[1]} Torque + Torque_unst, referred "
+            "to the pivot)"
+        ),
         "P: aerodynamic power -omega . M_pivot, omega the wing's rotation relative to the body",
         "L, D, M_xi: force normal to the stroke plane, drag against the span axis' motion in "
         "it, moment about the span axis through the pivot (ubet.rigid.stroke_plane_loads), "
@@ -190,10 +249,17 @@ def run_case(folder, name=None, cycle=None, side="right", kinematics="auto",
         f"wingbeat {cycle}, {n_time} samples at t = {cycle} + "
         f"{'i' if grid == 'start' else '(i + 1/2)'}/{n_time}, linear interpolation",
     )
-    return ReferenceCase(name or folder.name, t, t - cycle, reference, units, model, notes,
-                         {**run.provenance, "cycle": cycle, "side": side, "grid": grid},
-                         {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0,
-                          "n_span": n_span})
+    return ReferenceCase(
+        name or folder.name,
+        t,
+        t - cycle,
+        reference,
+        units,
+        model,
+        notes,
+        {**run.provenance, "cycle": cycle, "side": side, "grid": grid},
+        {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0, "n_span": n_span},
+    )
 
 
 def _check_gaps(times, t, folder, cycle):
@@ -206,9 +272,11 @@ def _check_gaps(times, t, folder, cycle):
     typical = float(np.median(np.diff(times)))
     k = int(np.argmax(steps))
     if steps[k] > 5.0 * typical:
-        raise CFDDataError(f"{folder}: the logs have a gap of {steps[k]:.3g} wingbeats (the "
-                           f"typical step is {typical:.3g}) in wingbeat {cycle}; choose another "
-                           "cycle or fill the gap")
+        raise CFDDataError(
+            f"{folder}: the logs have a gap of {steps[k]:.3g} wingbeats (the "
+            f"typical step is {typical:.3g}) in wingbeat {cycle}; choose another "
+            "cycle or fill the gap"
+        )
 
 
 def _table() -> dict:

@@ -22,12 +22,14 @@ def metrics(model: dict, reference: dict) -> dict:
         mean_ref, mean_model = float(np.mean(ref)), float(np.mean(m))
         out[ch] = {
             "nrmse": float(np.sqrt(np.mean((m - ref) ** 2)) / rms) if rms > 0 else float("inf"),
-            "mean_ref": mean_ref, "mean_model": mean_model,
+            "mean_ref": mean_ref,
+            "mean_model": mean_model,
             "mean_error": mean_model - mean_ref,
             "mean_error_rel": (mean_model - mean_ref) / abs(mean_ref) if mean_ref else None,
             "mean_over_rms": abs(mean_ref) / rms if rms > 0 else None,
-            "corr": (float(np.corrcoef(m, ref)[0, 1]) if np.std(m) > 0 and np.std(ref) > 0
-                     else None),
+            "corr": (
+                float(np.corrcoef(m, ref)[0, 1]) if np.std(m) > 0 and np.std(ref) > 0 else None
+            ),
             "lag": lag(m, ref),
         }
     return out
@@ -50,6 +52,9 @@ def band_scores(lo, hi, reference) -> dict:
     """Share of ``reference`` samples inside [lo, hi] and the band's mean width / RMS(ref)."""
     ref = np.asarray(reference, float)
     rms = float(np.sqrt(np.mean(ref**2)))
-    return {"inside": float(np.mean((ref >= lo) & (ref <= hi))),
-            "width_over_rms": float(np.mean(np.asarray(hi) - np.asarray(lo)) / rms)
-            if rms > 0 else None}
+    return {
+        "inside": float(np.mean((ref >= lo) & (ref <= hi))),
+        "width_over_rms": float(np.mean(np.asarray(hi) - np.asarray(lo)) / rms)
+        if rms > 0
+        else None,
+    }

@@ -44,12 +44,23 @@ T = TypeVar("T")
 _MISSING = dataclasses.MISSING
 
 
-def key(default: Any = _MISSING, *, default_factory: Any = _MISSING, low=None, high=None,
-        choices=None, doc: str = "", **extra) -> Any:
+def key(
+    default: Any = _MISSING,
+    *,
+    default_factory: Any = _MISSING,
+    low=None,
+    high=None,
+    choices=None,
+    doc: str = "",
+    **extra,
+) -> Any:
     """A dataclass field for :func:`parse` with bounds, allowed names and a hint; ``extra``
     metadata are kept for the reader that owns the dataclass."""
-    meta = {k: v for k, v in (("low", low), ("high", high), ("choices", choices),
-                              ("doc", doc)) if v not in (None, "")}
+    meta = {
+        k: v
+        for k, v in (("low", low), ("high", high), ("choices", choices), ("doc", doc))
+        if v not in (None, "")
+    }
     meta.update(extra)
     if default_factory is not _MISSING:
         return dataclasses.field(default_factory=default_factory, metadata=meta)
@@ -70,8 +81,11 @@ def default_of(cls, name: str):
 def given(obj) -> dict:
     """The fields of a parsed table that are not None (those the file gave, where None is the
     default meaning "not given")."""
-    return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)
-            if getattr(obj, f.name) is not None}
+    return {
+        f.name: getattr(obj, f.name)
+        for f in dataclasses.fields(obj)
+        if getattr(obj, f.name) is not None
+    }
 
 
 def parse(cls: type[T], table, where: str, error=CaseFileError) -> T:
@@ -81,7 +95,7 @@ def parse(cls: type[T], table, where: str, error=CaseFileError) -> T:
     values = check(cls, table, where, error)
     try:
         return cls(**values)
-    except UBETError as err:   # the dataclass' own checks
+    except UBETError as err:  # the dataclass' own checks
         if isinstance(err, error) or not where:
             raise
         raise error(f"{where}: {err}") from None
@@ -101,18 +115,23 @@ def check(cls, table, where: str, error=CaseFileError) -> dict:
         raise error(f"{where or 'the file'} must be a table, got {_show(table)}")
     fields, hints = _schema(cls)
     check_keys(table, [f.name for f in fields], where or "the file (sections)", error)
-    required = [f.name for f in fields
-                if f.default is _MISSING and f.default_factory is _MISSING]
+    required = [f.name for f in fields if f.default is _MISSING and f.default_factory is _MISSING]
     missing = [name for name in required if name not in table]
     if missing:
         if where:
             raise error(f"missing key {missing[0]!r} in {where}")
-        show = {n: f"[[{n}]]" if typing.get_origin(_optional(hints[n])) is tuple else f"[{n}]"
-                for n in required}
-        raise error(f"missing section {show[missing[0]]}; the file needs "
-                    + ", ".join(show.values()))
-    return {f.name: _value(hints[f.name], table[f.name], (where, f.name), f.metadata, error)
-            for f in fields if f.name in table}
+        show = {
+            n: f"[[{n}]]" if typing.get_origin(_optional(hints[n])) is tuple else f"[{n}]"
+            for n in required
+        }
+        raise error(
+            f"missing section {show[missing[0]]}; the file needs " + ", ".join(show.values())
+        )
+    return {
+        f.name: _value(hints[f.name], table[f.name], (where, f.name), f.metadata, error)
+        for f in fields
+        if f.name in table
+    }
 
 
 @functools.cache
@@ -143,8 +162,14 @@ def _nested(at: tuple[str, str], index: int | None = None) -> str:
 
 def _show(value) -> str:
     """A value given, as TOML writes it, and its TOML type, for messages."""
-    kind = {bool: "a boolean", int: "an integer", float: "a real number", str: "a string",
-            list: "a list", dict: "a table"}.get(type(value), type(value).__name__)
+    kind = {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a real number",
+        str: "a string",
+        list: "a list",
+        dict: "a table",
+    }.get(type(value), type(value).__name__)
     if isinstance(value, float) and not math.isfinite(value):
         kind = "not finite"
     text = _toml(value)
@@ -220,19 +245,25 @@ def _num(x) -> str:
 
 
 def _plural(words: str) -> str:
-    for one, many in (("a whole number", "whole numbers"), ("a real number", "real numbers"),
-                      ("a string", "strings"), ("a table", "tables"),
-                      ("true or false", "booleans"), ("one of ", "names from "),
-                      ("a list of", "lists of")):
+    for one, many in (
+        ("a whole number", "whole numbers"),
+        ("a real number", "real numbers"),
+        ("a string", "strings"),
+        ("a table", "tables"),
+        ("true or false", "booleans"),
+        ("one of ", "names from "),
+        ("a list of", "lists of"),
+    ):
         if words.startswith(one):
-            return many + words[len(one):]
+            return many + words[len(one) :]
     return words
 
 
 def _fail(at, tp, meta, value, error):
     doc = meta.get("doc")
-    return error(f"{_label(at)} must be {describe(tp, meta)}{f' ({doc})' if doc else ''}, "
-                 f"got {_show(value)}")
+    return error(
+        f"{_label(at)} must be {describe(tp, meta)}{f' ({doc})' if doc else ''}, got {_show(value)}"
+    )
 
 
 def _choose(value: str, choices, at, error) -> None:
@@ -247,8 +278,10 @@ def _choose(value: str, choices, at, error) -> None:
 def _number_ok(tp, value, low, high) -> bool:
     """``value`` is a ``tp`` (int, or float: an int or a finite float; never a bool) in
     [low, high]."""
-    ok = not isinstance(value, bool) and (isinstance(value, int) or (
-        tp is float and isinstance(value, float) and math.isfinite(value)))
+    ok = not isinstance(value, bool) and (
+        isinstance(value, int)
+        or (tp is float and isinstance(value, float) and math.isfinite(value))
+    )
     return ok and (low is None or value >= low) and (high is None or value <= high)
 
 
@@ -260,8 +293,8 @@ def _value(tp, value, at, meta, error, index=None):
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise _fail(at, tp, meta, value, error)
-        return parse(tp, value, _nested(at, index), error)   # type: ignore[arg-type]
-    if tp is bool or tp is dict:   # a bare dict: a table its owner reads
+        return parse(tp, value, _nested(at, index), error)  # type: ignore[arg-type]
+    if tp is bool or tp is dict:  # a bare dict: a table its owner reads
         if not isinstance(value, tp):
             raise _fail(at, tp, meta, value, error)
         return value
@@ -289,7 +322,7 @@ def _value(tp, value, at, meta, error, index=None):
     if origin is tuple:
         if not isinstance(value, list):
             raise _fail(at, tp, meta, value, error)
-        if len(args) == 2 and args[1] is Ellipsis and args[0] in (int, float):   # fast path
+        if len(args) == 2 and args[1] is Ellipsis and args[0] in (int, float):  # fast path
             low, high = meta.get("low"), meta.get("high")
             if not all(_number_ok(args[0], v, low, high) for v in value):
                 raise _fail(at, tp, meta, value, error)
@@ -300,11 +333,12 @@ def _value(tp, value, at, meta, error, index=None):
             items = list(args)
         else:
             raise _fail(at, tp, meta, value, error)
-        if any(dataclasses.is_dataclass(a) for a in items):   # an array of tables
-            return tuple(_value(a, v, at, meta, error, index=i)
-                         for i, (a, v) in enumerate(zip(items, value)))
+        if any(dataclasses.is_dataclass(a) for a in items):  # an array of tables
+            return tuple(
+                _value(a, v, at, meta, error, index=i) for i, (a, v) in enumerate(zip(items, value))
+            )
         plain = {k: v for k, v in meta.items() if k != "choices"}
-        try:   # the type of every entry first: the message shows the whole list
+        try:  # the type of every entry first: the message shows the whole list
             out = tuple(_value(a, v, at, plain, error) for a, v in zip(items, value))
         except error:
             raise _fail(at, tp, meta, value, error) from None
@@ -316,6 +350,7 @@ def _value(tp, value, at, meta, error, index=None):
         if not isinstance(value, dict):
             raise _fail(at, tp, meta, value, error)
         where, name = at
-        return {k: _value(args[1], v, (where, f"{name}.{k}"), meta,
-                          error) for k, v in value.items()}
+        return {
+            k: _value(args[1], v, (where, f"{name}.{k}"), meta, error) for k, v in value.items()
+        }
     raise TypeError(f"ubet.io.tables cannot read the annotation {tp!r}")  # a bug, not input

@@ -26,8 +26,10 @@ def read_prediction(folder) -> dict:
     meta_path, csv_path = folder / "prediction.json", folder / "prediction.csv"
     for p in (meta_path, csv_path):
         if not p.is_file():
-            raise UBETError(f"{folder}: no {p.name}; give the folder that `ubet calibrate "
-                            "--predict` wrote (or a posterior.nc)")
+            raise UBETError(
+                f"{folder}: no {p.name}; give the folder that `ubet calibrate "
+                "--predict` wrote (or a posterior.nc)"
+            )
     try:
         meta = json.loads(meta_path.read_text())
         header = csv_path.read_text().splitlines()[0].split(",")
@@ -62,8 +64,10 @@ def reference_at(against, pred: dict) -> tuple[dict, dict, list]:
         from .runs import run_case
 
         if meta.get("time_unit") != "1/f":
-            raise UBETError(f"the prediction is in seconds; a run folder ({against}) is in "
-                            "wingbeats: predict the run folder itself, or validate against a CSV")
+            raise UBETError(
+                f"the prediction is in seconds; a run folder ({against}) is in "
+                "wingbeats: predict the run folder itself, or validate against a CSV"
+            )
         t = pred["t"]
         cycle = int(np.floor(t[0] + 1e-9))
         off = (t[0] - cycle) * t.size
@@ -82,10 +86,14 @@ def reference_at(against, pred: dict) -> tuple[dict, dict, list]:
             raise UBETError(f"{against}: no channel {', '.join(missing)}")
         for c in chans:
             if ref.units[c] != meta["units"][c]:
-                raise UBETError(f"{c}: the prediction is in {meta['units'][c]!r}, the run in "
-                                f"{ref.units[c]!r}")
-        return ({c: ref.reference[c] for c in chans}, {c: ref.units[c] for c in chans},
-                list(ref.notes))
+                raise UBETError(
+                    f"{c}: the prediction is in {meta['units'][c]!r}, the run in {ref.units[c]!r}"
+                )
+        return (
+            {c: ref.reference[c] for c in chans},
+            {c: ref.units[c] for c in chans},
+            list(ref.notes),
+        )
     from .reference import read_csv
 
     try:
@@ -94,22 +102,31 @@ def reference_at(against, pred: dict) -> tuple[dict, dict, list]:
         raise UBETError(str(err)) from None
     missing = [c for c in chans if c not in hist.channels]
     if missing:
-        raise UBETError(f"{against}: no column {', '.join(missing)} (it has "
-                        f"{', '.join(hist.channels)})")
+        raise UBETError(
+            f"{against}: no column {', '.join(missing)} (it has {', '.join(hist.channels)})"
+        )
     for c in chans:
         if hist.units[c] != meta["units"][c]:
-            raise UBETError(f"{against}: column {c} is in {hist.units[c]!r}, the prediction in "
-                            f"{meta['units'][c]!r}; convert one of them")
+            raise UBETError(
+                f"{against}: column {c} is in {hist.units[c]!r}, the prediction in "
+                f"{meta['units'][c]!r}; convert one of them"
+            )
     if hist.time_units != meta.get("time_unit", "s"):
-        raise UBETError(f"{against}: time in {hist.time_units!r}, the prediction's in "
-                        f"{meta.get('time_unit')!r}")
+        raise UBETError(
+            f"{against}: time in {hist.time_units!r}, the prediction's in {meta.get('time_unit')!r}"
+        )
     t = pred["t"]
     if t[0] < hist.time[0] - 1e-12 or t[-1] > hist.time[-1] + 1e-12:
-        raise UBETError(f"{against}: covers t = {hist.time[0]:g} .. {hist.time[-1]:g}, the "
-                        f"prediction t = {t[0]:g} .. {t[-1]:g}")
+        raise UBETError(
+            f"{against}: covers t = {hist.time[0]:g} .. {hist.time[-1]:g}, the "
+            f"prediction t = {t[0]:g} .. {t[-1]:g}"
+        )
     res = hist.resample(t, method="linear")
-    return ({c: res.channel(c) for c in chans}, {c: hist.units[c] for c in chans},
-            [f"{against}: linearly interpolated to the prediction's times"])
+    return (
+        {c: res.channel(c) for c in chans},
+        {c: hist.units[c] for c in chans},
+        [f"{against}: linearly interpolated to the prediction's times"],
+    )
 
 
 def score_prediction(pred: dict, reference: dict) -> dict:
@@ -124,7 +141,7 @@ def score_prediction(pred: dict, reference: dict) -> dict:
                 m[ch][f"{kind}_inside_94"] = b94["inside"]
                 m[ch][f"{kind}_width_94_over_rms"] = b94["width_over_rms"]
                 m[ch][f"{kind}_inside_50"] = b50["inside"]
-        if ch in pred["bands"].get("surrogate", {}):      # the corrected prediction itself
+        if ch in pred["bands"].get("surrogate", {}):  # the corrected prediction itself
             mid = pred["surrogate_mid"][ch]
             m[ch]["surrogate_nrmse"] = metrics({ch: mid}, {ch: ref})[ch]["nrmse"]
     return m
@@ -143,28 +160,42 @@ def write_scores(scores, pred, reference, units, notes, out, overwrite=False) ->
     out.mkdir(parents=True, exist_ok=True)
     lines = [",".join(["channel", *keys])]
     for ch, row in scores.items():
-        lines.append(",".join([ch, *("" if row.get(k) is None else f"{row[k]:.6g}"
-                                     for k in keys)]))
+        lines.append(",".join([ch, *("" if row.get(k) is None else f"{row[k]:.6g}" for k in keys)]))
     with atomic_path(out / "scores.csv") as tmp:
         tmp.write_text("\n".join(lines) + "\n")
     meta = pred["meta"]
-    text = (json.dumps(
-        {"prediction": meta.get("name"), "target": meta.get("target"), "units": units,
-         "scores": scores, "notes": notes,
-         "definitions": "NRMSE = RMS(model - ref) / RMS(ref); mean_error = mean model - mean "
-                        "ref, mean_error_rel = that / |mean ref|; lag in wingbeats (positive: "
-                        "the model lags); *_inside_94: share of the reference inside the 94% "
-                        "band; *_width_94_over_rms: its mean width / RMS(ref)"},
-        indent=2, allow_nan=False))
+    text = json.dumps(
+        {
+            "prediction": meta.get("name"),
+            "target": meta.get("target"),
+            "units": units,
+            "scores": scores,
+            "notes": notes,
+            "definitions": "NRMSE = RMS(model - ref) / RMS(ref); mean_error = mean model - mean "
+            "ref, mean_error_rel = that / |mean ref|; lag in wingbeats (positive: "
+            "the model lags); *_inside_94: share of the reference inside the 94% "
+            "band; *_width_94_over_rms: its mean width / RMS(ref)",
+        },
+        indent=2,
+        allow_nan=False,
+    )
     with atomic_path(out / "scores.json") as tmp:
         tmp.write_text(text)
-    rows = [{"channel": ch, "unit": units[ch], "mean": pred["mean"][ch],
-             "reference": reference[ch],
-             "bands": {k: (b[ch][0], b[ch][-1]) for k, b in pred["bands"].items() if ch in b},
-             "title": f"{ch}: NRMSE {s['nrmse']:.3f}, cycle mean {s['mean_model']:.4g} vs "
-                      f"{s['mean_ref']:.4g}"} for ch, s in scores.items()]
-    fig = figure_bands(pred["phase"], rows,
-                       f"{meta.get('name')}: model and bands over the reference")
+    rows = [
+        {
+            "channel": ch,
+            "unit": units[ch],
+            "mean": pred["mean"][ch],
+            "reference": reference[ch],
+            "bands": {k: (b[ch][0], b[ch][-1]) for k, b in pred["bands"].items() if ch in b},
+            "title": f"{ch}: NRMSE {s['nrmse']:.3f}, cycle mean {s['mean_model']:.4g} vs "
+            f"{s['mean_ref']:.4g}",
+        }
+        for ch, s in scores.items()
+    ]
+    fig = figure_bands(
+        pred["phase"], rows, f"{meta.get('name')}: model and bands over the reference"
+    )
     with atomic_path(out / "validation.png") as tmp:
         fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)

@@ -62,12 +62,26 @@ from ..geometry import WingGeometry
 from ..kinematics import FourierSeries
 from .reference import TimeHistory, read_outline_csv
 
-__all__ = ["read_ini", "read_t_file", "RunSetup", "read_params", "PeriodicHermite",
-           "WingAngles", "read_kinematics_ini", "WingShape", "read_wing_shape_ini", "WabbitRun",
-           "read_run", "angle_errors_deg", "wing_motion", "drop_end_spikes", "FLUSI_COLOURS"]
+__all__ = [
+    "read_ini",
+    "read_t_file",
+    "RunSetup",
+    "read_params",
+    "PeriodicHermite",
+    "WingAngles",
+    "read_kinematics_ini",
+    "WingShape",
+    "read_wing_shape_ini",
+    "WabbitRun",
+    "read_run",
+    "angle_errors_deg",
+    "wing_motion",
+    "drop_end_spikes",
+    "FLUSI_COLOURS",
+]
 
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?")
-_FLAG = re.compile(r"0\d+")          # DoF=000000 and the like stay strings
+_FLAG = re.compile(r"0\d+")  # DoF=000000 and the like stay strings
 _COMMENT = (";", "#", "%", "!")
 
 
@@ -90,8 +104,11 @@ def _value(text: str):
 
 
 def _matrix(body: str, where: str) -> np.ndarray:
-    rows = [line.replace(",", " ").split() for line in body.splitlines()
-            if line.strip() and not line.strip().startswith(_COMMENT)]
+    rows = [
+        line.replace(",", " ").split()
+        for line in body.splitlines()
+        if line.strip() and not line.strip().startswith(_COMMENT)
+    ]
     nums = [_numbers(r) for r in rows]
     if not rows or any(n is None for n in nums):
         bad = next((r for r, n in zip(rows, nums) if n is None), [])
@@ -99,8 +116,10 @@ def _matrix(body: str, where: str) -> np.ndarray:
     if len(nums) == 1 or all(len(n) == 1 for n in nums):
         return np.array([x for n in nums for x in n])
     if len({len(n) for n in nums}) != 1:
-        raise CFDDataError(f"{where}: the rows of the (/ ... /) matrix differ in length "
-                           f"({sorted({len(n) for n in nums})})")
+        raise CFDDataError(
+            f"{where}: the rows of the (/ ... /) matrix differ in length "
+            f"({sorted({len(n) for n in nums})})"
+        )
     return np.array(nums)
 
 
@@ -139,8 +158,9 @@ def read_ini(path, duplicate_keys: str = "error") -> dict[str, dict]:
             sections.setdefault(current, {})
             continue
         if "=" not in s:
-            raise CFDDataError(f"{where}: {s!r} is neither a comment (; # % !), a section "
-                               "[Name] nor key=value")
+            raise CFDDataError(
+                f"{where}: {s!r} is neither a comment (; # % !), a section [Name] nor key=value"
+            )
         key, rest = (part.strip() for part in s.split("=", 1))
         if not key:
             raise CFDDataError(f"{where}: {s!r} has no key before '='")
@@ -162,8 +182,10 @@ def read_ini(path, duplicate_keys: str = "error") -> dict[str, dict]:
         table = sections[current]
         if key in table:
             if duplicate_keys == "error":
-                raise CFDDataError(f"{where}: key {key!r} is given twice in [{current}] (pass "
-                                   "duplicate_keys='first' to keep the first, as the solver does)")
+                raise CFDDataError(
+                    f"{where}: key {key!r} is given twice in [{current}] (pass "
+                    "duplicate_keys='first' to keep the first, as the solver does)"
+                )
             continue
         table[key] = value
     if not sections:
@@ -186,8 +208,7 @@ def _get(ini, section, key, kind, default=..., where=""):
     sec = ini.get(section)
     if sec is None or key not in sec or sec[key] is None:
         if default is ...:
-            have = f"[{section}] has {', '.join(sec)}" if sec else \
-                   f"sections are {', '.join(ini)}"
+            have = f"[{section}] has {', '.join(sec)}" if sec else f"sections are {', '.join(ini)}"
             raise CFDDataError(f"{where}missing {section}::{key}; {have}")
         return default
     v = sec[key]
@@ -215,38 +236,73 @@ def _get(ini, section, key, kind, default=..., where=""):
 
 
 # ---------------------------------------------------------------------------- .t files
-_FLUSI_PART = ("Fx", "Fy", "Fz", "Fx_unst", "Fy_unst", "Fz_unst", "Mx", "My", "Mz", "Mx_unst",
-               "My_unst", "Mz_unst", "P_aero", "P_inert")
-_KINEMATICS_T = ("xc_body_g_x", "xc_body_g_y", "xc_body_g_z", "psi", "beta", "gamma", "eta",
-                 "alpha_l", "phi_l", "theta_l", "alpha_r", "phi_r", "theta_r",
-                 *(f"rot_{k}_{s}_w_{c}" for k in ("rel", "dt") for s in "lr" for c in "xyz"))
+_FLUSI_PART = (
+    "Fx",
+    "Fy",
+    "Fz",
+    "Fx_unst",
+    "Fy_unst",
+    "Fz_unst",
+    "Mx",
+    "My",
+    "Mz",
+    "Mx_unst",
+    "My_unst",
+    "Mz_unst",
+    "P_aero",
+    "P_inert",
+)
+_KINEMATICS_T = (
+    "xc_body_g_x",
+    "xc_body_g_y",
+    "xc_body_g_z",
+    "psi",
+    "beta",
+    "gamma",
+    "eta",
+    "alpha_l",
+    "phi_l",
+    "theta_l",
+    "alpha_r",
+    "phi_r",
+    "theta_r",
+    *(f"rot_{k}_{s}_w_{c}" for k in ("rel", "dt") for s in "lr" for c in "xyz"),
+)
 _LAYOUTS = {
     # file stem prefix: (column names after t, unit (one, or per channel), frame); the first
     # matching prefix wins, so "forces_part" (FLUSI) comes before "forces" (WABBIT)
-    "forces_part": (_FLUSI_PART, {n: ("rho R^5 f^3" if n[0] == "P" else "rho R^5 f^2"
-                                      if n[0] == "M" else "rho R^4 f^2") for n in _FLUSI_PART},
-                    "global"),
+    "forces_part": (
+        _FLUSI_PART,
+        {
+            n: ("rho R^5 f^3" if n[0] == "P" else "rho R^5 f^2" if n[0] == "M" else "rho R^4 f^2")
+            for n in _FLUSI_PART
+        },
+        "global",
+    ),
     "forces": (("Fx", "Fy", "Fz"), "rho R^4 f^2", "global"),
     "moments": (("Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"), "rho R^5 f^2", "global"),
     "meanflow": (("ux", "uy", "uz"), "R f", "global"),
-    "kinematics": (_KINEMATICS_T, None, "mixed"),   # headerless kinematics.t (older FLUSI)
+    "kinematics": (_KINEMATICS_T, None, "mixed"),  # headerless kinematics.t (older FLUSI)
 }
 #: column counts (with the time) a file of each layout may have when it has no header
 _LAYOUT_COLUMNS = {"forces_part": (13, 15), "moments": (4, 7), "kinematics": (26,)}
 _LAYOUT_NOTES = {
     "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
-               "Mz_iw: WABBIT's second moment triple ('iwmoment'), reference point and frame "
-               "not documented",
+    "Mz_iw: WABBIT's second moment triple ('iwmoment'), reference point and frame "
+    "not documented",
     "forces_part": "FLUSI forces_part<colour>.t (drag.f90 cal_drag): Force, Force_unst, Torque, "
-                   "Torque_unst (global frame), then aerodynamic and inertial power; for a wing "
-                   "colour the torque is about (x0, y0, z0) of [Geometry] plus the pivot's "
-                   "offset from the body centre",
+    "Torque_unst (global frame), then aerodynamic and inertial power; for a wing "
+    "colour the torque is about (x0, y0, z0) of [Geometry] plus the pivot's "
+    "offset from the body centre",
 }
 #: FLUSI's header names (flusi.f90 initialize_time_series_files) -> the channel names used here
 _FLUSI_HEADER = {
-    **{f"Force{c}": f"F{c}" for c in "xyz"}, **{f"Force{c}_unst": f"F{c}_unst" for c in "xyz"},
-    **{f"Moment{c}": f"M{c}" for c in "xyz"}, **{f"Moment{c}_unst": f"M{c}_unst" for c in "xyz"},
-    "Aero_Power": "P_aero", "Inert_power": "P_inert",
+    **{f"Force{c}": f"F{c}" for c in "xyz"},
+    **{f"Force{c}_unst": f"F{c}_unst" for c in "xyz"},
+    **{f"Moment{c}": f"M{c}" for c in "xyz"},
+    **{f"Moment{c}_unst": f"M{c}_unst" for c in "xyz"},
+    "Aero_Power": "P_aero",
+    "Inert_power": "P_inert",
     **{f"{c}c_body_g": f"xc_body_g_{c}" for c in "xyz"},
     **{f"rot_{s}_w_{c}": f"rot_rel_{s}_w_{c}" for s in "lr" for c in "xyz"},
 }
@@ -284,16 +340,20 @@ def _supersede(t, data, names):
             diff = np.abs(data[i] - data[last])
             j = int(np.argmax(diff))
             kept[-1] = i  # the last value written for a time wins, as after a restart
-            notes.append(f"dropped data row {last} (0-based): t = {t[i]:g} written again in row "
-                         f"{i}; kept the last row at that time (they differ by up to "
-                         f"{diff[j]:.3g} in {names[j]})")
+            notes.append(
+                f"dropped data row {last} (0-based): t = {t[i]:g} written again in row "
+                f"{i}; kept the last row at that time (they differ by up to "
+                f"{diff[j]:.3g} in {names[j]})"
+            )
         else:
             old = [j for j in kept if t[j] >= t[i]]
             kept = [j for j in kept if t[j] < t[i]] + [i]
-            notes.append(f"solver restart at data row {i} (0-based): time goes back from "
-                         f"t = {t[i - 1]:g} to {t[i]:g}; dropped the {len(old)} earlier rows with "
-                         f"t >= {t[i]:g} (rows {old[0]}..{old[-1]}), superseded by the restarted "
-                         "run")
+            notes.append(
+                f"solver restart at data row {i} (0-based): time goes back from "
+                f"t = {t[i - 1]:g} to {t[i]:g}; dropped the {len(old)} earlier rows with "
+                f"t >= {t[i]:g} (rows {old[0]}..{old[-1]}), superseded by the restarted "
+                "run"
+            )
     return np.array(kept), notes
 
 
@@ -306,13 +366,21 @@ def _check_last_row(rows, path):
     for j, c in enumerate(last):
         widths = {len(r[1][j].lstrip("+-")) for r in rows[:-1]}
         if len(widths) == 1 and len(c.lstrip("+-")) < min(widths):
-            raise CFDDataError(f"{path}: line {n}, column {j + 1}: {c!r} is shorter than every "
-                               f"number above it ({min(widths)} characters): the last row was "
-                               "cut off (a killed run?); delete that line")
+            raise CFDDataError(
+                f"{path}: line {n}, column {j + 1}: {c!r} is shorter than every "
+                f"number above it ({min(widths)} characters): the last row was "
+                "cut off (a killed run?); delete that line"
+            )
 
 
-def read_t_file(path, names=None, units=None, frame: str | None = None,
-                restarts: str = "error", provenance: dict | None = None) -> TimeHistory:
+def read_t_file(
+    path,
+    names=None,
+    units=None,
+    frame: str | None = None,
+    restarts: str = "error",
+    provenance: dict | None = None,
+) -> TimeHistory:
     """A WABBIT/FLUSI ``.t`` log -> :class:`~ubet.reference.TimeHistory` (time in ``1/f``).
 
     Whitespace-separated numbers, one row per time step, the time first. Column names come from
@@ -351,14 +419,17 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
     data = np.empty((len(rows), n_cols))
     for k, (n, cells) in enumerate(rows):
         if len(cells) != n_cols:
-            raise CFDDataError(f"{path}: line {n} has {len(cells)} columns, the first data line "
-                               f"has {n_cols}; all rows must have the same columns")
+            raise CFDDataError(
+                f"{path}: line {n} has {len(cells)} columns, the first data line "
+                f"has {n_cols}; all rows must have the same columns"
+            )
         for j, c in enumerate(cells):
             try:
                 data[k, j] = float(_FORTRAN_EXP.sub(r"E\1", c))
             except ValueError:
-                raise CFDDataError(f"{path}: line {n}, column {j + 1}: {c!r} is not a "
-                                   "number") from None
+                raise CFDDataError(
+                    f"{path}: line {n}, column {j + 1}: {c!r} is not a number"
+                ) from None
     _check_last_row(rows, path)
     stem = path.stem.lower()
     layout = next((v for k, v in _LAYOUTS.items() if stem.startswith(k)), None)
@@ -367,8 +438,9 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
     if names is None and header is not None:
         hn, hu = _header(header)
         if len(hn) != n_cols:
-            raise CFDDataError(f"{path}: the header names {len(hn)} columns but the data have "
-                               f"{n_cols}")
+            raise CFDDataError(
+                f"{path}: the header names {len(hn)} columns but the data have {n_cols}"
+            )
         if hn[0] not in ("time", "t"):
             raise CFDDataError(f"{path}: the first header column must be the time, got {hn[0]!r}")
         names = [("eta" if h == "eta_stroke" else _FLUSI_HEADER.get(h, h)) for h in hn[1:]]
@@ -378,19 +450,22 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
         renamed = [h for h in hn[1:] if h in _FLUSI_HEADER]
         if renamed:
             names_ = ", ".join(_FLUSI_HEADER[h] for h in renamed)
-            notes.append(f"FLUSI header names read as {names_}"
-                         f" ({', '.join(renamed)})")
+            notes.append(f"FLUSI header names read as {names_} ({', '.join(renamed)})")
     elif names is None and layout is not None:
         key = next(k for k, v in _LAYOUTS.items() if v is layout)
         allowed = _LAYOUT_COLUMNS.get(key, tuple(range(2, len(layout[0]) + 2)))
         if n_cols not in allowed:
-            raise CFDDataError(f"{path}: {n_cols} columns; a headerless {key}*.t file has "
-                               f"{' or '.join(map(str, allowed[-2:]))} (the time and "
-                               f"{', '.join(layout[0][: max(allowed) - 1])})")
+            raise CFDDataError(
+                f"{path}: {n_cols} columns; a headerless {key}*.t file has "
+                f"{' or '.join(map(str, allowed[-2:]))} (the time and "
+                f"{', '.join(layout[0][: max(allowed) - 1])})"
+            )
         names = list(layout[0][: n_cols - 1])
     elif names is None:
-        raise CFDDataError(f"{path}: no '%' header and no known layout for this file name; "
-                           "pass names=[...] for the columns after the time")
+        raise CFDDataError(
+            f"{path}: no '%' header and no known layout for this file name; "
+            "pass names=[...] for the columns after the time"
+        )
     names = list(names)
     if len(names) != n_cols - 1:
         raise CFDDataError(f"{path}: {len(names)} names given for {n_cols - 1} data columns")
@@ -403,16 +478,20 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
             u = units[name]
         else:
             lu = layout[1] if layout else None
-            u = head_units[j + 1] or (lu.get(name) if isinstance(lu, dict) else lu) \
+            u = (
+                head_units[j + 1]
+                or (lu.get(name) if isinstance(lu, dict) else lu)
                 or _kinematics_unit(name)
+            )
         if u is None:
             raise CFDDataError(f"{path}: no unit known for column {name!r}; pass units=")
         chan_units[name] = u
     t = data[:, 0]
     if not np.all(np.isfinite(t)):
         k = int(np.argmax(~np.isfinite(t)))
-        raise CFDDataError(f"{path}: line {rows[k][0]}: the time is {float(t[k])}; times must be "
-                           "finite")
+        raise CFDDataError(
+            f"{path}: line {rows[k][0]}: the time is {float(t[k])}; times must be finite"
+        )
     if restarts == "supersede":
         keep, fixes = _supersede(t, data[:, 1:], names)
         data, t = data[keep], data[keep, 0]
@@ -428,8 +507,12 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
                 f"after {float(t[k]):.10g}); if the run was resumed from a backup pass "
                 "restarts='supersede' to keep the restarted rows"
             )
-    prov: dict[str, Any] = {"source": str(path), "solver": "WABBIT/FLUSI",
-                            "units": "non-dimensional: rho = R = f = 1", "trimmed": notes_trim}
+    prov: dict[str, Any] = {
+        "source": str(path),
+        "solver": "WABBIT/FLUSI",
+        "units": "non-dimensional: rho = R = f = 1",
+        "trimmed": notes_trim,
+    }
     note_key = next((k for k in _LAYOUT_NOTES if stem.startswith(k)), None)
     if note_key and n_cols == (15 if note_key == "forces_part" else 7):
         notes.append(_LAYOUT_NOTES[note_key])
@@ -438,8 +521,9 @@ def read_t_file(path, names=None, units=None, frame: str | None = None,
     prov.update(provenance or {})
     fr = frame or (layout[2] if layout else "mixed")
     try:
-        return TimeHistory(t, dict(zip(names, data[:, 1:].T)), chan_units, fr, "1/f", 1.0,
-                           provenance=prov)
+        return TimeHistory(
+            t, dict(zip(names, data[:, 1:].T)), chan_units, fr, "1/f", 1.0, provenance=prov
+        )
     except CFDDataError as err:
         raise CFDDataError(f"{path}: {err}") from None
 
@@ -521,28 +605,38 @@ def _flusi_flow(ini, where):
     legacy = _get(ini, "MeanFlow", "iMeanFlow", "str", "unused", where)
     for c in "xyz":
         mode = _get(ini, "MeanFlow", f"iMeanFlow_{c}", "str", "free", where).lower()
-        if legacy in ("1", "1.0"):      # old files: iMeanFlow=1 fixes all three
+        if legacy in ("1", "1.0"):  # old files: iMeanFlow=1 fixes all three
             mode = "fixed"
         if mode == "fixed":
-            u.append(_get(ini, "MeanFlow", f"u{c}", "float", 1.0, where))   # FLUSI's default 1
+            u.append(_get(ini, "MeanFlow", f"u{c}", "float", 1.0, where))  # FLUSI's default 1
         else:
             u.append(0.0)
-            notes.append(f"PARAMS.ini: [MeanFlow] iMeanFlow_{c}={mode} (not imposed); the free "
-                         f"stream's {c} component is taken as 0 (see meanflow.t)")
+            notes.append(
+                f"PARAMS.ini: [MeanFlow] iMeanFlow_{c}={mode} (not imposed); the free "
+                f"stream's {c} component is taken as 0 (see meanflow.t)"
+            )
     if _get(ini, "MeanFlow", "umean_freq", "float", 0.0, where) != 0:
-        notes.append("PARAMS.ini: [MeanFlow] umean_freq is not 0 (an oscillating mean flow); "
-                     "the model's free stream is the constant amplitude")
+        notes.append(
+            "PARAMS.ini: [MeanFlow] umean_freq is not 0 (an oscillating mean flow); "
+            "the model's free stream is the constant amplitude"
+        )
     origin = [_get(ini, "Geometry", k, "float", None, where) for k in ("x0", "y0", "z0")]
     origin = None if any(v is None for v in origin) else tuple(origin)
     inicond = _get(ini, "InitialCondition", "inicond", "str", "none", where)
     restarted = inicond.startswith("backup")
     if restarted:
-        notes.append(f"PARAMS.ini: inicond={inicond} (resumed from a backup; its time is not in "
-                     "PARAMS.ini)")
-    return {"time_max": _get(ini, "Time", "Tmax", "float", 1e9, where),
-            "nu": _get(ini, "ReynoldsNumber", "nu", "float", None, where),
-            "u_mean": tuple(float(x) for x in u), "read_from_files": restarted,
-            "restart_time": None, "moment_origin": origin, "notes": tuple(notes)}
+        notes.append(
+            f"PARAMS.ini: inicond={inicond} (resumed from a backup; its time is not in PARAMS.ini)"
+        )
+    return {
+        "time_max": _get(ini, "Time", "Tmax", "float", 1e9, where),
+        "nu": _get(ini, "ReynoldsNumber", "nu", "float", None, where),
+        "u_mean": tuple(float(x) for x in u),
+        "read_from_files": restarted,
+        "restart_time": None,
+        "moment_origin": origin,
+        "notes": tuple(notes),
+    }
 
 
 def read_params(path, solver: str = "WABBIT") -> RunSetup:
@@ -577,14 +671,18 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
         u = _get(ini, "ACM-new", "u_mean_set", "vector", np.zeros(3), where)
         if u.size != 3:
             raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
-        flow = {"time_max": _get(ini, "Time", "time_max", "float", where=where),
-                "nu": _get(ini, "ACM-new", "nu", "float", None, where),
-                "u_mean": tuple(float(x) for x in u), "read_from_files": read_files,
-                "restart_time": restart}
+        flow = {
+            "time_max": _get(ini, "Time", "time_max", "float", where=where),
+            "nu": _get(ini, "ACM-new", "nu", "float", None, where),
+            "u_mean": tuple(float(x) for x in u),
+            "read_from_files": read_files,
+            "restart_time": restart,
+        }
         pivots = (None, None)
         body_motion = _get(ini, "Insects", "BodyMotion", "str", "tethered", where)
     return RunSetup(
-        **flow, solver=solver,
+        **flow,
+        solver=solver,
         yawpitchroll_0_deg=_vec3(ini, "yawpitchroll_0", where),
         eta0_deg=_get(ini, "Insects", "eta0", "float", 0.0, where),
         x_pivot_r=_vec3(ini, "x_pivot_r", where, pivots[0]),
@@ -593,11 +691,13 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
         body_motion=body_motion,
         right_wing=_get(ini, "Insects", "RightWing", "bool", True, where),
         left_wing=_get(ini, "Insects", "LeftWing", "bool", True, where),
-        motion_right=motion_r, motion_left=motion_l,
+        motion_right=motion_r,
+        motion_left=motion_l,
         kinematics_file_right=_motion_file(motion_r, infile),
         kinematics_file_left=_motion_file(motion_l, infile),
         wing_shape=_get(ini, "Insects", "WingShape", "str", "none", where),
-        wing_thickness=_get(ini, "Insects", "WingThickness", "float", None, where))
+        wing_thickness=_get(ini, "Insects", "WingThickness", "float", None, where),
+    )
 
 
 # ---------------------------------------------------------------------------- wing angles
@@ -620,12 +720,16 @@ class PeriodicHermite:
         v = np.asarray(self.values, dtype=float)
         d = np.asarray(self.slopes, dtype=float)
         if v.ndim != 1 or v.shape != d.shape or v.size < 2:
-            raise CFDDataError(f"Hermite kinematics need as many values as slopes, at least 2; "
-                               f"got {v.size} values and {d.size} slopes")
+            raise CFDDataError(
+                f"Hermite kinematics need as many values as slopes, at least 2; "
+                f"got {v.size} values and {d.size} slopes"
+            )
         for arr, what in ((v, "values"), (d, "slopes")):
             if not np.all(np.isfinite(arr)):
-                raise CFDDataError(f"Hermite {what} must be finite; node "
-                                   f"{int(np.argmax(~np.isfinite(arr)))} is not")
+                raise CFDDataError(
+                    f"Hermite {what} must be finite; node "
+                    f"{int(np.argmax(~np.isfinite(arr)))} is not"
+                )
         object.__setattr__(self, "values", tuple(v.tolist()))
         object.__setattr__(self, "slopes", tuple(d.tolist()))
 
@@ -640,10 +744,18 @@ class PeriodicHermite:
         j2 = (j1 + 1) % n
         s = (tau - j1 * h) / h
         a1, a2, b1, b2 = v[j1], v[j2], h * d[j1], h * d[j2]
-        value = ((2 * s**3 - 3 * s**2 + 1) * a1 + (s**3 - 2 * s**2 + s) * b1
-                 + (-2 * s**3 + 3 * s**2) * a2 + (s**3 - s**2) * b2)
-        d1 = ((6 * s**2 - 6 * s) * a1 + (3 * s**2 - 4 * s + 1) * b1
-              + (-6 * s**2 + 6 * s) * a2 + (3 * s**2 - 2 * s) * b2) / h
+        value = (
+            (2 * s**3 - 3 * s**2 + 1) * a1
+            + (s**3 - 2 * s**2 + s) * b1
+            + (-2 * s**3 + 3 * s**2) * a2
+            + (s**3 - s**2) * b2
+        )
+        d1 = (
+            (6 * s**2 - 6 * s) * a1
+            + (3 * s**2 - 4 * s + 1) * b1
+            + (-6 * s**2 + 6 * s) * a2
+            + (3 * s**2 - 2 * s) * b2
+        ) / h
         d2 = ((12 * s - 6) * a1 + (6 * s - 4) * b1 + (-12 * s + 6) * a2 + (6 * s - 2) * b2) / h**2
         return value, d1 * frequency, d2 * frequency**2
 
@@ -677,8 +789,13 @@ class WingAngles:
     @classmethod
     def none(cls) -> WingAngles:
         """WABBIT's ``FlappingMotion=none``: phi = 0, alpha = 45 deg, theta = 0, at rest."""
-        return cls(_constant(np.pi / 4), _constant(0.0), _constant(0.0),
-                   source="FlappingMotion=none", units="radiant")
+        return cls(
+            _constant(np.pi / 4),
+            _constant(0.0),
+            _constant(0.0),
+            source="FlappingMotion=none",
+            units="radiant",
+        )
 
 
 def _constant(value: float) -> FourierSeries:
@@ -720,14 +837,21 @@ def read_kinematics_ini(path) -> WingAngles:
         if kind == "fourier":
             a0 = _get(ini, "kinematics", f"a0_{q}", "float", 0.0, where) * scale
             # FLUSI: a0/2 + ai cos + bi sin;  ubet FourierSeries: a0 + a sin + b cos
-            series[q] = FourierSeries(sign * a0 / 2, tuple(sign * coef["bi"]),
-                                      tuple(sign * coef["ai"]))
+            series[q] = FourierSeries(
+                sign * a0 / 2, tuple(sign * coef["bi"]), tuple(sign * coef["ai"])
+            )
         else:
             if n < 2:
                 raise CFDDataError(f"{where}Hermite kinematics need nfft_{q} >= 2 nodes, got {n}")
             series[q] = PeriodicHermite(tuple(sign * coef["ai"]), tuple(sign * coef["bi"]))
-    return WingAngles(series["alpha"], series["phi"], series["theta"], source=str(path),
-                      units=units, convention=conv)
+    return WingAngles(
+        series["alpha"],
+        series["phi"],
+        series["theta"],
+        source=str(path),
+        units=units,
+        convention=conv,
+    )
 
 
 # ---------------------------------------------------------------------------- wing shape
@@ -750,23 +874,29 @@ class WingShape:
     def radius(self, theta):
         theta = np.asarray(theta, dtype=float)
         i = np.arange(1, len(self.ai) + 1)
-        return (self.a0 / 2 + np.cos(np.multiply.outer(theta, i)) @ np.asarray(self.ai)
-                + np.sin(np.multiply.outer(theta, i)) @ np.asarray(self.bi))
+        return (
+            self.a0 / 2
+            + np.cos(np.multiply.outer(theta, i)) @ np.asarray(self.ai)
+            + np.sin(np.multiply.outer(theta, i)) @ np.asarray(self.bi)
+        )
 
     def contour(self, n: int = 8192):
         """``n`` contour points (x_w, y_w), counter-clockwise, not closed."""
         theta = 2 * np.pi * np.arange(n) / n
         r = self.radius(theta)
         if np.any(r <= 0):
-            raise CFDDataError("the polar wing shape has R(theta) <= 0 somewhere; the Fourier "
-                               "coefficients do not describe a star-shaped wing")
+            raise CFDDataError(
+                "the polar wing shape has R(theta) <= 0 somewhere; the Fourier "
+                "coefficients do not describe a star-shaped wing"
+            )
         return self.x0 - r * np.cos(theta), self.y0 - r * np.sin(theta)
 
     @property
     def area(self) -> float:
         """Exact area (1/2) int R^2 dtheta = pi [(a0/2)^2 + (1/2) sum (ai^2 + bi^2)] [R^2]."""
-        return float(np.pi * ((self.a0 / 2) ** 2
-                              + 0.5 * np.sum(np.square(self.ai) + np.square(self.bi))))
+        return float(
+            np.pi * ((self.a0 / 2) ** 2 + 0.5 * np.sum(np.square(self.ai) + np.square(self.bi)))
+        )
 
     def to_geometry(self, n_stations: int = 201, span_scale: float = 1.0) -> WingGeometry:
         """Chord table for ubet, span = the largest y_w (pivot to tip).
@@ -871,13 +1001,16 @@ def _usable(path: Path, folder: Path, what: str, notes: list) -> Path | None:
     if not text:
         notes.append(f"{what} {path.name!r} is empty; treated as missing")
         return None
-    lines = [ln.strip() for ln in text.splitlines() if ln.strip()
-             and not ln.strip().startswith(_COMMENT)]
+    lines = [
+        ln.strip() for ln in text.splitlines() if ln.strip() and not ln.strip().startswith(_COMMENT)
+    ]
     if len(lines) == 1 and not any(ch in lines[0] for ch in "=[]") and len(lines[0].split()) == 1:
         target = (path.parent / lines[0]).resolve()
         if not target.is_file():
-            raise CFDDataError(f"{path}: the {what} holds only the name {lines[0]!r} (a pointer "
-                               f"file), but {target} does not exist; give the file itself")
+            raise CFDDataError(
+                f"{path}: the {what} holds only the name {lines[0]!r} (a pointer "
+                f"file), but {target} does not exist; give the file itself"
+            )
         notes.append(f"{what} {path.name!r} is a pointer to {lines[0]!r}; read that file")
         return target
     return path
@@ -900,9 +1033,12 @@ def _kinematics_ini(folder: Path, name: str, notes) -> Path | None:
         raise CFDDataError(
             f"{folder}: PARAMS.ini names kinematics file {name!r}, which is missing or empty, "
             f"and there is not exactly one other kinematics ini ({[p.name for p in cands]}); "
-            "give the kinematics file (kinematics_file = ...)")
-    notes.append(f"PARAMS.ini names kinematics file {name!r}, which is missing or empty; used "
-                 f"{cands[0].name}, the only kinematics ini in the folder")
+            "give the kinematics file (kinematics_file = ...)"
+        )
+    notes.append(
+        f"PARAMS.ini names kinematics file {name!r}, which is missing or empty; used "
+        f"{cands[0].name}, the only kinematics ini in the folder"
+    )
     return cands[0]
 
 
@@ -939,8 +1075,10 @@ def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry
         try:
             return read_wing_shape_ini(path).to_geometry()
         except CFDDataError as err:
-            raise CFDDataError(f"{path}: not a WABBIT wing-shape ini ({err}); give a wing-shape "
-                               "ini or an outline CSV") from None
+            raise CFDDataError(
+                f"{path}: not a WABBIT wing-shape ini ({err}); give a wing-shape "
+                "ini or an outline CSV"
+            ) from None
     shape = setup.wing_shape_file
     if shape is None:
         notes.append(f"built-in wing shape {setup.wing_shape!r} is not read; no planform")
@@ -951,16 +1089,21 @@ def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry
         try:
             return read_wing_shape_ini(path).to_geometry()
         except CFDDataError as err:
-            raise CFDDataError(f"{path}: not a WABBIT wing-shape ini ({err}); give the planform "
-                               "with wing_file = <wing-shape ini or outline CSV>") from None
+            raise CFDDataError(
+                f"{path}: not a WABBIT wing-shape ini ({err}); give the planform "
+                "with wing_file = <wing-shape ini or outline CSV>"
+            ) from None
     outline = folder / f"{Path(shape).stem}_outline_digitized.csv"
     if outline.is_file():
         files.append(str(outline))
-        notes.append(f"wing shape file {shape!r} is missing or empty; planform from the "
-                     f"digitised outline {outline.name}")
+        notes.append(
+            f"wing shape file {shape!r} is missing or empty; planform from the "
+            f"digitised outline {outline.name}"
+        )
         return read_outline_csv(outline)
-    notes.append(f"wing shape file {shape!r} is missing or empty and there is no outline "
-                 "table; no planform")
+    notes.append(
+        f"wing shape file {shape!r} is missing or empty and there is no outline table; no planform"
+    )
     return None
 
 
@@ -981,8 +1124,10 @@ def drop_end_spikes(hist: TimeHistory, path: Path, notes: list) -> TimeHistory:
         end -= 1
     if end == n:
         return hist
-    note = (f"{path.name}: dropped the last {n - end} row(s) (t >= {hist.time[end]:g}): a spike, "
-            f"more than 10 times the largest step change elsewhere ({', '.join(names[:4])})")
+    note = (
+        f"{path.name}: dropped the last {n - end} row(s) (t >= {hist.time[end]:g}): a spike, "
+        f"more than 10 times the largest step change elsewhere ({', '.join(names[:4])})"
+    )
     notes.append(note)
     keep = np.arange(n) < end
     return hist._subset(keep, note)
@@ -994,27 +1139,40 @@ FLUSI_COLOURS = {"body": 1, "left": 2, "right": 3}
 
 
 def _solver(folder: Path) -> str:
-    """"WABBIT" if the folder has a WABBIT per-wing log (forces_<side>wing.t, moments_...),
+    """ "WABBIT" if the folder has a WABBIT per-wing log (forces_<side>wing.t, moments_...),
     else "FLUSI" if it has FLUSI's per-part logs forces_part<N>.t, else "WABBIT"."""
-    if any((folder / f"{q}_{s}wing.t").is_file() for q in ("forces", "moments")
-           for s in ("right", "left")):
+    if any(
+        (folder / f"{q}_{s}wing.t").is_file()
+        for q in ("forces", "moments")
+        for s in ("right", "left")
+    ):
         return "WABBIT"
     return "FLUSI" if any(folder.glob("forces_part[0-9].t")) else "WABBIT"
 
 
-def _read_log(path: Path, folder: Path, params: Path, restarts, notes,
-              layout_notes=False) -> TimeHistory:
+def _read_log(
+    path: Path, folder: Path, params: Path, restarts, notes, layout_notes=False
+) -> TimeHistory:
     """A log of the run, its repairs (and, with ``layout_notes``, how its columns were named)
     recorded in ``notes``."""
-    hist = read_t_file(path, restarts=restarts, provenance={"run": str(folder),
-                                                             "params": str(params)})
+    hist = read_t_file(
+        path, restarts=restarts, provenance={"run": str(folder), "params": str(params)}
+    )
     keys = ("notes", "trimmed") if layout_notes else ("trimmed",)
     notes.extend(f"{path.name}: {n}" for k in keys for n in hist.provenance.get(k, []))
     return drop_end_spikes(hist, path, notes)
 
 
-def _flusi_loads(folder: Path, setup: RunSetup, side: str, kin: TimeHistory, restarts,
-                 params: Path, files: list, notes: list):
+def _flusi_loads(
+    folder: Path,
+    setup: RunSetup,
+    side: str,
+    kin: TimeHistory,
+    restarts,
+    params: Path,
+    files: list,
+    notes: list,
+):
     """One wing's force and moment about its pivot (global frame) from FLUSI's
     ``forces_part<colour>.t``.
 
@@ -1031,9 +1189,11 @@ def _flusi_loads(folder: Path, setup: RunSetup, side: str, kin: TimeHistory, res
     path = folder / name
     if not path.is_file():
         have = sorted(q.name for q in folder.glob("forces_part*.t"))
-        raise CFDDataError(f"{folder}: no {name}; a FLUSI run folder needs {name}, the log of "
-                           f"the {side} wing (mask colour {colour}; the folder has "
-                           f"{', '.join(have) or 'no forces_part*.t'})")
+        raise CFDDataError(
+            f"{folder}: no {name}; a FLUSI run folder needs {name}, the log of "
+            f"the {side} wing (mask colour {colour}; the folder has "
+            f"{', '.join(have) or 'no forces_part*.t'})"
+        )
     files.append(str(path))
     part = _read_log(path, folder, params, restarts, notes, layout_notes=True)
     need = [c for c in _FLUSI_PART[:12] if c not in part.channels]
@@ -1042,58 +1202,84 @@ def _flusi_loads(folder: Path, setup: RunSetup, side: str, kin: TimeHistory, res
             f"{path}: {len(part.channels) + 1} columns ({', '.join(part.channels)}); only the "
             "15-column forces_part<N>.t of FLUSI's drag.f90 is read (an old FLUSI's 13-column "
             "file, drag_insect.f90, has other part numbers and torques about (x0, y0, z0), not "
-            "the pivot)")
+            "the pivot)"
+        )
     if setup.moment_origin is None:
         raise CFDDataError(
             f"{params}: no [Geometry] x0, y0, z0; FLUSI takes a wing's torque about "
             "(x0, y0, z0) plus the pivot's offset from the body centre, and its default x0 "
             "differs between versions (the box centre or 0): add x0=...; y0=...; z0=...; to "
-            "[Geometry] as the run used")
+            "[Geometry] as the run used"
+        )
     missing = [f"xc_body_g_{c}" for c in "xyz" if f"xc_body_g_{c}" not in kin.channels]
     if missing:
-        raise CFDDataError(f"{folder}: kinematics.t has no {', '.join(missing)} (the body "
-                           "centre), needed to move FLUSI's torques to the pivot")
+        raise CFDDataError(
+            f"{folder}: kinematics.t has no {', '.join(missing)} (the body "
+            "centre), needed to move FLUSI's torques to the pivot"
+        )
     t = part.time
     xc_log = np.stack([kin.channel(f"xc_body_g_{c}") for c in "xyz"], -1)
     if np.ptp(xc_log, axis=0).max() == 0:
         xc = np.broadcast_to(xc_log[0], (t.size, 3))
     elif t[0] < kin.time[0] or t[-1] > kin.time[-1]:
-        raise CFDDataError(f"{folder}: the body moves and kinematics.t (t = {kin.time[0]:g} .. "
-                           f"{kin.time[-1]:g}) does not cover {name} (t = {t[0]:g} .. "
-                           f"{t[-1]:g}); the torques cannot be moved to the pivot")
+        raise CFDDataError(
+            f"{folder}: the body moves and kinematics.t (t = {kin.time[0]:g} .. "
+            f"{kin.time[-1]:g}) does not cover {name} (t = {t[0]:g} .. "
+            f"{t[-1]:g}); the torques cannot be moved to the pivot"
+        )
     else:
         xc = np.stack([np.interp(t, kin.time, xc_log[:, j]) for j in range(3)], -1)
     F = np.stack([part.channel(f"F{c}") + part.channel(f"F{c}_unst") for c in "xyz"], -1)
     M_A = np.stack([part.channel(f"M{c}") + part.channel(f"M{c}_unst") for c in "xyz"], -1)
-    shift = np.asarray(setup.moment_origin) - xc            # A - p
+    shift = np.asarray(setup.moment_origin) - xc  # A - p
     M_pivot = M_A + np.cross(shift, F)
     unst = np.stack([part.channel(c) for c in _FLUSI_PART[3:6] + _FLUSI_PART[9:12]])
-    layout = (f"FLUSI {name} (the {side} wing, mask colour {colour}; 1 body, 2 left, 3 right "
-              "wing): force = Force + Force_unst (columns 2-4 + 5-7), moment = Torque + "
-              "Torque_unst (columns 8-10 + 11-13), global frame, as FLUSI's aero_power sums "
-              "them" + ("; the _unst columns are all 0 (unst_corrections = 0)"
-                        if not np.any(unst) else ""))
+    layout = (
+        f"FLUSI {name} (the {side} wing, mask colour {colour}; 1 body, 2 left, 3 right "
+        "wing): force = Force + Force_unst (columns 2-4 + 5-7), moment = Torque + "
+        "Torque_unst (columns 8-10 + 11-13), global frame, as FLUSI's aero_power sums "
+        "them"
+        + ("; the _unst columns are all 0 (unst_corrections = 0)" if not np.any(unst) else "")
+    )
     notes.append(layout)
     d = float(np.abs(shift).max())
     where = ", ".join(f"{v:g}" for v in setup.moment_origin)
-    notes.append(f"{name}: the torques are about [Geometry] (x0, y0, z0) = ({where}) plus the "
-                 "pivot's offset from the body centre; " +
-                 ("that is the body centre xc_body_g of kinematics.t, so they are about the "
-                  f"{side}-wing pivot" if d == 0 else
-                  f"moved to the {side}-wing pivot: M_pivot = M + ((x0, y0, z0) - xc_body_g) x F"
-                  f" (offset up to {d:.3g} R)"))
+    notes.append(
+        f"{name}: the torques are about [Geometry] (x0, y0, z0) = ({where}) plus the "
+        "pivot's offset from the body centre; "
+        + (
+            "that is the body centre xc_body_g of kinematics.t, so they are about the "
+            f"{side}-wing pivot"
+            if d == 0
+            else f"moved to the {side}-wing pivot: M_pivot = M + ((x0, y0, z0) - xc_body_g) x F"
+            f" (offset up to {d:.3g} R)"
+        )
+    )
     prov = {**part.provenance, "layout": layout}
-    kw: dict[str, Any] = {"frame": "global", "time_units": "1/f", "frequency": 1.0,
-                          "provenance": prov}
-    forces = TimeHistory(t, {f"F{c}": F[:, j] for j, c in enumerate("xyz")},
-                         {f"F{c}": "rho R^4 f^2" for c in "xyz"}, **kw)
-    moments = TimeHistory(t, {f"M{c}": M_pivot[:, j] for j, c in enumerate("xyz")},
-                          {f"M{c}": "rho R^5 f^2" for c in "xyz"}, **kw)
+    kw: dict[str, Any] = {
+        "frame": "global",
+        "time_units": "1/f",
+        "frequency": 1.0,
+        "provenance": prov,
+    }
+    forces = TimeHistory(
+        t,
+        {f"F{c}": F[:, j] for j, c in enumerate("xyz")},
+        {f"F{c}": "rho R^4 f^2" for c in "xyz"},
+        **kw,
+    )
+    moments = TimeHistory(
+        t,
+        {f"M{c}": M_pivot[:, j] for j, c in enumerate("xyz")},
+        {f"M{c}": "rho R^5 f^2" for c in "xyz"},
+        **kw,
+    )
     return forces, moments
 
 
-def read_run(folder, kinematics_file=None, restarts: str = "supersede", wing_file=None,
-             side: str = "right") -> WabbitRun:
+def read_run(
+    folder, kinematics_file=None, restarts: str = "supersede", wing_file=None, side: str = "right"
+) -> WabbitRun:
     """Read a WABBIT or FLUSI run folder (PARAMS.ini, kinematics and wing inis, ``.t`` logs).
 
     The solver is told by the log names: WABBIT writes ``forces_<side>wing.t`` and
@@ -1115,49 +1301,70 @@ def read_run(folder, kinematics_file=None, restarts: str = "supersede", wing_fil
         raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
     folder = Path(folder)
     if not folder.is_dir():
-        raise CFDDataError(f"{folder}: not a folder (a WABBIT or FLUSI run folder has "
-                           "PARAMS.ini and the .t logs)")
+        raise CFDDataError(
+            f"{folder}: not a folder (a WABBIT or FLUSI run folder has PARAMS.ini and the .t logs)"
+        )
     params = folder / "PARAMS.ini"
     if not params.is_file():
         raise CFDDataError(f"{folder}: no PARAMS.ini; not a WABBIT or FLUSI run folder")
     solver = _solver(folder)
     setup = read_params(params, solver)
     files, notes = [str(params)], list(setup.notes)
-    right = _angles_for(folder, setup.motion_right, setup.kinematics_file_right,
-                        kinematics_file, files, notes)
-    left = _angles_for(folder, setup.motion_left, setup.kinematics_file_left,
-                       kinematics_file, files, notes)
+    right = _angles_for(
+        folder, setup.motion_right, setup.kinematics_file_right, kinematics_file, files, notes
+    )
+    left = _angles_for(
+        folder, setup.motion_left, setup.kinematics_file_left, kinematics_file, files, notes
+    )
     wing = _wing(folder, setup, wing_file, files, notes)
-    names = {"forces": f"forces_{side}wing.t", "moments": f"moments_{side}wing.t"} \
-        if solver == "WABBIT" else {}
+    names = (
+        {"forces": f"forces_{side}wing.t", "moments": f"moments_{side}wing.t"}
+        if solver == "WABBIT"
+        else {}
+    )
     logs = {}
     for key, name in {**names, "kinematics": "kinematics.t"}.items():
         path = folder / name
         if not path.is_file():
-            raise CFDDataError(f"{folder}: no {name}; the run folder needs the solver's "
-                               f"{name} log" + (f" for the {side} wing (a FLUSI folder has "
-                                                "forces_part<N>.t instead)"
-                                                if key != "kinematics" else ""))
+            raise CFDDataError(
+                f"{folder}: no {name}; the run folder needs the solver's "
+                f"{name} log"
+                + (
+                    f" for the {side} wing (a FLUSI folder has forces_part<N>.t instead)"
+                    if key != "kinematics"
+                    else ""
+                )
+            )
         files.append(str(path))
         logs[key] = _read_log(path, folder, params, restarts, notes, solver == "FLUSI")
     if solver == "FLUSI":
-        logs["forces"], logs["moments"] = _flusi_loads(folder, setup, side, logs["kinematics"],
-                                                       restarts, params, files, notes)
+        logs["forces"], logs["moments"] = _flusi_loads(
+            folder, setup, side, logs["kinematics"], restarts, params, files, notes
+        )
         layout = logs["forces"].provenance["layout"]
     else:
-        layout = (f"WABBIT forces_{side}wing.t (Fx, Fy, Fz) and moments_{side}wing.t (Mx, My, "
-                  f"Mz about the {side}-wing pivot, columns 1-3), global frame")
+        layout = (
+            f"WABBIT forces_{side}wing.t (Fx, Fy, Fz) and moments_{side}wing.t (Mx, My, "
+            f"Mz about the {side}-wing pivot, columns 1-3), global frame"
+        )
     attach = dict(kinematics=right if side == "right" else left, wing=wing)
     forces = replace(logs["forces"], **attach)
     moments = replace(logs["moments"], **attach)
-    prov = {"folder": str(folder), "solver": solver, "layout": layout, "files": files,
-            "notes": notes}
-    return WabbitRun(folder, setup, right, left, wing, forces, moments, logs["kinematics"], prov,
-                     side)
+    prov = {
+        "folder": str(folder),
+        "solver": solver,
+        "layout": layout,
+        "files": files,
+        "notes": notes,
+    }
+    return WabbitRun(
+        folder, setup, right, left, wing, forces, moments, logs["kinematics"], prov, side
+    )
 
 
-def angle_errors_deg(run: WabbitRun, side: str = "right", t_min: float | None = None,
-                     t_max: float | None = None) -> dict[str, float]:
+def angle_errors_deg(
+    run: WabbitRun, side: str = "right", t_min: float | None = None, t_max: float | None = None
+) -> dict[str, float]:
     """Largest |angle rebuilt from the ini - angle logged in kinematics.t| [deg] per angle.
 
     ``side`` is "right" or "left"; the comparison window is t_min <= t < t_max [1/f] (whole log
@@ -1179,8 +1386,10 @@ def angle_errors_deg(run: WabbitRun, side: str = "right", t_min: float | None = 
         raise CFDDataError(f"no kinematics.t samples in the window {t_min} .. {t_max}")
     rebuilt = angles.evaluate(t[keep])
     s = side[0]
-    return {q: float(np.degrees(np.max(np.abs(rebuilt[j] - log[f"{q}_{s}"][keep]))))
-            for j, q in enumerate(("alpha", "phi", "theta"))}
+    return {
+        q: float(np.degrees(np.max(np.abs(rebuilt[j] - log[f"{q}_{s}"][keep]))))
+        for j, q in enumerate(("alpha", "phi", "theta"))
+    }
 
 
 def wing_motion(run: WabbitRun, side: str = "right", series: dict | None = None):
@@ -1199,10 +1408,19 @@ def wing_motion(run: WabbitRun, side: str = "right", series: dict | None = None)
     if isinstance(angles, dict):
         angles = WingAngles(angles["alpha"], angles["phi"], angles["theta"], source="series")
     if run.setup.body_motion != "tethered":
-        raise CFDDataError(f"{run.folder}: BodyMotion={run.setup.body_motion!r}; only tethered "
-                           "bodies (constant attitude) are modelled")
+        raise CFDDataError(
+            f"{run.folder}: BodyMotion={run.setup.body_motion!r}; only tethered "
+            "bodies (constant attitude) are modelled"
+        )
     yaw, pitch, roll = run.setup.yawpitchroll_0
     pivot = run.setup.x_pivot_r if side == "right" else run.setup.x_pivot_l
-    return WingAngleMotion(angles.phi, angles.alpha, angles.theta, side=side,
-                           stroke_plane=run.setup.eta0, body_attitude=(roll, pitch, yaw),
-                           pivot=pivot, free_stream=run.setup.u_mean)
+    return WingAngleMotion(
+        angles.phi,
+        angles.alpha,
+        angles.theta,
+        side=side,
+        stroke_plane=run.setup.eta0,
+        body_attitude=(roll, pitch, yaw),
+        pivot=pivot,
+        free_stream=run.setup.u_mean,
+    )

@@ -17,13 +17,13 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 
-FREQUENCY = 38.5            # Hz (paper)
-CG_Z = -7.2e-3              # m, directly below the pivot (paper, section 3.2)
-R2 = 30.0e-3                # m, radius of the second moment of area (paper)
-MEAN_CHORD = 22.0e-3        # m, from the paper's conversions 0.2 Y+ = 0.4 gf, 0.05 M+ = 2.2 gf mm
-PITCH_TIME = 0.12           # t/T from reversal (AoA 90 deg) to the mid-stroke plateau (paper)
-AOA_PLATEAU_DEG = {0.25: 70.0, 0.5: 60.0, 0.75: 50.0}   # mid-stroke AoA per station (assumed)
-N_HARMONICS = 3             # the paper's three-term fits
+FREQUENCY = 38.5  # Hz (paper)
+CG_Z = -7.2e-3  # m, directly below the pivot (paper, section 3.2)
+R2 = 30.0e-3  # m, radius of the second moment of area (paper)
+MEAN_CHORD = 22.0e-3  # m, from the paper's conversions 0.2 Y+ = 0.4 gf, 0.05 M+ = 2.2 gf mm
+PITCH_TIME = 0.12  # t/T from reversal (AoA 90 deg) to the mid-stroke plateau (paper)
+AOA_PLATEAU_DEG = {0.25: 70.0, 0.5: 60.0, 0.75: 50.0}  # mid-stroke AoA per station (assumed)
+N_HARMONICS = 3  # the paper's three-term fits
 
 CASES = {  # chi [deg]: (name, psi_min, psi_max [deg], end of the downstroke t/T)
     "chi_m10": (-10.0, "nose-up", -66.0, 45.0, 0.455),
@@ -122,8 +122,14 @@ def case_toml(key):
     shape = pitch_shape(tau, t_down)
     for station, aoa in AOA_PLATEAU_DEG.items():
         s0, sa, sb = fourier_fit(tau, 90.0 + (90.0 - aoa) * shape)
-        lines += ["", "[[kinematics.rotation_deg]]", f"station = {station}",
-                  f"a0 = {s0:.10g}", f"a = {_fmt(sa)}", f"b = {_fmt(sb)}"]
+        lines += [
+            "",
+            "[[kinematics.rotation_deg]]",
+            f"station = {station}",
+            f"a0 = {s0:.10g}",
+            f"a = {_fmt(sa)}",
+            f"b = {_fmt(sb)}",
+        ]
     return "\n".join(lines) + "\n"
 
 
