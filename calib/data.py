@@ -9,6 +9,7 @@ import numpy as np
 
 from ubet import simulate
 from ubet.rigid import prepare_rigid, rigid_loads
+from ubet.simulate import prepare_hover
 
 from .model import CalibrationCase, CalibrationError
 
@@ -88,9 +89,11 @@ def hover_run(case, channels=("L", "D", "M_f")):
             f"unknown hover channel(s) {', '.join(bad)}; valid: {', '.join(HOVER_CHANNELS)}"
         )
     base = dataclasses.replace(case, induced_velocity=False)
+    # the kinematics once for every coefficient set (ubet.simulate.prepare_hover)
+    sections = prepare_hover(base)
 
     def run(co):
-        ds = simulate(dataclasses.replace(base, coefficients=co), engine="numpy")
+        ds = simulate(dataclasses.replace(base, coefficients=co), sections=sections)
         return {ch: ds[ch].sel(component="total").values for ch in channels}
 
     return run

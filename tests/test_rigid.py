@@ -355,3 +355,56 @@ def test_prepared_sections_refuse_other_arguments():
         simulate_rigid(motion, wing, 1.0, t=np.arange(40) / 41, n_span=10, sections=sections)
     with pytest.raises(UBETError, match="density"):
         simulate_rigid(motion, wing, 1.0, -1.0, n_time=40, n_span=10, sections=sections)
+
+
+@pytest.mark.parametrize("induced_velocity", [True, False])
+def test_prepared_hover_sections_give_the_same_simulation(induced_velocity):
+    """simulate of a hover case with its kinematics prepared once (prepare_hover) equals it
+    without, for several coefficient sets, and the prepared arrays stay as they were."""
+    from ubet import UBETError
+    from ubet.coefficients import Coefficients
+    from ubet.simulate import prepare_hover
+
+    case = dataclasses.replace(
+        load_case(PAPER_DATA / "chi_m10.toml"), induced_velocity=induced_velocity
+    )
+    sections = prepare_hover(case)
+
+    def flat(sk):
+        out = {}
+        for k, v in sk.items():
+            for i, a in enumerate(v if isinstance(v, tuple) else (v,)):
+                for j, b in enumerate(a if isinstance(a, tuple) else (a,)):
+                    out[k, i, j] = np.array(b, copy=True)
+        return out
+
+    before = flat(sections.sk)
+    for co in (
+        Coefficients(),
+        Coefficients(rotational_drag=0.7, added_mass_tangential=0.3, spanwise_drag=0.2),
+        Coefficients(added_mass_pitch_chordwise=0.4, c_rot_omega=0.5),
+    ):
+        c = dataclasses.replace(case, coefficients=co)
+        assert simulate(c, engine="numpy").identical(simulate(c, sections=sections))
+    after = flat(sections.sk)
+    assert after.keys() == before.keys()
+    for k, v in before.items():
+        np.testing.assert_array_equal(after[k], v)
+    with pytest.raises(UBETError, match="prepared sections are of another case"):
+        simulate(load_case(PAPER_DATA / "chi_0.toml"), sections=sections)
+
+
+def test_hover_run_uses_the_prepared_kinematics_and_matches_simulate():
+    """calib.data.hover_run's channels equal simulate's totals (induced velocity off)."""
+    from calib.data import hover_run
+    from ubet.coefficients import Coefficients
+
+    case = load_case(PAPER_DATA / "chi_0.toml")
+    run = hover_run(case, ("L", "D", "M_f", "Z_plus"))
+    co = Coefficients(rotational_drag=0.5)
+    ds = simulate(
+        dataclasses.replace(case, coefficients=co, induced_velocity=False), engine="numpy"
+    )
+    out = run(co)
+    for ch in ("L", "D", "M_f", "Z_plus"):
+        np.testing.assert_array_equal(out[ch], ds[ch].sel(component="total").values)

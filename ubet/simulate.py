@@ -30,9 +30,11 @@ from .frames import (
 )
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
-from .sections import COMPONENTS, hover_twist, motion_loads, section_loads
+from .sections import COMPONENTS, hover_twist, motion_loads, section_kinematics, section_loads
 
 __all__ = [
+    "HoverSections",
+    "prepare_hover",
     "Conditions",
     "Case",
     "Discretisation",
@@ -147,6 +149,7 @@ def wing_loads(
     rho,
     co: Coefficients,
     induced_velocity: bool = True,
+    sk=None,
 ):
     """The paper's hover kinematics ``state`` on the one motion path: the rotation of
     :func:`ubet.frames.hover_rotation` with the rotation angle theta_r as twist
@@ -156,6 +159,7 @@ def wing_loads(
     Returns ``{component: loads}`` with span-integrated ``F_zeta``, ``F_eta`` [N] (wing frame),
     ``M_xi`` [N m] about the feather axis, ``F_body`` and ``M_pivot`` (body-frame triples, the
     moment about the pivot) and the aerodynamic power ``P`` [W], each over time (n_time,).
+    ``sk``: this state's section kinematics where already computed (:class:`HoverSections`).
     """
     M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
     loads, _ = motion_loads(
@@ -170,6 +174,7 @@ def wing_loads(
         rho,
         co,
         induced_velocity,
+        sk=sk,
     )
     out = {}
     for name in COMPONENTS:
@@ -183,6 +188,57 @@ def wing_loads(
             "P": loads[name]["P"],
         }
     return out
+
+
+@dataclass(frozen=True)
+class HoverSections:
+    """What :func:`simulate` computes of a hover case before the coefficients enter (NumPy):
+    the times, span elements, kinematic state, stroke sign, flapping amplitude and section
+    kinematics, for many coefficient sets on one case (``simulate(case, sections=...)``, e.g.
+    a calibration's unit responses). Made by :func:`prepare_hover`."""
+
+    kinematics: Kinematics
+    wing: WingGeometry
+    frequency: float
+    discretisation: Discretisation
+    t: np.ndarray
+    el: SpanElements
+    state: KinematicState
+    stroke: np.ndarray
+    psi_f: float
+    sk: dict
+
+
+def prepare_hover(case: Case) -> HoverSections:
+    """The kinematics of ``case`` once (:class:`HoverSections`)."""
+    kin, wing, f = case.kinematics, case.wing, case.conditions.frequency
+    n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
+    t = np.arange(n_t) / (n_t * f)
+    el = wing.elements(n_s)
+    state = kin.evaluate(t, f, el.r / wing.span)
+    psi_f = require_flapping(kin.flapping_amplitude(f))
+    M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
+    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, (0.0, 0.0, 0.0), hover_twist(state))
+    stroke = stroke_sign(state.dpsi, state.ddpsi)
+    # read-only: the Datasets made from these share their arrays, and every run reads them
+    for a in (t, stroke, *(getattr(state, f.name) for f in dataclasses.fields(state))):
+        if isinstance(a, np.ndarray):
+            a.flags.writeable = False
+    return HoverSections(kin, wing, f, case.discretisation, t, el, state, stroke, psi_f, sk)
+
+
+def _check_sections(sections: HoverSections, case: Case):
+    same = (
+        sections.kinematics is case.kinematics
+        and sections.wing is case.wing
+        and sections.frequency == case.conditions.frequency
+        and sections.discretisation == case.discretisation
+    )
+    if not same:
+        raise UBETError(
+            f"case {case.name!r}: the prepared sections are of another case (kinematics, wing, "
+            "frequency or discretisation differ); prepare them from this case (prepare_hover)"
+        )
 
 
 def _engine(engine: str) -> str:
@@ -233,7 +289,7 @@ def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True)
     }
 
 
-def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
+def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = None) -> xr.Dataset:
     """One wingbeat of ``case`` with NumPy: forces, moments and coefficients per component.
 
     Returns a Dataset on ``time`` and ``component`` (total, translational, rotational,
@@ -241,16 +297,26 @@ def simulate(case: Case, engine: str = "auto") -> xr.Dataset:
     X, Y, Z and pitching moment M about the CG (section 3.2); and the normalised ``*_plus``
     versions with U = 2 Psi_F r2 f. Units are in each variable's attrs. ``engine`` "torch"
     runs the same equations on torch tensors (the default "auto" when torch is installed).
+    ``sections``: this case's kinematics prepared once (:func:`prepare_hover`), for many
+    coefficient sets on one case; they run on NumPy.
     """
     kin, wing, cond = case.kinematics, case.wing, case.conditions
-    n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
     f, rho = cond.frequency, cond.density
-    t = np.arange(n_t) / (n_t * f)
-    el = wing.elements(n_s)
-    state = kin.evaluate(t, f, el.r / wing.span)
-    stroke = stroke_sign(state.dpsi, state.ddpsi)
-    psi_f = require_flapping(kin.flapping_amplitude(f))
-    loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine, case.induced_velocity)
+    n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
+    if sections is None:
+        t = np.arange(n_t) / (n_t * f)
+        el = wing.elements(n_s)
+        state = kin.evaluate(t, f, el.r / wing.span)
+        stroke = stroke_sign(state.dpsi, state.ddpsi)
+        psi_f = require_flapping(kin.flapping_amplitude(f))
+        loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine, case.induced_velocity)
+    else:
+        _check_sections(sections, case)
+        t, el, state = sections.t, sections.el, sections.state
+        stroke, psi_f = sections.stroke, sections.psi_f
+        loads = wing_loads(
+            state, el, psi_f, rho, case.coefficients, case.induced_velocity, sk=sections.sk
+        )
 
     comps = ["total", *COMPONENTS]
 
