@@ -389,6 +389,26 @@ def mean_model(responses, params, family):
     return out
 
 
+def response_matrices(responses, terms):
+    """``{channel: (A0, A1)}``, each ``(n_t, n_terms)``: the terms' unit responses with the
+    centre of pressure at the leading edge (A0) and their change to the trailing edge (A1, zero
+    for terms without one), so that ``mu = A0 m + A1 (m x)``."""
+    out = {}
+    for ch in responses[terms[0].name][0]:
+        a0 = np.stack([responses[t.name][0][ch] for t in terms], -1)
+        a1 = np.stack(
+            [
+                responses[t.name][1][ch] - responses[t.name][0][ch]
+                if t.cp
+                else np.zeros_like(responses[t.name][0][ch])
+                for t in terms
+            ],
+            -1,
+        )
+        out[ch] = (a0, a1)
+    return out
+
+
 def _mean_matrix(responses, params, terms):
     """:func:`mean_model` for NumPy values: floats give ``(n_t,)``; draws, arrays ``(n, 1)`` (a
     trailing axis, as :func:`_draws` makes them) or ``(n,)``, give ``(n, n_t)``."""
@@ -399,32 +419,18 @@ def _mean_matrix(responses, params, terms):
 
     m = [column(params[t.multiplier]) for t in terms]
     mx = [m[i] * column(params[t.cp]) if t.cp else 0.0 * m[i] for i, t in enumerate(terms)]
-    scalar = all(np.ndim(v) == 0 for v in m + mx)
     M = np.stack(np.broadcast_arrays(*m), -1)  # (T,) or (n, T)
     MX = np.stack(np.broadcast_arrays(*mx), -1)
-    out = {}
-    for ch in responses[terms[0].name][0]:
-        a0 = np.stack([responses[t.name][0][ch] for t in terms], -1)  # (n_t, T)
-        a1 = np.stack(
-            [
-                responses[t.name][1][ch] - responses[t.name][0][ch]
-                if t.cp
-                else np.zeros_like(responses[t.name][0][ch])
-                for t in terms
-            ],
-            -1,
-        )
-        mu = M @ a0.T + MX @ a1.T
-        out[ch] = mu if not scalar else np.asarray(mu)
-    return out
+    return {
+        ch: M @ a0.T + MX @ a1.T for ch, (a0, a1) in response_matrices(responses, terms).items()
+    }
 
 
 def mean_graph(responses, params, family, pt):
     """:func:`mean_model` for PyTensor parameters in matrix form, ``mu = A0 m + A1 (m x)`` per
-    channel (``A0`` the unit responses with the centre of pressure at the leading edge, ``A1``
-    their change to the trailing edge), written as elementwise sums rather than ``Dot`` (PyTensor
-    links no BLAS here): fewer graph nodes, hence a cheaper log density for NUTS. The same sum
-    as :func:`mean_model` (tested)."""
+    channel (:func:`response_matrices`), written as elementwise sums rather than ``Dot``
+    (PyTensor links no BLAS here): fewer graph nodes, hence a cheaper log density for NUTS. The
+    same sum as :func:`mean_model` (tested)."""
     terms = [t for t in terms_for(family) if t.name in responses]
     m = pt.stack([pt.as_tensor_variable(params[t.multiplier]) for t in terms])
     mx = pt.stack(
@@ -435,20 +441,10 @@ def mean_graph(responses, params, family, pt):
             for t in terms
         ]
     )
-    out = {}
-    for ch in responses[terms[0].name][0]:
-        a0 = np.stack([responses[t.name][0][ch] for t in terms], 1)
-        a1 = np.stack(
-            [
-                responses[t.name][1][ch] - responses[t.name][0][ch]
-                if t.cp
-                else np.zeros_like(responses[t.name][0][ch])
-                for t in terms
-            ],
-            1,
-        )
-        out[ch] = (a0 * m[None, :]).sum(axis=1) + (a1 * mx[None, :]).sum(axis=1)
-    return out
+    return {
+        ch: (a0 * m[None, :]).sum(axis=1) + (a1 * mx[None, :]).sum(axis=1)
+        for ch, (a0, a1) in response_matrices(responses, terms).items()
+    }
 
 
 def channel_scale(y):

@@ -75,3 +75,20 @@ case_file = "does_not_exist.toml"
 data = "does_not_exist.csv"
 channels = ["L"]
 """
+
+
+#: Dickinson-family parameter values of the synthetic calibration tests
+DICKINSON_PARAMS = dict(
+    lift_scale=1.2,
+    lift_offset=0.1,
+    drag_scale=0.9,
+    drag_offset=-0.05,
+    cm_a=1.3,
+    cm_b=1.1,
+    rot_scale=1.1,
+    rot_omega=0.0,
+    added_mass_factor=0.8,
+    x_cp_translational=0.25,
+    x_cp_rotational=0.45,
+    x_cp_added_mass=0.55,
+)

@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("pymc")
 
+from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
 from conftest import REFDATA, make_case, quarter_ellipse, symmetric_kinematics  # noqa: E402
 
 from calib.config import load_config  # noqa: E402
@@ -41,22 +42,6 @@ def rigid_case_run(channels=("Fx", "Fz", "M_xi")):
         n_span=20,
         channels=channels,
     )
-
-
-PARAMS = dict(
-    lift_scale=1.2,
-    lift_offset=0.1,
-    drag_scale=0.9,
-    drag_offset=-0.05,
-    cm_a=1.3,
-    cm_b=1.1,
-    rot_scale=1.1,
-    rot_omega=0.0,
-    added_mass_factor=0.8,
-    x_cp_translational=0.25,
-    x_cp_rotational=0.45,
-    x_cp_added_mass=0.55,
-)
 
 
 def direct_coefficients(p):

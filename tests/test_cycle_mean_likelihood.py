@@ -6,6 +6,7 @@ import pytest
 
 pytest.importorskip("pymc")
 
+from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
 from conftest import quarter_ellipse, symmetric_kinematics  # noqa: E402
 
 from calib import likelihood as lik  # noqa: E402
@@ -20,20 +21,6 @@ from calib.model import (  # noqa: E402
 from ubet.rigid import HoverMotion  # noqa: E402
 
 T = np.arange(120) / (120 * 38.5)
-PARAMS = dict(
-    lift_scale=1.2,
-    lift_offset=0.1,
-    drag_scale=0.9,
-    drag_offset=-0.05,
-    cm_a=1.3,
-    cm_b=1.1,
-    rot_scale=1.1,
-    rot_omega=0.0,
-    added_mass_factor=0.8,
-    x_cp_translational=0.25,
-    x_cp_rotational=0.45,
-    x_cp_added_mass=0.55,
-)
 
 
 def test_cycle_mean_observations_are_the_means_with_relative_sd():

@@ -209,22 +209,38 @@ class HoverSections:
     sk: dict
 
 
-def prepare_hover(case: Case) -> HoverSections:
-    """The kinematics of ``case`` once (:class:`HoverSections`)."""
+def _hover_state(case: Case):
+    """Times, span elements, kinematic state, stroke sign and flapping amplitude of ``case``."""
     kin, wing, f = case.kinematics, case.wing, case.conditions.frequency
     n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
     t = np.arange(n_t) / (n_t * f)
     el = wing.elements(n_s)
     state = kin.evaluate(t, f, el.r / wing.span)
-    psi_f = require_flapping(kin.flapping_amplitude(f))
+    stroke = stroke_sign(state.dpsi, state.ddpsi)
+    return t, el, state, stroke, require_flapping(kin.flapping_amplitude(f))
+
+
+def prepare_hover(case: Case) -> HoverSections:
+    """The kinematics of ``case`` once (:class:`HoverSections`)."""
+    t, el, state, stroke, psi_f = _hover_state(case)
     M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, (0.0, 0.0, 0.0), hover_twist(state))
-    stroke = stroke_sign(state.dpsi, state.ddpsi)
     # read-only: the Datasets made from these share their arrays, and every run reads them
     for a in (t, stroke, *(getattr(state, f.name) for f in dataclasses.fields(state))):
         if isinstance(a, np.ndarray):
             a.flags.writeable = False
-    return HoverSections(kin, wing, f, case.discretisation, t, el, state, stroke, psi_f, sk)
+    return HoverSections(
+        case.kinematics,
+        case.wing,
+        case.conditions.frequency,
+        case.discretisation,
+        t,
+        el,
+        state,
+        stroke,
+        psi_f,
+        sk,
+    )
 
 
 def _check_sections(sections: HoverSections, case: Case):
@@ -304,11 +320,7 @@ def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = 
     f, rho = cond.frequency, cond.density
     n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
     if sections is None:
-        t = np.arange(n_t) / (n_t * f)
-        el = wing.elements(n_s)
-        state = kin.evaluate(t, f, el.r / wing.span)
-        stroke = stroke_sign(state.dpsi, state.ddpsi)
-        psi_f = require_flapping(kin.flapping_amplitude(f))
+        t, el, state, stroke, psi_f = _hover_state(case)
         loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine, case.induced_velocity)
     else:
         _check_sections(sections, case)

@@ -686,6 +686,11 @@ _UNITS = {
     "m s-1": "m/s",
     "rad": "deg",
 }
+# hover results (ubet.simulate): the wing-frame loads and the paper's (Eqs. 18-20, section 3.2,
+# and their normalised versions); the time series put the first first, the summary the second
+_HOVER_WING = ("F_zeta", "F_eta", "M_xi")
+_HOVER_PAPER = ("L", "D", "M_f", "X", "Y", "Z", "M")
+_HOVER_PAPER += ("L_plus", "D_plus", "M_f_plus", "Y_plus", "Z_plus", "M_plus")
 # rigid-wing results (ubet.rigid.simulate_case), in this order in the CSV files
 _RIGID = (
     "phi",
@@ -749,24 +754,7 @@ def _columns(ds: xr.Dataset):
             "stroke [-]": ds.stroke.values,
         }
     )
-    for name in (
-        "F_zeta",
-        "F_eta",
-        "M_xi",
-        "L",
-        "D",
-        "M_f",
-        "X",
-        "Y",
-        "Z",
-        "M",
-        "L_plus",
-        "D_plus",
-        "M_f_plus",
-        "Y_plus",
-        "Z_plus",
-        "M_plus",
-    ):
+    for name in _HOVER_WING + _HOVER_PAPER:
         for comp in ds.component.values:
             cols[_label(name, ds[name].attrs["units"], comp)] = ds[name].sel(component=comp).values
     return cols
@@ -802,27 +790,7 @@ def write_summary_csv(ds: xr.Dataset, path, overwrite: bool = False) -> Path:
             for axis in (ds.axis.values if "axis" in ds[name].dims else [None])
         ]
     else:
-        rows = [
-            (name, None)
-            for name in (
-                "L",
-                "D",
-                "M_f",
-                "X",
-                "Y",
-                "Z",
-                "M",
-                "L_plus",
-                "D_plus",
-                "M_f_plus",
-                "Y_plus",
-                "Z_plus",
-                "M_plus",
-                "F_zeta",
-                "F_eta",
-                "M_xi",
-            )
-        ]
+        rows = [(name, None) for name in _HOVER_PAPER + _HOVER_WING]
     for name, axis in rows:
         label, unit = _label(name, ds[name].attrs["units"], axis=axis)[:-1].split(" [")
         m = means[name] if axis is None else means[name].sel(axis=axis)
