@@ -689,7 +689,7 @@ _UNITS = {
 # hover results (ubet.simulate): the wing-frame loads and the paper's (Eqs. 18-20, section 3.2,
 # and their normalised versions); the time series put the first first, the summary the second
 _HOVER_WING = ("F_zeta", "F_eta", "M_xi")
-_HOVER_PAPER = ("L", "D", "M_f", "X", "Y", "Z", "M")
+_HOVER_PAPER: tuple[str, ...] = ("L", "D", "M_f", "X", "Y", "Z", "M")
 _HOVER_PAPER += ("L_plus", "D_plus", "M_f_plus", "Y_plus", "Z_plus", "M_plus")
 # rigid-wing results (ubet.rigid.simulate_case), in this order in the CSV files
 _RIGID = (
