@@ -24,6 +24,7 @@ __all__ = [
     "from_hover",
     "from_rigid",
     "from_run",
+    "from_hover_run",
     "features",
     "FEATURE_NAMES",
     "CHANNELS",
@@ -241,6 +242,69 @@ def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference
         ubet,
         _check_ref(reference, rc.t_over_T, channels),
         tuple(channels),
+        rc.scalars,
+    )
+
+
+def from_hover_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference=True):
+    """A measured hover wingbeat (:class:`ubet.io.runs.ReferenceCase` whose ``setup`` holds the
+    hover ``case``, the number of ``wings`` the forces are of and the ``weight`` [N] they are
+    given over, with a ``F_vertical`` reference: :func:`ubet.io.refcases.robofly`) under
+    ``coefficients``, induced velocity off like :func:`from_run`: inputs and model from the
+    same hover simulation (:func:`from_hover`), per wing, normalised by q. Its channels are
+    those of ``channels`` it measures: Fz+ (the vertical force) and L+ where the model's lift
+    is that vertical force (a horizontal stroke plane: checked, not assumed); every other
+    channel is missing for this run (not in ``ResidualCase.channels``), not zero."""
+    from ubet import simulate
+
+    bad = [c for c in channels if c not in RUN_CHANNELS]
+    if bad or not channels:
+        raise SurrogateError(
+            f"unknown run channel {', '.join(bad) or '(none given)'}; valid: "
+            f"{', '.join(RUN_CHANNELS)}"
+        )
+    s = ref.setup
+    if not {"case", "wings", "weight"} <= set(s) or "F_vertical" not in ref.reference:
+        raise SurrogateError(
+            f"{ref.name}: not a hover reference run (needs setup case, wings, weight and a "
+            "F_vertical reference)"
+        )
+    import dataclasses
+
+    n = ref.t.size
+    case = dataclasses.replace(
+        s["case"],
+        induced_velocity=False,
+        coefficients=coefficients,
+        discretisation=dataclasses.replace(s["case"].discretisation, n_time=n),
+    )
+    ds = simulate(case, engine="numpy").sel(component="total")
+    if not np.allclose(ds.t_over_T.values, np.asarray(ref.t_over_T) % 1.0, atol=1e-9):
+        raise SurrogateError(f"{ref.name}: the reference is not on the hover model's time grid")
+    q = reference_force(case.conditions.density, ds.attrs["U_m_s"], case.wing.area)
+    measured = {"Fz_plus": ds.Z.values}
+    lift = ds.L.values
+    if np.allclose(lift, ds.Z.values, rtol=1e-9, atol=1e-12 * np.max(np.abs(lift))):
+        measured["L_plus"] = lift
+    have = tuple(c for c in channels if c in measured)
+    if not have:
+        raise SurrogateError(
+            f"{ref.name} measures {', '.join(channel_label(c) for c in measured)} only; "
+            f"asked for {', '.join(channel_label(c) for c in channels)}"
+        )
+    vertical = np.asarray(ref.reference["F_vertical"], float) * s["weight"] / s["wings"] / q
+    rc = from_hover(case, name=name or ref.name)
+    ubet = {c: dict(v) for c, v in rc.ubet.items()}
+    ubet["total"] = {**ubet["total"], **{c: measured[c] / q for c in have}}
+    reference = {c: vertical for c in have} if with_reference else None
+    return ResidualCase(
+        rc.name,
+        rc.t_over_T,
+        rc.stroke,
+        rc.kin,
+        ubet,
+        _check_ref(reference, rc.t_over_T, have),
+        have,
         rc.scalars,
     )
 

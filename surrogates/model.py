@@ -115,9 +115,12 @@ class ResidualSurrogate:
 
     def fit(self, X, y, groups=None):
         """Train on inputs X (n, p) and residuals y (n, k). ``groups`` (n,) labels the case of
-        each sample: each member validates on a random time-contiguous block of every group."""
+        each sample: each member validates on a random time-contiguous block of every group.
+        A NaN in y is a missing target (a channel a run does not measure): it is left out of
+        the loss, the scalers and the scatter, never read as zero; every output needs some
+        finite targets."""
         torch = _torch()
-        X, y = self._check(X, y)
+        X, y = self._check(X, y, missing=True)
         if self.n_members < 1:
             raise SurrogateError(f"n_members must be >= 1, got {self.n_members}")
         groups = np.zeros(len(X), int) if groups is None else np.asarray(groups)
@@ -125,7 +128,7 @@ class ResidualSurrogate:
         # by a tenth of its value, so that another value reads as out of range, not as 1e12
         self.x_mean_ = X.mean(0)
         self.x_std_ = np.maximum(X.std(0), 0.1 * np.abs(self.x_mean_)) + 1e-12
-        self.y_mean_, self.y_std_ = y.mean(0), y.std(0) + 1e-12
+        self.y_mean_, self.y_std_ = np.nanmean(y, 0), np.nanstd(y, 0) + 1e-12
         self.x_min_, self.x_max_ = X.min(0), X.max(0)
         Xs = (X - self.x_mean_) / self.x_std_
         ys = (y - self.y_mean_) / self.y_std_
@@ -180,8 +183,11 @@ class ResidualSurrogate:
                 k = max(1, int(round(self.validation_fraction * idx.size)))
                 start = rng.integers(0, idx.size)  # a random contiguous block per case
                 val[idx[(start + np.arange(k)) % idx.size]] = True
-            xt, yt = torch.from_numpy(Xs[~val]), torch.from_numpy(ys[~val])
-            xv, yv = torch.from_numpy(Xs[val]), torch.from_numpy(ys[val])
+            seen = np.isfinite(ys)  # missing targets (NaN) weigh nothing
+            xt, xv = torch.from_numpy(Xs[~val]), torch.from_numpy(Xs[val])
+            yt, yv = (torch.from_numpy(np.where(seen[m], ys[m], 0.0)) for m in (~val, val))
+            mt, mv = (torch.from_numpy(seen[m].astype(float)) for m in (~val, val))
+            nt, nv = max(float(mt.sum()), 1.0), max(float(mv.sum()), 1.0)
             net = self._net(X.shape[1], y.shape[1])
             opt = torch.optim.Adam(
                 net.parameters(), lr=self.learning_rate, weight_decay=self.weight_decay
@@ -189,11 +195,11 @@ class ResidualSurrogate:
             best, best_state, wait, hist = np.inf, None, 0, []
             for _ in range(self.max_epochs):
                 opt.zero_grad()
-                loss = torch.mean((net(xt) - yt) ** 2)
+                loss = torch.sum(mt * (net(xt) - yt) ** 2) / nt
                 loss.backward()
                 opt.step()
                 with torch.no_grad():
-                    v = float(torch.mean((net(xv) - yv) ** 2))
+                    v = float(torch.sum(mv * (net(xv) - yv) ** 2) / nv)
                 hist.append((loss.item(), v))
                 if v < best - 1e-7:
                     best, wait = v, 0
@@ -207,11 +213,14 @@ class ResidualSurrogate:
                 val_resid.append((net(xv).numpy() - ys[val]) * self.y_std_)
             self.members_.append(net)
             self.history_.append(np.array(hist))
-        r = np.concatenate(val_resid)
-        self.sigma_aleatoric_ = np.sqrt(np.mean(r**2, axis=0))
+        r = np.concatenate(val_resid)  # NaN where the target is missing
+        ok = np.isfinite(r)
+        msq = np.sum(np.where(ok, r, 0.0) ** 2, 0) / np.maximum(ok.sum(0), 1)
+        # an output with no validation target: the scatter of its whole training set
+        self.sigma_aleatoric_ = np.where(ok.any(0), np.sqrt(msq), self.y_std_)
         self.n_features_in_ = X.shape[1]
 
-    def _check(self, X, y=None):
+    def _check(self, X, y=None, missing=False):
         X = np.asarray(X, float)
         if X.ndim != 2:
             raise SurrogateError(f"X must be 2-D (samples, features), got shape {X.shape}")
@@ -228,8 +237,16 @@ class ResidualSurrogate:
             y = y[:, None]
         if y.shape[0] != X.shape[0]:
             raise SurrogateError(f"X has {X.shape[0]} samples but y has {y.shape[0]}")
-        if not np.all(np.isfinite(y)):
+        if not missing and not np.all(np.isfinite(y)):
             raise SurrogateError("y holds NaN or inf")
+        if missing:
+            if np.any(np.isinf(y)):
+                raise SurrogateError("y holds inf (a missing target is NaN)")
+            empty = np.flatnonzero(~np.isfinite(y).any(0))
+            if empty.size:
+                raise SurrogateError(
+                    f"y column {int(empty[0])} has no finite target (every sample missing)"
+                )
         return X, y
 
     def _members_out(self, X):
@@ -276,10 +293,13 @@ class ResidualSurrogate:
         d = _pairwise(Xs, self.x_reference_).min(1) / self.distance_scale_
         return np.where(np.isfinite(d), d, np.inf)
 
-    def set_band(self, q, q_fallback, fallback_scale, d_ok, d_max, n_calibration):
+    def set_band(self, q, q_fallback, fallback_scale, d_ok, d_max, n_calibration, gate=None):
         """Store the conformal band (per output: ``q`` the quantile of |r - c| / (sd (1 + d))
-        and ``q_fallback`` of |r| / ``fallback_scale`` on held-out runs) and the distances
-        ``d_ok`` < ``d_max`` between which the correction tapers to zero."""
+        and ``q_fallback`` of |r| / ``fallback_scale`` on held-out runs), the distances
+        ``d_ok`` < ``d_max`` between which the correction tapers to zero, and ``gate`` (per
+        output 1 or 0, default 1): 0 switches that output's correction off (the prediction is
+        calibrated UBET there, with the fallback band), where it did not help on held-out
+        runs."""
         arr = {
             k: np.asarray(v, float).reshape(-1)
             for k, v in (("q", q), ("q_fallback", q_fallback), ("fallback_scale", fallback_scale))
@@ -291,8 +311,12 @@ class ResidualSurrogate:
         d_ok, d_max = float(d_ok), float(d_max)
         if not (np.isfinite(d_ok) and np.isfinite(d_max) and 0 < d_ok < d_max):
             raise SurrogateError(f"band distances need 0 < d_ok < d_max, got {d_ok}, {d_max}")
+        g = np.ones(k) if gate is None else np.asarray(gate, float).reshape(-1)
+        if g.shape != (k,) or not np.all((g == 0) | (g == 1)):
+            raise SurrogateError(f"band gate must be {k} values of 0 or 1, got {g}")
         self.band_ = {
             **arr,
+            "gate": g,
             "d_ok": d_ok,
             "d_max": d_max,
             "level": LEVEL,
@@ -303,23 +327,28 @@ class ResidualSurrogate:
     def predict_band(self, X):
         """The correction and its band with the distance measure: a dict of ``mean`` (n, k)
         the ensemble mean, ``weight`` (n,) 1 inside the calibrated range, tapering to 0 (the
-        prediction falls back to calibrated UBET) from ``d_ok`` to ``d_max``, ``correction`` =
-        weight * mean, ``sd`` (n, k) = (ensemble spread + scatter) (1 + d), ``half`` (n, k) the
-        half width of the 94% band (conformal where :meth:`set_band` was called, else 1.88
-        sd), ``distance`` (n,), ``conformal`` (bool). Always finite."""
+        prediction falls back to calibrated UBET) from ``d_ok`` to ``d_max``, ``gate`` (k,)
+        the per-output switch of :meth:`set_band` (all 1 uncalibrated), ``correction`` =
+        weight * gate * mean, ``sd`` (n, k) = (ensemble spread + scatter) (1 + d) (the
+        fallback scale where weight * gate is 0), ``half`` (n, k) the half width of the 94%
+        band (conformal where :meth:`set_band` was called, else 1.88 sd; the fallback band
+        where weight * gate is 0), ``distance`` (n,), ``conformal`` (bool). Always finite."""
         mean, sd = self.predict_dist(X)
         d = self.ood_distance(X)
         band = getattr(self, "band_", None)
         sd = sd * (1.0 + np.minimum(d, 1e6))[:, None]
         if band is None:
-            w = np.ones(d.size)
+            w, gate = np.ones(d.size), np.ones(mean.shape[1])
+            wk = w[:, None] * gate
             half = 1.88 * sd
         else:
             w = np.clip((band["d_max"] - d) / (band["d_max"] - band["d_ok"]), 0.0, 1.0)
+            gate = band["gate"]
             fall = band["q_fallback"] * band["fallback_scale"]
-            half = w[:, None] * band["q"] * sd + (1.0 - w[:, None]) * fall
-        corr = w[:, None] * mean
-        sd = w[:, None] * sd + (1.0 - w[:, None]) * (band["fallback_scale"] if band else 0.0)
+            wk = w[:, None] * gate  # (n, k): the weight of each output's correction
+            half = wk * band["q"] * sd + (1.0 - wk) * fall
+        corr = wk * mean
+        sd = wk * sd + (1.0 - wk) * (band["fallback_scale"] if band else 0.0)
         for name, v in (("correction", corr), ("half", half), ("sd", sd)):
             if not np.all(np.isfinite(v)):
                 raise SurrogateError(
@@ -328,6 +357,7 @@ class ResidualSurrogate:
         return {
             "mean": mean,
             "weight": w,
+            "gate": gate,
             "correction": corr,
             "sd": sd,
             "half": half,
@@ -464,6 +494,8 @@ class ResidualSurrogate:
                 _number(band["d_ok"], "d_ok"),
                 _number(band["d_max"], "d_max"),
                 _number(band["n_calibration"], "n_calibration"),
+                # files before the per-output gate: every output corrected
+                None if band.get("gate") is None else _array(band["gate"], "band gate"),
             )
         co = payload.get("coefficients")
         if co is not None:

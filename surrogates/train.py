@@ -273,34 +273,90 @@ def _case(table: SurrogateCase, cos, opts, base):
     return out
 
 
+def _residuals(case, channels):
+    """(n, k) residuals of ``case`` in ``channels``; NaN in a channel the case does not measure
+    (missing, not zero)."""
+    n = case.t_over_T.size
+    return np.column_stack(
+        [case.residual[ch] if ch in case.channels else np.full(n, np.nan) for ch in channels]
+    )
+
+
 def _run_arrays(cases, channels):
     """Inputs, cycle-mean-free residuals (the targets) and raw residuals of one run's cases
     (draws), interleaved in time (sample i of every draw side by side, so that a contiguous
-    validation block is a block of phase across all draws)."""
+    validation block is a block of phase across all draws); NaN in a channel the run does not
+    measure."""
     X = np.stack([features(c) for c in cases], 1)  # (n, draws, p)
-    R = np.stack([np.column_stack([c.residual[ch] for ch in channels]) for c in cases], 1)
-    Y = R - R.mean(0, keepdims=True)
+    R = np.stack([_residuals(c, channels) for c in cases], 1)
+    seen = np.isfinite(R).all(0, keepdims=True)  # a channel is measured at every sample or none
+    mean = np.where(seen, np.nanmean(np.where(np.isfinite(R), R, 0.0), 0, keepdims=True), 0.0)
+    Y = R - mean
     n, k = X.shape[:2]
     return X.reshape(n * k, -1), Y.reshape(n * k, -1), R.reshape(n * k, -1)
 
 
+def _rms(R):
+    """Per column RMS of the finite values (NaN: missing)."""
+    ok = np.isfinite(R)
+    return np.sqrt(np.sum(np.where(ok, R, 0.0) ** 2, 0) / np.maximum(ok.sum(0), 1))
+
+
 def _conformal_quantile(scores, level=LEVEL):
-    """The split-conformal quantile ceil((n + 1) level) / n of each column's scores."""
-    s = np.sort(np.asarray(scores, float), axis=0)
-    n = s.shape[0]
-    k = min(n - 1, int(np.ceil((n + 1) * level)) - 1)
-    return s[k]
+    """Per column, the split-conformal ``level`` quantile of the held-out scores of several
+    runs, each run weighing the same (its samples 1 / its number of samples), so that no run
+    sets the band by its number of samples or wingbeats; NaN scores (a channel a run does not
+    measure) are left out. ``scores``: a list of (n_run, k) arrays. The level is raised to
+    ceil((n + 1) level) / n of the n finite samples (the sample-level finite-sample
+    correction); with a handful of runs no run-level correction short of the maximum exists."""
+    k = scores[0].shape[1]
+    out = np.empty(k)
+    for j in range(k):
+        vals, wts = [], []
+        for sc in scores:
+            v = sc[:, j][np.isfinite(sc[:, j])]
+            if v.size:
+                vals.append(v)
+                wts.append(np.full(v.size, 1.0 / v.size))
+        v, w = np.concatenate(vals), np.concatenate(wts)
+        order = np.argsort(v, kind="stable")
+        v, w = v[order], np.cumsum(w[order]) / len(vals)
+        lev = min(1.0, np.ceil((v.size + 1) * level) / v.size)
+        out[j] = v[min(v.size - 1, int(np.searchsorted(w, lev - 1e-12)))]
+    return out
 
 
-def fit_across_runs(runs, channels, random_state=0, n_members=4, progress=False, **hyper):
+def fit_across_runs(
+    runs, channels, random_state=0, n_members=4, progress=False, groups=None, **hyper
+):
     """Fit the surrogate on every run and calibrate its band by leave-one-run-out: for each
-    run, a surrogate fitted on the others predicts it; the scores |residual - correction| /
-    (sd (1 + d)) (correction without its cycle mean) and |residual| / RMS(training residual)
-    of all held-out runs give the conformal quantiles, and the largest held-out distance
-    ``d_ok`` (``d_max = 2 d_ok``) the range the band is calibrated for. One run: no band
-    calibration (1.88 sd). Returns (surrogate, summary)."""
+    run (each group of ``groups``: one label per run, default each run its own; runs of one
+    label, e.g. the wingbeats of one simulation, are held out together), a surrogate fitted on
+    the others predicts it. From those held-out predictions, each held-out group weighing the
+    same (:func:`_conformal_quantile`): the conformal quantiles of |residual - correction| /
+    (sd (1 + d)) (correction without its cycle mean) and of |residual| / RMS(training
+    residual) (the fallback band of calibrated UBET); the per-channel gate (a channel's
+    correction is kept only where it lowered the whole-cycle RMS of the residual on every
+    held-out group that measures the channel, else switched off: calibrated UBET with the
+    fallback band); and the largest held-out distance ``d_ok`` (``d_max = 2 d_ok``), the range
+    the band is calibrated for. A channel a run does not measure (NaN residual) is missing
+    there: out of the loss, the scores and the gate. One group: no band calibration (1.88
+    sd). Returns (surrogate, summary)."""
     hyper = {**HYPER, **hyper}
+    groups = list(range(len(runs))) if groups is None else list(groups)
+    if len(groups) != len(runs):
+        raise SurrogateError(f"groups has {len(groups)} labels for {len(runs)} runs")
     arrays = [_run_arrays(cases, channels) for cases in runs]
+    labels = list(dict.fromkeys(groups))
+    for j, ch in enumerate(channels):
+        have = {g for g, a in zip(groups, arrays) if np.isfinite(a[2][:, j]).any()}
+        if not have:
+            raise SurrogateError(f"no run measures channel {ch}")
+        if len(labels) >= 2 and len(have) < 2:
+            raise SurrogateError(
+                f"channel {ch} is measured by one run (group) only: its band cannot be "
+                "calibrated on held-out runs; leave it out of channels"
+            )
     t0 = time.perf_counter()
 
     def fit(idx):
@@ -316,42 +372,71 @@ def fit_across_runs(runs, channels, random_state=0, n_members=4, progress=False,
     sur = fit(range(len(runs)))
     summary = {
         "runs": [r[0].name for r in runs],
+        "groups": [str(g) for g in groups],
         "draws_per_run": len(runs[0]),
         "samples": int(sum(len(a[0]) for a in arrays)),
         "channels": list(channels),
     }
-    if len(runs) >= 2:
-        s_sur, s_ubet, dist = [], [], []
-        for k in range(len(runs)):
-            others = [i for i in range(len(runs)) if i != k]
+    if len(labels) >= 2:
+        s_sur, s_ubet, dist, ratio = [], [], [], []
+        for lab in labels:
+            held = [i for i, g in enumerate(groups) if g == lab]
+            others = [i for i, g in enumerate(groups) if g != lab]
             sub = fit(others)
-            scale0 = np.sqrt(np.mean(np.concatenate([arrays[i][2] for i in others]) ** 2, 0))
-            for case in runs[k]:
-                X = features(case)
-                R = np.column_stack([case.residual[ch] for ch in channels])
-                mean, sd = sub.predict_dist(X)
-                d = sub.ood_distance(X)
-                corr = mean - mean.mean(0)
-                s_sur.append(np.abs(R - corr) / (sd * (1 + d[:, None])))
-                s_ubet.append(np.abs(R) / scale0)
-                dist.append(d)
-        s_sur, s_ubet, dist = (np.concatenate(v) for v in (s_sur, s_ubet, dist))
-        d_ok = float(np.max(dist))
-        scale_all = np.sqrt(np.mean(np.concatenate([a[2] for a in arrays]) ** 2, 0))
+            scale0 = _rms(np.concatenate([arrays[i][2] for i in others]))
+            ss, su, e1, e0 = [], [], [], []
+            for k in held:
+                for case in runs[k]:
+                    X = features(case)
+                    R = _residuals(case, channels)
+                    mean, sd = sub.predict_dist(X)
+                    d = sub.ood_distance(X)
+                    corr = mean - mean.mean(0)
+                    ss.append(np.abs(R - corr) / (sd * (1 + d[:, None])))
+                    su.append(np.abs(R) / scale0)
+                    e1.append(R - corr)
+                    e0.append(R)
+                    dist.append(d)
+            s_sur.append(np.concatenate(ss))
+            s_ubet.append(np.concatenate(su))
+            e0c, e1c = np.concatenate(e0), np.concatenate(e1)
+            # NaN where the group does not measure the channel
+            ratio.append(np.where(np.isfinite(e0c).any(0), _rms(e1c) / _rms(e0c), np.nan))
+        ratio_a = np.array(ratio)  # (groups, channels)
+        gate = np.array(
+            [float(np.all(r[np.isfinite(r)] < 1.0)) for r in ratio_a.T]
+        )  # every channel has >= 2 measuring groups (checked above)
+        d_ok = float(np.max(np.concatenate(dist)))
+        if not d_ok > 0:  # held-out runs identical to training ones: no range to speak of
+            d_ok = 1e-6
+        scale_all = _rms(np.concatenate([a[2] for a in arrays]))
+        n_cal = int(sum(int(np.isfinite(x).all(1).sum()) for x in s_sur))
         sur.set_band(
             _conformal_quantile(s_sur),
             _conformal_quantile(s_ubet),
             scale_all,
             d_ok,
             2.0 * d_ok,
-            len(s_sur),
+            sum(len(x) for x in s_sur),
+            gate,
         )
         summary["band"] = {
             "q": dict(zip(channels, sur.band_["q"].tolist())),
             "q_fallback": dict(zip(channels, sur.band_["q_fallback"].tolist())),
+            "gate": dict(zip(channels, [bool(g) for g in gate])),
+            "held_out_rms_ratio": {
+                str(lab): {
+                    ch: (None if not np.isfinite(v) else float(v)) for ch, v in zip(channels, row)
+                }
+                for lab, row in zip(labels, ratio_a)
+            },
             "d_ok": d_ok,
             "d_max": 2.0 * d_ok,
-            "calibration": f"leave-one-run-out split conformal, {len(s_sur)} held-out samples",
+            "calibration": (
+                f"leave-one-run-out split conformal over {len(labels)} held-out groups "
+                f"(each weighing the same), {sum(len(x) for x in s_sur)} held-out samples "
+                f"({n_cal} with every channel)"
+            ),
         }
     else:
         summary["band"] = "not calibrated (one run): 1.88 sd of ensemble spread and scatter"

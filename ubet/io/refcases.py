@@ -110,6 +110,9 @@ def robofly(refdata=DEFAULT_REFDATA, n_time=400, n_span=60):
         model,
         notes,
         {"source": str(path), **dict(data.provenance)},
+        # the hover case (literature coefficients, induced velocity on) and what the forces
+        # are per: both wings, over the body weight m g [N]
+        {"case": case, "wings": 2, "weight": weight},
     )
 
 
