@@ -401,7 +401,9 @@ def fit_across_runs(
             s_ubet.append(np.concatenate(su))
             e0c, e1c = np.concatenate(e0), np.concatenate(e1)
             # NaN where the group does not measure the channel
-            ratio.append(np.where(np.isfinite(e0c).any(0), _rms(e1c) / _rms(e0c), np.nan))
+            seen = np.isfinite(e0c).any(0)
+            r0 = np.where(seen, _rms(e0c), 1.0)
+            ratio.append(np.where(seen, _rms(e1c) / np.maximum(r0, 1e-300), np.nan))
         ratio_a = np.array(ratio)  # (groups, channels)
         gate = np.array(
             [float(np.all(r[np.isfinite(r)] < 1.0)) for r in ratio_a.T]
@@ -517,7 +519,8 @@ def correct(rc, surrogate: ResidualSurrogate):
     ``({channel: dict(ubet, corrected, sd, lo, hi)}, info)``. The correction has zero mean
     over the wingbeat (the cycle means stay the calibrated physics'); where the inputs lie
     beyond the calibrated range the correction tapers off and the band becomes calibrated
-    UBET's own (``info["weight"]`` 0: fallback)."""
+    UBET's own (``info["weight"]`` 0: fallback), and so it is for a channel whose gate is off
+    (``info["gate"][channel]`` False: the correction did not help it on held-out runs)."""
     names = surrogate.channels_ or list(CHANNELS)
     chans = [c for c in names if c in rc.ubet["total"]]
     if not chans:
@@ -545,8 +548,15 @@ def correct(rc, surrogate: ResidualSurrogate):
         "distance": b["distance"],
         "conformal": b["conformal"],
         "fallback_share": float(np.mean(w < 1.0)),
+        "gate": {ch: bool(b["gate"][names.index(ch)]) for ch in chans},
         "notes": [],
     }
+    off = [ch for ch in chans if not info["gate"][ch]]
+    if off:
+        info["notes"].append(
+            f"no correction of {', '.join(c.replace('_plus', '+') for c in off)}: it did not "
+            "help there on the runs held out in training (calibrated UBET, its own band)"
+        )
     if np.all(w == 0):
         info["notes"].append(
             "every input lies beyond the range the surrogate's band was "

@@ -397,3 +397,131 @@ refdata = "{REFDATA}"
     for ch in ("Fx+", "Fz+", "P+"):
         assert {f"{ch} corrected [-]", f"{ch} corrected q0.97 [-]"} <= set(df.columns)
     assert np.all(np.isfinite(df.values)) and df["surrogate weight [-]"].max() == 1.0
+
+
+def test_missing_targets_are_left_out_not_read_as_zero(data):
+    """A NaN target is a channel a run does not measure: out of the loss and the scalers
+    (the fit of the observed values is not pulled towards 0); a column with no target at all,
+    or an inf, is refused in one line."""
+    _, X, y, _ = data
+    y = np.column_stack([y[:, 0], 5.0 + 0.5 * y[:, 1]])
+    gone = (np.arange(len(y)) // 10) % 2 == 1  # every other block of 10 samples
+    y[gone, 1] = np.nan
+    s = ResidualSurrogate(random_state=0, **FAST).fit(X, y)
+    assert s.y_mean_[1] == pytest.approx(np.nanmean(y[:, 1]))
+    assert np.all(np.isfinite(s.sigma_aleatoric_))
+    p = s.predict(X)
+    assert np.all(np.isfinite(p))
+    assert abs(np.mean(p[gone, 1]) - 5.0) < 0.5  # zeros would pull it towards 0
+    bad = y.copy()
+    bad[:, 1] = np.nan
+    with pytest.raises(SurrogateError, match="no finite target"):
+        ResidualSurrogate(**FAST).fit(X, bad)
+    bad[:, 1] = np.inf
+    with pytest.raises(SurrogateError, match="inf"):
+        ResidualSurrogate(**FAST).fit(X, bad)
+
+
+def test_conformal_quantile_weighs_each_held_out_run_the_same():
+    from surrogates.train import _conformal_quantile
+
+    many = np.ones((1000, 2))  # a run with many samples (or near-copy wingbeats) ...
+    few = np.full((10, 2), 10.0)  # ... does not outvote one with few
+    few[:, 1] = np.nan  # a channel this run does not measure: left out, not zero
+    q = _conformal_quantile([many, few])
+    assert q[0] == 10.0 and q[1] == 1.0
+    pooled = np.sort(np.concatenate([many[:, 0], few[:, 0]]))  # per-sample pooling: 1
+    assert pooled[int(np.ceil(0.94 * pooled.size))] == 1.0
+
+
+def test_a_channel_the_held_out_runs_do_not_gain_on_is_switched_off(tmp_path):
+    """L+: the same bump after each reversal in every run (learnt, gate on); D+: a bump of
+    the opposite sign in the middle run, so that the others' correction makes the held-out
+    middle run worse: gate off, the prediction of D+ is calibrated UBET with the fallback
+    band (and the gate survives save/load)."""
+    from surrogates.train import correct, fit_across_runs
+
+    runs = []
+    for k, scale in enumerate((0.8, 1.0, 1.25)):
+        case = make_case(n_time=60, n_span=16, cl1=1.7 * scale, cd1=1.6 * scale)
+        rc = from_hover(case)
+        since = features(rc)[:, FEATURE_NAMES.index("since_reversal")]
+        bump = np.exp(-(((since - 0.06) / 0.04) ** 2))
+        sign = -1.0 if k == 1 else 1.0
+        q = _q(case)
+        ref = {
+            "L": (rc.ubet["total"]["L_plus"] + 0.5 * bump) * q,
+            "D": (rc.ubet["total"]["D_plus"] + sign * 0.5 * bump) * q,
+        }
+        runs.append([from_hover(case, ref, f"run{k}")])
+    sur, summary = fit_across_runs(
+        runs, CHANNELS, random_state=0, n_members=2, hidden=(16, 16), max_epochs=400, patience=50
+    )
+    assert summary["band"]["gate"] == {"L_plus": True, "D_plus": False}
+    assert summary["band"]["held_out_rms_ratio"]["1"]["D_plus"] > 1.0
+    out, info = correct(runs[1][0], sur)
+    assert info["gate"] == {"L_plus": True, "D_plus": False}
+    assert any("no correction of D+" in n for n in info["notes"])
+    d = out["D_plus"]
+    np.testing.assert_array_equal(d["corrected"], d["ubet"])
+    half = sur.band_["q_fallback"][1] * sur.band_["fallback_scale"][1]
+    np.testing.assert_allclose(d["hi"] - d["corrected"], half)
+    assert np.std(out["L_plus"]["corrected"] - out["L_plus"]["ubet"]) > 0
+    back = ResidualSurrogate.load(sur.save(tmp_path / "g.npz"))
+    np.testing.assert_array_equal(back.band_["gate"], [1.0, 0.0])
+
+
+def test_runs_of_one_group_are_held_out_together():
+    from surrogates.train import fit_across_runs
+
+    runs = _synthetic_runs(n_time=40)
+    sur, summary = fit_across_runs(
+        runs,
+        CHANNELS,
+        groups=["a", "a", "b"],
+        n_members=1,
+        hidden=(8,),
+        max_epochs=100,
+        patience=20,
+    )
+    assert set(summary["band"]["held_out_rms_ratio"]) == {"a", "b"}
+    assert summary["groups"] == ["a", "a", "b"]
+    with pytest.raises(SurrogateError, match="3 labels for 2 runs"):
+        fit_across_runs(runs[:2], CHANNELS, groups=["a", "b", "c"])
+
+
+def test_the_robofly_is_a_run_with_its_vertical_force_only():
+    """The measured robofly wingbeat (both wings, over the body weight): Fz+ and L+ (its
+    stroke plane is horizontal: the model's lift is its vertical force), per wing over q, the
+    other channels missing for it, not zero; a channel only one run measures cannot have a
+    calibrated band."""
+    from conftest import REFDATA
+
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    from surrogates.features import DEFAULT_RUN_CHANNELS, from_hover_run
+    from surrogates.train import fit_across_runs
+    from ubet import Coefficients
+    from ubet.io.refcases import robofly
+
+    ref = robofly(REFDATA, n_time=50)
+    rc = from_hover_run(ref, Coefficients(), channels=DEFAULT_RUN_CHANNELS)
+    assert rc.channels == ("Fz_plus", "L_plus")
+    assert rc.scalars["advance_ratio"] == 0.0  # hover
+    s = ref.setup
+    model = ref.model(Coefficients(), induced_velocity=False)["F_vertical"]
+    per_q = model * s["weight"] / s["wings"] / rc.ubet["total"]["Fz_plus"]
+    np.testing.assert_allclose(per_q, per_q[0])  # one q, the model's own vertical force
+    np.testing.assert_allclose(
+        rc.reference["Fz_plus"] * per_q[0], ref.reference["F_vertical"] * s["weight"] / 2
+    )
+    # U = 2 Phi r2 f (Phi the peak-to-peak stroke): reduced frequency pi c / (2 Phi r2)
+    case = s["case"]
+    psi = ubet.simulate(case, engine="numpy").psi.values
+    k = np.pi * case.wing.mean_chord / (2 * np.ptp(psi) * case.wing.r2)
+    assert rc.scalars["reduced_frequency"] == pytest.approx(k, rel=1e-3)
+    with pytest.raises(SurrogateError, match="D_plus is measured by one run"):
+        fit_across_runs([[rc], _synthetic_runs(n_time=40)[0]], ("L_plus", "D_plus"))
+    with pytest.raises(SurrogateError, match="measures Fz\\+, L\\+ only"):
+        from_hover_run(ref, Coefficients(), channels=("Fx_plus",))
+    assert case.induced_velocity  # the case as the reader built it, not modified

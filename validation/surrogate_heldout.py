@@ -1,12 +1,16 @@
-"""Leave-one-run-out scores of the residual surrogate on the real CFD (the WABBIT housefly and
-bumblebee runs of ../shared/refdata, every wingbeat the logs cover): train on all runs but one
-(residuals of calibrated UBET under posterior draws, with the leave-one-run-out conformal band
-of ``surrogates.train.fit_across_runs``), score the held-out one: reversal-window RMS and
-whole-cycle NRMSE of calibrated UBET alone and surrogate-corrected, per channel, and the share
-of the CFD inside the 94% band; then leave one insect out (both wingbeats), far outside the
-training range, where the band must widen or the prediction fall back to calibrated UBET.
+"""Leave-one-run-out scores of the residual surrogate on the real data: the WABBIT housefly
+and bumblebee runs of ../shared/refdata (every wingbeat the logs cover) and the measured
+robofly wingbeat (Muijres et al. 2014: its vertical force, Fz+ and L+, the other channels
+missing for it). Train on all runs but one (residuals of calibrated UBET under posterior
+draws, with the leave-one-run-out conformal band and per-channel gate of
+``surrogates.train.fit_across_runs``, whose held-out groups are whole simulations: the
+wingbeats of one simulation are held out together), score the held-out one: reversal-window
+RMS and whole-cycle NRMSE of calibrated UBET alone and surrogate-corrected, per channel it
+measures, and the share of the reference inside the 94% band; then leave one simulation out
+(both wingbeats), where the band must widen or the prediction fall back to calibrated UBET.
 
     python validation/surrogate_heldout.py --posterior sur_cal/posterior.nc [--refdata DIR]
+        [--inner simulation|wingbeat]
 
 The posterior: ``ubet calibrate --run ../shared/refdata/adaptive-cfd__QSM-insects/
 phi120.00_phim20.00_dTau0.05 --out sur_cal --no-progress`` (housefly wingbeat 1, Fx Fy Fz,
@@ -24,15 +28,23 @@ import numpy as np
 import torch
 
 from calib.predict import posterior_coefficients
-from surrogates.features import DEFAULT_RUN_CHANNELS, channel_label, from_run, reversal_windows
+from surrogates.features import (
+    DEFAULT_RUN_CHANNELS,
+    channel_label,
+    from_hover_run,
+    from_run,
+    reversal_windows,
+)
 from surrogates.train import correct, fit_across_runs
-from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
+from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly, robofly
 
+#: (simulation, builder, wingbeat); the robofly is one measured (steady, periodic) wingbeat
 RUNS = (
     ("housefly", housefly, 0),
     ("housefly", housefly, 1),
     ("bumblebee", bumblebee, 1),
     ("bumblebee", bumblebee, 2),
+    ("robofly", robofly, None),
 )
 
 
@@ -44,15 +56,18 @@ def build(refdata, posterior, draws, n_train, n_eval, seed, channels):
     mean, draw_cos = posterior_coefficients(posterior, draws, seed)
     items = []
     for insect, builder, cyc in RUNS:
-        ref_t = builder(refdata, cycle=cyc, n_time=n_train)
-        ref_e = builder(refdata, cycle=cyc, n_time=n_eval)
-        name = f"{insect}_wb{cyc}"
+        if cyc is None:  # a measured hover wingbeat
+            ref_t, ref_e = (builder(refdata, n_time=n) for n in (n_train, n_eval))
+            name, make = insect, from_hover_run
+        else:
+            ref_t, ref_e = (builder(refdata, cycle=cyc, n_time=n) for n in (n_train, n_eval))
+            name, make = f"{insect}_wb{cyc}", from_run
         items.append(
             {
                 "name": name,
                 "insect": insect,
-                "train": [from_run(ref_t, co, name, channels) for co in [mean, *draw_cos]],
-                "eval": from_run(ref_e, mean, name, channels),
+                "train": [make(ref_t, co, name, channels) for co in [mean, *draw_cos]],
+                "eval": make(ref_e, mean, name, channels),
             }
         )
     return items
@@ -63,7 +78,7 @@ def score(sur, item, channels):
     out, info = correct(rc, sur)
     win = reversal_windows(rc)
     rows = []
-    for ch in channels:
+    for ch in [c for c in channels if c in rc.channels]:  # the channels the run measures
         ref, o = rc.reference[ch], out[ch]
         r0, r1 = ref - o["ubet"], ref - o["corrected"]
         rows.append(
@@ -76,6 +91,7 @@ def score(sur, item, channels):
                 "nrmse_corr": rms(r1) / rms(ref),
                 "inside94": float(np.mean((ref >= o["lo"]) & (ref <= o["hi"]))),
                 "band_width_over_rms": float(np.mean(o["hi"] - o["lo"]) / rms(ref)),
+                "gate": info["gate"][ch],
             }
         )
     return rows, {
@@ -95,6 +111,13 @@ def main():
     parser.add_argument("--n-eval", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="validation/out")
+    parser.add_argument(
+        "--inner",
+        choices=("simulation", "wingbeat"),
+        default="simulation",
+        help="what the band's calibration holds out within the training runs: a whole "
+        "simulation (its wingbeats together, the default) or each wingbeat",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     channels = DEFAULT_RUN_CHANNELS
@@ -104,18 +127,19 @@ def main():
     splits = []
     for it in items:
         splits.append((f"leave one run out: {it['name']}", [i for i in items if i is not it], [it]))
-    for insect in ("housefly", "bumblebee"):
+    for insect in ("housefly", "bumblebee"):  # the robofly's is its leave-one-run-out
         splits.append(
             (
-                f"leave one insect out: {insect}",
+                f"leave one simulation out: {insect}",
                 [i for i in items if i["insect"] != insect],
                 [i for i in items if i["insect"] == insect],
             )
         )
     results = []
     for label, train, test in splits:
+        groups = [i["insect"] if args.inner == "simulation" else i["name"] for i in train]
         sur, summary = fit_across_runs(
-            [i["train"] for i in train], channels, random_state=args.seed
+            [i["train"] for i in train], channels, random_state=args.seed, groups=groups
         )
         for it in test:
             rows, info = score(sur, it, channels)
@@ -144,6 +168,7 @@ def main():
                 "n_train": args.n_train,
                 "n_eval": args.n_eval,
                 "seed": args.seed,
+                "inner": args.inner,
                 "results": results,
             },
             indent=2,
@@ -152,9 +177,9 @@ def main():
     print()
     print(
         "| held out (trained on) | channel | reversal RMS UBET | corrected | change | NRMSE "
-        "UBET | corrected | change | inside 94% | width / RMS |"
+        "UBET | corrected | change | inside 94% | width / RMS | gate |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         lab = f"{r['test']} ({', '.join(r['train'])})"
         for x in r["rows"]:
@@ -163,7 +188,8 @@ def main():
                 f"{x['rev_corr']:.3f} | {100 * (x['rev_corr'] / x['rev_ubet'] - 1):+.0f}% | "
                 f"{x['nrmse_ubet']:.3f} | {x['nrmse_corr']:.3f} | "
                 f"{100 * (x['nrmse_corr'] / x['nrmse_ubet'] - 1):+.0f}% | "
-                f"{100 * x['inside94']:.0f}% | {x['band_width_over_rms']:.2f} |"
+                f"{100 * x['inside94']:.0f}% | {x['band_width_over_rms']:.2f} | "
+                f"{'on' if x['gate'] else 'off'} |"
             )
             lab = ""
     print()
@@ -172,7 +198,7 @@ def main():
             f"- {r['split']}, {r['test']}: training {r['train_s']:.0f} s; median distance "
             f"{r['distance_median']:.2f} (d_ok {r['band']['d_ok']:.2f}); samples beyond the "
             f"calibrated range {100 * r['fallback_share']:.0f}% (mean weight "
-            f"{r['mean_weight']:.2f})" + (f"; {r['notes'][0]}" if r["notes"] else "")
+            f"{r['mean_weight']:.2f})" + "".join(f"; {n}" for n in r["notes"])
         )
 
 
