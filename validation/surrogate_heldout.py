@@ -116,7 +116,8 @@ def main():
         choices=("simulation", "wingbeat"),
         default="simulation",
         help="what the band's calibration holds out within the training runs: a whole "
-        "simulation (its wingbeats together, the default) or each wingbeat",
+        "simulation (its wingbeats together, the default; each wingbeat where a channel is "
+        "measured by one training simulation only) or each wingbeat",
     )
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -137,7 +138,12 @@ def main():
         )
     results = []
     for label, train, test in splits:
-        groups = [i["insect"] if args.inner == "simulation" else i["name"] for i in train]
+        inner = args.inner
+        if inner == "simulation" and any(
+            len({i["insect"] for i in train if ch in i["eval"].channels}) < 2 for ch in channels
+        ):  # a channel only one training simulation measures: hold out its wingbeats
+            inner = "wingbeat"
+        groups = [i["insect"] if inner == "simulation" else i["name"] for i in train]
         sur, summary = fit_across_runs(
             [i["train"] for i in train], channels, random_state=args.seed, groups=groups
         )
@@ -148,6 +154,7 @@ def main():
                     "split": label,
                     "train": [i["name"] for i in train],
                     "test": it["name"],
+                    "inner": inner,
                     "train_s": summary["train_s"],
                     "band": summary["band"],
                     "rows": rows,
@@ -195,7 +202,8 @@ def main():
     print()
     for r in results:
         print(
-            f"- {r['split']}, {r['test']}: training {r['train_s']:.0f} s; median distance "
+            f"- {r['split']}, {r['test']}: band held out by {r['inner']}; training "
+            f"{r['train_s']:.0f} s; median distance "
             f"{r['distance_median']:.2f} (d_ok {r['band']['d_ok']:.2f}); samples beyond the "
             f"calibrated range {100 * r['fallback_share']:.0f}% (mean weight "
             f"{r['mean_weight']:.2f})" + "".join(f"; {n}" for n in r["notes"])
