@@ -340,36 +340,47 @@ def fit_across_runs(
     held-out group that measures the channel, else switched off: calibrated UBET with the
     fallback band); and the largest held-out distance ``d_ok`` (``d_max = 2 d_ok``), the range
     the band is calibrated for. A channel a run does not measure (NaN residual) is missing
-    there: out of the loss, the scores and the gate. One group: no band calibration (1.88
-    sd). Returns (surrogate, summary)."""
+    there: out of the loss, the scores and the gate; a channel that one group only measures
+    is gated off (no held-out group can show that its correction carries over) and its band
+    calibrated by holding out that group's runs one at a time (an error if one run only
+    measures it). One group: no band calibration (1.88 sd). Returns (surrogate, summary)."""
     hyper = {**HYPER, **hyper}
     groups = list(range(len(runs))) if groups is None else list(groups)
     if len(groups) != len(runs):
         raise SurrogateError(f"groups has {len(groups)} labels for {len(runs)} runs")
     arrays = [_run_arrays(cases, channels) for cases in runs]
     labels = list(dict.fromkeys(groups))
+    # channels measured by one group only (e.g. Fx+ where the other simulation is the
+    # robofly's vertical force): gated off (no held-out group shows that their correction
+    # carries over), their band calibrated by holding out that group's runs one at a time
+    single = []
     for j, ch in enumerate(channels):
         have = {g for g, a in zip(groups, arrays) if np.isfinite(a[2][:, j]).any()}
         if not have:
             raise SurrogateError(f"no run measures channel {ch}")
         if len(labels) >= 2 and len(have) < 2:
-            raise SurrogateError(
-                f"channel {ch} is measured by one run (group) only: its band cannot be "
-                "calibrated on held-out runs; leave it out of channels"
-            )
+            single.append(j)
+            if sum(np.isfinite(a[2][:, j]).any() for a in arrays) < 2:
+                raise SurrogateError(
+                    f"channel {ch} is measured by one run only: its band cannot be "
+                    "calibrated on held-out runs; leave it out of channels"
+                )
     t0 = time.perf_counter()
 
     def fit(idx):
+        """A surrogate of the channels that runs ``idx`` measure (a held-out fold's training
+        runs may lack one: its columns are not fitted) and their columns."""
         X = np.concatenate([arrays[i][0] for i in idx])
         Y = np.concatenate([arrays[i][1] for i in idx])
+        cols = np.flatnonzero(np.isfinite(Y).any(0))
         g = np.concatenate([np.full(len(arrays[i][0]), i) for i in idx])
         sur = ResidualSurrogate(
             n_members=n_members, random_state=random_state, progress=progress, **hyper
-        ).fit(X, Y, g)
+        ).fit(X, Y[:, cols], g)
         sur.feature_names_ = list(FEATURE_NAMES)
-        return sur
+        return sur, cols
 
-    sur = fit(range(len(runs)))
+    sur, _ = fit(range(len(runs)))  # every channel is measured by some run (checked)
     summary = {
         "runs": [r[0].name for r in runs],
         "groups": [str(g) for g in groups],
@@ -378,18 +389,27 @@ def fit_across_runs(
         "channels": list(channels),
     }
     if len(labels) >= 2:
+        # folds: each group held out (scores of every channel measured by two or more
+        # groups), then, for the single-group channels, each run of their group held out
+        folds = [([i for i, g in enumerate(groups) if g == lab], None) for lab in labels]
+        one = np.zeros(len(channels), bool)
+        one[single] = True
+        for k, a in enumerate(arrays):
+            if single and np.isfinite(a[2][:, single]).any():
+                folds.append(([k], one))
         s_sur, s_ubet, dist, ratio = [], [], [], []
-        for lab in labels:
-            held = [i for i, g in enumerate(groups) if g == lab]
-            others = [i for i, g in enumerate(groups) if g != lab]
-            sub = fit(others)
+        for held, only in folds:
+            others = [i for i in range(len(runs)) if i not in held]
+            sub, cols = fit(others)
             scale0 = _rms(np.concatenate([arrays[i][2] for i in others]))
+            keep = ~one if only is None else only  # the channels this fold scores
             ss, su, e1, e0 = [], [], [], []
             for k in held:
                 for case in runs[k]:
                     X = features(case)
-                    R = _residuals(case, channels)
-                    mean, sd = sub.predict_dist(X)
+                    R = np.where(keep, _residuals(case, channels), np.nan)
+                    mean, sd = np.full(R.shape, np.nan), np.full(R.shape, np.nan)
+                    mean[:, cols], sd[:, cols] = sub.predict_dist(X)  # NaN: not fitted
                     d = sub.ood_distance(X)
                     corr = mean - mean.mean(0)
                     ss.append(np.abs(R - corr) / (sd * (1 + d[:, None])))
@@ -399,6 +419,8 @@ def fit_across_runs(
                     dist.append(d)
             s_sur.append(np.concatenate(ss))
             s_ubet.append(np.concatenate(su))
+            if only is not None:
+                continue  # the gate is judged on held-out groups only
             e0c, e1c = np.concatenate(e0), np.concatenate(e1)
             # NaN where the group does not measure the channel
             seen = np.isfinite(e0c).any(0)
@@ -406,8 +428,11 @@ def fit_across_runs(
             ratio.append(np.where(seen, _rms(e1c) / np.maximum(r0, 1e-300), np.nan))
         ratio_a = np.array(ratio)  # (groups, channels)
         gate = np.array(
-            [float(np.all(r[np.isfinite(r)] < 1.0)) for r in ratio_a.T]
-        )  # every channel has >= 2 measuring groups (checked above)
+            [
+                float(r[np.isfinite(r)].size >= 2 and np.all(r[np.isfinite(r)] < 1.0))
+                for r in ratio_a.T
+            ]
+        )  # single-group channels: no held-out group measures them, off
         d_ok = float(np.max(np.concatenate(dist)))
         if not d_ok > 0:  # held-out runs identical to training ones: no range to speak of
             d_ok = 1e-6
@@ -438,6 +463,13 @@ def fit_across_runs(
                 f"leave-one-run-out split conformal over {len(labels)} held-out groups "
                 f"(each weighing the same), {sum(len(x) for x in s_sur)} held-out samples "
                 f"({n_cal} with every channel)"
+                + (
+                    f"; {', '.join(channels[j] for j in single)} measured by one group only: "
+                    "gate off, band from its runs held out one at a time "
+                    f"({len(folds) - len(labels)} folds)"
+                    if single
+                    else ""
+                )
             ),
         }
     else:

@@ -2,6 +2,8 @@
 extrapolation warning, bad files; run-folder channels, the distance measure, the
 leave-one-run-out conformal band, fallback to calibrated UBET, zero-mean corrections."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -486,6 +488,25 @@ def test_runs_of_one_group_are_held_out_together():
     )
     assert set(summary["band"]["held_out_rms_ratio"]) == {"a", "b"}
     assert summary["groups"] == ["a", "a", "b"]
+    # D+ measured by group a only (run 2 does not measure it): gated off, its band from
+    # runs 0 and 1 held out one at a time
+    r2 = runs[2][0]
+    runs[2] = [
+        dataclasses.replace(r2, channels=("L_plus",), reference={"L_plus": r2.reference["L_plus"]})
+    ]
+    sur, summary = fit_across_runs(
+        runs,
+        CHANNELS,
+        groups=["a", "a", "b"],
+        n_members=1,
+        hidden=(8,),
+        max_epochs=100,
+        patience=20,
+    )
+    assert summary["band"]["gate"]["D_plus"] is False
+    assert summary["band"]["held_out_rms_ratio"]["b"]["D_plus"] is None
+    assert "D_plus measured by one group only" in summary["band"]["calibration"]
+    assert np.all(np.isfinite(sur.band_["q"])) and np.all(sur.band_["q"] > 0)
     with pytest.raises(SurrogateError, match="3 labels for 2 runs"):
         fit_across_runs(runs[:2], CHANNELS, groups=["a", "b", "c"])
 

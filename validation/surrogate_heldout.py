@@ -116,8 +116,9 @@ def main():
         choices=("simulation", "wingbeat"),
         default="simulation",
         help="what the band's calibration holds out within the training runs: a whole "
-        "simulation (its wingbeats together, the default; each wingbeat where a channel is "
-        "measured by one training simulation only) or each wingbeat",
+        "simulation (its wingbeats together, the default; a channel measured by one "
+        "training simulation only: gated off, its wingbeats held out one at a time) or each "
+        "wingbeat",
     )
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -139,10 +140,6 @@ def main():
     results = []
     for label, train, test in splits:
         inner = args.inner
-        if inner == "simulation" and any(
-            len({i["insect"] for i in train if ch in i["eval"].channels}) < 2 for ch in channels
-        ):  # a channel only one training simulation measures: hold out its wingbeats
-            inner = "wingbeat"
         groups = [i["insect"] if inner == "simulation" else i["name"] for i in train]
         sur, summary = fit_across_runs(
             [i["train"] for i in train], channels, random_state=args.seed, groups=groups
