@@ -125,9 +125,12 @@ class ResidualSurrogate:
             raise SurrogateError(f"n_members must be >= 1, got {self.n_members}")
         groups = np.zeros(len(X), int) if groups is None else np.asarray(groups)
         # a feature (nearly) constant in training (a run constant seen at one value) is scaled
-        # by a tenth of its value, so that another value reads as out of range, not as 1e12
+        # by a tenth of its value, and one constant at about 0 (hover's advance ratio) by
+        # 0.01 (the features are non-dimensional, of order 1), so that another value reads as
+        # out of range, not as 1e12 (which made the held-out distances of the band's
+        # calibration, and so d_ok, meaningless)
         self.x_mean_ = X.mean(0)
-        self.x_std_ = np.maximum(X.std(0), 0.1 * np.abs(self.x_mean_)) + 1e-12
+        self.x_std_ = np.maximum(X.std(0), 0.1 * np.maximum(np.abs(self.x_mean_), 0.1)) + 1e-12
         self.y_mean_, self.y_std_ = np.nanmean(y, 0), np.nanstd(y, 0) + 1e-12
         self.x_min_, self.x_max_ = X.min(0), X.max(0)
         Xs = (X - self.x_mean_) / self.x_std_
