@@ -20,16 +20,22 @@ run = "../shared/refdata/adaptive-cfd__QSM-insects/phi120.00_phim20.00_dTau0.05"
 cycle = 0                              # optional: the wingbeat (default: the last whole one)
 
 [[case]]                               # ... a bundled reference run ...
-reference = "bumblebee"                # bumblebee or housefly (ubet.io.refcases)
-cycle = 2
-refdata = "../shared/refdata"          # optional
+reference = "bumblebee"                # bumblebee, housefly or robofly (ubet.io.refcases;
+cycle = 2                              # the robofly: one measured wingbeat, no cycle, its
+refdata = "../shared/refdata"          # vertical force only: Fz and L); refdata optional
+group = "bumblebee"                    # optional: cases of one group (the wingbeats of one
+                                       # simulation) are held out together in the band's
+                                       # calibration; default: each case its own
 
 [[case]]                               # ... or a hover case file with a CSV time history
 case_file = "wing.toml"
 data = "wing_cfd.csv"                  # header with units: t [s], L [N], D [N]
 ```
 Paths are relative to the configuration file. Every [[case]] is one *run* of the
-leave-one-run-out conformal calibration (:func:`fit_across_runs`).
+leave-one-run-out conformal calibration (:func:`fit_across_runs`), or with ``group`` one member
+of a group held out together. The channels corrected: those of ``channels`` that every case
+measures, and those two or more cases measure (a case that lacks one has it missing, not
+zero); the others are dropped and the training summary says so.
 
 The surrogate does not read posteriors itself (surrogates and calib do not import each other):
 a configuration with ``posterior`` needs ``read_posterior(path, draws, seed) -> (mean,
@@ -59,6 +65,7 @@ from .features import (
     SurrogateError,
     features,
     from_hover,
+    from_hover_run,
     from_run,
 )
 from .model import LEVEL, ResidualSurrogate
@@ -80,7 +87,7 @@ __all__ = [
 ]
 
 VALID_CHANNELS = tuple(c[:-5] for c in RUN_CHANNELS)  # "Fx" for "Fx_plus"
-REFERENCES = ("bumblebee", "housefly")  # the bundled runs (ubet.io.refcases)
+REFERENCES = ("bumblebee", "housefly", "robofly")  # the bundled runs (ubet.io.refcases)
 
 
 @dataclass(frozen=True)
@@ -119,6 +126,7 @@ class SurrogateCase:
     refdata: str | None = None
     cycle: int | None = key(None, low=0, high=10**6, doc="the wingbeat")
     name: str | None = None
+    group: str | None = key(None, doc="cases of one group are held out together")
 
     def __post_init__(self):
         # (UBETError: parse names the case, "[[case]] #2: ...")
@@ -136,10 +144,11 @@ class SurrogateCase:
             for k, only in (("data", "case_file"), ("refdata", "reference"))
             if getattr(self, k) is not None and kind != only
         ]
-        if kind == "case_file" and self.cycle is not None:
+        if (kind == "case_file" or self.reference == "robofly") and self.cycle is not None:
             stray.append("cycle")
         if stray:
-            raise UBETError(f"{stray[0]} does not apply to a case with {kind} = ...")
+            what = "reference = robofly (one measured wingbeat)" if kind == "reference" else ""
+            raise UBETError(f"{stray[0]} does not apply to a case with {what or f'{kind} = ...'}")
 
 
 @dataclass(frozen=True)
@@ -217,6 +226,18 @@ def _case(table: SurrogateCase, cos, opts, base):
     from ubet.errors import CFDDataError
 
     n_time = opts["n_time"]
+    if table.reference == "robofly":
+        from ubet.io.refcases import DEFAULT_REFDATA, robofly
+
+        refdata = Path(table.refdata or DEFAULT_REFDATA)
+        if table.refdata is not None and not refdata.is_absolute():
+            refdata = base / refdata
+        try:
+            ref = robofly(refdata, n_time=n_time)
+        except (CFDDataError, OSError) as err:
+            raise SurrogateError(f"robofly: {err}") from None
+        name = table.name or "robofly"
+        return [from_hover_run(ref, co or Coefficients(), name, opts["channels"]) for co in cos]
     if table.case_file is None:
         from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
         from ubet.io.runs import run_case
@@ -493,9 +514,11 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
     sidecar = Path(str(out) + ".json")
     check_writable([out, sidecar], overwrite)
     runs, opts = training_runs_from_config(path, read_posterior)
-    channels = [ch for ch in opts["channels"] if all(ch in r[0].channels for r in runs)]
-    if any(r[0].channels == CHANNELS for r in runs):
+    if any(r[0].channels == CHANNELS for r in runs):  # a hover case file: L+ and D+
         channels = [ch for ch in CHANNELS if all(ch in r[0].channels for r in runs)]
+        dropped = []
+    else:
+        channels, dropped = _train_channels([r[0].channels for r in runs], opts["channels"])
     if not channels:
         raise SurrogateError("the cases share no channel to correct")
     for r in runs:
@@ -506,10 +529,23 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
                     "the training features or residuals are not finite (the "
                     "cases' inputs overflow); nothing was trained"
                 )
+    cfg = load_surrogate_config(path)
+    groups = [
+        t.group if t.group is not None else f"[[case]] #{i + 1}" for i, t in enumerate(cfg.case)
+    ]
     sur, summary = fit_across_runs(
-        runs, channels, random_state=opts["seed"], n_members=opts["n_members"], progress=progress
+        runs,
+        channels,
+        random_state=opts["seed"],
+        n_members=opts["n_members"],
+        progress=progress,
+        groups=groups,
     )
     summary["cases"] = summary.pop("runs")
+    if dropped:
+        summary["channels_dropped"] = {
+            ch: "measured by one case only: its band cannot be calibrated" for ch in dropped
+        }
     if opts["coefficients"] is not None:
         sur.coefficients_ = dataclasses.asdict(opts["coefficients"])
     sur.provenance_ = {
@@ -531,6 +567,15 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
     with atomic_path(sidecar) as tmp:
         tmp.write_text(text)
     return sur, summary
+
+
+def _train_channels(measured, wanted):
+    """``(channels, dropped)``: of ``wanted``, those every case measures and those two or more
+    cases measure (``measured``: each case's channels); one case measures everything."""
+    n = len(measured)
+    count = {ch: sum(ch in m for m in measured) for ch in wanted}
+    keep = [ch for ch in wanted if count[ch] == n or count[ch] >= 2]
+    return keep, [ch for ch in wanted if ch not in keep and count[ch] > 0]
 
 
 def surrogate_coefficients(surrogate, default):

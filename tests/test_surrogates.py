@@ -546,3 +546,45 @@ def test_the_robofly_is_a_run_with_its_vertical_force_only():
     with pytest.raises(SurrogateError, match="measures Fz\\+, L\\+ only"):
         from_hover_run(ref, Coefficients(), channels=("Fx_plus",))
     assert case.induced_velocity  # the case as the reader built it, not modified
+
+
+def test_a_configuration_reads_the_robofly_and_groups(tmp_path):
+    """``reference = "robofly"`` in a [[case]]: its Fz and L (the others missing for it),
+    no cycle; ``group`` labels the cases held out together; the channels trained are those
+    every case or two or more cases measure, the rest dropped by name."""
+    from conftest import REFDATA
+
+    from surrogates.train import (
+        _train_channels,
+        load_surrogate_config,
+        training_runs_from_config,
+    )
+
+    assert _train_channels(
+        [("Fx_plus", "Fz_plus"), ("Fz_plus",), ("Fx_plus", "Fz_plus", "P_plus")],
+        ("Fx_plus", "Fz_plus", "P_plus", "D_plus"),
+    ) == (["Fx_plus", "Fz_plus"], ["P_plus"])
+    assert _train_channels([("Fx_plus",)], ("Fx_plus",)) == (["Fx_plus"], [])
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[case]]\nreference = "robofly"\ncycle = 1\n')
+    with pytest.raises(SurrogateError, match="cycle does not apply.*robofly"):
+        load_surrogate_config(bad)
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(f"""
+[surrogate]
+n_time = 40
+[[case]]
+reference = "robofly"
+refdata = "{REFDATA}"
+[[case]]
+reference = "housefly"
+cycle = 1
+refdata = "{REFDATA}"
+group = "housefly"
+""")
+    runs, opts = training_runs_from_config(cfg)
+    assert runs[0][0].name == "robofly" and runs[0][0].channels == ("Fz_plus", "L_plus")
+    assert runs[1][0].channels == opts["channels"]
+    assert [t.group for t in load_surrogate_config(cfg).case] == [None, "housefly"]
