@@ -469,6 +469,9 @@ def test_a_channel_the_held_out_runs_do_not_gain_on_is_switched_off(tmp_path):
     half = sur.band_["q_fallback"][1] * sur.band_["fallback_scale"][1]
     np.testing.assert_allclose(d["hi"] - d["corrected"], half)
     assert np.std(out["L_plus"]["corrected"] - out["L_plus"]["ubet"]) > 0
+    for v in out.values():  # zero mean over the wingbeat, finite, gated or not
+        assert abs(np.mean(v["corrected"] - v["ubet"])) < 1e-12
+        assert all(np.all(np.isfinite(v[k])) for k in v)
     back = ResidualSurrogate.load(sur.save(tmp_path / "g.npz"))
     np.testing.assert_array_equal(back.band_["gate"], [1.0, 0.0])
 
