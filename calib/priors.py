@@ -321,6 +321,49 @@ def _fourier_family():
 _FAMILY["fourier"] = _fourier_family()
 
 
+#: intervals of the spline family's knots over 0..90 deg (15 deg apart; chosen before any
+#: scoring, the middle of the 6-10 knots the issue suggests: VALIDATION.md section 7)
+SPLINE_INTERVALS = 6
+#: prior sd of each spline weight about Dickinson's projection (about a third of the peak
+#: C_L, as the dickinson family's 30% scale), and of the random walk of the weights' deviation
+#: from it per knot step, for 15 deg steps (scaled with the square root of the step: a
+#: discretised Brownian motion, whatever the number of knots)
+SPLINE_SD, SPLINE_WALK_SD = 0.5, 0.5
+
+
+def spline_walk_sd(n):
+    """The sd of one knot step of the spline family's random walk on n intervals."""
+    return SPLINE_WALK_SD * float(np.sqrt((90.0 / n) / 15.0))
+
+
+def spline_names(n):
+    """The weights of the spline family on n intervals: C_L at the inner knots, C_D at all."""
+    return (*(f"cl_s{j}" for j in range(1, n)), *(f"cd_s{j}" for j in range(n + 1)))
+
+
+def spline_prior_means(n) -> dict[str, float]:
+    """Dickinson et al.'s curves projected (least squares over 0-90 deg; C_D's weights
+    nonnegative) onto the spline basis on n intervals: the centre of the spline family's
+    prior."""
+    from scipy.optimize import nnls
+
+    from ubet.backend import NUMPY
+    from ubet.coefficients import Coefficients, lift_drag, spline_curves
+
+    a = np.radians(np.linspace(0.0, 90.0, 181))
+    cl, cd, _, _ = lift_drag(a, *Coefficients().lift_drag_params(), xp=NUMPY)
+    eye_l, eye_d = np.eye(n - 1), np.eye(n + 1)
+    bl = np.column_stack(
+        [spline_curves(a, eye_l[j], np.zeros(n + 1), xp=NUMPY)[0] for j in range(n - 1)]
+    )
+    bd = np.column_stack(
+        [spline_curves(a, np.zeros(n - 1), eye_d[j], xp=NUMPY)[1] for j in range(n + 1)]
+    )
+    wl = np.linalg.lstsq(bl, cl, rcond=None)[0]
+    wd = nnls(bd, cd)[0]
+    return dict(zip(spline_names(n), (float(w) for w in (*wl, *wd))))
+
+
 def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
     """The default priors of a family with the library ``terms`` switched on."""
     if family not in FAMILIES:

@@ -71,6 +71,7 @@ def _pytensor_namespace():
         arcsin=pt.arcsin,
         max=pt.max,
         clip=pt.clip,
+        floor=pt.floor,
         where=pt.switch,
         sum=lambda x, axis=None: pt.sum(x, axis=axis),
         stack=lambda xs, axis=0: pt.stack(xs, axis=axis),

@@ -22,6 +22,7 @@ __all__ = [
     "rotational_coefficient",
     "LIFT_DRAG_FIELDS",
     "is_zero",
+    "spline_curves",
 ]
 
 DEG = np.pi / 180.0
@@ -50,6 +51,9 @@ LIFT_DRAG_FIELDS = (
 )
 #: the harmonics of the flexible curves: sin(k alpha) in C_L, cos(k alpha) in C_D
 HARMONICS = (2, 4, 6, 8)
+#: the fields holding the weights of the spline curves (tuples), after LIFT_DRAG_FIELDS in
+#: :meth:`Coefficients.lift_drag_params`
+SPLINE_FIELDS = ("cl_spline", "cd_spline")
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,9 @@ class Coefficients:
     ``C_D = cd0 - cd1 cos(cd_rate alpha - cd_shift_deg)``; the flexible curves add
     ``sum_k cl_hk sin(k alpha)`` and ``sum_k cd_hk cos(k alpha)``, k = 2, 4, 6, 8 (a plate's
     symmetries: C_L(0) = C_L(90 deg) = 0, C_L(180 - a) = -C_L(a), C_D(180 - a) = C_D(a)).
+    The spline curves add ``sum_j cl_spline[j] L_j(alpha)`` and ``sum_j cd_spline[j] D_j(alpha)``
+    (:func:`spline_curves`: local cubic B-splines on n equal intervals of 0..90 deg with the
+    same symmetries; ``cd_spline`` holds n + 1 weights, ``cl_spline`` n - 1; both empty: off).
     Pitching moment about 0.195c (Han et al., Eq. 15): ``C_M = cm_a sin(t) cos(t) - cm_b sin(t)``.
     ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
     ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
@@ -96,6 +103,8 @@ class Coefficients:
     cd_h4: float = 0.0
     cd_h6: float = 0.0
     cd_h8: float = 0.0
+    cl_spline: tuple = ()
+    cd_spline: tuple = ()
     cm_a: float = 1.451
     cm_b: float = 1.256
     c_rot: float | None = None
@@ -112,7 +121,10 @@ class Coefficients:
     x_cp_added_mass: float = 0.5
 
     def __post_init__(self):
+        self._check_spline()
         for f in dataclasses.fields(self):
+            if f.name in SPLINE_FIELDS:
+                continue
             v = getattr(self, f.name)
             if is_backend_value(v) or (
                 f.name in ("c_rot", "added_mass_pitch_factor") and v is None
@@ -139,6 +151,31 @@ class Coefficients:
                 f"{self.added_mass_factor!r}"
             )
 
+    def _check_spline(self):
+        for name in SPLINE_FIELDS:
+            v = getattr(self, name)
+            if is_backend_value(v) or not isinstance(v, (tuple, list, np.ndarray)):
+                raise CoefficientError(
+                    f"coefficient {name} must be a tuple of weights (numbers or backend "
+                    f"scalars), got {type(v).__name__}"
+                )
+            w = tuple(
+                x if is_backend_value(x) else real(x, f"coefficient {name}", CoefficientError)
+                for x in v
+            )
+            for x in w:
+                if not is_backend_value(x) and abs(x) > MAX_MAGNITUDE:
+                    raise CoefficientError(
+                        f"coefficient {name} has a weight {x:g} beyond +-{MAX_MAGNITUDE:g}"
+                    )
+            object.__setattr__(self, name, w)
+        n_l, n_d = len(self.cl_spline), len(self.cd_spline)
+        if (n_l or n_d) and (n_d < 3 or n_l != n_d - 2):
+            raise CoefficientError(
+                "the spline curves on n intervals take n + 1 >= 3 weights of C_D (cd_spline) "
+                f"and n - 1 of C_L (cl_spline); got {n_d} and {n_l}"
+            )
+
     @classmethod
     def names(cls):
         return [f.name for f in dataclasses.fields(cls)]
@@ -151,7 +188,13 @@ class Coefficients:
         return dataclasses.replace(self, **changes)
 
     def lift_drag_params(self):
-        return tuple(getattr(self, name) for name in LIFT_DRAG_FIELDS)
+        """The arguments of :func:`lift_drag` after alpha: the fields of
+        :data:`LIFT_DRAG_FIELDS`, then the spline weights (``cl_spline``, then ``cd_spline``)."""
+        return (
+            *(getattr(self, name) for name in LIFT_DRAG_FIELDS),
+            *self.cl_spline,
+            *self.cd_spline,
+        )
 
 
 def lift_drag(
@@ -170,7 +213,9 @@ def lift_drag(
 ):
     """C_L, C_D [-] and their derivatives d/d alpha [1/rad]: Dickinson et al. (1999) plus the
     harmonics of the flexible curves (``cl_h2 .. cl_h8, cd_h2 .. cd_h8`` in the order of
-    :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics cost nothing).
+    :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics cost nothing), plus the spline
+    curves when 2n further weights follow (n - 1 of C_L, n + 1 of C_D:
+    :meth:`Coefficients.lift_drag_params`, :func:`spline_curves`).
 
     ``alpha`` is the effective angle of attack [rad] (the source's sines take degrees: the rate
     multiplies alpha in either unit, the shift converts). ``derivatives`` False: the
@@ -194,6 +239,93 @@ def lift_drag(
             cd = cd + h * xp.cos(k * alpha)
             if derivatives:
                 dcd = dcd - (h * k) * xp.sin(k * alpha)
+    spline = harmonics[2 * n :]
+    if spline:
+        if len(spline) % 2:
+            raise CoefficientError(
+                f"lift_drag takes 2n spline weights (n - 1 of C_L, n + 1 of C_D); got {len(spline)}"
+            )
+        m = len(spline) // 2
+        scl, scd, sdcl, sdcd = spline_curves(
+            alpha, spline[: m - 1], spline[m - 1 :], xp=xp, derivatives=derivatives
+        )
+        cl, cd = cl + scl, cd + scd
+        if derivatives:
+            dcl, dcd = dcl + sdcl, dcd + sdcd
+    return cl, cd, dcl, dcd
+
+
+def _cubic_bspline(x, xp):
+    """The centred cardinal cubic B-spline of unit knot spacing and its derivative d/dx."""
+    ax = xp.abs(x)
+    a, b = xp.clip(2.0 - ax, 0.0, 2.0), xp.clip(1.0 - ax, 0.0, 1.0)
+    return (a * a * a - 4.0 * (b * b * b)) / 6.0, xp.sign(x) * (4.0 * (b * b) - a * a) / 2.0
+
+
+def spline_images(n):
+    """Per knot j = 0..n of the spline curves (centre j h, h = 90 deg / n): the images of the
+    centre under the plate's symmetries that reach the fundamental range 0..90 deg, as
+    ``(position [rad], sign of the C_L image)``. Reflection about 0 or 90 deg flips C_L and
+    keeps C_D."""
+    h = 0.5 * np.pi / n
+    out = []
+    for j in range(n + 1):
+        c = j * h
+        images = {round(c / h): 1.0, round(-c / h): -1.0, round((np.pi - c) / h): -1.0}
+        if j == 0 or j == n:  # on a symmetry axis: the image coincides with the centre
+            images = {j: 1.0}
+        out.append(
+            [(i * h, sgn) for i, sgn in images.items() if -2 * h < i * h < 0.5 * np.pi + 2 * h]
+        )
+    return out
+
+
+def spline_curves(alpha, cl_weights, cd_weights, xp, derivatives=False):
+    """The spline curves: C_L, C_D [-] (and d/d alpha [1/rad], else None) at angles ``alpha``
+    [rad] of the weights ``cl_weights`` (n - 1) and ``cd_weights`` (n + 1), n >= 2 intervals.
+
+    Basis: cubic B-splines centred on the knots j h, h = 90 deg / n, each summed over its images
+    under the plate's symmetries (C_L odd about 0 and 90 deg, C_D even about both, period 180
+    deg), so every weight vector gives C_L(0) = C_L(90 deg) = 0, C_L(-a) = -C_L(a),
+    C_L(180 - a) = -C_L(a), C_D(-a) = C_D(a), C_D(180 - a) = C_D(a), curves twice continuously
+    differentiable in alpha. The C_D basis functions are >= 0, so C_D >= 0 everywhere for
+    weights >= 0; each function is nonzero only within 2h of its knot (local: data at some
+    angles leave the weights of the others to their prior). C_L has no functions at the knots
+    0 and 90 deg (their odd images cancel). Weights may be floats, arrays broadcasting against
+    alpha (draws) or backend scalars; exactly 0.0 weights cost nothing.
+    """
+    n = len(cd_weights) - 1
+    if n < 2 or len(cl_weights) != n - 1:
+        raise CoefficientError(
+            f"the spline curves on n >= 2 intervals take n + 1 weights of C_D and n - 1 of C_L; "
+            f"got {len(cd_weights)} and {len(cl_weights)}"
+        )
+    h = 0.5 * np.pi / n
+    # fold alpha onto u in [0, 90 deg]: period 180 deg, then the reflection about 90 deg
+    t = alpha - np.pi * xp.floor(alpha * (1.0 / np.pi))
+    upper = t > 0.5 * np.pi
+    u = xp.where(upper, np.pi - t, t)
+    s = xp.where(upper, -1.0, 1.0)
+    images = spline_images(n)
+    cl = cd = dcl = dcd = 0.0 * u
+    for j, (wl, wd) in enumerate(zip((0.0, *cl_weights, 0.0), cd_weights)):
+        if is_zero(wl) and is_zero(wd):
+            continue
+        fl = fd = gl = gd = 0.0
+        for c, sgn in images[j]:
+            b, db = _cubic_bspline((u - c) * (1.0 / h), xp)
+            fd, gd = fd + b, gd + db
+            fl, gl = fl + sgn * b, gl + sgn * db
+        if not is_zero(wl):
+            cl = cl + wl * (s * fl)
+            if derivatives:
+                dcl = dcl + wl * gl * (1.0 / h)  # d(s f(u))/d alpha = s^2 f'(u)
+        if not is_zero(wd):
+            cd = cd + wd * fd
+            if derivatives:
+                dcd = dcd + wd * (s * gd) * (1.0 / h)
+    if not derivatives:
+        dcl = dcd = None
     return cl, cd, dcl, dcd
 
 

@@ -86,6 +86,11 @@ def design(c, names):
 def fit(cases, names):
     """Least squares with C_D(alpha) >= 0 on CD_GRID (SLSQP from the unconstrained solution)."""
     A, b = (np.concatenate(x) for x in zip(*(design(c, names) for c in cases)))
+    return fit_design(A, b, names)
+
+
+def fit_design(A, b, names):
+    """:func:`fit` on a design ``A x ~ b`` whose columns are ``names``."""
     unit = {n: 0.0 for n in names}
     G = np.stack(
         [
