@@ -2,7 +2,7 @@
 
 ```toml
 [calibration]
-family = "fourier"       # flexible curves; or "dickinson", "sine"
+family = "fourier"       # flexible curves; or "spline" (local), "dickinson", "sine"
 likelihood = "periodic"  # zero-mean periodic discrepancy + white noise; or "ar1", "iid"
 terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential",
          "added_mass_pitch_chordwise", "spanwise_drag"]

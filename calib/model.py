@@ -28,7 +28,17 @@ from ubet.coefficients import Coefficients
 from ubet.errors import UBETError
 
 from . import likelihood as lik
-from .priors import FAMILIES, LIBRARY_TERMS, Prior, PriorError, default_priors, fourier_curves
+from .priors import (
+    FAMILIES,
+    LIBRARY_TERMS,
+    SPLINE_INTERVALS,
+    Prior,
+    PriorError,
+    default_priors,
+    fourier_curves,
+    spline_names,
+    spline_smoothness,
+)
 
 __all__ = [
     "CalibrationError",
@@ -74,6 +84,20 @@ _FOURIER = {name: {("cd0" if name == "cd_h0" else name): 1.0} for name in FAMILI
 LIT = Coefficients()
 
 
+def _spline_unit(name, n=SPLINE_INTERVALS):
+    """The ubet coefficients of one basis function of the spline family."""
+    w = {k: 0.0 for k in spline_names(n)}
+    w[name] = 1.0
+    return _spline_coefficients(w, n)
+
+
+def _spline_coefficients(p, n=SPLINE_INTERVALS):
+    names = spline_names(n)
+    return dict(
+        cl_spline=tuple(p[k] for k in names[: n - 1]), cd_spline=tuple(p[k] for k in names[n - 1 :])
+    )
+
+
 @dataclass(frozen=True)
 class Term:
     """One linear term: the coefficients that produce its unit response, the parameter that
@@ -92,6 +116,8 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
     xt, xr_, xa = "x_cp_translational", "x_cp_rotational", "x_cp_added_mass"
     if family == "fourier":
         curves = [Term(name, coefficients, name, xt) for name, coefficients in _FOURIER.items()]
+    elif family == "spline":
+        curves = [Term(name, _spline_unit(name), name, xt) for name in FAMILIES["spline"]]
     elif family == "dickinson":
         curves = [
             Term("lift", dict(cl0=LIT.cl0, cl1=LIT.cl1), "lift_scale", xt),
@@ -327,6 +353,8 @@ def to_coefficients(params, family) -> Coefficients:
             **{k: p[k] for k in _FOURIER if k != "cd_h0"},
             **common,
         )
+    if family == "spline":
+        return Coefficients(cl0=0.0, cl1=0.0, cd0=0.0, cd1=0.0, **_spline_coefficients(p), **common)
     if family == "dickinson":
         return Coefficients(
             cl0=LIT.cl0 * p["lift_scale"] + p["lift_offset"],
@@ -479,6 +507,8 @@ def build(spec: CalibrationSpec):
         if spec.family == "fourier":
             _, cd = fourier_curves(_CD_GRID, params)
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
+        if spec.family == "spline":
+            pm.Potential("spline_smoothness", spline_smoothness(params))
         for case in spec.cases:
             mu = mean_graph(case.responses, params, spec.family, pt)
             data = _data_values(case)
@@ -764,6 +794,11 @@ def coefficient_curves(idata, family, alpha_deg=None):
     p = _draws(posterior_params(idata))
     if family == "fourier":
         cl, cd = fourier_curves(a, p)
+    elif family == "spline":
+        from ubet.coefficients import spline_curves
+
+        w = _spline_coefficients(p)
+        cl, cd, _, _ = spline_curves(a, w["cl_spline"], w["cd_spline"], xp=NUMPY)
     elif family == "dickinson":
         cl_lit, cd_lit, _, _ = lift_drag(a, *LIT.lift_drag_params(), xp=NUMPY)
         cl = p["lift_scale"] * cl_lit + p["lift_offset"]

@@ -25,6 +25,10 @@ __all__ = [
     "default_priors",
     "priors_from_toml",
     "fourier_prior_means",
+    "spline_prior_means",
+    "spline_names",
+    "spline_smoothness",
+    "SPLINE_INTERVALS",
 ]
 
 
@@ -135,6 +139,11 @@ FAMILIES = {
     ),
     # scale/offset about Dickinson et al. (1999)
     "dickinson": ("lift_scale", "lift_offset", "drag_scale", "drag_offset"),
+    # spline curves (ubet.coefficients.spline_curves): local cubic B-splines on
+    # SPLINE_INTERVALS equal intervals of 0..90 deg with the plate's symmetries for any weights;
+    # C_D >= 0 exactly (weights >= 0); a random-walk prior centred on Dickinson's curves.
+    # Filled in below, with the names of spline_names(SPLINE_INTERVALS).
+    "spline": (),
     # C_L = lift_amplitude sin(2 alpha), C_D = drag_mean - drag_amplitude cos(2 alpha)
     # (Wang, Birch & Dickinson 2004 form; literature values 1.2, 1.4, 1.0)
     "sine": ("lift_amplitude", "drag_mean", "drag_amplitude"),
@@ -362,6 +371,48 @@ def spline_prior_means(n) -> dict[str, float]:
     wl = np.linalg.lstsq(bl, cl, rcond=None)[0]
     wd = nnls(bd, cd)[0]
     return dict(zip(spline_names(n), (float(w) for w in (*wl, *wd))))
+
+
+#: upper bound of the C_D weights' truncated normal (a plate broadside has C_D of about 3.5)
+_SPLINE_CD_MAX = 10.0
+
+
+def _spline_family(n=SPLINE_INTERVALS):
+    out = {}
+    for name, mu in spline_prior_means(n).items():
+        reason = (
+            f"Dickinson et al. (1999) projected on the spline basis; sd {SPLINE_SD:g} (about a "
+            "third of the peak C_L), with a random walk of the deviation across knots "
+            "(spline_smoothness)"
+        )
+        if name.startswith("cd_s"):
+            out[name] = Prior(
+                "truncated_normal",
+                {"mu": mu, "sigma": SPLINE_SD, "lower": 0.0, "upper": _SPLINE_CD_MAX},
+                reason + "; >= 0, so C_D >= 0 at every angle",
+            )
+        else:
+            out[name] = Prior("normal", {"mu": mu, "sigma": SPLINE_SD}, reason)
+    return out
+
+
+FAMILIES["spline"] = spline_names(SPLINE_INTERVALS)
+_FAMILY["spline"] = _spline_family()
+
+
+def spline_smoothness(params, n=SPLINE_INTERVALS):
+    """Log density of the spline family's smoothness prior: a Gaussian random walk of the
+    weights' deviation from Dickinson's projection across neighbouring knots (C_L and C_D
+    apart), step sd :func:`spline_walk_sd`, up to a constant; on top of the weights' own priors.
+    ``params`` maps the weight names to floats or PyTensor scalars; a NumPy value for floats."""
+    centre = spline_prior_means(n)
+    sd = spline_walk_sd(n)
+    total = 0.0
+    for names in (spline_names(n)[: n - 1], spline_names(n)[n - 1 :]):
+        for a, b in zip(names[:-1], names[1:]):
+            d = (params[b] - centre[b]) - (params[a] - centre[a])
+            total = total - 0.5 * (d / sd) ** 2
+    return total
 
 
 def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:

@@ -23,7 +23,7 @@ from .model import (  # noqa: E402
     posterior_params,
     terms_for,
 )
-from .priors import Prior  # noqa: E402
+from .priors import SPLINE_INTERVALS, Prior  # noqa: E402
 
 __all__ = [
     "bands",
@@ -63,6 +63,10 @@ def literature_params(family):
         from .priors import fourier_prior_means
 
         p.update(fourier_prior_means())
+    elif family == "spline":
+        from .priors import spline_prior_means
+
+        p.update(spline_prior_means(SPLINE_INTERVALS))
     elif family == "dickinson":
         p.update(lift_scale=1.0, lift_offset=0.0, drag_scale=1.0, drag_offset=0.0)
     else:
