@@ -8,6 +8,7 @@ value kept) and linearly interpolated; NRMSE = RMS(model - CFD) / RMS(CFD); mean
 
     python validation/accuracy.py [--refdata ../shared/refdata] [--out validation/out]
         [--draws 1000] [--compare] [--moments] [--hold-means 0.02] [--insects bumblebee]
+        [--family spline]
 
 (from a checkout other than the one installed in the environment, put it first on the path,
 ``PYTHONPATH=. python validation/accuracy.py``: the script's folder, not the checkout, is on
@@ -38,7 +39,7 @@ from calib.model import (
     posterior_params,
     predict,
 )
-from calib.priors import LIBRARY_TERMS
+from calib.priors import FAMILIES, LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 from ubet.io.scores import band_scores, metrics
 
@@ -131,6 +132,12 @@ def main():
         help="runs to fit (cross-insect scores need both)",
     )
     parser.add_argument(
+        "--family",
+        choices=list(FAMILIES),
+        default="fourier",
+        help="coefficient-curve family of the default and --moments fits",
+    )
+    parser.add_argument(
         "--moments",
         action="store_true",
         help="also calibrate on forces and moments about the pivot, and score "
@@ -140,13 +147,19 @@ def main():
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     terms = tuple(LIBRARY_TERMS)
-    res = {"default": {}, "compare": {}, "moments": {}, "hold_means": args.hold_means}
+    res = {
+        "default": {},
+        "compare": {},
+        "moments": {},
+        "hold_means": args.hold_means,
+        "family": args.family,
+    }
     fits = {}
     for insect in args.insects:
         spec, idata, fitted, wall = calibrate(
             insect,
             args.refdata,
-            "fourier",
+            args.family,
             terms,
             "periodic",
             args.draws,
@@ -159,7 +172,7 @@ def main():
             "diagnostics": json.loads(idata.attrs["diagnostics"]),
             "in_sample": score(idata, spec, fitted, fitted),
             "other_wingbeat": score(
-                idata, spec, fitted, case(insect, OTHER[insect], args.refdata, "fourier", terms)
+                idata, spec, fitted, case(insect, OTHER[insect], args.refdata, args.family, terms)
             ),
             "posterior_mean": {
                 k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()
@@ -175,10 +188,10 @@ def main():
         fit_ch = CHANNELS + ("Mx", "My", "Mz")
         all_ch = fit_ch + ("P", "M_xi")
         for insect in BUILD:
-            fitted = case(insect, FIT[insect], args.refdata, "fourier", terms, fit_ch)
+            fitted = case(insect, FIT[insect], args.refdata, args.family, terms, fit_ch)
             spec = CalibrationSpec(
                 (fitted,),
-                family="fourier",
+                family=args.family,
                 likelihood="periodic",
                 terms=terms,
                 draws=min(args.draws, 500),
@@ -187,11 +200,11 @@ def main():
             idata = fit(spec, random_seed=args.seed, progressbar=False)
             r = {}
             for label, cyc in (("in_sample", FIT[insect]), ("other_wingbeat", OTHER[insect])):
-                target = case(insect, cyc, args.refdata, "fourier", terms, all_ch)
+                target = case(insect, cyc, args.refdata, args.family, terms, all_ch)
                 post = {
                     k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()
                 }
-                m = metrics(mean_model(target.responses, post, "fourier"), target.observed)
+                m = metrics(mean_model(target.responses, post, args.family), target.observed)
                 r[label] = {ch: {"nrmse": m[ch]["nrmse"], "corr": m[ch]["corr"]} for ch in all_ch}
             r["diagnostics"] = json.loads(idata.attrs["diagnostics"])
             r["posterior_mean"] = {
