@@ -301,3 +301,146 @@ def test_config_accepts_the_spline_family(tmp_path):
     path.write_text(CONFIG.replace("REFDATA", str(REFDATA)).replace("FAMILY", "splines"))
     with pytest.raises((CalibrationError, PriorError), match="did you mean 'spline'"):
         load_config(path)
+
+
+def test_posterior_curves_are_the_forward_model_curves():
+    """coefficient_curves (curves.png) evaluates the same spline_curves as the forward model,
+    draw by draw, and C_D >= 0 for every draw of the truncated priors."""
+    pytest.importorskip("pymc")
+    import dataclasses
+    import json
+
+    import xarray as xr
+
+    from calib.model import coefficient_curves, to_coefficients
+    from calib.priors import Prior, default_priors, spline_names
+    from calib.report import curves_figure, literature_params
+
+    priors = default_priors("spline")
+    rng = np.random.default_rng(3)
+    draws = {}
+    for name, p in priors.items():
+        if not isinstance(p, Prior):
+            continue
+        lo = p.params.get("lower", -np.inf)
+        draws[name] = np.maximum(rng.normal(p.params.get("mu", 0.5), 0.3, (2, 5)), lo)
+    post = xr.Dataset({k: (("chain", "draw"), v) for k, v in draws.items()})
+
+    class Data:
+        posterior = post
+        attrs = {
+            "priors": json.dumps(
+                {
+                    k: (dataclasses.asdict(v) if isinstance(v, Prior) else v)
+                    for k, v in priors.items()
+                }
+            ),
+            "family": "spline",
+        }
+
+    alpha = np.linspace(0.0, 90.0, 31)
+    cl, cd = coefficient_curves(Data, "spline", alpha)
+    assert cl.shape == cd.shape == (10, 31) and cd.min() >= 0.0
+    names = spline_names(6)
+    for i in (0, 7):
+        p = {k: float(v.reshape(-1)[i]) for k, v in draws.items()}
+        co = to_coefficients({**literature_params("spline"), **p}, "spline")
+        ref = lift_drag(np.radians(alpha), *co.lift_drag_params(), xp=NUMPY)
+        assert np.max(np.abs(cl[i] - ref[0])) <= 1e-12 and np.max(np.abs(cd[i] - ref[1])) <= 1e-12
+        assert co.cd_spline == tuple(p[k] for k in names[5:])
+    curves_figure(Data, "spline")
+
+
+def _spline_prior_draw(rng, n=6):
+    """One draw of the spline weights from their joint prior: independent normals about the
+    centre times the random walk of the deviation (a Gaussian), C_D weights kept in [0, 10]."""
+    from calib.priors import SPLINE_SD, spline_names, spline_prior_means, spline_walk_sd
+
+    names = spline_names(n)
+    centre = np.array([spline_prior_means(n)[k] for k in names])
+    q = np.eye(len(names)) / SPLINE_SD**2
+    for block in (range(n - 1), range(n - 1, 2 * n)):
+        idx = list(block)
+        for a, b in zip(idx[:-1], idx[1:]):
+            d = np.zeros(len(names))
+            d[a], d[b] = -1.0, 1.0
+            q += np.outer(d, d) / spline_walk_sd(n) ** 2
+    cov = np.linalg.inv(q)
+    while True:
+        w = rng.multivariate_normal(centre, cov)
+        if np.all((w[n - 1 :] >= 0) & (w[n - 1 :] <= 10)):
+            return dict(zip(names, map(float, w)))
+
+
+@pytest.mark.slow
+def test_parameter_recovery_coverage_spline_family():
+    """10 seeded replicates of the spline family with every library term on a hover case,
+    truths drawn from the priors (the weights from their joint prior, random walk included),
+    i.i.d. noise of 5% of each channel's sd, fitted with the i.i.d. likelihood: the 94%
+    intervals of the identified parameters cover the truth in about 94% of them."""
+    pytest.importorskip("pymc")
+    from conftest import symmetric_kinematics
+    from scipy import stats
+
+    from calib.data import rigid_run, synthetic_case
+    from calib.model import CalibrationSpec, Fitter
+    from calib.priors import LIBRARY_TERMS, Prior, default_priors
+    from calib.report import identified
+    from ubet.rigid import HoverMotion
+
+    t = np.arange(120) / (120 * 38.5)
+    run = rigid_run(
+        HoverMotion(symmetric_kinematics()),
+        quarter_ellipse(),
+        38.5,
+        1.225,
+        t,
+        n_span=20,
+        channels=("Fx", "Fz", "M_xi"),
+    )
+    terms = tuple(LIBRARY_TERMS)
+    priors = default_priors("spline", terms)
+    hits, n_rep, names, fitter = None, 10, None, None
+    for rep in range(n_rep):
+        rng = np.random.default_rng(3000 + rep)
+        truth = {}
+        for k, p in priors.items():
+            if not isinstance(p, Prior):
+                truth[k] = float(p)
+            elif p.dist == "normal":
+                truth[k] = float(
+                    stats.norm(p.params["mu"], p.params["sigma"]).rvs(random_state=rng)
+                )
+            else:
+                q = p.params
+                a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
+                truth[k] = float(
+                    stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"]).rvs(random_state=rng)
+                )
+        truth.update(_spline_prior_draw(rng))
+        case = synthetic_case("rep", run, t, truth, "spline", 0.05, 0.0, rng, terms=terms)
+        if fitter is None:  # one model, compiled once; each replicate swaps in its data
+            spec = CalibrationSpec(
+                (case,),
+                family="spline",
+                likelihood="iid",
+                terms=terms,
+                draws=150,
+                tune=150,
+                chains=2,
+                cores=2,
+            )
+            names = identified(spec)
+            hits = {n: 0 for n in names}
+            fitter = Fitter(spec)
+        idata = fitter.fit(random_seed=rep, progressbar=False, cases=(case,))
+        for n in names:
+            lo, hi = np.quantile(idata.posterior[n].values.reshape(-1), [0.03, 0.97])
+            hits[n] += int(lo <= truth[n] <= hi)
+    rates = {n: h / n_rep for n, h in hits.items()}
+    print("coverage of the 94% intervals:", rates)
+    assert {"cl_s2", "cd_s3", "rotational_drag", "added_mass_pitch_chordwise"} <= set(names)
+    pooled = sum(hits.values()) / (n_rep * len(names))
+    # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
+    assert all(h >= 7 for h in hits.values()), rates
+    assert 0.85 <= pooled <= 1.0, pooled

@@ -11,13 +11,16 @@ fit), and the spline family on n equal intervals of 0..90 deg with its C_D weigh
 (calib.priors: for the spline, sd SPLINE_SD per weight about Dickinson et al. projected on the
 basis and a first-difference random walk of the deviation) as a Gaussian penalty against a
 residual sd ``--noise`` per sample in RMS units (i.i.d.). Columns: fitted wingbeat, other
-wingbeat, the other insect. Prints two Markdown tables (NRMSE Fx / Fy / Fz, cycle-mean
-errors) and the fitted C_D range.
+wingbeat, the other insect. Prints two Markdown tables (NRMSE Fx / Fy / Fz; cycle-mean
+errors and the fitted C_D(90 deg)) and the fitted C_D range; deterministic (no sampling), so
+``python validation/doctables.py --check spline_lstsq`` (and ``spline_lstsq_means``)
+regenerates and compares them with VALIDATION.md (tests/test_documents.py).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 
 import numpy as np
 from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
@@ -103,16 +106,19 @@ def scores(c, cols, names, x):
     )
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
-    parser.add_argument("--intervals", type=int, nargs="+", default=[4, 6, 9])
-    parser.add_argument(
-        "--noise", type=float, default=0.1, help="residual sd per sample, RMS units"
-    )
-    args = parser.parse_args()
+INTERVALS, NOISE = (4, 6, 9), 0.1
+HEAD = (
+    "| curves | housefly wb1 | housefly wb0 | bumblebee wb2 | bumblebee wb1 "
+    "| housefly fit on bumblebee | bumblebee fit on housefly |"
+)
+
+
+@functools.lru_cache(maxsize=4)
+def results(refdata=DEFAULT_REFDATA, intervals=INTERVALS, noise=NOISE):
+    """Rows ``(label, NRMSE cells, mean-error cells, ((C_D min, C_D(90 deg)) per fit))``, the
+    cells in the order of HEAD."""
     cases = {
-        (ins, cyc): case(ins, cyc, args.refdata, "fourier", tuple(LIBRARY_TERMS))
+        (ins, cyc): case(ins, cyc, refdata, "fourier", tuple(LIBRARY_TERMS))
         for ins in FIT
         for cyc in (FIT[ins], OTHER[ins])
     }
@@ -168,12 +174,12 @@ def main():
         {
             "names": names_f,
             "fit": lambda c, A, b: fit_design(
-                np.concatenate([A / args.noise, P]), np.concatenate([b / args.noise, mu]), names_f
+                np.concatenate([A / noise, P]), np.concatenate([b / noise, mu]), names_f
             ),
         },
         fourier_cd,
     )
-    for n in args.intervals:
+    for n in intervals:
         sp = {k: {**fourier_cols[k], **spline_columns(c, n)} for k, c in cases.items()}
         names_s = lib + [f"cl_s{j}" for j in range(1, n)] + [f"cd_s{j}" for j in range(n + 1)]
 
@@ -186,7 +192,7 @@ def main():
             )[1]
             return cd.min(), cd[-1]
 
-        for penalty, tag in ((None, "plain"), (args.noise, "penalised")):
+        for penalty, tag in ((None, "plain"), (noise, "penalised")):
             row(
                 f"spline, n = {n} ({90 / n:g} deg), {tag}",
                 sp,
@@ -196,17 +202,42 @@ def main():
                 },
                 spline_cd,
             )
-    head = (
-        "| curves | housefly wb1 | housefly wb0 | bumblebee wb2 | bumblebee wb1 "
-        "| housefly fit on bumblebee | bumblebee fit on housefly |"
+    return tuple(rows)
+
+
+def table(refdata=DEFAULT_REFDATA, rows=None):
+    """NRMSE Fx / Fy / Fz of every row (VALIDATION.md section 7, local curves); ``rows`` of
+    :func:`results` (default: its defaults)."""
+    lines = [HEAD, "|---|---|---|---|---|---|---|"]
+    lines += [
+        f"| {label} | " + " | ".join(nrm) + " |" for label, nrm, _, _ in rows or results(refdata)
+    ]
+    return "\n".join(lines)
+
+
+def means_table(refdata=DEFAULT_REFDATA, rows=None):
+    """Cycle-mean errors Fx / Fy / Fz of every row and the fitted C_D(90 deg)."""
+    lines = [
+        HEAD + " C_D(90 deg), housefly / bumblebee fit |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for label, _, mean, cdr in rows or results(refdata):
+        cd90 = " / ".join(f"{round(b, 2) + 0.0:.2f}" for _, b in cdr)  # no "-0.00"
+        lines.append(f"| {label} | " + " | ".join(mean) + f" | {cd90} |")
+    return "\n".join(lines)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
+    parser.add_argument("--intervals", type=int, nargs="+", default=list(INTERVALS))
+    parser.add_argument(
+        "--noise", type=float, default=NOISE, help="residual sd per sample, RMS units"
     )
-    sep = "|---|---|---|---|---|---|---|"
-    print("NRMSE Fx / Fy / Fz\n\n" + head + "\n" + sep)
-    for label, nrm, _, _ in rows:
-        print(f"| {label} | " + " | ".join(nrm) + " |")
-    print("\ncycle-mean error Fx / Fy / Fz\n\n" + head + "\n" + sep)
-    for label, _, mean, _ in rows:
-        print(f"| {label} | " + " | ".join(mean) + " |")
+    args = parser.parse_args()
+    rows = results(args.refdata, tuple(args.intervals), args.noise)
+    print("NRMSE Fx / Fy / Fz\n\n" + table(args.refdata, rows))
+    print("\ncycle-mean error Fx / Fy / Fz\n\n" + means_table(args.refdata, rows))
     print("\nfitted C_D: min over 0..90 deg, value at 90 deg (housefly fit; bumblebee fit)")
     for label, _, _, cdr in rows:
         print(f"  {label}: " + "; ".join(f"{a:.2f}, {b:.2f}" for a, b in cdr))
