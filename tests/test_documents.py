@@ -87,6 +87,13 @@ def test_term_library_table_reproduces():
     assert doctables.check("term_library_lstsq", REFDATA) == []
 
 
+def test_spline_tables_reproduce():
+    _needs_refdata()
+    pytest.importorskip("pymc")
+    assert doctables.check("spline_lstsq", REFDATA) == []
+    assert doctables.check("spline_lstsq_means", REFDATA) == []
+
+
 def test_the_paper_data_are_package_resources():
     """``ubet paper`` reads its cases through importlib.resources, from inside the package."""
     from importlib.resources import files

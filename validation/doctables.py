@@ -76,6 +76,14 @@ def _lstsq(refdata):
     return _script("term_library_lstsq").table(refdata)
 
 
+def _spline(refdata):
+    return _script("spline_lstsq").table(refdata)
+
+
+def _spline_means(refdata):
+    return _script("spline_lstsq").means_table(refdata)
+
+
 @dataclass(frozen=True)
 class Table:
     """A document table and the script that writes it."""
@@ -99,6 +107,12 @@ TABLES = {
     ),
     "term_library_lstsq": Table(
         "VALIDATION.md", "python validation/term_library_lstsq.py", _lstsq, refdata=True, slow=True
+    ),
+    "spline_lstsq": Table(
+        "VALIDATION.md", "python validation/spline_lstsq.py", _spline, refdata=True
+    ),
+    "spline_lstsq_means": Table(
+        "VALIDATION.md", "python validation/spline_lstsq.py", _spline_means, refdata=True
     ),
 }
 
