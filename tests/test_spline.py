@@ -444,3 +444,15 @@ def test_parameter_recovery_coverage_spline_family():
     # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
     assert all(h >= 7 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
+
+
+def test_case_files_take_spline_weights_as_lists():
+    from ubet.errors import CaseFileError
+    from ubet.io.tables import parse
+
+    co = parse(Coefficients, {"cl_spline": [1, 2, 3], "cd_spline": [0.5] * 5}, "[coefficients]")
+    assert co.cl_spline == (1.0, 2.0, 3.0) and co.cd_spline == (0.5,) * 5
+    with pytest.raises(CaseFileError, match="cd_spline must be a list of real numbers"):
+        parse(Coefficients, {"cl_spline": [1.0], "cd_spline": [1, "x", 1]}, "[coefficients]")
+    with pytest.raises(CaseFileError, match="got 2 and 1"):
+        parse(Coefficients, {"cl_spline": [1.0], "cd_spline": [1, 1]}, "[coefficients]")

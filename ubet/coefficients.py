@@ -103,8 +103,8 @@ class Coefficients:
     cd_h4: float = 0.0
     cd_h6: float = 0.0
     cd_h8: float = 0.0
-    cl_spline: tuple = ()
-    cd_spline: tuple = ()
+    cl_spline: tuple[float, ...] = ()
+    cd_spline: tuple[float, ...] = ()
     cm_a: float = 1.451
     cm_b: float = 1.256
     c_rot: float | None = None
