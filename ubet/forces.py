@@ -183,8 +183,10 @@ def _tabulated_guess(theta, k, params, xp, n_grid=65):
     w2 = w * w
     v = 1.0 - w
     return v * v * (
-        (1.0 + 2.0 * w) * xp.take_along_axis(phi, i, 1) + w * xp.take_along_axis(slope, i, 1)
-    ) + w2 * ((3.0 - 2.0 * w) * xp.take_along_axis(phi, j, 1) - v * xp.take_along_axis(slope, j, 1))
+        (1.0 + 2.0 * w) * xp.take_along_axis(phi, i, -1) + w * xp.take_along_axis(slope, i, -1)
+    ) + w2 * (
+        (3.0 - 2.0 * w) * xp.take_along_axis(phi, j, -1) - v * xp.take_along_axis(slope, j, -1)
+    )
 
 
 def _small_angle_root(k, cl, cd, xp):

@@ -60,11 +60,11 @@ def cross(a, b):
 
 
 def rows(M):
-    """The rows of a rotation (n_t, 3, 3) as a triple of triples of (n_t,) arrays (a triple of
-    triples is returned as it is)."""
+    """The rows of a rotation (..., n_t, 3, 3) as a triple of triples of (..., n_t) arrays (a
+    triple of triples is returned as it is)."""
     if isinstance(M, tuple):
         return M
-    return tuple(tuple(M[:, i, j] for j in range(3)) for i in range(3))
+    return tuple(tuple(M[..., i, j] for j in range(3)) for i in range(3))
 
 
 def stack_rows(R):
@@ -167,12 +167,19 @@ def span_loads(terms, sk, dr, components, spanwise=None):
     the moment about the span axis [N m] and the power the wing gives the air [W] (minus the
     load times the section velocity relative to the body, the pitching couple times the
     section's rate about its span), each over time.
+
+    The section arrays are (n_span, n_t), or (n_motions, n_span, n_t) for many motions at once
+    (:func:`ubet.sections.motion_loads`), with ``dr`` then (n_motions, 1, 1); the span axis is
+    the second to last either way, and the results are (n_t,) or (n_motions, n_t).
     """
     xp = namespace(*terms[components[0]], sk["v_t"])
     R, r, (e_x, _, e_z), (z_x, _, z_z) = sk["rotation"], sk["r"], sk["e_eta"], sk["e_zeta"]
 
-    def integral(a):
-        return xp.sum(a, axis=0) * dr
+    def integral(a):  # keeps the span axis (length 1), so that it broadcasts with R
+        return xp.sum(a, axis=-2, keepdims=True) * dr
+
+    def over_time(v):
+        return v[..., 0, :]
 
     out = {}
     for comp in components:
@@ -187,11 +194,11 @@ def span_loads(terms, sk, dr, components, spanwise=None):
         M = (rf[2], m_span, -rf[0])  # r y_w x F plus the couple about y_w
         power = dot(rf, sk["v_axis_wing"]) + integral(mx * sk["pitch_rate"])
         out[comp] = {
-            "F": to_body(R, F),
-            "F_wing": F,
-            "M": to_body(R, M),
-            "M_xi": m_span,
-            "P": -power,
+            "F": tuple(over_time(v) for v in to_body(R, F)),
+            "F_wing": tuple(over_time(v) for v in F),
+            "M": tuple(over_time(v) for v in to_body(R, M)),
+            "M_xi": over_time(m_span),
+            "P": over_time(-power),
         }
     return out
 
@@ -200,8 +207,9 @@ def span_loads(terms, sk, dr, components, spanwise=None):
 
 
 def _at_reversal(dpsi):
-    """Samples where the flapping rate is zero to rounding."""
-    scale = np.max(np.abs(dpsi)) if dpsi.size else 0.0
+    """Samples where the flapping rate is zero to rounding (relative to its largest value over
+    the last axis, time: each row of a (n_motions, n_t) array on its own)."""
+    scale = np.max(np.abs(dpsi), axis=-1, keepdims=True) if dpsi.size else 0.0
     return np.abs(dpsi) <= 1e-12 * scale
 
 

@@ -11,6 +11,12 @@ case of a horizontal stroke plane, no deviation and no free stream
 Everything here is written against the array shim (:func:`ubet.backend.namespace`), with vectors
 as triples of arrays (:mod:`ubet.frames`): the same code runs on NumPy, torch (autograd) and
 PyTensor.
+
+Many motions at once (a design sweep's chunk of points, :mod:`ubet.sweep`): every array then has
+a leading axis of motions, the section arrays (n_motions, n_span, n_t), the rotation's rows
+(n_motions, 1, n_t), the element quantities (n_motions, n_span) and the per-motion numbers
+(span, amplitude, density, element width) (n_motions, 1, 1); each motion's loads are those of
+its own call (the thresholds below are taken per motion).
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ __all__ = [
     "section_kinematics",
     "section_loads",
     "motion_loads",
+    "motion_max",
 ]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
@@ -54,6 +61,14 @@ def hover_twist(state) -> Twist:
     return Twist(state.theta_r - 0.5 * np.pi, state.dtheta_r, state.ddtheta_r)
 
 
+def motion_max(x, xp):
+    """The largest value of ``x`` per motion: of the whole array, or of each motion's values
+    where ``x`` has the leading axis of motions (3 dimensions, see the module's docstring)."""
+    if getattr(x, "ndim", 0) == 3:
+        return xp.amax(x, axis=(-2, -1), keepdims=True)
+    return xp.max(x)
+
+
 def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | None = None):
     """Per-element quantities for :func:`section_loads` from the rigid motion.
 
@@ -73,7 +88,7 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     """
     R, dR, ddR = rows(M), rows(dM), rows(ddM)
     (X, Y, Z), (dX, dY, dZ), (ddX, ddY, ddZ) = R, dR, ddR
-    rr = r[:, None]
+    rr = r[..., None]
     xp = namespace(
         Y[0],
         dY[0],
@@ -91,7 +106,7 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
     # direction of motion normal to the span; where the section is at rest, the motion that is
     # starting (and z_w where nothing moves)
     sq = vx * vx + vz * vz
-    at_rest = sq <= 1e-24 * xp.max(sq)
+    at_rest = sq <= 1e-24 * motion_max(sq, xp)
     accelerating = ax * ax + az * az > 0
     mx = xp.where(at_rest, xp.where(accelerating, ax, 0.0), vx)
     mz = xp.where(at_rest, xp.where(accelerating, az, 1.0), vz)
@@ -124,7 +139,7 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
         - (cd * cd) * dot(ddX, Z)
     )
     a_n_axis = side * (sd * ax + cd * az)
-    a_n_pitch = (0.5 * chord - x_f)[:, None] * side * dd_n
+    a_n_pitch = (0.5 * chord - x_f)[..., None] * side * dd_n
     return {
         "theta": xp.arctan2(sin_t, cos_t),
         "sin": sin_t,
@@ -229,7 +244,7 @@ def motion_loads(
     if sk is None:
         sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
     xp = namespace(sk["v_t"], rho, *co.lift_drag_params())
-    c, x_f, r = el.chord[:, None], el.x_f[:, None], el.r[:, None]
+    c, x_f, r = el.chord[..., None], el.x_f[..., None], el.r[..., None]
     k = forces.induced_velocity_factor(c, r, amplitude) if induced_velocity else None
     ratio = mean_chord = None
     if not is_zero(co.c_rot_omega):
@@ -239,13 +254,14 @@ def motion_loads(
         w_span = dot(w, Y)
         w_perp = tuple(a - w_span * y for a, y in zip(w, Y))
         tip_sq = dot(w_perp, w_perp)
-        moving = tip_sq > 1e-24 * xp.max(tip_sq)
+        moving = tip_sq > 1e-24 * motion_max(tip_sq, xp)
         ratio = xp.where(
             moving,
             sk["v_t"] / xp.sqrt(xp.where(moving, tip_sq, 1.0)),
             r / span_length + 0.0 * sk["v_t"],
         )
-        mean_chord = xp.sum(el.chord) / el.chord.shape[0]
+        n_span = el.chord.shape[-1]
+        mean_chord = xp.sum(el.chord, axis=-1)[..., None, None] / n_span
     terms = section_loads(
         sk["theta"],
         sk["sin"],

@@ -35,6 +35,9 @@ from .sections import COMPONENTS, hover_twist, motion_loads, section_kinematics,
 __all__ = [
     "HoverSections",
     "prepare_hover",
+    "HoverBatch",
+    "prepare_hover_batch",
+    "hover_channels",
     "Conditions",
     "Case",
     "Discretisation",
@@ -160,6 +163,9 @@ def wing_loads(
     ``M_xi`` [N m] about the feather axis, ``F_body`` and ``M_pivot`` (body-frame triples, the
     moment about the pivot) and the aerodynamic power ``P`` [W], each over time (n_time,).
     ``sk``: this state's section kinematics where already computed (:class:`HoverSections`).
+    Many cases at once (:class:`HoverBatch`): the arrays with a leading axis of cases, as in
+    :mod:`ubet.sections` (``psi`` (n_cases, 1, n_t), ``theta_r`` (n_cases, n_span, n_t),
+    ``flapping_amplitude`` and ``rho`` (n_cases, 1, 1)), and the loads (n_cases, n_time).
     """
     M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
     loads, _ = motion_loads(
@@ -167,7 +173,7 @@ def wing_loads(
         dM,
         ddM,
         el,
-        el.r[-1] + 0.5 * el.dr,
+        el.r[..., -1:, None] + 0.5 * el.dr,  # R: (1, 1), or (n_motions, 1, 1)
         (0.0, 0.0, 0.0),
         hover_twist(state),
         flapping_amplitude,
@@ -223,8 +229,7 @@ def _hover_state(case: Case):
 def prepare_hover(case: Case) -> HoverSections:
     """The kinematics of ``case`` once (:class:`HoverSections`)."""
     t, el, state, stroke, psi_f = _hover_state(case)
-    M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
-    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, (0.0, 0.0, 0.0), hover_twist(state))
+    sk = _hover_sections(state, el)
     # read-only: the Datasets made from these share their arrays, and every run reads them
     for a in (t, stroke, *(getattr(state, f.name) for f in dataclasses.fields(state))):
         if isinstance(a, np.ndarray):
@@ -241,6 +246,110 @@ def prepare_hover(case: Case) -> HoverSections:
         psi_f,
         sk,
     )
+
+
+def _hover_sections(state: KinematicState, el: SpanElements) -> dict:
+    """The section kinematics of the paper's kinematics (one case, or many stacked)."""
+    M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
+    return section_kinematics(
+        M, dM, ddM, el.r, el.chord, el.x_f, (0.0, 0.0, 0.0), hover_twist(state)
+    )
+
+
+def _per_case(cases, value):
+    """``value(case)`` for each case as an (n_cases, 1) array, computed once per distinct
+    wing and conditions (a sweep's points share them unless they change them)."""
+    memo: dict = {}
+    out = []
+    for c in cases:
+        key = (id(c.wing), id(c.conditions))
+        if key not in memo:
+            memo[key] = value(c)
+        out.append(memo[key])
+    return np.asarray(out, dtype=float)[:, None]
+
+
+@dataclass(frozen=True, eq=False)
+class HoverBatch:
+    """Many hover cases of one discretisation, stacked on a leading axis of cases as in
+    :mod:`ubet.sections`, with their kinematics computed once (:func:`prepare_hover_batch`):
+    each case's times, span elements, kinematic state, stroke sign and flapping amplitude from
+    the same function as :func:`simulate` (``_hover_state``), and the section kinematics of all
+    in one vectorised call. :meth:`channels` runs the forward model of :func:`simulate` on all
+    of them at once (:func:`wing_loads`, :func:`hover_channels`); each case's values are those
+    of its own :func:`simulate` (to rounding: tested to 1e-12)."""
+
+    cases: tuple
+    el: SpanElements  # r, chord, x_f (n_cases, n_span); dr (n_cases, 1, 1)
+    state: KinematicState  # psi and rates (n_cases, 1, n_t); theta_r... (n_cases, n_span, n_t)
+    stroke: np.ndarray  # (n_cases, n_t)
+    psi_f: np.ndarray  # (n_cases, 1, 1)
+    sk: dict
+
+    def channels(self, coefficients: Coefficients | None = None, induced_velocity=None) -> dict:
+        """:func:`hover_channels` of every case, arrays (component, n_cases, n_time).
+        ``coefficients`` and ``induced_velocity`` default to the cases' (which
+        :func:`prepare_hover_batch` checked are the same for all)."""
+        first = self.cases[0]
+        co = first.coefficients if coefficients is None else coefficients
+        iv = first.induced_velocity if induced_velocity is None else induced_velocity
+        rho = _per_case(self.cases, lambda c: c.conditions.density)
+        f = _per_case(self.cases, lambda c: c.conditions.frequency)
+        area = _per_case(self.cases, lambda c: c.wing.area)
+        cbar = _per_case(self.cases, lambda c: c.wing.mean_chord)
+        r2 = _per_case(self.cases, lambda c: c.wing.r2)
+        cg = (
+            _per_case(self.cases, lambda c: c.conditions.cg_y),
+            _per_case(self.cases, lambda c: c.conditions.cg_z),
+        )
+        loads = wing_loads(self.state, self.el, self.psi_f, rho[:, :, None], co, iv, sk=self.sk)
+        U = reference_velocity(self.psi_f[:, :, 0], r2, f)
+        return hover_channels(loads, self.state.dpsi[:, 0, :], self.stroke, rho, U, area, cbar, cg)
+
+    def cycle_means(self, channels, coefficients=None, induced_velocity=None) -> dict:
+        """``{channel: (n_cases,)}``: the cycle means of the totals of :meth:`channels`."""
+        ch = self.channels(coefficients, induced_velocity)
+        return {k: ch[k][0].mean(axis=-1) for k in channels}
+
+
+def prepare_hover_batch(cases) -> HoverBatch:
+    """The kinematics of many hover cases at once (:class:`HoverBatch`); they must share the
+    discretisation, coefficients and induced-velocity switch."""
+    cases = tuple(cases)
+    if not cases:
+        raise UBETError("a batch of hover cases needs at least one case")
+    first = cases[0]
+    for c in cases[1:]:
+        if (
+            c.discretisation != first.discretisation
+            or c.coefficients != first.coefficients
+            or c.induced_velocity != first.induced_velocity
+        ):
+            raise UBETError(
+                f"case {c.name!r} differs from {first.name!r} in its discretisation, "
+                "coefficients or induced_velocity; a batch needs them equal"
+            )
+    parts = [_hover_state(c) for c in cases]
+
+    def stacked(values):
+        a = np.stack(values)
+        return a[:, None, :] if a.ndim == 2 else a  # over time: (n_cases, 1, n_t)
+
+    state = KinematicState(
+        **{
+            f.name: stacked([getattr(p[2], f.name) for p in parts])
+            for f in dataclasses.fields(KinematicState)
+        }
+    )
+    el = SpanElements(
+        r=np.stack([p[1].r for p in parts]),
+        dr=np.array([p[1].dr for p in parts])[:, None, None],
+        chord=np.stack([p[1].chord for p in parts]),
+        x_f=np.stack([p[1].x_f for p in parts]),
+    )
+    stroke = np.stack([p[3] for p in parts])
+    psi_f = np.array([p[4] for p in parts], dtype=float)[:, None, None]
+    return HoverBatch(cases, el, state, stroke, psi_f, _hover_sections(state, el))
 
 
 def _check_sections(sections: HoverSections, case: Case):
@@ -305,6 +414,35 @@ def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True)
     }
 
 
+def hover_channels(loads, dpsi, stroke, rho, U, area, mean_chord, cg) -> dict:
+    """The channels of :func:`simulate` from the loads of :func:`wing_loads`, as arrays
+    (component, ..., n_time) with the total first: wing-frame ``F_zeta``, ``F_eta``, ``M_xi``;
+    ``L``, ``D``, ``M_f`` (Eqs. 18-20); body-frame ``X``, ``Y``, ``Z``; ``M`` about the CG at
+    (y, z) = ``cg``; and ``L_plus``, ``D_plus``, ``Y_plus``, ``Z_plus``, ``M_f_plus``,
+    ``M_plus`` normalised with ``U``, ``area`` S and ``mean_chord`` c_bar. ``dpsi`` and
+    ``stroke`` over time; for many cases at once (n_cases, n_time), with ``rho``, ``U``,
+    ``area``, ``mean_chord`` and ``cg`` (n_cases, 1) arrays or numbers."""
+
+    def stacked(name, axis=None):
+        """(component, ..., n_t), the total first."""
+        per = [loads[c][name] if axis is None else loads[c][name][axis] for c in COMPONENTS]
+        return np.array([np.sum(per, axis=0), *per])
+
+    fz, fe, mxi = stacked("F_zeta"), stacked("F_eta"), stacked("M_xi")
+    L, D, Mf = lift_drag_feather(fz, fe, mxi, reversal_weight(dpsi, stroke))
+    X, Y, Z = (stacked("F_body", i) for i in range(3))
+    # pitching moment about the CG at (y, z) = (cg_y, cg_z), x component (positive nose-down:
+    # a lift behind the CG gives M > 0, the sign of the paper's Table 3)
+    M = moment_about(tuple(stacked("M_pivot", i) for i in range(3)), (X, Y, Z), (0.0, *cg))[0]
+    out = {"F_zeta": fz, "F_eta": fe, "M_xi": mxi, "L": L, "D": D, "M_f": Mf}
+    out.update({"X": X, "Y": Y, "Z": Z, "M": M})
+    for k in ("L", "D", "Y", "Z"):
+        out[k + "_plus"] = normalise(out[k], rho, U, area)
+    for k in ("M_f", "M"):
+        out[k + "_plus"] = normalise(out[k], rho, U, area, mean_chord)
+    return out
+
+
 def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = None) -> xr.Dataset:
     """One wingbeat of ``case`` with NumPy: forces, moments and coefficients per component.
 
@@ -331,26 +469,12 @@ def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = 
         )
 
     comps = ["total", *COMPONENTS]
-
-    def stacked(name, axis=None):
-        """(component, n_t), the total first."""
-        per = [loads[c][name] if axis is None else loads[c][name][axis] for c in COMPONENTS]
-        return np.array([np.sum(per, axis=0), *per])
-
-    fz, fe, mxi = stacked("F_zeta"), stacked("F_eta"), stacked("M_xi")
-    L, D, Mf = lift_drag_feather(fz, fe, mxi, reversal_weight(state.dpsi, stroke))
-    X, Y, Z = (stacked("F_body", i) for i in range(3))
-    # pitching moment about the CG at (y, z) = (cg_y, cg_z), x component (positive nose-down:
-    # a lift behind the CG gives M > 0, the sign of the paper's Table 3)
-    M = moment_about(
-        tuple(stacked("M_pivot", i) for i in range(3)), (X, Y, Z), (0.0, cond.cg_y, cond.cg_z)
-    )[0]
-
     S, cbar, r2 = wing.area, wing.mean_chord, wing.r2
     U = reference_velocity(psi_f, r2, f)
+    ch = hover_channels(loads, state.dpsi, stroke, rho, U, S, cbar, (cond.cg_y, cond.cg_z))
     dims = ("component", "time")
-    forces_ = {"F_zeta": fz, "F_eta": fe, "L": L, "D": D, "X": X, "Y": Y, "Z": Z}
-    moments = {"M_xi": mxi, "M_f": Mf, "M": M}
+    forces_ = {k: ch[k] for k in ("F_zeta", "F_eta", "L", "D", "X", "Y", "Z")}
+    moments = {k: ch[k] for k in ("M_xi", "M_f", "M")}
     long = {
         "F_zeta": "wing-frame force along the flapping axis",
         "F_eta": "wing-frame force normal to the feather axis in the stroke plane",
@@ -371,13 +495,13 @@ def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = 
     for k in ("L", "D", "Y", "Z"):
         data[k + "_plus"] = (
             dims,
-            normalise(forces_[k], rho, U, S),
+            ch[k + "_plus"],
             {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S)"},
         )
     for k in ("M_f", "M"):
         data[k + "_plus"] = (
             dims,
-            normalise(moments[k], rho, U, S, cbar),
+            ch[k + "_plus"],
             {"units": "1", "long_name": f"{k}+ = 2 {k} / (rho U^2 S c_bar)"},
         )
     theta_mean = state.theta_r_stations.mean(axis=0)
