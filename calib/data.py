@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 
 from ubet import simulate
-from ubet.rigid import prepare_rigid, rigid_loads
+from ubet.rigid import prepare_rigid, rigid_channel, rigid_loads
 from ubet.simulate import prepare_hover
 
 from .model import CalibrationCase, CalibrationError
@@ -66,16 +66,7 @@ def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHA
 
     def run(co):
         loads = rigid_loads(sections, density, co, induced_velocity=False)
-        out = {}
-        for ch in channels:
-            if ch == "M_xi":
-                out[ch] = loads["M_xi"][0]
-            elif ch == "P":
-                out[ch] = loads["P_aero"][0]
-            else:
-                var = "F_global" if ch[0] == "F" else "M_global"
-                out[ch] = loads[var][0, :, "xyz".index(ch[1].lower())]
-        return out
+        return {ch: rigid_channel(loads, ch) for ch in channels}
 
     return run
 

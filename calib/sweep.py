@@ -13,7 +13,13 @@ import numpy as np
 from ubet.sweep import SweepError, case_kind
 
 from .data import hover_run, rigid_run
-from .model import posterior_params, posterior_terms, terms_for, unit_responses
+from .model import (
+    posterior_params,
+    posterior_terms,
+    response_matrices,
+    terms_for,
+    unit_responses,
+)
 
 __all__ = ["Bands"]
 
@@ -22,7 +28,8 @@ __all__ = ["Bands"]
 class Bands:
     """Posterior draws as matrices over the linear terms: a draw's cycle mean of a channel is
     ``M @ a0 + MX @ a1`` with a0 the terms' unit-response cycle means (centre of pressure at
-    the leading edge) and a1 their change to the trailing edge (see calib.model)."""
+    the leading edge) and a1 their change to the trailing edge, the rows of
+    :func:`calib.model.response_matrices` of the cycle means (see calib.model)."""
 
     family: str
     terms: tuple  # library terms the posterior was fitted with
@@ -58,7 +65,9 @@ class Bands:
         return cls(family, tuple(terms), M, MX, tuple(quantiles))
 
     def draws_of(self, case, channels) -> np.ndarray:
-        """(draws, channels) cycle means of ``case`` under the posterior draws."""
+        """(draws, channels) cycle means of one ``case`` under the posterior draws, from its
+        own forward runs (:func:`calib.data.hover_run`, :func:`calib.data.rigid_run`): the
+        reference of :meth:`batch_draws`."""
         if case_kind(case) == "hover":
             run = hover_run(case, channels)
         else:
@@ -71,13 +80,20 @@ class Bands:
                 case.n_span,
                 channels,
             )
-        resp = unit_responses(run, self.family, self.terms)
+        return self._draws(lambda co: {ch: np.mean(v) for ch, v in run(co).items()}, channels)
+
+    def batch_draws(self, batch, channels) -> np.ndarray:
+        """(n_cases, draws, channels) cycle means of every case of a batch
+        (:func:`ubet.sweep.prepare_batch`) under the posterior draws: each unit response is
+        one vectorised forward run of all the cases (induced velocity off, as fitted)."""
+        return self._draws(
+            lambda co: batch.cycle_means(channels, co, induced_velocity=False), channels
+        )
+
+    def _draws(self, run, channels):
+        """The draws' cycle means from ``run(Coefficients) -> {channel: cycle means}`` (one
+        number per channel, or an array of cases): ``A0 m + A1 (m x)`` with the response
+        matrices of the unit responses (:func:`calib.model.response_matrices`)."""
         lin = terms_for(self.family, self.terms)
-        out = np.empty((self.M.shape[0], len(channels)))
-        for j, ch in enumerate(channels):
-            a0 = np.array([np.mean(resp[t.name][0][ch]) for t in lin])
-            a1 = np.array(
-                [np.mean(resp[t.name][1][ch]) - a0[i] if t.cp else 0.0 for i, t in enumerate(lin)]
-            )
-            out[:, j] = self.M @ a0 + self.MX @ a1
-        return out
+        mats = response_matrices(unit_responses(run, self.family, self.terms), lin)
+        return np.stack([mats[ch][0] @ self.M.T + mats[ch][1] @ self.MX.T for ch in channels], -1)

@@ -56,6 +56,9 @@ __all__ = [
     "section_kinematics",
     "RigidSections",
     "prepare_rigid",
+    "RigidBatch",
+    "prepare_rigid_batch",
+    "rigid_channel",
     "rigid_loads",
     "simulate_rigid",
     "angular_velocity",
@@ -242,6 +245,11 @@ class RigidSections:
     sk: dict
 
     @property
+    def span(self) -> float:
+        """The wing length R [m]."""
+        return self.wing.span
+
+    @property
     def still_air(self) -> bool:
         """No free stream: the default of ``induced_velocity`` (Eq. (1)-(2) on)."""
         return bool(np.all(self.free_stream_body == 0))
@@ -280,16 +288,9 @@ def prepare_rigid(
 ) -> RigidSections:
     """The coefficient-free part of :func:`simulate_rigid` with these arguments (same meaning),
     to pass to it (``sections=``) or to :func:`rigid_loads` for many coefficient sets."""
-    f = positive(frequency, "flapping frequency f [Hz]", UBETError)
-    t = np.arange(n_time) / (n_time * f) if t is None else np.array(real_array(t, "times t [s]"))
-    t.flags.writeable = False
-    el = wing.elements(n_span)
-    M, dM, ddM = motion.rotation(t, f)
-    resolved = motion.twist if twist is None and hasattr(motion, "twist") else twist
-    if callable(resolved):
-        resolved = resolved(t, f, el.r / wing.span)
-    u_inf = np.asarray(motion.free_stream_body(), dtype=float)
-    amplitude = require_flapping(motion.stroke_amplitude(f))
+    f, t, el, (M, dM, ddM), resolved, u_inf, amplitude = _rigid_motion(
+        motion, wing, frequency, t, n_time, n_span, twist
+    )
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, resolved)
     return RigidSections(
         motion,
@@ -307,6 +308,118 @@ def prepare_rigid(
     )
 
 
+def _rigid_motion(motion, wing, frequency, t, n_time, n_span, twist):
+    """Frequency, times (read-only), span elements, rotation, resolved twist, free stream in
+    the body frame and stroke amplitude of :func:`prepare_rigid`'s arguments."""
+    f = positive(frequency, "flapping frequency f [Hz]", UBETError)
+    t = np.arange(n_time) / (n_time * f) if t is None else np.array(real_array(t, "times t [s]"))
+    t.flags.writeable = False
+    el = wing.elements(n_span)
+    M, dM, ddM = motion.rotation(t, f)
+    resolved = motion.twist if twist is None and hasattr(motion, "twist") else twist
+    if callable(resolved):
+        resolved = resolved(t, f, el.r / wing.span)
+    u_inf = np.asarray(motion.free_stream_body(), dtype=float)
+    amplitude = require_flapping(motion.stroke_amplitude(f))
+    return f, t, el, (M, dM, ddM), resolved, u_inf, amplitude
+
+
+@dataclass(frozen=True, eq=False)
+class RigidBatch:
+    """Many rigid-wing cases (:class:`RigidCase`) of one discretisation, stacked on a leading
+    axis of cases as in :mod:`ubet.sections`, with their kinematics computed once
+    (:func:`prepare_rigid_batch`): each case's rotation, span elements and stroke amplitude
+    from the same function as :func:`prepare_rigid`, the section kinematics of all in one
+    vectorised call. :func:`rigid_loads` takes it in place of :class:`RigidSections` (arrays
+    then (component, n_cases, time[, axis])); each case's loads are those of its own
+    :func:`simulate_case` (to rounding: tested to 1e-12)."""
+
+    cases: tuple
+    elements: SpanElements  # r, chord, x_f (n_cases, n_span); dr (n_cases, 1, 1)
+    span: np.ndarray  # (n_cases, 1, 1)
+    rotation: tuple  # M, dM, ddM (n_cases, 1, n_t, 3, 3)
+    twist: None
+    free_stream_body: np.ndarray  # (3,), the same for every case
+    body_matrix: np.ndarray  # (n_cases, 3, 3)
+    amplitude: np.ndarray  # (n_cases, 1, 1)
+    sk: dict
+
+    @property
+    def still_air(self) -> bool:
+        return bool(np.all(self.free_stream_body == 0))
+
+    def cycle_means(self, channels, coefficients=None, induced_velocity=None) -> dict:
+        """``{channel: (n_cases,)}``: cycle means of the total loads (:func:`rigid_channel`).
+        ``coefficients``, ``induced_velocity``: default the cases' (the same for all)."""
+        first = self.cases[0]
+        co = first.coefficients if coefficients is None else coefficients
+        iv = first.induced_velocity if induced_velocity is None else induced_velocity
+        rho = np.array([c.density for c in self.cases], dtype=float)[:, None, None]
+        loads = _rigid_loads(self, rho, co, iv)
+        return {ch: rigid_channel(loads, ch).mean(axis=-1) for ch in channels}
+
+
+def prepare_rigid_batch(cases) -> RigidBatch:
+    """The kinematics of many rigid-wing cases at once (:class:`RigidBatch`), each on its
+    wingbeat ``case.cycle``. They must share the discretisation, coefficients, induced-velocity
+    switch and free stream, and have no twist."""
+    cases = tuple(cases)
+    if not cases:
+        raise UBETError("a batch of rigid-wing cases needs at least one case")
+    first = cases[0]
+    parts = []
+    for c in cases:
+        if (c.n_time, c.n_span, c.coefficients, c.induced_velocity) != (
+            first.n_time,
+            first.n_span,
+            first.coefficients,
+            first.induced_velocity,
+        ):
+            raise UBETError(
+                f"case {c.name!r} differs from {first.name!r} in its discretisation, "
+                "coefficients or induced_velocity; a batch needs them equal"
+            )
+        p = _rigid_motion(c.motion, c.wing, c.frequency, c.times(), c.n_time, c.n_span, None)
+        if p[4] is not None or not np.array_equal(p[5], parts[0][5] if parts else p[5]):
+            raise UBETError(
+                f"case {c.name!r}: a batch of rigid-wing cases needs untwisted wings and one "
+                "free stream"
+            )
+        parts.append(p)
+    el = SpanElements(
+        r=np.stack([p[2].r for p in parts]),
+        dr=np.array([p[2].dr for p in parts])[:, None, None],
+        chord=np.stack([p[2].chord for p in parts]),
+        x_f=np.stack([p[2].x_f for p in parts]),
+    )
+    M, dM, ddM = (np.stack([p[3][i] for p in parts])[:, None] for i in range(3))
+    u_inf = parts[0][5]
+    sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, None)
+    return RigidBatch(
+        cases,
+        el,
+        np.array([c.wing.span for c in cases], dtype=float)[:, None, None],
+        (M, dM, ddM),
+        None,
+        u_inf,
+        np.stack([np.asarray(c.motion.body_matrix(), dtype=float) for c in cases]),
+        np.array([p[6] for p in parts], dtype=float)[:, None, None],
+        sk,
+    )
+
+
+def rigid_channel(loads, channel):
+    """The total of a rigid-wing channel over time from the arrays of :func:`rigid_loads`:
+    ``Fx``, ``Fy``, ``Fz`` (global force), ``Mx``, ``My``, ``Mz`` (global moment about the
+    pivot), ``M_xi`` (about the span axis) or ``P`` (aerodynamic power)."""
+    if channel == "M_xi":
+        return loads["M_xi"][0]
+    if channel == "P":
+        return loads["P_aero"][0]
+    var = "F_global" if channel[0] == "F" else "M_global"
+    return loads[var][0, ..., "xyz".index(channel[1].lower())]
+
+
 def rigid_loads(
     sections: RigidSections,
     density: float = 1.225,
@@ -318,8 +431,14 @@ def rigid_loads(
     ``P_aero`` (component, time), components ``("total", *COMPONENTS)``; the same values and
     units as the Dataset's variables of those names. ``induced_velocity`` None: on in still
     air (:attr:`RigidSections.still_air`)."""
-    co = coefficients or Coefficients()
     rho = positive(density, "density rho [kg/m^3]", UBETError)
+    return _rigid_loads(sections, rho, coefficients, induced_velocity)
+
+
+def _rigid_loads(sections, rho, coefficients, induced_velocity):
+    """:func:`rigid_loads` of :class:`RigidSections` or a :class:`RigidBatch` (``rho`` then
+    (n_cases, 1, 1)), the density already checked."""
+    co = coefficients or Coefficients()
     if induced_velocity is None:
         induced_velocity = sections.still_air
     M, dM, ddM = sections.rotation
@@ -328,7 +447,7 @@ def rigid_loads(
         dM,
         ddM,
         sections.elements,
-        sections.wing.span,
+        sections.span,
         sections.free_stream_body,
         sections.twist,
         sections.amplitude,
@@ -344,12 +463,12 @@ def rigid_loads(
         return np.array([np.sum(per, 0), *per])
 
     F_b, M_b = stacked("F"), stacked("M")
-    Mg = sections.body_matrix.T
+    Mg = np.swapaxes(sections.body_matrix, -1, -2)  # body -> global (per case in a batch)
     return {
         "F_body": F_b,
         "M_body": M_b,
-        "F_global": F_b @ Mg.T,
-        "M_global": M_b @ Mg.T,
+        "F_global": F_b @ np.swapaxes(Mg, -1, -2),
+        "M_global": M_b @ np.swapaxes(Mg, -1, -2),
         "F_wing": stacked("F_wing"),
         "M_xi": stacked("M_xi", False),
         "P_aero": stacked("P", False),

@@ -256,16 +256,16 @@ def _hover_sections(state: KinematicState, el: SpanElements) -> dict:
     )
 
 
-def _per_case(cases, value):
-    """``value(case)`` for each case as an (n_cases, 1) array, computed once per distinct
-    wing and conditions (a sweep's points share them unless they change them)."""
+def _per_case(cases, part, value):
+    """``value(case.<part>)`` for each case as an (n_cases, 1) array, computed once per distinct
+    ``part`` object (a sweep's points share the base case's wing unless they change it)."""
     memo: dict = {}
     out = []
     for c in cases:
-        key = (id(c.wing), id(c.conditions))
-        if key not in memo:
-            memo[key] = value(c)
-        out.append(memo[key])
+        obj = getattr(c, part)
+        if id(obj) not in memo:
+            memo[id(obj)] = value(obj)
+        out.append(memo[id(obj)])
     return np.asarray(out, dtype=float)[:, None]
 
 
@@ -286,29 +286,36 @@ class HoverBatch:
     psi_f: np.ndarray  # (n_cases, 1, 1)
     sk: dict
 
-    def channels(self, coefficients: Coefficients | None = None, induced_velocity=None) -> dict:
+    def channels(
+        self, coefficients: Coefficients | None = None, induced_velocity=None, engine="numpy"
+    ) -> dict:
         """:func:`hover_channels` of every case, arrays (component, n_cases, n_time).
         ``coefficients`` and ``induced_velocity`` default to the cases' (which
-        :func:`prepare_hover_batch` checked are the same for all)."""
+        :func:`prepare_hover_batch` checked are the same for all); ``engine`` as in
+        :func:`simulate` (NumPy reuses the prepared section kinematics)."""
         first = self.cases[0]
         co = first.coefficients if coefficients is None else coefficients
         iv = first.induced_velocity if induced_velocity is None else induced_velocity
-        rho = _per_case(self.cases, lambda c: c.conditions.density)
-        f = _per_case(self.cases, lambda c: c.conditions.frequency)
-        area = _per_case(self.cases, lambda c: c.wing.area)
-        cbar = _per_case(self.cases, lambda c: c.wing.mean_chord)
-        r2 = _per_case(self.cases, lambda c: c.wing.r2)
+        rho = _per_case(self.cases, "conditions", lambda c: c.density)
+        f = _per_case(self.cases, "conditions", lambda c: c.frequency)
+        area = _per_case(self.cases, "wing", lambda w: w.area)
+        cbar = _per_case(self.cases, "wing", lambda w: w.mean_chord)
+        r2 = _per_case(self.cases, "wing", lambda w: w.r2)
         cg = (
-            _per_case(self.cases, lambda c: c.conditions.cg_y),
-            _per_case(self.cases, lambda c: c.conditions.cg_z),
+            _per_case(self.cases, "conditions", lambda c: c.cg_y),
+            _per_case(self.cases, "conditions", lambda c: c.cg_z),
         )
-        loads = wing_loads(self.state, self.el, self.psi_f, rho[:, :, None], co, iv, sk=self.sk)
+        loads = loads_numpy(
+            self.state, self.el, self.psi_f, rho[:, :, None], co, engine, iv, sk=self.sk
+        )
         U = reference_velocity(self.psi_f[:, :, 0], r2, f)
         return hover_channels(loads, self.state.dpsi[:, 0, :], self.stroke, rho, U, area, cbar, cg)
 
-    def cycle_means(self, channels, coefficients=None, induced_velocity=None) -> dict:
+    def cycle_means(
+        self, channels, coefficients=None, induced_velocity=None, engine="numpy"
+    ) -> dict:
         """``{channel: (n_cases,)}``: the cycle means of the totals of :meth:`channels`."""
-        ch = self.channels(coefficients, induced_velocity)
+        ch = self.channels(coefficients, induced_velocity, engine)
         return {k: ch[k][0].mean(axis=-1) for k in channels}
 
 
@@ -393,18 +400,23 @@ def _on_torch(state: KinematicState, el: SpanElements):
     state = dataclasses.replace(
         state, **{f.name: t(getattr(state, f.name)) for f in dataclasses.fields(state)}
     )
-    el = SpanElements(r=t(el.r), dr=el.dr, chord=t(el.chord), x_f=t(el.x_f))
+    dr = t(el.dr) if isinstance(el.dr, np.ndarray) else el.dr  # a batch's (n_cases, 1, 1)
+    el = SpanElements(r=t(el.r), dr=dr, chord=t(el.chord), x_f=t(el.x_f))
     return state, el
 
 
-def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True):
-    """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine``."""
+def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True, sk=None):
+    """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine`` (``sk``, the
+    section kinematics where already computed, serves NumPy only)."""
     if _engine(engine) == "numpy":
-        return wing_loads(state, el, psi_f, rho, co, induced_velocity)
+        return wing_loads(state, el, psi_f, rho, co, induced_velocity, sk=sk)
     import torch
 
+    def scalar(v):  # a batch's per-case numbers (n_cases, 1, 1) as tensors
+        return torch.from_numpy(np.asarray(v, dtype=float)) if isinstance(v, np.ndarray) else v
+
     with torch.no_grad():
-        out = wing_loads(*_on_torch(state, el), psi_f, rho, co, induced_velocity)
+        out = wing_loads(*_on_torch(state, el), scalar(psi_f), scalar(rho), co, induced_velocity)
     return {
         k: {
             n: tuple(x.numpy() for x in v) if isinstance(v, tuple) else v.numpy()

@@ -30,11 +30,17 @@ station's oscillating part scaled by the same factor; for rigid wings the feathe
 alpha), ``span_scale`` (R times the factor, chord unchanged), ``chord_scale`` (chord and
 feather-axis offset times the factor) and, for rigid wings, ``stroke_plane_deg``.
 
+A chunk's points run through the forward model together (:func:`compute_chunk`): their
+kinematics are stacked on a leading axis and the motion path (:mod:`ubet.sections`) evaluates
+all of them in one vectorised call, with the same physics and values as one
+:func:`ubet.simulate` (or :func:`ubet.rigid.simulate_case`) per point (:func:`cycle_means`),
+the induced velocity included where the base case has it.
+
 With a posterior (``ubet calibrate``'s ``posterior.nc``) each point also gets quantiles of its
 cycle means over the posterior draws of the coefficients (the calibrated model: induced
 velocity off, as it was fitted). Cycle means are linear in the unit responses of
 :func:`calib.model.unit_responses`, so the draws cost one small matrix product per point; the
-unit responses themselves are one forward run per term. Those bands are
+unit responses themselves are one forward run per term for a whole chunk. Those bands are
 :class:`calib.sweep.Bands`, handed to :func:`run_sweep` by its caller (``ubet sweep``): this
 module, like all of ``ubet``, never imports calib.
 
@@ -49,6 +55,7 @@ recomputes only unfinished chunks; a store made by a different sweep is never to
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import itertools
 import json
@@ -72,6 +79,7 @@ __all__ = [
     "sample_points",
     "apply",
     "cycle_means",
+    "prepare_batch",
     "compute_chunk",
     "run_sweep",
     "open_sweep",
@@ -280,7 +288,10 @@ def case_kind(case) -> str:
     return "rigid" if hasattr(case, "motion") else "hover"
 
 
+@functools.lru_cache(maxsize=256)
 def _cycle_mean_and_ptp(series, n=4096):
+    """Cycle mean and peak-to-peak range of a series (remembered: every point of a sweep scales
+    the same series of its base case)."""
     v = series.evaluate(np.arange(n) / n, 1.0)[0]
     return float(np.mean(v)), float(v.max() - v.min())
 
@@ -340,16 +351,19 @@ def apply(case, values: dict, n_time=None, n_span=None):
         from .simulate import Discretisation
 
         kin, cond = case.kinematics, case.conditions
+        angles = {}  # one replace: the Kinematics checks its angles once
         if "stroke_amplitude_deg" in values:
             k = _amplitude_factor(kin.psi, values["stroke_amplitude_deg"], "flapping angle psi")
-            kin = dataclasses.replace(kin, psi=scale_series(kin.psi, k))
+            angles["psi"] = scale_series(kin.psi, k)
         if "rotation_amplitude_deg" in values:
             k = _amplitude_factor(
                 kin.rotation[-1],
                 values["rotation_amplitude_deg"],
                 "rotation angle at the outermost station",
             )
-            kin = dataclasses.replace(kin, rotation=tuple(scale_series(s, k) for s in kin.rotation))
+            angles["rotation"] = tuple(scale_series(s, k) for s in kin.rotation)
+        if angles:
+            kin = dataclasses.replace(kin, **angles)
         cond = dataclasses.replace(
             cond, **{k: values[k] for k in ("frequency", "density") if k in values}
         )
@@ -385,7 +399,8 @@ def apply(case, values: dict, n_time=None, n_span=None):
 # ------------------------------------------------------------------------ one point, a chunk
 def cycle_means(case, channels, engine="numpy") -> np.ndarray:
     """Cycle means of ``channels`` (total of all components) of one case, by the forward model
-    itself (:func:`ubet.simulate` or :func:`ubet.rigid.simulate_case`)."""
+    itself (:func:`ubet.simulate` or :func:`ubet.rigid.simulate_case`): the reference of
+    :func:`compute_chunk`, which gives the same values for many cases at once."""
     if case_kind(case) == "hover":
         from .simulate import simulate
 
@@ -406,10 +421,26 @@ def cycle_means(case, channels, engine="numpy") -> np.ndarray:
     return np.array(out)
 
 
+def prepare_batch(cases):
+    """Many cases of one kind and discretisation as one batch for the forward model:
+    :class:`ubet.simulate.HoverBatch` or :class:`ubet.rigid.RigidBatch`, whose
+    ``cycle_means(channels, coefficients=None, induced_velocity=None)`` gives
+    ``{channel: (n_cases,)}`` in one vectorised call."""
+    if case_kind(cases[0]) == "hover":
+        from .simulate import prepare_hover_batch
+
+        return prepare_hover_batch(cases)
+    from .rigid import prepare_rigid_batch
+
+    return prepare_rigid_batch(cases)
+
+
 def compute_chunk(base, names, points, channels, n_time, n_span, engine="numpy", bands=None):
     """Cycle means (n, channels) of each row of ``points`` (n, parameters) applied to
-    ``base``; with ``bands`` (``calib.sweep.Bands``: ``draws_of(case, channels)`` and
-    ``quantiles``) also their quantiles (n, channels, quantiles). Runs on a worker."""
+    ``base``, all rows in one vectorised forward call (:func:`prepare_batch`; the same values
+    as :func:`cycle_means` of each point, to rounding); with ``bands``
+    (``calib.sweep.Bands``: ``batch_draws(batch, channels)`` and ``quantiles``) also their
+    quantiles (n, channels, quantiles). Runs on a worker."""
     if engine != "numpy":
         try:
             import torch
@@ -417,13 +448,19 @@ def compute_chunk(base, names, points, channels, n_time, n_span, engine="numpy",
             torch.set_num_threads(1)  # one thread per worker: no oversubscription
         except ImportError:
             pass
-    means = np.empty((len(points), len(channels)))
-    q = None if bands is None else np.empty((len(points), len(channels), len(bands.quantiles)))
-    for i, row in enumerate(points):
-        case = apply(base, dict(zip(names, (float(v) for v in row))), n_time, n_span)
-        means[i] = cycle_means(case, channels, engine)
-        if bands is not None:
-            q[i] = np.quantile(bands.draws_of(case, channels), bands.quantiles, axis=0).T
+    cases = [
+        apply(base, dict(zip(names, (float(v) for v in row))), n_time, n_span) for row in points
+    ]
+    batch = prepare_batch(cases)
+    if case_kind(base) == "hover":
+        m = batch.cycle_means(channels, engine=engine)
+    else:
+        m = batch.cycle_means(channels)
+    means = np.stack([m[ch] for ch in channels], -1)
+    q = None
+    if bands is not None:
+        draws = bands.batch_draws(batch, channels)  # (n, draws, channels)
+        q = np.moveaxis(np.quantile(draws, bands.quantiles, axis=1), 0, -1)
     return {"means": means, "quantiles": q}
 
 
