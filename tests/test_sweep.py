@@ -441,3 +441,68 @@ def test_posterior_bands_are_quantiles_of_direct_draws(tmp_path):
         q = np.quantile(np.array(draws), [0.0, 0.5, 1.0], axis=0)
         np.testing.assert_allclose(ds.L_q.values[i], q[:, 0], rtol=1e-9)
         np.testing.assert_allclose(ds.D_q.values[i], q[:, 1], rtol=1e-9)
+
+
+# ----------------------------------------------------------- a chunk in one call = per point
+def _chunk_and_points(base, names, points, channels, n_time, n_span, bands=None):
+    """compute_chunk of ``points`` against cycle_means (and Bands.draws_of) of each point:
+    equal to 1e-12 relative to each channel's largest value over the chunk (a cycle mean near
+    zero, e.g. M_xi of a symmetric stroke, is compared on that scale)."""
+    from ubet.sweep import compute_chunk, cycle_means
+
+    res = compute_chunk(base, names, points, channels, n_time, n_span, "numpy", bands)
+    scale = np.max(np.abs(res["means"]), axis=0)
+    for i, row in enumerate(points):
+        case = apply(base, dict(zip(names, (float(v) for v in row))), n_time, n_span)
+        ref = cycle_means(case, channels, "numpy")
+        assert np.all(np.abs(res["means"][i] - ref) <= 1e-12 * scale + 1e-300), (
+            res["means"][i] - ref
+        )
+        if bands is not None:
+            q = np.quantile(bands.draws_of(case, channels), bands.quantiles, axis=0).T
+            qs = np.max(np.abs(res["quantiles"]), axis=(0, 2))[:, None]
+            assert np.all(np.abs(res["quantiles"][i] - q) <= 1e-12 * qs + 1e-300)
+    return res
+
+
+def test_a_batched_chunk_equals_one_simulation_per_point(tmp_path):
+    """compute_chunk runs a chunk's points in one vectorised call; each point's cycle means
+    (induced velocity on, as the base cases have it) equal its own ubet.simulate /
+    simulate_case to 1e-12, for a hover and a rigid-wing case, points that change the
+    kinematics, the frequency, the density and the planform."""
+    from ubet.sweep import HOVER_CHANNELS, RIGID_CHANNELS
+
+    hover = load_case(CHI0)
+    assert hover.induced_velocity
+    names = ("stroke_amplitude_deg", "rotation_amplitude_deg", "frequency", "span_scale")
+    points = np.array(
+        [[80.0, 70.0, 30.0, 1.0], [130.0, 110.0, 45.0, 0.8], [100.0, 90.0, 38.5, 1.2]]
+    )
+    res = _chunk_and_points(hover, names, points, HOVER_CHANNELS, 200, 20)
+    assert res["means"].shape == (3, len(HOVER_CHANNELS)) and res["quantiles"] is None
+    # the points differ: a batch that mixed them up could not pass the comparison above
+    assert len({round(v, 12) for v in res["means"][:, 0]}) == 3
+
+    case_path = tmp_path / "rigid.toml"
+    case_path.write_text(RIGID)
+    rigid = load_case(case_path)
+    names = ("stroke_plane_deg", "stroke_amplitude_deg", "chord_scale", "density")
+    points = np.array([[-30.0, 90.0, 1.0, 1.2], [0.0, 120.0, 1.5, 1.0], [10.0, 100.0, 0.7, 1.3]])
+    _chunk_and_points(rigid, names, points, RIGID_CHANNELS, 64, 12)
+
+
+def test_batched_bands_equal_the_bands_of_each_point(tmp_path):
+    """With a posterior, the quantiles of a batched chunk (one forward run per unit response
+    for the whole chunk) equal those from each point's own forward runs to 1e-12."""
+    pytest.importorskip("pymc")
+    from calib.sweep import Bands
+
+    synthetic_posterior(tmp_path / "posterior.nc", n_draws=40)
+    bands = Bands.from_posterior(tmp_path / "posterior.nc", quantiles=(0.05, 0.5, 0.95))
+    names = ("stroke_amplitude_deg", "frequency")
+    points = np.array([[90.0, 30.0], [120.0, 42.0]])
+    res = _chunk_and_points(load_case(CHI0), names, points, ("L", "D", "M_f", "Z"), 200, 20, bands)
+    assert res["quantiles"].shape == (2, 4, 3)
+    case_path = tmp_path / "rigid.toml"
+    case_path.write_text(RIGID)
+    _chunk_and_points(load_case(case_path), names, points, ("Fx", "Fz", "Mx", "P"), 64, 12, bands)
