@@ -446,12 +446,16 @@ def test_posterior_bands_are_quantiles_of_direct_draws(tmp_path):
 # ----------------------------------------------------------- a chunk in one call = per point
 def _chunk_and_points(base, names, points, channels, n_time, n_span, bands=None):
     """compute_chunk of ``points`` against cycle_means (and Bands.draws_of) of each point:
-    equal to 1e-12 relative to each channel's largest value over the chunk (a cycle mean near
-    zero, e.g. M_xi of a symmetric stroke, is compared on that scale)."""
-    from ubet.sweep import compute_chunk, cycle_means
+    equal to 1e-12 relative to the largest cycle mean of the chunk in the channel's unit (a
+    cycle mean that is zero to rounding, such as M_xi of the rigid wing here, is compared on
+    the scale of the other moments)."""
+    from ubet.sweep import UNITS, compute_chunk, cycle_means
 
     res = compute_chunk(base, names, points, channels, n_time, n_span, "numpy", bands)
-    scale = np.max(np.abs(res["means"]), axis=0)
+    largest = np.max(np.abs(res["means"]), axis=0)
+    scale = np.array(
+        [max(m for m, c in zip(largest, channels) if UNITS[c] == UNITS[ch]) for ch in channels]
+    )
     for i, row in enumerate(points):
         case = apply(base, dict(zip(names, (float(v) for v in row))), n_time, n_span)
         ref = cycle_means(case, channels, "numpy")
@@ -460,8 +464,7 @@ def _chunk_and_points(base, names, points, channels, n_time, n_span, bands=None)
         )
         if bands is not None:
             q = np.quantile(bands.draws_of(case, channels), bands.quantiles, axis=0).T
-            qs = np.max(np.abs(res["quantiles"]), axis=(0, 2))[:, None]
-            assert np.all(np.abs(res["quantiles"][i] - q) <= 1e-12 * qs + 1e-300)
+            assert np.all(np.abs(res["quantiles"][i] - q) <= 1e-12 * scale[:, None] + 1e-300)
     return res
 
 

@@ -162,11 +162,11 @@ def span_loads(terms, sk, dr, components, spanwise=None):
     The sums are taken in the wing frame, where the feather-axis point is ``r y_w`` (its moment
     arm) and moves with ``r`` times ``sk["v_axis_wing"]``, then turned into the body frame.
     ``spanwise`` (n_span, n_t): a force per unit span along the span axis, added to the
-    translational component. Returns ``{component: {"F", "F_wing", "M", "M_xi", "P"}}``: the
-    force [N] (body and wing frame) and the moment about the pivot [N m] (body frame), triples;
-    the moment about the span axis [N m] and the power the wing gives the air [W] (minus the
-    load times the section velocity relative to the body, the pitching couple times the
-    section's rate about its span), each over time.
+    first of ``components`` (the translational one, or the total). Returns ``{component:
+    {"F", "F_wing", "M", "M_xi", "P"}}``: the force [N] (body and wing frame) and the moment
+    about the pivot [N m] (body frame), triples; the moment about the span axis [N m] and the
+    power the wing gives the air [W] (minus the load times the section velocity relative to
+    the body, the pitching couple times the section's rate about its span), each over time.
 
     The section arrays are (n_span, n_t), or (n_motions, n_span, n_t) for many motions at once
     (:func:`ubet.sections.motion_loads`), with ``dr`` then (n_motions, 1, 1); the span axis is
@@ -185,7 +185,7 @@ def span_loads(terms, sk, dr, components, spanwise=None):
     for comp in components:
         fz, fe, mx = terms[comp]
         f_x, f_z = fe * e_x + fz * z_x, fe * e_z + fz * z_z
-        f_y = spanwise if comp == "translational" else None
+        f_y = spanwise if comp == components[0] else None
         F = (integral(f_x), None if f_y is None else integral(f_y), integral(f_z))
         rf = (integral(r * f_x), None if f_y is None else integral(r * f_y), integral(r * f_z))
         if f_y is None:  # no load along the span

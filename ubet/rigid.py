@@ -355,7 +355,7 @@ class RigidBatch:
         co = first.coefficients if coefficients is None else coefficients
         iv = first.induced_velocity if induced_velocity is None else induced_velocity
         rho = np.array([c.density for c in self.cases], dtype=float)[:, None, None]
-        loads = _rigid_loads(self, rho, co, iv)
+        loads = _rigid_loads(self, rho, co, iv, total_only=True)
         return {ch: rigid_channel(loads, ch).mean(axis=-1) for ch in channels}
 
 
@@ -435,9 +435,10 @@ def rigid_loads(
     return _rigid_loads(sections, rho, coefficients, induced_velocity)
 
 
-def _rigid_loads(sections, rho, coefficients, induced_velocity):
+def _rigid_loads(sections, rho, coefficients, induced_velocity, total_only=False):
     """:func:`rigid_loads` of :class:`RigidSections` or a :class:`RigidBatch` (``rho`` then
-    (n_cases, 1, 1)), the density already checked."""
+    (n_cases, 1, 1)), the density already checked; ``total_only``: the total alone
+    (component axis of length 1, :func:`ubet.sections.motion_loads`)."""
     co = coefficients or Coefficients()
     if induced_velocity is None:
         induced_velocity = sections.still_air
@@ -455,12 +456,14 @@ def _rigid_loads(sections, rho, coefficients, induced_velocity):
         co,
         induced_velocity,
         sk=sections.sk,
+        total_only=total_only,
     )
 
     def stacked(key, vector=True):
-        """(component, time[, axis]) with the total first."""
-        per = [np.stack(loads[c][key], -1) if vector else loads[c][key] for c in COMPONENTS]
-        return np.array([np.sum(per, 0), *per])
+        """(component, time[, axis]) with the total first (alone with ``total_only``)."""
+        comps = ("total",) if total_only else COMPONENTS
+        per = [np.stack(loads[c][key], -1) if vector else loads[c][key] for c in comps]
+        return np.array(per if total_only else [np.sum(per, 0), *per])
 
     F_b, M_b = stacked("F"), stacked("M")
     Mg = np.swapaxes(sections.body_matrix, -1, -2)  # body -> global (per case in a batch)

@@ -230,6 +230,7 @@ def motion_loads(
     co: Coefficients,
     induced_velocity: bool,
     sk=None,
+    total_only: bool = False,
 ):
     """The whole model for one rigid motion: :func:`section_kinematics` -> :func:`section_loads`
     -> :func:`ubet.frames.span_loads`, on any backend.
@@ -240,6 +241,8 @@ def motion_loads(
     stream and twist (:func:`section_kinematics`) where already computed, e.g. once for many
     coefficient sets (:class:`ubet.rigid.RigidSections`); None computes them. Returns
     ``(loads, sk)``: ``{component: {"F", "M", "M_xi", "P"}}`` and the section kinematics.
+    ``total_only``: the components' section loads summed before the span integration, one
+    component ``"total"`` (the same sum to rounding, a third of the integration's work).
     """
     if sk is None:
         sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
@@ -284,4 +287,8 @@ def motion_loads(
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
         spanwise = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
-    return span_loads(terms, sk, el.dr, COMPONENTS, spanwise), sk
+    components = COMPONENTS
+    if total_only:
+        terms = {"total": tuple(sum(terms[c][i] for c in COMPONENTS) for i in range(3))}
+        components = ("total",)
+    return span_loads(terms, sk, el.dr, components, spanwise), sk
