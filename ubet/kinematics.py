@@ -13,6 +13,7 @@ along ``-cos(theta_r) e_eta - sin(theta_r) e_zeta``. The wing moves along +eta (
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -289,36 +290,12 @@ class Kinematics:
     def span_weights(self, r_over_R):
         """Linear map from station angles to theta_r at ``r_over_R``.
 
-        Returns ``(w_root, W)`` with ``theta_r(r) = w_root * root_rotation + W @ theta_stations``.
+        Returns ``(w_root, W)`` with ``theta_r(r) = w_root * root_rotation + W @ theta_stations``
+        (read-only arrays: remembered per stations, root and ``r_over_R``, which the many cases
+        of a sweep share).
         """
-        r_over_R = np.asarray(r_over_R, dtype=float)
-        s = np.asarray(self.stations)
-        n = s.size
-        # nodal values as a linear map E of [root, station_1..n]
-        nodes = [0.0, *s]
-        E = np.eye(n + 1)
-        if self.root_rotation is None:  # root extrapolated from the innermost stations
-            if n == 1:
-                E[0] = E[1]
-            else:
-                p, q = s[0], s[1]
-                E[0] = (q * E[1] - p * E[2]) / (q - p)
-        if s[-1] < 1.0:
-            if len(nodes) == 1 or (n == 1 and self.root_rotation is None):
-                tip = E[-1]
-            else:
-                p, q = nodes[-2], nodes[-1]
-                slope = (1.0 - q) / (q - p)
-                tip = (1.0 + slope) * E[-1] - slope * E[-2]
-            nodes.append(1.0)
-            E = np.vstack([E, tip])
-        nodes = np.asarray(nodes)
-        if nodes.size == 2:  # two nodes: linear
-            B = np.column_stack([np.interp(r_over_R, nodes, row) for row in np.eye(2)])
-        else:
-            B = CubicSpline(nodes, np.eye(nodes.size), bc_type="not-a-knot")(r_over_R)
-        M = B @ E
-        return M[:, 0], M[:, 1:]
+        r = np.array(r_over_R, dtype=float)
+        return _span_weights(self.stations, self.root_rotation is None, r.tobytes(), r.shape)
 
     def evaluate(self, t, frequency: float, r_over_R) -> KinematicState:
         """Angles and their first two time derivatives at times ``t`` [s] and span ``r_over_R``."""
@@ -338,3 +315,40 @@ class Kinematics:
             ddtheta_r=W @ st[:, 2],
             theta_r_stations=st[:, 0],
         )
+
+
+@functools.lru_cache(maxsize=64)
+def _span_weights(stations, free_root, r_bytes, r_shape):
+    """:meth:`Kinematics.span_weights` of the stations, whether the root is free (no
+    ``root_rotation``) and ``r_over_R`` (as bytes and shape, hashable)."""
+    r_over_R = np.frombuffer(r_bytes, dtype=float).reshape(r_shape)
+    s = np.asarray(stations)
+    n = s.size
+    # nodal values as a linear map E of [root, station_1..n]
+    nodes = [0.0, *s]
+    E = np.eye(n + 1)
+    if free_root:  # root extrapolated from the innermost stations
+        if n == 1:
+            E[0] = E[1]
+        else:
+            p, q = s[0], s[1]
+            E[0] = (q * E[1] - p * E[2]) / (q - p)
+    if s[-1] < 1.0:
+        if len(nodes) == 1 or (n == 1 and free_root):
+            tip = E[-1]
+        else:
+            p, q = nodes[-2], nodes[-1]
+            slope = (1.0 - q) / (q - p)
+            tip = (1.0 + slope) * E[-1] - slope * E[-2]
+        nodes.append(1.0)
+        E = np.vstack([E, tip])
+    nodes = np.asarray(nodes)
+    if nodes.size == 2:  # two nodes: linear
+        B = np.column_stack([np.interp(r_over_R, nodes, row) for row in np.eye(2)])
+    else:
+        B = CubicSpline(nodes, np.eye(nodes.size), bc_type="not-a-knot")(r_over_R)
+    M = B @ E
+    w_root, W = M[:, 0], M[:, 1:]
+    w_root.flags.writeable = False
+    W.flags.writeable = False
+    return w_root, W

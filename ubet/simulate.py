@@ -285,6 +285,7 @@ class HoverBatch:
     stroke: np.ndarray  # (n_cases, n_t)
     psi_f: np.ndarray  # (n_cases, 1, 1)
     sk: dict
+    numbers: dict  # (n_cases, 1): density, frequency, area, mean_chord, r2, cg_y, cg_z
 
     def channels(
         self, coefficients: Coefficients | None = None, induced_velocity=None, engine="numpy"
@@ -296,20 +297,15 @@ class HoverBatch:
         first = self.cases[0]
         co = first.coefficients if coefficients is None else coefficients
         iv = first.induced_velocity if induced_velocity is None else induced_velocity
-        rho = _per_case(self.cases, "conditions", lambda c: c.density)
-        f = _per_case(self.cases, "conditions", lambda c: c.frequency)
-        area = _per_case(self.cases, "wing", lambda w: w.area)
-        cbar = _per_case(self.cases, "wing", lambda w: w.mean_chord)
-        r2 = _per_case(self.cases, "wing", lambda w: w.r2)
-        cg = (
-            _per_case(self.cases, "conditions", lambda c: c.cg_y),
-            _per_case(self.cases, "conditions", lambda c: c.cg_z),
-        )
+        n = self.numbers
+        rho, f, r2 = n["density"], n["frequency"], n["r2"]
         loads = loads_numpy(
             self.state, self.el, self.psi_f, rho[:, :, None], co, engine, iv, sk=self.sk
         )
         U = reference_velocity(self.psi_f[:, :, 0], r2, f)
-        return hover_channels(loads, self.state.dpsi[:, 0, :], self.stroke, rho, U, area, cbar, cg)
+        cg = (n["cg_y"], n["cg_z"])
+        dpsi = self.state.dpsi[:, 0, :]
+        return hover_channels(loads, dpsi, self.stroke, rho, U, n["area"], n["mean_chord"], cg)
 
     def cycle_means(
         self, channels, coefficients=None, induced_velocity=None, engine="numpy"
@@ -356,7 +352,17 @@ def prepare_hover_batch(cases) -> HoverBatch:
     )
     stroke = np.stack([p[3] for p in parts])
     psi_f = np.array([p[4] for p in parts], dtype=float)[:, None, None]
-    return HoverBatch(cases, el, state, stroke, psi_f, _hover_sections(state, el))
+    numbers = {
+        k: _per_case(cases, "conditions", lambda c, k=k: getattr(c, k))
+        for k in ("density", "frequency", "cg_y", "cg_z")
+    }
+    numbers.update(
+        {
+            k: _per_case(cases, "wing", lambda w, k=k: getattr(w, k))
+            for k in ("area", "mean_chord", "r2")
+        }
+    )
+    return HoverBatch(cases, el, state, stroke, psi_f, _hover_sections(state, el), numbers)
 
 
 def _check_sections(sections: HoverSections, case: Case):
