@@ -3,12 +3,15 @@
 posterior bands on the cycle means; peak memory (resident set of this process and of the
 workers, sampled every 0.2 s).
 
-    .venv/bin/python benchmarks/bench_sweep.py [--points 400] [--band-points 16]
-        [--posterior FILE] [--draws 1000]
+    .venv/bin/python benchmarks/bench_sweep.py [--points 2048] [--band-points 512]
+        [--chunk 128] [--repeat 3] [--posterior FILE] [--draws 1000] [--workers 1 2]
 
 Without --posterior a synthetic posterior in the form `ubet calibrate` writes is made (the
-fourier family with the paper's terms, 1000 draws). Throughput excludes the cluster start
-(timed separately) and is points per second of wall time; 1e5 points take 1e5 / throughput s.
+fourier family with the paper's terms, 1000 draws). Each chunk of ``--chunk`` points is one
+task and one vectorised forward call (``ubet.sweep.compute_chunk``). Throughput excludes the
+cluster start (timed separately) and is points per second of wall time, the median of
+``--repeat`` sweeps on one warm cluster (each sweep to a new store); 1e5 points take
+1e5 / throughput s.
 """
 
 from __future__ import annotations
@@ -129,7 +132,7 @@ def _warm():
     import ubet.sweep  # noqa: F401
 
 
-def run(spec_path, workers, tmp):
+def run(spec_path, workers, tmp, repeat=1):
     import logging
 
     from dask.distributed import Client, LocalCluster
@@ -147,31 +150,35 @@ def run(spec_path, workers, tmp):
             silence_logs=logging.ERROR,
         )
     t_start = time.perf_counter() - t0
+    walls = []
     try:
         with Client(cluster) as client:  # warm the workers: imports outside the timing
             client.run(_warm)
-        out = Path(tmp) / f"store_{workers}_{spec_path.stem}.zarr"
         with PeakRSS() as mem:
-            t0 = time.perf_counter()
-            run_sweep(
-                spec_path,
-                out,
-                scheduler=cluster.scheduler_address,
-                overwrite=True,
-                progress=False,
-                posterior_bands=sweep_bands,
-            )
-            wall = time.perf_counter() - t0
+            for i in range(repeat):
+                out = Path(tmp) / f"store_{workers}_{spec_path.stem}_{i}.zarr"
+                t0 = time.perf_counter()
+                run_sweep(
+                    spec_path,
+                    out,
+                    scheduler=cluster.scheduler_address,
+                    overwrite=True,
+                    progress=False,
+                    posterior_bands=sweep_bands,
+                )
+                walls.append(time.perf_counter() - t0)
     finally:
         cluster.close()
     from ubet.sweep import open_sweep
 
     n = open_sweep(out).sizes["point"]
+    wall = float(np.median(walls))
     return {
         "workers": workers,
         "points": n,
         "wall_s": wall,
         "points_per_s": n / wall,
+        "points_per_s_each": [n / w for w in walls],
         "cluster_start_s": t_start,
         "peak_rss_mib": mem.peak,
     }
@@ -179,8 +186,10 @@ def run(spec_path, workers, tmp):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=400, help="points without bands")
-    ap.add_argument("--band-points", type=int, default=16, help="points with bands")
+    ap.add_argument("--points", type=int, default=2048, help="points without bands")
+    ap.add_argument("--band-points", type=int, default=512, help="points with bands")
+    ap.add_argument("--chunk", type=int, default=128, help="points per chunk (task)")
+    ap.add_argument("--repeat", type=int, default=3, help="sweeps per setting (median)")
     ap.add_argument("--posterior", help="posterior.nc (default: a synthetic 1000-draw one)")
     ap.add_argument("--draws", type=int, default=1000)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
@@ -195,18 +204,19 @@ def main(argv=None):
     )
     with tempfile.TemporaryDirectory() as tmp:
         post = args.posterior or synthetic_posterior(Path(tmp) / "posterior.nc", args.draws)
-        plain = sweep_file(tmp, args.points, max(args.points // 16, 1))
-        bands = sweep_file(tmp, args.band_points, max(args.band_points // 8, 1), post, args.draws)
+        plain = sweep_file(tmp, args.points, args.chunk)
+        bands = sweep_file(tmp, args.band_points, args.chunk, post, args.draws)
         rows = []
         for w in args.workers:
             for label, spec in (("no bands", plain), (f"{args.draws}-draw bands", bands)):
-                r = run(spec, w, tmp)
+                r = run(spec, w, tmp, args.repeat)
                 r["what"] = label
                 rows.append(r)
                 print(
                     f"{w} worker(s), {label:16s}: {r['points']:5d} points in "
                     f"{r['wall_s']:7.2f} s = {r['points_per_s']:8.2f} points/s "
-                    f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min); cluster start "
+                    f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min; each run "
+                    f"{', '.join(f'{v:.1f}' for v in r['points_per_s_each'])}); cluster start "
                     f"{r['cluster_start_s']:.1f} s; peak RSS {r['peak_rss_mib']:.0f} MiB"
                 )
     print(json.dumps(rows))
