@@ -11,7 +11,8 @@ fourier family with the paper's terms, 1000 draws). Each chunk of ``--chunk`` po
 task and one vectorised forward call (``ubet.sweep.compute_chunk``). Throughput excludes the
 cluster start (timed separately) and is points per second of wall time, the median of
 ``--repeat`` sweeps on one warm cluster (each sweep to a new store); 1e5 points take
-1e5 / throughput s.
+1e5 / throughput s. Beside it, points per second of the workers' own CPU time (summed over
+the workers), which other jobs on the machine change far less than the wall time.
 """
 
 from __future__ import annotations
@@ -150,23 +151,25 @@ def run(spec_path, workers, tmp, repeat=1):
             silence_logs=logging.ERROR,
         )
     t_start = time.perf_counter() - t0
-    walls = []
+    walls, cpus = [], []
     try:
         with Client(cluster) as client:  # warm the workers: imports outside the timing
             client.run(_warm)
-        with PeakRSS() as mem:
-            for i in range(repeat):
-                out = Path(tmp) / f"store_{workers}_{spec_path.stem}_{i}.zarr"
-                t0 = time.perf_counter()
-                run_sweep(
-                    spec_path,
-                    out,
-                    scheduler=cluster.scheduler_address,
-                    overwrite=True,
-                    progress=False,
-                    posterior_bands=sweep_bands,
-                )
-                walls.append(time.perf_counter() - t0)
+            with PeakRSS() as mem:
+                for i in range(repeat):
+                    out = Path(tmp) / f"store_{workers}_{spec_path.stem}_{i}.zarr"
+                    c0 = sum(client.run(time.process_time).values())
+                    t0 = time.perf_counter()
+                    run_sweep(
+                        spec_path,
+                        out,
+                        scheduler=cluster.scheduler_address,
+                        overwrite=True,
+                        progress=False,
+                        posterior_bands=sweep_bands,
+                    )
+                    walls.append(time.perf_counter() - t0)
+                    cpus.append(sum(client.run(time.process_time).values()) - c0)
     finally:
         cluster.close()
     from ubet.sweep import open_sweep
@@ -179,6 +182,8 @@ def run(spec_path, workers, tmp, repeat=1):
         "wall_s": wall,
         "points_per_s": n / wall,
         "points_per_s_each": [n / w for w in walls],
+        # the workers' own CPU time: what a core free of other jobs would give
+        "points_per_worker_cpu_s": n / float(np.median(cpus)),
         "cluster_start_s": t_start,
         "peak_rss_mib": mem.peak,
     }
@@ -216,7 +221,9 @@ def main(argv=None):
                     f"{w} worker(s), {label:16s}: {r['points']:5d} points in "
                     f"{r['wall_s']:7.2f} s = {r['points_per_s']:8.2f} points/s "
                     f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min; each run "
-                    f"{', '.join(f'{v:.1f}' for v in r['points_per_s_each'])}); cluster start "
+                    f"{', '.join(f'{v:.1f}' for v in r['points_per_s_each'])}; "
+                    f"{r['points_per_worker_cpu_s']:.1f} points per worker CPU second); "
+                    "cluster start "
                     f"{r['cluster_start_s']:.1f} s; peak RSS {r['peak_rss_mib']:.0f} MiB"
                 )
     print(json.dumps(rows))

@@ -16,7 +16,9 @@ Many motions at once (a design sweep's chunk of points, :mod:`ubet.sweep`): ever
 a leading axis of motions, the section arrays (n_motions, n_span, n_t), the rotation's rows
 (n_motions, 1, n_t), the element quantities (n_motions, n_span) and the per-motion numbers
 (span, amplitude, density, element width) (n_motions, 1, 1); each motion's loads are those of
-its own call (the thresholds below are taken per motion).
+its own call to rounding (the thresholds below are taken per motion; the induced-velocity
+solve tabulates its starting values over the angles of all the motions, which moves its
+converged roots by rounding only).
 """
 
 from __future__ import annotations

@@ -9,7 +9,8 @@ A sweep file (TOML)::
     sampling = "grid"          # "grid", "sobol" or "lhs" (scipy.stats.qmc, scrambled, seeded)
     n_points = 64              # sobol/lhs only (grid: the product of the parameters' n)
     seed = 0                   # sobol/lhs and the choice of posterior draws
-    chunk_size = 16            # points per task and per Zarr chunk
+    chunk_size = 64            # points per task, per Zarr chunk and per vectorised forward
+                               # call (64-128 are fastest; memory grows ~1.3 MiB per point)
     n_time = 200               # time steps per wingbeat
     n_span = 20                # span elements
     engine = "numpy"           # hover cases: "numpy", "torch" or "auto"
