@@ -47,10 +47,12 @@ def _plausible(R, r, c, xf):
 
 @dataclass(frozen=True)
 class SpanElements:
-    """Midpoints of ``n`` equal span strips: radius r [m], width dr [m], chord c [m], x_f [m]."""
+    """Midpoints of ``n`` equal span strips: radius r [m], width dr [m], chord c [m], x_f [m].
+    Many wings at once (:mod:`ubet.sections`): r, chord, x_f (n_wings, n) and dr
+    (n_wings, 1, 1)."""
 
     r: np.ndarray
-    dr: float
+    dr: float | np.ndarray
     chord: np.ndarray
     x_f: np.ndarray
 

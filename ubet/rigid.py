@@ -367,7 +367,7 @@ def prepare_rigid_batch(cases) -> RigidBatch:
     if not cases:
         raise UBETError("a batch of rigid-wing cases needs at least one case")
     first = cases[0]
-    parts = []
+    parts: list[tuple] = []
     for c in cases:
         if (c.n_time, c.n_span, c.coefficients, c.induced_velocity) != (
             first.n_time,

@@ -289,7 +289,7 @@ def motion_loads(
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
         spanwise = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
-    components = COMPONENTS
+    components: tuple[str, ...] = COMPONENTS
     if total_only:
         terms = {"total": tuple(sum(terms[c][i] for c in COMPONENTS) for i in range(3))}
         components = ("total",)
