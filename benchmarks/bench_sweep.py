@@ -134,22 +134,32 @@ def _warm():
 
 
 def run(spec_path, workers, tmp, repeat=1):
-    import logging
+    from dask.distributed import Client
 
-    from dask.distributed import Client, LocalCluster
-
-    from ubet.sweep import _ThreadEnv, run_sweep
+    from ubet.sweep import run_sweep
     from ubetcli.compose import sweep_bands
 
+    try:  # the cluster run_sweep makes
+        from ubet.sweep import local_cluster
+    except ImportError:  # an older checkout (A/B runs): its LocalCluster settings
+        import logging
+
+        from dask.distributed import LocalCluster
+
+        from ubet.sweep import _ThreadEnv
+
+        def local_cluster(n):
+            with _ThreadEnv():
+                return LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+
     t0 = time.perf_counter()
-    with _ThreadEnv():
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+    cluster = local_cluster(workers)
     t_start = time.perf_counter() - t0
     walls, cpus = [], []
     try:

@@ -83,6 +83,7 @@ __all__ = [
     "prepare_batch",
     "compute_chunk",
     "run_sweep",
+    "local_cluster",
     "open_sweep",
     "HOVER_CHANNELS",
     "RIGID_CHANNELS",
@@ -722,11 +723,33 @@ class _ThreadEnv:
                 os.environ[k] = v
 
 
+def local_cluster(n_workers: int):
+    """A dask.distributed LocalCluster of ``n_workers`` processes with one thread each (and one
+    BLAS/OpenMP thread, :class:`_ThreadEnv`), for :func:`run_sweep`. Its workers keep glibc's
+    own allocator thresholds: dask's nanny sets MALLOC_TRIM_THRESHOLD_, which also fixes the
+    threshold above which arrays are mapped afresh from the system, so that every array of a
+    chunk (megabytes) costs new zeroed pages; measured, that adds a third to a chunk's CPU
+    time."""
+    import logging
+
+    import dask
+    from dask.distributed import LocalCluster
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    with _ThreadEnv(), dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        return LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
+
+
 def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers, bar, hook):
     try:
-        import logging
-
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, as_completed
     except ImportError as err:  # pragma: no cover - depends on the install
         raise SweepError(
             f'sweeps need dask.distributed (pip install -e ".[sweep]"), or '
@@ -736,15 +759,7 @@ def _run_distributed(g, base, points, todo, cs, args, bands, scheduler, workers,
     cluster = None
     try:
         if scheduler is None:
-            n = workers or os.cpu_count() or 1
-            with _ThreadEnv():
-                cluster = LocalCluster(
-                    n_workers=n,
-                    threads_per_worker=1,
-                    processes=True,
-                    dashboard_address=None,
-                    silence_logs=logging.ERROR,
-                )
+            cluster = local_cluster(workers or os.cpu_count() or 1)
             client = Client(cluster)
         else:
             try:
