@@ -509,3 +509,16 @@ def test_batched_bands_equal_the_bands_of_each_point(tmp_path):
     case_path = tmp_path / "rigid.toml"
     case_path.write_text(RIGID)
     _chunk_and_points(load_case(case_path), names, points, ("Fx", "Fz", "Mx", "P"), 64, 12, bands)
+
+
+def test_a_batched_chunk_on_torch_equals_numpy():
+    """engine = "torch" runs the same batched path on torch tensors."""
+    pytest.importorskip("torch")
+    from ubet.sweep import HOVER_CHANNELS, compute_chunk
+
+    names = ("stroke_amplitude_deg", "frequency")
+    points = np.array([[90.0, 30.0], [120.0, 42.0]])
+    base = load_case(CHI0)
+    a = compute_chunk(base, names, points, HOVER_CHANNELS, 200, 20, "numpy")["means"]
+    b = compute_chunk(base, names, points, HOVER_CHANNELS, 200, 20, "torch")["means"]
+    assert np.all(np.abs(b - a) <= 1e-12 * np.abs(a).max(axis=0)), b - a
