@@ -153,6 +153,7 @@ def wing_loads(
     co: Coefficients,
     induced_velocity: bool = True,
     sk=None,
+    total_only: bool = False,
 ):
     """The paper's hover kinematics ``state`` on the one motion path: the rotation of
     :func:`ubet.frames.hover_rotation` with the rotation angle theta_r as twist
@@ -166,6 +167,7 @@ def wing_loads(
     Many cases at once (:class:`HoverBatch`): the arrays with a leading axis of cases, as in
     :mod:`ubet.sections` (``psi`` (n_cases, 1, n_t), ``theta_r`` (n_cases, n_span, n_t),
     ``flapping_amplitude`` and ``rho`` (n_cases, 1, 1)), and the loads (n_cases, n_time).
+    ``total_only``: only the total, ``{"total": loads}`` (:func:`ubet.sections.motion_loads`).
     """
     M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
     loads, _ = motion_loads(
@@ -181,9 +183,10 @@ def wing_loads(
         co,
         induced_velocity,
         sk=sk,
+        total_only=total_only,
     )
     out = {}
-    for name in COMPONENTS:
+    for name in loads:
         f_zeta, _, f_eta = loads[name]["F_wing"]
         out[name] = {
             "F_zeta": f_zeta,
@@ -288,19 +291,32 @@ class HoverBatch:
     numbers: dict  # (n_cases, 1): density, frequency, area, mean_chord, r2, cg_y, cg_z
 
     def channels(
-        self, coefficients: Coefficients | None = None, induced_velocity=None, engine="numpy"
+        self,
+        coefficients: Coefficients | None = None,
+        induced_velocity=None,
+        engine="numpy",
+        total_only=False,
     ) -> dict:
         """:func:`hover_channels` of every case, arrays (component, n_cases, n_time).
         ``coefficients`` and ``induced_velocity`` default to the cases' (which
         :func:`prepare_hover_batch` checked are the same for all); ``engine`` as in
-        :func:`simulate` (NumPy reuses the prepared section kinematics)."""
+        :func:`simulate` (NumPy reuses the prepared section kinematics); ``total_only``: the
+        total alone (a component axis of length 1)."""
         first = self.cases[0]
         co = first.coefficients if coefficients is None else coefficients
         iv = first.induced_velocity if induced_velocity is None else induced_velocity
         n = self.numbers
         rho, f, r2 = n["density"], n["frequency"], n["r2"]
         loads = loads_numpy(
-            self.state, self.el, self.psi_f, rho[:, :, None], co, engine, iv, sk=self.sk
+            self.state,
+            self.el,
+            self.psi_f,
+            rho[:, :, None],
+            co,
+            engine,
+            iv,
+            sk=self.sk,
+            total_only=total_only,
         )
         U = reference_velocity(self.psi_f[:, :, 0], r2, f)
         cg = (n["cg_y"], n["cg_z"])
@@ -311,7 +327,7 @@ class HoverBatch:
         self, channels, coefficients=None, induced_velocity=None, engine="numpy"
     ) -> dict:
         """``{channel: (n_cases,)}``: the cycle means of the totals of :meth:`channels`."""
-        ch = self.channels(coefficients, induced_velocity, engine)
+        ch = self.channels(coefficients, induced_velocity, engine, total_only=True)
         return {k: ch[k][0].mean(axis=-1) for k in channels}
 
 
@@ -411,18 +427,27 @@ def _on_torch(state: KinematicState, el: SpanElements):
     return state, el
 
 
-def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True, sk=None):
+def loads_numpy(
+    state, el, psi_f, rho, co, engine="auto", induced_velocity=True, sk=None, total_only=False
+):
     """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine`` (``sk``, the
     section kinematics where already computed, serves NumPy only)."""
     if _engine(engine) == "numpy":
-        return wing_loads(state, el, psi_f, rho, co, induced_velocity, sk=sk)
+        return wing_loads(state, el, psi_f, rho, co, induced_velocity, sk=sk, total_only=total_only)
     import torch
 
     def scalar(v):  # a batch's per-case numbers (n_cases, 1, 1) as tensors
         return torch.from_numpy(np.asarray(v, dtype=float)) if isinstance(v, np.ndarray) else v
 
     with torch.no_grad():
-        out = wing_loads(*_on_torch(state, el), scalar(psi_f), scalar(rho), co, induced_velocity)
+        out = wing_loads(
+            *_on_torch(state, el),
+            scalar(psi_f),
+            scalar(rho),
+            co,
+            induced_velocity,
+            total_only=total_only,
+        )
     return {
         k: {
             n: tuple(x.numpy() for x in v) if isinstance(v, tuple) else v.numpy()
@@ -434,7 +459,8 @@ def loads_numpy(state, el, psi_f, rho, co, engine="auto", induced_velocity=True,
 
 def hover_channels(loads, dpsi, stroke, rho, U, area, mean_chord, cg) -> dict:
     """The channels of :func:`simulate` from the loads of :func:`wing_loads`, as arrays
-    (component, ..., n_time) with the total first: wing-frame ``F_zeta``, ``F_eta``, ``M_xi``;
+    (component, ..., n_time) with the total first (only the total where ``loads`` has only
+    it, ``total_only``): wing-frame ``F_zeta``, ``F_eta``, ``M_xi``;
     ``L``, ``D``, ``M_f`` (Eqs. 18-20); body-frame ``X``, ``Y``, ``Z``; ``M`` about the CG at
     (y, z) = ``cg``; and ``L_plus``, ``D_plus``, ``Y_plus``, ``Z_plus``, ``M_f_plus``,
     ``M_plus`` normalised with ``U``, ``area`` S and ``mean_chord`` c_bar. ``dpsi`` and
@@ -442,9 +468,10 @@ def hover_channels(loads, dpsi, stroke, rho, U, area, mean_chord, cg) -> dict:
     ``area``, ``mean_chord`` and ``cg`` (n_cases, 1) arrays or numbers."""
 
     def stacked(name, axis=None):
-        """(component, ..., n_t), the total first."""
-        per = [loads[c][name] if axis is None else loads[c][name][axis] for c in COMPONENTS]
-        return np.array([np.sum(per, axis=0), *per])
+        """(component, ..., n_t), the total first (and alone for loads of the total only)."""
+        comps = ("total",) if "total" in loads else COMPONENTS
+        per = [loads[c][name] if axis is None else loads[c][name][axis] for c in comps]
+        return np.array(per if "total" in loads else [np.sum(per, axis=0), *per])
 
     fz, fe, mxi = stacked("F_zeta"), stacked("F_eta"), stacked("M_xi")
     L, D, Mf = lift_drag_feather(fz, fe, mxi, reversal_weight(dpsi, stroke))
