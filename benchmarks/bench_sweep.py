@@ -3,12 +3,16 @@
 posterior bands on the cycle means; peak memory (resident set of this process and of the
 workers, sampled every 0.2 s).
 
-    .venv/bin/python benchmarks/bench_sweep.py [--points 400] [--band-points 16]
-        [--posterior FILE] [--draws 1000]
+    .venv/bin/python benchmarks/bench_sweep.py [--points 2048] [--band-points 512]
+        [--chunk 128] [--repeat 3] [--posterior FILE] [--draws 1000] [--workers 1 2]
 
 Without --posterior a synthetic posterior in the form `ubet calibrate` writes is made (the
-fourier family with the paper's terms, 1000 draws). Throughput excludes the cluster start
-(timed separately) and is points per second of wall time; 1e5 points take 1e5 / throughput s.
+fourier family with the paper's terms, 1000 draws). Each chunk of ``--chunk`` points is one
+task and one vectorised forward call (``ubet.sweep.compute_chunk``). Throughput excludes the
+cluster start (timed separately) and is points per second of wall time, the median of
+``--repeat`` sweeps on one warm cluster (each sweep to a new store); 1e5 points take
+1e5 / throughput s. Beside it, points per second of the workers' own CPU time (summed over
+the workers), which other jobs on the machine change far less than the wall time.
 """
 
 from __future__ import annotations
@@ -129,49 +133,67 @@ def _warm():
     import ubet.sweep  # noqa: F401
 
 
-def run(spec_path, workers, tmp):
-    import logging
+def run(spec_path, workers, tmp, repeat=1):
+    from dask.distributed import Client
 
-    from dask.distributed import Client, LocalCluster
-
-    from ubet.sweep import _ThreadEnv, run_sweep
+    from ubet.sweep import run_sweep
     from ubetcli.compose import sweep_bands
 
+    try:  # the cluster run_sweep makes
+        from ubet.sweep import local_cluster
+    except ImportError:  # an older checkout (A/B runs): its LocalCluster settings
+        import logging
+
+        from dask.distributed import LocalCluster
+
+        from ubet.sweep import _ThreadEnv
+
+        def local_cluster(n):
+            with _ThreadEnv():
+                return LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+
     t0 = time.perf_counter()
-    with _ThreadEnv():
-        cluster = LocalCluster(
-            n_workers=workers,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            silence_logs=logging.ERROR,
-        )
+    cluster = local_cluster(workers)
     t_start = time.perf_counter() - t0
+    walls, cpus = [], []
     try:
         with Client(cluster) as client:  # warm the workers: imports outside the timing
             client.run(_warm)
-        out = Path(tmp) / f"store_{workers}_{spec_path.stem}.zarr"
-        with PeakRSS() as mem:
-            t0 = time.perf_counter()
-            run_sweep(
-                spec_path,
-                out,
-                scheduler=cluster.scheduler_address,
-                overwrite=True,
-                progress=False,
-                posterior_bands=sweep_bands,
-            )
-            wall = time.perf_counter() - t0
+            with PeakRSS() as mem:
+                for i in range(repeat):
+                    out = Path(tmp) / f"store_{workers}_{spec_path.stem}_{i}.zarr"
+                    c0 = sum(client.run(time.process_time).values())
+                    t0 = time.perf_counter()
+                    run_sweep(
+                        spec_path,
+                        out,
+                        scheduler=cluster.scheduler_address,
+                        overwrite=True,
+                        progress=False,
+                        posterior_bands=sweep_bands,
+                    )
+                    walls.append(time.perf_counter() - t0)
+                    cpus.append(sum(client.run(time.process_time).values()) - c0)
     finally:
         cluster.close()
     from ubet.sweep import open_sweep
 
     n = open_sweep(out).sizes["point"]
+    wall = float(np.median(walls))
     return {
         "workers": workers,
         "points": n,
         "wall_s": wall,
         "points_per_s": n / wall,
+        "points_per_s_each": [n / w for w in walls],
+        # the workers' own CPU time: what a core free of other jobs would give
+        "points_per_worker_cpu_s": n / float(np.median(cpus)),
         "cluster_start_s": t_start,
         "peak_rss_mib": mem.peak,
     }
@@ -179,8 +201,10 @@ def run(spec_path, workers, tmp):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=400, help="points without bands")
-    ap.add_argument("--band-points", type=int, default=16, help="points with bands")
+    ap.add_argument("--points", type=int, default=2048, help="points without bands")
+    ap.add_argument("--band-points", type=int, default=512, help="points with bands")
+    ap.add_argument("--chunk", type=int, default=128, help="points per chunk (task)")
+    ap.add_argument("--repeat", type=int, default=3, help="sweeps per setting (median)")
     ap.add_argument("--posterior", help="posterior.nc (default: a synthetic 1000-draw one)")
     ap.add_argument("--draws", type=int, default=1000)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
@@ -195,18 +219,21 @@ def main(argv=None):
     )
     with tempfile.TemporaryDirectory() as tmp:
         post = args.posterior or synthetic_posterior(Path(tmp) / "posterior.nc", args.draws)
-        plain = sweep_file(tmp, args.points, max(args.points // 16, 1))
-        bands = sweep_file(tmp, args.band_points, max(args.band_points // 8, 1), post, args.draws)
+        plain = sweep_file(tmp, args.points, args.chunk)
+        bands = sweep_file(tmp, args.band_points, args.chunk, post, args.draws)
         rows = []
         for w in args.workers:
             for label, spec in (("no bands", plain), (f"{args.draws}-draw bands", bands)):
-                r = run(spec, w, tmp)
+                r = run(spec, w, tmp, args.repeat)
                 r["what"] = label
                 rows.append(r)
                 print(
                     f"{w} worker(s), {label:16s}: {r['points']:5d} points in "
                     f"{r['wall_s']:7.2f} s = {r['points_per_s']:8.2f} points/s "
-                    f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min); cluster start "
+                    f"(1e5 points: {1e5 / r['points_per_s'] / 60:8.1f} min; each run "
+                    f"{', '.join(f'{v:.1f}' for v in r['points_per_s_each'])}; "
+                    f"{r['points_per_worker_cpu_s']:.1f} points per worker CPU second); "
+                    "cluster start "
                     f"{r['cluster_start_s']:.1f} s; peak RSS {r['peak_rss_mib']:.0f} MiB"
                 )
     print(json.dumps(rows))
