@@ -197,18 +197,22 @@ def _scale(channel, q, U, R):
     return q * U if channel == "P" else q * R if channel[0] == "M" else q
 
 
-def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference=True):
-    """A run folder's wingbeat (:class:`ubet.io.runs.ReferenceCase` of
-    :func:`ubet.io.runs.run_case` or :mod:`ubet.io.refcases`) under ``coefficients``: the
-    model channels from ``ref.model(coefficients, induced_velocity=False)`` (the reference's own
-    definitions), the inputs from the same rigid-wing simulation, all normalised (module
-    docstring). ``channels``: a subset of :data:`RUN_CHANNELS`."""
+def _check_run_channels(channels):
     bad = [c for c in channels if c not in RUN_CHANNELS]
     if bad or not channels:
         raise SurrogateError(
             f"unknown run channel {', '.join(bad) or '(none given)'}; valid: "
             f"{', '.join(RUN_CHANNELS)}"
         )
+
+
+def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference=True):
+    """A run folder's wingbeat (:class:`ubet.io.runs.ReferenceCase` of
+    :func:`ubet.io.runs.run_case` or :mod:`ubet.io.refcases`) under ``coefficients``: the
+    model channels from ``ref.model(coefficients, induced_velocity=False)`` (the reference's own
+    definitions), the inputs from the same rigid-wing simulation, all normalised (module
+    docstring). ``channels``: a subset of :data:`RUN_CHANNELS`."""
+    _check_run_channels(channels)
     s = ref.setup
     rc, ds = _rigid(
         s["motion"],
@@ -257,12 +261,7 @@ def from_hover_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_ref
     channel is missing for this run (not in ``ResidualCase.channels``), not zero."""
     from ubet import simulate
 
-    bad = [c for c in channels if c not in RUN_CHANNELS]
-    if bad or not channels:
-        raise SurrogateError(
-            f"unknown run channel {', '.join(bad) or '(none given)'}; valid: "
-            f"{', '.join(RUN_CHANNELS)}"
-        )
+    _check_run_channels(channels)
     s = ref.setup
     if not {"case", "wings", "weight"} <= set(s) or "F_vertical" not in ref.reference:
         raise SurrogateError(

@@ -609,7 +609,7 @@ SURROGATE = (
         (
             'data = "nope.csv"',
             'data = "nope.csv"\n[[case]]\nreference = "hosefly"',
-            '[[case]] #2 reference must be one of bumblebee, housefly, got "hosefly"; did you mean '
+            '[[case]] #2 reference must be one of bumblebee, housefly, robofly, got "hosefly"; did you mean '
             "'housefly'?",
         ),
         (
