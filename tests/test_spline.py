@@ -374,10 +374,13 @@ def _spline_prior_draw(rng, n=6):
 
 @pytest.mark.slow
 def test_parameter_recovery_coverage_spline_family():
-    """10 seeded replicates of the spline family with every library term on a hover case,
+    """7 seeded replicates of the spline family with every library term on a hover case,
     truths drawn from the priors (the weights from their joint prior, random walk included),
     i.i.d. noise of 5% of each channel's sd, fitted with the i.i.d. likelihood: the 94%
-    intervals of the identified parameters cover the truth in about 94% of them."""
+    intervals of the spline weights cover the truth in about 94% of them. The other
+    coefficients are fixed at their truths (their recovery beside flexible curves is
+    tests/test_calib.py's flexible-family test): with all of them free and 10 replicates this
+    test took 408 s of the suite's 15 minutes (quiet machine); the weights are what is new."""
     pytest.importorskip("pymc")
     from conftest import symmetric_kinematics
     from scipy import stats
@@ -400,29 +403,34 @@ def test_parameter_recovery_coverage_spline_family():
     )
     terms = tuple(LIBRARY_TERMS)
     priors = default_priors("spline", terms)
-    hits, n_rep, names, fitter = None, 10, None, None
+    # the coefficients other than the weights: one draw from their priors, fixed for every
+    # replicate (and in the model); the weights: a fresh draw from their joint prior each time
+    rng = np.random.default_rng(2999)
+    others = {}
+    for k, p in priors.items():
+        if k.startswith(("cl_s", "cd_s")):
+            continue
+        if not isinstance(p, Prior):
+            others[k] = float(p)
+        elif p.dist == "normal":
+            others[k] = float(stats.norm(p.params["mu"], p.params["sigma"]).rvs(random_state=rng))
+        else:
+            q = p.params
+            a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
+            others[k] = float(
+                stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"]).rvs(random_state=rng)
+            )
+    spec_priors = {k: others.get(k, p) for k, p in priors.items()}
+    hits, n_rep, names, fitter = None, 7, None, None
     for rep in range(n_rep):
         rng = np.random.default_rng(3000 + rep)
-        truth = {}
-        for k, p in priors.items():
-            if not isinstance(p, Prior):
-                truth[k] = float(p)
-            elif p.dist == "normal":
-                truth[k] = float(
-                    stats.norm(p.params["mu"], p.params["sigma"]).rvs(random_state=rng)
-                )
-            else:
-                q = p.params
-                a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
-                truth[k] = float(
-                    stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"]).rvs(random_state=rng)
-                )
-        truth.update(_spline_prior_draw(rng))
+        truth = {**others, **_spline_prior_draw(rng)}
         case = synthetic_case("rep", run, t, truth, "spline", 0.05, 0.0, rng, terms=terms)
         if fitter is None:  # one model, compiled once; each replicate swaps in its data
             spec = CalibrationSpec(
                 (case,),
                 family="spline",
+                priors=spec_priors,
                 likelihood="iid",
                 terms=terms,
                 draws=150,
@@ -439,10 +447,10 @@ def test_parameter_recovery_coverage_spline_family():
             hits[n] += int(lo <= truth[n] <= hi)
     rates = {n: h / n_rep for n, h in hits.items()}
     print("coverage of the 94% intervals:", rates)
-    assert {"cl_s2", "cd_s3", "rotational_drag", "added_mass_pitch_chordwise"} <= set(names)
+    assert {"cl_s2", "cd_s3"} <= set(names) and not set(names) & set(others), names
     pooled = sum(hits.values()) / (n_rep * len(names))
-    # binomial: 10 draws at p = 0.94 fall below 7 with probability < 0.5%
-    assert all(h >= 7 for h in hits.values()), rates
+    # binomial: 7 draws at p = 0.94 fall below 4 with probability < 0.05% (at most 4: 0.6%)
+    assert all(h >= 4 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
 
 
