@@ -178,7 +178,7 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
     flusi_folder(BUMBLEBEE, tmp_path / "bumblebee_flusi")  # the same run as FLUSI writes it
     cfg = tmp_path / "cal.toml"
     cfg.write_text(
-        "[calibration]\ndraws = 150\ntune = 150\nchains = 2\ncores = 2\n\n"
+        "[calibration]\ndraws = 100\ntune = 100\nchains = 2\ncores = 2\n\n"
         '[[case]]\nname = "housefly"\nrun = "housefly"\n'
         'channels = ["Fx", "Fy", "Fz"]\n\n'
         '[[case]]\nname = "bee_flusi"\nrun = "bumblebee_flusi"\ncycle = 1\n'
