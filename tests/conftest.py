@@ -92,3 +92,17 @@ DICKINSON_PARAMS = dict(
     x_cp_rotational=0.45,
     x_cp_added_mass=0.55,
 )
+
+
+def scipy_prior(p):
+    """The scipy.stats distribution of a :class:`calib.priors.Prior` (normal or truncated normal:
+    the priors the recovery tests draw truths from)."""
+    from scipy import stats
+
+    q = p.params
+    if p.dist == "normal":
+        return stats.norm(q["mu"], q["sigma"])
+    if p.dist == "truncated_normal":
+        a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
+        return stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"])
+    raise AssertionError(p.dist)

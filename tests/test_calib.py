@@ -10,7 +10,13 @@ import pytest
 pytest.importorskip("pymc")
 
 from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
-from conftest import REFDATA, make_case, quarter_ellipse, symmetric_kinematics  # noqa: E402
+from conftest import (  # noqa: E402
+    REFDATA,
+    make_case,
+    quarter_ellipse,
+    scipy_prior,
+    symmetric_kinematics,
+)
 
 from calib.config import load_config  # noqa: E402
 from calib.data import hover_run, rigid_run, synthetic_case  # noqa: E402
@@ -257,7 +263,6 @@ def test_small_fit_has_groups_provenance_and_predicts(tmp_path):
 def test_parameter_recovery_coverage():
     """10 seeded replicates, coefficients drawn from their priors, AR(1) noise: the 94%
     intervals of the identified parameters should cover the truth in about 94% of them."""
-    from scipy import stats
 
     run = rigid_case_run()
     priors = default_priors("dickinson", ())
@@ -283,7 +288,7 @@ def test_parameter_recovery_coverage():
             if not isinstance(p, Prior):  # a fixed parameter keeps its value
                 truth[name] = float(p)
                 continue
-            truth[name] = float(_scipy_prior(p, stats).rvs(random_state=rng))
+            truth[name] = float(scipy_prior(p).rvs(random_state=rng))
         case = synthetic_case("rep", run, T, truth, "dickinson", 0.05, 0.8, rng)
         if fitter is None:  # one model, compiled once; each replicate swaps in its data
             fitter = Fitter(
@@ -355,16 +360,6 @@ def test_fitter_draws_what_fit_draws_and_swaps_only_data():
         fitter.fit(cases=(other,))
     with pytest.raises(CalibrationError, match="must be the fitter's cases"):
         fitter.fit(cases=(dataclasses.replace(b, name="d"),))
-
-
-def _scipy_prior(p, stats):
-    q = p.params
-    if p.dist == "normal":
-        return stats.norm(q["mu"], q["sigma"])
-    if p.dist == "truncated_normal":
-        a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
-        return stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"])
-    raise AssertionError(p.dist)
 
 
 def test_parameters_map_onto_coefficients():
@@ -540,7 +535,6 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
     hover case, truths drawn from the priors (C_D > 0 kept), i.i.d. noise of 5% of each
     channel's sd, fitted with the i.i.d. likelihood: the 94% intervals of the identified
     parameters cover the truth in about 94% of them."""
-    from scipy import stats
 
     from calib.model import to_coefficients  # noqa: F401  (the mapping is tested above)
     from calib.priors import LIBRARY_TERMS
@@ -557,7 +551,7 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
                 n: (
                     float(p)
                     if not isinstance(p, Prior)
-                    else float(_scipy_prior(p, stats).rvs(random_state=rng))
+                    else float(scipy_prior(p).rvs(random_state=rng))
                 )
                 for n, p in priors.items()
             }

@@ -382,8 +382,7 @@ def test_parameter_recovery_coverage_spline_family():
     tests/test_calib.py's flexible-family test): with all of them free and 10 replicates this
     test took 408 s of the suite's 15 minutes (quiet machine); the weights are what is new."""
     pytest.importorskip("pymc")
-    from conftest import symmetric_kinematics
-    from scipy import stats
+    from conftest import scipy_prior, symmetric_kinematics
 
     from calib.data import rigid_run, synthetic_case
     from calib.model import CalibrationSpec, Fitter
@@ -410,16 +409,7 @@ def test_parameter_recovery_coverage_spline_family():
     for k, p in priors.items():
         if k.startswith(("cl_s", "cd_s")):
             continue
-        if not isinstance(p, Prior):
-            others[k] = float(p)
-        elif p.dist == "normal":
-            others[k] = float(stats.norm(p.params["mu"], p.params["sigma"]).rvs(random_state=rng))
-        else:
-            q = p.params
-            a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
-            others[k] = float(
-                stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"]).rvs(random_state=rng)
-            )
+        others[k] = float(p if not isinstance(p, Prior) else scipy_prior(p).rvs(random_state=rng))
     spec_priors = {k: others.get(k, p) for k, p in priors.items()}
     hits, n_rep, names, fitter = None, 7, None, None
     for rep in range(n_rep):
