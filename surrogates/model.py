@@ -285,7 +285,16 @@ class ResidualSurrogate:
 
     def predict_dist(self, X):
         outs = self._members_out(X)
-        return outs.mean(0), np.sqrt(outs.var(0) + self.sigma_aleatoric_**2)
+        with np.errstate(over="ignore", invalid="ignore"):
+            mean = outs.mean(0)
+            sd = np.sqrt(outs.var(0) + self.sigma_aleatoric_**2)
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(sd))):
+            # finite member outputs whose spread overflows (weights of 1e150 and more)
+            raise SurrogateError(
+                "the surrogate's mean or sd is not finite (its members' outputs overflow "
+                "for these inputs)"
+            )
+        return mean, sd
 
     def ood_distance(self, X):
         """(n,) distance of each input to the nearest training input, standardised features,

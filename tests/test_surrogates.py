@@ -170,6 +170,19 @@ def test_bad_inputs_and_extrapolation_warning(data):
         s.predict(far)
 
 
+def test_finite_member_outputs_whose_spread_overflows_fail_in_one_line(data):
+    # the fuzz test's case: a file with a scaler of 1e200 gives finite member outputs whose
+    # variance overflows; predict_dist must say so, not return an infinite sd
+    _, X, y, _ = data
+    s = ResidualSurrogate(random_state=0, **FAST).fit(X, y)
+    s.y_std_ = np.full_like(s.y_std_, 1e200)
+    assert np.all(np.isfinite(s.predict(X)))
+    with pytest.raises(SurrogateError, match="not finite"):
+        s.predict_dist(X)
+    with pytest.raises(SurrogateError, match="not finite"):
+        s.predict_band(X)
+
+
 def test_distance_widens_the_band_and_far_inputs_fall_back(data):
     _, X, y, _ = data
     s = ResidualSurrogate(random_state=0, **FAST).fit(X, y)
