@@ -213,7 +213,8 @@ def lift_drag(
 ):
     """C_L, C_D [-] and their derivatives d/d alpha [1/rad]: Dickinson et al. (1999) plus the
     harmonics of the flexible curves (``cl_h2 .. cl_h8, cd_h2 .. cd_h8`` in the order of
-    :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics cost nothing), plus the spline
+    :data:`LIFT_DRAG_FIELDS`; omitted or exactly 0.0 harmonics, and exactly 0.0 ``cl1`` or
+    ``cd1``, cost nothing), plus the spline
     curves when 2n further weights follow (n - 1 of C_L, n + 1 of C_D:
     :meth:`Coefficients.lift_drag_params`, :func:`spline_curves`).
 
@@ -221,13 +222,20 @@ def lift_drag(
     multiplies alpha in either unit, the shift converts). ``derivatives`` False: the
     derivatives are not computed and returned as None (C_L, C_D unchanged).
     """
-    arg_l = cl_rate * alpha - cl_shift_deg * DEG
-    arg_d = cd_rate * alpha - cd_shift_deg * DEG
-    cl = cl0 + cl1 * xp.sin(arg_l)
-    cd = cd0 - cd1 * xp.cos(arg_d)
-    dcl = dcd = None
-    if derivatives:
-        dcl, dcd = cl1 * cl_rate * xp.cos(arg_l), cd1 * cd_rate * xp.sin(arg_d)
+    zero = 0.0 * alpha
+    cl, cd, dcl, dcd = cl0 + zero, cd0 + zero, zero, zero
+    if not is_zero(cl1):  # exactly 0.0 (e.g. a unit response of another term): no sine
+        arg_l = cl_rate * alpha - cl_shift_deg * DEG
+        cl = cl + cl1 * xp.sin(arg_l)
+        if derivatives:
+            dcl = (cl1 * cl_rate) * xp.cos(arg_l)
+    if not is_zero(cd1):
+        arg_d = cd_rate * alpha - cd_shift_deg * DEG
+        cd = cd - cd1 * xp.cos(arg_d)
+        if derivatives:
+            dcd = (cd1 * cd_rate) * xp.sin(arg_d)
+    if not derivatives:
+        dcl = dcd = None
     n = len(HARMONICS)
     for k, h in zip(HARMONICS, harmonics[:n]):
         if not is_zero(h):
