@@ -33,6 +33,8 @@ __all__ = [
     "reversal_windows",
     "LAGS",
     "channel_label",
+    "HOVER_OUTPUTS",
+    "hover_channel_map",
 ]
 
 CHANNELS = ("L_plus", "D_plus")
@@ -51,6 +53,9 @@ RUN_CHANNELS = (
 )
 #: what a surrogate trained on run folders corrects unless told otherwise
 DEFAULT_RUN_CHANNELS = ("Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_plus")
+#: the normalised channels of a hover result (:func:`ubet.simulate`) that a surrogate-corrected
+#: prediction writes, each corrected where :func:`hover_channel_map` gives it a source
+HOVER_OUTPUTS = ("L_plus", "D_plus", "Z_plus", "Y_plus", "M_f_plus", "M_plus")
 LAGS = tuple(np.round(np.arange(1, 11) * 0.05, 2))  # t/T of the preceding half stroke
 
 
@@ -73,7 +78,8 @@ class ResidualCase:
     ubet: dict
     reference: dict | None
     #: the channels of ``reference`` and ``ubet["total"]`` (L+ and D+ of every case; a run
-    #: folder's all); the components hold L+ and D+ only (they are inputs)
+    #: folder's all; a hover case's total holds its other outputs too, :data:`HOVER_OUTPUTS`);
+    #: the components hold L+ and D+ only (they are inputs)
     channels: tuple = CHANNELS
     #: run constants: ``advance_ratio`` |U_inf| / U and ``reduced_frequency`` pi f c_mean / U
     scalars: dict = field(default_factory=dict)
@@ -100,7 +106,8 @@ def _kin_signals(angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
 def from_hover(case, reference=None, name=None):
     """A hover case (``ubet.simulate.Case``; its coefficients are the calibrated ones) and an
     optional reference ``{"L": ..., "D": ...}`` [N] on the case's time grid (normalised here,
-    like :func:`from_rigid`)."""
+    like :func:`from_rigid`). Its channels are L+ and D+; ``ubet["total"]`` also holds every
+    channel of :data:`HOVER_OUTPUTS` (what a corrected prediction writes)."""
     from ubet import simulate
 
     ds = simulate(case, engine="numpy")
@@ -127,6 +134,7 @@ def from_hover(case, reference=None, name=None):
     ubet = {
         str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS} for c in ds.component.values
     }
+    ubet["total"].update({ch: ds[ch].sel(component="total").values for ch in HOVER_OUTPUTS})
     ref = None
     if reference is not None:
         q = reference_force(case.conditions.density, ds.attrs["U_m_s"], case.wing.area)
@@ -311,6 +319,63 @@ def from_hover_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_ref
 def channel_label(channel):
     """``Fx_plus`` -> ``Fx+`` (the CSV name)."""
     return channel.replace("_plus", "+")
+
+
+#: why a surrogate channel has no counterpart in a hover case (:func:`hover_channel_map`)
+_NOT_HOVER = {
+    "Fx_plus": "a run folder's global-frame force of its right wing in FLUSI's axes (x forward, "
+    "y left); a hover case's horizontal forces are X (left) and Y (backward) of the paper's "
+    "one wing, and no mapping between the two frames is defined",
+    "Mx_plus": "a moment about a run folder's wing pivot in FLUSI's global axes over q R; a hover "
+    "case's M+ is about the CG over q c_bar",
+    "M_xi_plus": "a run folder's moment about its right wing's span axis over q R (its sign is "
+    "the wing side's); a hover case's M_f+ is stroke * M_xi over q c_bar",
+    "P_plus": "a hover result has no power channel",
+}
+_NOT_HOVER["Fy_plus"] = _NOT_HOVER["Fx_plus"]
+_NOT_HOVER["My_plus"] = _NOT_HOVER["Mz_plus"] = _NOT_HOVER["Mx_plus"]
+
+
+def hover_channel_map(channels):
+    """How a surrogate of ``channels`` applies to a hover case, the one place it is decided:
+    ``(source, unused)``, ``source`` every channel of :data:`HOVER_OUTPUTS` -> the surrogate
+    channel whose correction it takes (None: none), ``unused`` each surrogate channel no
+    output takes -> why. The same quantities only:
+
+    - L+ and D+: the paper's lift and drag (Eqs. 18-20) of a hover case are a run folder's
+      stroke-plane loads (:func:`ubet.frames.stroke_plane_loads`: the force along the stroke
+      plane's normal and against the span axis' motion in it), both over q;
+    - Z+: the hover kinematics turn the wing's zeta axis onto the body's vertical
+      (:func:`ubet.frames.hover_rotation`: x_w = z), so the vertical force Z is the lift
+      F_zeta: Z+ = L+, one force, corrected by the same channel as L+; that is the surrogate's
+      L+, else its Fz+ (a run folder's global vertical force, the robofly's measured force,
+      :func:`from_hover_run`); where both are there Fz+ is unused (its definition matches a
+      hover case only through that identity, L+'s by construction);
+    - Y+, M_f+ and M+: no surrogate channel is the same quantity (``_NOT_HOVER``).
+    """
+    have = list(channels)
+    vertical = next((c for c in ("L_plus", "Fz_plus") if c in have), None)
+    source = {ch: None for ch in HOVER_OUTPUTS}
+    source.update(
+        {
+            "L_plus": vertical,
+            "Z_plus": vertical,
+            "D_plus": "D_plus" if "D_plus" in have else None,
+        }
+    )
+    used = set(source.values())
+    unused = {}
+    for ch in have:
+        if ch in used:
+            continue
+        if ch == "Fz_plus":
+            unused[ch] = (
+                "a hover case's vertical force is its lift (Z+ = L+: horizontal stroke plane), "
+                "corrected once, by the surrogate's L+"
+            )
+        else:
+            unused[ch] = _NOT_HOVER.get(ch, "not a channel of a hover case")
+    return source, unused
 
 
 def _check_ref(reference, t, channels=CHANNELS):

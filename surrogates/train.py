@@ -61,12 +61,15 @@ from .features import (
     CHANNELS,
     DEFAULT_RUN_CHANNELS,
     FEATURE_NAMES,
+    HOVER_OUTPUTS,
     RUN_CHANNELS,
     SurrogateError,
+    channel_label,
     features,
     from_hover,
     from_hover_run,
     from_run,
+    hover_channel_map,
 )
 from .model import LEVEL, ResidualSurrogate
 
@@ -78,6 +81,8 @@ __all__ = [
     "corrected",
     "correct",
     "corrected_run",
+    "corrected_hover",
+    "hover_sources",
     "surrogate_coefficients",
     "HYPER",
     "SurrogateConfig",
@@ -597,8 +602,9 @@ def correct(rc, surrogate: ResidualSurrogate):
     over the wingbeat (the cycle means stay the calibrated physics'); where the inputs lie
     beyond the calibrated range the correction tapers off and the band becomes calibrated
     UBET's own (``info["weight"]`` 0: fallback), and so it is for a channel whose gate is off
-    (``info["gate"][channel]`` False: the correction did not help it on held-out runs)."""
-    names = surrogate.channels_ or list(CHANNELS)
+    (``info["gate"][channel]`` False: the correction did not help it on held-out runs);
+    ``info["status"][channel]`` says in words which of these a channel is."""
+    names = getattr(surrogate, "channels_", None) or list(CHANNELS)
     chans = [c for c in names if c in rc.ubet["total"]]
     if not chans:
         raise SurrogateError(
@@ -628,6 +634,7 @@ def correct(rc, surrogate: ResidualSurrogate):
         "gate": {ch: bool(b["gate"][names.index(ch)]) for ch in chans},
         "notes": [],
     }
+    info["status"] = {ch: _status(info["gate"][ch], w) for ch in chans}
     off = [ch for ch in chans if not info["gate"][ch]]
     if off:
         info["notes"].append(
@@ -653,16 +660,103 @@ def correct(rc, surrogate: ResidualSurrogate):
     return out, info
 
 
+def _status(gate, weight):
+    """A corrected channel's status in words (:func:`correct`): its gate and the weights."""
+    fallback = "calibrated UBET with its fallback band"
+    if not gate:
+        return f"not corrected ({fallback}): the correction did not help on held-out runs"
+    if np.all(weight == 0):
+        return f"not corrected ({fallback}): every input lies beyond the calibrated range"
+    if np.any(weight < 1):
+        return (
+            f"corrected, tapering to {fallback} on the {np.mean(weight < 1):.0%} of the "
+            "samples beyond the calibrated range"
+        )
+    return "corrected"
+
+
 def corrected(case, surrogate: ResidualSurrogate):
-    """Surrogate-corrected L+ and D+ of a hover case: ``{channel: (ubet, corrected, sd)}``
-    (the surrogate's calibrated coefficients where it holds them, else the case's)."""
-    case = dataclasses.replace(
+    """Surrogate-corrected channels of a hover case: ``{channel: (ubet, corrected, sd)}`` for
+    each channel of :func:`corrected_hover` that a surrogate channel corrects (or falls back
+    for, with its band)."""
+    out, _ = corrected_hover(case, surrogate)
+    return {ch: (v["ubet"], v["corrected"], v["sd"]) for ch, v in out.items() if "sd" in v}
+
+
+def hover_sources(surrogate: ResidualSurrogate):
+    """``(source, unused, used)`` of :func:`surrogates.features.hover_channel_map` for the
+    surrogate's channels, ``used`` the surrogate channels some hover channel takes; a
+    surrogate none of whose channels applies to a hover case fails in one line naming them
+    and why (``ubet predict`` asks before simulating)."""
+    names = list(getattr(surrogate, "channels_", None) or CHANNELS)
+    source, unused = hover_channel_map(names)
+    used = [c for c in dict.fromkeys(source.values()) if c is not None]
+    if not used:
+        why = "; ".join(f"{channel_label(c)}: {unused[c]}" for c in names)
+        raise SurrogateError(
+            f"none of the surrogate's channels applies to a hover case (L+, D+, Z+ from L+ or "
+            f"Fz+): {why}"
+        )
+    return source, unused, used
+
+
+def corrected_hover(case, surrogate: ResidualSurrogate):
+    """Every channel of a hover case (:data:`surrogates.features.HOVER_OUTPUTS`: L+ D+ Z+ Y+
+    M_f+ M+) with the surrogate's correction where one of its channels is the same quantity
+    (:func:`surrogates.features.hover_channel_map`), on the surrogate's calibrated
+    coefficients where it holds them (else the case's), induced velocity off: ``(out,
+    info)``. A channel with a source: ``dict(ubet, corrected, sd, lo, hi, source)``, its
+    source's zero-mean correction, sd and band (:func:`correct`: gate, taper and fallback
+    band included) on its own UBET value; one without: ``dict(ubet)``, calibrated UBET alone.
+    ``info``: as :func:`correct`'s, with ``status`` for every channel, ``unused`` (surrogate
+    channel -> why no hover channel takes it) and notes saying both. A surrogate none of
+    whose channels applies fails in one line naming them."""
+    source, unused, used = hover_sources(surrogate)
+    hover = dataclasses.replace(
         case,
         induced_velocity=False,
         coefficients=surrogate_coefficients(surrogate, case.coefficients),
     )
-    out, _ = correct(from_hover(case), surrogate)
-    return {ch: (v["ubet"], v["corrected"], v["sd"]) for ch, v in out.items()}
+    rc = from_hover(hover)
+    total = rc.ubet["total"]
+    # L+ and D+ (the inputs' history) and the source channels under the surrogate's names
+    # (Fz+: the hover case's vertical force); correct() corrects those of the surrogate's
+    named = {c: total["Z_plus" if c == "Fz_plus" else c] for c in ("L_plus", "D_plus", *used)}
+    fixed, info = correct(
+        dataclasses.replace(rc, ubet={**rc.ubet, "total": named}, channels=tuple(used)),
+        surrogate,
+    )
+    out, status = {}, {}
+    for ch in HOVER_OUTPUTS:
+        base, src = total[ch], source[ch]
+        if src is None:
+            out[ch] = {"ubet": base}
+            status[ch] = "not corrected (calibrated UBET alone, no band): no surrogate channel"
+            continue
+        o = fixed[src]
+        value = base + (o["corrected"] - o["ubet"])
+        half = o["hi"] - o["corrected"]
+        out[ch] = {
+            "ubet": base,
+            "corrected": value,
+            "sd": o["sd"],
+            "lo": value - half,
+            "hi": value + half,
+            "source": src,
+        }
+        by = "" if src == ch else f" (by the surrogate's {channel_label(src)})"
+        status[ch] = info["status"][src] + by
+    bare = [channel_label(c) for c in HOVER_OUTPUTS if source[c] is None]
+    if bare:
+        info["notes"].append(
+            f"not corrected: {', '.join(bare)} (no channel of the surrogate is the same "
+            "quantity): calibrated UBET alone, without a band"
+        )
+    for why in dict.fromkeys(unused.values()):
+        chans = ", ".join(channel_label(c) for c, w in unused.items() if w == why)
+        info["notes"].append(f"the surrogate's {chans} not applied to a hover case: {why}")
+    info["status"], info["unused"] = status, unused
+    return out, info
 
 
 def corrected_run(ref, surrogate: ResidualSurrogate):
@@ -671,7 +765,7 @@ def corrected_run(ref, surrogate: ResidualSurrogate):
     from ubet import Coefficients
 
     co = surrogate_coefficients(surrogate, Coefficients())
-    chans = [c for c in (surrogate.channels_ or ()) if c in RUN_CHANNELS]
+    chans = [c for c in (getattr(surrogate, "channels_", None) or ()) if c in RUN_CHANNELS]
     if not chans:
         raise SurrogateError(
             "this surrogate corrects hover channels (L+, D+) only; train it on "

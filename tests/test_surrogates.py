@@ -15,6 +15,7 @@ import ubet  # noqa: E402
 from surrogates.features import (  # noqa: E402
     CHANNELS,
     FEATURE_NAMES,
+    HOVER_OUTPUTS,
     SurrogateError,
     features,
     from_hover,
@@ -45,7 +46,7 @@ def data():
 def test_inputs_shapes_and_windows(data):
     rc, X, y, win = data
     assert X.shape == (rc.t_over_T.size, len(FEATURE_NAMES))
-    assert set(rc.ubet["total"]) == set(CHANNELS)
+    assert rc.channels == CHANNELS and set(rc.ubet["total"]) == set(CHANNELS) | set(HOVER_OUTPUTS)
     # two reversals per wingbeat, 0.1 T window each
     assert win.mean() == pytest.approx(0.2, abs=0.03)
     with pytest.raises(SurrogateError, match="no reference"):
@@ -376,7 +377,7 @@ refdata = "{REFDATA}"
     case = load_case(PAPER_DATA / "chi_0.toml")
     with pytest.warns(ExtrapolationWarning):  # a KUBeetle is far from the WABBIT insects
         out = corrected(case, sur)
-    assert set(out) == {"L_plus", "D_plus"}
+    assert set(out) == {"L_plus", "D_plus", "Z_plus"}  # Z+ = L+: the vertical force
     base, value, sd = out["L_plus"]
     assert base.shape == value.shape == sd.shape and np.all(sd > 0)
     assert abs(np.mean(value - base)) < 1e-9 * np.max(np.abs(base))  # zero-mean correction
@@ -604,3 +605,187 @@ group = "housefly"
     assert runs[0][0].name == "robofly" and runs[0][0].channels == ("Fz_plus", "L_plus")
     assert runs[1][0].channels == opts["channels"]
     assert [t.group for t in load_surrogate_config(cfg).case] == [None, "housefly"]
+
+
+# ------------------------------------------------------------- hover case files, every channel
+def _hover_case_file(folder):
+    """The paper's chi = 0 case (package data) at 100 x 20 samples, as a user's case file."""
+    from conftest import PAPER_DATA
+
+    path = folder / "chi_0_small.toml"
+    text = (PAPER_DATA / "chi_0.toml").read_text()
+    assert "[numerics]" not in text
+    path.write_text(text + "\n[numerics]\nn_time = 100\nn_span = 20\n")
+    return path
+
+
+def _hover_surrogate(case, channels, gate=None):
+    """A small surrogate of ``channels`` fitted on the inputs of ``case`` itself (as
+    ``ubet predict`` builds them: induced velocity off), with a stored band: q 1.5, fallback
+    half width 2 x 0.3, a calibrated range far beyond these inputs, ``gate``."""
+    from ubet.io import load_case
+
+    case = load_case(case)
+    X = features(from_hover(dataclasses.replace(case, induced_velocity=False)))
+    since = X[:, FEATURE_NAMES.index("since_reversal")]
+    y = np.column_stack([np.sin(2 * np.pi * (j + 1) * since) for j in range(len(channels))])
+    sur = ResidualSurrogate(random_state=0, hidden=(8,), n_members=1, max_epochs=40, patience=10)
+    sur.fit(X, y)
+    sur.channels_, sur.feature_names_ = list(channels), list(FEATURE_NAMES)
+    k = len(channels)
+    sur.set_band([1.5] * k, [2.0] * k, [0.3] * k, 1e3, 2e3, 100, gate)
+    return case, sur
+
+
+@pytest.fixture(scope="module")
+def hover_surrogate(tmp_path_factory):
+    """A hover case file and a surrogate trained on run-folder channels: Fx+ (no hover
+    counterpart), L+ (gate on), D+ (gate off: fallback band), P+ (a hover result has none)."""
+    folder = tmp_path_factory.mktemp("hover_surrogate")
+    path = _hover_case_file(folder)
+    case, sur = _hover_surrogate(path, ("Fx_plus", "L_plus", "D_plus", "P_plus"), [1, 1, 0, 1])
+    return path, case, sur, sur.save(folder / "s.npz")
+
+
+def test_a_hover_case_gets_every_channel_corrected_or_said_not_to_be(hover_surrogate):
+    """Every channel of the hover result: L+ corrected, Z+ (= L+, the one vertical force)
+    with the same correction and band, D+ gated off (calibrated UBET with its fallback band),
+    Y+ M_f+ M+ calibrated UBET alone and said so; Fx+ and P+ named as not applied."""
+    from surrogates.train import corrected, corrected_hover
+
+    _, case, sur, _ = hover_surrogate
+    out, info = corrected_hover(case, sur)
+    assert tuple(out) == HOVER_OUTPUTS
+    for ch in ("L_plus", "Z_plus", "D_plus"):
+        v = out[ch]
+        assert all(np.all(np.isfinite(v[k])) for k in ("ubet", "corrected", "sd", "lo", "hi"))
+        assert np.all(v["sd"] > 0) and np.all(v["lo"] < v["corrected"])
+        assert np.all(v["corrected"] < v["hi"])
+        assert abs(np.mean(v["corrected"] - v["ubet"])) < 1e-12  # zero mean over a wingbeat
+    L, Z, D = out["L_plus"], out["Z_plus"], out["D_plus"]
+    np.testing.assert_allclose(Z["ubet"], L["ubet"], rtol=0, atol=1e-12 * np.ptp(L["ubet"]))
+    np.testing.assert_allclose(Z["corrected"] - Z["ubet"], L["corrected"] - L["ubet"])
+    np.testing.assert_array_equal(Z["sd"], L["sd"])
+    assert Z["source"] == L["source"] == "L_plus" and np.std(L["corrected"] - L["ubet"]) > 0
+    np.testing.assert_array_equal(D["corrected"], D["ubet"])  # gate off
+    np.testing.assert_allclose(D["hi"] - D["corrected"], 0.6)  # the fallback band
+    st = info["status"]
+    assert st["L_plus"] == "corrected" and st["Z_plus"] == "corrected (by the surrogate's L+)"
+    assert st["D_plus"].startswith("not corrected (calibrated UBET with its fallback band)")
+    for ch in ("Y_plus", "M_f_plus", "M_plus"):
+        assert set(out[ch]) == {"ubet"} and st[ch].startswith("not corrected")
+    assert set(info["unused"]) == {"Fx_plus", "P_plus"}
+    notes = " | ".join(info["notes"])
+    assert "not corrected: Y+, M_f+, M+" in notes and "Fx+ not applied" in notes
+    assert "P+ not applied to a hover case: a hover result has no power channel" in notes
+    assert set(corrected(case, sur)) == {"L_plus", "Z_plus", "D_plus"}
+    assert case.induced_velocity  # the case as loaded, not modified
+
+
+def test_hover_channel_map_takes_the_same_quantities_only():
+    """L+ and Z+ (the one vertical force of a hover case) from the surrogate's L+, else its
+    Fz+; D+ from D+; nothing else (every surrogate channel no output takes is named)."""
+    from surrogates.features import RUN_CHANNELS, hover_channel_map
+
+    src, unused = hover_channel_map(RUN_CHANNELS)
+    assert src == dict.fromkeys(HOVER_OUTPUTS) | {
+        "L_plus": "L_plus",
+        "Z_plus": "L_plus",
+        "D_plus": "D_plus",
+    }
+    assert set(unused) == set(RUN_CHANNELS) - {"L_plus", "D_plus"}
+    assert "corrected once, by the surrogate's L+" in unused["Fz_plus"]
+    src, unused = hover_channel_map(("Fz_plus", "Mx_plus"))
+    assert src["L_plus"] == src["Z_plus"] == "Fz_plus" and src["D_plus"] is None
+    assert set(unused) == {"Mx_plus"} and "about the CG" in unused["Mx_plus"]
+    src, unused = hover_channel_map(CHANNELS)  # a surrogate of hover case files
+    assert src["Z_plus"] == "L_plus" and unused == {}
+
+
+def test_the_hover_channels_the_map_takes_are_the_run_folders_definitions(hover_surrogate):
+    """What :func:`hover_channel_map` rests on, computed: a hover case's L and D are the
+    stroke-plane loads of the same motion as a rigid wing (ubet.frames.stroke_plane_loads, the
+    run folders' definition), and its vertical force Z is its lift L."""
+    from ubet import simulate
+    from ubet.frames import stroke_plane_loads
+    from ubet.rigid import HoverMotion, simulate_rigid
+
+    _, case, _, _ = hover_surrogate
+    a = simulate(case, engine="numpy").sel(component="total")
+    motion = HoverMotion(case.kinematics)
+    f = case.conditions.frequency
+    b = simulate_rigid(
+        motion,
+        case.wing,
+        f,
+        case.conditions.density,
+        case.coefficients,
+        n_time=case.discretisation.n_time,
+        n_span=case.discretisation.n_span,
+    ).sel(component="total")
+    sp = stroke_plane_loads(motion, a.time.values, f, b.F_body.values, b.M_body.values)
+    for ch in ("L", "D"):
+        ref = a[ch].values
+        np.testing.assert_allclose(sp[ch], ref, rtol=0, atol=1e-12 * np.max(np.abs(ref)))
+    np.testing.assert_allclose(a.Z.values, a.L.values, rtol=0, atol=1e-12 * np.ptp(a.L.values))
+
+
+def test_ubet_predict_writes_every_hover_channel_and_never_overwrites(hover_surrogate, tmp_path):
+    """``ubet predict CASE --surrogate S``: corrected.csv with every channel of the hover
+    result (corrected ones with sd and 94% band, all finite; the others said not corrected),
+    corrected.json with each channel's status; a second run refuses to overwrite them
+    without --overwrite (and leaves them as they were)."""
+    import json
+
+    import pandas as pd
+    from test_hostile_input import one_line, run
+
+    path, _, _, sur_path = hover_surrogate
+    out = tmp_path / "o"
+    argv = ("predict", path, "--out", out, "--surrogate", sur_path, "--no-figures")
+    rc, stdout, err = run(*argv)
+    assert rc == 0, err
+    df = pd.read_csv(out / "corrected.csv")
+    assert np.all(np.isfinite(df.values)) and len(df) == 100
+    for ch in ("L+", "Z+", "D+"):
+        cols = [f"{ch} corrected{s} [-]" for s in ("", " sd", " q0.03", " q0.97")]
+        assert set(cols) <= set(df.columns) and np.all(df[f"{ch} corrected sd [-]"] > 0)
+    for ch in ("Y+", "M_f+", "M+"):
+        assert [c for c in df.columns if c.startswith(f"{ch} ")] == [
+            f"{ch} ubet (induced velocity off) not corrected [-]"
+        ]
+    status = json.loads((out / "corrected.json").read_text())
+    assert set(status["status"]) == {"L+", "D+", "Z+", "Y+", "M_f+", "M+"}
+    assert status["status"]["Y+"].startswith("not corrected") and status["conformal"]
+    assert set(status["not_applied"]) == {"Fx+", "P+"}
+    assert "surrogate: not corrected: Y+, M_f+, M+" in stdout
+    before = {n: (out / n).read_bytes() for n in ("corrected.csv", "corrected.json")}
+    rc, _, err = run(*argv)
+    assert rc == 2 and "would be overwritten" in one_line(err)
+    assert {n: (out / n).read_bytes() for n in before} == before
+    (out / "corrected.csv").unlink()  # the sidecar alone also stops the run
+    rc, _, err = run(*argv)
+    assert rc == 2 and "corrected.json" in one_line(err)
+    assert not (out / "corrected.csv").exists()
+    rc, _, err = run(*argv, "--overwrite")
+    assert rc == 0, err
+    assert (out / "corrected.csv").read_bytes() == before["corrected.csv"]
+
+
+def test_a_surrogate_with_no_hover_channel_fails_in_one_line(tmp_path):
+    """A surrogate of global-frame forces and pivot moments only (Fx+, Mx+) on a hover case:
+    one line naming them and why, before anything is written."""
+    from test_hostile_input import one_line, run
+
+    from surrogates.train import corrected_hover
+
+    path = _hover_case_file(tmp_path)
+    case, sur = _hover_surrogate(path, ("Fx_plus", "Mx_plus"))
+    with pytest.raises(SurrogateError, match="none of the surrogate's channels applies"):
+        corrected_hover(case, sur)
+    rc, _, err = run(
+        "predict", path, "--out", tmp_path / "o", "--surrogate", sur.save(tmp_path / "s.npz")
+    )
+    line = one_line(err)
+    assert rc == 2 and "Fx+: a run folder's global-frame force" in line and "Mx+:" in line
+    assert not (tmp_path / "o").exists()

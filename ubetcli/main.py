@@ -110,20 +110,22 @@ def _predict(args):
     if not args.no_figures:
         files += [out / "forces.png"] if rigid else [out / "forces.png", out / "body.png"]
     if args.surrogate:
-        files.append(out / "corrected.csv")
+        files += [out / "corrected.csv", out / "corrected.json"]
     check_writable(files, args.overwrite)
     if args.surrogate:  # open it before any simulation: a bad file fails in a second
         try:
             from surrogates.features import channel_label
             from surrogates.model import ResidualSurrogate
-            from surrogates.train import correct, corrected_run, from_hover, surrogate_coefficients
+            from surrogates.train import corrected_hover, corrected_run, hover_sources
         except ImportError as err:  # pragma: no cover - depends on the install
             raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}") from None
         surrogate = ResidualSurrogate.load(args.surrogate)
+        if not rigid:
+            hover_sources(surrogate)  # one of its channels applies to a hover case
     ds = simulate_case(case) if rigid else simulate(case, engine=args.engine)
     check_finite(ds)
     if args.surrogate:
-        import dataclasses
+        import json
 
         import numpy as np
 
@@ -133,17 +135,15 @@ def _predict(args):
             ref = run_case(args.run, cycle=case.cycle, grid="start")
             fixed, info = corrected_run(ref, surrogate)
             base_label = "ubet calibrated (induced velocity off)"
-        else:
-            hover = dataclasses.replace(
-                case,
-                induced_velocity=False,
-                coefficients=(surrogate_coefficients(surrogate, case.coefficients)),
-            )
-            fixed, info = correct(from_hover(hover), surrogate)
+        else:  # every channel of the hover result, corrected where the surrogate can
+            fixed, info = corrected_hover(case, surrogate)
             base_label = "ubet (induced velocity off)"
         cols = {"t/T [-]": ds.t_over_T.values}
         for ch, v in fixed.items():
             name = channel_label(ch)
+            if "corrected" not in v:  # no surrogate channel is this quantity
+                cols[f"{name} {base_label} not corrected [-]"] = v["ubet"]
+                continue
             cols.update(
                 {
                     f"{name} {base_label} [-]": v["ubet"],
@@ -162,6 +162,14 @@ def _predict(args):
             raise NonFiniteError(
                 f"the surrogate-corrected {bad[0]} is not finite; nothing was written"
             )
+        sidecar = {
+            "surrogate": str(Path(args.surrogate).resolve()),
+            "status": {channel_label(ch): s for ch, s in info["status"].items()},
+            "not_applied": {channel_label(c): w for c, w in info.get("unused", {}).items()},
+            "conformal": bool(info["conformal"]),
+            "fallback_share": info["fallback_share"],
+            "notes": info["notes"],
+        }
     out.mkdir(parents=True, exist_ok=True)
     if args.surrogate:
         with atomic_path(out / "corrected.csv") as tmp:
@@ -173,6 +181,8 @@ def _predict(args):
                 comments="",
                 fmt="%.8g",
             )
+        with atomic_path(out / "corrected.json") as tmp:
+            tmp.write_text(json.dumps(sidecar, indent=2, allow_nan=False))
     write_timeseries_csv(ds, out / "timeseries.csv", overwrite=args.overwrite)
     write_summary_csv(ds, out / "summary.csv", overwrite=args.overwrite)
     write_netcdf(ds, out / "result.nc", overwrite=args.overwrite)
@@ -487,10 +497,11 @@ def build_parser():
     p.add_argument(
         "--surrogate",
         metavar="FILE",
-        help="also write corrected.csv: the "
-        "channels a trained residual surrogate corrects (L+ and D+ of a hover case "
-        "file; Fx+ .. P+ of a --run folder), with standard deviation and 94%% band "
-        "(hover case files and run folders)",
+        help="also write corrected.csv and corrected.json: every channel of a hover "
+        "case file (L+ D+ Z+ Y+ M_f+ M+), corrected with standard deviation and 94%% band "
+        "where a channel of the surrogate is the same quantity (L+ D+; Z+ = L+), the "
+        "others said not corrected; of a --run folder, the channels the surrogate "
+        "corrects (Fx+ .. P+); corrected.json: each channel's status",
     )
     common(p)
     p.set_defaults(func=_predict)
