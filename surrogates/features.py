@@ -7,6 +7,8 @@ the pivot over q R, power over q U), so that runs of different insects, sizes an
 share one model: the paper's L+ and D+ (lift normal to the stroke plane and drag against the
 motion) for hover case files, and for a solver's run folder (:func:`from_run`) every channel
 the run logs: global force Fx+ Fy+ Fz+, moments Mx+ My+ Mz+, power P+, L+ D+ and M_xi+.
+Which of a surrogate's channels corrects which channel of a hover result is decided once, in
+:func:`hover_channel_map`.
 """
 
 from __future__ import annotations

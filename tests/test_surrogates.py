@@ -413,6 +413,11 @@ refdata = "{REFDATA}"
     for ch in ("Fx+", "Fz+", "P+"):
         assert {f"{ch} corrected [-]", f"{ch} corrected q0.97 [-]"} <= set(df.columns)
     assert np.all(np.isfinite(df.values)) and df["surrogate weight [-]"].max() == 1.0
+    import json
+
+    status = json.loads((tmp_path / "o" / "corrected.json").read_text())["status"]
+    assert set(status) == {"Fx+", "Fy+", "Fz+", "L+", "D+", "P+"}
+    assert all(s.startswith(("corrected", "not corrected (")) for s in status.values())
 
 
 def test_missing_targets_are_left_out_not_read_as_zero(data):
