@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ubet.errors import UBETError
-from ubet.frames import geometric_aoa, reference_force
+from ubet.frames import geometric_aoa, normalise, reference_force
 
 __all__ = [
     "SurrogateError",
@@ -36,6 +36,7 @@ __all__ = [
     "LAGS",
     "channel_label",
     "HOVER_OUTPUTS",
+    "HOVER_DATA_CHANNELS",
     "hover_channel_map",
 ]
 
@@ -58,6 +59,10 @@ DEFAULT_RUN_CHANNELS = ("Fx_plus", "Fy_plus", "Fz_plus", "L_plus", "D_plus", "P_
 #: the normalised channels of a hover result (:func:`ubet.simulate`) that a surrogate-corrected
 #: prediction writes, each corrected where :func:`hover_channel_map` gives it a source
 HOVER_OUTPUTS = ("L_plus", "D_plus", "Z_plus", "Y_plus", "M_f_plus", "M_plus")
+#: a hover case file's data channels beyond L and D that the surrogate learns where the data
+#: have them: the feather moment M_f [N m], the horizontal force Y [N] and the pitching moment
+#: about the CG M [N m] (:func:`ubet.simulate`; the vertical force Z is the lift L there)
+HOVER_DATA_CHANNELS = {"M_f": "M_f_plus", "Y": "Y_plus", "M": "M_plus"}
 LAGS = tuple(np.round(np.arange(1, 11) * 0.05, 2))  # t/T of the preceding half stroke
 
 
@@ -107,8 +112,10 @@ def _kin_signals(angle, dangle, ddangle, amplitude, f, aoa, pitch_rate, v_t, U):
 
 def from_hover(case, reference=None, name=None):
     """A hover case (``ubet.simulate.Case``; its coefficients are the calibrated ones) and an
-    optional reference ``{"L": ..., "D": ...}`` [N] on the case's time grid (normalised here,
-    like :func:`from_rigid`). Its channels are L+ and D+; ``ubet["total"]`` also holds every
+    optional reference ``{"L": ..., "D": ...}`` [N] on the case's time grid, with any of
+    :data:`HOVER_DATA_CHANNELS` too (``"M_f"``, ``"M"`` [N m], ``"Y"`` [N]), normalised here
+    as :func:`ubet.simulate` normalises its channels (forces over q, moments over q c_bar).
+    Its channels are L+ and D+ and those of the reference; ``ubet["total"]`` holds every
     channel of :data:`HOVER_OUTPUTS` (what a corrected prediction writes)."""
     from ubet import simulate
 
@@ -137,13 +144,30 @@ def from_hover(case, reference=None, name=None):
         str(c): {ch: ds[ch].sel(component=c).values for ch in CHANNELS} for c in ds.component.values
     }
     ubet["total"].update({ch: ds[ch].sel(component="total").values for ch in HOVER_OUTPUTS})
-    ref = None
+    ref, channels = None, CHANNELS
     if reference is not None:
-        q = reference_force(case.conditions.density, ds.attrs["U_m_s"], case.wing.area)
-        ref = {"L_plus": np.asarray(reference["L"]) / q, "D_plus": np.asarray(reference["D"]) / q}
+        unknown = [k for k in reference if k not in ("L", "D", *HOVER_DATA_CHANNELS)]
+        if unknown:
+            raise SurrogateError(
+                f"unknown hover reference channel {', '.join(map(str, unknown))}; valid: L, D, "
+                f"{', '.join(HOVER_DATA_CHANNELS)}"
+            )
+        extra = tuple(HOVER_DATA_CHANNELS[k] for k in HOVER_DATA_CHANNELS if k in reference)
+        channels = CHANNELS + extra
+        rho, U, S, cbar = (
+            case.conditions.density,
+            ds.attrs["U_m_s"],
+            case.wing.area,
+            case.wing.mean_chord,
+        )
+        ref = {}
+        for k in ("L", "D", *HOVER_DATA_CHANNELS):
+            if k in reference:  # L and D: _check_ref names either where missing
+                chord = cbar if k in ("M_f", "M") else None
+                ref[f"{k}_plus"] = normalise(np.asarray(reference[k], float), rho, U, S, chord)
     scalars = _scalars(0.0, f, case.wing.mean_chord, ds.attrs["U_m_s"])
     return ResidualCase(
-        name or case.name, t, stroke, kin, ubet, _check_ref(ref, t), CHANNELS, scalars
+        name or case.name, t, stroke, kin, ubet, _check_ref(ref, t, channels), channels, scalars
     )
 
 
@@ -353,7 +377,9 @@ def hover_channel_map(channels):
       L+, else its Fz+ (a run folder's global vertical force, the robofly's measured force,
       :func:`from_hover_run`); where both are there Fz+ is unused (its definition matches a
       hover case only through that identity, L+'s by construction);
-    - Y+, M_f+ and M+: no surrogate channel is the same quantity (``_NOT_HOVER``).
+    - Y+, M_f+ and M+: from the surrogate's own Y+, M_f+ and M+ (learnt on hover case files
+      whose data have them, :data:`HOVER_DATA_CHANNELS`); no run-folder channel is the same
+      quantity (``_NOT_HOVER``).
     """
     have = list(channels)
     vertical = next((c for c in ("L_plus", "Fz_plus") if c in have), None)
@@ -365,6 +391,7 @@ def hover_channel_map(channels):
             "D_plus": "D_plus" if "D_plus" in have else None,
         }
     )
+    source.update({ch: ch for ch in HOVER_DATA_CHANNELS.values() if ch in have})
     used = set(source.values())
     unused = {}
     for ch in have:

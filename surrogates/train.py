@@ -11,6 +11,7 @@ posterior = "../../sur_cal/posterior.nc"  # optional: a calibration (ubet calibr
 draws = 4                              # posterior draws per case
 channels = ["Fx", "Fy", "Fz", "L", "D", "P"]   # run-folder channels corrected (normalised:
                                        # module surrogates.features); hover case files: L, D
+                                       # and those of M_f, Y, M their data have
 n_time = 100                           # samples per wingbeat
 n_members = 4                          # ensemble size
 seed = 0
@@ -29,7 +30,9 @@ group = "bumblebee"                    # optional: cases of one group (the wingb
 
 [[case]]                               # ... or a hover case file with a CSV time history
 case_file = "wing.toml"
-data = "wing_cfd.csv"                  # header with units: t [s], L [N], D [N]
+data = "wing_cfd.csv"                  # header with units: t [s], L [N], D [N]; and, where
+                                       # the data have them, M_f [N m], Y [N], M [N m]
+                                       # (learnt too: corrected in a hover prediction)
 ```
 Paths are relative to the configuration file. Every [[case]] is one *run* of the
 leave-one-run-out conformal calibration (:func:`fit_across_runs`), or with ``group`` one member
@@ -61,6 +64,7 @@ from .features import (
     CHANNELS,
     DEFAULT_RUN_CHANNELS,
     FEATURE_NAMES,
+    HOVER_DATA_CHANNELS,
     HOVER_OUTPUTS,
     RUN_CHANNELS,
     SurrogateError,
@@ -285,6 +289,7 @@ def _case(table: SurrogateCase, cos, opts, base):
     t = np.arange(n_time) / (n_time * f)
     k = int(np.floor(hist.time[0] * f + 1e-9))
     ref = hist.resample(t + k / f, method="cubic", periodic=True)
+    have = [ch for ch in ("L", "D", *HOVER_DATA_CHANNELS) if ch in hist.channels]
     out = []
     for co in cos:
         c = dataclasses.replace(
@@ -293,9 +298,7 @@ def _case(table: SurrogateCase, cos, opts, base):
             discretisation=Discretisation(n_time, case.discretisation.n_span),
             coefficients=co or case.coefficients,
         )
-        out.append(
-            from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")}, table.name or case.name)
-        )
+        out.append(from_hover(c, {ch: ref.channel(ch) for ch in have}, table.name or case.name))
     return out
 
 
@@ -519,22 +522,22 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
     sidecar = Path(str(out) + ".json")
     check_writable([out, sidecar], overwrite)
     runs, opts = training_runs_from_config(path, read_posterior)
-    if any(r[0].channels == CHANNELS for r in runs):  # a hover case file: L+ and D+
-        channels = [ch for ch in CHANNELS if all(ch in r[0].channels for r in runs)]
-        dropped = []
-    else:
-        channels, dropped = _train_channels([r[0].channels for r in runs], opts["channels"])
+    cfg = load_surrogate_config(path)
+    wanted = list(opts["channels"])
+    if any(t.case_file is not None for t in cfg.case):  # hover case files: L+ D+ and the
+        # force and moments their data have (whatever [surrogate] channels says)
+        wanted += [c for c in (*CHANNELS, *HOVER_DATA_CHANNELS.values()) if c not in wanted]
+    channels, dropped = _train_channels([r[0].channels for r in runs], wanted)
     if not channels:
         raise SurrogateError("the cases share no channel to correct")
     for r in runs:
-        for c in r:
-            X, R = features(c), np.column_stack([c.residual[ch] for ch in channels])
+        for c in r:  # (a channel a case does not measure is missing for it: not checked)
+            X, R = features(c), _residuals(c, [ch for ch in channels if ch in c.channels])
             if not (np.all(np.isfinite(X)) and np.all(np.isfinite(R))):
                 raise SurrogateError(
                     "the training features or residuals are not finite (the "
                     "cases' inputs overflow); nothing was trained"
                 )
-    cfg = load_surrogate_config(path)
     groups = [
         t.group if t.group is not None else f"[[case]] #{i + 1}" for i, t in enumerate(cfg.case)
     ]

@@ -705,6 +705,9 @@ def test_hover_channel_map_takes_the_same_quantities_only():
     assert set(unused) == {"Mx_plus"} and "about the CG" in unused["Mx_plus"]
     src, unused = hover_channel_map(CHANNELS)  # a surrogate of hover case files
     assert src["Z_plus"] == "L_plus" and unused == {}
+    src, unused = hover_channel_map((*CHANNELS, "M_f_plus", "M_plus"))  # ... with moments
+    assert src["M_f_plus"] == "M_f_plus" and src["M_plus"] == "M_plus" and unused == {}
+    assert src["Y_plus"] is None
 
 
 def test_the_hover_channels_the_map_takes_are_the_run_folders_definitions(hover_surrogate):
@@ -794,3 +797,64 @@ def test_a_surrogate_with_no_hover_channel_fails_in_one_line(tmp_path):
     line = one_line(err)
     assert rc == 2 and "Fx+: a run folder's global-frame force" in line and "Mx+:" in line
     assert not (tmp_path / "o").exists()
+
+
+def test_hover_case_files_teach_the_moments_their_data_have(tmp_path):
+    """Hover case files whose data have M_f [N m] besides L and D (two of three): the
+    surrogate learns M_f+ too (normalised as ubet.simulate normalises it; missing, not zero,
+    for the case without it), and a hover prediction corrects M_f+ with its sd and band; Y+
+    and M+, which no data hold, are not trained and said not corrected."""
+    import dataclasses as dc
+    import json
+    import time
+
+    import pandas as pd
+    from test_hostile_input import run
+
+    from surrogates.train import train_from_config
+    from ubet import simulate
+    from ubet.io import load_case
+
+    path = _hover_case_file(tmp_path)
+    case = dc.replace(load_case(path), induced_velocity=False)
+    ds = simulate(case, engine="numpy").sel(component="total")
+    rc = from_hover(case, {k: ds[k].values for k in ("L", "D", "M_f")})
+    assert rc.channels == ("L_plus", "D_plus", "M_f_plus")
+    np.testing.assert_allclose(rc.reference["M_f_plus"], ds.M_f_plus.values)  # one normalisation
+    with pytest.raises(SurrogateError, match="unknown hover reference channel Q; valid: L, D"):
+        from_hover(case, {"L": ds.L.values, "D": ds.D.values, "Q": ds.L.values})
+    with pytest.raises(SurrogateError, match="need channel D_plus"):
+        from_hover(case, {"L": ds.L.values})
+    since = features(rc)[:, FEATURE_NAMES.index("since_reversal")]
+    bump = np.exp(-(((since - 0.06) / 0.04) ** 2))
+    cfg = "[surrogate]\nn_time = 50\nn_members = 1\nseed = 2\n"
+    # the third case's data lack M_f: missing for it (two cases measure it: it is trained)
+    for k, scale in enumerate((0.9, 1.1, 1.0)):
+        co = case.coefficients.replace(cl1=case.coefficients.cl1 * scale)
+        d = simulate(dc.replace(case, coefficients=co), engine="numpy").sel(component="total")
+        sizes = {c: np.ptp(d[c].values) for c in ("L", "D", "M_f")[: 3 if k < 2 else 2]}
+        cols = {
+            "t [s]": d.time.values,
+            **{
+                f"{c} [{'N m' if c == 'M_f' else 'N'}]": d[c].values + 0.2 * v * bump
+                for c, v in sizes.items()
+            },
+        }
+        pd.DataFrame(cols).to_csv(tmp_path / f"d{k}.csv", index=False)
+        cfg += f'[[case]]\ncase_file = "{path.name}"\ndata = "d{k}.csv"\nname = "c{k}"\n'
+    (tmp_path / "s.toml").write_text(cfg)
+    t0 = time.perf_counter()
+    sur, summary = train_from_config(tmp_path / "s.toml", tmp_path / "s.npz", progress=False)
+    assert sur.channels_ == ["L_plus", "D_plus", "M_f_plus"], summary
+    assert time.perf_counter() - t0 < 60
+    out = tmp_path / "o"
+    rc_, stdout, err = run(
+        "predict", path, "--out", out, "--surrogate", tmp_path / "s.npz", "--no-figures"
+    )
+    assert rc_ == 0, err
+    df = pd.read_csv(out / "corrected.csv")
+    assert np.all(np.isfinite(df.values)) and np.all(df["M_f+ corrected sd [-]"] > 0)
+    assert {"M_f+ corrected q0.03 [-]", "M_f+ corrected q0.97 [-]"} <= set(df.columns)
+    status = json.loads((out / "corrected.json").read_text())["status"]
+    assert not status["M_f+"].startswith("not corrected (calibrated UBET alone")
+    assert status["Y+"].startswith("not corrected") and status["M+"].startswith("not corrected")
