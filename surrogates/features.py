@@ -350,8 +350,8 @@ def channel_label(channel):
 #: why a surrogate channel has no counterpart in a hover case (:func:`hover_channel_map`)
 _NOT_HOVER = {
     "Fx_plus": "a run folder's global-frame force of its right wing in FLUSI's axes (x forward, "
-    "y left); a hover case's horizontal forces are X (left) and Y (backward) of the paper's "
-    "one wing, and no mapping between the two frames is defined",
+    "y left); a hover case's horizontal forces are its body-frame X (left) and Y (backward) "
+    "of one wing, and no mapping between the two frames is defined",
     "Mx_plus": "a moment about a run folder's wing pivot in FLUSI's global axes over q R; a hover "
     "case's M+ is about the CG over q c_bar",
     "M_xi_plus": "a run folder's moment about its right wing's span axis over q R (its sign is "
