@@ -400,7 +400,7 @@ def hover_channel_map(channels):
         if ch == "Fz_plus":
             unused[ch] = (
                 "a hover case's vertical force is its lift (Z+ = L+: horizontal stroke plane), "
-                "corrected once, by the surrogate's L+"
+                "one force with one source, the surrogate's L+"
             )
         else:
             unused[ch] = _NOT_HOVER.get(ch, "not a channel of a hover case")

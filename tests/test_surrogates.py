@@ -699,7 +699,7 @@ def test_hover_channel_map_takes_the_same_quantities_only():
         "D_plus": "D_plus",
     }
     assert set(unused) == set(RUN_CHANNELS) - {"L_plus", "D_plus"}
-    assert "corrected once, by the surrogate's L+" in unused["Fz_plus"]
+    assert "one source, the surrogate's L+" in unused["Fz_plus"]
     src, unused = hover_channel_map(("Fz_plus", "Mx_plus"))
     assert src["L_plus"] == src["Z_plus"] == "Fz_plus" and src["D_plus"] is None
     assert set(unused) == {"Mx_plus"} and "about the CG" in unused["Mx_plus"]
