@@ -11,6 +11,7 @@ posterior = "../../sur_cal/posterior.nc"  # optional: a calibration (ubet calibr
 draws = 4                              # posterior draws per case
 channels = ["Fx", "Fy", "Fz", "L", "D", "P"]   # run-folder channels corrected (normalised:
                                        # module surrogates.features); hover case files: L, D
+                                       # and those of M_f, Y, M their data have
 n_time = 100                           # samples per wingbeat
 n_members = 4                          # ensemble size
 seed = 0
@@ -29,7 +30,9 @@ group = "bumblebee"                    # optional: cases of one group (the wingb
 
 [[case]]                               # ... or a hover case file with a CSV time history
 case_file = "wing.toml"
-data = "wing_cfd.csv"                  # header with units: t [s], L [N], D [N]
+data = "wing_cfd.csv"                  # header with units: t [s], L [N], D [N]; and, where
+                                       # the data have them, M_f [N m], Y [N], M [N m]
+                                       # (learnt too: corrected in a hover prediction)
 ```
 Paths are relative to the configuration file. Every [[case]] is one *run* of the
 leave-one-run-out conformal calibration (:func:`fit_across_runs`), or with ``group`` one member
@@ -61,12 +64,16 @@ from .features import (
     CHANNELS,
     DEFAULT_RUN_CHANNELS,
     FEATURE_NAMES,
+    HOVER_DATA_CHANNELS,
+    HOVER_OUTPUTS,
     RUN_CHANNELS,
     SurrogateError,
+    channel_label,
     features,
     from_hover,
     from_hover_run,
     from_run,
+    hover_channel_map,
 )
 from .model import LEVEL, ResidualSurrogate
 
@@ -78,6 +85,8 @@ __all__ = [
     "corrected",
     "correct",
     "corrected_run",
+    "corrected_hover",
+    "hover_sources",
     "surrogate_coefficients",
     "HYPER",
     "SurrogateConfig",
@@ -280,6 +289,7 @@ def _case(table: SurrogateCase, cos, opts, base):
     t = np.arange(n_time) / (n_time * f)
     k = int(np.floor(hist.time[0] * f + 1e-9))
     ref = hist.resample(t + k / f, method="cubic", periodic=True)
+    have = [ch for ch in ("L", "D", *HOVER_DATA_CHANNELS) if ch in hist.channels]
     out = []
     for co in cos:
         c = dataclasses.replace(
@@ -288,9 +298,7 @@ def _case(table: SurrogateCase, cos, opts, base):
             discretisation=Discretisation(n_time, case.discretisation.n_span),
             coefficients=co or case.coefficients,
         )
-        out.append(
-            from_hover(c, {"L": ref.channel("L"), "D": ref.channel("D")}, table.name or case.name)
-        )
+        out.append(from_hover(c, {ch: ref.channel(ch) for ch in have}, table.name or case.name))
     return out
 
 
@@ -514,22 +522,22 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
     sidecar = Path(str(out) + ".json")
     check_writable([out, sidecar], overwrite)
     runs, opts = training_runs_from_config(path, read_posterior)
-    if any(r[0].channels == CHANNELS for r in runs):  # a hover case file: L+ and D+
-        channels = [ch for ch in CHANNELS if all(ch in r[0].channels for r in runs)]
-        dropped = []
-    else:
-        channels, dropped = _train_channels([r[0].channels for r in runs], opts["channels"])
+    cfg = load_surrogate_config(path)
+    wanted = list(opts["channels"])
+    if any(t.case_file is not None for t in cfg.case):  # hover case files: L+ D+ and the
+        # force and moments their data have (whatever [surrogate] channels says)
+        wanted += [c for c in (*CHANNELS, *HOVER_DATA_CHANNELS.values()) if c not in wanted]
+    channels, dropped = _train_channels([r[0].channels for r in runs], wanted)
     if not channels:
         raise SurrogateError("the cases share no channel to correct")
     for r in runs:
-        for c in r:
-            X, R = features(c), np.column_stack([c.residual[ch] for ch in channels])
+        for c in r:  # (a channel a case does not measure is missing for it: not checked)
+            X, R = features(c), _residuals(c, [ch for ch in channels if ch in c.channels])
             if not (np.all(np.isfinite(X)) and np.all(np.isfinite(R))):
                 raise SurrogateError(
                     "the training features or residuals are not finite (the "
                     "cases' inputs overflow); nothing was trained"
                 )
-    cfg = load_surrogate_config(path)
     groups = [
         t.group if t.group is not None else f"[[case]] #{i + 1}" for i, t in enumerate(cfg.case)
     ]
@@ -597,8 +605,9 @@ def correct(rc, surrogate: ResidualSurrogate):
     over the wingbeat (the cycle means stay the calibrated physics'); where the inputs lie
     beyond the calibrated range the correction tapers off and the band becomes calibrated
     UBET's own (``info["weight"]`` 0: fallback), and so it is for a channel whose gate is off
-    (``info["gate"][channel]`` False: the correction did not help it on held-out runs)."""
-    names = surrogate.channels_ or list(CHANNELS)
+    (``info["gate"][channel]`` False: the correction did not help it on held-out runs);
+    ``info["status"][channel]`` says in words which of these a channel is."""
+    names = getattr(surrogate, "channels_", None) or list(CHANNELS)
     chans = [c for c in names if c in rc.ubet["total"]]
     if not chans:
         raise SurrogateError(
@@ -628,6 +637,7 @@ def correct(rc, surrogate: ResidualSurrogate):
         "gate": {ch: bool(b["gate"][names.index(ch)]) for ch in chans},
         "notes": [],
     }
+    info["status"] = {ch: _status(info["gate"][ch], w) for ch in chans}
     off = [ch for ch in chans if not info["gate"][ch]]
     if off:
         info["notes"].append(
@@ -653,16 +663,103 @@ def correct(rc, surrogate: ResidualSurrogate):
     return out, info
 
 
+def _status(gate, weight):
+    """A corrected channel's status in words (:func:`correct`): its gate and the weights."""
+    fallback = "calibrated UBET with its fallback band"
+    if not gate:
+        return f"not corrected ({fallback}): the correction did not help on held-out runs"
+    if np.all(weight == 0):
+        return f"not corrected ({fallback}): every input lies beyond the calibrated range"
+    if np.any(weight < 1):
+        return (
+            f"corrected, tapering to {fallback} on the {np.mean(weight < 1):.0%} of the "
+            "samples beyond the calibrated range"
+        )
+    return "corrected"
+
+
 def corrected(case, surrogate: ResidualSurrogate):
-    """Surrogate-corrected L+ and D+ of a hover case: ``{channel: (ubet, corrected, sd)}``
-    (the surrogate's calibrated coefficients where it holds them, else the case's)."""
-    case = dataclasses.replace(
+    """Surrogate-corrected channels of a hover case: ``{channel: (ubet, corrected, sd)}`` for
+    each channel of :func:`corrected_hover` that a surrogate channel corrects (or falls back
+    for, with its band)."""
+    out, _ = corrected_hover(case, surrogate)
+    return {ch: (v["ubet"], v["corrected"], v["sd"]) for ch, v in out.items() if "sd" in v}
+
+
+def hover_sources(surrogate: ResidualSurrogate):
+    """``(source, unused, used)`` of :func:`surrogates.features.hover_channel_map` for the
+    surrogate's channels, ``used`` the surrogate channels some hover channel takes; a
+    surrogate none of whose channels applies to a hover case fails in one line naming them
+    and why (``ubet predict`` asks before simulating)."""
+    names = list(getattr(surrogate, "channels_", None) or CHANNELS)
+    source, unused = hover_channel_map(names)
+    used = [c for c in dict.fromkeys(source.values()) if c is not None]
+    if not used:
+        why = "; ".join(f"{channel_label(c)}: {unused[c]}" for c in names)
+        raise SurrogateError(
+            f"none of the surrogate's channels applies to a hover case (L+, D+, Z+ from L+ or "
+            f"Fz+): {why}"
+        )
+    return source, unused, used
+
+
+def corrected_hover(case, surrogate: ResidualSurrogate):
+    """Every channel of a hover case (:data:`surrogates.features.HOVER_OUTPUTS`: L+ D+ Z+ Y+
+    M_f+ M+) with the surrogate's correction where one of its channels is the same quantity
+    (:func:`surrogates.features.hover_channel_map`), on the surrogate's calibrated
+    coefficients where it holds them (else the case's), induced velocity off: ``(out,
+    info)``. A channel with a source: ``dict(ubet, corrected, sd, lo, hi, source)``, its
+    source's zero-mean correction, sd and band (:func:`correct`: gate, taper and fallback
+    band included) on its own UBET value; one without: ``dict(ubet)``, calibrated UBET alone.
+    ``info``: as :func:`correct`'s, with ``status`` for every channel, ``unused`` (surrogate
+    channel -> why no hover channel takes it) and notes saying both. A surrogate none of
+    whose channels applies fails in one line naming them."""
+    source, unused, used = hover_sources(surrogate)
+    hover = dataclasses.replace(
         case,
         induced_velocity=False,
         coefficients=surrogate_coefficients(surrogate, case.coefficients),
     )
-    out, _ = correct(from_hover(case), surrogate)
-    return {ch: (v["ubet"], v["corrected"], v["sd"]) for ch, v in out.items()}
+    rc = from_hover(hover)
+    total = rc.ubet["total"]
+    # L+ and D+ (the inputs' history) and the source channels under the surrogate's names
+    # (Fz+: the hover case's vertical force); correct() corrects those of the surrogate's
+    named = {c: total["Z_plus" if c == "Fz_plus" else c] for c in ("L_plus", "D_plus", *used)}
+    fixed, info = correct(
+        dataclasses.replace(rc, ubet={**rc.ubet, "total": named}, channels=tuple(used)),
+        surrogate,
+    )
+    out, status = {}, {}
+    for ch in HOVER_OUTPUTS:
+        base, src = total[ch], source[ch]
+        if src is None:
+            out[ch] = {"ubet": base}
+            status[ch] = "not corrected (calibrated UBET alone, no band): no surrogate channel"
+            continue
+        o = fixed[src]
+        value = base + (o["corrected"] - o["ubet"])
+        half = o["hi"] - o["corrected"]
+        out[ch] = {
+            "ubet": base,
+            "corrected": value,
+            "sd": o["sd"],
+            "lo": value - half,
+            "hi": value + half,
+            "source": src,
+        }
+        by = "" if src == ch else f" (by the surrogate's {channel_label(src)})"
+        status[ch] = info["status"][src] + by
+    bare = [channel_label(c) for c in HOVER_OUTPUTS if source[c] is None]
+    if bare:
+        info["notes"].append(
+            f"not corrected: {', '.join(bare)} (no channel of the surrogate is the same "
+            "quantity): calibrated UBET alone, without a band"
+        )
+    for why in dict.fromkeys(unused.values()):
+        chans = ", ".join(channel_label(c) for c, w in unused.items() if w == why)
+        info["notes"].append(f"the surrogate's {chans} not applied to a hover case: {why}")
+    info["status"], info["unused"] = status, unused
+    return out, info
 
 
 def corrected_run(ref, surrogate: ResidualSurrogate):
@@ -671,7 +768,7 @@ def corrected_run(ref, surrogate: ResidualSurrogate):
     from ubet import Coefficients
 
     co = surrogate_coefficients(surrogate, Coefficients())
-    chans = [c for c in (surrogate.channels_ or ()) if c in RUN_CHANNELS]
+    chans = [c for c in (getattr(surrogate, "channels_", None) or ()) if c in RUN_CHANNELS]
     if not chans:
         raise SurrogateError(
             "this surrogate corrects hover channels (L+, D+) only; train it on "
