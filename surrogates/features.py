@@ -23,6 +23,7 @@ from ubet.frames import geometric_aoa, normalise, reference_force
 __all__ = [
     "SurrogateError",
     "ResidualCase",
+    "Preceding",
     "from_hover",
     "from_rigid",
     "from_run",
@@ -70,6 +71,32 @@ class SurrogateError(UBETError):
     """Invalid surrogate input, training data or model file."""
 
 
+@dataclass(frozen=True, eq=False)
+class Preceding:
+    """What came before a wingbeat that is not its own history (a run folder's wingbeat,
+    :func:`from_run`), as the history inputs of :func:`features` read it: on the case's grid
+    one period earlier (sample i at t/T - 1), UBET's total ``L_plus`` and ``D_plus``, the AoA
+    at r2 ``aoa`` [rad] and the ``stroke`` sign (+-1), each (n,); all four 0 where the wing
+    was still at rest, before ``start``, the t/T on the case's clock at which it started
+    from rest (0.0 in a run's wingbeat 0; None where that lies before the preceding
+    wingbeat). At rest the wing has no loads (the flow holds no history of it) and no
+    velocity to take an angle of attack against; the input ``since_start`` says which
+    samples' history is rest."""
+
+    L_plus: np.ndarray
+    D_plus: np.ndarray
+    aoa: np.ndarray
+    stroke: np.ndarray
+    start: float | None = None
+
+    @classmethod
+    def rest(cls, n, start):
+        """A wing at rest over the whole preceding wingbeat (n samples), set moving at
+        ``start`` [t/T on the case's clock]."""
+        z = np.zeros(n)
+        return cls(z, z, z, z, float(start))
+
+
 @dataclass(frozen=True)
 class ResidualCase:
     """One wingbeat on a uniform grid of ``t_over_T``.
@@ -90,6 +117,9 @@ class ResidualCase:
     channels: tuple = CHANNELS
     #: run constants: ``advance_ratio`` |U_inf| / U and ``reduced_frequency`` pi f c_mean / U
     scalars: dict = field(default_factory=dict)
+    #: the wingbeat before this one (:class:`Preceding`: a run folder's), or None: the wingbeat
+    #: is periodic, its own history (hover case files, a measured steady wingbeat)
+    preceding: Preceding | None = None
 
     @property
     def residual(self):
@@ -179,7 +209,8 @@ def _scalars(u_inf, f, mean_chord, U):
 
 def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None, n_span=40):
     """A rigid-wing case (:mod:`ubet.rigid`), induced velocity off; ``reference`` holds the
-    stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`)."""
+    stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`).
+    The wingbeat is taken as periodic (its own history: ``preceding`` None)."""
     return _rigid(motion, wing, frequency, density, coefficients, t, name, reference, n_span)[0]
 
 
@@ -245,7 +276,9 @@ def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference
     :func:`ubet.io.runs.run_case` or :mod:`ubet.io.refcases`) under ``coefficients``: the
     model channels from ``ref.model(coefficients, induced_velocity=False)`` (the reference's own
     definitions), the inputs from the same rigid-wing simulation, all normalised (module
-    docstring). ``channels``: a subset of :data:`RUN_CHANNELS`."""
+    docstring). ``channels``: a subset of :data:`RUN_CHANNELS`. Its history
+    (:func:`_preceding`): rest in the run's wingbeat 0 (the wing starts from rest), else the
+    wingbeat before, simulated alike."""
     _check_run_channels(channels)
     s = ref.setup
     rc, ds = _rigid(
@@ -281,7 +314,50 @@ def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference
         _check_ref(reference, rc.t_over_T, channels),
         tuple(channels),
         rc.scalars,
+        _preceding(ref, coefficients, rc),
     )
+
+
+def _preceding(ref, coefficients, rc):
+    """The wingbeat before a run folder's wingbeat ``rc`` (:class:`Preceding`) under
+    ``coefficients``: rest where it lies before the time the run's wing started from rest
+    (``ref.setup["start"]``, :func:`ubet.io.runs.run_start`: a run's wingbeat 0), else the
+    same rigid-wing simulation one period earlier; None (periodic: the wingbeat is its own
+    history) where the motion is not known there (a run resumed from saved fields whose
+    logged angles begin inside this wingbeat's predecessor)."""
+    from ubet.errors import KinematicsError
+
+    s = ref.setup
+    f, n = s["frequency"], rc.t_over_T.size
+    t_prev = np.asarray(ref.t, float) - 1.0 / f
+    shift = float(np.floor(ref.t[0] * f + 1e-9))  # the case's clock: t f - shift
+    start = s.get("start")
+    start_T = None if start is None else start * f - shift
+    if start is not None:
+        moving = t_prev * f >= start * f - 1e-9
+        if not moving.any():
+            return Preceding.rest(n, start_T)
+        if not moving.all():
+            raise SurrogateError(
+                f"{rc.name}: the wingbeat before this one straddles the run's start (t = "
+                f"{start:g} s); the history features need whole wingbeats after it"
+            )
+    try:
+        prev, _ = _rigid(
+            s["motion"],
+            s["wing"],
+            f,
+            s["density"],
+            coefficients,
+            t_prev,
+            rc.name,
+            None,
+            s.get("n_span", 40),
+        )
+    except KinematicsError:
+        return None
+    total = prev.ubet["total"]
+    return Preceding(total["L_plus"], total["D_plus"], prev.kin["aoa"], prev.stroke, start_T)
 
 
 def from_hover_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference=True):
@@ -423,22 +499,37 @@ def _check_ref(reference, t, channels=CHANNELS):
     return out
 
 
-def _since_reversal(t, stroke):
-    """Time since the last reversal and phase within the half stroke (periodic cycle)."""
+def _since_reversal(t, stroke, before=None, start=None):
+    """Time since the half stroke began [T] and phase within it [-], per sample of the
+    wingbeat ``t`` (t/T, uniform) with stroke sign ``stroke``. A half stroke begins at a
+    reversal (the first sample of the new sign, timed by the grid) or, after rest, at
+    ``start`` (the t/T the wing started moving); it ends at the next reversal, the wingbeat
+    after taken as this one. ``before``: the stroke sign over the preceding wingbeat, one
+    period earlier on the same grid, 0 where the wing was at rest (None: the wingbeat's own,
+    a periodic cycle). Without a beginning in the preceding wingbeat or this one the time
+    counts from this wingbeat's first sample, and without an end the half stroke ends with
+    it."""
     n = t.size
-    change = np.flatnonzero(stroke != np.roll(stroke, 1))
-    if change.size == 0:
-        return t - t[0], (t - t[0]) / (t[-1] - t[0] + t[1] - t[0])
     dt = (t[-1] - t[0]) / (n - 1) if n > 1 else 1.0
-    since = np.empty(n)
-    phase = np.empty(n)
-    starts = np.sort(change)
-    for k, s in enumerate(starts):
-        e = starts[(k + 1) % starts.size]
-        length = ((e - s) % n) or n
-        idx = (s + np.arange(length)) % n
-        since[idx] = np.arange(length) * dt
-        phase[idx] = np.arange(length) / length
+    ext = np.concatenate([stroke if before is None else before, stroke, stroke])
+    t_ext = np.concatenate([t - 1.0, t, t + 1.0])
+    ev = np.flatnonzero((ext[1:] != ext[:-1]) & (ext[1:] != 0)) + 1  # reversals and starts
+    off = np.zeros(ev.size)  # a start: from `start`, not from its first sample
+    after_rest = ext[ev - 1] == 0
+    if np.any(after_rest):
+        if start is None:
+            raise SurrogateError("a preceding wingbeat at rest needs the time its wing started")
+        off[after_rest] = t_ext[ev[after_rest]] - start
+    j = np.arange(n, 2 * n)  # this wingbeat in ext
+    begin, off_b, end = np.full(n, n), np.zeros(n), np.full(n, 2 * n)
+    if ev.size:
+        k = np.searchsorted(ev, j, side="right") - 1  # the last beginning at or before j
+        found = k >= 0
+        begin[found], off_b[found] = ev[k[found]], off[k[found]]
+        later = k + 1 < ev.size
+        end[later] = ev[k[later] + 1]
+    since = (j - begin) * dt + off_b
+    phase = since / ((end - begin) * dt + off_b)
     return since, phase
 
 
@@ -448,6 +539,7 @@ FEATURE_NAMES = (
         "reduced_frequency",
         "phase",
         "since_reversal",
+        "since_start",
         "stroke",
         "angle",
         "rate",
@@ -470,31 +562,70 @@ FEATURE_NAMES = (
 
 def features(case: ResidualCase) -> np.ndarray:
     """Inputs (n, len(FEATURE_NAMES)), all non-dimensional: the run constants (advance ratio,
-    reduced frequency), phase and time since reversal [T], the normalised stroke angle, rate
-    and acceleration, AoA and pitch rate at r2, speed, UBET's L+ and D+ components, and the
-    history of the preceding half stroke: UBET's L+, D+ and the AoA at lags of 0.05..0.5 T
-    (the cycle is periodic)."""
+    reduced frequency), phase and time since the half stroke began [T] (a reversal, or the
+    start from rest), the time since the wing started from rest [T] capped at the history's
+    span max(LAGS) (that span wherever the whole preceding half stroke moved: periodic cases
+    everywhere), the normalised stroke angle, rate and acceleration, AoA and pitch rate at
+    r2, speed, UBET's L+ and D+ components, and the history of the preceding half stroke:
+    UBET's total L+, D+ and the AoA at lags of 0.05..0.5 T, taken from the wingbeat itself
+    where it is periodic (``case.preceding`` None) and else from ``case.preceding`` (a run's
+    wingbeat before, or rest: 0)."""
     t, n = case.t_over_T, case.t_over_T.size
-    since, phase = _since_reversal(t, case.stroke)
     comp = case.ubet
+    now = {
+        "L_plus": comp["total"]["L_plus"],
+        "D_plus": comp["total"]["D_plus"],
+        "aoa": case.kin["aoa"],
+        "stroke": case.stroke,
+    }
+    pre = case.preceding
+    before = now if pre is None else _check_preceding(pre, n, case.name)
+    start = None if pre is None else pre.start
+    if start is not None and start > t[0] + 1e-9:
+        raise SurrogateError(
+            f"case {case.name!r}: its wing starts from rest at t/T = {start:g}, after the "
+            f"wingbeat's first sample ({t[0]:g})"
+        )
+    since, phase = _since_reversal(t, case.stroke, None if pre is None else before["stroke"], start)
+    span = float(LAGS[-1])
+    since_start = np.full(n, span) if start is None else np.minimum(t - start, span)
     sc = case.scalars
     cols = [
         np.full(n, float(sc.get("advance_ratio", 0.0))),
         np.full(n, float(sc.get("reduced_frequency", 0.0))),
         phase,
         since,
+        since_start,
         case.stroke,
     ]
     cols += [case.kin[k] for k in ("angle", "rate", "acceleration", "aoa", "pitch_rate", "speed")]
     for ch in ("L_plus", "D_plus"):
         cols += [comp[c][ch] for c in ("translational", "rotational", "added_mass")]
-    for series in (comp["total"]["L_plus"], comp["total"]["D_plus"], case.kin["aoa"]):
+    for key in ("L_plus", "D_plus", "aoa"):
+        series = np.concatenate([before[key], now[key]])  # sample i of the wingbeat at n + i
         for lag in LAGS:
-            cols.append(np.roll(series, int(round(lag * n))))
+            m = int(round(lag * n))
+            cols.append(series[n - m : 2 * n - m])
     X = np.column_stack(cols)
     if not np.all(np.isfinite(X)):
         raise SurrogateError(f"case {case.name!r}: non-finite surrogate inputs")
     return X
+
+
+def _check_preceding(pre, n, name):
+    """The history series of :class:`Preceding` ``pre`` as arrays of n samples, checked."""
+    out = {}
+    for key in ("L_plus", "D_plus", "aoa", "stroke"):
+        v = np.asarray(getattr(pre, key), float)
+        if v.shape != (n,):
+            raise SurrogateError(
+                f"case {name!r}: the preceding wingbeat's {key} has shape {v.shape}, the "
+                f"wingbeat {n} samples"
+            )
+        out[key] = v
+    if not np.all(np.isin(out["stroke"], (-1.0, 0.0, 1.0))):
+        raise SurrogateError(f"case {name!r}: the preceding stroke sign must be -1, 0 or +1")
+    return out
 
 
 def reversal_windows(case: ResidualCase, half_width=0.05):

@@ -84,6 +84,7 @@ __all__ = [
     "train_from_config",
     "corrected",
     "correct",
+    "surrogate_inputs",
     "corrected_run",
     "corrected_hover",
     "hover_sources",
@@ -599,6 +600,25 @@ def surrogate_coefficients(surrogate, default):
         raise SurrogateError(f"the surrogate's coefficients are not valid ({err})") from None
 
 
+def surrogate_inputs(rc, surrogate: ResidualSurrogate):
+    """The inputs (:func:`surrogates.features.features`) of one wingbeat in the columns the
+    surrogate was trained on, by the names its file lists (a file written before an input was
+    added gets the inputs it knows); a surrogate trained on an input this release does not
+    make fails in one line saying to retrain it."""
+    X = features(rc)
+    names = getattr(surrogate, "feature_names_", None)
+    if names is None or list(names) == list(FEATURE_NAMES):
+        return X
+    unknown = [str(n) for n in names if n not in FEATURE_NAMES]
+    if unknown:
+        raise SurrogateError(
+            f"the surrogate was trained on inputs this release does not make "
+            f"({', '.join(unknown[:4])}{', ...' if len(unknown) > 4 else ''}): retrain it "
+            "with `ubet surrogate train`"
+        )
+    return X[:, [FEATURE_NAMES.index(n) for n in names]]
+
+
 def correct(rc, surrogate: ResidualSurrogate):
     """Surrogate-corrected channels of one wingbeat (:class:`ResidualCase`) and the notes:
     ``({channel: dict(ubet, corrected, sd, lo, hi)}, info)``. The correction has zero mean
@@ -614,7 +634,7 @@ def correct(rc, surrogate: ResidualSurrogate):
             f"the surrogate corrects {', '.join(names)}; this case has "
             f"{', '.join(rc.ubet['total'])}"
         )
-    b = surrogate.predict_band(features(rc))
+    b = surrogate.predict_band(surrogate_inputs(rc, surrogate))
     out = {}
     for ch in chans:
         j = names.index(ch)

@@ -16,6 +16,8 @@ from surrogates.features import (  # noqa: E402
     CHANNELS,
     FEATURE_NAMES,
     HOVER_OUTPUTS,
+    LAGS,
+    Preceding,
     SurrogateError,
     features,
     from_hover,
@@ -51,6 +53,141 @@ def test_inputs_shapes_and_windows(data):
     assert win.mean() == pytest.approx(0.2, abs=0.03)
     with pytest.raises(SurrogateError, match="no reference"):
         _ = rc.residual
+
+
+def _periodic_reference(rc):
+    """The history inputs of a periodic wingbeat as the release before the rest-aware ones
+    made them (its own end wrapped around, np.roll): since reversal, phase and the lags."""
+    t, stroke, n = rc.t_over_T, rc.stroke, rc.t_over_T.size
+    change = np.flatnonzero(stroke != np.roll(stroke, 1))
+    dt = (t[-1] - t[0]) / (n - 1)
+    since, phase = np.empty(n), np.empty(n)
+    for k, s in enumerate(change):
+        length = ((change[(k + 1) % change.size] - s) % n) or n
+        idx = (s + np.arange(length)) % n
+        since[idx], phase[idx] = np.arange(length) * dt, np.arange(length) / length
+    series = (rc.ubet["total"]["L_plus"], rc.ubet["total"]["D_plus"], rc.kin["aoa"])
+    lags = [np.roll(x, int(round(lag * n))) for x in series for lag in LAGS]
+    return since, phase, np.column_stack(lags)
+
+
+def _lag_columns(X):
+    return X[
+        :, [FEATURE_NAMES.index(f"{k}_lag{lag:.2f}") for k in ("L", "D", "aoa") for lag in LAGS]
+    ]
+
+
+def test_a_periodic_wingbeat_keeps_its_history_inputs(data):
+    """A hover case is periodic: its history is its own end (the np.roll form), unchanged to
+    1e-12, whether ``preceding`` is None or the wingbeat itself spelt out; ``since_start`` is
+    the history's span throughout."""
+    rc, X, _, _ = data
+    since, phase, lags = _periodic_reference(rc)
+    np.testing.assert_allclose(X[:, FEATURE_NAMES.index("since_reversal")], since, atol=1e-12)
+    np.testing.assert_allclose(X[:, FEATURE_NAMES.index("phase")], phase, atol=1e-12)
+    np.testing.assert_allclose(_lag_columns(X), lags, atol=1e-12)
+    assert np.all(X[:, FEATURE_NAMES.index("since_start")] == LAGS[-1])
+    tot = rc.ubet["total"]
+    itself = Preceding(tot["L_plus"], tot["D_plus"], rc.kin["aoa"], rc.stroke)
+    np.testing.assert_allclose(
+        features(dataclasses.replace(rc, preceding=itself)), X, rtol=0, atol=1e-12
+    )
+
+
+def test_a_wingbeat_from_rest_has_rest_for_history(data):
+    """A wingbeat whose wing starts from rest at t/T = 0: the lags that reach before the start
+    are rest (0), not the wrapped end of the series; the time since reversal counts from the
+    start until the first reversal; since_start is the time since the start, capped."""
+    rc, X_periodic, _, _ = data
+    n = rc.t_over_T.size
+    X = features(dataclasses.replace(rc, preceding=Preceding.rest(n, 0.0)))
+    t = rc.t_over_T
+    series = {
+        "L": rc.ubet["total"]["L_plus"],
+        "D": rc.ubet["total"]["D_plus"],
+        "aoa": rc.kin["aoa"],
+    }
+    for k, x in series.items():
+        for lag in LAGS:
+            m = int(round(lag * n))
+            col = X[:, FEATURE_NAMES.index(f"{k}_lag{lag:.2f}")]
+            assert np.all(col[:m] == 0.0)
+            np.testing.assert_array_equal(col[m:], x[: n - m])
+            assert not np.allclose(col[:m], x[n - m :])  # not the wrapped end
+    first = int(np.flatnonzero(rc.stroke != rc.stroke[0])[0])  # the first reversal
+    since = X[:, FEATURE_NAMES.index("since_reversal")]
+    np.testing.assert_allclose(since[:first], t[:first] - 0.0, atol=1e-12)
+    np.testing.assert_allclose(X[:first, FEATURE_NAMES.index("phase")], t[:first] / t[first])
+    assert since[first] == 0.0
+    np.testing.assert_allclose(X[:, FEATURE_NAMES.index("since_start")], np.minimum(t, 0.5))
+    # after the first reversal the wingbeat's own inputs are those of the periodic wingbeat
+    later = np.arange(n) >= first
+    np.testing.assert_allclose(
+        since[later], X_periodic[later, FEATURE_NAMES.index("since_reversal")]
+    )
+    with pytest.raises(SurrogateError, match="starts from rest at t/T = 0.5, after"):
+        features(dataclasses.replace(rc, preceding=Preceding.rest(n, 0.5)))
+    with pytest.raises(SurrogateError, match="preceding wingbeat's aoa has shape"):
+        features(
+            dataclasses.replace(
+                rc, preceding=Preceding(*(np.zeros(n),) * 2, np.zeros(3), np.zeros(n))
+            )
+        )
+
+
+def test_a_run_folders_history_is_rest_in_wingbeat_0_and_the_wingbeat_before_later():
+    """The WABBIT runs start the wing from rest at t = 0: the housefly's wingbeat 0 has rest for
+    history; the bumblebee's wingbeat 2 has its wingbeat 1 (the same rigid-wing simulation,
+    read with its own history), not its own end."""
+    from conftest import REFDATA
+
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    from surrogates.features import from_run
+    from ubet import Coefficients
+    from ubet.io.refcases import bumblebee, housefly
+    from ubet.io.runs import run_start
+
+    assert run_start([0.0, 0.01, 0.02]) == 0.0
+    assert run_start([5e-4, 1e-3, 1.5e-3]) == 0.0  # the first step logged
+    assert run_start([1.9, 1.91, 1.92]) is None  # resumed: what came before is not known
+    co = Coefficients()
+    wb0 = from_run(housefly(REFDATA, cycle=0, n_time=40), co)
+    assert wb0.preceding is not None and wb0.preceding.start == 0.0
+    assert np.all(wb0.preceding.stroke == 0)
+    X = features(wb0)
+    np.testing.assert_allclose(
+        X[:, FEATURE_NAMES.index("since_start")], np.minimum(wb0.t_over_T, 0.5)
+    )
+    assert np.all(X[:2, FEATURE_NAMES.index("L_lag0.05")] == 0.0)  # round(0.05 * 40) = 2
+    wb1, wb2 = (from_run(bumblebee(REFDATA, cycle=c, n_time=40), co) for c in (1, 2))
+    pre = wb2.preceding
+    assert pre.start == -2.0  # the run's start on wingbeat 2's clock
+    np.testing.assert_allclose(pre.L_plus, wb1.ubet["total"]["L_plus"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pre.aoa, wb1.kin["aoa"], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(pre.stroke, wb1.stroke)
+
+
+def test_a_surrogate_file_from_before_an_input_was_added_still_corrects(data, tmp_path):
+    """A file of the same format trained on the inputs less ``since_start`` (the release
+    before it) loads and gets its own columns by name; one that lists an input this release
+    does not make fails in one line saying to retrain."""
+    from surrogates.train import correct, surrogate_inputs
+
+    rc, X, y, _ = data
+    names = [n for n in FEATURE_NAMES if n != "since_start"]
+    keep = [FEATURE_NAMES.index(n) for n in names]
+    old = ResidualSurrogate(random_state=0, hidden=(8,), n_members=1, max_epochs=30, patience=10)
+    old.fit(X[:, keep], y)
+    old.feature_names_, old.channels_ = names, list(CHANNELS)
+    back = ResidualSurrogate.load(old.save(tmp_path / "old.npz"))
+    np.testing.assert_array_equal(surrogate_inputs(rc, back), X[:, keep])
+    out, _ = correct(rc, back)
+    c = back.predict_band(X[:, keep])["correction"][:, 0]
+    np.testing.assert_allclose(out["L_plus"]["corrected"] - out["L_plus"]["ubet"], c - c.mean())
+    back.feature_names_ = [*names[:-1], "vorticity_lag0.50"]
+    with pytest.raises(SurrogateError, match=r"\(vorticity_lag0.50\): retrain it with `ubet"):
+        correct(rc, back)
 
 
 def test_seeded_training_is_deterministic_and_learns(data):

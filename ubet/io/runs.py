@@ -34,6 +34,7 @@ __all__ = [
     "DEFAULT_REFDATA",
     "RUN_OPTIONS",
     "KINEMATICS_TOLERANCE_DEG",
+    "run_start",
 ]
 
 DEFAULT_REFDATA = Path(
@@ -72,7 +73,7 @@ class ReferenceCase:
     model: object = field(repr=False)
     notes: tuple = ()
     provenance: dict = field(default_factory=dict)
-    setup: dict = field(default_factory=dict, repr=False)  # motion, wing, frequency, density
+    setup: dict = field(default_factory=dict, repr=False)  # run_case: motion, wing, frequency, ...
 
 
 def _grid(times, cycle, n_time, grid, folder):
@@ -134,6 +135,8 @@ def run_case(
     kinematics.t, splined) or "auto" (the ini where it reproduces the logged angles of the
     wingbeat to :data:`KINEMATICS_TOLERANCE_DEG`, else the log, saying so).
     ``kinematics_file``, ``wing_file``: overrides of the files PARAMS.ini names.
+    ``setup``: the wing's ``motion`` and planform ``wing``, ``frequency`` and ``density`` (1),
+    ``n_span`` and ``start``, the time the wing started from rest (:func:`run_start`).
     Channels: global force Fx, Fy, Fz and moment Mx, My, Mz about the wing's pivot,
     aerodynamic power P = -omega . M, and the stroke-plane loads L, D, M_xi.
     """
@@ -197,6 +200,7 @@ def run_case(
     else:
         motion = wing_motion(run, side)
     _check_gaps(run.forces.time, t, folder, cycle)
+    start = run_start(run.forces.time)
     ref_f = run.forces.resample(t, method="linear")
     ref_m = run.moments.resample(t, method="linear")
     Fg = np.stack([ref_f.channel(c) for c in ("Fx", "Fy", "Fz")], -1)
@@ -258,8 +262,27 @@ def run_case(
         model,
         notes,
         {**run.provenance, "cycle": cycle, "side": side, "grid": grid},
-        {"motion": motion, "wing": run.wing, "frequency": 1.0, "density": 1.0, "n_span": n_span},
+        {
+            "motion": motion,
+            "wing": run.wing,
+            "frequency": 1.0,
+            "density": 1.0,
+            "n_span": n_span,
+            "start": start,
+        },
     )
+
+
+def run_start(times):
+    """The time [1/f] at which the run's wing started from rest, or None where the logs do not
+    show it. A solver starts a run at t = 0, the wing set moving in a fluid that holds no
+    history of it (WABBIT and FLUSI log their first step at t = 0 or one step later): logs
+    that begin within 1.5 of their typical steps of t = 0 are such a start (0.0); logs that
+    begin later are of a run resumed from saved fields whose earlier logs are not in the
+    folder, and what preceded them is not known (None)."""
+    times = np.asarray(times, float)
+    step = float(np.median(np.diff(times))) if times.size > 1 else 0.0
+    return 0.0 if times.size and 0.0 <= times[0] <= 1.5 * step else None
 
 
 def _check_gaps(times, t, folder, cycle):
