@@ -127,12 +127,19 @@ def noise_names(kind, tag):
     return {"sigma": f"sigma[{tag}]"}
 
 
+def _needs_basis(basis: PeriodicBasis | None) -> PeriodicBasis:
+    if basis is None:
+        raise ValueError("the periodic likelihood needs its PeriodicBasis of the case's phases")
+    return basis
+
+
 def add_likelihood(pm, kind, tag, resid, basis: PeriodicBasis | None = None):
     """Add the noise parameters and the log-likelihood of the scaled residual ``resid`` (a
     PyTensor vector) to the current PyMC model."""
     names = noise_names(kind, tag)
     sigma = pm.HalfNormal(names["sigma"], sigma=1.0)  # in units of std(y)
     if kind == "periodic":
+        basis = _needs_basis(basis)
         tau = pm.HalfNormal(names["tau"], sigma=1.0)
         decay = pm.TruncatedNormal(names["decay"], mu=1.0, sigma=0.5, lower=0.0, upper=4.0)
         n, m = basis.Q.shape
@@ -147,9 +154,11 @@ def add_likelihood(pm, kind, tag, resid, basis: PeriodicBasis | None = None):
             + n * np.log(2 * np.pi)
         )
     elif kind == "ar1":
-        from .priors import NOISE
+        from .priors import NOISE, Prior
 
-        rho = NOISE["rho"].build(names["rho"], pm)
+        rho_prior = NOISE["rho"]
+        assert isinstance(rho_prior, Prior)
+        rho = rho_prior.build(names["rho"], pm)
         innov = resid[1:] - rho * resid[:-1]
         s_in = sigma * pm.math.sqrt(1.0 - rho**2)
         ll = pm.logp(pm.Normal.dist(0.0, sigma), resid[0]) + pm.math.sum(
@@ -179,6 +188,7 @@ def pointwise(kind, resid, draws, basis: PeriodicBasis | None = None):
             ],
             axis=1,
         )
+    basis = _needs_basis(basis)
     lam = (
         basis.norm2[None, :]
         * draws["tau"][:, None] ** 2

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ubet.errors import CFDDataError, UBETError
+from ubet.rigid import RigidCase
 
 from .model import (
     CalibrationError,
@@ -116,7 +117,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
             reference=ref,
         )
     case = load_case(path)
-    if hasattr(case, "motion"):  # a rigid-wing case file
+    if isinstance(case, RigidCase):  # a rigid-wing case file
         chans = tuple(channels or ("Fx", "Fy", "Fz", "Mx", "My", "Mz", "P"))
         f = case.frequency
         phase = case.cycle + np.arange(case.n_time) / case.n_time
@@ -147,7 +148,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
 
 def fitted_channels(idata) -> dict:
     """channel -> the fitted cases ("case:channel" tags) whose noise model it has."""
-    out = {}
+    out: dict[str, list] = {}
     for tag in idata.observed_data.data_vars:
         case, ch = str(tag).split(":", 1)
         out.setdefault(ch, []).append(str(tag))

@@ -105,7 +105,7 @@ def before_after(spec: CalibrationSpec, idata, case=None, observed=None):
     post = {k: float(np.mean(v)) for k, v in posterior_params(idata, spec.priors).items()}
     lit = {
         **literature_params(spec.family),
-        **{k: v for k, v in spec.priors.items() if not isinstance(v, Prior)},
+        **{k: v for k, v in (spec.priors or {}).items() if not isinstance(v, Prior)},
     }
     out = {}
     for c in [case] if case is not None else spec.cases:
