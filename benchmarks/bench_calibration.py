@@ -3,10 +3,15 @@ housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the default 
 (flexible curves, the term library, periodic discrepancy); including model building and
 compilation.
 
-    python benchmarks/bench_calibration.py [--repeat 3] [--backend pymc|pymc-numba|nutpie]
+    python benchmarks/bench_calibration.py [--repeat 3] [--backend pymc|numpyro|pymc-numba|nutpie]
 
 ``pymc`` (the default, what ``calib.model.fit`` does): PyMC's NUTS on 2 cores with PyTensor's C
-backend, timed through ``fit`` (so post-processing included). ``pymc-numba``: the same sampler
+backend, timed through ``fit`` (so post-processing included). ``numpyro``: ``fit`` with
+``sampler="numpyro"`` (numpyro's NUTS in XLA, the 4 chains vectorised on one thread; needs jax
+and numpyro), with its compile time apart: PyTensor's graph to JAX (``get_jaxified_logp`` and
+``get_jaxified_graph``) plus jax's tracing, lowering and XLA compilation (``jax.monitoring``'s
+compile events), and numpyro's own run (``sampling_time``: its XLA compile and the sampling).
+``pymc-numba``: the same sampler
 with every PyTensor function compiled by numba (``PYTENSOR_FLAGS=mode=NUMBA``). ``nutpie``:
 nutpie's NUTS (Rust) on the numba-compiled log density, 2 cores, seed i; sampling only, no
 post-processing. numba and nutpie are not dependencies of the project: install them to try.
@@ -46,7 +51,44 @@ d = json.loads(idata.attrs["diagnostics"])
 steps = idata.sample_stats["n_steps"].values
 print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "divergences": d["divergences"], "rhat_max": d["rhat_max"],
-                  "ess_bulk_min": d["ess_bulk_min"], "mean_leapfrog": float(steps.mean())}))
+                  "ess_bulk_min": d["ess_bulk_min"], "mean_leapfrog": float(steps.mean()),
+                  "means": {k: float(idata.posterior[k].mean()) for k in spec.free},
+                  "sds": {k: float(idata.posterior[k].std()) for k in spec.free}}))
+"""
+)
+
+NUMPYRO = (
+    SETUP.replace("cores=2)", "cores=2, sampler='numpyro')")
+    + r"""
+from calib.compat import require_sampler
+require_sampler("numpyro")  # the XLA thread flag, then jax
+import jax.monitoring
+import pymc.sampling.jax as pj
+compile_s = {"jaxify": 0.0, "jax": 0.0}
+def timed(f):
+    def run(*a, **k):
+        t = time.perf_counter()
+        out = f(*a, **k)
+        compile_s["jaxify"] += time.perf_counter() - t
+        return out
+    return run
+pj.get_jaxified_logp = timed(pj.get_jaxified_logp)
+pj.get_jaxified_graph = timed(pj.get_jaxified_graph)
+def on_event(event, seconds, **kw):
+    if event.startswith("/jax/core/compile/"):
+        compile_s["jax"] += seconds
+jax.monitoring.register_event_duration_secs_listener(on_event)
+idata = fit(spec, random_seed=%d, progressbar=False)
+t2 = time.perf_counter()
+d = json.loads(idata.attrs["diagnostics"])
+print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
+                  "compile_s": compile_s["jaxify"] + compile_s["jax"],
+                  "numpyro_run_s": idata.posterior.attrs["sampling_time"],
+                  "divergences": d["divergences"], "rhat_max": d["rhat_max"],
+                  "ess_bulk_min": d["ess_bulk_min"],
+                  "mean_leapfrog": float(idata.sample_stats["n_steps"].mean()),
+                  "means": {k: float(idata.posterior[k].mean()) for k in spec.free},
+                  "sds": {k: float(idata.posterior[k].std()) for k in spec.free}}))
 """
 )
 
@@ -72,13 +114,18 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--backend", choices=("pymc", "pymc-numba", "nutpie"), default="pymc")
+    parser.add_argument(
+        "--backend", choices=("pymc", "numpyro", "pymc-numba", "nutpie"), default="pymc"
+    )
+    parser.add_argument(
+        "--json", metavar="FILE", help="also write each run's numbers (and posterior means) here"
+    )
     args = parser.parse_args()
     env = dict(os.environ)
     if args.backend == "pymc-numba":
         flags = env.get("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distributor")
         env["PYTENSOR_FLAGS"] = f"{flags},mode=NUMBA"
-    child = NUTPIE if args.backend == "nutpie" else PYMC
+    child = {"nutpie": NUTPIE, "numpyro": NUMPYRO}.get(args.backend, PYMC)
     rows = []
     for i in range(args.repeat):
         proc = subprocess.run(
@@ -87,15 +134,19 @@ def main():
         if proc.returncode:
             sys.exit(f"run {i} failed:\n{proc.stderr[-3000:]}")
         rows.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"backend": args.backend, "runs": rows}, f, indent=1)
     print(f"backend {args.backend}\n")
     print(
-        "| run | total [s] | of which fit [s] | divergences | R-hat max | ESS bulk min | "
-        "leapfrog steps per draw |"
+        "| run | total [s] | of which fit [s] | of which compile [s] | divergences | R-hat max | "
+        "ESS bulk min | leapfrog steps per draw |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for i, r in enumerate(rows):
+        compiled = f"{r['compile_s']:.1f}" if "compile_s" in r else "not measured"
         print(
-            f"| {i} | {r['total_s']:.1f} | {r['fit_s']:.1f} | {r['divergences']} | "
+            f"| {i} | {r['total_s']:.1f} | {r['fit_s']:.1f} | {compiled} | {r['divergences']} | "
             f"{r['rhat_max']:.3f} | {r['ess_bulk_min']:.0f} | {r['mean_leapfrog']:.1f} |"
         )
     print(f"\nmedian total: {statistics.median(r['total_s'] for r in rows):.1f} s")

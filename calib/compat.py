@@ -13,6 +13,8 @@ __all__ = [
     "pm",
     "az",
     "sample",
+    "SAMPLERS",
+    "require_sampler",
     "CompiledNUTS",
     "summary",
     "diagnostics",
@@ -31,6 +33,40 @@ os.environ.setdefault("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distri
 import arviz as az  # noqa: E402
 import pymc as pm  # noqa: E402
 
+from .model import SAMPLERS, CalibrationError  # noqa: E402
+
+#: numpyro's default maximum tree depth (PyMC's NUTS has the same): 2**10 - 1 leapfrog steps
+NUMPYRO_MAX_TREE_DEPTH = 10
+
+
+def _single_threaded_xla():
+    """XLA's CPU backend otherwise runs its Eigen kernels on a pool of one thread per core; on
+    a machine shared with other work that oversubscribes the cores (the cliff of the speed
+    issue). Only effective before jax starts its backend, so it is set before jax is imported;
+    a flag the user already gave is kept."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_multi_thread_eigen" not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_multi_thread_eigen=false".strip()
+
+
+def require_sampler(sampler):
+    """Check that ``sampler`` is known and its libraries import; a one-line error otherwise."""
+    if sampler not in SAMPLERS:
+        raise CalibrationError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    if sampler == "numpyro":
+        import sys
+
+        if "jax" not in sys.modules:
+            _single_threaded_xla()
+        try:
+            import jax  # noqa: F401
+            import numpyro  # noqa: F401
+        except ImportError as err:
+            raise CalibrationError(
+                "sampler 'numpyro' needs jax and numpyro (pip install -e '.[fast]', or "
+                f"choose sampler 'pymc'): {err}"
+            ) from None
+
 
 def sample(
     model,
@@ -43,11 +79,49 @@ def sample(
     target_accept,
     progressbar,
     init="jitter+adapt_full",
+    sampler="pymc",
 ):
-    """NUTS with PyMC's own sampler and a dense mass matrix (the coefficient factors are
-    correlated: it halves the tree depth and removed the divergences seen with a diagonal one)."""
+    """NUTS with a dense mass matrix (the coefficient factors are correlated: it halves the
+    tree depth and removed the divergences seen with a diagonal one), by ``sampler``:
+
+    - ``"pymc"``: PyMC's own NUTS (Python tree building on PyTensor's C log density), ``cores``
+      worker processes;
+    - ``"numpyro"``: numpyro's NUTS on the log density compiled by PyTensor's JAX linker, the
+      whole sampler inside XLA (``pm.sample(nuts_sampler="numpyro")``), every chain in this
+      process: with ``cores > 1`` the chains run side by side on XLA's CPU thread pool
+      (``chain_method="parallel"``: one XLA host device per chain, PyMC makes 100; the pool
+      has one thread per core of the machine, Eigen kernels single-threaded), with
+      ``cores = 1`` vectorised on one thread (``"vectorized"``). Its mass matrix is numpyro's
+      dense windowed adaptation (``dense_mass=True``) and its initial points PyMC's jitter
+      (``init`` is PyMC's only). The sample stats are PyMC's names for numpyro's
+      (``diverging``, ``n_steps``, ``tree_depth``, ``energy``...) plus
+      ``reached_max_treedepth`` (a tree of 2**10 - 1 leapfrog steps), which PyMC's sampler
+      reports itself."""
     import warnings
 
+    require_sampler(sampler)
+    if sampler == "numpyro":
+        with model:
+            idata = pm.sample(
+                draws=draws,
+                tune=tune,
+                chains=chains,
+                random_seed=random_seed,
+                target_accept=target_accept,
+                progressbar=progressbar,
+                compute_convergence_checks=False,
+                nuts_sampler="numpyro",
+                nuts_sampler_kwargs={
+                    "chain_method": "parallel" if cores > 1 and chains > 1 else "vectorized",
+                    "nuts_kwargs": {
+                        "dense_mass": True,
+                        "max_tree_depth": NUMPYRO_MAX_TREE_DEPTH,
+                    },
+                },
+            )
+        steps = idata.sample_stats["n_steps"]
+        idata.sample_stats["reached_max_treedepth"] = steps >= 2**NUMPYRO_MAX_TREE_DEPTH - 1
+        return idata
     with model, warnings.catch_warnings():
         # PyMC labels its dense-mass-matrix adaptation "experimental"; it is what we use
         warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
@@ -199,6 +273,8 @@ def posterior_draws(idata, name) -> np.ndarray:
 
 
 def versions() -> dict:
+    import sys
+
     import pytensor
     import scipy
 
@@ -211,4 +287,9 @@ def versions() -> dict:
         "pytensor": pytensor.__version__,
         "numpy": np.__version__,
         "scipy": scipy.__version__,
+        **{
+            name: sys.modules[name].__version__
+            for name in ("jax", "numpyro")
+            if name in sys.modules  # the numpyro sampler ran in this process
+        },
     }

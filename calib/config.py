@@ -11,6 +11,7 @@ tune = 1000
 chains = 4
 cores = 2
 target_accept = 0.95
+sampler = "pymc"         # PyMC's NUTS; or "numpyro" (in JAX: pip install -e '.[fast]')
 
 [[case]]                 # one or more; coefficients are shared by all cases
 name = "housefly"
@@ -65,7 +66,7 @@ from ubet.io import read_toml
 from ubet.io.tables import default_of, given, key, parse
 
 from .likelihood import KINDS
-from .model import CalibrationCase, CalibrationError, CalibrationSpec
+from .model import SAMPLERS, CalibrationCase, CalibrationError, CalibrationSpec
 from .priors import FAMILIES, LIBRARY_TERMS, PriorError, priors_from_toml
 
 __all__ = [
@@ -95,6 +96,7 @@ class CalibrationTable:
     chains: int = key(_spec("chains"), low=1, high=256)
     cores: int = key(_spec("cores"), low=1, high=1024)
     target_accept: float = _spec("target_accept")
+    sampler: str = key(_spec("sampler"), choices=SAMPLERS)
 
     def __post_init__(self):
         if not 0.0 < self.target_accept < 1.0:
@@ -206,6 +208,7 @@ def load_config(path) -> CalibrationSpec:
             chains=cal.chains,
             cores=cal.cores,
             target_accept=cal.target_accept,
+            sampler=cal.sampler,
         )
     except (CalibrationError, PriorError) as err:  # the configuration's own errors
         if str(err).startswith(f"{path}:"):

@@ -47,6 +47,7 @@ __all__ = [
     "unit_responses",
     "CalibrationCase",
     "CalibrationSpec",
+    "SAMPLERS",
     "build",
     "fit",
     "Fitter",
@@ -64,6 +65,12 @@ __all__ = [
 
 class CalibrationError(UBETError):
     """Data and model that do not fit together (channels, times, settings)."""
+
+
+#: the NUTS implementations (:func:`calib.compat.sample`): PyMC's own, or numpyro's in JAX
+SAMPLERS = ("pymc", "numpyro")
+#: how a posterior's ``sampler`` attribute names them
+SAMPLER_LABELS = {"pymc": "pymc.sample NUTS", "numpyro": "numpyro NUTS (pymc.sample)"}
 
 
 ZERO = dict(
@@ -285,8 +292,13 @@ class CalibrationSpec:
     cores: int = 2
     target_accept: float = 0.95
     terms: tuple = tuple(LIBRARY_TERMS)  # library terms switched on (calib.priors.LIBRARY)
+    sampler: str = "pymc"  # NUTS implementation: one of SAMPLERS (calib.compat.sample)
 
     def __post_init__(self):
+        if self.sampler not in SAMPLERS:
+            raise CalibrationError(
+                f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}"
+            )
         if self.likelihood not in lik.KINDS:
             raise CalibrationError(
                 f"likelihood must be one of {', '.join(lik.KINDS)}, got {self.likelihood!r}"
@@ -583,9 +595,10 @@ def _predictive(responses, params, noise, family, rng, phase):
 
 
 def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
-    """Sample the posterior with PyMC's NUTS. Returns ArviZ data with posterior, sample
-    stats, log likelihood, posterior predictive and observed data; the provenance (sampler,
-    seed, versions, data files, timings, diagnostics) is in ``idata.attrs``."""
+    """Sample the posterior with NUTS (``spec.sampler``: :func:`calib.compat.sample`). Returns
+    ArviZ data with posterior, sample stats, log likelihood, posterior predictive and observed
+    data; the provenance (sampler, seed, versions, data files, timings, diagnostics) is in
+    ``idata.attrs``."""
     from .compat import sample
 
     t0 = _time.perf_counter()
@@ -599,6 +612,7 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
         random_seed=random_seed,
         target_accept=spec.target_accept,
         progressbar=progressbar,
+        sampler=spec.sampler,
     )
     return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
 
@@ -610,14 +624,20 @@ class Fitter:
     draws what :func:`fit` draws for the same spec and seed (to rounding, tested:
     :class:`calib.compat.CompiledNUTS`); the model build
     and the compile of its log density and gradient are paid once, and with ``spec.cores = 1``
-    the chains run in this process, one after the other, without worker processes."""
+    the chains run in this process, one after the other, without worker processes. With
+    ``spec.sampler = "numpyro"`` only the model build is kept: each fit compiles the log
+    density with the new data through :func:`calib.compat.sample` (PyTensor's JAX linker
+    makes the data constants)."""
 
     def __init__(self, spec: CalibrationSpec):
-        from .compat import CompiledNUTS
+        from .compat import CompiledNUTS, require_sampler
 
+        require_sampler(spec.sampler)
         self.spec = spec
         self.model = build(spec)
-        self._nuts = CompiledNUTS(self.model, spec.target_accept)
+        self._nuts = (
+            CompiledNUTS(self.model, spec.target_accept) if spec.sampler == "pymc" else None
+        )
 
     def _swap(self, cases):
         """The spec with ``cases`` in place of its cases; they must differ in observed values
@@ -662,14 +682,29 @@ class Fitter:
         for case in spec.cases:
             data.update(_data_values(case))
         pm.set_data(data, model=self.model)
-        idata = self._nuts.sample(
-            draws=spec.draws,
-            tune=spec.tune,
-            chains=spec.chains,
-            cores=spec.cores,
-            random_seed=random_seed,
-            progressbar=progressbar,
-        )
+        if self._nuts is None:
+            from .compat import sample
+
+            idata = sample(
+                self.model,
+                draws=spec.draws,
+                tune=spec.tune,
+                chains=spec.chains,
+                cores=spec.cores,
+                random_seed=random_seed,
+                target_accept=spec.target_accept,
+                progressbar=progressbar,
+                sampler=spec.sampler,
+            )
+        else:
+            idata = self._nuts.sample(
+                draws=spec.draws,
+                tune=spec.tune,
+                chains=spec.chains,
+                cores=spec.cores,
+                random_seed=random_seed,
+                progressbar=progressbar,
+            )
         return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
 
 
@@ -726,7 +761,7 @@ def _finish(spec, idata, random_seed, wall):
     diag = diagnostics(idata, spec.free)
     idata.attrs.update(
         {
-            "sampler": "pymc.sample NUTS",
+            "sampler": SAMPLER_LABELS[spec.sampler],
             "random_seed": int(random_seed),
             "family": spec.family,
             "likelihood": spec.likelihood,

@@ -6,6 +6,7 @@ calib and surrogates lazily (each only for the commands that need it), and what 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -276,6 +277,8 @@ def _calibrate(args):
         spec = config.spec_for_run(args.run, channels=args.channels, cycle=args.cycle)
     else:
         spec = config.load_config(args.config)
+    if args.sampler is not None:  # checked by CalibrationSpec: one list of samplers
+        spec = dataclasses.replace(spec, sampler=args.sampler)
     for case in spec.cases:
         for note in case.provenance.get("notes", []):
             print(f"  {case.name}: {note}")
@@ -538,6 +541,12 @@ def build_parser():
     )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--sampler",
+        metavar="NAME",
+        help="NUTS implementation: pymc (PyMC's own) or numpyro (numpyro's, in JAX: "
+        "pip install -e '.[fast]'); default: the configuration's, else pymc",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
     p.add_argument(
