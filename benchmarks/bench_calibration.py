@@ -83,6 +83,7 @@ t2 = time.perf_counter()
 d = json.loads(idata.attrs["diagnostics"])
 print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "compile_s": compile_s["jaxify"] + compile_s["jax"],
+                  "jaxify_s": compile_s["jaxify"], "jax_compile_s": compile_s["jax"],
                   "numpyro_run_s": idata.posterior.attrs["sampling_time"],
                   "divergences": d["divergences"], "rhat_max": d["rhat_max"],
                   "ess_bulk_min": d["ess_bulk_min"],

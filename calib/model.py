@@ -599,8 +599,9 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     ArviZ data with posterior, sample stats, log likelihood, posterior predictive and observed
     data; the provenance (sampler, seed, versions, data files, timings, diagnostics) is in
     ``idata.attrs``."""
-    from .compat import sample
+    from .compat import require_sampler, sample
 
+    require_sampler(spec.sampler)  # before the build: a missing library fails at once
     t0 = _time.perf_counter()
     model = build(spec)
     idata = sample(
