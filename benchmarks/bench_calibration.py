@@ -4,6 +4,7 @@ housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the default 
 compilation.
 
     python benchmarks/bench_calibration.py [--repeat 3] [--backend pymc|numpyro|pymc-numba|nutpie]
+        [--cores 2] [--json FILE]
 
 ``pymc`` (the default, what ``calib.model.fit`` does): PyMC's NUTS on 2 cores with PyTensor's C
 backend, timed through ``fit`` (so post-processing included). ``numpyro``: ``fit`` with
@@ -38,7 +39,7 @@ from calib.priors import LIBRARY_TERMS
 import ubet.io.refcases as refcases
 from validation.accuracy import case as calib_case
 case = calib_case("housefly", 1, refcases.DEFAULT_REFDATA, "fourier", tuple(LIBRARY_TERMS))
-spec = CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=2)
+spec = CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=CORES)
 t1 = time.perf_counter()
 """
 
@@ -58,7 +59,7 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
 )
 
 NUMPYRO = (
-    SETUP.replace("cores=2)", "cores=2, sampler='numpyro')")
+    SETUP.replace("cores=CORES)", "cores=CORES, sampler='numpyro')")
     + r"""
 from calib.compat import require_sampler
 require_sampler("numpyro")  # the XLA thread flag, then jax
@@ -119,6 +120,13 @@ def main():
         "--backend", choices=("pymc", "numpyro", "pymc-numba", "nutpie"), default="pymc"
     )
     parser.add_argument(
+        "--cores",
+        type=int,
+        default=2,
+        help="CalibrationSpec.cores (default 2): PyMC's worker processes; numpyro: 1 runs "
+        "the chains vectorised on one thread, more side by side on XLA's threads",
+    )
+    parser.add_argument(
         "--json", metavar="FILE", help="also write each run's numbers (and posterior means) here"
     )
     args = parser.parse_args()
@@ -130,7 +138,10 @@ def main():
     rows = []
     for i in range(args.repeat):
         proc = subprocess.run(
-            [sys.executable, "-c", child % i], capture_output=True, text=True, env=env
+            [sys.executable, "-c", child.replace("CORES", str(args.cores)) % i],
+            capture_output=True,
+            text=True,
+            env=env,
         )
         if proc.returncode:
             sys.exit(f"run {i} failed:\n{proc.stderr[-3000:]}")
@@ -138,7 +149,7 @@ def main():
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"backend": args.backend, "runs": rows}, f, indent=1)
-    print(f"backend {args.backend}\n")
+    print(f"backend {args.backend}, cores {args.cores}\n")
     print(
         "| run | total [s] | of which fit [s] | of which compile [s] | divergences | R-hat max | "
         "ESS bulk min | leapfrog steps per draw |"
