@@ -33,6 +33,7 @@ import sys
 
 SETUP = r"""
 import json, time
+import arviz as az
 t0 = time.perf_counter()
 from calib.model import CalibrationSpec, build, fit
 from calib.priors import LIBRARY_TERMS
@@ -54,7 +55,9 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "divergences": d["divergences"], "rhat_max": d["rhat_max"],
                   "ess_bulk_min": d["ess_bulk_min"], "mean_leapfrog": float(steps.mean()),
                   "means": {k: float(idata.posterior[k].mean()) for k in spec.free},
-                  "sds": {k: float(idata.posterior[k].std()) for k in spec.free}}))
+                  "sds": {k: float(idata.posterior[k].std()) for k in spec.free},
+                  "mcse": {k: float(v) for k, v in
+                           az.mcse(idata, var_names=spec.free).items()}}))
 """
 )
 
@@ -90,7 +93,9 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "ess_bulk_min": d["ess_bulk_min"],
                   "mean_leapfrog": float(idata.sample_stats["n_steps"].mean()),
                   "means": {k: float(idata.posterior[k].mean()) for k in spec.free},
-                  "sds": {k: float(idata.posterior[k].std()) for k in spec.free}}))
+                  "sds": {k: float(idata.posterior[k].std()) for k in spec.free},
+                  "mcse": {k: float(v) for k, v in
+                           az.mcse(idata, var_names=spec.free).items()}}))
 """
 )
 
