@@ -273,11 +273,15 @@ def _calibrate(args):
             "give a configuration file or --run RUN_FOLDER (one of them), or "
             "--predict CASE_OR_RUN --posterior FILE"
         )
+    if args.sampler is not None:  # a bad name or a missing library fails before any case
+        from calib.compat import require_sampler
+
+        require_sampler(args.sampler)
     if args.run:
         spec = config.spec_for_run(args.run, channels=args.channels, cycle=args.cycle)
     else:
         spec = config.load_config(args.config)
-    if args.sampler is not None:  # checked by CalibrationSpec: one list of samplers
+    if args.sampler is not None:
         spec = dataclasses.replace(spec, sampler=args.sampler)
     for case in spec.cases:
         for note in case.provenance.get("notes", []):

@@ -1,0 +1,120 @@
+"""The NUTS implementations of ``CalibrationSpec.sampler`` (calib.compat.sample): an unknown
+name or a missing library is a one-line error, and numpyro's NUTS (in JAX) draws the posterior
+PyMC's NUTS draws, to Monte Carlo error."""
+
+import dataclasses
+import json
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pymc")
+
+from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
+from conftest import quarter_ellipse, symmetric_kinematics  # noqa: E402
+
+from calib.compat import require_sampler  # noqa: E402
+from calib.config import load_config  # noqa: E402
+from calib.data import rigid_run, synthetic_case  # noqa: E402
+from calib.model import CalibrationError, CalibrationSpec, Fitter, fit  # noqa: E402
+from ubet.rigid import HoverMotion  # noqa: E402
+
+T = np.arange(120) / (120 * 38.5)
+
+
+def small_case(seed=1):
+    run = rigid_run(
+        HoverMotion(symmetric_kinematics()),
+        quarter_ellipse(),
+        38.5,
+        1.225,
+        T,
+        n_span=20,
+        channels=("Fx", "Fz"),
+    )
+    rng = np.random.default_rng(seed)
+    return synthetic_case("c", run, T, PARAMS, "dickinson", 0.05, 0.8, rng)
+
+
+def test_unknown_sampler_is_a_one_line_error(tmp_path):
+    case = small_case()
+    with pytest.raises(
+        CalibrationError, match=r"^sampler must be one of pymc, numpyro, got 'stan'$"
+    ):
+        CalibrationSpec((case,), sampler="stan")
+    with pytest.raises(CalibrationError, match="sampler must be one of"):
+        require_sampler("stan")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[calibration]\nsampler = "stan"\n\n[[case]]\nname = "a"\nchannels = ["L"]\n')
+    with pytest.raises(CalibrationError, match="sampler") as err:
+        load_config(cfg)
+    assert "\n" not in str(err.value) and "stan" in str(err.value)
+
+
+def test_command_line_sampler_fails_before_any_case_is_read(tmp_path, monkeypatch, capsys):
+    from ubetcli.main import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(
+        '[[case]]\nname = "a"\ncase_file = "does_not_exist.toml"\n'
+        'data = "does_not_exist.csv"\nchannels = ["L"]\n'
+    )
+    monkeypatch.setitem(sys.modules, "numpyro", None)
+    for name, match in (("stan", "sampler must be one of"), ("numpyro", "needs jax and numpyro")):
+        assert main(["calibrate", str(cfg), "--out", str(tmp_path / "o"), "--sampler", name]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("ubet calibrate: error: ") and match in err, err
+        assert "\n" not in err and "does_not_exist" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_numpyro_is_a_one_line_error_before_any_work(monkeypatch):
+    monkeypatch.setitem(sys.modules, "numpyro", None)  # `import numpyro` raises ImportError
+    spec = CalibrationSpec((small_case(),), family="dickinson", terms=(), sampler="numpyro")
+    msg = r"^sampler 'numpyro' needs jax and numpyro \(pip install -e '\.\[fast\]'"
+    for call in (lambda: require_sampler("numpyro"), lambda: fit(spec), lambda: Fitter(spec)):
+        with pytest.raises(CalibrationError, match=msg) as err:
+            call()
+        assert "\n" not in str(err.value)
+    require_sampler("pymc")  # PyMC's own needs nothing more
+
+
+@pytest.mark.slow
+def test_numpyro_posterior_agrees_with_pymc():
+    """The same model and data sampled by both: every free parameter's posterior mean agrees
+    within 4 combined Monte Carlo standard errors, its sd within 15%; no divergences, and the
+    diagnostics read numpyro's sample stats (tree depth, saturation) as PyMC's. Slow: two
+    compiles and two samplings of 2 x (400 + 400), about a minute on a loaded machine."""
+    pytest.importorskip("numpyro")
+    import arviz as az
+
+    spec = CalibrationSpec(
+        (small_case(),),
+        family="dickinson",
+        likelihood="iid",
+        terms=(),
+        draws=400,
+        tune=400,
+        chains=2,
+        cores=2,
+    )
+
+    runs = {
+        s: fit(dataclasses.replace(spec, sampler=s), random_seed=4, progressbar=False)
+        for s in ("pymc", "numpyro")
+    }
+    a, b = runs["pymc"], runs["numpyro"]
+    assert b.attrs["sampler"].startswith("numpyro")
+    assert "numpyro" in json.loads(b.attrs["versions"])
+    for name in spec.free:
+        ma, mb = (float(r.posterior[name].mean()) for r in (a, b))
+        se = np.hypot(*(float(az.mcse(r, var_names=[name])[name]) for r in (a, b)))
+        assert abs(ma - mb) < 4 * se, (name, ma, mb, se)
+        sa, sb = (float(r.posterior[name].std()) for r in (a, b))
+        assert abs(sa - sb) < 0.15 * sa, (name, sa, sb)
+    d = json.loads(b.attrs["diagnostics"])
+    assert d["divergences"] == 0 and d["rhat_max"] < 1.02
+    assert 1 <= d["treedepth_max"] <= 10 and d["treedepth_saturated"] == 0.0
+    steps = b.sample_stats["n_steps"].values
+    assert np.array_equal(b.sample_stats["reached_max_treedepth"].values, steps >= 1023)
