@@ -627,8 +627,8 @@ class Fitter:
     and the compile of its log density and gradient are paid once, and with ``spec.cores = 1``
     the chains run in this process, one after the other, without worker processes. With
     ``spec.sampler = "numpyro"`` only the model build is kept: each fit compiles the log
-    density with the new data through :func:`calib.compat.sample` (PyTensor's JAX linker
-    makes the data constants)."""
+    density with the new data through :func:`calib.compat.sample` (PyMC's translation to
+    JAX, ``get_jaxified_graph``, makes the data constants)."""
 
     def __init__(self, spec: CalibrationSpec):
         from .compat import CompiledNUTS, require_sampler
