@@ -40,10 +40,12 @@ NUMPYRO_MAX_TREE_DEPTH = 10
 
 
 def _single_threaded_xla():
-    """XLA's CPU backend otherwise runs its Eigen kernels on a pool of one thread per core; on
-    a machine shared with other work that oversubscribes the cores (the cliff of the speed
-    issue). Only effective before jax starts its backend, so it is set before jax is imported;
-    a flag the user already gave is kept."""
+    """Eigen's kernels (matrix products, e.g. the dense mass matrix's) single-threaded in XLA's
+    CPU backend (``--xla_cpu_multi_thread_eigen=false``; by default multi-threaded), so that
+    each chain is one thread, as a PyMC chain is one process: threads that split one small
+    kernel between busy cores are the oversubscription cliff of the speed issue. Only
+    effective before jax starts its backend, so it is set before jax is imported; a value the
+    user gave is kept."""
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_cpu_multi_thread_eigen" not in flags:
         os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_multi_thread_eigen=false".strip()
