@@ -55,6 +55,8 @@ def require_sampler(sampler):
     """Check that ``sampler`` is known and its libraries import; a one-line error otherwise."""
     if sampler not in SAMPLERS:
         raise CalibrationError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
+    if sampler == "auto":  # numpyro only where installed (calib.model.resolve_sampler)
+        return
     if sampler == "numpyro":
         import sys
 

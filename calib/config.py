@@ -11,7 +11,7 @@ tune = 1000
 chains = 4
 cores = 2
 target_accept = 0.95
-sampler = "pymc"         # PyMC's NUTS; or "numpyro" (in JAX: pip install -e '.[fast]')
+sampler = "auto"         # numpyro if installed and >= 4000 draws, else PyMC; or "pymc", "numpyro"
 
 [[case]]                 # one or more; coefficients are shared by all cases
 name = "housefly"

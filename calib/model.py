@@ -67,8 +67,14 @@ class CalibrationError(UBETError):
     """Data and model that do not fit together (channels, times, settings)."""
 
 
-#: the NUTS implementations (:func:`calib.compat.sample`): PyMC's own, or numpyro's in JAX
-SAMPLERS = ("pymc", "numpyro")
+#: the NUTS implementations (:func:`calib.compat.sample`): PyMC's own, or numpyro's in JAX;
+#: "auto" picks by the job's size (:func:`resolve_sampler`)
+SAMPLERS = ("auto", "pymc", "numpyro")
+#: "auto" takes numpyro (when installed) from this many draws, tuning included, over all chains:
+#: its compile (about 20 s here) is then paid back by its cheaper leapfrog steps (BENCHMARKS.md:
+#: 4 x (1000 + 1000) 49-56 s against 127-170 s with PyMC's on a loaded machine; at 2 x (200 +
+#: 200) the two were equal, compile included)
+AUTO_NUMPYRO_MIN_DRAWS = 4000
 #: how a posterior's ``sampler`` attribute names them
 SAMPLER_LABELS = {"pymc": "pymc.sample NUTS", "numpyro": "numpyro NUTS (pymc.sample)"}
 
@@ -292,7 +298,7 @@ class CalibrationSpec:
     cores: int = 2
     target_accept: float = 0.95
     terms: tuple = tuple(LIBRARY_TERMS)  # library terms switched on (calib.priors.LIBRARY)
-    sampler: str = "pymc"  # NUTS implementation: one of SAMPLERS (calib.compat.sample)
+    sampler: str = "auto"  # NUTS implementation: one of SAMPLERS (calib.compat.sample)
 
     def __post_init__(self):
         if self.sampler not in SAMPLERS:
@@ -594,13 +600,33 @@ def _predictive(responses, params, noise, family, rng, phase):
     return {ch: np.asarray(v) for ch, v in mu.items()}, pred
 
 
+def resolve_sampler(spec: CalibrationSpec) -> CalibrationSpec:
+    """The spec with ``sampler = "auto"`` replaced by the sampler it runs with: numpyro where
+    jax and numpyro are installed and the job has at least :data:`AUTO_NUMPYRO_MIN_DRAWS`
+    draws (tuning included, all chains), else PyMC's. A named sampler is kept."""
+    if spec.sampler != "auto":
+        return spec
+    import importlib.util
+
+    def installed(name):
+        try:
+            return importlib.util.find_spec(name) is not None
+        except (ImportError, ValueError):  # a module set to None in sys.modules, say
+            return False
+
+    big = spec.chains * (spec.draws + spec.tune) >= AUTO_NUMPYRO_MIN_DRAWS
+    installed = installed("jax") and installed("numpyro")
+    return dataclasses.replace(spec, sampler="numpyro" if big and installed else "pymc")
+
+
 def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
-    """Sample the posterior with NUTS (``spec.sampler``: :func:`calib.compat.sample`). Returns
-    ArviZ data with posterior, sample stats, log likelihood, posterior predictive and observed
-    data; the provenance (sampler, seed, versions, data files, timings, diagnostics) is in
-    ``idata.attrs``."""
+    """Sample the posterior with NUTS (``spec.sampler``: :func:`calib.compat.sample`, "auto"
+    by :func:`resolve_sampler`). Returns ArviZ data with posterior, sample stats, log
+    likelihood, posterior predictive and observed data; the provenance (the sampler that ran,
+    seed, versions, data files, timings, diagnostics) is in ``idata.attrs``."""
     from .compat import require_sampler, sample
 
+    spec = resolve_sampler(spec)
     require_sampler(spec.sampler)  # before the build: a missing library fails at once
     t0 = _time.perf_counter()
     model = build(spec)
@@ -628,11 +654,14 @@ class Fitter:
     the chains run in this process, one after the other, without worker processes. With
     ``spec.sampler = "numpyro"`` only the model build is kept: each fit compiles the log
     density with the new data through :func:`calib.compat.sample` (PyMC's translation to
-    JAX, ``get_jaxified_graph``, makes the data constants)."""
+    JAX, ``get_jaxified_graph``, makes the data constants); "auto" is PyMC's here, whose
+    compile is the one a Fitter keeps."""
 
     def __init__(self, spec: CalibrationSpec):
         from .compat import CompiledNUTS, require_sampler
 
+        if spec.sampler == "auto":
+            spec = dataclasses.replace(spec, sampler="pymc")
         require_sampler(spec.sampler)
         self.spec = spec
         self.model = build(spec)

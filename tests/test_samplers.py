@@ -3,6 +3,7 @@ name or a missing library is a one-line error, and numpyro's NUTS (in JAX) draws
 PyMC's NUTS draws, to Monte Carlo error."""
 
 import dataclasses
+import importlib.util
 import json
 import sys
 
@@ -40,7 +41,7 @@ def small_case(seed=1):
 def test_unknown_sampler_is_a_one_line_error(tmp_path):
     case = small_case()
     with pytest.raises(
-        CalibrationError, match=r"^sampler must be one of pymc, numpyro, got 'stan'$"
+        CalibrationError, match=r"^sampler must be one of auto, pymc, numpyro, got 'stan'$"
     ):
         CalibrationSpec((case,), sampler="stan")
     with pytest.raises(CalibrationError, match="sampler must be one of"):
@@ -78,6 +79,26 @@ def test_missing_numpyro_is_a_one_line_error_before_any_work(monkeypatch):
             call()
         assert "\n" not in str(err.value)
     require_sampler("pymc")  # PyMC's own needs nothing more
+
+
+def test_auto_takes_numpyro_for_large_jobs_where_installed(monkeypatch):
+    from calib.model import AUTO_NUMPYRO_MIN_DRAWS, resolve_sampler
+
+    case = small_case()
+    small = CalibrationSpec((case,), family="dickinson", terms=(), draws=100, tune=100, chains=2)
+    big = CalibrationSpec((case,), family="dickinson", terms=(), draws=1000, tune=1000, chains=4)
+    assert big.sampler == "auto" and 4 * 2000 >= AUTO_NUMPYRO_MIN_DRAWS > 2 * 200
+    assert resolve_sampler(small).sampler == "pymc"
+    named = dataclasses.replace(big, sampler="pymc")
+    assert resolve_sampler(named) is named
+    monkeypatch.setitem(sys.modules, "numpyro", None)  # not importable
+    assert resolve_sampler(big).sampler == "pymc"
+    monkeypatch.delitem(sys.modules, "numpyro")
+    if importlib.util.find_spec("numpyro") is not None and importlib.util.find_spec("jax"):
+        assert resolve_sampler(big).sampler == "numpyro"
+    # a Fitter keeps PyMC's compile: "auto" is pymc there
+    fitter = Fitter(small)
+    assert fitter.spec.sampler == "pymc"
 
 
 @pytest.mark.slow

@@ -559,8 +559,9 @@ def build_parser():
     p.add_argument(
         "--sampler",
         metavar="NAME",
-        help="NUTS implementation: pymc (PyMC's own) or numpyro (numpyro's, in JAX: "
-        "pip install -e '.[fast]'); default: the configuration's, else pymc",
+        help="NUTS implementation: pymc (PyMC's own), numpyro (numpyro's, in JAX: "
+        "pip install -e '.[fast]') or auto (numpyro where installed for >= 4000 draws "
+        "over all chains, else pymc); default: the configuration's, else auto",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--overwrite", action="store_true", help="replace existing outputs")
