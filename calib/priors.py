@@ -29,6 +29,7 @@ __all__ = [
     "spline_names",
     "spline_smoothness",
     "SPLINE_INTERVALS",
+    "SPLINE_CD_LOG_SD",
 ]
 
 
@@ -141,7 +142,7 @@ FAMILIES = {
     "dickinson": ("lift_scale", "lift_offset", "drag_scale", "drag_offset"),
     # spline curves (ubet.coefficients.spline_curves): local cubic B-splines on
     # SPLINE_INTERVALS equal intervals of 0..90 deg with the plate's symmetries for any weights;
-    # C_D >= 0 exactly (weights >= 0); a random-walk prior centred on Dickinson's curves.
+    # C_D > 0 exactly (log-normal weights); a random-walk prior centred on Dickinson's curves.
     # Filled in below, with the names of spline_names(SPLINE_INTERVALS).
     "spline": (),
     # C_L = lift_amplitude sin(2 alpha), C_D = drag_mean - drag_amplitude cos(2 alpha)
@@ -333,11 +334,19 @@ _FAMILY["fourier"] = _fourier_family()
 #: intervals of the spline family's knots over 0..90 deg (15 deg apart; chosen before any
 #: scoring, the middle of the 6-10 knots the issue suggests: VALIDATION.md section 7)
 SPLINE_INTERVALS = 6
-#: prior sd of each spline weight about Dickinson's projection (about a third of the peak
+#: prior sd of each C_L spline weight about Dickinson's projection (about a third of the peak
 #: C_L, as the dickinson family's 30% scale), and of the random walk of the weights' deviation
 #: from it per knot step, for 15 deg steps (scaled with the square root of the step: a
-#: discretised Brownian motion, whatever the number of knots)
+#: discretised Brownian motion, whatever the number of knots). The C_D weights take the same
+#: walk in log units, and their own sd :data:`SPLINE_CD_LOG_SD`.
 SPLINE_SD, SPLINE_WALK_SD = 0.5, 0.5
+#: prior sd of the log of each C_D spline weight about the log of Dickinson's projection (a
+#: factor 1.65 per sd; the random walk of the log deviation has SPLINE_WALK_SD): C_D is a positive
+#: coefficient whose uncertainty is relative (a plate's C_D ranges from about 0.1-0.4 edgewise
+#: to 3.5 broadside), so its weights are log-normal, C_D = Dickinson x a smooth positive factor.
+#: A truncated normal at 0 (until issue 8's second spline pass) let the bumblebee's posterior
+#: pile at the bound, where NUTS diverged (VALIDATION.md section 7).
+SPLINE_CD_LOG_SD = 0.5
 
 
 def spline_walk_sd(n):
@@ -373,26 +382,26 @@ def spline_prior_means(n) -> dict[str, float]:
     return dict(zip(spline_names(n), (float(w) for w in (*wl, *wd))))
 
 
-#: upper bound of the C_D weights' truncated normal (a plate broadside has C_D of about 3.5)
-_SPLINE_CD_MAX = 10.0
-
-
 def _spline_family(n=SPLINE_INTERVALS):
     out = {}
     for name, mu in spline_prior_means(n).items():
-        reason = (
-            f"Dickinson et al. (1999) projected on the spline basis; sd {SPLINE_SD:g} (about a "
-            "third of the peak C_L), with a random walk of the deviation across knots "
-            "(spline_smoothness)"
-        )
         if name.startswith("cd_s"):
             out[name] = Prior(
-                "truncated_normal",
-                {"mu": mu, "sigma": SPLINE_SD, "lower": 0.0, "upper": _SPLINE_CD_MAX},
-                reason + "; >= 0, so C_D >= 0 at every angle",
+                "lognormal",
+                {"mu": float(np.log(mu)), "sigma": SPLINE_CD_LOG_SD},
+                f"Dickinson et al. (1999) projected on the spline basis (the median); sd "
+                f"{SPLINE_CD_LOG_SD:g} in log (C_D's uncertainty is relative), with a random walk "
+                "of the log deviation across knots (spline_smoothness); > 0, so C_D > 0 at every "
+                "angle",
             )
         else:
-            out[name] = Prior("normal", {"mu": mu, "sigma": SPLINE_SD}, reason)
+            out[name] = Prior(
+                "normal",
+                {"mu": mu, "sigma": SPLINE_SD},
+                f"Dickinson et al. (1999) projected on the spline basis; sd {SPLINE_SD:g} (about "
+                "a third of the peak C_L), with a random walk of the deviation across knots "
+                "(spline_smoothness)",
+            )
     return out
 
 
@@ -401,18 +410,33 @@ _FAMILY["spline"] = _spline_family()
 
 
 def spline_smoothness(params, n=SPLINE_INTERVALS):
-    """Log density of the spline family's smoothness prior: a Gaussian random walk of the
-    weights' deviation from Dickinson's projection across neighbouring knots (C_L and C_D
-    apart), step sd :func:`spline_walk_sd`, up to a constant; on top of the weights' own priors.
-    ``params`` maps the weight names to floats or PyTensor scalars; a NumPy value for floats."""
+    """Log density of the spline family's smoothness prior: a Gaussian random walk across
+    neighbouring knots of the weights' deviation from Dickinson's projection, C_L and C_D apart:
+    of ``w - centre`` for C_L, of ``log(w / centre)`` for C_D, step sd :func:`spline_walk_sd`
+    (in log units for C_D), up to a constant; on
+    top of the weights' own priors. ``params`` maps the weight names to floats or PyTensor
+    scalars (C_D weights > 0); a NumPy value for floats."""
     centre = spline_prior_means(n)
-    sd = spline_walk_sd(n)
+    names = spline_names(n)
     total = 0.0
-    for names in (spline_names(n)[: n - 1], spline_names(n)[n - 1 :]):
-        for a, b in zip(names[:-1], names[1:]):
-            d = (params[b] - centre[b]) - (params[a] - centre[a])
-            total = total - 0.5 * (d / sd) ** 2
+    sd = spline_walk_sd(n)
+    for block, log in ((names[: n - 1], False), (names[n - 1 :], True)):
+        if log:
+            dev = [_log(params[k] * (1.0 / centre[k])) for k in block]
+        else:
+            dev = [params[k] - centre[k] for k in block]
+        for a, b in zip(dev[:-1], dev[1:]):
+            total = total - 0.5 * ((b - a) / sd) ** 2
     return total
+
+
+def _log(v):
+    """log of a number or array (NumPy), else of a PyTensor variable."""
+    if isinstance(v, (int, float, np.number, np.ndarray)):
+        return np.log(v)
+    import pytensor.tensor as pt
+
+    return pt.log(v)
 
 
 def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
@@ -457,9 +481,32 @@ def priors_from_toml(
             ):
                 raise PriorError(f"[priors.{name}] fixed must be a finite number, got {value!r}")
             priors[name] = float(value)
+            _check_positive_weight(name, family, priors[name])
             continue
         if "dist" not in spec:
             raise PriorError(f"[priors.{name}] needs dist = one of {', '.join(_DISTS)}")
         dist = spec.pop("dist")
         priors[name] = Prior(dist, spec, "user override")
+        _check_positive_weight(name, family, priors[name])
     return priors
+
+
+#: distributions whose support is (or, with a lower bound >= 0, can be) within x > 0
+_POSITIVE = ("lognormal", "halfnormal", "beta")
+
+
+def _check_positive_weight(name, family, prior):
+    """A C_D weight of the spline family must be > 0: the basis functions are >= 0, so
+    positive weights keep C_D > 0 at every angle, and the smoothness prior is on their log."""
+    if family != "spline" or not name.startswith("cd_s"):
+        return
+    if isinstance(prior, float):
+        ok = prior > 0
+    else:
+        ok = prior.dist in _POSITIVE or prior.params.get("lower", -1.0) >= 0
+    if not ok:
+        raise PriorError(
+            f"[priors.{name}] a C_D weight of the spline family must be > 0 (C_D > 0 at every "
+            f"angle; its smoothness prior is on the log): give a fixed value > 0 or a prior on "
+            f"x > 0 ({', '.join(_POSITIVE)}, or truncated_normal / uniform with lower >= 0)"
+        )

@@ -117,6 +117,10 @@ def test_lift_drag_adds_the_spline_weights_after_the_harmonics():
         ({"cl_spline": 1.0, "cd_spline": (1.0, 1.0, 1.0)}, "must be a tuple of weights"),
         ({"cl_spline": (np.nan,), "cd_spline": (1.0, 1.0, 1.0)}, "cl_spline"),
         ({"cl_spline": (1.0,), "cd_spline": (1.0, 1e9, 1.0)}, "beyond"),
+        (
+            {"cl_spline": (1.0,), "cd_spline": (1.0, -0.5, 1.0)},
+            "cd_spline\\[1\\] = -0.5 is negative",
+        ),
     ],
 )
 def test_bad_spline_weights(fields, match):
@@ -124,6 +128,23 @@ def test_bad_spline_weights(fields, match):
         Coefficients(**fields)
     with pytest.raises(CoefficientError, match="n - 1 of C_L"):
         spline_curves(ANGLES, (1.0, 2.0), (1.0, 1.0, 1.0), xp=NUMPY)
+
+
+def test_negative_drag_weight_is_named_before_the_induced_velocity_solve():
+    """A negative C_D weight is refused where the coefficients are made, naming the weight,
+    not later by the hover solve with advice about Dickinson's constants; zero is admissible."""
+    with pytest.raises(CoefficientError, match="weights >= 0") as err:
+        Coefficients(
+            cl0=0.0,
+            cl1=0.0,
+            cd0=0.0,
+            cd1=0.0,
+            cl_spline=(0.0,) * 5,
+            cd_spline=(1.0, 1.0, 1.0, -0.2, 1.0, 1.0, 1.0),
+        )
+    assert "Dickinson" not in str(err.value) and "cd_spline[3] = -0.2" in str(err.value)
+    co = Coefficients(cl_spline=(0.0,) * 5, cd_spline=(0.0,) * 7)
+    assert co.cd_spline == (0.0,) * 7
 
 
 def _spline_params():
@@ -234,12 +255,14 @@ def test_smoothness_prior_is_a_random_walk_about_dickinson():
     from calib.priors import spline_names, spline_prior_means, spline_smoothness, spline_walk_sd
 
     centre = spline_prior_means(6)
-    assert spline_smoothness(centre) == 0.0
-    shifted = {k: v + 0.7 for k, v in centre.items()}  # a level shift is not penalised
+    assert spline_smoothness(centre) == pytest.approx(0.0, abs=1e-24)
+    # not penalised: a level shift of C_L, a common factor on C_D (the walk is on log C_D)
+    shifted = {k: (v + 0.7 if k.startswith("cl") else 1.8 * v) for k, v in centre.items()}
     assert spline_smoothness(shifted) == pytest.approx(0.0, abs=1e-12)
-    bumped = dict(centre)
-    bumped["cd_s3"] += 0.2  # two steps of 0.2 each
-    assert spline_smoothness(bumped) == pytest.approx(-((0.2 / spline_walk_sd(6)) ** 2))
+    for name, value in (("cl_s3", centre["cl_s3"] + 0.2), ("cd_s3", centre["cd_s3"] * np.exp(0.2))):
+        bumped = dict(centre)
+        bumped[name] = value  # two steps of 0.2 each (in log for C_D)
+        assert spline_smoothness(bumped) == pytest.approx(-((0.2 / spline_walk_sd(6)) ** 2))
     assert spline_walk_sd(6) == pytest.approx(0.5)
     assert len(spline_names(6)) == 12
 
@@ -250,19 +273,38 @@ def test_spline_family_priors_and_model():
 
     from calib.data import rigid_run
     from calib.model import CalibrationCase, CalibrationSpec, build
-    from calib.priors import FAMILIES, PriorError, default_priors, priors_from_toml
+    from calib.priors import (
+        FAMILIES,
+        SPLINE_CD_LOG_SD,
+        PriorError,
+        default_priors,
+        priors_from_toml,
+        spline_prior_means,
+    )
     from ubet.rigid import HoverMotion
 
     pri = default_priors("spline")
+    centre = spline_prior_means(6)
     assert set(FAMILIES["spline"]) <= set(pri)
     for k in FAMILIES["spline"]:
         p = pri[k]
-        if k.startswith("cd_s"):
-            assert p.dist == "truncated_normal" and p.params["lower"] == 0.0
+        if k.startswith("cd_s"):  # log-normal, median at Dickinson's projection
+            assert p.dist == "lognormal" and p.params["sigma"] == SPLINE_CD_LOG_SD
+            assert np.exp(p.params["mu"]) == pytest.approx(centre[k], rel=1e-12)
         else:
             assert p.dist == "normal"
     with pytest.raises(PriorError, match="Did you mean 'cd_s2'"):
         priors_from_toml({"cd_s22": {"fixed": 1.0}}, "spline")
+    # a C_D weight must stay > 0 (its smoothness prior is on the log)
+    for bad in (
+        {"fixed": 0.0},
+        {"dist": "normal", "mu": 1.0, "sigma": 0.5},
+        {"dist": "truncated_normal", "mu": 1.0, "sigma": 0.5, "lower": -1.0, "upper": 5.0},
+    ):
+        with pytest.raises(PriorError, match="cd_s2.*must be > 0"):
+            priors_from_toml({"cd_s2": bad}, "spline")
+    ok = {"dist": "truncated_normal", "mu": 1.0, "sigma": 0.5, "lower": 0.0, "upper": 5.0}
+    assert priors_from_toml({"cd_s2": ok, "cl_s2": {"fixed": -1.0}}, "spline")["cl_s2"] == -1.0
     t = np.arange(60) / (60 * 38.5)
     run = rigid_run(HoverMotion(symmetric_kinematics()), quarter_ellipse(), 38.5, 1.225, t, 10)
     obs = run(Coefficients())
@@ -305,7 +347,7 @@ def test_config_accepts_the_spline_family(tmp_path):
 
 def test_posterior_curves_are_the_forward_model_curves():
     """coefficient_curves (curves.png) evaluates the same spline_curves as the forward model,
-    draw by draw, and C_D >= 0 for every draw of the truncated priors."""
+    draw by draw, and C_D > 0 for every draw of the log-normal priors."""
     pytest.importorskip("pymc")
     import dataclasses
     import json
@@ -321,6 +363,9 @@ def test_posterior_curves_are_the_forward_model_curves():
     draws = {}
     for name, p in priors.items():
         if not isinstance(p, Prior):
+            continue
+        if p.dist == "lognormal":
+            draws[name] = np.exp(rng.normal(p.params["mu"], p.params["sigma"], (2, 5)))
             continue
         lo = p.params.get("lower", -np.inf)
         draws[name] = np.maximum(rng.normal(p.params.get("mu", 0.5), 0.3, (2, 5)), lo)
@@ -340,7 +385,7 @@ def test_posterior_curves_are_the_forward_model_curves():
 
     alpha = np.linspace(0.0, 90.0, 31)
     cl, cd = coefficient_curves(Data, "spline", alpha)
-    assert cl.shape == cd.shape == (10, 31) and cd.min() >= 0.0
+    assert cl.shape == cd.shape == (10, 31) and cd.min() > 0.0
     names = spline_names(6)
     for i in (0, 7):
         p = {k: float(v.reshape(-1)[i]) for k, v in draws.items()}
@@ -353,23 +398,30 @@ def test_posterior_curves_are_the_forward_model_curves():
 
 def _spline_prior_draw(rng, n=6):
     """One draw of the spline weights from their joint prior: independent normals about the
-    centre times the random walk of the deviation (a Gaussian), C_D weights kept in [0, 10]."""
-    from calib.priors import SPLINE_SD, spline_names, spline_prior_means, spline_walk_sd
+    centre times the random walk of the deviation (a Gaussian), for C_L of the weights, for
+    C_D of their logs (log-normal weights)."""
+    from calib.priors import (
+        SPLINE_CD_LOG_SD,
+        SPLINE_SD,
+        spline_names,
+        spline_prior_means,
+        spline_walk_sd,
+    )
 
     names = spline_names(n)
-    centre = np.array([spline_prior_means(n)[k] for k in names])
-    q = np.eye(len(names)) / SPLINE_SD**2
-    for block in (range(n - 1), range(n - 1, 2 * n)):
-        idx = list(block)
-        for a, b in zip(idx[:-1], idx[1:]):
-            d = np.zeros(len(names))
-            d[a], d[b] = -1.0, 1.0
-            q += np.outer(d, d) / spline_walk_sd(n) ** 2
-    cov = np.linalg.inv(q)
-    while True:
-        w = rng.multivariate_normal(centre, cov)
-        if np.all((w[n - 1 :] >= 0) & (w[n - 1 :] <= 10)):
-            return dict(zip(names, map(float, w)))
+    centre = spline_prior_means(n)
+    out = {}
+    for block, sd, log in (
+        (names[: n - 1], SPLINE_SD, False),
+        (names[n - 1 :], SPLINE_CD_LOG_SD, True),
+    ):
+        m = len(block)
+        diff = np.diff(np.eye(m), axis=0)
+        cov = np.linalg.inv(np.eye(m) / sd**2 + diff.T @ diff / spline_walk_sd(n) ** 2)
+        mu = np.array([np.log(centre[k]) if log else centre[k] for k in block])
+        z = rng.multivariate_normal(mu, cov)
+        out.update(zip(block, map(float, np.exp(z) if log else z)))
+    return {k: out[k] for k in names}
 
 
 @pytest.mark.slow

@@ -67,7 +67,8 @@ class Coefficients:
     symmetries: C_L(0) = C_L(90 deg) = 0, C_L(180 - a) = -C_L(a), C_D(180 - a) = C_D(a)).
     The spline curves add ``sum_j cl_spline[j] L_j(alpha)`` and ``sum_j cd_spline[j] D_j(alpha)``
     (:func:`spline_curves`: local cubic B-splines on n equal intervals of 0..90 deg with the
-    same symmetries; ``cd_spline`` holds n + 1 weights, ``cl_spline`` n - 1; both empty: off).
+    same symmetries; ``cd_spline`` holds n + 1 weights >= 0, ``cl_spline`` n - 1; both empty:
+    off).
     Pitching moment about 0.195c (Han et al., Eq. 15): ``C_M = cm_a sin(t) cos(t) - cm_b sin(t)``.
     ``c_rot``: rotational coefficient of Eq. (10); ``None`` means Eq. (12),
     ``pi (0.75 - x_f / c)`` per span element; ``c_rot_scale`` multiplies either (the calibrated
@@ -163,10 +164,18 @@ class Coefficients:
                 x if is_backend_value(x) else real(x, f"coefficient {name}", CoefficientError)
                 for x in v
             )
-            for x in w:
-                if not is_backend_value(x) and abs(x) > MAX_MAGNITUDE:
+            for j, x in enumerate(w):
+                if is_backend_value(x):
+                    continue
+                if abs(x) > MAX_MAGNITUDE:
                     raise CoefficientError(
                         f"coefficient {name} has a weight {x:g} beyond +-{MAX_MAGNITUDE:g}"
+                    )
+                if name == "cd_spline" and x < 0:
+                    raise CoefficientError(
+                        f"coefficient cd_spline[{j}] = {x:g} is negative; the spline C_D takes "
+                        "weights >= 0 (its basis functions are >= 0, so such weights keep "
+                        "C_D >= 0 at every angle)"
                     )
             object.__setattr__(self, name, w)
         n_l, n_d = len(self.cl_spline), len(self.cd_spline)
