@@ -9,7 +9,9 @@ Rows: the Fourier family with C_D(alpha) >= 0 on 0..90 deg (validation/downwash_
 fit), and the spline family on n equal intervals of 0..90 deg with its C_D weights >= 0
 (which makes C_D >= 0 at every angle), each plain or penalised: its calibration prior
 (calib.priors: for the spline, sd SPLINE_SD per weight about Dickinson et al. projected on the
-basis and a first-difference random walk of the deviation) as a Gaussian penalty against a
+basis and a first-difference random walk of the deviation; for the C_D weights this is the
+family's first prior, as the calibration's log-normal C_D weights are no least-squares
+penalty: VALIDATION.md section 7) as a Gaussian penalty against a
 residual sd ``--noise`` per sample in RMS units (i.i.d.). Columns: fitted wingbeat, other
 wingbeat, the other insect. Prints two Markdown tables (NRMSE Fx / Fy / Fz; cycle-mean
 errors and the fitted C_D(90 deg)) and the fitted C_D range; deterministic (no sampling), so
