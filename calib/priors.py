@@ -413,9 +413,9 @@ def spline_smoothness(params, n=SPLINE_INTERVALS):
     """Log density of the spline family's smoothness prior: a Gaussian random walk across
     neighbouring knots of the weights' deviation from Dickinson's projection, C_L and C_D apart:
     of ``w - centre`` for C_L, of ``log(w / centre)`` for C_D, step sd :func:`spline_walk_sd`
-    (in log units for C_D), up to a constant; on
-    top of the weights' own priors. ``params`` maps the weight names to floats or PyTensor
-    scalars (C_D weights > 0); a NumPy value for floats."""
+    (in log units for C_D), up to a constant; on top of the weights' own priors. ``params``
+    maps the weight names to floats or PyTensor scalars (C_D weights > 0); a NumPy value for
+    floats."""
     centre = spline_prior_means(n)
     names = spline_names(n)
     total = 0.0
@@ -491,7 +491,7 @@ def priors_from_toml(
     return priors
 
 
-#: distributions whose support is (or, with a lower bound >= 0, can be) within x > 0
+#: distributions supported on x >= 0 (truncated_normal and uniform qualify with lower >= 0)
 _POSITIVE = ("lognormal", "halfnormal", "beta")
 
 
