@@ -64,6 +64,7 @@ import numpy as np
 
 from ubet.io import read_toml
 from ubet.io.tables import default_of, given, key, parse
+from ubet.rigid import RigidCase
 
 from .likelihood import KINDS
 from .model import SAMPLERS, CalibrationCase, CalibrationError, CalibrationSpec
@@ -304,8 +305,8 @@ def _user_case(c: CaseTable, family, base, means, terms):
     if c.data is None:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
     case = load_case(base / c.case_file)
-    rigid = hasattr(case, "motion")  # a rigid-wing case file ([motion])
-    if rigid:
+    n_span = None
+    if isinstance(case, RigidCase):  # a rigid-wing case file ([motion])
         f, n_span = case.frequency, case.n_span if c.n_span is None else c.n_span
     else:
         case = dataclasses.replace(
@@ -343,7 +344,7 @@ def _user_case(c: CaseTable, family, base, means, terms):
     observed = {ch: one.channel(ch) for ch in channels}
     run = (
         rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span, tuple(channels))
-        if rigid
+        if isinstance(case, RigidCase)
         else hover_run(case, tuple(channels))
     )
     return CalibrationCase.from_run(

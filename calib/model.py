@@ -608,14 +608,14 @@ def resolve_sampler(spec: CalibrationSpec) -> CalibrationSpec:
         return spec
     import importlib.util
 
-    def installed(name):
+    def importable(name):
         try:
             return importlib.util.find_spec(name) is not None
         except (ImportError, ValueError):  # a module set to None in sys.modules, say
             return False
 
     big = spec.chains * (spec.draws + spec.tune) >= AUTO_NUMPYRO_MIN_DRAWS
-    installed = installed("jax") and installed("numpyro")
+    installed = importable("jax") and importable("numpyro")
     return dataclasses.replace(spec, sampler="numpyro" if big and installed else "pymc")
 
 

@@ -150,7 +150,7 @@ FAMILIES = {
     "sine": ("lift_amplitude", "drag_mean", "drag_amplitude"),
 }
 
-_COMMON = {
+_COMMON: dict[str, Prior | float] = {
     "cm_a": Prior(
         "normal",
         {"mu": 1.451, "sigma": 0.5},
@@ -192,7 +192,7 @@ _COMMON = {
     ),
 }
 
-_FAMILY = {
+_FAMILY: dict[str, dict[str, Prior | float]] = {
     "dickinson": {
         "lift_scale": Prior(
             "normal",
@@ -439,7 +439,7 @@ def _log(v):
     return pt.log(v)
 
 
-def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior]:
+def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[str, Prior | float]:
     """The default priors of a family with the library ``terms`` switched on."""
     if family not in FAMILIES:
         raise PriorError(f"unknown coefficient family {family!r}; allowed: {', '.join(FAMILIES)}")
@@ -458,7 +458,7 @@ def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[
 
 def priors_from_toml(
     table: dict, family: str = "fourier", terms=tuple(LIBRARY_TERMS)
-) -> dict[str, Prior]:
+) -> dict[str, Prior | float]:
     """Defaults with ``table`` overriding: ``{name: {dist = "...", <params>}}``; a parameter can
     be fixed with ``{fixed = value}``."""
     priors = dict(default_priors(family, terms))

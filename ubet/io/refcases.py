@@ -9,6 +9,7 @@ single wing), 2 robotic fly (measured, hover), 3 two-dimensional flapping plate 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -193,7 +194,8 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
     )
 
 
-ALL = {
+#: the bundled reference cases by name: each a reader (refdata folder, options) -> a case
+ALL: dict[str, Callable[..., ReferenceCase]] = {
     "bumblebee": bumblebee,
     "housefly": housefly,
     "robofly": robofly,
