@@ -624,13 +624,20 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
     by :func:`resolve_sampler`). Returns ArviZ data with posterior, sample stats, log
     likelihood, posterior predictive and observed data; the provenance (the sampler that ran,
     seed, versions, data files, timings, diagnostics) is in ``idata.attrs``."""
-    from .compat import require_sampler, sample
+    from .compat import require_sampler
 
     spec = resolve_sampler(spec)
     require_sampler(spec.sampler)  # before the build: a missing library fails at once
     t0 = _time.perf_counter()
-    model = build(spec)
-    idata = sample(
+    idata = _sample(build(spec), spec, random_seed, progressbar)
+    return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
+
+
+def _sample(model, spec: CalibrationSpec, random_seed, progressbar):
+    """:func:`calib.compat.sample` of ``model`` with the spec's sampler and settings."""
+    from .compat import sample
+
+    return sample(
         model,
         draws=spec.draws,
         tune=spec.tune,
@@ -641,7 +648,6 @@ def fit(spec: CalibrationSpec, random_seed: int = 0, progressbar: bool = True):
         progressbar=progressbar,
         sampler=spec.sampler,
     )
-    return _finish(spec, idata, random_seed, _time.perf_counter() - t0)
 
 
 class Fitter:
@@ -713,19 +719,7 @@ class Fitter:
             data.update(_data_values(case))
         pm.set_data(data, model=self.model)
         if self._nuts is None:
-            from .compat import sample
-
-            idata = sample(
-                self.model,
-                draws=spec.draws,
-                tune=spec.tune,
-                chains=spec.chains,
-                cores=spec.cores,
-                random_seed=random_seed,
-                target_accept=spec.target_accept,
-                progressbar=progressbar,
-                sampler=spec.sampler,
-            )
+            idata = _sample(self.model, spec, random_seed, progressbar)
         else:
             idata = self._nuts.sample(
                 draws=spec.draws,
