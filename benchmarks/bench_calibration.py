@@ -45,7 +45,7 @@ t1 = time.perf_counter()
 """
 
 PYMC = (
-    SETUP
+    SETUP.replace("cores=CORES)", "cores=CORES, sampler='pymc')")  # not "auto": PyMC's own
     + r"""
 idata = fit(spec, random_seed=%d, progressbar=False)
 t2 = time.perf_counter()
