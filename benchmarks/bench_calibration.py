@@ -6,10 +6,11 @@ compilation.
     python benchmarks/bench_calibration.py [--repeat 3] [--backend pymc|numpyro|pymc-numba|nutpie]
         [--cores 2] [--json FILE]
 
-``pymc`` (the default, what ``calib.model.fit`` does): PyMC's NUTS on 2 cores with PyTensor's C
-backend, timed through ``fit`` (so post-processing included). ``numpyro``: ``fit`` with
-``sampler="numpyro"`` (numpyro's NUTS in XLA, the 4 chains vectorised on one thread; needs jax
-and numpyro), with its compile time apart: PyTensor's graph to JAX (``get_jaxified_logp`` and
+``pymc`` (the default here): ``fit`` with ``sampler="pymc"``, PyMC's NUTS on 2 cores with
+PyTensor's C backend, timed through ``fit`` (so post-processing included). ``numpyro``: ``fit``
+with ``sampler="numpyro"`` (numpyro's NUTS in XLA, what the default ``sampler="auto"`` runs for
+this job where jax and numpyro are installed; ``--cores 1`` vectorises the 4 chains on one
+thread), with its compile time apart: PyTensor's graph to JAX (``get_jaxified_logp`` and
 ``get_jaxified_graph``) plus jax's tracing, lowering and XLA compilation (``jax.monitoring``'s
 compile events), and numpyro's own run (``sampling_time``: its XLA compile and the sampling).
 ``pymc-numba``: the same sampler
