@@ -21,6 +21,7 @@ from .model import (  # noqa: E402
     fit,
     mean_model,
     posterior_params,
+    resolve_sampler,
     terms_for,
 )
 from .priors import SPLINE_INTERVALS, Prior  # noqa: E402
@@ -200,8 +201,12 @@ def pair_figure(idata, var_names):
     return np.atleast_1d(axes).ravel()[0].figure
 
 
-def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True, overwrite=False):
-    """Fit and write posterior.nc, summary.json, diagnostics, figures to ``out``."""
+def run_calibration(
+    spec: CalibrationSpec, out, random_seed=0, progressbar=True, overwrite=False, say=None
+):
+    """Fit and write posterior.nc, summary.json, diagnostics, figures to ``out``; ``say(text)``,
+    if given, is told each phase as it starts (the compile before the sampler's bars, the
+    report after them)."""
     from ubet.io import check_writable
 
     from .compat import save
@@ -212,7 +217,15 @@ def run_calibration(spec: CalibrationSpec, out, random_seed=0, progressbar=True,
     from ubet.io import atomic_path
 
     check_writable(files, overwrite)
+    spec = resolve_sampler(spec)
+    if say:
+        say(
+            f"building the model and sampling: {spec.sampler} NUTS, {spec.chains} chains x "
+            f"({spec.tune} + {spec.draws}) draws, after its compile"
+        )
     idata = fit(spec, random_seed=random_seed, progressbar=progressbar)
+    if say:
+        say("writing posterior.nc, summary.json and figures")
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(out / "posterior.nc") as tmp:
         save(idata, tmp)

@@ -594,10 +594,10 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
 
 
 @pytest.mark.slow
-def test_calibrate_command_line_with_the_default_model(tmp_path):
+def test_calibrate_command_line_with_the_default_model(tmp_path, capsys):
     """`ubet calibrate` end to end on the WABBIT housefly with the default model (flexible
     curves, the term library, periodic discrepancy): posterior, summary and figures, with the
-    model's switches recorded in the posterior."""
+    model's switches recorded in the posterior, and each phase said as it starts."""
     if not REFDATA.is_dir():
         pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
     from calib.compat import load
@@ -610,7 +610,16 @@ def test_calibrate_command_line_with_the_default_model(tmp_path):
         )
     )
     out = tmp_path / "out"
-    assert main(["calibrate", str(config), "--out", str(out), "--no-progress"]) in (0, None)
+    assert main(["calibrate", str(config), "--out", str(out)]) in (0, None)
+    said = capsys.readouterr().out
+    phases = [
+        "reading the cases and building their unit responses ...",
+        # 2 x (100 + 100) draws: below "auto"'s threshold for numpyro
+        "building the model and sampling: pymc NUTS, 2 chains x (100 + 100) draws",
+        "writing posterior.nc, summary.json and figures ...",
+    ]
+    at = [said.find(p) for p in phases]
+    assert all(i >= 0 for i in at) and at == sorted(at), said
     for name in ("posterior.nc", "summary.json", "curves.png", "bands_hf.png"):
         assert (out / name).is_file(), name
     idata = load(out / "posterior.nc")

@@ -287,6 +287,9 @@ def _calibrate(args):
         from calib.compat import require_sampler
 
         require_sampler(args.sampler)
+    say = None if args.no_progress else (lambda text: print(f"{text} ...", flush=True))
+    if say:
+        say("reading the cases and building their unit responses")
     if args.run:
         spec = config.spec_for_run(args.run, channels=args.channels, cycle=args.cycle)
     else:
@@ -302,6 +305,7 @@ def _calibrate(args):
         random_seed=args.seed,
         progressbar=not args.no_progress,
         overwrite=args.overwrite,
+        say=say,
     )
     d = summary["diagnostics"]
 
