@@ -32,6 +32,28 @@ def symmetric_kinematics(amplitude_deg=50.0, pitch_deg=(24.0, 30.0, 36.0), harmo
     return Kinematics(psi, (0.25, 0.5, 0.75), rot)
 
 
+#: the time grid of the synthetic calibration tests: one wingbeat at 38.5 Hz, 120 samples
+HOVER_T = np.arange(120) / (120 * 38.5)
+
+
+def symmetric_hover_run(channels=("Fx", "Fz", "M_xi"), t=HOVER_T):
+    """The rigid-wing forward model (``calib.data.rigid_run``) of the synthetic calibration
+    tests: :func:`symmetric_kinematics` in hover on a :func:`quarter_ellipse`, 38.5 Hz, air,
+    20 span elements."""
+    from calib.data import rigid_run
+    from ubet.rigid import HoverMotion
+
+    return rigid_run(
+        HoverMotion(symmetric_kinematics()),
+        quarter_ellipse(),
+        38.5,
+        1.225,
+        t,
+        n_span=20,
+        channels=channels,
+    )
+
+
 def make_case(
     kinematics=None,
     wing=None,

@@ -10,11 +10,13 @@ import pytest
 pytest.importorskip("pymc")
 
 from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
+from conftest import HOVER_T as T  # noqa: E402
 from conftest import (  # noqa: E402
     REFDATA,
     make_case,
     quarter_ellipse,
     scipy_prior,
+    symmetric_hover_run,
     symmetric_kinematics,
 )
 
@@ -35,19 +37,9 @@ from calib.report import coverage, identified  # noqa: E402
 from ubet import Coefficients  # noqa: E402
 from ubet.rigid import HoverMotion  # noqa: E402
 
-T = np.arange(120) / (120 * 38.5)
-
 
 def rigid_case_run(channels=("Fx", "Fz", "M_xi")):
-    return rigid_run(
-        HoverMotion(symmetric_kinematics()),
-        quarter_ellipse(),
-        38.5,
-        1.225,
-        T,
-        n_span=20,
-        channels=channels,
-    )
+    return symmetric_hover_run(channels, T)
 
 
 def direct_coefficients(p):

@@ -7,10 +7,11 @@ import pytest
 pytest.importorskip("pymc")
 
 from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
-from conftest import quarter_ellipse, symmetric_kinematics  # noqa: E402
+from conftest import HOVER_T as T  # noqa: E402
+from conftest import symmetric_hover_run  # noqa: E402
 
 from calib import likelihood as lik  # noqa: E402
-from calib.data import rigid_run, synthetic_case  # noqa: E402
+from calib.data import synthetic_case  # noqa: E402
 from calib.model import (  # noqa: E402
     CalibrationCase,
     CalibrationError,
@@ -18,9 +19,6 @@ from calib.model import (  # noqa: E402
     build,
     mean_model,
 )
-from ubet.rigid import HoverMotion  # noqa: E402
-
-T = np.arange(120) / (120 * 38.5)
 
 
 def test_cycle_mean_observations_are_the_means_with_relative_sd():
@@ -67,15 +65,7 @@ def test_held_cycle_mean_is_recovered_where_the_shape_cannot_be():
     periodic discrepancy's K_MIN, so only the white noise sees it) and a mean offset. Fitted
     without the cycle-mean observation, the mean misses by more than 3%; with it (sd 1%), it
     is recovered to within 2% (two MAP fits: about 40 s of CPU, mostly compilation)."""
-    run = rigid_run(
-        HoverMotion(symmetric_kinematics()),
-        quarter_ellipse(),
-        38.5,
-        1.225,
-        T,
-        n_span=20,
-        channels=("Fz",),
-    )
+    run = symmetric_hover_run(("Fz",), T)
     rng = np.random.default_rng(3)
     case = synthetic_case("syn", run, T, PARAMS, "dickinson", 0.02, 0.0, rng)
     y = case.observed["Fz"]

@@ -13,27 +13,17 @@ import pytest
 pytest.importorskip("pymc")
 
 from conftest import DICKINSON_PARAMS as PARAMS  # noqa: E402
-from conftest import quarter_ellipse, symmetric_kinematics  # noqa: E402
+from conftest import HOVER_T as T  # noqa: E402
+from conftest import symmetric_hover_run  # noqa: E402
 
 from calib.compat import require_sampler  # noqa: E402
 from calib.config import load_config  # noqa: E402
-from calib.data import rigid_run, synthetic_case  # noqa: E402
+from calib.data import synthetic_case  # noqa: E402
 from calib.model import CalibrationError, CalibrationSpec, Fitter, fit  # noqa: E402
-from ubet.rigid import HoverMotion  # noqa: E402
-
-T = np.arange(120) / (120 * 38.5)
 
 
 def small_case(seed=1):
-    run = rigid_run(
-        HoverMotion(symmetric_kinematics()),
-        quarter_ellipse(),
-        38.5,
-        1.225,
-        T,
-        n_span=20,
-        channels=("Fx", "Fz"),
-    )
+    run = symmetric_hover_run(("Fx", "Fz"), T)
     rng = np.random.default_rng(seed)
     return synthetic_case("c", run, T, PARAMS, "dickinson", 0.05, 0.8, rng)
 

@@ -437,24 +437,15 @@ def test_parameter_recovery_coverage_spline_family():
     (trees of depth 7, against 4-5 after 400): the longer tuning makes a replicate about three
     times cheaper, and 20 replicates cost about the work of 7 before (VALIDATION.md section 7)."""
     pytest.importorskip("pymc")
-    from conftest import scipy_prior, symmetric_kinematics
+    from conftest import HOVER_T, scipy_prior, symmetric_hover_run
 
-    from calib.data import rigid_run, synthetic_case
+    from calib.data import synthetic_case
     from calib.model import CalibrationSpec, Fitter
     from calib.priors import LIBRARY_TERMS, Prior, default_priors
     from calib.report import identified
-    from ubet.rigid import HoverMotion
 
-    t = np.arange(120) / (120 * 38.5)
-    run = rigid_run(
-        HoverMotion(symmetric_kinematics()),
-        quarter_ellipse(),
-        38.5,
-        1.225,
-        t,
-        n_span=20,
-        channels=("Fx", "Fz", "M_xi"),
-    )
+    t = HOVER_T
+    run = symmetric_hover_run(("Fx", "Fz", "M_xi"), t)
     terms = tuple(LIBRARY_TERMS)
     priors = default_priors("spline", terms)
     # the coefficients other than the weights: one draw from their priors, fixed for every
