@@ -104,16 +104,19 @@ def sample(
     import warnings
 
     require_sampler(sampler)
+    common = dict(
+        draws=draws,
+        tune=tune,
+        chains=chains,
+        random_seed=random_seed,
+        target_accept=target_accept,
+        progressbar=progressbar,
+        compute_convergence_checks=False,
+    )
     if sampler == "numpyro":
         with model:
             idata = pm.sample(
-                draws=draws,
-                tune=tune,
-                chains=chains,
-                random_seed=random_seed,
-                target_accept=target_accept,
-                progressbar=progressbar,
-                compute_convergence_checks=False,
+                **common,
                 nuts_sampler="numpyro",
                 nuts_sampler_kwargs={
                     "chain_method": "parallel" if cores > 1 and chains > 1 else "vectorized",
@@ -129,17 +132,7 @@ def sample(
     with model, warnings.catch_warnings():
         # PyMC labels its dense-mass-matrix adaptation "experimental"; it is what we use
         warnings.filterwarnings("ignore", message="QuadPotentialFullAdapt is an experimental")
-        idata = pm.sample(
-            draws=draws,
-            tune=tune,
-            chains=chains,
-            cores=cores,
-            random_seed=random_seed,
-            target_accept=target_accept,
-            progressbar=progressbar,
-            init=init,
-            compute_convergence_checks=False,
-        )
+        idata = pm.sample(**common, cores=cores, init=init)
     return idata
 
 
