@@ -292,7 +292,7 @@ def test_parameter_recovery_coverage():
                     draws=200,
                     tune=200,
                     chains=2,
-                    cores=2,
+                    cores=1,  # chains in-process: xdist's two workers use both cores
                 )
             )
         idata = fitter.fit(random_seed=rep, progressbar=False, cases=(case,))
@@ -560,7 +560,7 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
                 draws=150,
                 tune=150,
                 chains=2,
-                cores=2,
+                cores=1,  # chains in-process: xdist's two workers use both cores
             )
             names = identified(spec)
             hits = {n: 0 for n in names}

@@ -472,7 +472,7 @@ def test_parameter_recovery_coverage_spline_family():
                 draws=150,
                 tune=400,
                 chains=2,
-                cores=2,
+                cores=1,  # chains in-process: xdist's two workers use both cores
             )
             names = identified(spec)
             hits = {n: 0 for n in names}
