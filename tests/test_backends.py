@@ -9,12 +9,21 @@ from ubet import Coefficients
 from ubet.frames import stroke_sign
 from ubet.simulate import wing_loads
 
-# c_rot and added_mass_pitch_factor default to None; spanwise_drag has no effect in hover; the
+# c_rot, added_mass_pitch_factor and x_velocity_translational default to None (the last a
+# setting, its backends: tests/test_chord_point.py); spanwise_drag has no effect in hover; the
 # spline weights are tuples (empty by default; their backends: tests/test_spline.py)
 FREE = [
     n
     for n in Coefficients.names()
-    if n not in ("c_rot", "added_mass_pitch_factor", "spanwise_drag", "cl_spline", "cd_spline")
+    if n
+    not in (
+        "c_rot",
+        "added_mass_pitch_factor",
+        "x_velocity_translational",
+        "spanwise_drag",
+        "cl_spline",
+        "cd_spline",
+    )
 ]
 
 

@@ -86,6 +86,10 @@ class Coefficients:
     along the span (general rigid-wing path; zero spanwise flow in hover). Centres of pressure
     are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
+    ``x_velocity_translational``: the chord point (fraction of the chord from the leading edge)
+    whose velocity through the air gives the translational force's dynamic pressure and angle
+    of attack, pitching included (0.75: the three-quarter chord of thin-airfoil theory,
+    :func:`ubet.forces.chord_point_motion`); None the feather axis, the paper's model.
     """
 
     cl0: float = 0.225
@@ -120,6 +124,7 @@ class Coefficients:
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5
     x_cp_added_mass: float = 0.5
+    x_velocity_translational: float | None = None
 
     def __post_init__(self):
         self._check_spline()
@@ -128,7 +133,8 @@ class Coefficients:
                 continue
             v = getattr(self, f.name)
             if is_backend_value(v) or (
-                f.name in ("c_rot", "added_mass_pitch_factor") and v is None
+                f.name in ("c_rot", "added_mass_pitch_factor", "x_velocity_translational")
+                and v is None
             ):
                 continue
             v = real(v, f"coefficient {f.name}", CoefficientError)
@@ -139,9 +145,14 @@ class Coefficients:
                     "(the paper's are of order 1)"
                 )
             object.__setattr__(self, f.name, v)
-        for name in ("x_cp_translational", "x_cp_rotational", "x_cp_added_mass"):
+        for name in (
+            "x_cp_translational",
+            "x_cp_rotational",
+            "x_cp_added_mass",
+            "x_velocity_translational",
+        ):
             v = getattr(self, name)
-            if not is_backend_value(v) and not 0.0 <= v <= 1.0:
+            if v is not None and not is_backend_value(v) and not 0.0 <= v <= 1.0:
                 raise CoefficientError(
                     f"{name} is a fraction of the chord from the leading edge and must lie in "
                     f"[0, 1]; got {v!r}"

@@ -32,6 +32,8 @@ __all__ = [
     "induced_angle",
     "translational_force",
     "translational_moment",
+    "chord_point_motion",
+    "translational_at_point",
     "added_mass_acceleration",
     "added_mass_force",
     "added_mass_pitch_chordwise",
@@ -228,6 +230,67 @@ def translational_moment(
     return (stroke * cm) * (0.5 * rho) * (r_dpsi * chord) ** 2 + normal_force_moment(
         f_zeta, f_eta, sin_r, cos_r, arm
     )
+
+
+def chord_point_motion(theta, v_t, dtheta_r, stroke, chord, x_f, x_point):
+    """The motion through the air of the chord point ``x_point c`` from the leading edge
+    (``x_point`` a fraction of the chord; 0.75 the three-quarter chord of thin-airfoil theory),
+    which moves relative to the feather axis (``x_f`` from the leading edge) with the pitching:
+    ``v_p = v + theta_r' e_xi x (s d) = v + s theta_r' n``, s = x_point c - x_f, d the chord
+    (leading to trailing edge), n the section normal.
+
+    In the section's direction of motion m (``stroke e_eta``) and ``e_zeta``, with q = stroke
+    theta_r', the point's velocity is ``(v_t + s q sin(theta), -s q cos(theta))``; its parts
+    normal to and along the chord are ``v_t sin(theta) + s q`` and ``v_t cos(theta)`` (pitching
+    moves the chord points normal to the chord only: Pistolesi's theorem evaluates the
+    circulatory force with this normal velocity at the three-quarter chord).
+
+    Returns a dict of arrays: ``theta`` the point's angle of attack [rad] in [0, pi] (the angle
+    from its motion to the leading-edge direction), ``side`` +1 where that angle lies on the
+    same side as theta (toward e_zeta), -1 where the pitching turns it to the other side,
+    ``speed`` [m/s] and ``v`` = (v_m, v_zeta), the velocity along m and e_zeta.
+    """
+    xp = namespace(theta, v_t, dtheta_r, chord)
+    dv = (x_point * chord - x_f) * (stroke * dtheta_r)  # its velocity relative to the axis
+    sin_t, cos_t = xp.sin(theta), xp.cos(theta)
+    normal, along = v_t * sin_t + dv, v_t * cos_t
+    sq = normal * normal + along * along
+    at_rest = sq <= 0.0
+    speed = xp.where(at_rest, 0.0, xp.sqrt(xp.where(at_rest, 1.0, sq)))  # finite gradient at rest
+    return {
+        "theta": xp.arctan2(xp.abs(normal), xp.where(at_rest, 1.0, along)),
+        "side": xp.where(normal < 0, -1.0, 1.0),
+        "speed": speed,
+        "v": (v_t + dv * sin_t, -dv * cos_t),
+    }
+
+
+def translational_at_point(phi, point, sin_r, cos_r, stroke, chord, x_f, rho, co: Coefficients):
+    """Eqs. (3)-(5) and (16)-(17) with the velocity of a chord point (:func:`chord_point_motion`)
+    in place of the feather axis': the translational force per unit span (F_zeta, F_eta) [N/m]
+    and its moment M_xi [N m / m].
+
+    The lift and drag of :func:`translational_force` are taken at the point's angle of attack
+    and speed, normal to and along its motion, and turned into the section's frame
+    (``sin_r``, ``cos_r``, ``stroke`` as in :func:`translational_moment`); the pitching couple
+    C_M of Eq. (15) is taken at the point's angle and speed too, and the force acts at
+    ``x_cp_translational c`` as before. ``phi``: the induced angle at the point's angle of
+    attack, or None. With the point on the feather axis this is :func:`translational_force`
+    and :func:`translational_moment` exactly.
+    """
+    g_zeta, g_m = translational_force(phi, point["theta"], 1.0, 1.0, chord, rho, co)  # per V^2
+    side, speed, (v_m, v_z) = point["side"], point["speed"], point["v"]
+    # lift along side x (e_zeta turned by the point's motion), drag along its motion
+    f_m = speed * (g_m * v_m - side * g_zeta * v_z)
+    f_zeta = speed * (g_m * v_z + side * g_zeta * v_m)
+    f_eta = stroke * f_m
+    xp = namespace(point["theta"])
+    couple = translational_moment(
+        0.0, 0.0, xp.sin(point["theta"]), xp.cos(point["theta"]), 1.0, speed, chord, x_f, rho, co
+    )
+    arm = co.x_cp_translational * chord - x_f
+    m_xi = (stroke * side) * couple + normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm)
+    return f_zeta, f_eta, m_xi
 
 
 def spanwise_drag(v_span, speed, chord, rho, co: Coefficients):

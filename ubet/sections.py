@@ -192,13 +192,27 @@ def section_loads(
     axis (``dtheta_r`` also drives the chordwise added mass of pitching); ``k`` the factor of
     Eq. (1), or None to switch the induced velocity off. :func:`motion_loads` calls it in the
     per-element frame of :func:`section_kinematics` (``stroke`` = 1), so each term exists once.
+    With ``co.x_velocity_translational`` set, the translational force and couple take the
+    velocity of that chord point (:func:`ubet.forces.chord_point_motion`) and ``phi`` is the
+    induced angle at its angle of attack.
     Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
     """
-    phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
-    fz_t, fe_t = forces.translational_force(
-        None if k is None else phi, theta, v_t, stroke, chord, rho, co
-    )
-    m_t = forces.translational_moment(fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho, co)
+    if co.x_velocity_translational is None:
+        phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
+        fz_t, fe_t = forces.translational_force(
+            None if k is None else phi, theta, v_t, stroke, chord, rho, co
+        )
+        m_t = forces.translational_moment(
+            fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho, co
+        )
+    else:  # the translational force on the velocity of a chord point (e.g. the 3/4 chord)
+        point = forces.chord_point_motion(
+            theta, v_t, dtheta_r, stroke, chord, x_f, co.x_velocity_translational
+        )
+        phi = 0.0 * theta if k is None else forces.induced_angle(point["theta"], k, co)
+        fz_t, fe_t, m_t = forces.translational_at_point(
+            None if k is None else phi, point, sin_r, cos_r, stroke, chord, x_f, rho, co
+        )
     fz_r, fe_r, fn_r = forces.rotational_force(
         v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co, speed_ratio, mean_chord
     )
