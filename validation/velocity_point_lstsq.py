@@ -4,6 +4,7 @@ default term library (flexible curves), on the metric definitions of validation/
 without and with C_D(alpha) >= 0 imposed on 0..90 deg (:func:`downwash_lstsq.fit_design`).
 
     python validation/velocity_point_lstsq.py [--refdata ../shared/refdata] [--scan]
+        [--calibrate 500]
 
 Variants: (a) the model as it is (feather axis); (b) the translational force at the 3/4-chord
 velocity, without the rotational force of Eq. (10) (which the 3/4-chord velocity contains at
@@ -14,7 +15,10 @@ constraint prints the NRMSE Fx / Fy / Fz and the cycle-mean errors on housefly w
 then the adoption rule of the issue (decided before the numbers: (b) or (c) must lower the sum
 of the three NRMSE of both insects in-sample and on their other wingbeat, and must not raise
 the mean of the two cross-insect sums). A scratch study: deterministic, about a minute per
-chord point on this machine.
+chord point on this machine. ``--calibrate N`` instead calibrates the default model (periodic
+likelihood, 4 chains x (N + N), seed 1: validation/accuracy.py's settings) on each insect's
+fitted wingbeat with the translational force at the feather axis and at 0.75 c (c: every term
+kept) and prints the posterior-mean scores (:func:`accuracy.score`): several minutes.
 """
 
 from __future__ import annotations
@@ -22,10 +26,10 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from accuracy import BUILD, CHANNELS, FIT, OTHER  # noqa: E402  (same folder)
+from accuracy import BUILD, CHANNELS, FIT, OTHER, score  # noqa: E402  (same folder)
 from downwash_lstsq import SKIP, fit_design  # noqa: E402  (same folder)
 
-from calib.model import CalibrationCase, terms_for
+from calib.model import CalibrationCase, CalibrationSpec, fit, posterior_params, terms_for
 from calib.priors import LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA
 from ubet.io.scores import metrics
@@ -127,11 +131,67 @@ def adopted(base, cand):
     return own and cross
 
 
+def calibrated(refdata, draws, seed=1):
+    """Markdown rows: the calibrated default model with the translational force at the feather
+    axis and at the 3/4 chord, scored in-sample, on the other wingbeat and on the other insect
+    (NRMSE, cycle-mean error, inside the 94% band, band width over RMS, Fx / Fy / Fz)."""
+    lines = [
+        "| run, translational velocity at | scored on | NRMSE | cycle-mean error "
+        "| inside 94% band | band width / RMS |",
+        "|---|---|---|---|---|---|",
+    ]
+    for x_point in (None, 0.75):
+        fitted = {i: build(i, FIT[i], refdata, x_point) for i in BUILD}
+        fits = {}
+        for insect in BUILD:
+            spec = CalibrationSpec(
+                (fitted[insect],),
+                family="fourier",
+                likelihood="periodic",
+                terms=TERMS,
+                draws=draws,
+                tune=draws,
+            )
+            fits[insect] = (spec, fit(spec, random_seed=seed, progressbar=False))
+        for insect in BUILD:
+            spec, idata = fits[insect]
+            rot = float(np.mean(posterior_params(idata, spec.priors)["rot_scale"]))
+            where = "feather axis" if x_point is None else f"{x_point:g} c"
+            cross = next(i for i in BUILD if i != insect)
+            for label, target in (
+                (f"wb{FIT[insect]} (fitted)", fitted[insect]),
+                (f"wb{OTHER[insect]}", build(insect, OTHER[insect], refdata, x_point)),
+                (f"{cross} wb{FIT[cross]}", fitted[cross]),
+            ):
+                s = score(idata, spec, fitted[insect], target)
+                cells = [
+                    " / ".join(fmt.format(scale * s[ch][key]) for ch in CHANNELS)
+                    for key, fmt, scale in (
+                        ("nrmse", "{:.3f}", 1),
+                        ("mean_error_rel", "{:+.1f}%", 100),
+                        ("inside_94", "{:.0f}%", 100),
+                        ("width_94_over_rms", "{:.2f}", 1),
+                    )
+                ]
+                lines.append(
+                    f"| {insect} (rot_scale {rot:.2f}), {where} | {label} | "
+                    + " | ".join(cells)
+                    + " |"
+                )
+    return "\n".join(lines)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
     parser.add_argument("--scan", action="store_true", help="also chord points 0.25, 0.5, 1.0")
+    parser.add_argument(
+        "--calibrate", type=int, default=None, metavar="N", help="calibrate, N draws and N tuning"
+    )
     args = parser.parse_args()
+    if args.calibrate:
+        print(calibrated(args.refdata, args.calibrate))
+        return
     points = [None, 0.75] + ([0.25, 0.5, 1.0] if args.scan else [])
     no_rot = [n for n in ALL_NAMES if n != "rotational"]
     header = "| variant | " + " | ".join(c[2] for c in COLUMNS) + " |"
