@@ -223,7 +223,7 @@ def main():
             if label.startswith("(a)"):
                 continue
             sums = {k: round(sum(v[0]), 3) for k, v in res.items()}
-            rot = {i: round(w[i].get("rotational", 0.0), 3) for i in BUILD}
+            rot = {i: round(float(w[i].get("rotational", 0.0)), 3) for i in BUILD}
             print(f"{title}: {label}: adopt {adopted(base, res)}; sums {sums}; rot_scale {rot}")
         print(
             f"{title}: (a) sums "
@@ -231,7 +231,7 @@ def main():
             + "; rot_scale "
             + str(
                 {
-                    i: round(results["(a) feather axis (as it is)"][1][i]["rotational"], 3)
+                    i: round(float(results["(a) feather axis (as it is)"][1][i]["rotational"]), 3)
                     for i in BUILD
                 }
             )
