@@ -426,7 +426,7 @@ def _spline_prior_draw(rng, n=6):
 
 @pytest.mark.slow
 def test_parameter_recovery_coverage_spline_family():
-    """20 seeded replicates of the spline family with every library term on a hover case,
+    """12 seeded replicates of the spline family with every library term on a hover case,
     truths drawn from the priors (the weights from their joint prior, random walk included),
     i.i.d. noise of 5% of each channel's sd, fitted with the i.i.d. likelihood: the 94%
     intervals of the spline weights cover the truth in about 94% of them. The other
@@ -435,7 +435,8 @@ def test_parameter_recovery_coverage_spline_family():
     test took 408 s of the suite's 15 minutes (quiet machine); the weights are what is new.
     2 x (400 tune + 150) draws: with 150 tuning steps the dense mass matrix was not adapted
     (trees of depth 7, against 4-5 after 400): the longer tuning makes a replicate about three
-    times cheaper, and 20 replicates cost about the work of 7 before (VALIDATION.md section 7)."""
+    times cheaper. 12 replicates, not the 20 of the previous version: the suite must stay under
+    15 minutes on a loaded machine (README); the pooled rate carries the test's power."""
     pytest.importorskip("pymc")
     from conftest import HOVER_T, scipy_prior, symmetric_hover_run
 
@@ -457,7 +458,7 @@ def test_parameter_recovery_coverage_spline_family():
             continue
         others[k] = float(p if not isinstance(p, Prior) else scipy_prior(p).rvs(random_state=rng))
     spec_priors = {k: others.get(k, p) for k, p in priors.items()}
-    hits, n_rep, names, fitter = None, 20, None, None
+    hits, n_rep, names, fitter = None, 12, None, None
     for rep in range(n_rep):
         rng = np.random.default_rng(3000 + rep)
         truth = {**others, **_spline_prior_draw(rng)}
@@ -485,8 +486,8 @@ def test_parameter_recovery_coverage_spline_family():
     print(f"replicates whose 94% interval holds the truth, of {n_rep}:", hits)
     assert {"cl_s2", "cd_s3"} <= set(names) and not set(names) & set(others), names
     pooled = sum(hits.values()) / (n_rep * len(names))
-    # binomial: 20 draws at p = 0.94 give at most 14 with probability 0.09%
-    assert all(h >= 15 for h in hits.values()), rates
+    # binomial: 12 draws at p = 0.94 give at most 7 with probability 0.04%
+    assert all(h >= 8 for h in hits.values()), rates
     assert 0.85 <= pooled <= 1.0, pooled
 
 
