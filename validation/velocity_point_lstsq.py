@@ -27,7 +27,7 @@ import argparse
 
 import numpy as np
 from accuracy import BUILD, CHANNELS, FIT, OTHER, score  # noqa: E402  (same folder)
-from downwash_lstsq import SKIP, fit_design  # noqa: E402  (same folder)
+from downwash_lstsq import SKIP, design, fit_design  # noqa: E402  (same folder)
 
 from calib.model import CalibrationCase, CalibrationSpec, fit, posterior_params, terms_for
 from calib.priors import LIBRARY_TERMS
@@ -59,16 +59,6 @@ def build(insect, cycle, refdata, x_point):
         terms=TERMS,
         period=1.0,
     )
-
-
-def design(c, names):
-    """Columns and target, each channel scaled by its RMS (validation/term_library_lstsq.py)."""
-    rms = {ch: np.sqrt(np.mean(c.observed[ch] ** 2)) for ch in CHANNELS}
-    A = np.concatenate(
-        [np.stack([c.responses[n][0][ch] for n in names], 1) / rms[ch] for ch in CHANNELS]
-    )
-    b = np.concatenate([c.observed[ch] / rms[ch] for ch in CHANNELS])
-    return A, b
 
 
 def solve(c, names, constrained):
