@@ -26,10 +26,10 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from accuracy import BUILD, CHANNELS, FIT, OTHER, score  # noqa: E402  (same folder)
+from accuracy import BUILD, CHANNELS, FIT, OTHER, case, score  # noqa: E402  (same folder)
 from downwash_lstsq import SKIP, design, fit_design  # noqa: E402  (same folder)
 
-from calib.model import CalibrationCase, CalibrationSpec, fit, posterior_params, terms_for
+from calib.model import CalibrationSpec, fit, posterior_params, terms_for
 from calib.priors import LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA
 from ubet.io.scores import metrics
@@ -41,24 +41,8 @@ ALL_NAMES = [t.name for t in terms_for("fourier", TERMS) if t.name not in SKIP]
 def build(insect, cycle, refdata, x_point):
     """One wingbeat as a calibration case (default library, flexible curves), the
     translational force on the velocity of the chord point ``x_point`` (None: feather axis)."""
-    ref = BUILD[insect](refdata, cycle=cycle, grid="start" if cycle > 0 else "mid")
-
-    def run(co):
-        if x_point is not None:
-            co = co.replace(x_velocity_translational=x_point)
-        out = ref.model(co, induced_velocity=False)
-        return {c: out[c] for c in CHANNELS}
-
-    return CalibrationCase.from_run(
-        f"{insect}_wb{cycle}",
-        run,
-        ref.t,
-        {c: ref.reference[c] for c in CHANNELS},
-        {c: ref.units[c] for c in CHANNELS},
-        "fourier",
-        terms=TERMS,
-        period=1.0,
-    )
+    settings = None if x_point is None else {"x_velocity_translational": x_point}
+    return case(insect, cycle, refdata, "fourier", TERMS, settings=settings)
 
 
 def solve(c, names, constrained):
