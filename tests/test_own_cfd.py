@@ -86,6 +86,28 @@ def test_wingbeat_zero_falls_back_to_mid_points(refdata):
     assert ref.provenance["grid"] == "mid" and abs(ref.t[0] - 0.5 / 200) < 1e-15
 
 
+def test_wingbeat_zero_has_the_impulse_of_the_start_from_rest(refdata):
+    """The run starts from rest at t = 0: wingbeat 0's model holds the added-mass impulse of
+    the wing's velocities then over the first start_duration (0.01) wingbeats, said in the
+    notes; start_duration = 0 leaves it out; from t = 0.01 on the loads are the same."""
+    co = Coefficients(added_mass_tangential=0.2, added_mass_pitch_factor=0.8)
+    ref, bare = run_case(HOUSEFLY, cycle=0), run_case(HOUSEFLY, cycle=0, start_duration=0)
+    assert any("start from rest at t = 0" in n for n in ref.notes)
+    assert not any("start from rest" in n for n in bare.notes)
+    a, b = ref.model(co), bare.model(co)
+    early = ref.t < 0.01
+    for ch in ("Fx", "Fy", "Fz", "Mx", "P"):
+        assert np.array_equal(a[ch][~early], b[ch][~early]), ch
+        assert np.all(a[ch][early] != b[ch][early]), ch
+    one = run_case(HOUSEFLY, cycle=1)
+    assert not any("start from rest" in n for n in one.notes)
+    np.testing.assert_array_equal(
+        one.model(co)["Fz"], run_case(HOUSEFLY, cycle=1, start_duration=0).model(co)["Fz"]
+    )
+    with pytest.raises(CFDDataError, match="start_duration must be a number of wingbeats"):
+        run_case(HOUSEFLY, cycle=0, start_duration=-0.01)
+
+
 @pytest.mark.parametrize(
     "change, kwargs, match",
     [

@@ -7,10 +7,17 @@ import numpy as np
 import pytest
 from conftest import PAPER_DATA, make_case, rectangle, symmetric_kinematics
 
-from ubet import FourierSeries, simulate
+from ubet import Coefficients, FourierSeries, simulate
+from ubet.errors import UBETError
 from ubet.frames import to_body
 from ubet.io import load_case
-from ubet.rigid import HoverMotion, WingAngleMotion, section_kinematics, simulate_rigid
+from ubet.rigid import (
+    HoverMotion,
+    WingAngleMotion,
+    prepare_rigid,
+    section_kinematics,
+    simulate_rigid,
+)
 
 
 def _hover_pair(case):
@@ -408,3 +415,78 @@ def test_hover_run_uses_the_prepared_kinematics_and_matches_simulate():
     out = run(co)
     for ch in ("L", "D", "M_f", "Z_plus"):
         np.testing.assert_array_equal(out[ch], ds[ch].sel(component="total").values)
+
+
+def _flapping_plate():
+    """A left rectangle, broadside (feathering 0: AoA 90 deg), phi = A sin(2 pi f t): at t = 0
+    it moves at phi'(0) = 2 pi f A along +z with no acceleration."""
+    f, A = 2.0, 1.0
+    motion = WingAngleMotion(
+        FourierSeries(0.0, [A], [0.0]),
+        FourierSeries(0.0, [], []),
+        FourierSeries(0.0, [], []),
+        side="left",
+    )
+    return motion, rectangle(), f, 2 * np.pi * f * A
+
+
+def test_a_start_from_rest_gives_the_potential_flow_impulse_of_its_velocities():
+    """Set moving from rest, the plate's added-mass force holds the impulse of its velocities
+    at the start, -pi/4 rho c^2 phi'(0) int r dr along its motion (a flat plate started
+    impulsively, potential flow), spread over start_duration; the other terms do not change."""
+    motion, wing, f, rate = _flapping_plate()
+    rho, tau = 1.2, 0.01 / f  # the default start_duration, 0.01 wingbeats
+    t = np.linspace(0.0, tau, 401)
+    kw = dict(density=rho, t=t, n_span=20, induced_velocity=False)
+    a = simulate_rigid(motion, wing, f, start=0.0, **kw)
+    b = simulate_rigid(motion, wing, f, **kw)
+    d = (a.F_body - b.F_body).transpose("component", "time", "axis")
+    for comp in ("translational", "rotational"):
+        assert np.all(d.sel(component=comp).values == 0.0), comp
+    J = np.trapezoid(d.sel(component="added_mass").values, t, axis=0)
+    c, R = wing.chord[0], wing.span
+    expected = -0.25 * np.pi * rho * c**2 * (0.5 * R**2) * rate
+    np.testing.assert_allclose(J[2], expected, rtol=2e-3)
+    assert abs(J[0]) <= 1e-12 * abs(expected)
+    # the normal turns with the stroke over tau (2 pi f A tau = 0.06 rad): a few % sideways
+    assert abs(J[1]) <= 0.05 * abs(expected)
+
+
+def test_a_start_from_rest_leaves_the_loads_after_it_bit_for_bit():
+    motion, wing, f, _ = _flapping_plate()
+    t = np.arange(200) / (200 * f)
+    co = Coefficients(added_mass_tangential=0.5, rotational_drag=1.0)
+    kw = dict(coefficients=co, t=t, n_span=20)
+    a = simulate_rigid(motion, wing, f, start=0.0, start_duration=0.02, **kw)
+    b = simulate_rigid(motion, wing, f, **kw)
+    late = t >= 0.02 / f
+    for var in ("F_global", "M_global", "M_xi", "P_aero"):
+        assert np.array_equal(a[var].values[:, late], b[var].values[:, late]), var
+        assert not np.allclose(a[var].values[:, ~late], b[var].values[:, ~late]), var
+    # the start's kinematics are the motion's own at that time: the same sections again
+    sec = prepare_rigid(motion, wing, f, t=t, n_span=20, start=0.0, start_duration=0.02)
+    again = simulate_rigid(
+        motion, wing, f, sections=sec, start=0.0, start_duration=0.02, **kw
+    )
+    assert np.array_equal(again.F_global.values, a.F_global.values)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"start": float("nan")}, "start time"),
+        ({"start": 0.0, "start_duration": 0.0}, "start_duration.*must be > 0"),
+        ({"start": 0.0, "start_duration": -1.0}, "start_duration.*must be > 0"),
+    ],
+)
+def test_a_bad_start_says_what_is_wrong(kwargs, match):
+    motion, wing, f, _ = _flapping_plate()
+    with pytest.raises(UBETError, match=match):
+        simulate_rigid(motion, wing, f, n_time=20, n_span=5, **kwargs)
+
+
+def test_prepared_sections_refuse_another_start():
+    motion, wing, f, _ = _flapping_plate()
+    sec = prepare_rigid(motion, wing, f, n_time=20, n_span=5, start=0.0)
+    with pytest.raises(UBETError, match="another start"):
+        simulate_rigid(motion, wing, f, n_time=20, n_span=5, sections=sec)

@@ -27,7 +27,7 @@ import numpy as np
 import xarray as xr
 
 from .coefficients import Coefficients
-from .errors import KinematicsError, UBETError, positive, real_array
+from .errors import KinematicsError, UBETError, positive, real, real_array
 from .frames import (
     hover_rotation,
     reference_force,
@@ -43,7 +43,15 @@ from .frames import (
 )
 from .geometry import SpanElements, WingGeometry
 from .kinematics import FourierSeries, Kinematics, PeriodicTable, check_angle_range
-from .sections import COMPONENTS, Twist, hover_twist, motion_loads, section_kinematics
+from .sections import (
+    COMPONENTS,
+    START_DURATION,
+    Twist,
+    hover_twist,
+    motion_loads,
+    section_kinematics,
+    started_from_rest,
+)
 from .simulate import Conditions, Discretisation
 
 __all__ = [
@@ -227,8 +235,10 @@ class RigidSections:
     :class:`Twist` or None; ``twist_argument`` the ``twist`` it was prepared with;
     ``free_stream_body`` the air velocity in the body frame (3,); ``body_matrix`` global ->
     body; ``amplitude`` the stroke amplitude Phi [rad]; ``sk`` the section kinematics
-    (:func:`ubet.sections.section_kinematics`), about 17 arrays (n_span, n_t). The functions
-    that use it only read it.
+    (:func:`ubet.sections.section_kinematics`), about 17 arrays (n_span, n_t), with the
+    impulse of a start from rest at ``start`` [s] in its accelerations when that is given
+    (:func:`ubet.sections.started_from_rest`, over ``start_duration`` wingbeats). The
+    functions that use it only read it.
     """
 
     motion: object
@@ -243,6 +253,8 @@ class RigidSections:
     body_matrix: np.ndarray
     amplitude: float
     sk: dict
+    start: float | None = None
+    start_duration: float = START_DURATION
 
     @property
     def span(self) -> float:
@@ -254,10 +266,12 @@ class RigidSections:
         """No free stream: the default of ``induced_velocity`` (Eq. (1)-(2) on)."""
         return bool(np.all(self.free_stream_body == 0))
 
-    def check(self, motion, wing, frequency, t, n_time, n_span, twist):
+    def check(
+        self, motion, wing, frequency, t, n_time, n_span, twist, start=None, start_duration=None
+    ):
         """Raise :class:`UBETError` unless these :func:`simulate_rigid` arguments are the ones
         the sections were prepared with (the same motion, wing and twist objects, equal
-        frequency, times and span division)."""
+        frequency, times, span division and start)."""
         if t is None:
             t = np.arange(n_time) / (n_time * frequency)
         same = {
@@ -267,6 +281,8 @@ class RigidSections:
             "times t": np.shape(t) == self.t.shape and bool(np.all(t == self.t)),
             "n_span": n_span == self.elements.r.size,
             "twist": twist is None or twist is self.twist_argument,
+            "start": start == self.start
+            and (start is None or start_duration in (None, self.start_duration)),
         }
         differ = [k for k, v in same.items() if not v]
         if differ:
@@ -285,6 +301,8 @@ def prepare_rigid(
     n_time: int = 1000,
     n_span: int = 100,
     twist=None,
+    start=None,
+    start_duration: float = START_DURATION,
 ) -> RigidSections:
     """The coefficient-free part of :func:`simulate_rigid` with these arguments (same meaning),
     to pass to it (``sections=``) or to :func:`rigid_loads` for many coefficient sets."""
@@ -292,6 +310,19 @@ def prepare_rigid(
         motion, wing, frequency, t, n_time, n_span, twist
     )
     sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf, resolved)
+    if start is not None:
+        start = real(start, "start time [s]", UBETError)
+        duration = positive(start_duration, "start_duration [wingbeats]", UBETError)
+        _, _, _, rot0, twist0, _, _ = _rigid_motion(
+            motion, wing, frequency, [start], n_time, n_span, twist
+        )
+        if twist0 is not None and np.shape(twist0.delta)[-1] != 1:
+            raise UBETError(
+                "a start from rest needs the twist as a function (t, f, r_over_R) -> Twist, "
+                "to take it at the start; got one on the time grid only"
+            )
+        sk0 = section_kinematics(*rot0, el.r, el.chord, el.x_f, u_inf, twist0)
+        sk = started_from_rest(sk, sk0, el.chord, el.x_f, t - start, duration / f)
     return RigidSections(
         motion,
         wing,
@@ -305,6 +336,8 @@ def prepare_rigid(
         np.asarray(motion.body_matrix(), dtype=float),
         amplitude,
         sk,
+        start,
+        start_duration,
     )
 
 
@@ -491,6 +524,8 @@ def simulate_rigid(
     twist=None,
     name: str = "rigid",
     sections: RigidSections | None = None,
+    start=None,
+    start_duration: float = START_DURATION,
 ) -> xr.Dataset:
     """Loads of a rigid (optionally twisted) wing under ``motion`` at times ``t`` [s]
     (default: ``n_time`` steps of one cycle).
@@ -499,7 +534,10 @@ def simulate_rigid(
     momentum balance applies), off otherwise. ``twist``: a :class:`Twist` or a callable
     ``(t, f, r_over_R) -> Twist``; a :class:`HoverMotion` brings its own. ``sections``: the
     kinematics of these arguments prepared once (:func:`prepare_rigid`), e.g. for many
-    coefficient sets; None prepares them here (the same results either way).
+    coefficient sets; None prepares them here (the same results either way). ``start``: the
+    time [s] at which the wing started from rest (a CFD run's t = 0), whose added-mass impulse
+    then enters over ``start_duration`` wingbeats (:func:`ubet.sections.started_from_rest`);
+    None (default): the motion has always been going.
 
     Returns a Dataset on (component, axis, time): ``F_body``, ``M_body`` (about the pivot),
     ``F_global``, ``M_global``, ``F_wing``, ``M_xi`` (about the span axis), plus
@@ -508,7 +546,7 @@ def simulate_rigid(
     f = positive(frequency, "flapping frequency f [Hz]", UBETError)
     rho = positive(density, "density rho [kg/m^3]", UBETError)
     if sections is None:
-        sections = prepare_rigid(motion, wing, f, t, n_time, n_span, twist)
+        sections = prepare_rigid(motion, wing, f, t, n_time, n_span, twist, start, start_duration)
     else:
         sections.check(
             motion,
@@ -518,6 +556,8 @@ def simulate_rigid(
             n_time,
             n_span,
             twist,
+            start,
+            start_duration,
         )
     if induced_velocity is None:
         induced_velocity = sections.still_air

@@ -38,12 +38,19 @@ __all__ = [
     "Twist",
     "hover_twist",
     "section_kinematics",
+    "started_from_rest",
+    "START_DURATION",
     "section_loads",
     "motion_loads",
     "motion_max",
 ]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
+#: time [wingbeats] over which a start from rest delivers its added-mass impulse
+#: (:func:`started_from_rest`): in an incompressible fluid a delta at the start; a solver spreads
+#: it over a few of its steps (WABBIT's housefly run: half of the excess impulse within 0.003 T,
+#: nine tenths within 0.006 T, i.e. a triangle 0.009-0.011 T long; VALIDATION.md section 7)
+START_DURATION = 0.01
 
 
 @dataclass(frozen=True)
@@ -162,6 +169,39 @@ def section_kinematics(M, dM, ddM, r, chord, x_f, u_inf_body, twist: Twist | Non
         "r": rr,
         "v_axis_wing": v_axis,
     }
+
+
+def started_from_rest(sk, sk0, chord, x_f, since_start, duration):
+    """The section kinematics ``sk`` (:func:`section_kinematics`) of a motion that started from
+    rest: the wing set moving at full speed at one instant, in air that held no motion of it (a
+    CFD run's start). Its velocities through the air jump there from zero to those of the
+    section kinematics ``sk0`` at that instant (arrays (n_span, 1)), so the accelerations hold
+    the jump times a delta function, and the added-mass force (:func:`ubet.forces.added_mass_force`,
+    linear in these accelerations) the impulse of the start, ``-m' (v_n n + ...)``: the
+    potential-flow impulse of a plate started impulsively (e.g. Sedov; Sane & Dickinson 2002 on
+    the impulsive start), with the calibrated added-mass factors. The jumps: the feather axis'
+    normal velocity ``v_t sin(theta)``, the mid-chord's relative to it
+    ``(c/2 - x_f) theta_r'`` and the chordwise velocity ``-v_t cos(theta)`` (the derivatives of
+    what ``a_n_axis``, ``a_n_pitch`` and ``a_t`` are derivatives of), each taken along the
+    section's normal at the time of the load (the ``side`` of each instant), the delta spread
+    by a triangle of unit area over ``duration`` [s] after the start (``since_start`` [s],
+    (n_t,): zero outside ``[0, duration)``, so later wingbeats are unchanged bit for bit).
+    Over that short time the section's normal is taken to keep its direction (its twist and
+    pitch turn it by about ``duration`` times their rates). Returns a new dict."""
+    xp = namespace(sk["a_n_axis"], sk0["v_t"], since_start)
+    s = since_start
+    inside = (s >= 0.0) & (s < duration)
+    kernel = xp.where(inside, (2.0 / duration) * (1.0 - s / duration), 0.0)
+    flip = sk["side"] * sk0["side"]  # the normal of each instant against the start's
+    jump_axis = (sk0["v_t"] * sk0["sin"]) * flip
+    jump_pitch = ((0.5 * chord - x_f)[..., None] * sk0["pitch_rate"]) * flip
+    jump_t = -(sk0["v_t"] * sk0["cos"])
+    out = dict(sk)
+    out["a_n_axis"] = sk["a_n_axis"] + jump_axis * kernel
+    out["a_n_pitch"] = sk["a_n_pitch"] + jump_pitch * kernel
+    out["a_n"] = out["a_n_axis"] + out["a_n_pitch"]
+    out["a_t"] = sk["a_t"] + jump_t * kernel
+    return out
 
 
 def section_loads(

@@ -24,6 +24,7 @@ from ..coefficients import Coefficients
 from ..errors import CFDDataError, check_keys
 from ..kinematics import LoggedSeries
 from ..rigid import angular_velocity, prepare_rigid, rigid_loads, stroke_plane_loads
+from ..sections import START_DURATION
 from .wabbit import angle_errors_deg, read_run, wing_motion
 
 __all__ = [
@@ -50,6 +51,7 @@ RUN_OPTIONS = (
     "n_time",
     "n_span",
     "grid",
+    "start_duration",
 )
 #: the kinematics ini drives the model (kinematics = "auto") where it reproduces every angle the
 #: solver logged over the wingbeat to within this [deg]; else the logged angles do
@@ -123,6 +125,7 @@ def run_case(
     n_span=40,
     grid="auto",
     notes=(),
+    start_duration=START_DURATION,
 ) -> ReferenceCase:
     """A WABBIT/FLUSI run folder as a :class:`ReferenceCase` of one wing (``side``).
 
@@ -137,6 +140,8 @@ def run_case(
     ``kinematics_file``, ``wing_file``: overrides of the files PARAMS.ini names.
     ``setup``: the wing's ``motion`` and planform ``wing``, ``frequency`` and ``density`` (1),
     ``n_span`` and ``start``, the time the wing started from rest (:func:`run_start`).
+    ``start_duration``: the wingbeats over which the model gives the added-mass impulse of that
+    start (:func:`ubet.sections.started_from_rest`; it reaches wingbeat 0 only), 0 for none.
     Channels: global force Fx, Fy, Fz and moment Mx, My, Mz about the wing's pivot,
     aerodynamic power P = -omega . M, and the stroke-plane loads L, D, M_xi.
     """
@@ -227,7 +232,27 @@ def run_case(
 
     wing = run.wing
 
-    sections = prepare_rigid(motion, wing, 1.0, t=t, n_span=n_span)  # once for every co
+    if isinstance(start_duration, bool) or not isinstance(start_duration, (int, float)) or not (
+        0.0 <= start_duration <= 0.5
+    ):
+        raise CFDDataError(
+            f"start_duration must be a number of wingbeats from 0 to 0.5, got {start_duration!r}"
+        )
+    impulse = start is not None and start_duration > 0
+    if impulse and t[0] < start + start_duration:
+        notes += (
+            f"the start from rest at t = {start:g}: the added-mass impulse of the wing's velocities "
+            f"then, spread over {start_duration:g} wingbeats (start_duration)",
+        )
+    sections = prepare_rigid(  # once for every co
+        motion,
+        wing,
+        1.0,
+        t=t,
+        n_span=n_span,
+        start=start if impulse else None,
+        start_duration=start_duration if impulse else START_DURATION,
+    )
 
     def model(co: Coefficients, induced_velocity=None):
         loads = rigid_loads(sections, 1.0, co, induced_velocity)
