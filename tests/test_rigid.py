@@ -465,9 +465,7 @@ def test_a_start_from_rest_leaves_the_loads_after_it_bit_for_bit():
         assert not np.allclose(a[var].values[:, ~late], b[var].values[:, ~late]), var
     # the start's kinematics are the motion's own at that time: the same sections again
     sec = prepare_rigid(motion, wing, f, t=t, n_span=20, start=0.0, start_duration=0.02)
-    again = simulate_rigid(
-        motion, wing, f, sections=sec, start=0.0, start_duration=0.02, **kw
-    )
+    again = simulate_rigid(motion, wing, f, sections=sec, start=0.0, start_duration=0.02, **kw)
     assert np.array_equal(again.F_global.values, a.F_global.values)
 
 

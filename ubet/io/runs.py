@@ -232,8 +232,10 @@ def run_case(
 
     wing = run.wing
 
-    if isinstance(start_duration, bool) or not isinstance(start_duration, (int, float)) or not (
-        0.0 <= start_duration <= 0.5
+    if (
+        isinstance(start_duration, bool)
+        or not isinstance(start_duration, (int, float))
+        or not (0.0 <= start_duration <= 0.5)
     ):
         raise CFDDataError(
             f"start_duration must be a number of wingbeats from 0 to 0.5, got {start_duration!r}"
@@ -241,8 +243,8 @@ def run_case(
     impulse = start is not None and start_duration > 0
     if impulse and t[0] < start + start_duration:
         notes += (
-            f"the start from rest at t = {start:g}: the added-mass impulse of the wing's velocities "
-            f"then, spread over {start_duration:g} wingbeats (start_duration)",
+            f"the start from rest at t = {start:g}: the added-mass impulse of the wing's "
+            f"velocities then, spread over {start_duration:g} wingbeats (start_duration)",
         )
     sections = prepare_rigid(  # once for every co
         motion,
