@@ -321,7 +321,8 @@ def prepare_rigid(
                 "a start from rest needs the twist as a function (t, f, r_over_R) -> Twist, "
                 "to take it at the start; got one on the time grid only"
             )
-        sk0 = section_kinematics(*rot0, el.r, el.chord, el.x_f, u_inf, twist0)
+        M0, dM0, ddM0 = rot0
+        sk0 = section_kinematics(M0, dM0, ddM0, el.r, el.chord, el.x_f, u_inf, twist0)
         sk = started_from_rest(sk, sk0, el.chord, el.x_f, t - start, duration / f)
     return RigidSections(
         motion,
