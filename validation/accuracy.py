@@ -51,12 +51,24 @@ PEER = {"housefly": (0.098, 0.250, 0.115), "bumblebee": (0.135, 0.212, 0.137)}
 BEFORE = {"housefly": (0.149, 0.372, 0.260), "bumblebee": (0.310, 0.359, 0.239)}
 
 
-def case(insect, cycle, refdata, family, terms, channels=CHANNELS, hold_means=None, settings=None):
+def case(
+    insect,
+    cycle,
+    refdata,
+    family,
+    terms,
+    channels=CHANNELS,
+    hold_means=None,
+    settings=None,
+    run_options=None,
+):
     """One wingbeat of a run as a calibration case; ``hold_means`` a relative sd: each channel's
     observed cycle mean is then an observation of its own
     (:func:`calib.likelihood.cycle_mean_observations`); ``settings`` coefficient fields fixed
-    in every run of the model (e.g. ``{"x_velocity_translational": 0.75}``)."""
-    ref = BUILD[insect](refdata, cycle=cycle, grid="start" if cycle > 0 else "mid")
+    in every run of the model (e.g. ``{"x_velocity_translational": 0.75}``); ``run_options``
+    more options of the run (:data:`ubet.io.runs.RUN_OPTIONS`, e.g. ``start_duration``)."""
+    grid = "start" if cycle > 0 else "mid"
+    ref = BUILD[insect](refdata, cycle=cycle, grid=grid, **(run_options or {}))
     observed = {c: ref.reference[c] for c in channels}
     means = None if hold_means is None else lik.cycle_mean_observations(observed, hold_means)
 
