@@ -131,6 +131,9 @@ class CaseTable:
     kinematics_file: str | None = key(None, run=True)
     wing_file: str | None = key(None, run=True)
     grid: Literal["start", "mid", "auto"] | None = key(None, run=True)
+    start_duration: float | None = key(
+        None, low=0.0, high=0.5, run=True, doc="wingbeats; 0: no impulse of the start from rest"
+    )
 
     def __post_init__(self):
         if not self.name or set(self.name) & set("/\\"):

@@ -166,6 +166,7 @@ def main():
         "moments": {},
         "hold_means": args.hold_means,
         "family": args.family,
+        "draws": args.draws,
     }
     fits = {}
     for insect in args.insects:
@@ -289,7 +290,8 @@ def print_markdown(res):
     for insect, r in res["default"].items():
         d = r["diagnostics"]
         print(
-            f"- {insect}: NUTS 4 x ({'{'}draws{'}'} + tune) in {r['wall_s']:.0f} s, R-hat max "
+            f"- {insect}: NUTS 4 x ({res.get('draws', '?')} + {res.get('draws', '?')}) in "
+            f"{r['wall_s']:.0f} s, R-hat max "
             f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
             f"{d['divergences']}"
         )
