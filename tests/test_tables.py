@@ -434,7 +434,14 @@ def test_calibration_config_keys_are_the_dataclass_fields(tmp_path):
     assert str(info.value).split("Valid keys: ")[1].split(", ") == [
         f.name for f in dataclasses.fields(CalibrationTable)
     ]
-    assert CaseTable.run_keys() == ("side", "kinematics", "kinematics_file", "wing_file", "grid")
+    assert CaseTable.run_keys() == (
+        "side",
+        "kinematics",
+        "kinematics_file",
+        "wing_file",
+        "grid",
+        "start_duration",
+    )
 
 
 # ------------------------------------------------------------------ sweep files
