@@ -9,7 +9,9 @@ wingbeat, which the start does not reach, then:
   CFD's excess over the model without it (the logs, linearly interpolated, on the same grid);
 - wingbeat 0 on the metric grid of validation/accuracy.py (200 mid-points): NRMSE Fx / Fy /
   Fz and cycle-mean errors without the start impulse and with it over ``start_duration``
-  0.005, 0.01 (the default) and 0.02 wingbeats.
+  0.005, 0.01 (the default) and 0.02 wingbeats;
+- fitted on wingbeat 0 instead (a run of one wingbeat), with and without the start impulse,
+  scored there and on the later wingbeat.
 
     PYTHONPATH=. python validation/start_impulse.py [--refdata ../shared/refdata]
 
@@ -38,6 +40,11 @@ def model_of(c, names, x):
     return {ch: sum(xi * c.responses[n][0][ch] for n, xi in zip(names, x)) for ch in CHANNELS}
 
 
+def score(c, names, x):
+    m = metrics(model_of(c, names, x), c.observed)
+    return " / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS)
+
+
 def impulses(insect, refdata, names, x):
     """(predicted, CFD excess) impulse over [0, WINDOW] in Fx, Fy, Fz."""
     fine = {"n_time": 800}  # mid-points from 0.000625: the housefly logs begin at 0.00051
@@ -63,7 +70,7 @@ def main():
     parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
     args = parser.parse_args()
     names = [t.name for t in terms_for("fourier", tuple(LIBRARY_TERMS)) if t.name not in SKIP]
-    rows = []
+    rows, fits = [], []
     for insect in BUILD:
         fitted = case(insect, FIT[insect], args.refdata, "fourier", tuple(LIBRARY_TERMS))
         x = fit([fitted], names)
@@ -94,6 +101,31 @@ def main():
                     " / ".join(f"{100 * m[ch]['mean_error_rel']:+.1f}%" for ch in CHANNELS),
                 )
             )
+        # a run of one wingbeat: fitted on wingbeat 0, scored on the later one
+        later = case(insect, FIT[insect], args.refdata, "fourier", tuple(LIBRARY_TERMS))
+        for d in (0.0, START_DURATION):
+            c0 = case(
+                insect,
+                0,
+                args.refdata,
+                "fourier",
+                tuple(LIBRARY_TERMS),
+                run_options={"start_duration": d},
+            )
+            x0 = fit([c0], names)
+            fits.append(
+                (
+                    insect,
+                    "none" if d == 0 else f"{d:g} T",
+                    score(c0, names, x0),
+                    f"wb{FIT[insect]} " + score(later, names, x0),
+                )
+            )
+    print("\nFitted on wingbeat 0 (a run of one wingbeat), NRMSE Fx / Fy / Fz:\n")
+    print("| run | start impulse over | wingbeat 0 (fitted) | the later wingbeat |")
+    print("|---|---|---|---|")
+    for r in fits:
+        print("| " + " | ".join(r) + " |")
     print("\n| run, wingbeat 0 | start impulse over | NRMSE Fx / Fy / Fz | cycle-mean error |")
     print("|---|---|---|---|")
     for r in rows:
