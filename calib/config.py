@@ -5,7 +5,7 @@
 family = "fourier"       # flexible curves; or "spline" (local), "dickinson", "sine"
 likelihood = "periodic"  # zero-mean periodic discrepancy + white noise; or "ar1", "iid"
 terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential",
-         "added_mass_pitch_chordwise", "spanwise_drag"]
+         "added_mass_pitch_chordwise", "spanwise_drag", "spanwise_outflow"]
 draws = 1000
 tune = 1000
 chains = 4

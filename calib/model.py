@@ -179,6 +179,10 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
         )
     if "spanwise_drag" in terms:
         library.append(Term("spanwise_drag", dict(spanwise_drag=1.0), "spanwise_drag", None))
+    if "spanwise_outflow" in terms:
+        library.append(
+            Term("spanwise_outflow", dict(spanwise_outflow=1.0), "spanwise_outflow", None)
+        )
     added_mass = dict(added_mass_factor=1.0, **({"added_mass_pitch_factor": 0.0} if split else {}))
     return (
         curves
@@ -358,6 +362,7 @@ def to_coefficients(params, family) -> Coefficients:
         added_mass_pitch_chordwise=p.get("added_mass_pitch_chordwise", 0.0),
         rotational_drag=p.get("rotational_drag", 0.0),
         spanwise_drag=p.get("spanwise_drag", 0.0),
+        spanwise_outflow=p.get("spanwise_outflow", 0.0),
         x_cp_translational=p["x_cp_translational"],
         x_cp_rotational=p["x_cp_rotational"],
         x_cp_added_mass=p["x_cp_added_mass"],

@@ -245,6 +245,14 @@ LIBRARY = {
         "friction of both sides at Re ~ 1000 is about 0.1; the edges add "
         "pressure drag, so the sd is wide",
     ),
+    "spanwise_outflow": Prior(
+        "truncated_normal",
+        {"mu": 0.1, "sigma": 0.3, "lower": 0.0, "upper": 3.0},
+        "C_so of the tipward force of the root-to-tip flow of a revolving "
+        "wing (ubet.forces.spanwise_outflow): tipward, so >= 0; skin "
+        "friction of both sides under a flow as fast as the wing at "
+        "Re ~ 1000 is about 0.1; sd wide, the form is empirical",
+    ),
     "added_mass_tangential": Prior(
         "normal",
         {"mu": 0.0, "sigma": 0.5},
@@ -271,6 +279,7 @@ LIBRARY_TERMS = {
     "added_mass_tangential": "added_mass_tangential",
     "added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
     "spanwise_drag": "spanwise_drag",
+    "spanwise_outflow": "spanwise_outflow",
 }
 
 NOISE = {

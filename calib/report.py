@@ -59,6 +59,7 @@ def literature_params(family):
         added_mass_tangential=0.0,
         added_mass_pitch_chordwise=0.0,
         spanwise_drag=0.0,
+        spanwise_outflow=0.0,
     )
     if family == "fourier":
         from .priors import fourier_prior_means

@@ -436,6 +436,7 @@ def test_flexible_family_and_term_library_are_the_physics():
         "added_mass_tangential": 0.3,
         "rot_omega": 0.4,
         "spanwise_drag": 0.5,
+        "spanwise_outflow": 0.15,
         "added_mass_pitch_chordwise": 0.4,
     }
     forward = WingAngleMotion(
@@ -470,6 +471,7 @@ def test_flexible_family_and_term_library_are_the_physics():
                     "added_mass_pitch_factor",
                     "added_mass_tangential",
                     "spanwise_drag",
+                    "spanwise_outflow",
                     "added_mass_pitch_chordwise",
                 )
             },
@@ -655,6 +657,7 @@ def test_mean_graph_is_the_mean_model():
         "added_mass_pitch_factor": 0.6,
         "added_mass_tangential": 0.3,
         "spanwise_drag": 0.5,
+        "spanwise_outflow": 0.15,
         "added_mass_pitch_chordwise": 0.4,
     }
     sym = {k: pt.dscalar(k) for k in p}

@@ -235,6 +235,40 @@ def test_spanwise_drag_acts_along_the_span_on_the_spanwise_flow():
     np.testing.assert_allclose(h1.F_body.values, h0.F_body.values, atol=1e-15)
 
 
+def test_spanwise_outflow_pulls_toward_the_tip_with_the_rotation_speed_squared():
+    """The tipward force of the spanwise outflow: rho/2 C_so c (r phi')^2 per unit span along
+    +span, for a stroke of pure rotation (the span axis turns at phi', so every feather-axis
+    point moves at r |phi'|), the free stream left out; no moment about the pivot, no power;
+    in hover it acts too (the revolving wing is what drives it)."""
+    f, A, C, rho = 1.0, 1.0, 0.3, 1.2
+    phi = FourierSeries(0.0, [A], [0.0])
+    motion = WingAngleMotion(
+        phi,
+        FourierSeries(0.3, [], []),
+        FourierSeries(0.0, [], []),
+        side="right",
+        free_stream=(0.4, 1.0, -0.5),
+    )
+    wing = rectangle(span=1.0, chord=0.3)
+    co = Coefficients(spanwise_drag=0.2)
+    kw = dict(n_time=32, n_span=10)
+    a = simulate_rigid(motion, wing, f, rho, co, **kw)
+    b = simulate_rigid(motion, wing, f, rho, co.replace(spanwise_outflow=C), **kw)
+    el = wing.elements(10)
+    dphi = phi.evaluate(a.time.values, f)[1]
+    expect_y = 0.5 * rho * C * 0.3 * np.sum(el.r**2 * el.dr) * dphi**2
+    got = (b.F_wing - a.F_wing).sel(component="total").transpose("time", "axis").values
+    np.testing.assert_allclose(got[:, 1], expect_y, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(got[:, [0, 2]], 0.0, atol=1e-15)
+    assert expect_y.max() > 0
+    np.testing.assert_allclose(b.M_body.values, a.M_body.values, atol=1e-13)
+    np.testing.assert_allclose(b.P_aero.values, a.P_aero.values, atol=1e-13)
+    hover = HoverMotion(symmetric_kinematics())
+    h0 = simulate_rigid(hover, wing, 1.0, 1.0, co, n_time=16, n_span=8)
+    h1 = simulate_rigid(hover, wing, 1.0, 1.0, co.replace(spanwise_outflow=C), n_time=16, n_span=8)
+    assert np.max(np.abs(h1.F_body.values - h0.F_body.values)) > 0
+
+
 def _forward_motion():
     return WingAngleMotion(
         FourierSeries(0.3, [1.0, 0.1], [0.2, 0.05]),

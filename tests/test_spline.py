@@ -160,6 +160,7 @@ def _spline_params():
         "added_mass_tangential": 0.3,
         "rot_omega": 0.4,
         "spanwise_drag": 0.5,
+        "spanwise_outflow": 0.15,
         "added_mass_pitch_chordwise": 0.4,
     }
     return p

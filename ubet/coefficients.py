@@ -83,7 +83,9 @@ class Coefficients:
     wing (Kirchhoff's -omega x P, :func:`ubet.forces.added_mass_pitch_chordwise`; 1 is
     potential flow), ``rotational_drag`` the rotational
     drag coefficient C_rd (Cai et al. 2021), ``spanwise_drag`` the drag coefficient of the flow
-    along the span (general rigid-wing path; zero spanwise flow in hover). Centres of pressure
+    along the span (general rigid-wing path; zero spanwise flow in hover), ``spanwise_outflow``
+    the coefficient of the tipward force of the root-to-tip flow a revolving wing drives
+    (:func:`ubet.forces.spanwise_outflow`). Centres of pressure
     are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     ``x_velocity_translational``: the chord point (fraction of the chord from the leading edge)
@@ -121,6 +123,7 @@ class Coefficients:
     added_mass_pitch_chordwise: float = 0.0
     rotational_drag: float = 0.0
     spanwise_drag: float = 0.0
+    spanwise_outflow: float = 0.0
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5
     x_cp_added_mass: float = 0.5

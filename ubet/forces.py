@@ -41,6 +41,7 @@ __all__ = [
     "rotational_force",
     "rotational_drag",
     "spanwise_drag",
+    "spanwise_outflow",
     "normal_force_moment",
 ]
 
@@ -301,6 +302,20 @@ def spanwise_drag(v_span, speed, chord, rho, co: Coefficients):
     the WABBIT bumblebee), which meets skin friction and the drag of the wing's edges. A rigid
     wing rotating about its pivot has no spanwise velocity of its own, so in hover this is 0."""
     return (-0.5 * rho * co.spanwise_drag) * chord * speed * v_span
+
+
+def spanwise_outflow(v_rot_sq, chord, rho, co: Coefficients):
+    """Tipward force per unit span [N/m] of the root-to-tip flow a revolving wing drives:
+    ``rho/2 C_so c (Omega r)^2`` along +span (``co.spanwise_outflow`` = C_so), with
+    ``(Omega r)^2`` = ``v_rot_sq`` the squared speed of the section's feather-axis point from
+    the wing's own rotation (the free stream left out: it drives no such flow). On a revolving
+    wing the leading-edge vortex carries a spanwise flow from root to tip about as fast as the
+    wing (Ellington et al. 1996, Nature 384; Lentink & Dickinson 2009, J. Exp. Biol. 212), whose
+    shear pulls the wing toward its tip; the blade-element terms have no load along the span.
+    An empirical form, linear in C_so: least squares on the WABBIT housefly and bumblebee give
+    C_so = 0.10 and 0.12 (VALIDATION.md section 7), where the solver's wing-frame force has a
+    spanwise part of 8% of the normal force's RMS that no other term carries."""
+    return (0.5 * rho * co.spanwise_outflow) * chord * v_rot_sq
 
 
 def normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm):

@@ -343,6 +343,10 @@ def motion_loads(
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
         spanwise = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
+    if not is_zero(co.spanwise_outflow):
+        v_rot_sq = (r * r) * dot(sk["v_axis_wing"], sk["v_axis_wing"])
+        outflow = forces.spanwise_outflow(v_rot_sq, c, rho, co)
+        spanwise = outflow if spanwise is None else spanwise + outflow
     components: tuple[str, ...] = COMPONENTS
     if total_only:
         terms = {"total": tuple(sum(terms[c][i] for c in COMPONENTS) for i in range(3))}

@@ -33,7 +33,17 @@ SETS = {
         "sine",
         ("added_mass_pitch", "rotational_drag", "added_mass_tangential", "spanwise_drag"),
     ),
-    "+ chordwise added mass of pitching (Kirchhoff)": ("sine", tuple(LIBRARY_TERMS)),
+    "+ chordwise added mass of pitching (Kirchhoff)": (
+        "sine",
+        (
+            "added_mass_pitch",
+            "rotational_drag",
+            "added_mass_tangential",
+            "spanwise_drag",
+            "added_mass_pitch_chordwise",
+        ),
+    ),
+    "+ spanwise outflow": ("sine", tuple(LIBRARY_TERMS)),
     "flexible curves, paper's terms": ("fourier", ()),
     "flexible curves + library without spanwise drag": (
         "fourier",
@@ -41,7 +51,23 @@ SETS = {
     ),
     "flexible curves + library without chordwise added mass of pitching": (
         "fourier",
-        ("added_mass_pitch", "rotational_drag", "added_mass_tangential", "spanwise_drag"),
+        (
+            "added_mass_pitch",
+            "rotational_drag",
+            "added_mass_tangential",
+            "spanwise_drag",
+            "spanwise_outflow",
+        ),
+    ),
+    "flexible curves + library without spanwise outflow": (
+        "fourier",
+        (
+            "added_mass_pitch",
+            "rotational_drag",
+            "added_mass_tangential",
+            "spanwise_drag",
+            "added_mass_pitch_chordwise",
+        ),
     ),
     "flexible curves + library (default)": ("fourier", tuple(LIBRARY_TERMS)),
 }
