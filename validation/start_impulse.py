@@ -45,18 +45,17 @@ def score(c, names, x):
     return " / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS)
 
 
+def wingbeat0(insect, refdata, start_duration=START_DURATION, **options):
+    """Wingbeat 0 of a run as a calibration case, the start impulse over ``start_duration``."""
+    run_options = {"start_duration": start_duration, **options}
+    return case(insect, 0, refdata, "fourier", tuple(LIBRARY_TERMS), run_options=run_options)
+
+
 def impulses(insect, refdata, names, x):
     """(predicted, CFD excess) impulse over [0, WINDOW] in Fx, Fy, Fz."""
     fine = {"n_time": 800}  # mid-points from 0.000625: the housefly logs begin at 0.00051
-    with_start = case(insect, 0, refdata, "fourier", tuple(LIBRARY_TERMS), run_options=fine)
-    without = case(
-        insect,
-        0,
-        refdata,
-        "fourier",
-        tuple(LIBRARY_TERMS),
-        run_options={**fine, "start_duration": 0},
-    )
+    with_start = wingbeat0(insect, refdata, **fine)
+    without = wingbeat0(insect, refdata, 0, **fine)
     a, b = model_of(with_start, names, x), model_of(without, names, x)
     t = with_start.t
     k = t <= WINDOW
@@ -84,41 +83,26 @@ def main():
             f"{' / '.join(f'{v:+.4f}' for v in cfd)}"
         )
         for d in DURATIONS:
-            c0 = case(
-                insect,
-                0,
-                args.refdata,
-                "fourier",
-                tuple(LIBRARY_TERMS),
-                run_options={"start_duration": d},
-            )
+            c0 = wingbeat0(insect, args.refdata, d)
             m = metrics(model_of(c0, names, x), c0.observed)
             rows.append(
                 (
                     insect,
                     "none" if d == 0 else f"{d:g} T",
-                    " / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS),
+                    score(c0, names, x),
                     " / ".join(f"{100 * m[ch]['mean_error_rel']:+.1f}%" for ch in CHANNELS),
                 )
             )
         # a run of one wingbeat: fitted on wingbeat 0, scored on the later one
-        later = case(insect, FIT[insect], args.refdata, "fourier", tuple(LIBRARY_TERMS))
         for d in (0.0, START_DURATION):
-            c0 = case(
-                insect,
-                0,
-                args.refdata,
-                "fourier",
-                tuple(LIBRARY_TERMS),
-                run_options={"start_duration": d},
-            )
+            c0 = wingbeat0(insect, args.refdata, d)
             x0 = fit([c0], names)
             fits.append(
                 (
                     insect,
                     "none" if d == 0 else f"{d:g} T",
                     score(c0, names, x0),
-                    f"wb{FIT[insect]} " + score(later, names, x0),
+                    f"wb{FIT[insect]} " + score(fitted, names, x0),
                 )
             )
     print("\nFitted on wingbeat 0 (a run of one wingbeat), NRMSE Fx / Fy / Fz:\n")
