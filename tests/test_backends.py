@@ -274,3 +274,30 @@ def test_translational_force_without_induced_velocity(name):
         want = forces.translational_force(zero, theta, v_t, stroke, chord, 1.2, co)
         for g, w in zip(got, want):
             np.testing.assert_array_equal(np.asarray(g), np.asarray(w))
+
+
+def test_spanwise_outflow_on_every_backend(setup):
+    """The spanwise outflow (along the span: in the body-frame force) is the same on NumPy,
+    torch (with its gradient) and PyTensor (symbolic coefficient) to 1e-12."""
+    torch = pytest.importorskip("torch")
+    pytensor = pytest.importorskip("pytensor")
+    import pytensor.tensor as pt
+
+    from ubet.simulate import _on_torch
+
+    st, el, _, psi_f, _ = setup
+    base = Coefficients(spanwise_outflow=0.3)
+    ref = np.stack(wing_loads(st, el, psi_f, 1.225, base)["translational"]["F_body"])
+    off = np.stack(wing_loads(st, el, psi_f, 1.225, Coefficients())["translational"]["F_body"])
+    assert np.max(np.abs(ref - off)) > 1e-3 * np.max(np.abs(ref))
+    c = torch.tensor(0.3, dtype=torch.float64, requires_grad=True)
+    out = wing_loads(*_on_torch(st, el), psi_f, 1.225, base.replace(spanwise_outflow=c))
+    got = torch.stack(out["translational"]["F_body"])
+    scale = np.max(np.abs(ref))
+    assert np.max(np.abs(got.detach().numpy() - ref)) <= 1e-12 * scale
+    got.sum().backward()  # linear in C_so: the gradient is the response at C_so = 1, i.e. /0.3
+    assert float(c.grad) == pytest.approx(np.sum(ref - off) / 0.3, rel=1e-9)
+    sym = pt.dscalar("c_so")
+    sym_out = wing_loads(st, el, psi_f, 1.225, base.replace(spanwise_outflow=sym))
+    fn = pytensor.function([sym], list(sym_out["translational"]["F_body"]))
+    np.testing.assert_allclose(np.stack(fn(0.3)), ref, rtol=0, atol=1e-12 * scale)

@@ -172,7 +172,9 @@ def span_loads(terms, sk, dr, components, spanwise=None):
     (:func:`ubet.sections.motion_loads`), with ``dr`` then (n_motions, 1, 1); the span axis is
     the second to last either way, and the results are (n_t,) or (n_motions, n_t).
     """
-    xp = namespace(*terms[components[0]], sk["v_t"])
+    # the spanwise load may be the only one that holds a backend's value (e.g. its coefficient)
+    extra = () if spanwise is None else (spanwise,)
+    xp = namespace(*terms[components[0]], sk["v_t"], *extra)
     R, r, (e_x, _, e_z), (z_x, _, z_z) = sk["rotation"], sk["r"], sk["e_eta"], sk["e_zeta"]
 
     def integral(a):  # keeps the span axis (length 1), so that it broadcasts with R
