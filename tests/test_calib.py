@@ -632,6 +632,7 @@ def test_calibrate_command_line_with_the_default_model(tmp_path, capsys):
         "added_mass_tangential",
         "added_mass_pitch_chordwise",
         "spanwise_drag",
+        "spanwise_outflow",
     ]
     assert idata.attrs["induced_velocity"] == 0
     summary = json.loads((out / "summary.json").read_text())
