@@ -104,7 +104,7 @@ def test_wingbeat_zero_has_the_impulse_of_the_start_from_rest(refdata):
     np.testing.assert_array_equal(
         one.model(co)["Fz"], run_case(HOUSEFLY, cycle=1, start_duration=0).model(co)["Fz"]
     )
-    with pytest.raises(CFDDataError, match="start_duration must be a number of wingbeats"):
+    with pytest.raises(CFDDataError, match=r"start_duration \[wingbeats\] = -0.01 is outside"):
         run_case(HOUSEFLY, cycle=0, start_duration=-0.01)
 
 

@@ -178,8 +178,8 @@ def started_from_rest(sk, sk0, chord, x_f, since_start, duration):
     section kinematics ``sk0`` at that instant (arrays (n_span, 1)), so the accelerations hold
     the jump times a delta function, and the added-mass force (:func:`ubet.forces.added_mass_force`,
     linear in these accelerations) the impulse of the start, ``-m' (v_n n + ...)``: the
-    potential-flow impulse of a plate started impulsively (e.g. Sedov; Sane & Dickinson 2002 on
-    the impulsive start), with the calibrated added-mass factors. The jumps: the feather axis'
+    potential-flow impulse of a plate started impulsively, with the calibrated added-mass
+    factors. The jumps: the feather axis'
     normal velocity ``v_t sin(theta)``, the mid-chord's relative to it
     ``(c/2 - x_f) theta_r'`` and the chordwise velocity ``-v_t cos(theta)`` (the derivatives of
     what ``a_n_axis``, ``a_n_pitch`` and ``a_t`` are derivatives of), each taken along the

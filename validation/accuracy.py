@@ -287,11 +287,11 @@ def print_markdown(res):
                 + " |"
             )
     print()
+    n = res.get("draws", "?")  # tune = draws (calibrate)
     for insect, r in res["default"].items():
         d = r["diagnostics"]
         print(
-            f"- {insect}: NUTS 4 x ({res.get('draws', '?')} + {res.get('draws', '?')}) in "
-            f"{r['wall_s']:.0f} s, R-hat max "
+            f"- {insect}: NUTS 4 x ({n} + {n}) in {r['wall_s']:.0f} s, R-hat max "
             f"{d['rhat_max']:.3f}, ESS bulk min {d['ess_bulk_min']:.0f}, divergences "
             f"{d['divergences']}"
         )

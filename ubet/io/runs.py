@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..coefficients import Coefficients
-from ..errors import CFDDataError, check_keys
+from ..errors import CFDDataError, check_keys, within
 from ..kinematics import LoggedSeries
 from ..rigid import angular_velocity, prepare_rigid, rigid_loads, stroke_plane_loads
 from ..sections import START_DURATION
@@ -232,14 +232,9 @@ def run_case(
 
     wing = run.wing
 
-    if (
-        isinstance(start_duration, bool)
-        or not isinstance(start_duration, (int, float))
-        or not (0.0 <= start_duration <= 0.5)
-    ):
-        raise CFDDataError(
-            f"start_duration must be a number of wingbeats from 0 to 0.5, got {start_duration!r}"
-        )
+    start_duration = within(
+        start_duration, "start_duration [wingbeats]", 0.0, 0.5, CFDDataError, "0: no impulse"
+    )
     impulse = start is not None and start_duration > 0
     if impulse and t[0] < start + start_duration:
         notes += (
@@ -253,7 +248,7 @@ def run_case(
         t=t,
         n_span=n_span,
         start=start if impulse else None,
-        start_duration=start_duration if impulse else START_DURATION,
+        start_duration=start_duration,
     )
 
     def model(co: Coefficients, induced_velocity=None):
