@@ -5,7 +5,8 @@
 family = "fourier"       # flexible curves; or "spline" (local), "dickinson", "sine"
 likelihood = "periodic"  # zero-mean periodic discrepancy + white noise; or "ar1", "iid"
 terms = ["rotational_drag", "added_mass_pitch", "added_mass_tangential",
-         "added_mass_pitch_chordwise", "spanwise_drag", "spanwise_outflow"]
+         "added_mass_pitch_chordwise", "spanwise_drag", "spanwise_outflow",
+         "skin_friction"]   # the default; skin_friction needs each case's viscosity
 draws = 1000
 tune = 1000
 chains = 4
@@ -199,13 +200,25 @@ def load_config(path) -> CalibrationSpec:
     try:
         cfg = parse(ConfigFile, data, "", CalibrationError)
         cal = cfg.calibration
-        priors = priors_from_toml(cfg.priors, cal.family, cal.terms)
-        cases = tuple(case_from_table(t, cal.family, path.parent, cal.terms) for t in cfg.case)
+        terms = cal.terms
+        priors = priors_from_toml(cfg.priors, cal.family, terms)
+        try:
+            cases = tuple(case_from_table(t, cal.family, path.parent, terms) for t in cfg.case)
+        except NoViscosityError as err:
+            asked = "terms" in data.get("calibration", {}) or "skin_friction" in cfg.priors
+            if asked:  # the skin friction asked for by name: say why it cannot be
+                raise CalibrationError(str(err)) from None
+            # the default library: the skin friction only where every case knows its viscosity
+            terms = tuple(t for t in terms if t != "skin_friction")
+            priors = priors_from_toml(cfg.priors, cal.family, terms)
+            cases = tuple(
+                case_from_table(t, cal.family, path.parent, terms, note=str(err)) for t in cfg.case
+            )
         return CalibrationSpec(
             cases,
             family=cal.family,
             likelihood=cal.likelihood,
-            terms=cal.terms,
+            terms=terms,
             priors=priors,
             draws=cal.draws,
             tune=cal.tune,
@@ -220,16 +233,32 @@ def load_config(path) -> CalibrationSpec:
         raise type(err)(f"{path}: {err}") from None
 
 
+class NoViscosityError(CalibrationError):
+    """A case whose fluid viscosity is not known, calibrated with the skin friction."""
+
+
+def _check_viscosity(name, viscosity, terms):
+    if "skin_friction" in terms and viscosity is None:
+        raise NoViscosityError(
+            f"case {name!r} gives no fluid viscosity, which the skin friction needs (a run's "
+            "PARAMS.ini nu, a case file's [conditions] viscosity): the library term "
+            "skin_friction is left out"
+        )
+
+
 def case_from_table(
-    table: dict, family: str, base: Path, terms=tuple(LIBRARY_TERMS)
+    table: dict, family: str, base: Path, terms=tuple(LIBRARY_TERMS), note=None
 ) -> CalibrationCase:
     """One ``[[case]]`` table (schema: :class:`CaseTable`) as a
-    :class:`~calib.model.CalibrationCase`; paths are relative to ``base``."""
+    :class:`~calib.model.CalibrationCase`; paths are relative to ``base``. Raises
+    :class:`NoViscosityError` where ``terms`` hold the skin friction and the case gives no
+    viscosity; ``note``: a line for the case's provenance notes (why a term was left out)."""
     c = parse(CaseTable, table, "[[case]]", CalibrationError)
     name, channels = c.name, list(c.channels)
     means = dict(c.cycle_means)
+    notes = [] if note is None else [note]
     if c.case_file is not None:
-        return _user_case(c, family, base, means, terms)
+        return _user_case(c, family, base, means, terms, notes)
     from ubet.errors import CFDDataError
     from ubet.io.refcases import ALL, DEFAULT_REFDATA
     from ubet.io.runs import REFERENCE_RUNS, run_case
@@ -267,6 +296,7 @@ def case_from_table(
             origin = {"reference": ref_name}
     except CFDDataError as err:
         raise CalibrationError(f"case {name!r}: {err}") from None
+    _check_viscosity(name, ref.setup.get("viscosity"), terms)
     missing = [ch for ch in channels if ch not in ref.reference]
     if missing:
         raise CalibrationError(
@@ -281,7 +311,7 @@ def case_from_table(
         {ch: ref.reference[ch] for ch in channels},
         {ch: ref.units[ch] for ch in channels},
         family,
-        provenance={**origin, "notes": list(ref.notes), **ref.provenance},
+        provenance={**origin, "notes": list(ref.notes) + notes, **ref.provenance},
         cycle_means=means,
         terms=terms,
     )
@@ -295,7 +325,7 @@ def _select(model, channels):
     return run
 
 
-def _user_case(c: CaseTable, family, base, means, terms):
+def _user_case(c: CaseTable, family, base, means, terms, notes):
     import dataclasses
 
     from ubet.io import load_case
@@ -308,6 +338,7 @@ def _user_case(c: CaseTable, family, base, means, terms):
     if c.data is None:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
     case = load_case(base / c.case_file)
+    _check_viscosity(name, getattr(case, "viscosity", None), terms)
     n_span = None
     if isinstance(case, RigidCase):  # a rigid-wing case file ([motion])
         f, n_span = case.frequency, case.n_span if c.n_span is None else c.n_span
@@ -346,7 +377,16 @@ def _user_case(c: CaseTable, family, base, means, terms):
     )
     observed = {ch: one.channel(ch) for ch in channels}
     run = (
-        rigid_run(case.motion, case.wing, f, case.density, t + cycle / f, n_span, tuple(channels))
+        rigid_run(
+            case.motion,
+            case.wing,
+            f,
+            case.density,
+            t + cycle / f,
+            n_span,
+            tuple(channels),
+            viscosity=case.viscosity,
+        )
         if isinstance(case, RigidCase)
         else hover_run(case, tuple(channels))
     )
@@ -361,6 +401,7 @@ def _user_case(c: CaseTable, family, base, means, terms):
             "case_file": str(base / c.case_file),
             "data": str(base / c.data),
             "cycle": cycle,
+            "notes": notes,
         },
         cycle_means=means,
         terms=terms,
@@ -381,5 +422,9 @@ def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
     }
     if cycle is not None:
         table["cycle"] = cycle
-    case = case_from_table(table, "fourier", Path.cwd())
-    return CalibrationSpec((case,))
+    try:
+        return CalibrationSpec((case_from_table(table, "fourier", Path.cwd()),))
+    except NoViscosityError as err:  # the default library less the skin friction
+        terms = tuple(t for t in LIBRARY_TERMS if t != "skin_friction")
+        case = case_from_table(table, "fourier", Path.cwd(), terms, note=str(err))
+        return CalibrationSpec((case,), terms=terms)

@@ -51,10 +51,13 @@ def model_unit(channel: str) -> str:
     return "N m" if channel[0] == "M" else "N"
 
 
-def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHANNELS):
+def rigid_run(
+    motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHANNELS, viscosity=None
+):
     """``run(Coefficients) -> {channel: (n_t,)}`` for a rigid wing at times ``t``: the
     channels of :func:`ubet.rigid.simulate_rigid`'s total loads (induced velocity off), its
-    kinematics prepared once here (:func:`ubet.rigid.prepare_rigid`)."""
+    kinematics prepared once here (:func:`ubet.rigid.prepare_rigid`); ``viscosity`` [m^2/s]
+    the fluid's, for the skin friction (None: not known)."""
     bad = [c for c in channels if c not in RIGID_CHANNELS]
     if bad:
         raise CalibrationError(
@@ -62,7 +65,7 @@ def rigid_run(motion, wing, frequency, density, t, n_span=40, channels=RIGID_CHA
         )
 
     # the kinematics once for every coefficient set; the loads as arrays, no Dataset
-    sections = prepare_rigid(motion, wing, frequency, t=t, n_span=n_span)
+    sections = prepare_rigid(motion, wing, frequency, t=t, n_span=n_span, viscosity=viscosity)
 
     def run(co):
         loads = rigid_loads(sections, density, co, induced_velocity=False)

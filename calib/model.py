@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 
 from ubet.coefficients import Coefficients
-from ubet.errors import UBETError
+from ubet.errors import CoefficientError, UBETError
 
 from . import likelihood as lik
 from .priors import (
@@ -183,6 +183,8 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
         library.append(
             Term("spanwise_outflow", dict(spanwise_outflow=1.0), "spanwise_outflow", None)
         )
+    if "skin_friction" in terms:
+        library.append(Term("skin_friction", dict(skin_friction=1.0), "skin_friction", None))
     added_mass = dict(added_mass_factor=1.0, **({"added_mass_pitch_factor": 0.0} if split else {}))
     return (
         curves
@@ -204,7 +206,15 @@ def unit_responses(run, family: str, terms=tuple(LIBRARY_TERMS)) -> dict:
     out = {}
     for term in terms_for(family, terms):
         base = {**ZERO, **term.coefficients}
-        r0 = run(Coefficients(**base))
+        try:
+            r0 = run(Coefficients(**base))
+        except CoefficientError as err:
+            if term.name != "skin_friction":
+                raise
+            raise CalibrationError(
+                f"{err}. The library term skin_friction needs the case's viscosity (e.g. "
+                "calib.data.rigid_run(..., viscosity=nu)); or leave it out of the terms"
+            ) from None
         r1 = run(Coefficients(**{**base, term.cp: 1.0})) if term.cp else None
         out[term.name] = (r0, r1)
     return out
@@ -363,6 +373,7 @@ def to_coefficients(params, family) -> Coefficients:
         rotational_drag=p.get("rotational_drag", 0.0),
         spanwise_drag=p.get("spanwise_drag", 0.0),
         spanwise_outflow=p.get("spanwise_outflow", 0.0),
+        skin_friction=p.get("skin_friction", 0.0),
         x_cp_translational=p["x_cp_translational"],
         x_cp_rotational=p["x_cp_rotational"],
         x_cp_added_mass=p["x_cp_added_mass"],

@@ -122,7 +122,9 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
         f = case.frequency
         phase = case.cycle + np.arange(case.n_time) / case.n_time
         t = phase / f
-        run = rigid_run(case.motion, case.wing, f, case.density, t, case.n_span, chans)
+        run = rigid_run(
+            case.motion, case.wing, f, case.density, t, case.n_span, chans, case.viscosity
+        )
         cycle_ = case.cycle
     else:
         chans = tuple(channels or ("L", "D", "M_f", "Y", "Z", "M"))

@@ -253,6 +253,14 @@ LIBRARY = {
         "friction of both sides under a flow as fast as the wing at "
         "Re ~ 1000 is about 0.1; sd wide, the form is empirical",
     ),
+    "skin_friction": Prior(
+        "truncated_normal",
+        {"mu": 1.0, "sigma": 2.0, "lower": 0.0, "upper": 10.0},
+        "C_f, a multiple of Blasius' laminar skin friction of both sides "
+        "(ubet.forces.skin_friction): 1 is the attached laminar plate; "
+        "separated flow, thickness and edges raise it, so the sd is wide; "
+        "friction opposes the motion, so >= 0",
+    ),
     "added_mass_tangential": Prior(
         "normal",
         {"mu": 0.0, "sigma": 0.5},
@@ -280,6 +288,7 @@ LIBRARY_TERMS = {
     "added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
     "spanwise_drag": "spanwise_drag",
     "spanwise_outflow": "spanwise_outflow",
+    "skin_friction": "skin_friction",
 }
 
 NOISE = {

@@ -60,6 +60,7 @@ def literature_params(family):
         added_mass_pitch_chordwise=0.0,
         spanwise_drag=0.0,
         spanwise_outflow=0.0,
+        skin_friction=0.0,
     )
     if family == "fourier":
         from .priors import fourier_prior_means

@@ -79,6 +79,7 @@ class Bands:
                 case.times(),
                 case.n_span,
                 channels,
+                viscosity=case.viscosity,
             )
         return self._draws(lambda co: {ch: np.mean(v) for ch, v in run(co).items()}, channels)
 

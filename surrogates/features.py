@@ -207,19 +207,52 @@ def _scalars(u_inf, f, mean_chord, U):
     return {"advance_ratio": float(u_inf) / U, "reduced_frequency": np.pi * f * mean_chord / U}
 
 
-def from_rigid(motion, wing, frequency, density, coefficients, t, name, reference=None, n_span=40):
+def from_rigid(
+    motion,
+    wing,
+    frequency,
+    density,
+    coefficients,
+    t,
+    name,
+    reference=None,
+    n_span=40,
+    viscosity=None,
+):
     """A rigid-wing case (:mod:`ubet.rigid`), induced velocity off; ``reference`` holds the
-    stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`).
-    The wingbeat is taken as periodic (its own history: ``preceding`` None)."""
-    return _rigid(motion, wing, frequency, density, coefficients, t, name, reference, n_span)[0]
+    stroke-plane ``L`` and ``D`` (dimensional, as :func:`ubet.rigid.stroke_plane_loads`);
+    ``viscosity`` [m^2/s] for the skin friction. The wingbeat is taken as periodic (its own
+    history: ``preceding`` None)."""
+    return _rigid(
+        motion, wing, frequency, density, coefficients, t, name, reference, n_span, viscosity
+    )[0]
 
 
-def _rigid(motion, wing, frequency, density, coefficients, t, name, reference=None, n_span=40):
+def _rigid(
+    motion,
+    wing,
+    frequency,
+    density,
+    coefficients,
+    t,
+    name,
+    reference=None,
+    n_span=40,
+    viscosity=None,
+):
     from ubet.frames import stroke_sign
     from ubet.rigid import simulate_rigid, stroke_plane_loads
 
     ds = simulate_rigid(
-        motion, wing, frequency, density, coefficients, t=t, n_span=n_span, induced_velocity=False
+        motion,
+        wing,
+        frequency,
+        density,
+        coefficients,
+        t=t,
+        n_span=n_span,
+        induced_velocity=False,
+        viscosity=viscosity,
     )
     q = reference_force(density, ds.attrs["U_m_s"], wing.area)
     ubet = {}
@@ -291,6 +324,7 @@ def from_run(ref, coefficients, name=None, channels=RUN_CHANNELS, with_reference
         name or ref.name,
         None,
         s.get("n_span", 40),
+        s.get("viscosity"),
     )
     U, R = ds.attrs["U_m_s"], s["wing"].span
     q = reference_force(s["density"], U, s["wing"].area)
@@ -353,6 +387,7 @@ def _preceding(ref, coefficients, rc):
             rc.name,
             None,
             s.get("n_span", 40),
+            s.get("viscosity"),
         )
     except KinematicsError:
         return None

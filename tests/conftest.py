@@ -36,10 +36,14 @@ def symmetric_kinematics(amplitude_deg=50.0, pitch_deg=(24.0, 30.0, 36.0), harmo
 HOVER_T = np.arange(120) / (120 * 38.5)
 
 
+#: kinematic viscosity of air at 20 C [m^2/s]
+AIR_VISCOSITY = 1.5e-5
+
+
 def symmetric_hover_run(channels=("Fx", "Fz", "M_xi"), t=HOVER_T):
     """The rigid-wing forward model (``calib.data.rigid_run``) of the synthetic calibration
-    tests: :func:`symmetric_kinematics` in hover on a :func:`quarter_ellipse`, 38.5 Hz, air,
-    20 span elements."""
+    tests: :func:`symmetric_kinematics` in hover on a :func:`quarter_ellipse`, 38.5 Hz, air
+    (its viscosity too, for the skin friction), 20 span elements."""
     from calib.data import rigid_run
     from ubet.rigid import HoverMotion
 
@@ -51,6 +55,7 @@ def symmetric_hover_run(channels=("Fx", "Fz", "M_xi"), t=HOVER_T):
         t,
         n_span=20,
         channels=channels,
+        viscosity=AIR_VISCOSITY,
     )
 
 

@@ -12,6 +12,9 @@ from ubet.simulate import wing_loads
 # c_rot, added_mass_pitch_factor and x_velocity_translational default to None (the last a
 # setting, its backends: tests/test_chord_point.py); spanwise_drag has no effect in hover; the
 # spline weights are tuples (empty by default; their backends: tests/test_spline.py)
+#: a viscosity for the symbolic skin-friction coefficient (0 in the numbers compared)
+NU = 1.5e-5
+
 FREE = [
     n
     for n in Coefficients.names()
@@ -55,7 +58,7 @@ def test_pytensor_matches_numpy(setup):
 
     st, el, sg, psi_f, ref = setup
     sym = {n: pt.dscalar(n) for n in FREE}
-    out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym))
+    out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym), viscosity=NU)
     fn = pytensor.function(list(sym.values()), _flat(out))
     got = fn(*[getattr(Coefficients(), n) for n in FREE])
     for a, b in zip(got, _flat(ref)):
@@ -69,7 +72,7 @@ def test_pytensor_gradient_matches_finite_differences(setup):
 
     st, el, sg, psi_f, _ = setup
     sym = {n: pt.dscalar(n) for n in FREE}
-    out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym))
+    out = wing_loads(st, el, psi_f, 1.225, Coefficients(**sym), viscosity=NU)
     objective = sum(pt.sum(v**2) for v in _flat(out)[:3]) * 1e6
     grad = pytensor.function(
         list(sym.values()),
@@ -99,7 +102,7 @@ def test_torch_matches_numpy_and_has_gradients(setup):
         n: torch.tensor(float(getattr(Coefficients(), n)), dtype=torch.float64, requires_grad=True)
         for n in FREE
     }
-    out = wing_loads(*_on_torch(st, el), psi_f, 1.225, Coefficients(**params))
+    out = wing_loads(*_on_torch(st, el), psi_f, 1.225, Coefficients(**params), viscosity=NU)
     for i, (a, b) in enumerate(zip(_flat(out), _flat(ref))):
         scale = max(np.max(np.abs(b)), 1e-300)
         err = np.max(np.abs(a.detach().numpy() - b))
@@ -301,3 +304,32 @@ def test_spanwise_outflow_on_every_backend(setup):
     sym_out = wing_loads(st, el, psi_f, 1.225, base.replace(spanwise_outflow=sym))
     fn = pytensor.function([sym], list(sym_out["translational"]["F_body"]))
     np.testing.assert_allclose(np.stack(fn(0.3)), ref, rtol=0, atol=1e-12 * scale)
+
+
+def test_skin_friction_on_every_backend(setup):
+    """The skin friction (along the chord and the span) is the same on NumPy, torch (with its
+    gradient) and PyTensor (symbolic coefficient) to 1e-12."""
+    torch = pytest.importorskip("torch")
+    pytensor = pytest.importorskip("pytensor")
+    import pytensor.tensor as pt
+
+    from ubet.simulate import _on_torch
+
+    st, el, _, psi_f, _ = setup
+    nu, base = 1e-3, Coefficients(skin_friction=0.8)
+
+    def loads(*state, co):
+        return wing_loads(*state, psi_f, 1.225, co, viscosity=nu)["translational"]["F_body"]
+
+    ref = np.stack(loads(st, el, co=base))
+    off = np.stack(loads(st, el, co=Coefficients()))
+    assert np.max(np.abs(ref - off)) > 1e-3 * np.max(np.abs(ref))
+    c = torch.tensor(0.8, dtype=torch.float64, requires_grad=True)
+    got = torch.stack(loads(*_on_torch(st, el), co=base.replace(skin_friction=c)))
+    scale = np.max(np.abs(ref))
+    assert np.max(np.abs(got.detach().numpy() - ref)) <= 1e-12 * scale
+    got.sum().backward()  # linear in C_f: the gradient is the response at C_f = 1
+    assert float(c.grad) == pytest.approx(np.sum(ref - off) / 0.8, rel=1e-9)
+    sym = pt.dscalar("c_f")
+    fn = pytensor.function([sym], list(loads(st, el, co=base.replace(skin_friction=sym))))
+    np.testing.assert_allclose(np.stack(fn(0.8)), ref, rtol=0, atol=1e-12 * scale)

@@ -437,6 +437,7 @@ def test_flexible_family_and_term_library_are_the_physics():
         "rot_omega": 0.4,
         "spanwise_drag": 0.5,
         "spanwise_outflow": 0.15,
+        "skin_friction": 0.7,
         "added_mass_pitch_chordwise": 0.4,
     }
     forward = WingAngleMotion(
@@ -453,6 +454,7 @@ def test_flexible_family_and_term_library_are_the_physics():
         np.arange(64) / 64,
         n_span=12,
         channels=("Fx", "Fy", "Fz", "Mx", "M_xi", "P"),
+        viscosity=1e-3,
     )
     for r in (run, fwd):
         mu = mean_model(unit_responses(r, "fourier"), p, "fourier")
@@ -472,6 +474,7 @@ def test_flexible_family_and_term_library_are_the_physics():
                     "added_mass_tangential",
                     "spanwise_drag",
                     "spanwise_outflow",
+                    "skin_friction",
                     "added_mass_pitch_chordwise",
                 )
             },
@@ -633,6 +636,7 @@ def test_calibrate_command_line_with_the_default_model(tmp_path, capsys):
         "added_mass_pitch_chordwise",
         "spanwise_drag",
         "spanwise_outflow",
+        "skin_friction",
     ]
     assert idata.attrs["induced_velocity"] == 0
     summary = json.loads((out / "summary.json").read_text())
@@ -659,6 +663,7 @@ def test_mean_graph_is_the_mean_model():
         "added_mass_tangential": 0.3,
         "spanwise_drag": 0.5,
         "spanwise_outflow": 0.15,
+        "skin_friction": 0.7,
         "added_mass_pitch_chordwise": 0.4,
     }
     sym = {k: pt.dscalar(k) for k in p}

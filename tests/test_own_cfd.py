@@ -428,3 +428,30 @@ def test_the_run_folder_model_is_simulate_rigid(refdata):
             np.testing.assert_array_equal(out[ch], v, err_msg=ch)
     for ch in got[0]:
         np.testing.assert_array_equal(got[0][ch], got[3][ch])
+
+
+def test_the_skin_friction_takes_the_viscosity_or_is_left_out(refdata, tmp_path):
+    """A run folder brings PARAMS.ini's nu to the model (the skin friction); a calibration of a
+    case that gives no viscosity leaves the skin friction out of the default library and says
+    so, and refuses it where the configuration asks for it by name."""
+    from calib.config import load_config
+    from calib.model import CalibrationError
+
+    ref = run_case(HOUSEFLY)
+    assert ref.setup["viscosity"] == pytest.approx(2.41e-3)
+    assert any("viscosity nu = 0.00241" in n for n in ref.notes)
+    root = Path(__file__).resolve().parents[1] / "data" / "reference_uvlm"
+    text = (
+        f'[[case]]\nname = "uv"\ncase_file = "{root / "uvlm_base.toml"}"\n'
+        f'data = "{root / "uvlm_base.csv"}"\nchannels = ["L", "D"]\n'
+    )
+    (tmp_path / "c.toml").write_text(text)
+    spec = load_config(tmp_path / "c.toml")
+    assert "skin_friction" not in spec.terms and "spanwise_outflow" in spec.terms
+    assert "skin_friction" not in spec.cases[0].responses
+    assert any("no fluid viscosity" in n for n in spec.cases[0].provenance["notes"])
+    (tmp_path / "c.toml").write_text(
+        '[calibration]\nterms = ["rotational_drag", "skin_friction"]\n' + text
+    )
+    with pytest.raises(CalibrationError, match="gives no fluid viscosity"):
+        load_config(tmp_path / "c.toml")

@@ -522,3 +522,51 @@ def test_prepared_sections_refuse_another_start():
     sec = prepare_rigid(motion, wing, f, n_time=20, n_span=5, start=0.0)
     with pytest.raises(UBETError, match="another start"):
         simulate_rigid(motion, wing, f, n_time=20, n_span=5, sections=sec)
+
+
+def test_skin_friction_is_blasius_on_the_velocity_in_the_wing_plane():
+    """The skin friction adds, per element, -C_f 1.328 rho sqrt(nu c |V_p|) V_p (Blasius'
+    laminar plate, both sides), V_p the feather-axis point's velocity through the air in the
+    section's plane (along the chord and the span): checked as vectors for a twisted wing in
+    forward flight; no moment about the feather axis; nothing changes at C_f = 0."""
+    from ubet.rigid import prepare_rigid
+
+    motion = _forward_motion()
+    wing = rectangle(span=1.0, chord=0.3)
+    f, rho, nu, C = 1.0, 1.2, 2e-3, 0.8
+    kw = dict(n_time=32, n_span=10, twist=_twist, viscosity=nu)
+    co = Coefficients(spanwise_drag=0.2, spanwise_outflow=0.1)
+    a = simulate_rigid(motion, wing, f, rho, co, **kw)
+    b = simulate_rigid(motion, wing, f, rho, co.replace(skin_friction=C), **kw)
+    t = a.time.values
+    sk = prepare_rigid(motion, wing, f, t, 32, 10, _twist).sk
+    el = wing.elements(10)
+    v = np.stack(sk["v_wing"], -1)  # (n_span, n_t, 3), wing axes
+    delta = _twist(t, f, el.r / wing.span).delta  # the chord d = (-cos delta, 0, sin delta)
+    d = np.stack([-np.cos(delta), 0.0 * delta, np.sin(delta)], -1)
+    y = np.array([0.0, 1.0, 0.0])
+    v_p = np.sum(v * d, -1, keepdims=True) * d + v[..., 1:2] * y
+    speed = np.linalg.norm(v_p, axis=-1, keepdims=True)
+    k = C * 1.328 * rho * np.sqrt(nu * el.chord[:, None, None] * speed)
+    expect = np.sum(-k * v_p * el.dr, 0)
+    got = (b.F_wing - a.F_wing).sel(component="total").transpose("time", "axis").values
+    np.testing.assert_allclose(got, expect, rtol=0, atol=1e-13 * np.abs(expect).max())
+    assert np.abs(expect[:, 0]).max() > 0 and np.abs(expect[:, 1]).max() > 0
+    np.testing.assert_allclose(b.M_xi.values, a.M_xi.values, rtol=0, atol=1e-15)
+    # off: bit-identical, and the viscosity alone changes nothing
+    c = simulate_rigid(motion, wing, f, rho, co, n_time=32, n_span=10, twist=_twist)
+    np.testing.assert_array_equal(a.F_body.values, c.F_body.values)
+
+
+def test_skin_friction_needs_the_viscosity():
+    """Without the fluid's viscosity the skin friction is a clear error, not a zero; a
+    viscosity that is not a positive number is refused."""
+    from ubet.errors import CoefficientError
+
+    motion, wing = _forward_motion(), rectangle(span=1.0, chord=0.3)
+    co = Coefficients(skin_friction=1.0)
+    with pytest.raises(CoefficientError, match="viscosity"):
+        simulate_rigid(motion, wing, 1.0, 1.0, co, n_time=16, n_span=4)
+    for bad in (0.0, -1e-5, float("nan")):
+        with pytest.raises(UBETError, match="viscosity"):
+            simulate_rigid(motion, wing, 1.0, 1.0, co, n_time=16, n_span=4, viscosity=bad)

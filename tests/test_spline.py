@@ -161,6 +161,7 @@ def _spline_params():
         "rot_omega": 0.4,
         "spanwise_drag": 0.5,
         "spanwise_outflow": 0.15,
+        "skin_friction": 0.7,
         "added_mass_pitch_chordwise": 0.4,
     }
     return p
@@ -195,6 +196,7 @@ def test_unit_responses_are_linear_in_the_spline_weights():
         np.arange(64) / 64,
         n_span=12,
         channels=("Fx", "Fy", "Fz", "Mx", "M_xi", "P"),
+        viscosity=1e-3,
     )
     responses = unit_responses(run, "spline")
     mu = mean_model(responses, p, "spline")
@@ -307,7 +309,9 @@ def test_spline_family_priors_and_model():
     ok = {"dist": "truncated_normal", "mu": 1.0, "sigma": 0.5, "lower": 0.0, "upper": 5.0}
     assert priors_from_toml({"cd_s2": ok, "cl_s2": {"fixed": -1.0}}, "spline")["cl_s2"] == -1.0
     t = np.arange(60) / (60 * 38.5)
-    run = rigid_run(HoverMotion(symmetric_kinematics()), quarter_ellipse(), 38.5, 1.225, t, 10)
+    run = rigid_run(
+        HoverMotion(symmetric_kinematics()), quarter_ellipse(), 38.5, 1.225, t, 10, viscosity=1.5e-5
+    )
     obs = run(Coefficients())
     case = CalibrationCase.from_run("c", run, t, obs, {}, "spline")
     model = build(CalibrationSpec((case,), family="spline"))

@@ -522,3 +522,35 @@ def test_a_batched_chunk_on_torch_equals_numpy():
     a = compute_chunk(base, names, points, HOVER_CHANNELS, 200, 20, "numpy")["means"]
     b = compute_chunk(base, names, points, HOVER_CHANNELS, 200, 20, "torch")["means"]
     assert np.all(np.abs(b - a) <= 1e-12 * np.abs(a).max(axis=0)), b - a
+
+
+def test_a_batched_chunk_carries_each_case_viscosity(tmp_path):
+    """The skin friction in a batch: each point's viscosity reaches its loads (the batch equals
+    one simulation per point to 1e-12, hover and rigid wing); a base case without a viscosity
+    refuses the skin friction in one line."""
+    import dataclasses
+
+    from ubet import Coefficients
+    from ubet.errors import CoefficientError
+    from ubet.sweep import HOVER_CHANNELS, RIGID_CHANNELS, compute_chunk
+
+    co = Coefficients(skin_friction=2.0)
+    hover = load_case(CHI0)
+    hover = dataclasses.replace(
+        hover,
+        coefficients=co,
+        conditions=dataclasses.replace(hover.conditions, viscosity=1.5e-5),
+    )
+    names, points = ("stroke_amplitude_deg", "frequency"), np.array([[90.0, 30.0], [120.0, 42.0]])
+    _chunk_and_points(hover, names, points, HOVER_CHANNELS, 200, 20)
+    case_path = tmp_path / "rigid.toml"
+    case_path.write_text(
+        RIGID.replace("density = 1.2", "density = 1.2\nviscosity = 1.5e-5")
+        + "[coefficients]\nskin_friction = 2.0\n"
+    )
+    rigid = load_case(case_path)
+    assert rigid.viscosity == 1.5e-5 and rigid.coefficients.skin_friction == 2.0
+    _chunk_and_points(rigid, names, points, RIGID_CHANNELS, 64, 12)
+    bare = dataclasses.replace(rigid, viscosity=None)
+    with pytest.raises(CoefficientError, match="viscosity"):
+        compute_chunk(bare, names, points, RIGID_CHANNELS, 64, 12, "numpy")

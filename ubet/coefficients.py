@@ -85,7 +85,9 @@ class Coefficients:
     drag coefficient C_rd (Cai et al. 2021), ``spanwise_drag`` the drag coefficient of the flow
     along the span (general rigid-wing path; zero spanwise flow in hover), ``spanwise_outflow``
     the coefficient of the tipward force of the root-to-tip flow a revolving wing drives
-    (:func:`ubet.forces.spanwise_outflow`). Centres of pressure
+    (:func:`ubet.forces.spanwise_outflow`), ``skin_friction`` a multiple of Blasius' laminar
+    skin friction on both sides of the wing (:func:`ubet.forces.skin_friction`; needs the
+    fluid's kinematic viscosity). Centres of pressure
     are fractions of the chord from the
     leading edge: translational offset of Eqs. (16)-(17), rotational and added-mass forces.
     ``x_velocity_translational``: the chord point (fraction of the chord from the leading edge)
@@ -124,6 +126,7 @@ class Coefficients:
     rotational_drag: float = 0.0
     spanwise_drag: float = 0.0
     spanwise_outflow: float = 0.0
+    skin_friction: float = 0.0
     x_cp_translational: float = 0.1946
     x_cp_rotational: float = 0.5
     x_cp_added_mass: float = 0.5

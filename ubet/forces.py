@@ -318,6 +318,36 @@ def spanwise_outflow(v_rot_sq, chord, rho, co: Coefficients):
     return (0.5 * rho * co.spanwise_outflow) * chord * v_rot_sq
 
 
+#: Blasius' laminar flat plate: the friction of one side is 0.664 rho U^2 c / sqrt(Re_c) per
+#: unit span (Schlichting & Gersten, Boundary-Layer Theory, 9th ed., Eq. 6.59), both sides twice
+BLASIUS_BOTH_SIDES = 1.328
+
+
+def skin_friction(v_chord, v_span, chord, rho, nu, co: Coefficients):
+    """Skin friction of both sides of a section per unit span, ``(T, F_span)`` [N/m]: the
+    tension ``T`` along the chord from the leading to the trailing edge (:func:`along_chord`)
+    and the force along +span.
+
+    Blasius' laminar boundary layer of a flat plate in the flow along its surface, both sides:
+    ``F = -C_f 1.328 rho sqrt(nu c |V_p|) V_p``, with ``V_p = (v_chord, v_span)`` the
+    velocity of the section's feather-axis point relative to the air in the wing's plane
+    (``v_chord`` along the chord, leading to trailing edge), ``nu`` [m^2/s] the kinematic
+    viscosity and ``C_f`` = ``co.skin_friction`` (1 the laminar plate; separated flow, the
+    wing's thickness and edges raise it). It scales as ``Re^-1/2`` relative to the dynamic
+    pressure, which no constant coefficient of ``rho/2 c V^2`` does: it carries across
+    Reynolds numbers (VALIDATION.md section 7). No moment about the feather axis (it acts in
+    the chord's line)."""
+    xp = namespace(v_chord, v_span, chord, nu, rho, co.skin_friction)
+    sq = v_chord * v_chord + v_span * v_span
+    moving = sq > 0
+    speed = xp.sqrt(xp.where(moving, sq, 1.0))
+    # sqrt(nu c |V_p|) with a finite gradient at rest
+    k = xp.where(
+        moving, (BLASIUS_BOTH_SIDES * rho * co.skin_friction) * xp.sqrt(nu * chord * speed), 0.0
+    )
+    return -k * v_chord, -k * v_span
+
+
 def normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm):
     """Moment about the feather axis of a force acting ``arm`` [m] behind it: arm (F . n)."""
     return arm * (f_eta * sin_r - f_zeta * cos_r)

@@ -237,7 +237,8 @@ class RigidSections:
     body; ``amplitude`` the stroke amplitude Phi [rad]; ``sk`` the section kinematics
     (:func:`ubet.sections.section_kinematics`), about 17 arrays (n_span, n_t), with the
     impulse of a start from rest at ``start`` [s] in its accelerations when that is given
-    (:func:`ubet.sections.started_from_rest`, over ``start_duration`` wingbeats). The
+    (:func:`ubet.sections.started_from_rest`, over ``start_duration`` wingbeats); the
+    fluid's kinematic ``viscosity`` [m^2/s] for the skin friction (None: not given). The
     functions that use it only read it.
     """
 
@@ -255,6 +256,7 @@ class RigidSections:
     sk: dict
     start: float | None = None
     start_duration: float = START_DURATION
+    viscosity: float | None = None
 
     @property
     def span(self) -> float:
@@ -267,7 +269,17 @@ class RigidSections:
         return bool(np.all(self.free_stream_body == 0))
 
     def check(
-        self, motion, wing, frequency, t, n_time, n_span, twist, start=None, start_duration=None
+        self,
+        motion,
+        wing,
+        frequency,
+        t,
+        n_time,
+        n_span,
+        twist,
+        start=None,
+        start_duration=None,
+        viscosity=None,
     ):
         """Raise :class:`UBETError` unless these :func:`simulate_rigid` arguments are the ones
         the sections were prepared with (the same motion, wing and twist objects, equal
@@ -283,6 +295,7 @@ class RigidSections:
             "twist": twist is None or twist is self.twist_argument,
             "start": start == self.start
             and (start is None or start_duration in (None, self.start_duration)),
+            "viscosity": viscosity in (None, self.viscosity),
         }
         differ = [k for k, v in same.items() if not v]
         if differ:
@@ -303,6 +316,7 @@ def prepare_rigid(
     twist=None,
     start=None,
     start_duration: float = START_DURATION,
+    viscosity=None,
 ) -> RigidSections:
     """The coefficient-free part of :func:`simulate_rigid` with these arguments (same meaning),
     to pass to it (``sections=``) or to :func:`rigid_loads` for many coefficient sets."""
@@ -324,6 +338,8 @@ def prepare_rigid(
         M0, dM0, ddM0 = rot0
         sk0 = section_kinematics(M0, dM0, ddM0, el.r, el.chord, el.x_f, u_inf, twist0)
         sk = started_from_rest(sk, sk0, el.chord, el.x_f, t - start, duration / f)
+    if viscosity is not None:
+        viscosity = positive(viscosity, "kinematic viscosity nu [m^2/s]", UBETError)
     return RigidSections(
         motion,
         wing,
@@ -339,6 +355,7 @@ def prepare_rigid(
         sk,
         start,
         start_duration,
+        viscosity,
     )
 
 
@@ -377,6 +394,7 @@ class RigidBatch:
     body_matrix: np.ndarray  # (n_cases, 3, 3)
     amplitude: np.ndarray  # (n_cases, 1, 1)
     sk: dict
+    viscosity: np.ndarray | None = None  # (n_cases, 1, 1); None where a case gives none
 
     @property
     def still_air(self) -> bool:
@@ -439,7 +457,17 @@ def prepare_rigid_batch(cases) -> RigidBatch:
         np.stack([np.asarray(c.motion.body_matrix(), dtype=float) for c in cases]),
         np.array([p[6] for p in parts], dtype=float)[:, None, None],
         sk,
+        _batch_viscosity(cases),
     )
+
+
+def _batch_viscosity(cases):
+    """Each case's kinematic viscosity as an (n_cases, 1, 1) array; None where one has none
+    (the skin friction then refuses the batch)."""
+    nus = [getattr(c, "viscosity", None) for c in cases]
+    if any(nu is None for nu in nus):
+        return None
+    return np.array(nus, dtype=float)[:, None, None]
 
 
 def rigid_channel(loads, channel):
@@ -491,6 +519,7 @@ def _rigid_loads(sections, rho, coefficients, induced_velocity, total_only=False
         induced_velocity,
         sk=sections.sk,
         total_only=total_only,
+        viscosity=getattr(sections, "viscosity", None),  # a RigidBatch has none
     )
 
     def stacked(key, vector=True):
@@ -527,6 +556,7 @@ def simulate_rigid(
     sections: RigidSections | None = None,
     start=None,
     start_duration: float = START_DURATION,
+    viscosity=None,
 ) -> xr.Dataset:
     """Loads of a rigid (optionally twisted) wing under ``motion`` at times ``t`` [s]
     (default: ``n_time`` steps of one cycle).
@@ -538,7 +568,9 @@ def simulate_rigid(
     coefficient sets; None prepares them here (the same results either way). ``start``: the
     time [s] at which the wing started from rest (a CFD run's t = 0), whose added-mass impulse
     then enters over ``start_duration`` wingbeats (:func:`ubet.sections.started_from_rest`);
-    None (default): the motion has always been going.
+    None (default): the motion has always been going. ``viscosity``: the fluid's kinematic
+    viscosity nu [m^2/s], which the skin friction needs (``coefficients.skin_friction``;
+    None: not given, and that term must be 0).
 
     Returns a Dataset on (component, axis, time): ``F_body``, ``M_body`` (about the pivot),
     ``F_global``, ``M_global``, ``F_wing``, ``M_xi`` (about the span axis), plus
@@ -547,7 +579,9 @@ def simulate_rigid(
     f = positive(frequency, "flapping frequency f [Hz]", UBETError)
     rho = positive(density, "density rho [kg/m^3]", UBETError)
     if sections is None:
-        sections = prepare_rigid(motion, wing, f, t, n_time, n_span, twist, start, start_duration)
+        sections = prepare_rigid(
+            motion, wing, f, t, n_time, n_span, twist, start, start_duration, viscosity
+        )
     else:
         sections.check(
             motion,
@@ -559,6 +593,7 @@ def simulate_rigid(
             twist,
             start,
             start_duration,
+            viscosity,
         )
     if induced_velocity is None:
         induced_velocity = sections.still_air
@@ -632,6 +667,7 @@ def simulate_rigid(
             "case": name,
             "frequency_Hz": f,
             "density_kg_m3": rho,
+            **({} if sections.viscosity is None else {"viscosity_m2_s": sections.viscosity}),
             "U_m_s": U,
             "area_m2": wing.area,
             "mean_chord_m": wing.mean_chord,
@@ -677,8 +713,9 @@ class RigidCase:
 
     ``induced_velocity`` None keeps :func:`simulate_rigid`'s default (on without free stream);
     ``cycle`` k simulates the wingbeat t = (k + i/n_time)/f, i = 0..n_time-1 (it matters for
-    angles logged over time, :class:`~ubet.kinematics.LoggedSeries`). ``provenance`` names
-    the files read.
+    angles logged over time, :class:`~ubet.kinematics.LoggedSeries`). ``viscosity``: the
+    fluid's kinematic viscosity [m^2/s] (None: not given; the skin friction needs it).
+    ``provenance`` names the files read.
     """
 
     motion: WingAngleMotion
@@ -690,6 +727,7 @@ class RigidCase:
     n_span: int = 100
     induced_velocity: bool | None = None
     cycle: int = 0
+    viscosity: float | None = None
     name: str = "rigid"
     description: str = ""
     source: str = ""
@@ -708,6 +746,9 @@ class RigidCase:
             raise UBETError(
                 f"cycle must be an integer >= 0 (the wingbeat simulated), got {self.cycle!r}"
             )
+        if self.viscosity is not None:
+            nu = positive(self.viscosity, "kinematic viscosity nu [m^2/s]", UBETError)
+            object.__setattr__(self, "viscosity", nu)
         if self.induced_velocity not in (None, True, False):
             raise UBETError(
                 f"induced_velocity must be None, True or False, got {self.induced_velocity!r}"
@@ -733,6 +774,7 @@ def simulate_case(case: RigidCase) -> xr.Dataset:
         n_span=case.n_span,
         induced_velocity=case.induced_velocity,
         name=case.name,
+        viscosity=case.viscosity,
     )
     long = {
         "phi": "positional (stroke) angle",

@@ -31,6 +31,7 @@ import numpy as np
 from . import forces
 from .backend import namespace
 from .coefficients import Coefficients, is_zero
+from .errors import CoefficientError
 from .frames import dot, rows, span_loads
 
 __all__ = [
@@ -287,6 +288,7 @@ def motion_loads(
     induced_velocity: bool,
     sk=None,
     total_only: bool = False,
+    viscosity=None,
 ):
     """The whole model for one rigid motion: :func:`section_kinematics` -> :func:`section_loads`
     -> :func:`ubet.frames.span_loads`, on any backend.
@@ -299,6 +301,8 @@ def motion_loads(
     ``(loads, sk)``: ``{component: {"F", "M", "M_xi", "P"}}`` and the section kinematics.
     ``total_only``: the components' section loads summed before the span integration, one
     component ``"total"`` (the same sum to rounding, a third of the integration's work).
+    ``viscosity``: the fluid's kinematic viscosity [m^2/s], which the skin friction needs
+    (:func:`ubet.forces.skin_friction`; None: not known, and ``co.skin_friction`` must be 0).
     """
     if sk is None:
         sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
@@ -340,9 +344,25 @@ def motion_loads(
         a_t=sk["a_t"],
     )
     spanwise = None
+    if not is_zero(co.skin_friction):
+        if viscosity is None:
+            raise CoefficientError(
+                "skin_friction needs the fluid's kinematic viscosity nu [m^2/s]: a case "
+                "file's [conditions] viscosity, Conditions(viscosity=...), "
+                "simulate_rigid(viscosity=...) or a WABBIT run's nu; or set skin_friction = 0"
+            )
+        # the feather-axis point moves at v_t along e_eta, and the chord (leading to trailing
+        # edge) is d = -(cos e_eta + sin e_zeta): its velocity along the chord is -cos v_t
+        v_chord = -sk["cos"] * sk["v_t"]
+        tension, along_span = forces.skin_friction(v_chord, sk["v_span"], c, rho, viscosity, co)
+        f_zeta, f_eta = forces.along_chord(tension, sk["sin"], sk["cos"])
+        fz, fe, mx = terms["translational"]
+        terms = {**terms, "translational": (fz + f_zeta, fe + f_eta, mx)}
+        spanwise = along_span
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
-        spanwise = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
+        drag = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
+        spanwise = drag if spanwise is None else spanwise + drag
     if not is_zero(co.spanwise_outflow):
         v_rot_sq = (r * r) * dot(sk["v_axis_wing"], sk["v_axis_wing"])
         outflow = forces.spanwise_outflow(v_rot_sq, c, rho, co)

@@ -62,13 +62,16 @@ BYTES_PER_ELEMENT_STEP = 600
 
 @dataclass(frozen=True)
 class Conditions:
-    """Flight conditions: flapping frequency f [Hz], air density rho [kg/m^3] and the centre of
-    gravity in the body's longitudinal plane (y backward, z up from the wing pivot) [m]."""
+    """Flight conditions: flapping frequency f [Hz], air density rho [kg/m^3], the centre of
+    gravity in the body's longitudinal plane (y backward, z up from the wing pivot) [m] and
+    the fluid's kinematic viscosity nu [m^2/s] (None: not given; only the skin friction,
+    ``Coefficients.skin_friction``, needs it)."""
 
     frequency: float
     density: float = 1.225
     cg_y: float = 0.0
     cg_z: float = 0.0
+    viscosity: float | None = None
 
     def __post_init__(self):
         f = positive(self.frequency, "flapping frequency f [Hz]", ConditionsError)
@@ -104,6 +107,9 @@ class Conditions:
                     getattr(self, name), f"centre of gravity {name} [m]", -1e3, 1e3, ConditionsError
                 ),
             )
+        if self.viscosity is not None:
+            nu = positive(self.viscosity, "kinematic viscosity nu [m^2/s]", ConditionsError)
+            object.__setattr__(self, "viscosity", nu)
 
 
 @dataclass(frozen=True)
@@ -154,6 +160,7 @@ def wing_loads(
     induced_velocity: bool = True,
     sk=None,
     total_only: bool = False,
+    viscosity=None,
 ):
     """The paper's hover kinematics ``state`` on the one motion path: the rotation of
     :func:`ubet.frames.hover_rotation` with the rotation angle theta_r as twist
@@ -167,7 +174,8 @@ def wing_loads(
     Many cases at once (:class:`HoverBatch`): the arrays with a leading axis of cases, as in
     :mod:`ubet.sections` (``psi`` (n_cases, 1, n_t), ``theta_r`` (n_cases, n_span, n_t),
     ``flapping_amplitude`` and ``rho`` (n_cases, 1, 1)), and the loads (n_cases, n_time).
-    ``total_only``: only the total, ``{"total": loads}`` (:func:`ubet.sections.motion_loads`).
+    ``total_only``: only the total, ``{"total": loads}`` (:func:`ubet.sections.motion_loads`);
+    ``viscosity`` [m^2/s] for the skin friction (None: not known).
     """
     M, dM, ddM = hover_rotation(state.psi, state.dpsi, state.ddpsi)
     loads, _ = motion_loads(
@@ -184,6 +192,7 @@ def wing_loads(
         induced_velocity,
         sk=sk,
         total_only=total_only,
+        viscosity=viscosity,
     )
     out = {}
     for name in loads:
@@ -289,6 +298,7 @@ class HoverBatch:
     psi_f: np.ndarray  # (n_cases, 1, 1)
     sk: dict
     numbers: dict  # (n_cases, 1): density, frequency, area, mean_chord, r2, cg_y, cg_z
+    viscosity: np.ndarray | None = None  # (n_cases, 1, 1); None where a case gives none
 
     def channels(
         self,
@@ -317,6 +327,7 @@ class HoverBatch:
             iv,
             sk=self.sk,
             total_only=total_only,
+            viscosity=self.viscosity,
         )
         U = reference_velocity(self.psi_f[:, :, 0], r2, f)
         cg = (n["cg_y"], n["cg_z"])
@@ -378,7 +389,11 @@ def prepare_hover_batch(cases) -> HoverBatch:
             for k in ("area", "mean_chord", "r2")
         }
     )
-    return HoverBatch(cases, el, state, stroke, psi_f, _hover_sections(state, el), numbers)
+    nus = [c.conditions.viscosity for c in cases]
+    viscosity = None if None in nus else np.array(nus, dtype=float)[:, None, None]
+    return HoverBatch(
+        cases, el, state, stroke, psi_f, _hover_sections(state, el), numbers, viscosity
+    )
 
 
 def _check_sections(sections: HoverSections, case: Case):
@@ -428,12 +443,23 @@ def _on_torch(state: KinematicState, el: SpanElements):
 
 
 def loads_numpy(
-    state, el, psi_f, rho, co, engine="auto", induced_velocity=True, sk=None, total_only=False
+    state,
+    el,
+    psi_f,
+    rho,
+    co,
+    engine="auto",
+    induced_velocity=True,
+    sk=None,
+    total_only=False,
+    viscosity=None,
 ):
     """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine`` (``sk``, the
     section kinematics where already computed, serves NumPy only)."""
     if _engine(engine) == "numpy":
-        return wing_loads(state, el, psi_f, rho, co, induced_velocity, sk=sk, total_only=total_only)
+        return wing_loads(
+            state, el, psi_f, rho, co, induced_velocity, sk, total_only, viscosity=viscosity
+        )
     import torch
 
     def scalar(v):  # a batch's per-case numbers (n_cases, 1, 1) as tensors
@@ -447,6 +473,7 @@ def loads_numpy(
             co,
             induced_velocity,
             total_only=total_only,
+            viscosity=scalar(viscosity),
         )
     return {
         k: {
@@ -504,13 +531,29 @@ def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = 
     n_t, n_s = case.discretisation.n_time, case.discretisation.n_span
     if sections is None:
         t, el, state, stroke, psi_f = _hover_state(case)
-        loads = loads_numpy(state, el, psi_f, rho, case.coefficients, engine, case.induced_velocity)
+        loads = loads_numpy(
+            state,
+            el,
+            psi_f,
+            rho,
+            case.coefficients,
+            engine,
+            case.induced_velocity,
+            viscosity=cond.viscosity,
+        )
     else:
         _check_sections(sections, case)
         t, el, state = sections.t, sections.el, sections.state
         stroke, psi_f = sections.stroke, sections.psi_f
         loads = wing_loads(
-            state, el, psi_f, rho, case.coefficients, case.induced_velocity, sk=sections.sk
+            state,
+            el,
+            psi_f,
+            rho,
+            case.coefficients,
+            case.induced_velocity,
+            sk=sections.sk,
+            viscosity=cond.viscosity,
         )
 
     comps = ["total", *COMPONENTS]

@@ -1,6 +1,7 @@
 """Which terms the WABBIT forces call for: plain least squares of the unit responses of each
 term set (no priors, no noise model), on the metric definitions of validation/accuracy.py,
-scored in-sample and on the other wingbeat of the same run.
+scored in-sample, on the other wingbeat of the same run and on the other insect's fitted
+wingbeat (one insect's coefficients on the other wing, flow and Reynolds number).
 
     python validation/term_library_lstsq.py [--refdata ../shared/refdata]
 
@@ -43,11 +44,22 @@ SETS = {
             "added_mass_pitch_chordwise",
         ),
     ),
-    "+ spanwise outflow": ("sine", tuple(LIBRARY_TERMS)),
+    "+ spanwise outflow": (
+        "sine",
+        (
+            "added_mass_pitch",
+            "rotational_drag",
+            "added_mass_tangential",
+            "spanwise_drag",
+            "added_mass_pitch_chordwise",
+            "spanwise_outflow",
+        ),
+    ),
+    "+ skin friction (Blasius)": ("sine", tuple(LIBRARY_TERMS)),
     "flexible curves, paper's terms": ("fourier", ()),
     "flexible curves + library without spanwise drag": (
         "fourier",
-        ("added_mass_pitch", "rotational_drag", "added_mass_tangential"),
+        ("added_mass_pitch", "rotational_drag", "added_mass_tangential", "skin_friction"),
     ),
     "flexible curves + library without chordwise added mass of pitching": (
         "fourier",
@@ -57,6 +69,7 @@ SETS = {
             "added_mass_tangential",
             "spanwise_drag",
             "spanwise_outflow",
+            "skin_friction",
         ),
     ),
     "flexible curves + library without spanwise outflow": (
@@ -67,7 +80,12 @@ SETS = {
             "added_mass_tangential",
             "spanwise_drag",
             "added_mass_pitch_chordwise",
+            "skin_friction",
         ),
+    ),
+    "flexible curves + library without skin friction": (
+        "fourier",
+        tuple(t for t in LIBRARY_TERMS if t != "skin_friction"),
     ),
     "flexible curves + library (default)": ("fourier", tuple(LIBRARY_TERMS)),
 }
@@ -89,22 +107,25 @@ def lstsq(c, cols, names):
 def table(refdata=DEFAULT_REFDATA):
     """The Markdown table of VALIDATION.md section 7 (term library evidence)."""
     lines = [
-        "| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | bumblebee wb1 |",
-        "|---|---|---|---|---|",
+        "| term set | housefly wb1 Fx / Fy / Fz | housefly wb0 | bumblebee wb2 | bumblebee wb1 "
+        "| housefly's fit on bumblebee wb2 | bumblebee's fit on housefly wb1 |",
+        "|---|---|---|---|---|---|---|",
     ]
+    insects = ("housefly", "bumblebee")
     for label, (family, terms) in SETS.items():
-        cells = []
-        for insect in ("housefly", "bumblebee"):
-            fitted = case(insect, FIT[insect], refdata, family, terms)
+        cells, cross = [], []
+        fitted = {i: case(i, FIT[i], refdata, family, terms) for i in insects}
+        for insect in insects:
             other = case(insect, OTHER[insect], refdata, family, terms)
-            names, cols = columns(fitted, family, terms)
-            x = lstsq(fitted, cols, names)
-            for c in (fitted, other):
+            names, cols = columns(fitted[insect], family, terms)
+            x = lstsq(fitted[insect], cols, names)
+            target = fitted[insects[1 - insects.index(insect)]]
+            for c, into in ((fitted[insect], cells), (other, cells), (target, cross)):
                 _, cc = columns(c, family, terms)
                 mu = {ch: sum(xi * cc[n][ch] for n, xi in zip(names, x)) for ch in CHANNELS}
                 m = metrics(mu, c.observed)
-                cells.append(" / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS))
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+                into.append(" / ".join(f"{m[ch]['nrmse']:.3f}" for ch in CHANNELS))
+        lines.append(f"| {label} | " + " | ".join(cells + cross) + " |")
     return "\n".join(lines)
 
 

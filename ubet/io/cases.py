@@ -82,6 +82,9 @@ class RigidConditions:
 
     frequency: float = key(doc="f [Hz]")
     density: float = key(default_of(RigidCase, "density"), doc="rho [kg/m^3]")
+    viscosity: float | None = key(
+        None, doc="kinematic viscosity nu [m^2/s] (the skin friction needs it)"
+    )
 
 
 @dataclass(frozen=True)
@@ -371,6 +374,7 @@ def case_from_dict(data: dict, default_name: str = "case", base=".") -> Case:
         density=cond.density,
         cg_y=cond.cg_position[0],
         cg_z=cond.cg_position[1],
+        viscosity=cond.viscosity,
     )
     wing, _ = _wing(file.wing, base)
     kin = file.kinematics
@@ -551,6 +555,7 @@ def rigid_case_from_dict(
             numerics.n_span,
             file.model.induced_velocity,
             numerics.cycle,
+            viscosity=file.conditions.viscosity,
             name=meta.pop("name", default_name),
             provenance=prov,
             **meta,

@@ -139,7 +139,8 @@ def run_case(
     wingbeat to :data:`KINEMATICS_TOLERANCE_DEG`, else the log, saying so).
     ``kinematics_file``, ``wing_file``: overrides of the files PARAMS.ini names.
     ``setup``: the wing's ``motion`` and planform ``wing``, ``frequency`` and ``density`` (1),
-    ``n_span`` and ``start``, the time the wing started from rest (:func:`run_start`).
+    ``n_span``, ``start``, the time the wing started from rest (:func:`run_start`), and
+    ``viscosity``, PARAMS.ini's nu [R^2 f] (None where it gives none).
     ``start_duration``: the wingbeats over which the model gives the added-mass impulse of that
     start (:func:`ubet.sections.started_from_rest`; it reaches wingbeat 0 only), 0 for none.
     Channels: global force Fx, Fy, Fz and moment Mx, My, Mz about the wing's pivot,
@@ -249,6 +250,12 @@ def run_case(
         n_span=n_span,
         start=start if impulse else None,
         start_duration=start_duration,
+        viscosity=run.setup.nu,
+    )
+    notes += (
+        (f"viscosity nu = {run.setup.nu:g} R^2 f (PARAMS.ini), for the skin friction",)
+        if run.setup.nu is not None
+        else ("PARAMS.ini gives no viscosity nu: the skin friction cannot be computed",)
     )
 
     def model(co: Coefficients, induced_velocity=None):
@@ -291,6 +298,7 @@ def run_case(
             "density": 1.0,
             "n_span": n_span,
             "start": start,
+            "viscosity": run.setup.nu,
         },
     )
 
