@@ -33,22 +33,12 @@ os.environ.setdefault("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distri
 import arviz as az  # noqa: E402
 import pymc as pm  # noqa: E402
 
+from ubet.backend import single_threaded_xla  # noqa: E402
+
 from .model import SAMPLERS, CalibrationError  # noqa: E402
 
 #: numpyro's default maximum tree depth (PyMC's NUTS has the same): 2**10 - 1 leapfrog steps
 NUMPYRO_MAX_TREE_DEPTH = 10
-
-
-def _single_threaded_xla():
-    """Eigen's kernels (matrix products, e.g. the dense mass matrix's) single-threaded in XLA's
-    CPU backend (``--xla_cpu_multi_thread_eigen=false``; by default multi-threaded), so that
-    each chain is one thread, as a PyMC chain is one process: threads that split one small
-    kernel between busy cores are the oversubscription cliff of the speed issue. Only
-    effective before jax starts its backend, so it is set before jax is imported; a value the
-    user gave is kept."""
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "xla_cpu_multi_thread_eigen" not in flags:
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_multi_thread_eigen=false".strip()
 
 
 def require_sampler(sampler):
@@ -61,7 +51,7 @@ def require_sampler(sampler):
         import sys
 
         if "jax" not in sys.modules:
-            _single_threaded_xla()
+            single_threaded_xla()  # before jax starts its backend
         try:
             import jax  # noqa: F401
             import numpyro  # noqa: F401

@@ -1,9 +1,14 @@
-"""A tiny array shim so that the physics is written once and runs on NumPy or PyTensor.
+"""A tiny array shim so that the physics is written once and runs on NumPy, torch, JAX or
+PyTensor.
 
 The physics modules never import numpy or pytensor for arithmetic; they call ``xp.sin``,
 ``xp.where`` and so on, where ``xp`` comes from :func:`namespace`. NumPy is the default; when any
 argument is a PyTensor variable the PyTensor namespace is used, so the same function builds a
-symbolic graph that the calibration's NUTS sampler can differentiate.
+symbolic graph that the calibration's NUTS sampler can differentiate. On JAX arrays (or the
+tracers of ``jax.jit``) the JAX namespace is used, so that XLA compiles the whole model into
+fused loops; there nothing may depend on the data's values at trace time, so the root solve
+keeps its arrays' shapes (:func:`_newton_bisect`) and its checks are recorded with
+``jax.experimental.checkify`` and raised after the compiled call (:func:`run_checked`).
 
 The one operation that is not elementwise algebra is the root of the induced-velocity equation
 (Eq. 1-2). :func:`solve_root` finds it numerically with NumPy; on PyTensor it evaluates the same
@@ -14,6 +19,7 @@ which leaves the value unchanged and gives exactly the implicit-function-theorem
 
 from __future__ import annotations
 
+import functools
 import types
 
 import numpy as np
@@ -25,6 +31,9 @@ __all__ = [
     "solve_root",
     "NUMPY",
     "ConvergenceError",
+    "jax_modules",
+    "single_threaded_xla",
+    "run_checked",
 ]
 
 
@@ -53,8 +62,15 @@ NUMPY = types.SimpleNamespace(
     linspace=np.linspace,
     take_along_axis=np.take_along_axis,
     to_int=lambda x: x.astype(np.int64),
+    check=lambda ok, error, message, *values: _check_now(ok, error, message, values),
     pi=np.pi,
 )
+
+
+def _check_now(ok, error, message, values):
+    """Raise ``error(message.format(*values))`` unless ``ok`` (NumPy and torch: at once)."""
+    if not bool(ok):
+        raise error(message.format(*(float(v) for v in values)))
 
 
 def _pytensor_namespace():
@@ -112,6 +128,110 @@ def _torch_namespace():
         linspace=lambda a, b, n: torch.linspace(a, b, n, dtype=torch.float64),
         take_along_axis=lambda a, i, axis: torch.gather(a, axis, i),
         to_int=lambda x: x.long(),
+        check=NUMPY.check,
+        pi=np.pi,
+    )
+
+
+def single_threaded_xla():
+    """Eigen's kernels (matrix products, e.g. the dense mass matrix's) single-threaded in XLA's
+    CPU backend (``--xla_cpu_multi_thread_eigen=false``; by default multi-threaded), so that
+    each chain is one thread, as a PyMC chain is one process, and the JAX forward model one
+    thread like the NumPy one: threads that split one small kernel between busy cores are the
+    oversubscription cliff of the speed issue. Only effective before jax starts its backend, so
+    it is set before jax is imported; a value the user gave is kept."""
+    import os
+
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_multi_thread_eigen" not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_cpu_multi_thread_eigen=false".strip()
+
+
+def jax_modules():
+    """``(jax, jax.numpy)`` set up for the physics: the XLA thread flag of
+    :func:`single_threaded_xla` (when jax was not imported yet) and float64 arrays
+    (``jax_enable_x64``; the physics is checked to 1e-12, which float32 cannot meet). The one
+    place where jax is configured; ImportError when jax is not installed."""
+    import sys
+
+    if "jax" not in sys.modules:
+        single_threaded_xla()
+    import jax
+    import jax.numpy as jnp
+
+    if not jax.config.jax_enable_x64:
+        jax.config.update("jax_enable_x64", True)
+    return jax, jnp
+
+
+#: the error classes of the checks recorded under jax, by name (see run_checked)
+_CHECKED_ERRORS: dict[str, type] = {}
+
+
+def _jax_check(ok, error, message, *values):
+    """Record a check in the traced function (``checkify``): raised by :func:`run_checked`."""
+    from jax.experimental import checkify
+
+    _CHECKED_ERRORS[error.__name__] = error
+    checkify.check(ok, f"{error.__name__}: {message}", *values)
+
+
+def run_checked(fn, *args):
+    """Call ``fn``, a ``jax.jit`` of ``checkify.checkify(f)``, and raise the error of the first
+    failed :func:`namespace` ``check`` in ``f`` (as the class it named, e.g.
+    :class:`ConvergenceError`), or return ``f``'s value."""
+    err, out = fn(*args)
+    message = err.get()
+    if message is not None:
+        name, _, text = message.partition(": ")
+        error = _CHECKED_ERRORS.get(name, RuntimeError)
+        raise error(text.split(" (`check` failed)")[0].strip())
+    return out
+
+
+@functools.cache
+def _jax_namespace():
+    jax, jnp = jax_modules()
+
+    def take_along_axis(a, i, axis):
+        return jnp.take_along_axis(jnp.broadcast_to(a, i.shape[:-1] + a.shape[-1:]), i, axis)
+
+    def once(fn):
+        """``fn`` computed once per element and stored. XLA's CPU fusion otherwise recomputes a
+        costly function inside every fused loop that uses its value (the forward model's 3 sines
+        and 3 cosines became 76 and 38, 2.5x the NumPy time), and it drops
+        ``optimization_barrier`` before fusing; the branches of a ``cond`` on a value it cannot
+        know at compile time are not fused into their users. Both branches are ``fn``, so the
+        predicate (the first element equals itself: False only for NaN) does not matter."""
+
+        def stored(*args):
+            first = jnp.ravel(args[0])[0]
+            return jax.lax.cond(first == first, fn, fn, *args)
+
+        return stored
+
+    return types.SimpleNamespace(
+        name="jax",
+        sin=once(jnp.sin),
+        cos=once(jnp.cos),
+        sqrt=once(jnp.sqrt),
+        abs=jnp.abs,
+        sign=jnp.sign,
+        arctan=once(jnp.arctan),
+        arctan2=once(jnp.arctan2),
+        arcsin=once(jnp.arcsin),
+        max=jnp.max,
+        amax=lambda x, axis, keepdims=False: jnp.max(x, axis=axis, keepdims=keepdims),
+        clip=jnp.clip,
+        where=jnp.where,
+        sum=lambda x, axis=None, keepdims=False: jnp.sum(x, axis=axis, keepdims=keepdims),
+        stack=lambda xs, axis=0: jnp.stack(list(xs), axis=axis),
+        floor=jnp.floor,
+        linspace=jnp.linspace,
+        take_along_axis=take_along_axis,
+        to_int=lambda x: x.astype(jnp.int64),
+        check=_jax_check,
+        while_loop=jax.lax.while_loop,
         pi=np.pi,
     )
 
@@ -122,6 +242,8 @@ def _kind(x) -> str:
         return "pytensor"
     if module.startswith("torch"):
         return "torch"
+    if module.startswith(("jax", "jaxlib")):
+        return "jax"
     return "numpy"
 
 
@@ -131,32 +253,42 @@ def is_symbolic(x) -> bool:
 
 
 def is_backend_value(x) -> bool:
-    """True for a PyTensor variable or a torch tensor (values a sampler or autograd traces)."""
+    """True for a PyTensor variable, a torch tensor or a JAX array (values a sampler, autograd
+    or ``jax.jit`` traces)."""
     return _kind(x) != "numpy"
 
 
 def namespace(*values):
     """The array namespace for ``values``: PyTensor if any is symbolic, else torch if any is a
-    torch tensor, else NumPy. Mixing torch and PyTensor is an error."""
-    kinds = {_kind(v) for v in values}
-    if {"pytensor", "torch"} <= kinds:
-        raise TypeError("cannot mix PyTensor variables and torch tensors in one expression")
+    torch tensor, else JAX if any is a JAX array or tracer, else NumPy. Mixing PyTensor, torch
+    and JAX is an error."""
+    kinds = {_kind(v) for v in values} - {"numpy"}
+    if len(kinds) > 1:
+        raise TypeError(f"cannot mix {' and '.join(sorted(kinds))} values in one expression")
     if "pytensor" in kinds:
         return _pytensor_namespace()
     if "torch" in kinds:
         return _torch_namespace()
+    if "jax" in kinds:
+        return _jax_namespace()
     return NUMPY
 
 
-def _newton_bisect(residual, lo, hi, x0, params, tol, max_iter):
+def _newton_bisect(residual, lo, hi, x0, params, tol, max_iter, label="root solve", active=None):
     """Safeguarded Newton (``rtsafe``) on ``[lo, hi]`` with ``residual(lo) > 0 > residual(hi)``.
 
-    Elementwise and vectorised over NumPy arrays or torch tensors; ``residual(x, *params)``
-    returns ``(g, dg/dx)``. A Newton step that leaves the bracket or does not halve the previous
-    step is replaced by bisection, so every element converges; only unconverged elements are
-    evaluated again.
+    Elementwise and vectorised over NumPy arrays, torch tensors or JAX arrays;
+    ``residual(x, *params)`` returns ``(g, dg/dx)``. A Newton step that leaves the bracket or
+    does not halve the previous step is replaced by bisection, so every element converges. On
+    NumPy and torch only unconverged elements are evaluated again; on JAX (whose compiled
+    arrays keep their shapes) every element is stepped until all have converged
+    (:func:`_newton_bisect_all`; ``active``, JAX only: the elements to solve, the others keep
+    ``x0``). Raises :class:`ConvergenceError` when an element's last step
+    is not below ``tol`` after ``max_iter`` steps.
     """
     xp = namespace(x0, *params)
+    if xp.name == "jax":
+        return _newton_bisect_all(residual, lo, hi, x0, params, tol, max_iter, label, xp, active)
     x = x0.reshape(-1) + 0.0
     n = x.shape[0]
     full = [
@@ -172,15 +304,7 @@ def _newton_bisect(residual, lo, hi, x0, params, tol, max_iter):
         los = lo_a if idx is None else lo_a[idx]
         his = hi_a if idx is None else hi_a[idx]
         dxo = step_old if idx is None else step_old[idx]
-        g, dg = residual(xs, *sub)
-        pos = g > 0
-        los = xp.where(pos, xs, los)
-        his = xp.where(pos, his, xs)
-        newton = xs - g / xp.where(dg == 0, 1e-300, dg)
-        ok = (newton >= los) & (newton <= his) & (xp.abs(2.0 * g) < xp.abs(dxo * dg))
-        xn = xp.where(ok, newton, 0.5 * (los + his))
-        xn = xp.where(g == 0, xs, xn)
-        dx = xp.abs(xn - xs)
+        xn, los, his, dx = _rtsafe_step(residual, xs, los, his, dxo, sub, xp)
         if idx is None:
             x, lo_a, hi_a, step_old = xn, los, his, dx
             idx = xp.flatnonzero(dx >= tol)
@@ -190,9 +314,58 @@ def _newton_bisect(residual, lo, hi, x0, params, tol, max_iter):
         if idx.shape[0] == 0:
             return x.reshape(x0.shape)
     raise ConvergenceError(
-        f"root solve did not converge to {tol:g} in {max_iter} iterations for "
+        f"{label} did not converge to {tol:g} in {max_iter} iterations for "
         f"{int(idx.shape[0])} of {n} elements"
     )
+
+
+def _rtsafe_step(residual, x, lo, hi, step_old, params, xp):
+    """One step of :func:`_newton_bisect`: the new iterate, bracket and step size."""
+    g, dg = residual(x, *params)
+    pos = g > 0
+    lo = xp.where(pos, x, lo)
+    hi = xp.where(pos, hi, x)
+    newton = x - g / xp.where(dg == 0, 1e-300, dg)
+    ok = (newton >= lo) & (newton <= hi) & (xp.abs(2.0 * g) < xp.abs(step_old * dg))
+    xn = xp.where(ok, newton, 0.5 * (lo + hi))
+    xn = xp.where(g == 0, x, xn)
+    return xn, lo, hi, xp.abs(xn - x)
+
+
+def _newton_bisect_all(residual, lo, hi, x0, params, tol, max_iter, label, xp, active=None):
+    """:func:`_newton_bisect` on JAX: every element is stepped, and an element keeps its values
+    once its step was below ``tol`` (as NumPy drops it from the unconverged ones), in a
+    ``while_loop`` that ends when all have converged or after ``max_iter`` steps; the check that
+    all did is raised after the compiled call (:func:`run_checked`). NaN steps count as not
+    converged. ``active``: the elements to solve (the others keep ``x0``); all by default."""
+    x = x0
+    for p in params:  # every element of the broadcast parameters
+        x = x + 0.0 * p if getattr(p, "ndim", 0) else x
+    width = x * 0.0 + (hi - lo)
+    if active is not None:  # a step of 0 leaves an element as it is
+        width = xp.where(active, width, 0.0)
+    # (steps taken, x, bracket, last step: the bracket's width before the first)
+    start = (0, x, x * 0.0 + lo, x * 0.0 + hi, width)
+
+    def unconverged(carry):
+        i, *_, dx = carry
+        return (i < max_iter) & ~(xp.max(dx) < tol)
+
+    def step(carry):
+        i, *old = carry
+        new = _rtsafe_step(residual, *old[:3], old[3], params, xp)
+        going = ~(old[3] < tol)
+        return (i + 1, *(xp.where(going, a, b) for a, b in zip(new, old)))
+
+    _, x, _, _, dx = xp.while_loop(unconverged, step, start)
+    xp.check(
+        xp.max(dx) < tol,
+        ConvergenceError,
+        f"{label} did not converge to {tol:g} in {max_iter} iterations for "
+        "{} of " + f"{int(np.prod(x.shape))} elements",
+        xp.sum(~(dx < tol)),
+    )
+    return x
 
 
 def _broadcast(p, like, xp):

@@ -87,22 +87,51 @@ def induced_angle(theta, k, co: Coefficients, tol=1e-10):
     return solve_root(_induced_residual, lo, hi, solver, (theta, k, *params))
 
 
+#: the most safeguarded Newton steps of the induced-velocity solve per element
+MAX_NEWTON_STEPS = 200
+
+
 def _solve_induced(theta, k, params, tol):
-    """Numerical root of Eq. (1)-(2) on NumPy arrays or torch tensors (no gradients)."""
+    """Numerical root of Eq. (1)-(2) on NumPy arrays, torch tensors or JAX arrays (no
+    gradients): the tabulated guess, then Newton steps. On NumPy and torch two Newton steps on
+    every element and safeguarded ones on the few not yet converged; on JAX, whose compiled
+    arrays keep their shapes, safeguarded Newton steps on every element until all converged."""
     xp = namespace(theta, k, *params)
     theta = theta + 0.0 * k
-    if bool((k <= 0).any()):  # no chord (a root cut-out): no lift, no induced velocity
-        has = k > 0
-        phi = _solve_induced(theta, xp.where(has, k, 1.0 + 0.0 * k), params, tol)
-        return xp.where(has + 0.0 * theta > 0, phi, 0.0 * phi)
+    has = k > 0
+    cut = xp.name == "jax" or bool((~has).any())
+    if cut:  # no chord (a root cut-out): no lift, no induced velocity
+        k = xp.where(has, k, 1.0 + 0.0 * k)
     _check_bracket(theta, k, params, xp)
-    x = _tabulated_guess(theta, k, params, xp)
+    x = _polish(_tabulated_guess(theta, k, params, xp), theta, k, params, tol, xp)
+    return xp.where(has + 0.0 * theta > 0, x, 0.0 * x) if cut else x
+
+
+def _polish(x, theta, k, params, tol, xp):
+    """Newton steps from the tabulated guess ``x``: two on every element, then safeguarded ones
+    on the elements not yet converged (on JAX, whose compiled arrays keep their shapes, on all
+    elements with the converged ones kept, :func:`ubet.backend._newton_bisect`)."""
     for _ in range(2):  # the guess is good to ~1e-5 rad: two Newton steps give ~1e-18
         g, dg = _induced_residual(x, theta, k, *params)
         step = g / dg
         x = x - step
-        if float(xp.abs(step).max()) < tol:
+        if xp.name != "jax" and float(xp.abs(step).max()) < tol:
             break
+    label = "induced-velocity equation (1)-(2): root solve"
+    if xp.name == "jax":
+        todo = ~(xp.abs(step) < tol)  # also catches NaN
+        x0 = xp.where(todo, xp.clip(x, -1.5, 1.5), x)
+        return _newton_bisect(
+            _induced_residual,
+            -0.5 * np.pi,
+            0.5 * np.pi,
+            x0,
+            (theta, k, *params),
+            tol,
+            MAX_NEWTON_STEPS,
+            label=label,
+            active=todo,
+        )
     idx = xp.flatnonzero(~(xp.abs(step) < tol))  # also catches NaN
     if idx.shape[0]:
         # rare: elements whose tabulated guess was not close enough; safeguarded Newton there
@@ -115,10 +144,10 @@ def _solve_induced(theta, k, params, tol):
                 xp.clip(x.reshape(-1)[idx], -1.5, 1.5),
                 (theta.reshape(-1)[idx], kf[idx], *params),
                 tol,
-                200,
+                MAX_NEWTON_STEPS,
             )
         except ConvergenceError as err:
-            raise ConvergenceError(f"induced-velocity equation (1)-(2): {err}") from None
+            raise ConvergenceError(f"{label}: {err}") from None
         x = x.reshape(-1)
         x[idx] = xr
         x = x.reshape(theta.shape)
@@ -133,45 +162,52 @@ def _check_bracket(theta, k, params, xp):
     _, cd_lo, _, _ = lift_drag(theta + 0.5 * np.pi, *params, xp=xp, derivatives=False)
     _, cd_hi, _, _ = lift_drag(theta - 0.5 * np.pi, *params, xp=xp, derivatives=False)
     bad = (k * cd_lo + 1.0 <= 0) | (k * cd_hi + 1.0 <= 0)
-    if bool(bad.any()):
-        th = float(theta[bad].reshape(-1)[0])
-        raise CoefficientError(
-            "the induced-velocity equation (1)-(2) has no root: C_D(alpha) must be positive for "
-            f"alpha in [theta - 90 deg, theta + 90 deg], and it is not near theta = "
-            f"{np.degrees(th):.1f} deg. For the Dickinson drag curve choose cd0 > |cd1|"
-        )
+    xp.check(
+        ~bad.any(),
+        CoefficientError,
+        "the induced-velocity equation (1)-(2) has no root: C_D(alpha) must be positive for "
+        "alpha in [theta - 90 deg, theta + 90 deg], and it is not near theta = {:.1f} deg. For "
+        "the Dickinson drag curve choose cd0 > |cd1|",
+        xp.max(xp.where(bad, theta, -np.inf)) * (180.0 / np.pi),
+    )
 
 
 def _tabulated_guess(theta, k, params, xp, n_grid=65):
     """Starting values for the Newton solve, accurate to about 1e-5 rad.
 
     For each span element k is constant in time and the root a smooth function of theta, so the
-    root is solved (safeguarded, with NumPy) on a grid of theta per element and interpolated by
-    cubic Hermite polynomials with the exact slope d phi / d theta = -g_theta / g_phi.
+    root is solved (safeguarded; with NumPy, or inside the compiled function on JAX) on a grid
+    of theta per element and interpolated by cubic Hermite polynomials with the exact slope
+    d phi / d theta = -g_theta / g_phi.
     Falls back to the small-angle root of Eq. (1) when k varies in time or the grid is not
     smaller than the data.
     """
     if k.shape[-1] != 1 or theta.shape[-1] <= 2 * n_grid:
         cl, cd, _, _ = lift_drag(theta, *params, xp=xp, derivatives=False)
         return _small_angle_root(k, cl, cd, xp)
-    to_np = (lambda a: a.detach().cpu().numpy()) if xp.name == "torch" else np.asarray
-    t_lo, t_hi = float(theta.min()), float(theta.max()) + 1e-9
+    if xp.name == "jax":  # the grid inside the compiled function
+        gp, to_grid, p = xp, (lambda a: a), params
+        t_lo, t_hi = theta.min(), theta.max() + 1e-9
+    else:
+        to_grid = (lambda a: a.detach().cpu().numpy()) if xp.name == "torch" else np.asarray
+        gp, p = NUMPY, [float(v) for v in params]
+        t_lo, t_hi = float(theta.min()), float(theta.max()) + 1e-9
     h = (t_hi - t_lo) / (n_grid - 1)
-    p = [float(v) for v in params]
-    kg = to_np(k) + np.zeros((1, n_grid))
-    grid = np.linspace(t_lo, t_hi, n_grid)[None, :] + 0.0 * kg
-    cl, cd, _, _ = lift_drag(grid, *p, xp=NUMPY, derivatives=False)
+    kg = to_grid(k) + 0.0 * gp.linspace(0.0, 1.0, n_grid)[None, :]
+    grid = gp.linspace(t_lo, t_hi, n_grid)[None, :] + 0.0 * kg
+    cl, cd, _, _ = lift_drag(grid, *p, xp=gp, derivatives=False)
     phi = _newton_bisect(
         _induced_residual,
         -0.5 * np.pi,
         0.5 * np.pi,
-        _small_angle_root(kg, cl, cd, NUMPY),
+        _small_angle_root(kg, cl, cd, gp),
         (grid, kg, *p),
         1e-9,
-        200,
+        MAX_NEWTON_STEPS,
+        label="induced-velocity equation (1)-(2): root solve on the grid of the starting guess",
     )
-    cl, cd, dcl, dcd = lift_drag(grid - phi, *p, xp=NUMPY)
-    g_theta = kg * (dcl * np.cos(phi) - dcd * np.sin(phi)) / (1.0 + kg)
+    cl, cd, dcl, dcd = lift_drag(grid - phi, *p, xp=gp)
+    g_theta = kg * (dcl * gp.cos(phi) - dcd * gp.sin(phi)) / (1.0 + kg)
     _, g_phi = _induced_residual(phi, grid, kg, *p)
     slope = -g_theta / g_phi * h
     if xp.name == "torch":

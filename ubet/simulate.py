@@ -9,12 +9,14 @@ an ``xarray.Dataset`` of one wingbeat.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import xarray as xr
 
+from .backend import jax_modules, run_checked
 from .coefficients import Coefficients
 from .errors import ConditionsError, UBETError, positive, within
 from .frames import (
@@ -395,10 +397,23 @@ def _check_sections(sections: HoverSections, case: Case):
         )
 
 
+#: the engines of :func:`simulate`; "auto" is torch where installed, else NumPy (jax is not
+#: faster than torch on the CPUs measured: BENCHMARKS.md, forward model)
+ENGINES = ("auto", "numpy", "torch", "jax")
+
+
 def _engine(engine: str) -> str:
-    if engine not in ("auto", "numpy", "torch"):
-        raise UBETError(f"engine must be 'auto', 'numpy' or 'torch', got {engine!r}")
+    if engine not in ENGINES:
+        raise UBETError(f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}")
     if engine == "numpy":
+        return engine
+    if engine == "jax":
+        try:
+            jax_modules()
+        except ImportError as err:
+            raise UBETError(
+                f"engine='jax' needs jax installed (pip install -e '.[fast]'): {err}"
+            ) from None
         return engine
     try:
         import torch  # noqa: F401
@@ -427,13 +442,50 @@ def _on_torch(state: KinematicState, el: SpanElements):
     return state, el
 
 
+@functools.lru_cache(maxsize=16)
+def _jax_wing_loads(co: Coefficients, induced_velocity: bool, total_only: bool):
+    """:func:`wing_loads` for ``co`` compiled by ``jax.jit`` (checks functionalized by
+    ``checkify``, raised by :func:`ubet.backend.run_checked`), taking the kinematic state and
+    span elements as dicts of arrays, the amplitude and density as arrays. The coefficients
+    are constants of the compiled function (terms of exactly-zero coefficients cost nothing);
+    ``jax.jit`` compiles once per array shape and keeps it."""
+    jax, _ = jax_modules()
+    from jax.experimental import checkify
+
+    def loads(state, el, psi_f, rho):
+        return wing_loads(
+            KinematicState(**state),
+            SpanElements(**el),
+            psi_f,
+            rho,
+            co,
+            induced_velocity,
+            total_only=total_only,
+        )
+
+    return jax.jit(checkify.checkify(loads))
+
+
+def _loads_jax(state, el, psi_f, rho, co, induced_velocity, total_only):
+    """:func:`loads_numpy` on the jax engine: NumPy arrays in, the compiled model, NumPy out."""
+    jax, _ = jax_modules()
+    fn = _jax_wing_loads(co, bool(induced_velocity), bool(total_only))
+    arrays = {f.name: np.asarray(getattr(state, f.name), float) for f in dataclasses.fields(state)}
+    parts = {f.name: np.asarray(getattr(el, f.name), float) for f in dataclasses.fields(el)}
+    out = run_checked(fn, arrays, parts, np.asarray(psi_f, float), np.asarray(rho, float))
+    return jax.tree.map(np.asarray, out)
+
+
 def loads_numpy(
     state, el, psi_f, rho, co, engine="auto", induced_velocity=True, sk=None, total_only=False
 ):
     """:func:`wing_loads` with NumPy inputs and outputs, computed on ``engine`` (``sk``, the
     section kinematics where already computed, serves NumPy only)."""
-    if _engine(engine) == "numpy":
+    kind = _engine(engine)
+    if kind == "numpy":
         return wing_loads(state, el, psi_f, rho, co, induced_velocity, sk=sk, total_only=total_only)
+    if kind == "jax":
+        return _loads_jax(state, el, psi_f, rho, co, induced_velocity, total_only)
     import torch
 
     def scalar(v):  # a batch's per-case numbers (n_cases, 1, 1) as tensors
@@ -495,7 +547,8 @@ def simulate(case: Case, engine: str = "auto", sections: HoverSections | None = 
     added_mass) with wing-frame F_zeta, F_eta, M_xi; lift L, drag D, M_f (Eqs. 18-20); body-frame
     X, Y, Z and pitching moment M about the CG (section 3.2); and the normalised ``*_plus``
     versions with U = 2 Psi_F r2 f. Units are in each variable's attrs. ``engine`` "torch"
-    runs the same equations on torch tensors (the default "auto" when torch is installed).
+    runs the same equations on torch tensors (the default "auto" when torch is installed),
+    "jax" compiled by ``jax.jit`` (once per coefficient set and array shape, then reused).
     ``sections``: this case's kinematics prepared once (:func:`prepare_hover`), for many
     coefficient sets on one case; they run on NumPy.
     """
