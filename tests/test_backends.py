@@ -301,3 +301,151 @@ def test_spanwise_outflow_on_every_backend(setup):
     sym_out = wing_loads(st, el, psi_f, 1.225, base.replace(spanwise_outflow=sym))
     fn = pytensor.function([sym], list(sym_out["translational"]["F_body"]))
     np.testing.assert_allclose(np.stack(fn(0.3)), ref, rtol=0, atol=1e-12 * scale)
+
+
+# ------------------------------------------------------------------------------- the jax engine
+
+PAPER_CASES = ("chi_0", "chi_m10", "chi_p20")
+JAX_MISSING = "the jax engine needs jax (pip install -e '.[fast]')"
+
+
+def _paper_case(name, induced_velocity, n_time=400, n_span=40):
+    import dataclasses
+    from importlib.resources import files
+
+    from ubet import Discretisation
+    from ubet.io import load_case
+
+    case = load_case(files("ubet") / "data" / "paper_kubeetle" / f"{name}.toml")
+    return dataclasses.replace(
+        case,
+        induced_velocity=induced_velocity,
+        discretisation=Discretisation(n_time, n_span),
+    )
+
+
+@pytest.mark.parametrize("induced_velocity", [True, False], ids=["induced", "no_induced"])
+@pytest.mark.parametrize("name", PAPER_CASES)
+def test_jax_engine_matches_numpy_on_the_paper_cases(name, induced_velocity):
+    """simulate(engine="jax") (the same shim code compiled by jax.jit, the root solve with
+    fixed shapes) gives NumPy's values to 1e-12 in every force and moment channel and
+    component."""
+    pytest.importorskip("jax", reason=JAX_MISSING)
+    from ubet import simulate
+
+    case = _paper_case(name, induced_velocity)
+    a, b = simulate(case, engine="numpy"), simulate(case, engine="jax")
+    channels = [k for k, v in a.data_vars.items() if v.dims == ("component", "time")]
+    assert len(channels) == 16
+    for k in channels:
+        scale = max(float(np.abs(a[k]).max()), 1e-300)
+        assert float(np.abs(a[k] - b[k]).max()) <= 1e-12 * scale, k
+
+
+def test_jax_engine_on_a_batch_and_without_recompiling():
+    """Many cases at once (HoverBatch) on jax agree with NumPy, and a second call with the
+    same coefficients and shapes reuses the compiled function."""
+    pytest.importorskip("jax", reason=JAX_MISSING)
+    from ubet.simulate import _jax_wing_loads, prepare_hover_batch
+
+    batch = prepare_hover_batch([_paper_case(n, True) for n in PAPER_CASES])
+    want = batch.channels(engine="numpy")
+    got = batch.channels(engine="jax")
+    compiled = _jax_wing_loads.cache_info().currsize
+    again = batch.channels(engine="jax")
+    assert _jax_wing_loads.cache_info().currsize == compiled
+    for k in ("L", "D", "M_f", "Y", "Z", "M"):
+        scale = np.max(np.abs(want[k]))
+        assert np.max(np.abs(got[k] - want[k])) <= 1e-12 * scale, k
+        np.testing.assert_array_equal(again[k], got[k])
+
+
+def test_jax_rigid_motion_matches_numpy():
+    """The one motion path on a general twisted rigid motion in a free stream (the path of
+    ubet.rigid), with induced velocity, compiled by jax.jit: NumPy's loads to 1e-12."""
+    jax = pytest.importorskip("jax", reason=JAX_MISSING)
+    from jax.experimental import checkify
+
+    from ubet.backend import jax_modules, run_checked
+    from ubet.geometry import SpanElements
+    from ubet.sections import Twist, motion_loads
+
+    jax_modules()
+    M, dM, ddM, r, chord, x_f, u, tw = _twisted_rigid_motion()
+    el = SpanElements(r=r, dr=0.9 / 7, chord=chord, x_f=x_f)
+    co = Coefficients(cl_h4=0.1, cd_h2=0.05)
+
+    def loads(M, dM, ddM, r, chord, x_f, delta, ddelta, dddelta):
+        el = SpanElements(r=r, dr=0.9 / 7, chord=chord, x_f=x_f)
+        tw = Twist(delta, ddelta, dddelta)
+        return motion_loads(M, dM, ddM, el, 1.0, u, tw, 1.2, 1.225, co, True)[0]
+
+    want = loads(M, dM, ddM, r, chord, x_f, tw.delta, tw.ddelta, tw.dddelta)
+    fn = jax.jit(checkify.checkify(loads))
+    got = run_checked(fn, M, dM, ddM, el.r, el.chord, el.x_f, tw.delta, tw.ddelta, tw.dddelta)
+    got = {c: {n: got[c][n] for n in want[c]} for c in want}  # jax returns dicts key-sorted
+    pairs = list(zip(_flat(got), _flat(want)))
+    assert len(pairs) == len(_flat(want)) > 4 * 8  # 4 components: F, M triples, M_xi, P...
+    for i, (a, b) in enumerate(pairs):
+        scale = max(np.max(np.abs(b)), 1e-300)
+        assert np.max(np.abs(np.asarray(a) - b)) <= 1e-12 * scale, i
+
+
+@pytest.mark.parametrize("engine", ["numpy", "jax"])
+def test_root_solve_that_does_not_converge_raises(engine, monkeypatch):
+    """A root solve that cannot meet its tolerance in the allowed steps raises
+    ConvergenceError naming the equation, on NumPy and inside the compiled jax function (the
+    check is raised after the call), rather than returning NaN or an unconverged root."""
+    from ubet import forces, simulate
+    from ubet.backend import ConvergenceError
+
+    if engine == "jax":
+        pytest.importorskip("jax", reason=JAX_MISSING)
+        from ubet.simulate import _jax_wing_loads
+
+        _jax_wing_loads.cache_clear()  # the step limit is a constant of the compiled function
+    monkeypatch.setattr(forces, "MAX_NEWTON_STEPS", 1)
+    try:
+        with pytest.raises(ConvergenceError, match=r"induced-velocity equation \(1\)-\(2\): "):
+            simulate(_paper_case("chi_0", True), engine=engine)
+    finally:
+        if engine == "jax":
+            _jax_wing_loads.cache_clear()
+
+
+@pytest.mark.parametrize("engine", ["numpy", "jax"])
+def test_induced_velocity_without_root_raises_on_every_engine(engine):
+    """A drag curve that goes negative leaves Eq. (1)-(2) without a root: CoefficientError on
+    NumPy and from the compiled jax function alike."""
+    if engine == "jax":
+        pytest.importorskip("jax", reason=JAX_MISSING)
+    import dataclasses
+
+    from ubet import simulate
+    from ubet.errors import CoefficientError
+
+    case = _paper_case("chi_0", True)
+    case = dataclasses.replace(case, coefficients=case.coefficients.replace(cd0=0.5))
+    with pytest.raises(CoefficientError, match="has no root"):
+        simulate(case, engine=engine)
+
+
+def test_jax_engine_missing_is_a_clear_error(monkeypatch):
+    """Without jax, engine="jax" says what to install."""
+    import builtins
+    import sys
+
+    from ubet import UBETError, simulate
+
+    real = builtins.__import__
+
+    def no_jax(name, *args, **kwargs):
+        if name == "jax" or name.startswith("jax."):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *args, **kwargs)
+
+    for mod in [m for m in sys.modules if m == "jax" or m.startswith("jax.")]:
+        monkeypatch.delitem(sys.modules, mod)
+    monkeypatch.setattr(builtins, "__import__", no_jax)
+    with pytest.raises(UBETError, match=r"engine='jax' needs jax installed"):
+        simulate(_paper_case("chi_0", True), engine="jax")

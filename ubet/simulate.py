@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -453,7 +454,7 @@ def _jax_wing_loads(co: Coefficients, induced_velocity: bool, total_only: bool):
     from jax.experimental import checkify
 
     def loads(state, el, psi_f, rho):
-        return wing_loads(
+        out = wing_loads(
             KinematicState(**state),
             SpanElements(**el),
             psi_f,
@@ -462,6 +463,8 @@ def _jax_wing_loads(co: Coefficients, induced_velocity: bool, total_only: bool):
             induced_velocity,
             total_only=total_only,
         )
+        # jax returns a dict's keys sorted, an OrderedDict's in their order (NumPy's)
+        return OrderedDict((k, OrderedDict(v)) for k, v in out.items())
 
     return jax.jit(checkify.checkify(loads))
 
@@ -473,7 +476,7 @@ def _loads_jax(state, el, psi_f, rho, co, induced_velocity, total_only):
     arrays = {f.name: np.asarray(getattr(state, f.name), float) for f in dataclasses.fields(state)}
     parts = {f.name: np.asarray(getattr(el, f.name), float) for f in dataclasses.fields(el)}
     out = run_checked(fn, arrays, parts, np.asarray(psi_f, float), np.asarray(rho, float))
-    return jax.tree.map(np.asarray, out)
+    return {k: dict(v) for k, v in jax.tree.map(np.asarray, out).items()}
 
 
 def loads_numpy(
