@@ -332,40 +332,64 @@ def _rtsafe_step(residual, x, lo, hi, step_old, params, xp):
     return xn, lo, hi, xp.abs(xn - x)
 
 
+#: on JAX, the share of the elements that are gathered and solved apart once no more than it
+#: are left unconverged (a smaller share costs fewer evaluations per step on the stragglers)
+FEW_UNCONVERGED = 1 / 16
+
+
 def _newton_bisect_all(residual, lo, hi, x0, params, tol, max_iter, label, xp, active=None):
-    """:func:`_newton_bisect` on JAX: every element is stepped, and an element keeps its values
-    once its step was below ``tol`` (as NumPy drops it from the unconverged ones), in a
-    ``while_loop`` that ends when all have converged or after ``max_iter`` steps; the check that
-    all did is raised after the compiled call (:func:`run_checked`). NaN steps count as not
+    """:func:`_newton_bisect` on JAX, whose compiled arrays keep their shapes: an element keeps
+    its values once its step was below ``tol`` (as NumPy drops it from the unconverged ones).
+    Every element is stepped while more than :data:`FEW_UNCONVERGED` of them are unconverged;
+    then the unconverged ones (at most that many, a fixed size) are gathered, stepped until all
+    have converged or ``max_iter`` steps were taken in all, and put back. The check that all
+    converged is raised after the compiled call (:func:`run_checked`). NaN steps count as not
     converged. ``active``: the elements to solve (the others keep ``x0``); all by default."""
+    jax, jnp = jax_modules()
     x = x0
     for p in params:  # every element of the broadcast parameters
         x = x + 0.0 * p if getattr(p, "ndim", 0) else x
+    shape, n = x.shape, int(np.prod(x.shape))
+    full = [jnp.broadcast_to(p, shape).reshape(-1) if getattr(p, "ndim", 0) else p for p in params]
+    x = x.reshape(-1)
     width = x * 0.0 + (hi - lo)
     if active is not None:  # a step of 0 leaves an element as it is
-        width = xp.where(active, width, 0.0)
+        width = xp.where(active.reshape(-1), width, 0.0)
+
+    def step(params):
+        def advance(carry):
+            i, *old = carry
+            new = _rtsafe_step(residual, *old[:3], old[3], params, xp)
+            going = ~(old[3] < tol)
+            return (i + 1, *(xp.where(going, a, b) for a, b in zip(new, old)))
+
+        return advance
+
+    def left(dx):
+        return xp.sum(~(dx < tol))
+
+    few = max(1, int(n * FEW_UNCONVERGED))
     # (steps taken, x, bracket, last step: the bracket's width before the first)
-    start = (0, x, x * 0.0 + lo, x * 0.0 + hi, width)
+    carry = (0, x, x * 0.0 + lo, x * 0.0 + hi, width)
+    carry = xp.while_loop(lambda c: (c[0] < max_iter) & (left(c[4]) > few), step(full), carry)
+    i, x, lo_a, hi_a, dx = carry
+    idx = jnp.nonzero(~(dx < tol), size=few, fill_value=n)[0]  # n: no element (padding)
 
-    def unconverged(carry):
-        i, *_, dx = carry
-        return (i < max_iter) & ~(xp.max(dx) < tol)
+    def gather(a):
+        return a.at[idx].get(mode="fill", fill_value=0.0)
 
-    def step(carry):
-        i, *old = carry
-        new = _rtsafe_step(residual, *old[:3], old[3], params, xp)
-        going = ~(old[3] < tol)
-        return (i + 1, *(xp.where(going, a, b) for a, b in zip(new, old)))
-
-    _, x, _, _, dx = xp.while_loop(unconverged, step, start)
+    sub = [gather(p) if getattr(p, "ndim", 0) else p for p in full]
+    part = (i, gather(x), gather(lo_a), gather(hi_a), xp.where(idx < n, gather(dx), 0.0))
+    part = xp.while_loop(lambda c: (c[0] < max_iter) & ~(xp.max(c[4]) < tol), step(sub), part)
+    x, dx = (a.at[idx].set(b, mode="drop") for a, b in ((x, part[1]), (dx, part[4])))
     xp.check(
-        xp.max(dx) < tol,
+        left(dx) == 0,
         ConvergenceError,
         f"{label} did not converge to {tol:g} in {max_iter} iterations for "
-        "{} of " + f"{int(np.prod(x.shape))} elements",
-        xp.sum(~(dx < tol)),
+        "{} of " + f"{n} elements",
+        left(dx),
     )
-    return x
+    return x.reshape(shape)
 
 
 def _broadcast(p, like, xp):
