@@ -93,9 +93,7 @@ MAX_NEWTON_STEPS = 200
 
 def _solve_induced(theta, k, params, tol):
     """Numerical root of Eq. (1)-(2) on NumPy arrays, torch tensors or JAX arrays (no
-    gradients): the tabulated guess, then Newton steps. On NumPy and torch two Newton steps on
-    every element and safeguarded ones on the few not yet converged; on JAX, whose compiled
-    arrays keep their shapes, safeguarded Newton steps on every element until all converged."""
+    gradients): the tabulated guess, then Newton steps (:func:`_polish`)."""
     xp = namespace(theta, k, *params)
     theta = theta + 0.0 * k
     has = k > 0
@@ -109,8 +107,10 @@ def _solve_induced(theta, k, params, tol):
 
 def _polish(x, theta, k, params, tol, xp):
     """Newton steps from the tabulated guess ``x``: two on every element, then safeguarded ones
-    on the elements not yet converged (on JAX, whose compiled arrays keep their shapes, on all
-    elements with the converged ones kept, :func:`ubet.backend._newton_bisect`)."""
+    on the elements not yet converged. On JAX, whose compiled arrays keep their shapes, the two
+    are taken even where the first converged (the second then moves by ~1e-20 rad), and the
+    safeguarded solve marks the unconverged elements (``active``) instead of indexing them
+    (:func:`ubet.backend._newton_bisect`)."""
     for _ in range(2):  # the guess is good to ~1e-5 rad: two Newton steps give ~1e-18
         g, dg = _induced_residual(x, theta, k, *params)
         step = g / dg
