@@ -63,13 +63,37 @@ def require_sampler(sampler):
         if "jax" not in sys.modules:
             _single_threaded_xla()
         try:
-            import jax  # noqa: F401
+            import jax
             import numpyro  # noqa: F401
         except ImportError as err:
             raise CalibrationError(
                 "sampler 'numpyro' needs jax and numpyro (pip install -e '.[fast]', or "
                 f"choose sampler 'pymc'): {err}"
             ) from None
+        _persistent_jax_cache(jax)
+
+
+#: environment variable naming the folder of JAX's persistent compilation cache for the numpyro
+#: sampler (empty: no cache); default ``$XDG_CACHE_HOME/ubet/jax`` (``~/.cache/ubet/jax``)
+JAX_CACHE_ENV = "UBET_JAX_CACHE_DIR"
+
+
+def _persistent_jax_cache(jax):
+    """JAX's persistent compilation cache (``jax_compilation_cache_dir``) in the user's cache
+    folder: the XLA compile of numpyro's sampler for a model (seconds) is then paid once per
+    model and machine, not once per fit. The folder is ``$UBET_JAX_CACHE_DIR`` when set (empty
+    turns the cache off), else ``$XDG_CACHE_HOME/ubet/jax`` or ``~/.cache/ubet/jax``; a cache
+    folder the user gave JAX (``JAX_COMPILATION_CACHE_DIR``) is kept. Entries are keyed by the
+    compiled program (data included), jax's version and the XLA flags, so a stale entry is
+    never used; the folder can be deleted at any time."""
+    if jax.config.jax_compilation_cache_dir:
+        return
+    path = os.environ.get(JAX_CACHE_ENV)
+    if path is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        path = os.path.join(base, "ubet", "jax")
+    if path:
+        jax.config.update("jax_compilation_cache_dir", path)
 
 
 def sample(
@@ -114,18 +138,17 @@ def sample(
         compute_convergence_checks=False,
     )
     if sampler == "numpyro":
-        with model:
-            idata = pm.sample(
-                **common,
-                nuts_sampler="numpyro",
-                nuts_sampler_kwargs={
-                    "chain_method": "parallel" if cores > 1 and chains > 1 else "vectorized",
-                    "nuts_kwargs": {
-                        "dense_mass": True,
-                        "max_tree_depth": NUMPYRO_MAX_TREE_DEPTH,
-                    },
-                },
-            )
+        # what pm.sample(nuts_sampler="numpyro") runs, called directly: pm.sample first
+        # assigns PyMC's own step methods, which builds PyTensor's gradient of the model
+        # (seconds) that numpyro never uses (it differentiates the JAX log density itself)
+        from pymc.sampling.jax import sample_numpyro_nuts
+
+        idata = sample_numpyro_nuts(
+            **common,
+            model=model,
+            chain_method="parallel" if cores > 1 and chains > 1 else "vectorized",
+            nuts_kwargs={"dense_mass": True, "max_tree_depth": NUMPYRO_MAX_TREE_DEPTH},
+        )
         steps = idata.sample_stats["n_steps"]
         idata.sample_stats["reached_max_treedepth"] = steps >= 2**NUMPYRO_MAX_TREE_DEPTH - 1
         return idata
