@@ -20,7 +20,11 @@ post-processing. numba and nutpie are not dependencies of the project: install t
 
 Prints the Markdown rows for BENCHMARKS.md (each run in a fresh process, so each includes
 PyTensor's compilation; its on-disk C cache, and numba's cache, are warm after the first ever
-run).
+run). ``numpyro`` uses JAX's persistent compilation cache (``calib.compat``:
+``$UBET_JAX_CACHE_DIR``, default ``~/.cache/ubet/jax``), warm after the first run of a model;
+``--cold-jax-cache`` gives each run a fresh, empty cache folder. Its ``compile_s`` counts the
+PyTensor-to-JAX conversion once (until 2026-12-17, session 9, the log density's was counted
+twice, about 3 s too much: ``get_jaxified_logp`` calls ``get_jaxified_graph``).
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 
 SETUP = r"""
 import json, time
@@ -70,11 +75,17 @@ require_sampler("numpyro")  # the XLA thread flag, then jax
 import jax.monitoring
 import pymc.sampling.jax as pj
 compile_s = {"jaxify": 0.0, "jax": 0.0}
-def timed(f):
+depth = [0]
+def timed(f):  # get_jaxified_logp calls get_jaxified_graph: the outer call counted only
     def run(*a, **k):
         t = time.perf_counter()
-        out = f(*a, **k)
-        compile_s["jaxify"] += time.perf_counter() - t
+        depth[0] += 1
+        try:
+            out = f(*a, **k)
+        finally:
+            depth[0] -= 1
+        if not depth[0]:
+            compile_s["jaxify"] += time.perf_counter() - t
         return out
     return run
 pj.get_jaxified_logp = timed(pj.get_jaxified_logp)
@@ -133,6 +144,11 @@ def main():
         "the chains vectorised on one thread, more side by side on XLA's threads",
     )
     parser.add_argument(
+        "--cold-jax-cache",
+        action="store_true",
+        help="numpyro: each run with a fresh, empty JAX compilation cache folder",
+    )
+    parser.add_argument(
         "--json", metavar="FILE", help="also write each run's numbers (and posterior means) here"
     )
     args = parser.parse_args()
@@ -143,6 +159,8 @@ def main():
     child = {"nutpie": NUTPIE, "numpyro": NUMPYRO}.get(args.backend, PYMC)
     rows = []
     for i in range(args.repeat):
+        if args.cold_jax_cache:
+            env["UBET_JAX_CACHE_DIR"] = tempfile.mkdtemp(prefix="ubet-jax-cache-")
         proc = subprocess.run(
             [sys.executable, "-c", child.replace("CORES", str(args.cores)) % i],
             capture_output=True,
