@@ -129,3 +129,75 @@ def test_numpyro_posterior_agrees_with_pymc():
     assert 1 <= d["treedepth_max"] <= 10 and d["treedepth_saturated"] == 0.0
     steps = b.sample_stats["n_steps"].values
     assert np.array_equal(b.sample_stats["reached_max_treedepth"].values, steps >= 1023)
+
+
+def test_numpyro_draws_what_pm_sample_draws():
+    """calib.compat.sample calls PyMC's numpyro entry point directly (skipping pm.sample's
+    step assignment and its PyTensor gradient): for the same seed and settings the draws are
+    pm.sample(nuts_sampler="numpyro")'s, bit for bit."""
+    pytest.importorskip("numpyro")
+    from calib.compat import NUMPYRO_MAX_TREE_DEPTH, pm, sample
+
+    with pm.Model() as model:
+        a = pm.Normal("a", 0.0, 1.0)
+        pm.HalfNormal("b", 1.0)
+        pm.Potential("p", pm.logp(pm.Normal.dist(a, 0.5), 0.3))
+    kw = dict(draws=20, tune=20, chains=2, random_seed=5, target_accept=0.9, progressbar=False)
+    ours = sample(model, cores=2, sampler="numpyro", **kw)
+    with model:
+        theirs = pm.sample(
+            **kw,
+            compute_convergence_checks=False,
+            nuts_sampler="numpyro",
+            nuts_sampler_kwargs={
+                "chain_method": "parallel",
+                "nuts_kwargs": {"dense_mass": True, "max_tree_depth": NUMPYRO_MAX_TREE_DEPTH},
+            },
+        )
+    for name in ("a", "b"):
+        np.testing.assert_array_equal(ours.posterior[name].values, theirs.posterior[name].values)
+
+
+class _FakeJax:
+    """The part of ``jax`` that calib.compat's persistent-cache set-up touches."""
+
+    class config:  # noqa: N801 (jax's own name)
+        jax_compilation_cache_dir = None
+
+        @classmethod
+        def update(cls, name, value):
+            setattr(cls, name, value)
+
+
+@pytest.mark.parametrize(
+    "env, user, expected",
+    [
+        ({"UBET_JAX_CACHE_DIR": "/x/cache"}, None, "/x/cache"),
+        ({"UBET_JAX_CACHE_DIR": ""}, None, None),  # empty: no cache
+        ({"XDG_CACHE_HOME": "/x/xdg"}, None, "/x/xdg/ubet/jax"),
+        ({"UBET_JAX_CACHE_DIR": "/x/cache"}, "/mine", "/mine"),  # the user's JAX setting kept
+    ],
+)
+def test_jax_compilation_cache_folder(monkeypatch, env, user, expected):
+    from calib.compat import _persistent_jax_cache
+
+    for name in ("UBET_JAX_CACHE_DIR", "XDG_CACHE_HOME"):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    fake = _FakeJax()
+    monkeypatch.setattr(_FakeJax.config, "jax_compilation_cache_dir", user)
+    _persistent_jax_cache(fake)
+    assert fake.config.jax_compilation_cache_dir == expected
+
+
+def test_jax_compilation_cache_default_is_the_user_cache_folder(monkeypatch, tmp_path):
+    from calib.compat import _persistent_jax_cache
+
+    for name in ("UBET_JAX_CACHE_DIR", "XDG_CACHE_HOME"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    fake = _FakeJax()
+    monkeypatch.setattr(_FakeJax.config, "jax_compilation_cache_dir", None)
+    _persistent_jax_cache(fake)
+    assert fake.config.jax_compilation_cache_dir == str(tmp_path / ".cache" / "ubet" / "jax")
