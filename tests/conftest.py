@@ -1,5 +1,7 @@
 """Shared fixtures: small cases built in code, and the bundled paper cases."""
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -9,6 +11,9 @@ from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, Wi
 from ubet.paper import DEFAULT_DATA
 
 ROOT = Path(__file__).resolve().parents[1]
+# the numpyro sampler's JAX compilation cache (calib.compat) in a temporary folder of this test
+# process, not the user's ~/.cache (tests that check the folder's choice set their own)
+os.environ.setdefault("UBET_JAX_CACHE_DIR", tempfile.mkdtemp(prefix="ubet-test-jax-"))
 PAPER_DATA = DEFAULT_DATA  # the package data (ubet/data/paper_kubeetle)
 REFDATA = ROOT.parent / "shared" / "refdata"
 
