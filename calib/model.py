@@ -208,12 +208,15 @@ def unit_responses(run, family: str, terms=tuple(LIBRARY_TERMS)) -> dict:
         base = {**ZERO, **term.coefficients}
         try:
             r0 = run(Coefficients(**base))
-        except CoefficientError as err:
+        except CoefficientError:
             if term.name != "skin_friction":
                 raise
             raise CalibrationError(
-                f"{err}. The library term skin_friction needs the case's viscosity (e.g. "
-                "calib.data.rigid_run(..., viscosity=nu)); or leave it out of the terms"
+                "the skin friction (library term skin_friction) needs the fluid's kinematic "
+                "viscosity nu [m^2/s], which this case does not give: add viscosity = ... to "
+                "its case file's [conditions] (air at 20 C: 1.5e-5; a WABBIT run folder brings "
+                "PARAMS.ini's nu; in code calib.data.rigid_run(..., viscosity=nu)), or use a "
+                "model without that term"
             ) from None
         r1 = run(Coefficients(**{**base, term.cp: 1.0})) if term.cp else None
         out[term.name] = (r0, r1)
