@@ -22,40 +22,22 @@ from calib.priors import LIBRARY_TERMS
 from ubet.io.refcases import DEFAULT_REFDATA
 from ubet.io.scores import metrics
 
+#: the sine-curve rows add the library's terms one at a time, in this order
+ADDED = (
+    ("+ added mass split (Whitney & Wood)", "added_mass_pitch"),
+    ("+ rotational drag (Cai et al.)", "rotational_drag"),
+    ("+ tangential added mass", "added_mass_tangential"),
+    ("+ spanwise drag", "spanwise_drag"),
+    ("+ chordwise added mass of pitching (Kirchhoff)", "added_mass_pitch_chordwise"),
+    ("+ spanwise outflow", "spanwise_outflow"),
+    ("+ skin friction (Blasius)", "skin_friction"),
+)
 SETS = {
     "paper's terms, sine curves": ("sine", ()),
-    "+ added mass split (Whitney & Wood)": ("sine", ("added_mass_pitch",)),
-    "+ rotational drag (Cai et al.)": ("sine", ("added_mass_pitch", "rotational_drag")),
-    "+ tangential added mass": (
-        "sine",
-        ("added_mass_pitch", "rotational_drag", "added_mass_tangential"),
-    ),
-    "+ spanwise drag": (
-        "sine",
-        ("added_mass_pitch", "rotational_drag", "added_mass_tangential", "spanwise_drag"),
-    ),
-    "+ chordwise added mass of pitching (Kirchhoff)": (
-        "sine",
-        (
-            "added_mass_pitch",
-            "rotational_drag",
-            "added_mass_tangential",
-            "spanwise_drag",
-            "added_mass_pitch_chordwise",
-        ),
-    ),
-    "+ spanwise outflow": (
-        "sine",
-        (
-            "added_mass_pitch",
-            "rotational_drag",
-            "added_mass_tangential",
-            "spanwise_drag",
-            "added_mass_pitch_chordwise",
-            "spanwise_outflow",
-        ),
-    ),
-    "+ skin friction (Blasius)": ("sine", tuple(LIBRARY_TERMS)),
+    **{
+        label: ("sine", tuple(term for _, term in ADDED[: i + 1]))
+        for i, (label, _) in enumerate(ADDED)
+    },
     "flexible curves, paper's terms": ("fourier", ()),
     "flexible curves + library without spanwise drag": (
         "fourier",
