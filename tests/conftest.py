@@ -9,6 +9,7 @@ import pytest
 
 from ubet import Case, Conditions, Discretisation, FourierSeries, Kinematics, WingGeometry
 from ubet.paper import DEFAULT_DATA
+from ubet.simulate import AIR_VISCOSITY
 
 ROOT = Path(__file__).resolve().parents[1]
 # the numpyro sampler's JAX compilation cache (calib.compat) in a temporary folder of this test
@@ -39,10 +40,6 @@ def symmetric_kinematics(amplitude_deg=50.0, pitch_deg=(24.0, 30.0, 36.0), harmo
 
 #: the time grid of the synthetic calibration tests: one wingbeat at 38.5 Hz, 120 samples
 HOVER_T = np.arange(120) / (120 * 38.5)
-
-
-#: kinematic viscosity of air at 20 C [m^2/s]
-AIR_VISCOSITY = 1.5e-5
 
 
 def symmetric_hover_run(channels=("Fx", "Fz", "M_xi"), t=HOVER_T):

@@ -60,6 +60,10 @@ MAX_ELEMENT_STEPS = 5e7
 BYTES_PER_ELEMENT_STEP = 600
 
 
+#: kinematic viscosity of air at 20 C and sea level [m^2/s] (for the skin friction)
+AIR_VISCOSITY = 1.5e-5
+
+
 @dataclass(frozen=True)
 class Conditions:
     """Flight conditions: flapping frequency f [Hz], air density rho [kg/m^3], the centre of

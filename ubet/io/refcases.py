@@ -19,7 +19,15 @@ from ..coefficients import Coefficients
 from ..frames import stroke_sign
 from ..geometry import WingGeometry
 from ..kinematics import FourierSeries, Kinematics
-from ..simulate import COMPONENTS, Case, Conditions, Discretisation, section_loads, simulate
+from ..simulate import (
+    AIR_VISCOSITY,
+    COMPONENTS,
+    Case,
+    Conditions,
+    Discretisation,
+    section_loads,
+    simulate,
+)
 from .reference import read_flapping_plate, read_robofly_csv
 from .runs import DEFAULT_REFDATA, ReferenceCase, reference_run
 
@@ -78,7 +86,12 @@ def robofly(refdata=DEFAULT_REFDATA, n_time=400, n_span=60):
     kin = Kinematics(psi, (1.0,), (rot,), root_rotation=None)  # rigid, untwisted wing
     wing = _fruitfly_wing()
     case = Case(
-        kin, wing, Conditions(f), Coefficients(), Discretisation(n_time, n_span), name="robofly"
+        kin,
+        wing,
+        Conditions(f, viscosity=AIR_VISCOSITY),  # fly scale in air, as the data are given
+        Coefficients(),
+        Discretisation(n_time, n_span),
+        name="robofly",
     )
     t = np.arange(n_time) / (n_time * f)
     ref = data.resample(t, method="cubic", periodic=True)
@@ -113,7 +126,7 @@ def robofly(refdata=DEFAULT_REFDATA, n_time=400, n_span=60):
         {"source": str(path), **dict(data.provenance)},
         # the hover case (literature coefficients, induced velocity on) and what the forces
         # are per: both wings, over the body weight m g [N]
-        {"case": case, "wings": 2, "weight": weight},
+        {"case": case, "wings": 2, "weight": weight, "viscosity": AIR_VISCOSITY},
     )
 
 
