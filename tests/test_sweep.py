@@ -554,3 +554,14 @@ def test_a_batched_chunk_carries_each_case_viscosity(tmp_path):
     bare = dataclasses.replace(rigid, viscosity=None)
     with pytest.raises(CoefficientError, match="viscosity"):
         compute_chunk(bare, names, points, RIGID_CHANNELS, 64, 12, "numpy")
+
+
+def test_a_model_error_stops_the_sweep_before_its_store(tmp_path):
+    """A base case whose model cannot run (here the skin friction without the fluid's
+    viscosity) is a one-line error from its first point, and no store is written."""
+    case = tmp_path / "c.toml"
+    case.write_text(CHI0.read_text() + "\n[coefficients]\nskin_friction = 1.0\n")
+    spec = load_sweep(sweep_file(tmp_path, case=case))
+    with pytest.raises(SweepError, match="first point: .*viscosity"):
+        run_sweep(spec, tmp_path / "s.zarr", scheduler="synchronous", progress=False)
+    assert not (tmp_path / "s.zarr").exists()

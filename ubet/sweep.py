@@ -657,6 +657,10 @@ def run_sweep(
                 "calib.sweep.Bands.from_posterior"
             )
         bands = posterior_bands(spec.posterior, spec.draws, spec.seed, spec.quantiles)
+    try:  # the first point through the whole model before any store is written
+        compute_chunk(base, names, points[:1], channels, spec.n_time, spec.n_span, "numpy", bands)
+    except UBETError as err:
+        raise SweepError(f"the sweep's first point: {err}") from None
     fp = _fingerprint(spec, channels)
     g = _open_for_resume(out, fp, overwrite)
     if g is None:
