@@ -43,14 +43,16 @@ import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-#: the default case: a rigid flat wing, span 1, f 1, rho 1 (WABBIT's units), stroke +-60 deg,
-#: feathering +-45 deg changing sign at stroke reversal, hover
+#: the default case: a rigid flat wing, span 1, f 1, rho 1 (WABBIT's units) and the housefly
+#: run's viscosity (for a posterior with the skin friction), stroke +-60 deg, feathering +-45 deg
+#: changing sign at stroke reversal, hover
 RIGID = """
 [case]
 name = "bench_rigid"
 [conditions]
 frequency = 1.0
 density = 1.0
+viscosity = 2.41e-3
 [wing]
 span = 1.0
 r_over_R = [0.0, 1.0]
