@@ -427,3 +427,29 @@ def test_flapping_plate_file_name_is_checked(tmp_path):
     path.write_text("0 1\n0.5 2\n")
     with pytest.raises(CFDDataError, match="CL_<source>.dat"):
         read_flapping_plate(path)
+
+
+def test_flapping_plate_skin_friction_opposes_the_chordwise_motion(refdata):
+    """The 2-D plate's model carries the skin friction at the experiment's Re 75: the added
+    load is -C_f 1.328 sqrt(nu c |V_c|) V_c along the chord, V_c = (v . d) d of the plate's
+    velocity v = x' e_eta, normalised like the data; nothing changes at C_f = 0."""
+    from ubet import Coefficients
+    from ubet.io.refcases import flapping_plate
+
+    ref = flapping_plate(refdata)
+    assert ref.setup["viscosity"] == pytest.approx(2 * np.pi * 0.25 * 1.4 / 75)
+    a = ref.model(Coefficients())
+    b = ref.model(Coefficients(skin_friction=1.5))
+    f, amp, c = 0.25, 1.4, 1.0
+    w = 2 * np.pi * f
+    t = ref.t
+    dx = -amp * w * np.sin(w * t)
+    th = np.pi / 2 + np.pi / 4 * np.sin(w * t)
+    v_c = -np.cos(th) * dx  # velocity along d = -(cos, sin) in (eta, zeta)
+    k = 1.5 * 1.328 * np.sqrt(ref.setup["viscosity"] * c * np.abs(v_c))
+    f_eta, f_zeta = -k * v_c * -np.cos(th), -k * v_c * -np.sin(th)
+    q = 0.5 * (w * amp) ** 2 * c
+    stroke = np.sign(dx)
+    np.testing.assert_allclose(b["C_L"] - a["C_L"], f_zeta / (q * 1.2), atol=1e-12)
+    np.testing.assert_allclose(b["C_D"] - a["C_D"], -stroke * f_eta / (q * 1.4), atol=1e-12)
+    assert np.mean(b["C_D"] - a["C_D"]) > 0  # friction is drag

@@ -170,6 +170,7 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
     th = np.pi / 2 + np.pi / 4 * np.sin(w * t)
     dth, ddth = np.pi / 4 * w * np.cos(w * t), -np.pi / 4 * w**2 * np.sin(w * t)
     u_max = w * amp
+    nu = u_max * c / 75.0  # the experiment's Re = U_max c / nu = 75
     stroke = stroke_sign(dx, ddx)
     del x
 
@@ -180,8 +181,12 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
         out = section_loads(
             theta, sin_r, cos_r, stroke, np.abs(dx), dth, a_n, None, c, 0.0, 1.0, co
         )
-        fz = sum(out[k][0] for k in COMPONENTS)
-        fe = sum(out[k][1] for k in COMPONENTS)
+        # skin friction on the plate's velocity along its chord d = -(cos e_eta + sin e_zeta),
+        # the plate moving at x' along the fixed e_eta
+        tension, _ = forces.skin_friction(-cos_r * dx, 0.0 * dx, c, 1.0, nu, co)
+        f_zeta, f_eta = forces.along_chord(tension, sin_r, cos_r)
+        fz = sum(out[k][0] for k in COMPONENTS) + f_zeta
+        fe = sum(out[k][1] for k in COMPONENTS) + f_eta
         q = 0.5 * u_max**2 * c
         return {"C_L": fz / (q * 1.2), "C_D": -stroke * fe / (q * 1.4)}
 
@@ -194,6 +199,7 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
         "two-dimensional: the per-unit-span section model, no induced velocity",
         f"digitised {source} data, wingbeat {cycle}, linearly interpolated",
         "x(t) and alpha(t) from the repository's scripts (refdata README section 3)",
+        f"viscosity nu = U_max c / 75 = {nu:.4g} (Re 75), for the skin friction",
     )
     return ReferenceCase(
         f"plate_{source}",
@@ -204,6 +210,7 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
         model,
         notes,
         {"CL": dict(cl.provenance), "CD": dict(cd.provenance)},
+        {"viscosity": nu},
     )
 
 
