@@ -200,20 +200,11 @@ def load_config(path) -> CalibrationSpec:
     try:
         cfg = parse(ConfigFile, data, "", CalibrationError)
         cal = cfg.calibration
-        terms = cal.terms
-        priors = priors_from_toml(cfg.priors, cal.family, terms)
-        try:
-            cases = tuple(case_from_table(t, cal.family, path.parent, terms) for t in cfg.case)
-        except NoViscosityError as err:
-            asked = "terms" in data.get("calibration", {}) or "skin_friction" in cfg.priors
-            if asked:  # the skin friction asked for by name: say why it cannot be
-                raise CalibrationError(str(err)) from None
-            # the default library: the skin friction only where every case knows its viscosity
-            terms = tuple(t for t in terms if t != "skin_friction")
+        priors = priors_from_toml(cfg.priors, cal.family, cal.terms)
+        asked = "terms" in data.get("calibration", {}) or "skin_friction" in cfg.priors
+        cases, terms = _cases(cfg.case, cal.family, path.parent, cal.terms, asked)
+        if terms != cal.terms:
             priors = priors_from_toml(cfg.priors, cal.family, terms)
-            cases = tuple(
-                case_from_table(t, cal.family, path.parent, terms, note=str(err)) for t in cfg.case
-            )
         return CalibrationSpec(
             cases,
             family=cal.family,
@@ -231,6 +222,20 @@ def load_config(path) -> CalibrationSpec:
         if str(err).startswith(f"{path}:"):
             raise
         raise type(err)(f"{path}: {err}") from None
+
+
+def _cases(tables, family, base, terms, asked):
+    """``(cases, terms)``: the ``[[case]]`` tables with ``terms``, or, where a case gives no
+    viscosity and the skin friction was not ``asked`` for by name (the default library), with
+    ``terms`` less the skin friction, each case's notes saying why; asked for, that is an
+    error."""
+    try:
+        return tuple(case_from_table(t, family, base, terms) for t in tables), terms
+    except NoViscosityError as err:
+        if asked:
+            raise CalibrationError(str(err)) from None
+        terms = tuple(t for t in terms if t != "skin_friction")
+        return tuple(case_from_table(t, family, base, terms, note=str(err)) for t in tables), terms
 
 
 class NoViscosityError(CalibrationError):
@@ -338,7 +343,8 @@ def _user_case(c: CaseTable, family, base, means, terms, notes):
     if c.data is None:
         raise CalibrationError(f"case {name!r}: case_file needs data = <CSV time history>")
     case = load_case(base / c.case_file)
-    _check_viscosity(name, getattr(case, "viscosity", None), terms)
+    viscosity = case.viscosity if isinstance(case, RigidCase) else case.conditions.viscosity
+    _check_viscosity(name, viscosity, terms)
     n_span = None
     if isinstance(case, RigidCase):  # a rigid-wing case file ([motion])
         f, n_span = case.frequency, case.n_span if c.n_span is None else c.n_span
@@ -385,7 +391,7 @@ def _user_case(c: CaseTable, family, base, means, terms, notes):
             t + cycle / f,
             n_span,
             tuple(channels),
-            viscosity=case.viscosity,
+            viscosity=viscosity,
         )
         if isinstance(case, RigidCase)
         else hover_run(case, tuple(channels))
@@ -422,9 +428,5 @@ def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
     }
     if cycle is not None:
         table["cycle"] = cycle
-    try:
-        return CalibrationSpec((case_from_table(table, "fourier", Path.cwd()),))
-    except NoViscosityError as err:  # the default library less the skin friction
-        terms = tuple(t for t in LIBRARY_TERMS if t != "skin_friction")
-        case = case_from_table(table, "fourier", Path.cwd(), terms, note=str(err))
-        return CalibrationSpec((case,), terms=terms)
+    cases, terms = _cases([table], "fourier", Path.cwd(), tuple(LIBRARY_TERMS), asked=False)
+    return CalibrationSpec(cases, terms=terms)

@@ -455,3 +455,22 @@ def test_the_skin_friction_takes_the_viscosity_or_is_left_out(refdata, tmp_path)
     )
     with pytest.raises(CalibrationError, match="gives no fluid viscosity"):
         load_config(tmp_path / "c.toml")
+
+
+def test_a_hover_case_file_with_its_viscosity_keeps_the_skin_friction(tmp_path):
+    """A hover case file's [conditions] viscosity reaches the calibration: the default
+    library keeps the skin friction (without it, the term is left out)."""
+    from calib.config import load_config
+
+    root = Path(__file__).resolve().parents[1] / "data" / "reference_uvlm"
+    text = (root / "uvlm_base.toml").read_text()
+    assert "[conditions]" in text and "viscosity" not in text
+    (tmp_path / "case.toml").write_text(
+        text.replace("[conditions]", "[conditions]\nviscosity = 1.5e-5")
+    )
+    (tmp_path / "c.toml").write_text(
+        f'[[case]]\nname = "uv"\ncase_file = "case.toml"\n'
+        f'data = "{root / "uvlm_base.csv"}"\nchannels = ["L", "D"]\n'
+    )
+    spec = load_config(tmp_path / "c.toml")
+    assert "skin_friction" in spec.terms and "skin_friction" in spec.cases[0].responses
