@@ -52,7 +52,7 @@ from .sections import (
     section_kinematics,
     started_from_rest,
 )
-from .simulate import Conditions, Discretisation
+from .simulate import Conditions, Discretisation, per_case_viscosity
 
 __all__ = [
     "rot_x",
@@ -457,17 +457,8 @@ def prepare_rigid_batch(cases) -> RigidBatch:
         np.stack([np.asarray(c.motion.body_matrix(), dtype=float) for c in cases]),
         np.array([p[6] for p in parts], dtype=float)[:, None, None],
         sk,
-        _batch_viscosity(cases),
+        per_case_viscosity([c.viscosity for c in cases]),
     )
-
-
-def _batch_viscosity(cases):
-    """Each case's kinematic viscosity as an (n_cases, 1, 1) array; None where one has none
-    (the skin friction then refuses the batch)."""
-    nus = [getattr(c, "viscosity", None) for c in cases]
-    if any(nu is None for nu in nus):
-        return None
-    return np.array(nus, dtype=float)[:, None, None]
 
 
 def rigid_channel(loads, channel):
@@ -519,7 +510,7 @@ def _rigid_loads(sections, rho, coefficients, induced_velocity, total_only=False
         induced_velocity,
         sk=sections.sk,
         total_only=total_only,
-        viscosity=getattr(sections, "viscosity", None),  # a RigidBatch has none
+        viscosity=sections.viscosity,
     )
 
     def stacked(key, vector=True):

@@ -393,11 +393,18 @@ def prepare_hover_batch(cases) -> HoverBatch:
             for k in ("area", "mean_chord", "r2")
         }
     )
-    nus = [c.conditions.viscosity for c in cases]
-    viscosity = None if None in nus else np.array(nus, dtype=float)[:, None, None]
+    viscosity = per_case_viscosity([c.conditions.viscosity for c in cases])
     return HoverBatch(
         cases, el, state, stroke, psi_f, _hover_sections(state, el), numbers, viscosity
     )
+
+
+def per_case_viscosity(viscosities):
+    """A batch's kinematic viscosities as an (n_cases, 1, 1) array; None where one case gives
+    none (the skin friction then refuses the batch)."""
+    if any(nu is None for nu in viscosities):
+        return None
+    return np.array(viscosities, dtype=float)[:, None, None]
 
 
 def _check_sections(sections: HoverSections, case: Case):
