@@ -33,6 +33,7 @@ __all__ = [
     "PeriodicBasis",
     "add_likelihood",
     "noise_names",
+    "noise_priors",
     "pointwise",
     "simulate",
     "noise_draws",
@@ -133,15 +134,32 @@ def _needs_basis(basis: PeriodicBasis | None) -> PeriodicBasis:
     return basis
 
 
-def add_likelihood(pm, kind, tag, resid, basis: PeriodicBasis | None = None):
-    """Add the noise parameters and the log-likelihood of the scaled residual ``resid`` (a
-    PyTensor vector) to the current PyMC model."""
-    names = noise_names(kind, tag)
-    sigma = pm.HalfNormal(names["sigma"], sigma=1.0)  # in units of std(y)
+def noise_priors(kind) -> dict:
+    """The priors of one channel's noise parameters, by key of :func:`noise_names`: sigma
+    and tau half-normal with sd 1 (in units of the channel's standard deviation), the decay
+    of the periodic spectrum truncated normal 1 +- 0.5 on [0, 4], the AR(1) coefficient
+    :data:`calib.priors.NOISE`'s."""
+    from .priors import NOISE, Prior
+
+    out = {"sigma": Prior("halfnormal", {"sigma": 1.0})}
+    if kind == "periodic":
+        out["tau"] = Prior("halfnormal", {"sigma": 1.0})
+        out["decay"] = Prior(
+            "truncated_normal", {"mu": 1.0, "sigma": 0.5, "lower": 0.0, "upper": 4.0}
+        )
+    elif kind == "ar1":
+        out["rho"] = NOISE["rho"]
+    return out
+
+
+def add_likelihood(pm, kind, tag, resid, noise, basis: PeriodicBasis | None = None):
+    """Add the log-likelihood of the scaled residual ``resid`` (a PyTensor vector) to the
+    current PyMC model, with the noise parameters ``noise`` (``{key: tensor}`` by the keys of
+    :func:`noise_names`; :func:`calib.model.build` makes them from :func:`noise_priors`)."""
+    sigma = noise["sigma"]
     if kind == "periodic":
         basis = _needs_basis(basis)
-        tau = pm.HalfNormal(names["tau"], sigma=1.0)
-        decay = pm.TruncatedNormal(names["decay"], mu=1.0, sigma=0.5, lower=0.0, upper=4.0)
+        tau, decay = noise["tau"], noise["decay"]
         n, m = basis.Q.shape
         lam = basis.norm2 * tau**2 * pm.math.exp(-2.0 * decay * np.log(basis.k)) + sigma**2
         z = (basis.Q * resid[:, None]).sum(axis=0)  # elementwise: no BLAS call
@@ -154,11 +172,7 @@ def add_likelihood(pm, kind, tag, resid, basis: PeriodicBasis | None = None):
             + n * np.log(2 * np.pi)
         )
     elif kind == "ar1":
-        from .priors import NOISE, Prior
-
-        rho_prior = NOISE["rho"]
-        assert isinstance(rho_prior, Prior)
-        rho = rho_prior.build(names["rho"], pm)
+        rho = noise["rho"]
         innov = resid[1:] - rho * resid[:-1]
         s_in = sigma * pm.math.sqrt(1.0 - rho**2)
         ll = pm.logp(pm.Normal.dist(0.0, sigma), resid[0]) + pm.math.sum(

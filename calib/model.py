@@ -34,7 +34,9 @@ from .priors import (
     SPLINE_INTERVALS,
     Prior,
     PriorError,
+    build_priors,
     default_priors,
+    drop_blocks,
     fourier_curves,
     spline_names,
     spline_smoothness,
@@ -536,11 +538,16 @@ def build(spec: CalibrationSpec):
 
     coords = {"case": [c.name for c in spec.cases]}
     bases = _bases(spec)
+    priors = {name: p for name, p in (spec.priors or {}).items() if isinstance(p, Prior)}
+    noise = {}  # (case, channel) -> {key: name}
+    for case in spec.cases:
+        for ch in case.observed:
+            names = lik.noise_names(spec.likelihood, f"{case.name}:{ch}")
+            noise[case.name, ch] = names
+            priors.update({names[k]: p for k, p in lik.noise_priors(spec.likelihood).items()})
     with pm.Model(coords=coords) as model:
-        params = {
-            name: (p.build(name, pm) if isinstance(p, Prior) else p)
-            for name, p in (spec.priors or {}).items()
-        }
+        built = build_priors(priors, pm)  # one vector variable per distribution
+        params = {name: built.get(name, p) for name, p in (spec.priors or {}).items()}
         if spec.family == "fourier":
             _, cd = fourier_curves(_CD_GRID, params)
             pm.Potential("cd_positive", pm.math.sum(pm.math.log(pm.math.sigmoid(cd / 0.01))))
@@ -555,7 +562,14 @@ def build(spec: CalibrationSpec):
                 # without recompiling (:class:`Fitter`)
                 inv = pm.Data(f"inv_scale[{tag}]", data[f"inv_scale[{tag}]"])
                 ys = pm.Data(f"y[{tag}]", data[f"y[{tag}]"])
-                lik.add_likelihood(pm, spec.likelihood, tag, ys - mu[ch] * inv, bases[case.name])
+                lik.add_likelihood(
+                    pm,
+                    spec.likelihood,
+                    tag,
+                    ys - mu[ch] * inv,
+                    {k: built[name] for k, name in noise[case.name, ch].items()},
+                    bases[case.name],
+                )
             for ch, (mean, sd) in case.cycle_means.items():
                 pm.Potential(
                     f"loglik_mean[{case.name}:{ch}]",
@@ -766,6 +780,7 @@ def _finish(spec, idata, random_seed, wall):
     """The log likelihood, posterior predictive, observed data and provenance of a fit."""
     from .compat import diagnostics, versions
 
+    idata.posterior = drop_blocks(idata.posterior)  # the named parameters alone
     idata.attrs["likelihood"] = spec.likelihood
     ll = _pointwise_loglik(spec, idata)
     idata.add_groups(

@@ -1,5 +1,5 @@
 """Priors of the calibrated coefficients: literature-centred defaults, each with its reason, and
-overrides from a TOML table. A spec holds no PyMC state; :meth:`Prior.build` makes the variable.
+overrides from a TOML table. A spec holds no PyMC state; :func:`build_priors` makes the variables.
 
 Parametrisation: the translational coefficient curves are not calibrated through Dickinson's
 eight constants (strongly correlated, weakly identified by time histories: PITFALLS.md) but
@@ -19,6 +19,9 @@ from ubet.errors import UBETError, check_keys
 __all__ = [
     "PriorError",
     "Prior",
+    "build_priors",
+    "drop_blocks",
+    "BLOCK_PREFIX",
     "FAMILIES",
     "LIBRARY",
     "NOISE",
@@ -83,22 +86,6 @@ class Prior:
             )
         object.__setattr__(self, "params", vals)
 
-    def build(self, name, pm):
-        p = self.params
-        if self.dist == "normal":
-            return pm.Normal(name, mu=p["mu"], sigma=p["sigma"])
-        if self.dist == "truncated_normal":
-            return pm.TruncatedNormal(
-                name, mu=p["mu"], sigma=p["sigma"], lower=p["lower"], upper=p["upper"]
-            )
-        if self.dist == "lognormal":
-            return pm.LogNormal(name, mu=p["mu"], sigma=p["sigma"])
-        if self.dist == "halfnormal":
-            return pm.HalfNormal(name, sigma=p["sigma"])
-        if self.dist == "beta":
-            return pm.Beta(name, alpha=p["alpha"], beta=p["beta"])
-        return pm.Uniform(name, lower=p["lower"], upper=p["upper"])
-
     def mean(self) -> float:
         p = self.params
         if self.dist in ("normal",):
@@ -115,6 +102,59 @@ class Prior:
         if self.dist == "beta":
             return p["alpha"] / (p["alpha"] + p["beta"])
         return 0.5 * (p["lower"] + p["upper"])
+
+
+def _build_dist(dist, name, p, pm, shape):
+    """The PyMC distribution ``dist`` with parameters ``p`` (floats or arrays)."""
+    if dist == "normal":
+        return pm.Normal(name, mu=p["mu"], sigma=p["sigma"], shape=shape)
+    if dist == "truncated_normal":
+        return pm.TruncatedNormal(
+            name, mu=p["mu"], sigma=p["sigma"], lower=p["lower"], upper=p["upper"], shape=shape
+        )
+    if dist == "lognormal":
+        return pm.LogNormal(name, mu=p["mu"], sigma=p["sigma"], shape=shape)
+    if dist == "halfnormal":
+        return pm.HalfNormal(name, sigma=p["sigma"], shape=shape)
+    if dist == "beta":
+        return pm.Beta(name, alpha=p["alpha"], beta=p["beta"], shape=shape)
+    return pm.Uniform(name, lower=p["lower"], upper=p["upper"], shape=shape)
+
+
+#: the vector variables :func:`build_priors` samples are named ``prior_block[<dist>]``
+BLOCK_PREFIX = "prior_block"
+
+
+def build_priors(priors: dict, pm) -> dict:
+    """``{name: Prior}`` as PyMC variables in the current model, ``{name: scalar tensor}``.
+
+    The priors of one distribution share one vector random variable, ``prior_block[<dist>]``
+    (elementwise parameters, in the order given), and each named parameter is a
+    ``pm.Deterministic`` of its element, so the posterior keeps the names. The log density is
+    the same sum of the same terms as with one scalar variable per prior; the compiled
+    program is a few vector operations instead of dozens of scalar ones (each TruncatedNormal
+    with its interval transform alone is about 100 PyTensor nodes): measured on the default
+    housefly model (30 values), one JAX log density and gradient 100 -> 38 us and numpyro's
+    4 x (1000 + 1000) about 27 -> 15 s (BENCHMARKS.md). :func:`drop_blocks` takes the vector
+    variables out of a posterior."""
+    groups: dict[str, list[str]] = {}
+    for name, prior in priors.items():
+        groups.setdefault(prior.dist, []).append(name)
+    out = {}
+    for dist, names in groups.items():
+        params = {k: np.array([priors[n].params[k] for n in names]) for k in _DISTS[dist]}
+        block = _build_dist(dist, f"{BLOCK_PREFIX}[{dist}]", params, pm, len(names))
+        for i, name in enumerate(names):
+            out[name] = pm.Deterministic(name, block[i])
+    return out
+
+
+def drop_blocks(posterior):
+    """A posterior (``xarray.Dataset``) without :func:`build_priors`' vector variables and
+    their dimensions: the named parameters alone, as with one variable per prior."""
+    blocks = [v for v in posterior.data_vars if str(v).startswith(BLOCK_PREFIX + "[")]
+    dims = {d for v in blocks for d in posterior[v].dims} - {"chain", "draw"}
+    return posterior.drop_vars(blocks).drop_dims(list(dims), errors="ignore")
 
 
 #: harmonics k of the flexible family (a subset of ubet.coefficients.HARMONICS)

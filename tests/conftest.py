@@ -124,8 +124,7 @@ DICKINSON_PARAMS = dict(
 
 
 def scipy_prior(p):
-    """The scipy.stats distribution of a :class:`calib.priors.Prior` (normal or truncated normal:
-    the priors the recovery tests draw truths from)."""
+    """The scipy.stats distribution of a :class:`calib.priors.Prior`."""
     from scipy import stats
 
     q = p.params
@@ -134,4 +133,12 @@ def scipy_prior(p):
     if p.dist == "truncated_normal":
         a, b = (q["lower"] - q["mu"]) / q["sigma"], (q["upper"] - q["mu"]) / q["sigma"]
         return stats.truncnorm(a, b, loc=q["mu"], scale=q["sigma"])
+    if p.dist == "lognormal":
+        return stats.lognorm(q["sigma"], scale=np.exp(q["mu"]))
+    if p.dist == "halfnormal":
+        return stats.halfnorm(scale=q["sigma"])
+    if p.dist == "beta":
+        return stats.beta(q["alpha"], q["beta"])
+    if p.dist == "uniform":
+        return stats.uniform(q["lower"], q["upper"] - q["lower"])
     raise AssertionError(p.dist)

@@ -485,6 +485,51 @@ def test_flexible_family_and_term_library_are_the_physics():
         assert np.max(np.abs(mu0[ch] - direct0[ch])) <= 1e-12 * np.max(np.abs(direct0[ch]))
 
 
+def test_grouped_priors_are_the_scalar_priors():
+    """build_priors' one vector variable per distribution: its log density is the sum of the
+    priors' densities (scipy) at the named parameters' values, and, Jacobians included, that
+    of one float64 scalar variable per prior; each named parameter is its element."""
+    from calib.compat import pm
+    from calib.priors import BLOCK_PREFIX, _build_dist, build_priors
+
+    priors = {
+        "a": Prior("normal", {"mu": 0.5, "sigma": 2.0}),
+        "b": Prior("truncated_normal", {"mu": 1.0, "sigma": 2.0, "lower": 0.0, "upper": 10.0}),
+        "c": Prior("lognormal", {"mu": -1.0, "sigma": 0.5}),
+        "d": Prior("halfnormal", {"sigma": 1.5}),
+        "e": Prior("beta", {"alpha": 8.0, "beta": 1.0}),
+        "f": Prior("uniform", {"lower": -1.0, "upper": 3.0}),
+        "g": Prior("normal", {"mu": -2.0, "sigma": 0.3}),
+        "h": Prior("truncated_normal", {"mu": 0.0, "sigma": 1.0, "lower": -1.0, "upper": 1.0}),
+    }
+    with pm.Model() as grouped:
+        built = build_priors(priors, pm)
+    with pm.Model() as scalar:  # float64 parameters (Python floats become float32 constants)
+        for name, p in priors.items():
+            _build_dist(p.dist, name, {k: np.float64(v) for k, v in p.params.items()}, pm, None)
+    assert len(grouped.free_RVs) == 6 and len(scalar.free_RVs) == 8
+    rng = np.random.default_rng(4)
+    point = {k: rng.normal(size=np.shape(v)) for k, v in grouped.initial_point().items()}
+    outs = grouped.replace_rvs_by_values([built[n] for n in priors])
+    values = grouped.compile_fn(outs, inputs=grouped.value_vars)(point)
+    density = sum(float(scipy_prior(p).logpdf(v)) for p, v in zip(priors.values(), values))
+    # PyMC's truncated-normal normaliser differs from scipy's in the ninth digit
+    assert grouped.compile_logp(jacobian=False)(point) == pytest.approx(density, rel=1e-9)
+    order = {}
+    for name, p in priors.items():
+        order.setdefault(p.dist, []).append(name)
+    spoint = {}
+    for key, v in point.items():
+        dist, suffix = key[len(BLOCK_PREFIX) + 1 :].split("]")
+        for i, name in enumerate(order[dist]):
+            spoint[name + suffix] = v[i]
+    assert set(spoint) == set(scalar.initial_point())
+    assert grouped.compile_logp()(point) == pytest.approx(scalar.compile_logp()(spoint), rel=1e-12)
+    outs = scalar.replace_rvs_by_values([scalar[n] for n in priors])
+    direct = scalar.compile_fn(outs, inputs=scalar.value_vars)(spoint)
+    np.testing.assert_allclose(values, direct, rtol=1e-14)
+
+
 def test_periodic_likelihood_is_the_gaussian_process_density():
     """The analytic periodic-discrepancy log-likelihood equals the multivariate normal density
     with covariance Phi S Phi^T + sigma^2 I, and its pointwise terms sum to it."""
@@ -500,14 +545,9 @@ def test_periodic_likelihood_is_the_gaussian_process_density():
     r = np.random.default_rng(3).normal(size=n)
     vals = {"sigma": 0.3, "tau": 0.7, "decay": 1.3}
     with pm.Model() as model:
-        lik.add_likelihood(pm, "periodic", "c", pt.as_tensor_variable(r), basis)
-    point = {
-        "sigma[c]_log__": np.log(vals["sigma"]),
-        "tau[c]_log__": np.log(vals["tau"]),
-        "decay[c]_interval__": np.log(vals["decay"] / (4.0 - vals["decay"])),
-    }
-    (graph,) = model.replace_rvs_by_values([model.potentials[0]])
-    pot = model.compile_fn(graph, inputs=model.value_vars, on_unused_input="ignore")(point)
+        noise = {k: pt.as_tensor_variable(v) for k, v in vals.items()}
+        lik.add_likelihood(pm, "periodic", "c", pt.as_tensor_variable(r), noise, basis)
+    pot = model.potentials[0].eval()
     K, k0 = basis.n_harmonics, lik.K_MIN
     phi = lik.fourier(phase, K, k0)
     s2 = (vals["tau"] * np.repeat(np.arange(k0, K + 1), 2) ** -vals["decay"]) ** 2
