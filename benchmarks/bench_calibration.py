@@ -3,8 +3,8 @@ housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the default 
 (flexible curves, the term library, periodic discrepancy); including model building and
 compilation.
 
-    python benchmarks/bench_calibration.py [--repeat 3] [--backend pymc|numpyro|pymc-numba|nutpie]
-        [--cores 2] [--json FILE]
+    python benchmarks/bench_calibration.py [--repeat 3]
+        [--backend pymc|numpyro|pymc-numba|nutpie|logp] [--cores 2] [--json FILE]
 
 ``pymc`` (the default here): ``fit`` with ``sampler="pymc"``, PyMC's NUTS on 2 cores with
 PyTensor's C backend, timed through ``fit`` (so post-processing included). ``numpyro``: ``fit``
@@ -12,7 +12,11 @@ with ``sampler="numpyro"`` (numpyro's NUTS in XLA, what the default ``sampler="a
 this job where jax and numpyro are installed; ``--cores 1`` vectorises the 4 chains on one
 thread), with its compile time apart: PyTensor's graph to JAX (``get_jaxified_logp`` and
 ``get_jaxified_graph``) plus jax's tracing, lowering and XLA compilation (``jax.monitoring``'s
-compile events), and numpyro's own run (``sampling_time``: its XLA compile and the sampling).
+compile events), and numpyro's own run (``sampling_time``: its XLA compile and the sampling);
+a second table splits the fit into its phases (imports, model build, PyTensor to JAX, PyMC's
+jittered initial points, numpyro's run, the deterministics' post-processing, ``_finish``).
+``logp``: no sampling; the cost of one log density and gradient of the same model, PyTensor's
+C function as PyMC's sampler calls it and JAX's inside a jitted loop as numpyro's runs it.
 ``pymc-numba``: the same sampler
 with every PyTensor function compiled by numba (``PYTENSOR_FLAGS=mode=NUMBA``). ``nutpie``:
 nutpie's NUTS (Rust) on the numba-compiled log density, 2 cores, seed i; sampling only, no
@@ -39,8 +43,10 @@ import tempfile
 
 SETUP = r"""
 import json, time
-import arviz as az
 t0 = time.perf_counter()
+import arviz as az
+import calib.compat
+t0_import = time.perf_counter() - t0
 from calib.model import CalibrationSpec, build, fit
 from calib.priors import LIBRARY_TERMS
 import ubet.io.refcases as refcases
@@ -90,6 +96,20 @@ def timed(f):  # get_jaxified_logp calls get_jaxified_graph: the outer call coun
     return run
 pj.get_jaxified_logp = timed(pj.get_jaxified_logp)
 pj.get_jaxified_graph = timed(pj.get_jaxified_graph)
+import calib.model as cm
+phase_s = {}
+def phase(name, f):  # wall time of one step of the fit
+    def run(*a, **k):
+        t = time.perf_counter()
+        try:
+            return f(*a, **k)
+        finally:
+            phase_s[name] = phase_s.get(name, 0.0) + time.perf_counter() - t
+    return run
+pj._get_batched_jittered_initial_points = phase("init", pj._get_batched_jittered_initial_points)
+pj._postprocess_samples = phase("postprocess", pj._postprocess_samples)
+cm.build = phase("build", cm.build)
+cm._finish = phase("finish", cm._finish)
 def on_event(event, seconds, **kw):
     if event.startswith("/jax/core/compile/"):
         compile_s["jax"] += seconds
@@ -101,6 +121,7 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "compile_s": compile_s["jaxify"] + compile_s["jax"],
                   "jaxify_s": compile_s["jaxify"], "jax_compile_s": compile_s["jax"],
                   "numpyro_run_s": idata.posterior.attrs["sampling_time"],
+                  "import_s": t0_import, "phases_s": phase_s,
                   "divergences": d["divergences"], "rhat_max": d["rhat_max"],
                   "ess_bulk_min": d["ess_bulk_min"],
                   "mean_leapfrog": float(idata.sample_stats["n_steps"].mean()),
@@ -108,6 +129,43 @@ print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
                   "sds": {k: float(idata.posterior[k].std()) for k in spec.free},
                   "mcse": {k: float(v) for k, v in
                            az.mcse(idata, var_names=spec.free).items()}}))
+"""
+)
+
+LOGP = (
+    SETUP
+    + r"""
+import numpy as np
+from calib.compat import require_sampler
+require_sampler("numpyro")
+import jax
+import jax.numpy as jnp
+from pymc.blocking import DictToArrayBijection
+from pymc.sampling.jax import get_jaxified_logp
+model = build(spec)
+point = model.initial_point()
+fn = model.logp_dlogp_function(ravel_inputs=True)
+fn.trust_input = True
+x = DictToArrayBijection.map(point).data
+def per_call(f, n=2000):
+    f()
+    t = time.perf_counter()
+    for _ in range(n):
+        f()
+    return (time.perf_counter() - t) / n
+pytensor_s = per_call(lambda: fn([x], extra_vars={}))
+logp = get_jaxified_logp(model, negative_logp=False)
+xs = [jnp.asarray(point[v.name]) for v in model.value_vars]
+grad = jax.value_and_grad(logp)
+def loop(xs):  # as inside the sampler: no Python between the calls
+    def step(i, c):
+        return [a + 1e-12 * b for a, b in zip(c, grad(c)[1])]
+    return jax.lax.fori_loop(0, 2000, step, xs)
+loop = jax.jit(loop)
+jax.block_until_ready(loop(xs))
+jax_s = per_call(lambda: jax.block_until_ready(loop(xs)), 5) / 2000
+print(json.dumps({"n_values": int(x.size), "n_variables": len(model.value_vars),
+                  "pytensor_us": 1e6 * pytensor_s, "jax_us": 1e6 * jax_s}))
 """
 )
 
@@ -134,7 +192,11 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument(
-        "--backend", choices=("pymc", "numpyro", "pymc-numba", "nutpie"), default="pymc"
+        "--backend",
+        choices=("pymc", "numpyro", "pymc-numba", "nutpie", "logp"),
+        default="pymc",
+        help="logp: no sampling, the cost of one log density and gradient (PyTensor's C "
+        "function called from Python; JAX's inside a jitted loop, as in numpyro's sampler)",
     )
     parser.add_argument(
         "--cores",
@@ -156,7 +218,7 @@ def main():
     if args.backend == "pymc-numba":
         flags = env.get("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distributor")
         env["PYTENSOR_FLAGS"] = f"{flags},mode=NUMBA"
-    child = {"nutpie": NUTPIE, "numpyro": NUMPYRO}.get(args.backend, PYMC)
+    child = {"nutpie": NUTPIE, "numpyro": NUMPYRO, "logp": LOGP}.get(args.backend, PYMC)
     rows = []
     for i in range(args.repeat):
         if args.cold_jax_cache:
@@ -173,6 +235,15 @@ def main():
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"backend": args.backend, "runs": rows}, f, indent=1)
+    if args.backend == "logp":
+        print("| run | values | variables | PyTensor C [us] | JAX, in a jitted loop [us] |")
+        print("|---|---|---|---|---|")
+        for i, r in enumerate(rows):
+            print(
+                f"| {i} | {r['n_values']} | {r['n_variables']} | {r['pytensor_us']:.0f} | "
+                f"{r['jax_us']:.0f} |"
+            )
+        return
     print(f"backend {args.backend}, cores {args.cores}\n")
     print(
         "| run | total [s] | of which fit [s] | of which compile [s] | divergences | R-hat max | "
@@ -186,6 +257,19 @@ def main():
             f"{r['rhat_max']:.3f} | {r['ess_bulk_min']:.0f} | {r['mean_leapfrog']:.1f} |"
         )
     print(f"\nmedian total: {statistics.median(r['total_s'] for r in rows):.1f} s")
+    if args.backend == "numpyro":
+        print(
+            "\n| run | imports [s] | model build [s] | to JAX [s] | initial points [s] | "
+            "numpyro run [s] | post-processing [s] | finish [s] |"
+        )
+        print("|---|---|---|---|---|---|---|---|")
+        for i, r in enumerate(rows):
+            p = r["phases_s"]
+            print(
+                f"| {i} | {r['import_s']:.1f} | {p.get('build', 0):.1f} | {r['jaxify_s']:.1f} | "
+                f"{p.get('init', 0):.1f} | {r['numpyro_run_s']:.1f} | "
+                f"{p.get('postprocess', 0):.1f} | {p.get('finish', 0):.1f} |"
+            )
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from calib.model import (  # noqa: E402
     build,
     mean_model,
 )
+from calib.priors import Prior  # noqa: E402
 
 
 def test_cycle_mean_observations_are_the_means_with_relative_sd():
@@ -55,7 +56,7 @@ def _map_mean(case, means):
     with build(spec):
         point = pm.find_MAP(progressbar=False, seed=0)
     params = {k: float(point[k]) for k in spec.priors if k in point}
-    params.update({k: v for k, v in spec.priors.items() if not hasattr(v, "build")})
+    params.update({k: v for k, v in spec.priors.items() if not isinstance(v, Prior)})
     return float(np.mean(mean_model(case.responses, params, "dickinson")["Fz"]))
 
 
