@@ -138,6 +138,7 @@ LOGP = (
 import numpy as np
 from calib.compat import require_sampler
 require_sampler("numpyro")
+run = %d  # one process per run, as for the fits
 import jax
 import jax.numpy as jnp
 from pymc.blocking import DictToArrayBijection

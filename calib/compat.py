@@ -96,6 +96,43 @@ def _persistent_jax_cache(jax):
         jax.config.update("jax_compilation_cache_dir", path)
 
 
+class _jitted_jax_logp:
+    """While active, PyMC's JAX log density is jitted where it is called on values:
+    ``sample_jax_nuts`` checks each chain's jittered initial point with the *un-jitted*
+    function, which JAX then runs primitive by primitive, compiling each one (about 90 small
+    XLA programs, 4-5 s for the default model; measured). Jitted, that check is one compile
+    of the whole function (cached on disk with the rest, ``_persistent_jax_cache``). Where
+    the function is traced (numpyro's sampler) it is the original, so the sampler's program
+    and draws are unchanged (a nested jit there measured slower). PyMC 5.x's module attribute
+    ``get_jaxified_logp``, which ``sample_jax_nuts`` looks up, is wrapped and restored on
+    exit."""
+
+    def __init__(self, pmjax):
+        self.pmjax = pmjax
+
+    def __enter__(self):
+        import jax
+
+        self.original = original = self.pmjax.get_jaxified_logp
+
+        def jitted(*args, **kwargs):
+            logp = original(*args, **kwargs)
+            compiled = jax.jit(logp)
+
+            def either(inputs):
+                traced = any(isinstance(v, jax.core.Tracer) for v in jax.tree.leaves(inputs))
+                return logp(inputs) if traced else compiled(inputs)
+
+            return either
+
+        self.pmjax.get_jaxified_logp = jitted
+        return self
+
+    def __exit__(self, *exc):
+        self.pmjax.get_jaxified_logp = self.original
+        return False
+
+
 def sample(
     model,
     *,
@@ -141,14 +178,15 @@ def sample(
         # what pm.sample(nuts_sampler="numpyro") runs, called directly: pm.sample first
         # assigns PyMC's own step methods, which builds PyTensor's gradient of the model
         # (seconds) that numpyro never uses (it differentiates the JAX log density itself)
-        from pymc.sampling.jax import sample_numpyro_nuts
+        import pymc.sampling.jax as pmjax
 
-        idata = sample_numpyro_nuts(
-            **common,
-            model=model,
-            chain_method="parallel" if cores > 1 and chains > 1 else "vectorized",
-            nuts_kwargs={"dense_mass": True, "max_tree_depth": NUMPYRO_MAX_TREE_DEPTH},
-        )
+        with _jitted_jax_logp(pmjax):
+            idata = pmjax.sample_numpyro_nuts(
+                **common,
+                model=model,
+                chain_method="parallel" if cores > 1 and chains > 1 else "vectorized",
+                nuts_kwargs={"dense_mass": True, "max_tree_depth": NUMPYRO_MAX_TREE_DEPTH},
+            )
         steps = idata.sample_stats["n_steps"]
         idata.sample_stats["reached_max_treedepth"] = steps >= 2**NUMPYRO_MAX_TREE_DEPTH - 1
         return idata
