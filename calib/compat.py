@@ -94,6 +94,10 @@ def _persistent_jax_cache(jax):
         path = os.path.join(base, "ubet", "jax")
     if path:
         jax.config.update("jax_compilation_cache_dir", path)
+        # every program, not only those that took over a second to compile (JAX's default):
+        # the initial-point check and the post-processing are compiled anew in every
+        # process otherwise, about 1 s together (measured)
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
 
 
 class _jitted_jax_logp:
