@@ -13,6 +13,8 @@ chains = 4
 cores = 2
 target_accept = 0.95
 sampler = "auto"         # numpyro if installed and >= 4000 draws, else PyMC; or "pymc", "numpyro"
+hold_means = 0.02        # each channel's observed cycle mean observed once more, sd 2% of
+                         # itself (channels with |mean| > 0.2 RMS); 0: off
 
 [[case]]                 # one or more; coefficients are shared by all cases
 name = "housefly"
@@ -32,7 +34,7 @@ wing_file = "wing_outline.csv"               # wing-shape ini or outline CSV ins
 grid = "start"           # t = k + i/n_time ("mid": k + (i + 1/2)/n_time)
 channels = ["Fx", "Fy", "Fz"]   # Fx Fy Fz Mx My Mz (about the pivot) P L D M_xi
 n_time = 200             # model time steps per wingbeat
-cycle_means = { Fz = [1.24, 0.05] }   # optional extra likelihood: mean and sd of a cycle mean
+cycle_means = { Fz = [1.24, 0.05] }   # optional: a cycle mean and its sd, instead of the held one
 
 [[case]]                 # or your own data: a case file and a CSV time history
 name = "my_wing"
@@ -67,7 +69,7 @@ from ubet.io import read_toml
 from ubet.io.tables import default_of, given, key, parse
 from ubet.rigid import RigidCase
 
-from .likelihood import KINDS
+from .likelihood import CYCLE_MEAN_REL_SD, KINDS, cycle_mean_observations
 from .model import SAMPLERS, CalibrationCase, CalibrationError, CalibrationSpec
 from .priors import FAMILIES, LIBRARY_TERMS, PriorError, priors_from_toml
 
@@ -99,6 +101,12 @@ class CalibrationTable:
     cores: int = key(_spec("cores"), low=1, high=1024)
     target_accept: float = _spec("target_accept")
     sampler: str = key(_spec("sampler"), choices=SAMPLERS)
+    hold_means: float = key(
+        CYCLE_MEAN_REL_SD,
+        low=0.0,
+        high=1.0,
+        doc="relative sd of each channel's held cycle mean (0: none)",
+    )
 
     def __post_init__(self):
         if not 0.0 < self.target_accept < 1.0:
@@ -202,7 +210,7 @@ def load_config(path) -> CalibrationSpec:
         cal = cfg.calibration
         priors = priors_from_toml(cfg.priors, cal.family, cal.terms)
         asked = "terms" in data.get("calibration", {}) or "skin_friction" in cfg.priors
-        cases, terms = _cases(cfg.case, cal.family, path.parent, cal.terms, asked)
+        cases, terms = _cases(cfg.case, cal.family, path.parent, cal.terms, asked, cal.hold_means)
         if terms != cal.terms:
             priors = priors_from_toml(cfg.priors, cal.family, terms)
         return CalibrationSpec(
@@ -224,18 +232,40 @@ def load_config(path) -> CalibrationSpec:
         raise type(err)(f"{path}: {err}") from None
 
 
-def _cases(tables, family, base, terms, asked):
+def _cases(tables, family, base, terms, asked, hold_means):
     """``(cases, terms)``: the ``[[case]]`` tables with ``terms``, or, where a case gives no
     viscosity and the skin friction was not ``asked`` for by name (the default library), with
     ``terms`` less the skin friction, each case's notes saying why; asked for, that is an
     error."""
     try:
-        return tuple(case_from_table(t, family, base, terms) for t in tables), terms
+        return tuple(
+            case_from_table(t, family, base, terms, None, hold_means) for t in tables
+        ), terms
     except NoViscosityError as err:
         if asked:
             raise CalibrationError(str(err)) from None
         terms = tuple(t for t in terms if t != "skin_friction")
-        return tuple(case_from_table(t, family, base, terms, note=str(err)) for t in tables), terms
+        cases = tuple(case_from_table(t, family, base, terms, str(err), hold_means) for t in tables)
+        return cases, terms
+
+
+def _held_means(observed, explicit, hold_means, notes):
+    """The case's cycle-mean observations: each channel's own observed cycle mean with sd
+    ``hold_means`` times its magnitude (:func:`calib.likelihood.cycle_mean_observations`;
+    none for 0), where the table gives none of its own (``explicit``); a line for the notes."""
+    held = {}
+    if hold_means > 0:
+        held = {
+            ch: v
+            for ch, v in cycle_mean_observations(observed, hold_means).items()
+            if ch not in explicit
+        }
+    if held:
+        notes.append(
+            f"cycle means of {', '.join(held)} held to {100 * hold_means:g}% of themselves "
+            "(an extra observation each; hold_means = 0 leaves them to the discrepancy model)"
+        )
+    return {**held, **explicit}
 
 
 class NoViscosityError(CalibrationError):
@@ -252,18 +282,24 @@ def _check_viscosity(name, viscosity, terms):
 
 
 def case_from_table(
-    table: dict, family: str, base: Path, terms=tuple(LIBRARY_TERMS), note=None
+    table: dict,
+    family: str,
+    base: Path,
+    terms=tuple(LIBRARY_TERMS),
+    note=None,
+    hold_means=CYCLE_MEAN_REL_SD,
 ) -> CalibrationCase:
     """One ``[[case]]`` table (schema: :class:`CaseTable`) as a
     :class:`~calib.model.CalibrationCase`; paths are relative to ``base``. Raises
     :class:`NoViscosityError` where ``terms`` hold the skin friction and the case gives no
-    viscosity; ``note``: a line for the case's provenance notes (why a term was left out)."""
+    viscosity; ``note``: a line for the case's provenance notes (why a term was left out);
+    ``hold_means``: the relative sd of each channel's held cycle mean (0: none)."""
     c = parse(CaseTable, table, "[[case]]", CalibrationError)
     name, channels = c.name, list(c.channels)
     means = dict(c.cycle_means)
     notes = [] if note is None else [note]
     if c.case_file is not None:
-        return _user_case(c, family, base, means, terms, notes)
+        return _user_case(c, family, base, means, terms, notes, hold_means)
     from ubet.errors import CFDDataError
     from ubet.io.refcases import ALL, DEFAULT_REFDATA
     from ubet.io.runs import REFERENCE_RUNS, run_case
@@ -309,14 +345,18 @@ def case_from_table(
             f"{', '.join(missing)}; available: {', '.join(ref.reference)}"
         )
     run = _select(ref.model, channels)
+    observed = {ch: ref.reference[ch] for ch in channels}
+    notes = list(ref.notes) + notes
+    means = _held_means(observed, means, hold_means, notes)
     return CalibrationCase.from_run(
         name,
         run,
         ref.t,
-        {ch: ref.reference[ch] for ch in channels},
+        observed,
         {ch: ref.units[ch] for ch in channels},
         family,
-        provenance={**origin, "notes": list(ref.notes) + notes, **ref.provenance},
+        # the notes last: the run's own provenance has a shorter "notes" of the folder alone
+        provenance={**origin, **ref.provenance, "notes": notes},
         cycle_means=means,
         terms=terms,
     )
@@ -330,7 +370,7 @@ def _select(model, channels):
     return run
 
 
-def _user_case(c: CaseTable, family, base, means, terms, notes):
+def _user_case(c: CaseTable, family, base, means, terms, notes, hold_means):
     import dataclasses
 
     from ubet.io import load_case
@@ -382,6 +422,7 @@ def _user_case(c: CaseTable, family, base, means, terms, notes):
         one.resample(t + cycle / f, method="cubic", periodic=periodic) if one.time.size > 3 else one
     )
     observed = {ch: one.channel(ch) for ch in channels}
+    means = _held_means(observed, means, hold_means, notes)
     run = (
         rigid_run(
             case.motion,
@@ -417,7 +458,8 @@ def _user_case(c: CaseTable, family, base, means, terms, notes):
 
 def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
     """The default calibration of one run folder (``ubet calibrate --run``): the default
-    family, likelihood, terms and priors, the channels given (default Fx, Fy, Fz)."""
+    family, likelihood, terms, priors and held cycle means, the channels given (default Fx,
+    Fy, Fz)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
@@ -428,5 +470,7 @@ def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
     }
     if cycle is not None:
         table["cycle"] = cycle
-    cases, terms = _cases([table], "fourier", Path.cwd(), tuple(LIBRARY_TERMS), asked=False)
+    cases, terms = _cases(
+        [table], "fourier", Path.cwd(), tuple(LIBRARY_TERMS), False, CYCLE_MEAN_REL_SD
+    )
     return CalibrationSpec(cases, terms=terms)

@@ -397,7 +397,7 @@ BASE_CONFIG = {
 }
 
 
-def _stub_case(table, family, base, terms=()):
+def _stub_case(table, family, base, terms=(), note=None, hold_means=0.0):
     """case_from_table without reading anything: parse-only fuzzing of the [calibration]
     values (the [[case]] reader has its own tests)."""
     from types import SimpleNamespace

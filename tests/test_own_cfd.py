@@ -166,6 +166,40 @@ def test_config_run_equals_the_bundled_reference(refdata, tmp_path):
     assert mine.provenance["run"].endswith("run")
 
 
+def test_the_default_calibration_holds_each_cycle_mean(refdata, tmp_path):
+    """By default each channel whose |mean| > 0.2 RMS gets its observed cycle mean as an
+    extra observation with sd 2% of itself (calib.likelihood.cycle_mean_observations), said
+    in the case's notes; a case's own cycle_means win; hold_means = 0 holds none; the same
+    for `ubet calibrate --run` (spec_for_run)."""
+    from calib import likelihood as lik
+    from calib.config import load_config, spec_for_run
+    from calib.model import CalibrationError
+
+    solver_layout(HOUSEFLY, tmp_path / "run")
+    cfg = tmp_path / "cal.toml"
+    body = '[[case]]\nname = "mine"\nrun = "run"\nchannels = ["Fx", "Fy", "Fz"]\n'
+    cfg.write_text(body)
+    (case,) = load_config(cfg).cases
+    expected = lik.cycle_mean_observations(case.observed, 0.02)
+    assert set(expected) == {"Fx", "Fy", "Fz"}  # every channel's mean is > 0.2 RMS here
+    assert case.cycle_means == expected
+    for ch, (mean, sd) in case.cycle_means.items():
+        assert mean == pytest.approx(float(np.mean(case.observed[ch])), rel=1e-12)
+        assert sd == pytest.approx(0.02 * abs(mean), rel=1e-12)
+    assert any("held to 2%" in n for n in case.provenance["notes"])
+    assert spec_for_run(tmp_path / "run").cases[0].cycle_means == expected
+    cfg.write_text(body + "cycle_means = { Fz = [1.5, 0.1] }\n")
+    (case,) = load_config(cfg).cases
+    assert case.cycle_means["Fz"] == (1.5, 0.1) and case.cycle_means["Fx"] == expected["Fx"]
+    cfg.write_text("[calibration]\nhold_means = 0\n\n" + body)
+    (case,) = load_config(cfg).cases
+    assert case.cycle_means == {}
+    assert not any("held" in n for n in case.provenance["notes"])
+    cfg.write_text("[calibration]\nhold_means = -0.1\n\n" + body)
+    with pytest.raises(CalibrationError, match="hold_means"):
+        load_config(cfg)
+
+
 @pytest.mark.parametrize(
     "body, match",
     [

@@ -16,8 +16,9 @@ sys.path, so the installed copy of ubet and calib would be imported).
 
 Prints Markdown tables (VALIDATION.md section 7) and writes accuracy.json to --out. With
 --compare it also fits the i.i.d., AR(1) and periodic likelihoods and the paper's term set and
-scores each on the wingbeat it was not fitted on. With --hold-means the default fits also
-observe each channel's cycle mean (:func:`calib.likelihood.cycle_mean_observations`).
+scores each on the wingbeat it was not fitted on (those fits hold no cycle means). The
+default fits hold each channel's cycle mean, as a configuration file does by default
+(:func:`calib.likelihood.cycle_mean_observations`; --hold-means 0: none).
 """
 
 from __future__ import annotations
@@ -130,12 +131,13 @@ def main():
     parser.add_argument(
         "--hold-means",
         type=float,
-        default=None,
+        default=lik.CYCLE_MEAN_REL_SD,
         metavar="REL_SD",
-        help="add each fitted channel's observed cycle mean as an observation "
-        "with sd REL_SD x |mean| (channels with |mean| > 0.2 RMS; "
-        f"{lik.CYCLE_MEAN_REL_SD:g} is the CFD's wingbeat-to-wingbeat "
-        "scatter); only the default fits, not --moments or --compare",
+        help="each fitted channel's observed cycle mean as an observation of its own "
+        "with sd REL_SD x |mean| (channels with |mean| > 0.2 RMS; the default, "
+        f"{lik.CYCLE_MEAN_REL_SD:g}, is the configuration files' default and the CFD's "
+        "wingbeat-to-wingbeat scatter; 0: none); the default fits only, not --moments "
+        "or --compare",
     )
     parser.add_argument(
         "--insects",
@@ -157,6 +159,8 @@ def main():
         "moments, aerodynamic power and the feather moment",
     )
     args = parser.parse_args()
+    if args.hold_means == 0:
+        args.hold_means = None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     terms = tuple(LIBRARY_TERMS)
