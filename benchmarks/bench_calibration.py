@@ -1,7 +1,7 @@
 """Wall time of one calibration: 4 chains x 1000 tuning + 1000 draws, one case (WABBIT
 housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the default model
-(flexible curves, the term library, periodic discrepancy); including model building and
-compilation.
+(flexible curves, the term library, periodic discrepancy, the cycle means held; until session
+10's held-means default the benchmark held none); including model building and compilation.
 
     python benchmarks/bench_calibration.py [--repeat 3]
         [--backend pymc|numpyro|pymc-numba|nutpie|logp] [--cores 2] [--json FILE]
@@ -51,7 +51,9 @@ from calib.model import CalibrationSpec, build, fit
 from calib.priors import LIBRARY_TERMS
 import ubet.io.refcases as refcases
 from validation.accuracy import case as calib_case
-case = calib_case("housefly", 1, refcases.DEFAULT_REFDATA, "fourier", tuple(LIBRARY_TERMS))
+from calib.likelihood import CYCLE_MEAN_REL_SD  # the default: cycle means held
+case = calib_case("housefly", 1, refcases.DEFAULT_REFDATA, "fourier", tuple(LIBRARY_TERMS),
+                  hold_means=CYCLE_MEAN_REL_SD)
 spec = CalibrationSpec((case,), draws=1000, tune=1000, chains=4, cores=CORES)
 t1 = time.perf_counter()
 """
