@@ -17,10 +17,12 @@ the covariance has eigenvalues ``|phi_j|^2 s_j^2 + sigma^2`` on the basis and ``
 
 ``ar1``: stationary AR(1) residual with lag-one correlation rho; ``iid``: white noise.
 
-Optionally (:func:`cycle_mean_observations`) each channel's observed cycle mean enters once more
-as its own observation, ``mean(mu) ~ N(mean(y), (r |mean(y)|)^2)``, through
+By default (a configuration file's ``hold_means``, :func:`cycle_mean_observations`) each
+channel's observed cycle mean enters once more as its own observation,
+``mean(mu) ~ N(mean(y), (r |mean(y)|)^2)``, through
 :attr:`calib.model.CalibrationCase.cycle_means`: the mean is then held to about r of itself
-whatever the discrepancy model, at the price of the shape where the physics cannot match both.
+whatever the discrepancy model, at the price of the shape where the physics cannot match both
+(small with the default terms: VALIDATION.md section 7).
 """
 
 from __future__ import annotations
