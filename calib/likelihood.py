@@ -150,7 +150,9 @@ def noise_priors(kind) -> dict:
             "truncated_normal", {"mu": 1.0, "sigma": 0.5, "lower": 0.0, "upper": 4.0}
         )
     elif kind == "ar1":
-        out["rho"] = NOISE["rho"]
+        rho = NOISE["rho"]
+        assert isinstance(rho, Prior)  # NOISE also holds the sigma prior's description
+        out["rho"] = rho
     return out
 
 
