@@ -17,7 +17,8 @@ sys.path, so the installed copy of ubet and calib would be imported).
 Prints Markdown tables (VALIDATION.md section 7) and writes accuracy.json to --out. With
 --compare it also fits the i.i.d., AR(1) and periodic likelihoods and the paper's term set and
 scores each on the wingbeat it was not fitted on (those fits hold no cycle means). The
-default fits hold each channel's cycle mean, as a configuration file does by default
+default and --moments fits hold each channel's cycle mean, as a configuration file does by
+default
 (:func:`calib.likelihood.cycle_mean_observations`; --hold-means 0: none).
 """
 
@@ -136,8 +137,8 @@ def main():
         help="each fitted channel's observed cycle mean as an observation of its own "
         "with sd REL_SD x |mean| (channels with |mean| > 0.2 RMS; the default, "
         f"{lik.CYCLE_MEAN_REL_SD:g}, is the configuration files' default and the CFD's "
-        "wingbeat-to-wingbeat scatter; 0: none); the default fits only, not --moments "
-        "or --compare",
+        "wingbeat-to-wingbeat scatter; 0: none); the default and --moments fits, not "
+        "--compare",
     )
     parser.add_argument(
         "--insects",
@@ -206,7 +207,9 @@ def main():
         fit_ch = CHANNELS + ("Mx", "My", "Mz")
         all_ch = fit_ch + ("P", "M_xi")
         for insect in BUILD:
-            fitted = case(insect, FIT[insect], args.refdata, args.family, terms, fit_ch)
+            fitted = case(
+                insect, FIT[insect], args.refdata, args.family, terms, fit_ch, args.hold_means
+            )
             spec = CalibrationSpec(
                 (fitted,),
                 family=args.family,
