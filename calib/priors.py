@@ -134,9 +134,10 @@ def build_priors(priors: dict, pm) -> dict:
     the same sum of the same terms as with one scalar variable per prior; the compiled
     program is a few vector operations instead of dozens of scalar ones (each TruncatedNormal
     with its interval transform alone is about 100 PyTensor nodes): measured on the default
-    housefly model (30 values), one JAX log density and gradient 100 -> 38 us and numpyro's
-    4 x (1000 + 1000) about 27 -> 15 s (BENCHMARKS.md). :func:`drop_blocks` takes the vector
-    variables out of a posterior."""
+    housefly model (30 values), one JAX log density and gradient 125 -> 40-56 us, and with
+    the jitted initial points (:mod:`calib.compat`) the whole 4 x (1000 + 1000) fit 43 -> 23 s
+    (BENCHMARKS.md, session 10). :func:`drop_blocks` takes the vector variables out of a
+    posterior."""
     groups: dict[str, list[str]] = {}
     for name, prior in priors.items():
         groups.setdefault(prior.dist, []).append(name)
