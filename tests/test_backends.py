@@ -333,3 +333,39 @@ def test_skin_friction_on_every_backend(setup):
     sym = pt.dscalar("c_f")
     fn = pytensor.function([sym], list(loads(st, el, co=base.replace(skin_friction=sym))))
     np.testing.assert_allclose(np.stack(fn(0.8)), ref, rtol=0, atol=1e-12 * scale)
+
+
+def test_skipped_zero_terms_equal_the_computed_terms(setup):
+    """A term whose coefficients are exactly 0.0 is skipped (the unit responses of a
+    calibration: one term on, every other 0.0); the skip changes no load. Every unit-response
+    coefficient set of the default library, on NumPy (skipped) against torch with the zeros as
+    tensors (every term computed), to 1e-12 of the loads' scale (at least the default loads');
+    induced velocity off, as fitted (with C_L = C_D = 0, Eq. (1) has no unique root)."""
+    torch = pytest.importorskip("torch")
+
+    from calib.model import ZERO, terms_for
+    from calib.priors import LIBRARY_TERMS
+    from ubet.simulate import _on_torch
+
+    st, el, _, psi_f, default = setup
+    tstate = _on_torch(st, el)
+    floor = max(float(np.max(np.abs(a))) for a in _flat(default))  # spanwise drag: 0 in hover
+    for term in terms_for("fourier", tuple(LIBRARY_TERMS)):
+        for cp in (None, term.cp) if term.cp else (None,):
+            values = {**ZERO, **term.coefficients, **({cp: 1.0} if cp else {})}
+            co = Coefficients(**values)
+            ref = _flat(wing_loads(st, el, psi_f, 1.225, co, False, viscosity=NU))
+            as_tensors = {
+                k: torch.tensor(v, dtype=torch.float64) if v == 0.0 else v
+                for k, v in values.items()
+            }
+            got = _flat(
+                wing_loads(*tstate, psi_f, 1.225, co.replace(**as_tensors), False, viscosity=NU)
+            )
+            scale = max(float(np.max(np.abs(a))) for a in ref)
+            assert scale > 0, term.name
+            scale = max(scale, floor)
+            for a, b in zip(ref, got, strict=True):
+                np.testing.assert_allclose(
+                    b.detach().numpy(), a, rtol=0, atol=1e-12 * scale, err_msg=term.name
+                )

@@ -22,6 +22,7 @@ __all__ = [
     "rotational_coefficient",
     "LIFT_DRAG_FIELDS",
     "is_zero",
+    "lift_drag_off",
     "spline_curves",
 ]
 
@@ -366,6 +367,14 @@ def spline_curves(alpha, cl_weights, cd_weights, xp, derivatives=False):
 def is_zero(v):
     """A coefficient that is exactly 0.0 (not a backend variable): its term can be skipped."""
     return isinstance(v, (int, float)) and v == 0.0
+
+
+def lift_drag_off(co: Coefficients) -> bool:
+    """C_L and C_D exactly 0 at every angle: every amplitude of :func:`lift_drag` is exactly
+    0.0 (e.g. the unit response of another term), so the translational force can be skipped."""
+    harmonics = (getattr(co, f) for f in LIFT_DRAG_FIELDS if f[2:4] == "_h")
+    amplitudes = (co.cl0, co.cl1, co.cd0, co.cd1, *harmonics, *co.cl_spline, *co.cd_spline)
+    return all(is_zero(v) for v in amplitudes)
 
 
 def pitching_coefficient(sin_theta, cos_theta, co: Coefficients):

@@ -225,12 +225,17 @@ def translational_moment(
     the upstroke and -M_xi on the downstroke) plus the translational force acting at
     ``x_cp_translational c`` from the leading edge (0.1946 c in the paper). The geometric angle
     theta has sin(theta) = sin(theta_r) and cos(theta) = stroke cos(theta_r).
+    ``f_zeta`` None: no translational force (its coefficients exactly 0.0), the couple alone;
+    None where the couple's coefficients are exactly 0.0 too.
     """
-    cm = pitching_coefficient(sin_r, stroke * cos_r, co)
-    arm = co.x_cp_translational * chord - x_f
-    return (stroke * cm) * (0.5 * rho) * (r_dpsi * chord) ** 2 + normal_force_moment(
-        f_zeta, f_eta, sin_r, cos_r, arm
-    )
+    parts = []
+    if not (is_zero(co.cm_a) and is_zero(co.cm_b)):
+        cm = pitching_coefficient(sin_r, stroke * cos_r, co)
+        parts.append((stroke * cm) * (0.5 * rho) * (r_dpsi * chord) ** 2)
+    if f_zeta is not None:
+        arm = co.x_cp_translational * chord - x_f
+        parts.append(normal_force_moment(f_zeta, f_eta, sin_r, cos_r, arm))
+    return sum(parts[1:], parts[0]) if parts else None
 
 
 def chord_point_motion(theta, v_t, dtheta_r, stroke, chord, x_f, x_point):

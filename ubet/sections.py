@@ -30,7 +30,7 @@ import numpy as np
 
 from . import forces
 from .backend import namespace
-from .coefficients import Coefficients, is_zero
+from .coefficients import Coefficients, is_zero, lift_drag_off
 from .errors import CoefficientError
 from .frames import dot, rows, span_loads
 
@@ -205,6 +205,17 @@ def started_from_rest(sk, sk0, chord, x_f, since_start, duration):
     return out
 
 
+def add(a, b):
+    """``a + b`` where either may be None (a term whose coefficients are exactly 0.0, which
+    :func:`section_loads` skips)."""
+    return b if a is None else a if b is None else a + b
+
+
+def filled(value, like):
+    """``value``, or zeros shaped as ``like`` where it is None (a skipped term)."""
+    return 0.0 * like if value is None else value
+
+
 def section_loads(
     theta,
     sin_r,
@@ -236,13 +247,17 @@ def section_loads(
     With ``co.x_velocity_translational`` set, the translational force and couple take the
     velocity of that chord point (:func:`ubet.forces.chord_point_motion`) and ``phi`` is the
     induced angle at its angle of attack.
-    Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle.
+    Returns ``{component: (F_zeta, F_eta, M_xi)}`` per unit span and the induced angle; an
+    entry is None where every coefficient of its terms is exactly 0.0 (skipped, as in the unit
+    responses of a calibration: :func:`add`, :func:`filled`).
     """
     if co.x_velocity_translational is None:
         phi = 0.0 * theta if k is None else forces.induced_angle(theta, k, co)
-        fz_t, fe_t = forces.translational_force(
-            None if k is None else phi, theta, v_t, stroke, chord, rho, co
-        )
+        fz_t = fe_t = None
+        if not lift_drag_off(co):
+            fz_t, fe_t = forces.translational_force(
+                None if k is None else phi, theta, v_t, stroke, chord, rho, co
+            )
         m_t = forces.translational_moment(
             fz_t, fe_t, sin_r, cos_r, stroke, v_t, chord, x_f, rho, co
         )
@@ -254,18 +269,29 @@ def section_loads(
         fz_t, fe_t, m_t = forces.translational_at_point(
             None if k is None else phi, point, sin_r, cos_r, stroke, chord, x_f, rho, co
         )
-    fz_r, fe_r, fn_r = forces.rotational_force(
-        v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co, speed_ratio, mean_chord
-    )
-    m_r = (co.x_cp_rotational * chord - x_f) * fn_r
+    fz_r = fe_r = m_r = None
+    if not ((is_zero(co.c_rot) or is_zero(co.c_rot_scale)) and is_zero(co.c_rot_omega)):
+        fz_r, fe_r, fn_r = forces.rotational_force(
+            v_t, dtheta_r, sin_r, cos_r, chord, x_f, rho, co, speed_ratio, mean_chord
+        )
+        m_r = (co.x_cp_rotational * chord - x_f) * fn_r
     if not is_zero(co.rotational_drag):
         fz_d, fe_d, m_d = forces.rotational_drag(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
-        fz_r, fe_r, m_r = fz_r + fz_d, fe_r + fe_d, m_r + m_d
-    fz_a, fe_a, fn_a = forces.added_mass_force(a_n, sin_r, cos_r, chord, rho, co, a_n_pitch, a_t)
-    m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
+        fz_r, fe_r, m_r = add(fz_r, fz_d), add(fe_r, fe_d), add(m_r, m_d)
+    fz_a = fe_a = m_a = None
+    pitch = co.added_mass_pitch_factor
+    if not (
+        is_zero(co.added_mass_factor)
+        and (pitch is None or (is_zero(pitch) and a_n_pitch is not None))
+        and is_zero(co.added_mass_tangential)
+    ):
+        fz_a, fe_a, fn_a = forces.added_mass_force(
+            a_n, sin_r, cos_r, chord, rho, co, a_n_pitch, a_t
+        )
+        m_a = (co.x_cp_added_mass * chord - x_f) * fn_a
     if not is_zero(co.added_mass_pitch_chordwise):  # along the chord: no M_xi
         fz_c, fe_c = forces.added_mass_pitch_chordwise(dtheta_r, sin_r, cos_r, chord, x_f, rho, co)
-        fz_a, fe_a = fz_a + fz_c, fe_a + fe_c
+        fz_a, fe_a = add(fz_a, fz_c), add(fe_a, fe_c)
     return {
         "translational": (fz_t, fe_t, m_t),
         "rotational": (fz_r, fe_r, m_r),
@@ -357,7 +383,7 @@ def motion_loads(
         tension, along_span = forces.skin_friction(v_chord, sk["v_span"], c, rho, viscosity, co)
         f_zeta, f_eta = forces.along_chord(tension, sk["sin"], sk["cos"])
         fz, fe, mx = terms["translational"]
-        terms = {**terms, "translational": (fz + f_zeta, fe + f_eta, mx)}
+        terms = {**terms, "translational": (add(fz, f_zeta), add(fe, f_eta), mx)}
         spanwise = along_span
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
@@ -369,6 +395,11 @@ def motion_loads(
         spanwise = outflow if spanwise is None else spanwise + outflow
     components: tuple[str, ...] = COMPONENTS
     if total_only:
-        terms = {"total": tuple(sum(terms[c][i] for c in COMPONENTS) for i in range(3))}
+        totals = [None, None, None]
+        for c in COMPONENTS:
+            totals = [add(a, b) for a, b in zip(totals, terms[c])]
+        terms = {"total": tuple(totals)}
         components = ("total",)
+    like = sk["theta"]
+    terms = {c: tuple(filled(v, like) for v in terms[c]) for c in components}
     return span_loads(terms, sk, el.dr, components, spanwise), sk

@@ -19,6 +19,7 @@ from ..coefficients import Coefficients
 from ..frames import stroke_sign
 from ..geometry import WingGeometry
 from ..kinematics import FourierSeries, Kinematics
+from ..sections import add
 from ..simulate import (
     AIR_VISCOSITY,
     COMPONENTS,
@@ -185,8 +186,10 @@ def flapping_plate(refdata=DEFAULT_REFDATA, source="EXP", n_time=400, cycle=3):
         # the plate moving at x' along the fixed e_eta
         tension, _ = forces.skin_friction(-cos_r * dx, 0.0 * dx, c, 1.0, nu, co)
         f_zeta, f_eta = forces.along_chord(tension, sin_r, cos_r)
-        fz = sum(out[k][0] for k in COMPONENTS) + f_zeta
-        fe = sum(out[k][1] for k in COMPONENTS) + f_eta
+        fz = fe = None  # a term whose coefficients are exactly 0.0 is None (skipped)
+        for k in COMPONENTS:
+            fz, fe = add(fz, out[k][0]), add(fe, out[k][1])
+        fz, fe = add(fz, f_zeta), add(fe, f_eta)
         q = 0.5 * u_max**2 * c
         return {"C_L": fz / (q * 1.2), "C_D": -stroke * fe / (q * 1.4)}
 
