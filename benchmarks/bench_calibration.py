@@ -4,7 +4,8 @@ housefly), three channels (Fx, Fy, Fz) at 200 samples per wingbeat, the default 
 10's held-means default the benchmark held none); including model building and compilation.
 
     python benchmarks/bench_calibration.py [--repeat 3]
-        [--backend pymc|numpyro|pymc-numba|nutpie|logp] [--cores 2] [--json FILE]
+        [--backend pymc|numpyro|pymc-numba|nutpie|nutpie-jax|logp] [--low-rank]
+        [--cores 2] [--json FILE]
 
 ``pymc`` (the default here): ``fit`` with ``sampler="pymc"``, PyMC's NUTS on 2 cores with
 PyTensor's C backend, timed through ``fit`` (so post-processing included). ``numpyro``: ``fit``
@@ -19,8 +20,10 @@ jittered initial points, numpyro's run, the deterministics' post-processing, ``_
 C function as PyMC's sampler calls it and JAX's inside a jitted loop as numpyro's runs it.
 ``pymc-numba``: the same sampler
 with every PyTensor function compiled by numba (``PYTENSOR_FLAGS=mode=NUMBA``). ``nutpie``:
-nutpie's NUTS (Rust) on the numba-compiled log density, 2 cores, seed i; sampling only, no
-post-processing. numba and nutpie are not dependencies of the project: install them to try.
+nutpie's NUTS (Rust) on the numba-compiled log density, 2 cores, seed i; ``nutpie-jax`` on
+the JAX one (called from Rust through Python); ``--low-rank`` its low-rank modified mass
+matrix instead of the diagonal; compile and sampling only, no post-processing. numba and
+nutpie are not dependencies of the project: install them to try.
 
 Prints the Markdown rows for BENCHMARKS.md (each run in a fresh process, so each includes
 PyTensor's compilation; its on-disk C cache, and numba's cache, are warm after the first ever
@@ -178,17 +181,28 @@ NUTPIE = (
 import arviz as az
 import nutpie
 model = build(spec)
-idata = nutpie.sample(nutpie.compile_pymc_model(model, backend="numba"), draws=1000, tune=1000,
-                      chains=4, cores=2, seed=%d, progress_bar=False, target_accept=0.95)
+t_build = time.perf_counter()
+compiled = nutpie.compile_pymc_model(model, **NUTPIE_BACKEND)
+t_compile = time.perf_counter()
+idata = nutpie.sample(compiled, draws=1000, tune=1000, chains=4, cores=2, seed=%d,
+                      progress_bar=False, target_accept=0.95,
+                      low_rank_modified_mass_matrix=LOW_RANK)
 t2 = time.perf_counter()
 free = spec.free
 print(json.dumps({"total_s": t2 - t0, "setup_s": t1 - t0, "fit_s": t2 - t1,
+                  "import_s": t0_import, "compile_s": t_compile - t_build,
+                  "sample_s": t2 - t_compile,
                   "divergences": int(idata.sample_stats["diverging"].sum()),
                   "rhat_max": float(az.rhat(idata, var_names=free).to_array().max()),
                   "ess_bulk_min": float(az.ess(idata, var_names=free).to_array().min()),
                   "mean_leapfrog": float(idata.sample_stats["n_steps"].mean())}))
 """
 )
+#: nutpie's log-density backends: numba (PyTensor's numba mode) and jax (called from Rust)
+NUTPIE_BACKENDS = {
+    "nutpie": 'dict(backend="numba")',
+    "nutpie-jax": 'dict(backend="jax", gradient_backend="jax")',
+}
 
 
 def main():
@@ -196,7 +210,7 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument(
         "--backend",
-        choices=("pymc", "numpyro", "pymc-numba", "nutpie", "logp"),
+        choices=("pymc", "numpyro", "pymc-numba", "nutpie", "nutpie-jax", "logp"),
         default="pymc",
         help="logp: no sampling, the cost of one log density and gradient (PyTensor's C "
         "function called from Python; JAX's inside a jitted loop, as in numpyro's sampler)",
@@ -214,6 +228,11 @@ def main():
         help="numpyro: each run with a fresh, empty JAX compilation cache folder",
     )
     parser.add_argument(
+        "--low-rank",
+        action="store_true",
+        help="nutpie: its low-rank modified mass matrix (default: diagonal)",
+    )
+    parser.add_argument(
         "--json", metavar="FILE", help="also write each run's numbers (and posterior means) here"
     )
     args = parser.parse_args()
@@ -221,7 +240,12 @@ def main():
     if args.backend == "pymc-numba":
         flags = env.get("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distributor")
         env["PYTENSOR_FLAGS"] = f"{flags},mode=NUMBA"
-    child = {"nutpie": NUTPIE, "numpyro": NUMPYRO, "logp": LOGP}.get(args.backend, PYMC)
+    child = {"nutpie": NUTPIE, "nutpie-jax": NUTPIE, "numpyro": NUMPYRO, "logp": LOGP}.get(
+        args.backend, PYMC
+    )
+    if args.backend in NUTPIE_BACKENDS:
+        child = child.replace("NUTPIE_BACKEND", NUTPIE_BACKENDS[args.backend])
+        child = child.replace("LOW_RANK", str(args.low_rank))
     rows = []
     for i in range(args.repeat):
         if args.cold_jax_cache:
@@ -260,6 +284,11 @@ def main():
             f"{r['rhat_max']:.3f} | {r['ess_bulk_min']:.0f} | {r['mean_leapfrog']:.1f} |"
         )
     print(f"\nmedian total: {statistics.median(r['total_s'] for r in rows):.1f} s")
+    if args.backend in NUTPIE_BACKENDS:
+        print("\n| run | imports [s] | compile [s] | sample [s] |")
+        print("|---|---|---|---|")
+        for i, r in enumerate(rows):
+            print(f"| {i} | {r['import_s']:.1f} | {r['compile_s']:.1f} | {r['sample_s']:.1f} |")
     if args.backend == "numpyro":
         print(
             "\n| run | imports [s] | model build [s] | to JAX [s] | initial points [s] | "
