@@ -86,6 +86,41 @@ def test_wingbeat_zero_falls_back_to_mid_points(refdata):
     assert ref.provenance["grid"] == "mid" and abs(ref.t[0] - 0.5 / 200) < 1e-15
 
 
+def test_a_log_shorter_than_two_wingbeats_gives_wingbeat_zero_on_mid_points(refdata, tmp_path):
+    """The housefly's logs start after t = 0 (the solver's first step); cut at t = 1.6 the
+    only whole wingbeat is 0, which the default takes on mid-points (it was refused)."""
+    folder = solver_layout(HOUSEFLY, tmp_path / "run")
+    for log in folder.glob("*.t"):
+        _cut_rows(log, 1.6, 1e9)
+    ref = run_case(folder)
+    assert ref.provenance["cycle"] == 0 and ref.provenance["grid"] == "mid"
+    np.testing.assert_array_equal(ref.t, run_case(HOUSEFLY, cycle=0).t)
+    for log in folder.glob("*.t"):
+        _cut_rows(log, 0.9, 1e9)
+    with pytest.raises(CFDDataError, match="do not cover a whole wingbeat"):
+        run_case(folder)
+
+
+def test_a_folder_without_moments_gives_the_forces(refdata, tmp_path):
+    """A WABBIT folder with the force log but no moments log calibrates on its forces; the
+    moment and power channels are absent (said in the notes), and asking for one is a clear
+    error."""
+    from calib.config import spec_for_run
+    from calib.model import CalibrationError
+
+    folder = solver_layout(HOUSEFLY, tmp_path / "run")
+    for name in ("moments_rightwing.t", "aero_power.t"):
+        (folder / name).unlink()
+    ref, full = run_case(folder), run_case(HOUSEFLY)
+    assert set(ref.reference) == {"Fx", "Fy", "Fz", "L", "D"}
+    for ch in ref.reference:
+        np.testing.assert_array_equal(ref.reference[ch], full.reference[ch])
+    assert any("no moments_rightwing.t" in n for n in ref.notes)
+    assert set(spec_for_run(folder).cases[0].observed) == {"Fx", "Fy", "Fz"}
+    with pytest.raises(CalibrationError, match="no channel Mx; available: Fx, Fy, Fz, L, D"):
+        spec_for_run(folder, channels=("Fx", "Mx"))
+
+
 def test_wingbeat_zero_has_the_impulse_of_the_start_from_rest(refdata):
     """The run starts from rest at t = 0: wingbeat 0's model holds the added-mass impulse of
     the wing's velocities then over the first start_duration (0.01) wingbeats, said in the
@@ -508,3 +543,12 @@ def test_a_hover_case_file_with_its_viscosity_keeps_the_skin_friction(tmp_path):
     )
     spec = load_config(tmp_path / "c.toml")
     assert "skin_friction" in spec.terms and "skin_friction" in spec.cases[0].responses
+
+
+def test_a_wing_that_does_not_flap_is_named_in_the_error(refdata):
+    """The housefly run flaps its right wing only (FlappingMotion_left=none): its left wing
+    is refused with the folder, the side and PARAMS.ini's setting, not a bare model error."""
+    with pytest.raises(
+        CFDDataError, match="left wing: the wing does not flap.*FlappingMotion_left=none"
+    ):
+        run_case(HOUSEFLY, side="left")

@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from ..coefficients import Coefficients
-from ..errors import CFDDataError, check_keys, within
+from ..errors import CFDDataError, UBETError, check_keys, within
 from ..kinematics import LoggedSeries
 from ..rigid import angular_velocity, prepare_rigid, rigid_loads, stroke_plane_loads
 from ..sections import START_DURATION
-from .wabbit import angle_errors_deg, read_run, wing_motion
+from .wabbit import MOMENT_CHANNELS, angle_errors_deg, read_run, wing_motion
 
 __all__ = [
     "ReferenceCase",
@@ -92,7 +92,7 @@ def _grid(times, cycle, n_time, grid, folder):
     first, last = times[0], times[-1]
     if cycle is None:
         cycle = int(np.floor(last - (n_time - 1 + off) / n_time))
-        if cycle < first:
+        if cycle + off / n_time < first:
             raise CFDDataError(
                 f"{folder}: the logs (t = {first:g} .. {last:g} wingbeats) do not "
                 "cover a whole wingbeat"
@@ -208,9 +208,12 @@ def run_case(
     _check_gaps(run.forces.time, t, folder, cycle)
     start = run_start(run.forces.time)
     ref_f = run.forces.resample(t, method="linear")
-    ref_m = run.moments.resample(t, method="linear")
     Fg = np.stack([ref_f.channel(c) for c in ("Fx", "Fy", "Fz")], -1)
-    Mg = np.stack([ref_m.channel(c) for c in ("Mx", "My", "Mz")], -1)
+    if run.moments is None:  # the forces only (said in the run's notes)
+        Mg = np.zeros_like(Fg)
+    else:
+        ref_m = run.moments.resample(t, method="linear")
+        Mg = np.stack([ref_m.channel(c) for c in ("Mx", "My", "Mz")], -1)
     Mb = motion.body_matrix()
     M_, dM_, _ = motion.rotation(t, 1.0)
     omega_g = angular_velocity(M_, dM_) @ Mb  # body -> global: v_g = Mb^T v_b
@@ -230,6 +233,8 @@ def run_case(
         }
 
     reference = channels(Fg, Mg)
+    if run.moments is None:
+        reference = {k: v for k, v in reference.items() if k not in MOMENT_CHANNELS}
 
     wing = run.wing
 
@@ -242,16 +247,23 @@ def run_case(
             f"the start from rest at t = {start:g}: the added-mass impulse of the wing's "
             f"velocities then, spread over {start_duration:g} wingbeats (start_duration)",
         )
-    sections = prepare_rigid(  # once for every co
-        motion,
-        wing,
-        1.0,
-        t=t,
-        n_span=n_span,
-        start=start if impulse else None,
-        start_duration=start_duration,
-        viscosity=run.setup.nu,
-    )
+    try:
+        sections = prepare_rigid(  # once for every co
+            motion,
+            wing,
+            1.0,
+            t=t,
+            n_span=n_span,
+            start=start if impulse else None,
+            start_duration=start_duration,
+            viscosity=run.setup.nu,
+        )
+    except UBETError as err:
+        flapping = getattr(run.setup, f"motion_{side}")
+        raise CFDDataError(
+            f"{folder}, {side} wing: {err}"
+            + (f" (PARAMS.ini: FlappingMotion_{side}={flapping})" if flapping == "none" else "")
+        ) from None
     notes += (
         (f"viscosity nu = {run.setup.nu:g} R^2 f (PARAMS.ini), for the skin friction",)
         if run.setup.nu is not None
@@ -266,8 +278,7 @@ def run_case(
         k: ("rho R^4 f^2" if k[0] in "FLD" else "rho R^5 f^3" if k == "P" else "rho R^5 f^2")
         for k in reference
     }
-    notes += (
-        f"{side} wing, global frame, non-dimensional (rho = R = f = 1)",
+    moment_notes = (
         f"moments Mx, My, Mz: about the {side}-wing pivot, global frame ("
         + (
             f"WABBIT's moments_{side}wing.t columns 1-3)"
@@ -276,6 +287,10 @@ def run_case(
             "to the pivot)"
         ),
         "P: aerodynamic power -omega . M_pivot, omega the wing's rotation relative to the body",
+    )
+    notes += (
+        f"{side} wing, global frame, non-dimensional (rho = R = f = 1)",
+        *(moment_notes if run.moments is not None else ()),
         "L, D, M_xi: force normal to the stroke plane, drag against the span axis' motion in "
         "it, moment about the span axis through the pivot (ubet.rigid.stroke_plane_loads), "
         "computed alike for model and reference",

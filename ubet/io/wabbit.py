@@ -285,6 +285,8 @@ _LAYOUTS = {
     "kinematics": (_KINEMATICS_T, None, "mixed"),  # headerless kinematics.t (older FLUSI)
 }
 #: column counts (with the time) a file of each layout may have when it has no header
+#: the channels of a run that need its moments log (P = -omega . M)
+MOMENT_CHANNELS = ("Mx", "My", "Mz", "P", "M_xi")
 _LAYOUT_COLUMNS = {"forces_part": (13, 15), "moments": (4, 7), "kinematics": (26,)}
 _LAYOUT_NOTES = {
     "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
@@ -967,9 +969,10 @@ class WabbitRun:
     """A WABBIT (or FLUSI) run folder: setup, wing angles, planform and one wing's logs.
 
     ``forces`` and ``moments`` are ``forces_<side>wing.t`` and ``moments_<side>wing.t`` (global
-    frame, moments about the pivot), or the same from FLUSI's ``forces_part<colour>.t`` (see
-    :func:`read_run`); ``kinematics`` is ``kinematics.t``. ``provenance["files"]`` names every
-    file read, ``provenance["solver"]`` and ``provenance["layout"]`` say whose logs they are,
+    frame, moments about the pivot; None where a WABBIT folder has no moments log), or the
+    same from FLUSI's ``forces_part<colour>.t`` (see :func:`read_run`); ``kinematics`` is
+    ``kinematics.t``. ``provenance["files"]`` names every file read, ``provenance["solver"]``
+    and ``provenance["layout"]`` say whose logs they are,
     ``provenance["notes"]`` every substitution or repair made (a missing, empty or pointer file
     replaced, a spike row dropped, a restart resolved, ...).
     """
@@ -980,7 +983,7 @@ class WabbitRun:
     angles_left: WingAngles | None
     wing: WingGeometry | None
     forces: TimeHistory
-    moments: TimeHistory
+    moments: TimeHistory | None  # None: a WABBIT folder without moments_<side>wing.t
     kinematics: TimeHistory
     provenance: dict = field(default_factory=dict)
     side: str = "right"
@@ -1293,7 +1296,9 @@ def read_run(
     ``WingShape=from_file::X.ini``, else (X missing or empty) ``X_outline_digitized.csv``, else
     None. ``restarts`` is passed to :func:`read_t_file` (default: resolve solver restarts and
     repeated rows, the last written value kept); trailing spike rows are dropped. ``side``
-    chooses the wing whose force and moment logs are read. Every substitution is recorded in
+    chooses the wing whose force and moment logs are read (a WABBIT folder without
+    ``moments_<side>wing.t`` gives the forces only: ``moments`` None, said in the notes). Every
+    substitution is recorded in
     ``provenance["notes"]``, the solver and the force log's layout in ``provenance["solver"]``
     and ``provenance["layout"]``.
     """
@@ -1325,7 +1330,21 @@ def read_run(
     logs = {}
     for key, name in {**names, "kinematics": "kinematics.t"}.items():
         path = folder / name
+        if key == "moments" and not path.is_file():
+            notes.append(
+                f"no {name}: the forces only; the moment and power channels ("
+                + ", ".join(MOMENT_CHANNELS)
+                + ") are not available"
+            )
+            continue
         if not path.is_file():
+            other = "left" if side == "right" else "right"
+            hint = (
+                f"; it has {name.replace(side, other)}: for the {other} wing set "
+                f'side = "{other}" in the case table of a calibration configuration'
+                if key == "forces" and (folder / name.replace(side, other)).is_file()
+                else ""
+            )
             raise CFDDataError(
                 f"{folder}: no {name}; the run folder needs the solver's "
                 f"{name} log"
@@ -1334,6 +1353,7 @@ def read_run(
                     if key != "kinematics"
                     else ""
                 )
+                + hint
             )
         files.append(str(path))
         logs[key] = _read_log(path, folder, params, restarts, notes, solver == "FLUSI")
@@ -1343,13 +1363,15 @@ def read_run(
         )
         layout = logs["forces"].provenance["layout"]
     else:
-        layout = (
-            f"WABBIT forces_{side}wing.t (Fx, Fy, Fz) and moments_{side}wing.t (Mx, My, "
-            f"Mz about the {side}-wing pivot, columns 1-3), global frame"
+        layout = f"WABBIT forces_{side}wing.t (Fx, Fy, Fz)" + (
+            f" and moments_{side}wing.t (Mx, My, Mz about the {side}-wing pivot, columns 1-3)"
+            if "moments" in logs
+            else ""
         )
+        layout += ", global frame"
     attach = dict(kinematics=right if side == "right" else left, wing=wing)
     forces = replace(logs["forces"], **attach)
-    moments = replace(logs["moments"], **attach)
+    moments = replace(logs["moments"], **attach) if "moments" in logs else None
     prov = {
         "folder": str(folder),
         "solver": solver,
