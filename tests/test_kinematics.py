@@ -141,3 +141,20 @@ def test_free_root_one_station_is_untwisted_and_two_extrapolate():
     w_root, W = kin2.span_weights(np.array([0.0, 0.4, 0.8, 1.0]))
     np.testing.assert_allclose(W @ [1.0, 2.0], [0.0, 1.0, 2.0, 2.5], atol=1e-13)
     assert np.all(w_root == 0)
+
+
+def test_the_angle_range_check_of_a_fourier_series_is_exact():
+    """check_angle_range skips sampling a Fourier series whose coefficient bound
+    |x - a0| <= sum |(a_i, b_i)| keeps it within the limits; a series beyond the bound's reach
+    is still sampled, so one whose harmonics cancel passes and a real overshoot is refused."""
+    from ubet.errors import KinematicsError
+    from ubet.kinematics import MAX_AMPLITUDE_DEG, FourierSeries, check_angle_range
+
+    check_angle_range(FourierSeries.from_degrees(10.0, (60.0, 5.0), (0.0, 3.0)), "psi")
+    # bound 100 + 100 = 200 deg > 180, but 100 sin(2 pi t) + 100 sin(6 pi t) peaks at 153.96
+    # deg (its harmonics never add up): sampled, and accepted
+    cancelling = FourierSeries.from_degrees(0.0, (100.0, 0.0, 100.0), (0.0, 0.0, 0.0))
+    assert np.degrees(np.sum(np.hypot(cancelling.a, cancelling.b))) > MAX_AMPLITUDE_DEG
+    check_angle_range(cancelling, "psi")
+    with pytest.raises(KinematicsError, match="amplitude of"):
+        check_angle_range(FourierSeries.from_degrees(0.0, (170.0, 0.0, -60.0), (0, 0, 0)), "psi")

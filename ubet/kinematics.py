@@ -178,6 +178,13 @@ def check_angle_range(series, name: str, error=KinematicsError, n: int = 512) ->
     """Raise ``error`` if the angle ``series`` [rad] (anything with ``evaluate(t, f)``, or a
     :class:`LoggedSeries` over its samples) swings by more than +-:data:`MAX_AMPLITUDE_DEG`
     or reaches beyond +-:data:`MAX_ANGLE_DEG` over a wingbeat."""
+    if isinstance(series, FourierSeries):
+        # |x - a0| <= sum_i |(a_i, b_i)|: where that bound keeps the series within both limits
+        # the sampled check below would pass, so it is not needed (a sweep checks many series)
+        bound = float(np.degrees(np.sum(np.hypot(series.a, series.b))))
+        centre = abs(float(np.degrees(series.a0)))
+        if bound <= MAX_AMPLITUDE_DEG and centre + bound <= MAX_ANGLE_DEG:
+            return
     if isinstance(series, LoggedSeries):
         v = np.asarray(series.values)
     else:
