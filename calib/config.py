@@ -456,21 +456,32 @@ def _user_case(c: CaseTable, family, base, means, terms, notes, hold_means):
     )
 
 
-def spec_for_run(folder, channels=None, cycle=None) -> CalibrationSpec:
-    """The default calibration of one run folder (``ubet calibrate --run``): the default
-    family, likelihood, terms, priors and held cycle means, the channels given (default Fx,
-    Fy, Fz)."""
-    folder = Path(folder)
-    if not folder.is_dir():
-        raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
-    table = {
-        "name": folder.resolve().name,
-        "run": str(folder.resolve()),
-        "channels": list(channels or ("Fx", "Fy", "Fz")),
-    }
-    if cycle is not None:
-        table["cycle"] = cycle
+def spec_for_run(folders, channels=None, cycle=None) -> CalibrationSpec:
+    """The default calibration of one or more run folders (``ubet calibrate --run A [B ...]``):
+    the default family, likelihood, terms, priors and held cycle means, the channels given
+    (default Fx, Fy, Fz) and the wingbeat ``cycle`` (default: each run's last whole one) of
+    every run. Several runs are calibrated together: one posterior of the coefficients, each
+    run with its own noise model, named by its folder (``<parent>_<folder>`` where two
+    folders share a name)."""
+    folders = [Path(folders)] if isinstance(folders, (str, Path)) else [Path(f) for f in folders]
+    if not folders:
+        raise CalibrationError("--run needs at least one run folder")
+    for folder in folders:
+        if not folder.is_dir():
+            raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
+    resolved = [f.resolve() for f in folders]
+    twice = sorted({str(f) for f in resolved if resolved.count(f) > 1})
+    if twice:
+        raise CalibrationError(f"run folder given twice: {', '.join(twice)}")
+    names = [f.name for f in resolved]
+    tables = []
+    for f in resolved:
+        name = f.name if names.count(f.name) == 1 else f"{f.parent.name}_{f.name}"
+        table = {"name": name, "run": str(f), "channels": list(channels or ("Fx", "Fy", "Fz"))}
+        if cycle is not None:
+            table["cycle"] = cycle
+        tables.append(table)
     cases, terms = _cases(
-        [table], "fourier", Path.cwd(), tuple(LIBRARY_TERMS), False, CYCLE_MEAN_REL_SD
+        tables, "fourier", Path.cwd(), tuple(LIBRARY_TERMS), False, CYCLE_MEAN_REL_SD
     )
     return CalibrationSpec(cases, terms=terms)

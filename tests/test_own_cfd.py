@@ -552,3 +552,25 @@ def test_a_wing_that_does_not_flap_is_named_in_the_error(refdata):
         CFDDataError, match="left wing: the wing does not flap.*FlappingMotion_left=none"
     ):
         run_case(HOUSEFLY, side="left")
+
+
+def test_several_run_folders_calibrate_together(refdata, tmp_path):
+    """`ubet calibrate --run A B`: one case per folder (each its own channels, wingbeat, held
+    means and noise model), named by the folder, its parent's name added where two folders
+    share a name; a folder given twice, or not a folder, is refused."""
+    from calib.config import spec_for_run
+    from calib.model import CalibrationError
+
+    a = solver_layout(HOUSEFLY, tmp_path / "a" / "run")
+    b = solver_layout(BUMBLEBEE, tmp_path / "b" / "run", pointer=False, empty_wing=False)
+    spec = spec_for_run([a, b])
+    assert [c.name for c in spec.cases] == ["a_run", "b_run"]
+    for case, alone in zip(spec.cases, (spec_for_run(f).cases[0] for f in (a, b)), strict=True):
+        assert case.cycle_means == alone.cycle_means
+        for ch in ("Fx", "Fy", "Fz"):
+            np.testing.assert_array_equal(case.observed[ch], alone.observed[ch])
+    assert [c.provenance["cycle"] for c in spec.cases] == [1, 2]
+    with pytest.raises(CalibrationError, match="given twice"):
+        spec_for_run([a, tmp_path / "a" / ".." / "a" / "run"])
+    with pytest.raises(CalibrationError, match="not a folder"):
+        spec_for_run([a, tmp_path / "missing"])

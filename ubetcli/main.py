@@ -538,16 +538,18 @@ def build_parser():
         "calibrate",
         help="Bayesian calibration of the coefficients (PyMC NUTS)",
         description="Calibrate UBET's coefficients against reference time "
-        "histories (CONFIG.toml, schema in calib/config.py, or --run RUN_FOLDER "
-        "for one solver run with the defaults), or with --predict give posterior "
+        "histories (CONFIG.toml, schema in calib/config.py, or --run RUN_FOLDER [...] "
+        "for solver runs with the defaults), or with --predict give posterior "
         "bands on a case file or run folder.",
     )
     p.add_argument("config", nargs="?", help="calibration configuration (TOML)")
     p.add_argument(
         "--run",
+        nargs="+",
         metavar="FOLDER",
-        help="calibrate on this WABBIT/FLUSI run folder "
-        "(no configuration file: default priors, terms and likelihood)",
+        help="calibrate on this WABBIT/FLUSI run folder, or several together (one posterior, "
+        "each run its own noise model; no configuration file: default priors, terms and "
+        "likelihood)",
     )
     p.add_argument(
         "--channels",
