@@ -469,6 +469,8 @@ def spec_for_run(folders, channels=None, cycle=None) -> CalibrationSpec:
     for folder in folders:
         if not folder.is_dir():
             raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
+    if cycle is not None and (isinstance(cycle, bool) or not isinstance(cycle, int) or cycle < 0):
+        raise CalibrationError(f"--cycle must be a whole wingbeat number >= 0, got {cycle!r}")
     resolved = [f.resolve() for f in folders]
     twice = sorted({str(f) for f in resolved if resolved.count(f) > 1})
     if twice:

@@ -574,3 +574,5 @@ def test_several_run_folders_calibrate_together(refdata, tmp_path):
         spec_for_run([a, tmp_path / "a" / ".." / "a" / "run"])
     with pytest.raises(CalibrationError, match="not a folder"):
         spec_for_run([a, tmp_path / "missing"])
+    with pytest.raises(CalibrationError, match="--cycle must be a whole wingbeat number"):
+        spec_for_run(a, cycle=-1)
