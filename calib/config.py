@@ -12,7 +12,7 @@ tune = 1000
 chains = 4
 cores = 2
 target_accept = 0.95
-sampler = "auto"         # numpyro if installed and >= 4000 draws, else PyMC; or "pymc", "numpyro"
+sampler = "auto"         # numpyro if installed and >= 400 draws, else PyMC; or "pymc", "numpyro"
 hold_means = 0.02        # each channel's observed cycle mean observed once more, sd 2% of
                          # itself (channels with |mean| > 0.2 RMS); 0: off
 

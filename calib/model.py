@@ -72,11 +72,13 @@ class CalibrationError(UBETError):
 #: the NUTS implementations (:func:`calib.compat.sample`): PyMC's own, or numpyro's in JAX;
 #: "auto" picks by the job's size (:func:`resolve_sampler`)
 SAMPLERS = ("auto", "pymc", "numpyro")
-#: "auto" takes numpyro (when installed) from this many draws, tuning included, over all chains:
-#: its compile (about 20 s here) is then paid back by its cheaper leapfrog steps (BENCHMARKS.md:
-#: 4 x (1000 + 1000) 49-56 s against 127-170 s with PyMC's on a loaded machine; at 2 x (200 +
-#: 200) the two were equal, compile included)
-AUTO_NUMPYRO_MIN_DRAWS = 4000
+#: "auto" takes numpyro (when installed) from this many draws, tuning included, over all chains.
+#: Since its compile is cached and the priors are vectors (session 10) numpyro is the faster
+#: from 2 x (100 + 100) on: the default housefly model, quiet machine, 20.5-21.5 s against 33.9
+#: s (PyMC's short tuning left it 455 leapfrog steps per draw, numpyro's 114), 2 x (200 + 200)
+#: 20.0 against 48.3 s (BENCHMARKS.md, session 11); 4 x (1000 + 1000) 22-28 s against 77 s.
+#: Below it, PyMC's sampler (smoke tests of a few draws, where numpyro's fixed cost dominates)
+AUTO_NUMPYRO_MIN_DRAWS = 400
 #: how a posterior's ``sampler`` attribute names them
 SAMPLER_LABELS = {"pymc": "pymc.sample NUTS", "numpyro": "numpyro NUTS (pymc.sample)"}
 

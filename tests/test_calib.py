@@ -1,6 +1,7 @@
 """Calibration: the unit-response model is the physics, priors and configs fail clearly,
 a small fit carries its provenance, and (slow) parameter recovery with honest coverage."""
 
+import importlib.util
 import json
 import textwrap
 
@@ -657,10 +658,12 @@ def test_calibrate_command_line_with_the_default_model(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["calibrate", str(config), "--out", str(out)]) in (0, None)
     said = capsys.readouterr().out
+    # 2 x (100 + 100) draws: "auto"'s threshold for numpyro, where it is installed
+    fast = all(importlib.util.find_spec(m) is not None for m in ("jax", "numpyro"))
     phases = [
         "reading the cases and building their unit responses ...",
-        # 2 x (100 + 100) draws: below "auto"'s threshold for numpyro
-        "building the model and sampling: pymc NUTS, 2 chains x (100 + 100) draws",
+        f"building the model and sampling: {'numpyro' if fast else 'pymc'} NUTS, 2 chains x "
+        "(100 + 100) draws",
         "writing posterior.nc, summary.json and figures ...",
     ]
     at = [said.find(p) for p in phases]

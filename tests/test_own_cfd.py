@@ -1,7 +1,6 @@
 """Your own CFD from the command line: a solver's run folder as a case (with the repairs a real
 folder needs), calibration on it, predictions with labelled bands, and scores against CFD."""
 
-import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -269,13 +268,10 @@ def test_three_commands_calibrate_predict_validate(refdata, tmp_path, capsys):
     bee = shutil.copytree(BUMBLEBEE, tmp_path / "bumblebee")
     flusi_folder(BUMBLEBEE, tmp_path / "bumblebee_flusi")  # the same run as FLUSI writes it
     cfg = tmp_path / "cal.toml"
-    # numpyro where installed (the fast extra): at 2 x (100 + 100) PyMC's sampler, which
-    # "auto" picks for so few draws, spent 66 s in deep trees of this two-case model
-    fast = all(importlib.util.find_spec(m) is not None for m in ("jax", "numpyro"))
+    # 2 x (100 + 100): "auto" takes numpyro where installed (PyMC's sampler spent 66 s in
+    # the deep trees of this two-case model's short tuning)
     cfg.write_text(
-        "[calibration]\ndraws = 100\ntune = 100\nchains = 2\ncores = 2\n"
-        + ('sampler = "numpyro"\n' if fast else "")
-        + "\n"
+        "[calibration]\ndraws = 100\ntune = 100\nchains = 2\ncores = 2\n\n"
         '[[case]]\nname = "housefly"\nrun = "housefly"\n'
         'channels = ["Fx", "Fy", "Fz"]\n\n'
         '[[case]]\nname = "bee_flusi"\nrun = "bumblebee_flusi"\ncycle = 1\n'

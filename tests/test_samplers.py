@@ -75,9 +75,9 @@ def test_auto_takes_numpyro_for_large_jobs_where_installed(monkeypatch):
     from calib.model import AUTO_NUMPYRO_MIN_DRAWS, resolve_sampler
 
     case = small_case()
-    small = CalibrationSpec((case,), family="dickinson", terms=(), draws=100, tune=100, chains=2)
+    small = CalibrationSpec((case,), family="dickinson", terms=(), draws=50, tune=50, chains=2)
     big = CalibrationSpec((case,), family="dickinson", terms=(), draws=1000, tune=1000, chains=4)
-    assert big.sampler == "auto" and 4 * 2000 >= AUTO_NUMPYRO_MIN_DRAWS > 2 * 200
+    assert big.sampler == "auto" and 4 * 2000 >= AUTO_NUMPYRO_MIN_DRAWS > 2 * 100
     assert resolve_sampler(small).sampler == "pymc"
     named = dataclasses.replace(big, sampler="pymc")
     assert resolve_sampler(named) is named

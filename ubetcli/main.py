@@ -566,7 +566,7 @@ def build_parser():
         "--sampler",
         metavar="NAME",
         help="NUTS implementation: pymc (PyMC's own), numpyro (numpyro's, in JAX: "
-        "pip install -e '.[fast]') or auto (numpyro where installed for >= 4000 draws "
+        "pip install -e '.[fast]') or auto (numpyro where installed for >= 400 draws "
         "over all chains, else pymc); default: the configuration's, else auto",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
