@@ -388,11 +388,11 @@ def motion_loads(
     if not is_zero(co.spanwise_drag):
         speed = xp.sqrt(dot(sk["v_wing"], sk["v_wing"]))
         drag = forces.spanwise_drag(sk["v_span"], speed, c, rho, co)
-        spanwise = drag if spanwise is None else spanwise + drag
+        spanwise = add(spanwise, drag)
     if not is_zero(co.spanwise_outflow):
         v_rot_sq = (r * r) * dot(sk["v_axis_wing"], sk["v_axis_wing"])
         outflow = forces.spanwise_outflow(v_rot_sq, c, rho, co)
-        spanwise = outflow if spanwise is None else spanwise + outflow
+        spanwise = add(spanwise, outflow)
     components: tuple[str, ...] = COMPONENTS
     if total_only:
         totals = [None, None, None]

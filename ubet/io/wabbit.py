@@ -284,9 +284,9 @@ _LAYOUTS = {
     "meanflow": (("ux", "uy", "uz"), "R f", "global"),
     "kinematics": (_KINEMATICS_T, None, "mixed"),  # headerless kinematics.t (older FLUSI)
 }
-#: column counts (with the time) a file of each layout may have when it has no header
 #: the channels of a run that need its moments log (P = -omega . M)
 MOMENT_CHANNELS = ("Mx", "My", "Mz", "P", "M_xi")
+#: column counts (with the time) a file of each layout may have when it has no header
 _LAYOUT_COLUMNS = {"forces_part": (13, 15), "moments": (4, 7), "kinematics": (26,)}
 _LAYOUT_NOTES = {
     "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
