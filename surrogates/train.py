@@ -19,6 +19,11 @@ seed = 0
 [[case]]                               # a solver's run folder ...
 run = "../shared/refdata/adaptive-cfd__QSM-insects/phi120.00_phim20.00_dTau0.05"
 cycle = 0                              # optional: the wingbeat (default: the last whole one)
+posterior = "../../hf_cal/posterior.nc"  # optional: this case's residuals under its own
+                                       # insect's calibration instead of [surrogate]'s (what
+                                       # calibrated UBET still misses there, not one insect's
+                                       # coefficients on another's wing); needs [surrogate]
+                                       # posterior, whose predictions the surrogate corrects
 
 [[case]]                               # ... a bundled reference run ...
 reference = "bumblebee"                # bumblebee, housefly or robofly (ubet.io.refcases;
@@ -39,6 +44,9 @@ leave-one-run-out conformal calibration (:func:`fit_across_runs`), or with ``gro
 of a group held out together. The channels corrected: those of ``channels`` that every case
 measures, and those two or more cases measure (a case that lacks one has it missing, not
 zero); the others are dropped and the training summary says so.
+
+The prediction's coefficients (``surrogate_coefficients``) are ``[surrogate] posterior``'s mean;
+a case's own ``posterior`` is for its training residuals only.
 
 The surrogate does not read posteriors itself (surrogates and calib do not import each other):
 a configuration with ``posterior`` needs ``read_posterior(path, draws, seed) -> (mean,
@@ -137,6 +145,7 @@ class SurrogateCase:
     cycle: int | None = key(None, low=0, high=10**6, doc="the wingbeat")
     name: str | None = None
     group: str | None = key(None, doc="cases of one group are held out together")
+    posterior: str | None = key(None, doc="this case's calibration (default: [surrogate]'s)")
 
     def __post_init__(self):
         # (UBETError: parse names the case, "[[case]] #2: ...")
@@ -147,6 +156,8 @@ class SurrogateCase:
                 "case_file + data" + (f" (got {', '.join(kinds)})" if kinds else "")
             )
         kind = kinds[0]
+        if self.posterior == "":
+            raise UBETError('posterior must be a file name, got ""')
         if kind == "case_file" and self.data is None:
             raise UBETError("case_file needs data = <CSV with L [N], D [N]>")
         stray = [
@@ -206,21 +217,40 @@ def training_runs_from_config(path, read_posterior=None):
         "channels": tuple(f"{c}_plus" for c in sur.channels),
         "posterior": None,
     }
+    read = {}  # each posterior file read once: path -> [mean, draw, ...]
+
+    def coefficients(name, where):
+        if name is None:
+            return [None]
+        post = Path(name) if Path(name).is_absolute() else base / name
+        if post not in read:
+            if read_posterior is None:
+                raise SurrogateError(
+                    f"{path}: {where} posterior: reading it needs the "
+                    "calibration package; train with `ubet surrogate train`, or "
+                    "pass read_posterior=calib.predict.posterior_coefficients"
+                )
+            mean, draws = read_posterior(post, sur.draws, sur.seed)
+            read[post] = [mean, *draws]
+        return read[post]
+
+    cos = coefficients(sur.posterior, "[surrogate]")
     if sur.posterior is not None:
-        post = Path(sur.posterior) if Path(sur.posterior).is_absolute() else base / sur.posterior
-        if read_posterior is None:
-            raise SurrogateError(
-                f"{path}: [surrogate] posterior: reading it needs the "
-                "calibration package; train with `ubet surrogate train`, or "
-                "pass read_posterior=calib.predict.posterior_coefficients"
-            )
-        mean, draws = read_posterior(post, sur.draws, sur.seed)
-        cos = [mean, *draws]
-        opts["posterior"] = str(post)
-    else:
-        cos = [None]
+        opts["posterior"] = str(next(iter(read)))
     opts["coefficients"] = cos[0]
-    runs = [_case(t, cos, opts, base) for t in cfg.case]
+    own = [i + 1 for i, t in enumerate(cfg.case) if t.posterior is not None]
+    if sur.posterior is None and own:  # the coefficients predictions are made with
+        raise SurrogateError(
+            f"{path}: [[case]] #{own[0]} has a posterior of its own: [surrogate] needs "
+            "posterior = ... too, the calibration whose predictions the surrogate corrects"
+        )
+    runs, own = [], {}
+    for i, t in enumerate(cfg.case):
+        mine = cos if t.posterior is None else coefficients(t.posterior, f"[[case]] #{i + 1}")
+        runs.append(_case(t, mine, opts, base))
+        if t.posterior is not None:
+            own[runs[-1][0].name] = str(next(k for k, v in read.items() if v is mine))
+    opts["case_posteriors"] = own
     return runs, opts
 
 
@@ -559,12 +589,14 @@ def train_from_config(path, out, overwrite=False, progress=True, read_posterior=
         sur.coefficients_ = dataclasses.asdict(opts["coefficients"])
     sur.provenance_ = {
         "posterior": opts["posterior"] or "none (literature coefficients)",
+        "case_posteriors": [f"{k}={v}" for k, v in opts["case_posteriors"].items()],
         "cases": summary["cases"],
         "draws": opts["draws"],
         "seed": opts["seed"],
         "config": str(Path(path).resolve()),
     }
     summary["posterior"] = opts["posterior"]
+    summary["case_posteriors"] = opts["case_posteriors"]
     try:  # strict JSON, checked before anything is written
         text = json.dumps(summary, indent=2, allow_nan=False)
     except ValueError:

@@ -471,6 +471,43 @@ def test_a_posterior_in_the_configuration_is_read_by_the_reader_handed_in(tmp_pa
     assert lift[0] != lift[1] != lift[2]  # each case on its own coefficients
 
 
+def test_a_case_takes_its_residuals_under_its_own_posterior(tmp_path):
+    """``[[case]] posterior`` replaces [surrogate]'s for that case's training residuals (each
+    file read once); the prediction keeps [surrogate]'s mean, so a case's own posterior without
+    one in [surrogate] is refused in one line before any case is read."""
+    from conftest import REFDATA
+
+    from surrogates.train import training_runs_from_config
+    from ubet import Coefficients
+
+    head = "draws = 1\nseed = 3\nn_time = 16\n"
+    hf = f'[[case]]\nreference = "housefly"\ncycle = 1\nrefdata = "{REFDATA}"\n'
+    cfg = tmp_path / "bare.toml"
+    cfg.write_text(f'[surrogate]\n{head}{hf}posterior = "own.nc"\n{hf}')
+    with pytest.raises(SurrogateError, match=r"#1 has a posterior of its own: \[surrogate\] n"):
+        training_runs_from_config(cfg, read_posterior=lambda *a: None)
+    if not REFDATA.is_dir():
+        pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
+    table = {"all.nc": Coefficients(cl1=1.2), "own.nc": Coefficients(cl1=2.0)}
+    calls = []
+
+    def reader(path, n, seed):
+        calls.append(path.name)
+        return table[path.name], [table[path.name]]
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(
+        f'[surrogate]\nposterior = "all.nc"\n{head}{hf}posterior = "own.nc"\n'
+        f'{hf}name = "b"\n{hf}name = "c"\nposterior = "own.nc"\n'
+    )
+    runs, opts = training_runs_from_config(cfg, read_posterior=reader)
+    assert sorted(calls) == ["all.nc", "own.nc"]  # each file once
+    assert opts["coefficients"] is table["all.nc"]
+    lift = [float(np.ptp(r[0].ubet["total"]["L_plus"])) for r in runs]
+    assert lift[0] == lift[2] != lift[1]
+    assert set(opts["case_posteriors"].values()) == {str(tmp_path / "own.nc")}
+
+
 def test_the_command_line_reads_a_training_posterior_with_calib(tmp_path):
     pytest.importorskip("pymc")
     from ubetcli.compose import posterior_reader

@@ -52,10 +52,27 @@ def rms(x):
     return float(np.sqrt(np.mean(np.square(x))))
 
 
+def posteriors(args):
+    """{simulation: posterior path} from ``--posterior``: one path for every run, or
+    ``simulation=path`` for each of them (each insect's residuals under its own calibration)."""
+    sims = list(dict.fromkeys(r[0] for r in RUNS))
+    if len(args) == 1 and "=" not in args[0]:
+        return dict.fromkeys(sims, args[0])
+    out = dict(a.split("=", 1) for a in args if "=" in a)
+    if len(out) != len(args) or sorted(out) != sorted(sims):
+        raise SystemExit(f"--posterior: one path, or {' '.join(f'{s}=PATH' for s in sims)}")
+    return out
+
+
 def build(refdata, posterior, draws, n_train, n_eval, seed, channels):
-    mean, draw_cos = posterior_coefficients(posterior, draws, seed)
+    """The runs' training cases (posterior mean and draws) and evaluation case; ``posterior``
+    a path or {simulation: path}."""
+    if not isinstance(posterior, dict):
+        posterior = {r[0]: posterior for r in RUNS}
+    read = {p: posterior_coefficients(p, draws, seed) for p in set(posterior.values())}
     items = []
     for insect, builder, cyc in RUNS:
+        mean, draw_cos = read[posterior[insect]]
         if cyc is None:  # a measured hover wingbeat
             ref_t, ref_e = (builder(refdata, n_time=n) for n in (n_train, n_eval))
             name, make = insect, from_hover_run
@@ -105,7 +122,12 @@ def score(sur, item, channels):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--refdata", default=str(DEFAULT_REFDATA))
-    parser.add_argument("--posterior", default="sur_cal/posterior.nc")
+    parser.add_argument(
+        "--posterior",
+        nargs="+",
+        default=["sur_cal/posterior.nc"],
+        help="one posterior for every run, or housefly=PATH bumblebee=PATH robofly=PATH",
+    )
     parser.add_argument("--draws", type=int, default=4)
     parser.add_argument("--n-train", type=int, default=100)
     parser.add_argument("--n-eval", type=int, default=200)
@@ -123,9 +145,8 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(1)
     channels = DEFAULT_RUN_CHANNELS
-    items = build(
-        args.refdata, args.posterior, args.draws, args.n_train, args.n_eval, args.seed, channels
-    )
+    post = posteriors(args.posterior)
+    items = build(args.refdata, post, args.draws, args.n_train, args.n_eval, args.seed, channels)
     splits = []
     for it in items:
         splits.append((f"leave one run out: {it['name']}", [i for i in items if i is not it], [it]))
@@ -167,7 +188,7 @@ def main():
     (Path(args.out) / "surrogate_heldout.json").write_text(
         json.dumps(
             {
-                "posterior": str(args.posterior),
+                "posterior": post,
                 "draws": args.draws,
                 "n_train": args.n_train,
                 "n_eval": args.n_eval,
