@@ -456,13 +456,14 @@ def _user_case(c: CaseTable, family, base, means, terms, notes, hold_means):
     )
 
 
-def spec_for_run(folders, channels=None, cycle=None) -> CalibrationSpec:
+def spec_for_run(folders, channels=None, cycle=None, wing_file=None) -> CalibrationSpec:
     """The default calibration of one or more run folders (``ubet calibrate --run A [B ...]``):
     the default family, likelihood, terms, priors and held cycle means, the channels given
     (default Fx, Fy, Fz) and the wingbeat ``cycle`` (default: each run's last whole one) of
     every run. Several runs are calibrated together: one posterior of the coefficients, each
     run with its own noise model, named by its folder (``<parent>_<folder>`` where two
-    folders share a name)."""
+    folders share a name). ``wing_file`` (``--wing-file``): the planform of every run, in
+    place of the one its PARAMS.ini names (a wing-shape ini or an outline CSV)."""
     folders = [Path(folders)] if isinstance(folders, (str, Path)) else [Path(f) for f in folders]
     if not folders:
         raise CalibrationError("--run needs at least one run folder")
@@ -471,6 +472,8 @@ def spec_for_run(folders, channels=None, cycle=None) -> CalibrationSpec:
             raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
     if cycle is not None and (isinstance(cycle, bool) or not isinstance(cycle, int) or cycle < 0):
         raise CalibrationError(f"--cycle must be a whole wingbeat number >= 0, got {cycle!r}")
+    if wing_file is not None and not Path(wing_file).is_file():
+        raise CalibrationError(f"--wing-file {wing_file}: no such file")
     resolved = [f.resolve() for f in folders]
     twice = sorted({str(f) for f in resolved if resolved.count(f) > 1})
     if twice:
@@ -482,6 +485,8 @@ def spec_for_run(folders, channels=None, cycle=None) -> CalibrationSpec:
         table = {"name": name, "run": str(f), "channels": list(channels or ("Fx", "Fy", "Fz"))}
         if cycle is not None:
             table["cycle"] = cycle
+        if wing_file is not None:
+            table["wing_file"] = str(Path(wing_file).resolve())
         tables.append(table)
     cases, terms = _cases(
         tables, "fourier", Path.cwd(), tuple(LIBRARY_TERMS), False, CYCLE_MEAN_REL_SD

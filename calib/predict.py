@@ -71,8 +71,9 @@ class Target:
         self.reference = reference  # the run folder's ReferenceCase (surrogate input)
 
 
-def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
-    """A run folder (WABBIT/FLUSI) or a case file (hover or rigid-wing TOML) as a target."""
+def load_target(path, channels=None, cycle=None, n_time=200, wing_file=None) -> Target:
+    """A run folder (WABBIT/FLUSI) or a case file (hover or rigid-wing TOML) as a target;
+    ``wing_file``: a run folder's planform in place of the one its PARAMS.ini names."""
     from ubet.io import load_case
 
     from .data import hover_run, model_unit, rigid_run
@@ -82,7 +83,7 @@ def load_target(path, channels=None, cycle=None, n_time=200) -> Target:
         from ubet.io.runs import run_case
 
         try:
-            ref = run_case(path, cycle=cycle, n_time=n_time)
+            ref = run_case(path, cycle=cycle, n_time=n_time, wing_file=wing_file)
         except CFDDataError as err:
             raise CalibrationError(str(err)) from None
         chans = tuple(channels or ("Fx", "Fy", "Fz"))

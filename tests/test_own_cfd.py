@@ -161,7 +161,8 @@ def test_wingbeat_zero_has_the_impulse_of_the_start_from_rest(refdata):
         (
             lambda d: (d / "WING_musca_noAlula_outline_digitized.csv").unlink(),
             {},
-            "no planform could be read.*give wing_file",
+            r"no planform could be read \(wing shape file 'WING_musca_noAlula.ini' is missing "
+            r"or empty and there is no outline table; no planform\); give it with --wing-file",
         ),
     ],
 )
@@ -404,6 +405,44 @@ def test_predict_a_run_folder(refdata, tmp_path, capsys):
     assert len(text) == 201 and text[0].startswith("t [s],t/T [-]")
     assert main(["predict", str(BUMBLEBEE), "--out", str(tmp_path / "q")]) == 2
     assert "--run" in capsys.readouterr().err
+
+
+def test_a_folder_without_its_planform_takes_one_from_the_command_line(refdata, tmp_path, capsys):
+    """A run folder whose wing-shape file is missing (the second housefly run of the same
+    source has this wing: the digitised outline says so) is predicted, scored and calibrated
+    with ``--wing-file``, the same as the folder that has the outline; without it the error
+    says how, and where a case file or a configuration has its own wing the option is
+    refused."""
+    outline = HOUSEFLY / "WING_musca_noAlula_outline_digitized.csv"
+    bare = solver_layout(HOUSEFLY, tmp_path / "bare", pointer=False, empty_wing=False)
+    (bare / outline.name).unlink()
+    out = tmp_path / "out"
+    assert main(["predict", "--run", str(bare), "--out", str(out), "--no-figures"]) == 2
+    assert "give it with --wing-file FILE" in capsys.readouterr().err
+    args = ["--cycle", "1", "--no-figures", "--wing-file", str(outline)]
+    assert main(["predict", "--run", str(bare), "--out", str(out), *args]) == 0
+    ref = tmp_path / "ref"
+    assert main(["predict", "--run", str(HOUSEFLY), "--out", str(ref), *args[:3]]) == 0
+    assert (out / "timeseries.csv").read_text() == (ref / "timeseries.csv").read_text()
+    spec = calib_config().spec_for_run([bare], wing_file=outline)
+    same = calib_config().spec_for_run([HOUSEFLY])
+    a, b = spec.cases[0], same.cases[0]
+    np.testing.assert_array_equal(a.observed["Fz"], b.observed["Fz"])
+    co = Coefficients()
+    for ch, v in a.run(co).items():  # the model of the same wing
+        np.testing.assert_array_equal(v, b.run(co)[ch])
+    case = Path(__file__).resolve().parents[1] / "ubet" / "data" / "paper_kubeetle" / "chi_0.toml"
+    assert main(["predict", str(case), "--out", str(tmp_path / "c"), *args[2:]]) == 2
+    assert "a case file has its own" in capsys.readouterr().err
+    assert main(["calibrate", str(case), "--out", str(tmp_path / "k"), *args[3:]]) == 2
+    assert "in a configuration give wing_file = FILE" in capsys.readouterr().err
+
+
+def calib_config():
+    pytest.importorskip("pymc")
+    from calib import config
+
+    return config
 
 
 def test_user_csv_in_other_units_is_refused(tmp_path):

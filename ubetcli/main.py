@@ -51,14 +51,14 @@ def _surrogate(args):
     print(f"wrote {args.out} and {args.out}.json")
 
 
-def _run_as_case(folder, cycle):
+def _run_as_case(folder, cycle, wing_file=None):
     """A solver's run folder as a rigid-wing case of its logged wingbeat (non-dimensional)."""
     from ubet.errors import CFDDataError
     from ubet.io.runs import run_case
     from ubet.rigid import RigidCase
 
     try:
-        ref = run_case(folder, cycle=cycle, grid="start")
+        ref = run_case(folder, cycle=cycle, grid="start", wing_file=wing_file)
     except CFDDataError as err:
         raise UBETError(str(err)) from None
     for note in ref.notes:
@@ -99,7 +99,9 @@ def _predict(args):
             f"{args.case} is a folder; give a case file (TOML), or --run "
             f"{args.case} if it is a WABBIT/FLUSI run folder"
         )
-    case = _run_as_case(args.run, args.cycle) if args.run else load_case(args.case)
+    if args.wing_file and not args.run:
+        raise UBETError("--wing-file gives the planform of a --run folder; a case file has its own")
+    case = _run_as_case(args.run, args.cycle, args.wing_file) if args.run else load_case(args.case)
     rigid = isinstance(case, RigidCase)
     if rigid and args.surrogate and not args.run:
         raise UBETError(
@@ -133,7 +135,7 @@ def _predict(args):
         if rigid:  # a run folder: every channel the surrogate corrects, calibrated UBET
             from ubet.io.runs import run_case
 
-            ref = run_case(args.run, cycle=case.cycle, grid="start")
+            ref = run_case(args.run, cycle=case.cycle, grid="start", wing_file=args.wing_file)
             fixed, info = corrected_run(ref, surrogate)
             base_label = "ubet calibrated (induced velocity off)"
         else:  # every channel of the hover result, corrected where the surrogate can
@@ -237,6 +239,8 @@ def _predict_posterior(posterior, target_path, out, args):
         [Path(out) / n for n in ("prediction.csv", "prediction.json", "prediction.png")],
         args.overwrite,
     )
+    if getattr(args, "wing_file", None) and not Path(target_path).is_dir():
+        raise UBETError(f"--wing-file gives the planform of a run folder; {target_path} is not one")
     idata = predict.load_posterior(p)  # cheap: before reading or simulating the target
     surrogate = None
     if getattr(args, "surrogate", None):
@@ -245,7 +249,9 @@ def _predict_posterior(posterior, target_path, out, args):
         except ImportError as err:  # pragma: no cover - depends on the install
             raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}") from None
         surrogate = ResidualSurrogate.load(args.surrogate)
-    target = predict.load_target(target_path, channels=args.channels, cycle=args.cycle)
+    target = predict.load_target(
+        target_path, channels=args.channels, cycle=args.cycle, wing_file=args.wing_file
+    )
     print(
         f"predicting {target.name} ({', '.join(target.channels)}) from {posterior} ...", flush=True
     )
@@ -283,6 +289,11 @@ def _calibrate(args):
             "give a configuration file or --run RUN_FOLDER (one of them), or "
             "--predict CASE_OR_RUN --posterior FILE"
         )
+    if args.wing_file and args.config:
+        raise UBETError(
+            "--wing-file applies to --run folders; in a configuration give wing_file = FILE "
+            "in the run's [[case]]"
+        )
     if args.sampler is not None:  # a bad name or a missing library fails before any case
         from calib.compat import require_sampler
 
@@ -291,7 +302,9 @@ def _calibrate(args):
     if say:
         say("reading the cases and building their unit responses")
     if args.run:
-        spec = config.spec_for_run(args.run, channels=args.channels, cycle=args.cycle)
+        spec = config.spec_for_run(
+            args.run, channels=args.channels, cycle=args.cycle, wing_file=args.wing_file
+        )
     else:
         spec = config.load_config(args.config)
     if args.sampler is not None:
@@ -361,7 +374,7 @@ def _validate(args):
     elif not source.is_dir():
         raise UBETError(f"{source} does not exist (give a prediction folder or a posterior.nc)")
     pred = read_prediction(source)
-    reference, units, notes = reference_at(args.against, pred)
+    reference, units, notes = reference_at(args.against, pred, args.wing_file)
     scores = score_prediction(pred, reference)
     write_scores(scores, pred, reference, units, notes, out, overwrite=args.overwrite)
     for ch, s in scores.items():
@@ -449,6 +462,15 @@ def _add_sweep_parser(sub):
     p.set_defaults(func=_sweep)
 
 
+def _wing_option(p, of):
+    p.add_argument(
+        "--wing-file",
+        metavar="FILE",
+        help=f"the planform of {of}, in place of the one its PARAMS.ini names: a WABBIT "
+        "wing-shape ini or an outline CSV with columns r, x_le, x_te in units of R",
+    )
+
+
 def build_parser():
     from ubet.paper import DEFAULT_DATA
 
@@ -504,6 +526,7 @@ def build_parser():
         "wing of a WABBIT/FLUSI run folder (non-dimensional, rho = R = f = 1)",
     )
     p.add_argument("--cycle", type=int, help="wingbeat of --run (default: the last whole one)")
+    _wing_option(p, "--run")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--surrogate",
@@ -577,6 +600,7 @@ def build_parser():
         help="predict this case file (hover or rigid-wing TOML) or run folder from --posterior",
     )
     p.add_argument("--posterior", metavar="FILE", help="posterior.nc of an earlier calibration")
+    _wing_option(p, "every --run folder (or of the --predict run folder)")
     p.add_argument(
         "--surrogate",
         metavar="FILE",
@@ -609,6 +633,7 @@ def build_parser():
         help="channels when predicting from a posterior (default Fx Fy Fz)",
     )
     p.add_argument("--cycle", type=int, help="wingbeat of the run to score (posterior input)")
+    _wing_option(p, "the --against run folder")
     p.add_argument(
         "--surrogate",
         metavar="FILE",

@@ -153,11 +153,12 @@ def run_case(
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 4 <= v <= 100000:
             raise CFDDataError(f"{what} must be a whole number from 4 to 100000, got {v!r}")
     run = read_run(folder, kinematics_file, wing_file=wing_file, side=side)
-    if run.wing is None:
-        said = "; ".join(run.provenance["notes"])
+    if run.wing is None:  # the notes that say why (the others, e.g. restarts, are noise here)
+        said = "; ".join(n for n in run.provenance["notes"] if "planform" in n) or "none found"
         raise CFDDataError(
-            f"{folder}: no planform could be read ({said}); "
-            "give wing_file = <wing-shape ini or outline CSV>"
+            f"{folder}: no planform could be read ({said}); give it with --wing-file FILE "
+            "(wing_file = FILE in a configuration): a WABBIT wing-shape ini or an outline CSV "
+            "with columns r, x_le, x_te in units of R"
         )
     notes = tuple(notes) + tuple(run.provenance["notes"])
     cycle, t, grid = _grid(run.forces.time, cycle, n_time, grid, folder)

@@ -54,9 +54,10 @@ def read_prediction(folder) -> dict:
     return out
 
 
-def reference_at(against, pred: dict) -> tuple[dict, dict, list]:
+def reference_at(against, pred: dict, wing_file=None) -> tuple[dict, dict, list]:
     """Reference channels at the prediction's times from a run folder or a CSV; returns
-    (values, units, notes)."""
+    (values, units, notes). ``wing_file``: a run folder's planform, where PARAMS.ini's is
+    missing."""
     against = Path(against)
     meta = pred["meta"]
     chans = meta["channels"]
@@ -76,7 +77,9 @@ def reference_at(against, pred: dict) -> tuple[dict, dict, list]:
             raise UBETError("the prediction's times are not on a wingbeat grid t = k + i/n")
         side = meta.get("target", {}).get("side", "right")
         try:
-            ref = run_case(against, cycle=cycle, n_time=t.size, grid=grid, side=side)
+            ref = run_case(
+                against, cycle=cycle, n_time=t.size, grid=grid, side=side, wing_file=wing_file
+            )
         except CFDDataError as err:
             raise UBETError(str(err)) from None
         if np.max(np.abs(ref.t - t)) > 1e-9:
