@@ -456,14 +456,20 @@ def _user_case(c: CaseTable, family, base, means, terms, notes, hold_means):
     )
 
 
-def spec_for_run(folders, channels=None, cycle=None, wing_file=None) -> CalibrationSpec:
+#: the run-folder options of the command line (``--wing-file``, ``--kinematics-file``,
+#: ``--side``): the [[case]] keys of the same name, given to every run folder
+RUN_OPTIONS = ("wing_file", "kinematics_file", "side")
+
+
+def spec_for_run(folders, channels=None, cycle=None, **options) -> CalibrationSpec:
     """The default calibration of one or more run folders (``ubet calibrate --run A [B ...]``):
     the default family, likelihood, terms, priors and held cycle means, the channels given
     (default Fx, Fy, Fz) and the wingbeat ``cycle`` (default: each run's last whole one) of
     every run. Several runs are calibrated together: one posterior of the coefficients, each
     run with its own noise model, named by its folder (``<parent>_<folder>`` where two
-    folders share a name). ``wing_file`` (``--wing-file``): the planform of every run, in
-    place of the one its PARAMS.ini names (a wing-shape ini or an outline CSV)."""
+    folders share a name). ``options``: :data:`RUN_OPTIONS` for every run (``wing_file``
+    the planform and ``kinematics_file`` the kinematics ini in place of those PARAMS.ini
+    names, ``side`` the wing)."""
     folders = [Path(folders)] if isinstance(folders, (str, Path)) else [Path(f) for f in folders]
     if not folders:
         raise CalibrationError("--run needs at least one run folder")
@@ -472,8 +478,15 @@ def spec_for_run(folders, channels=None, cycle=None, wing_file=None) -> Calibrat
             raise CalibrationError(f"{folder}: not a folder; --run takes a solver's run folder")
     if cycle is not None and (isinstance(cycle, bool) or not isinstance(cycle, int) or cycle < 0):
         raise CalibrationError(f"--cycle must be a whole wingbeat number >= 0, got {cycle!r}")
-    if wing_file is not None and not Path(wing_file).is_file():
-        raise CalibrationError(f"--wing-file {wing_file}: no such file")
+    unknown = sorted(set(options) - set(RUN_OPTIONS))
+    if unknown:
+        raise CalibrationError(f"unknown run option {unknown[0]}; valid: {', '.join(RUN_OPTIONS)}")
+    options = {k: v for k, v in options.items() if v is not None}
+    for k in ("wing_file", "kinematics_file"):
+        if k in options:
+            if not Path(options[k]).is_file():
+                raise CalibrationError(f"--{k.replace('_', '-')} {options[k]}: no such file")
+            options[k] = str(Path(options[k]).resolve())
     resolved = [f.resolve() for f in folders]
     twice = sorted({str(f) for f in resolved if resolved.count(f) > 1})
     if twice:
@@ -485,9 +498,7 @@ def spec_for_run(folders, channels=None, cycle=None, wing_file=None) -> Calibrat
         table = {"name": name, "run": str(f), "channels": list(channels or ("Fx", "Fy", "Fz"))}
         if cycle is not None:
             table["cycle"] = cycle
-        if wing_file is not None:
-            table["wing_file"] = str(Path(wing_file).resolve())
-        tables.append(table)
+        tables.append({**table, **options})
     cases, terms = _cases(
         tables, "fourier", Path.cwd(), tuple(LIBRARY_TERMS), False, CYCLE_MEAN_REL_SD
     )

@@ -71,9 +71,10 @@ class Target:
         self.reference = reference  # the run folder's ReferenceCase (surrogate input)
 
 
-def load_target(path, channels=None, cycle=None, n_time=200, wing_file=None) -> Target:
+def load_target(path, channels=None, cycle=None, n_time=200, **run_options) -> Target:
     """A run folder (WABBIT/FLUSI) or a case file (hover or rigid-wing TOML) as a target;
-    ``wing_file``: a run folder's planform in place of the one its PARAMS.ini names."""
+    ``run_options``: a run folder's ``wing_file``, ``kinematics_file`` (in place of those its
+    PARAMS.ini names) and ``side`` (:func:`ubet.io.runs.run_case`)."""
     from ubet.io import load_case
 
     from .data import hover_run, model_unit, rigid_run
@@ -83,7 +84,7 @@ def load_target(path, channels=None, cycle=None, n_time=200, wing_file=None) -> 
         from ubet.io.runs import run_case
 
         try:
-            ref = run_case(path, cycle=cycle, n_time=n_time, wing_file=wing_file)
+            ref = run_case(path, cycle=cycle, n_time=n_time, **run_options)
         except CFDDataError as err:
             raise CalibrationError(str(err)) from None
         chans = tuple(channels or ("Fx", "Fy", "Fz"))

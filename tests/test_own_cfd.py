@@ -6,6 +6,7 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from ubet import Coefficients
@@ -435,7 +436,37 @@ def test_a_folder_without_its_planform_takes_one_from_the_command_line(refdata, 
     assert main(["predict", str(case), "--out", str(tmp_path / "c"), *args[2:]]) == 2
     assert "a case file has its own" in capsys.readouterr().err
     assert main(["calibrate", str(case), "--out", str(tmp_path / "k"), *args[3:]]) == 2
-    assert "in a configuration give wing_file = FILE" in capsys.readouterr().err
+    assert (
+        "in a configuration give wing_file = ... in the run's [[case]]" in capsys.readouterr().err
+    )
+
+
+def test_the_run_options_of_the_command_line_are_the_case_keys(refdata, tmp_path):
+    """--side and --kinematics-file reach every --run folder as the [[case]] keys of the same
+    name: the bumblebee's left wing is its forces_leftwing.t, and naming the kinematics ini a
+    folder would have found itself changes nothing; a file that is not there is refused."""
+    config = calib_config()
+    left = config.spec_for_run([BUMBLEBEE], side="left").cases[0]
+    ref = run_case(BUMBLEBEE, side="left")
+    np.testing.assert_array_equal(left.observed["Fz"], ref.reference["Fz"])
+    right = config.spec_for_run([BUMBLEBEE]).cases[0]
+    assert not np.allclose(left.observed["Fy"], right.observed["Fy"])
+    ini = BUMBLEBEE / "bumblebee_new_kinematics.ini"
+    named = config.spec_for_run([BUMBLEBEE], kinematics_file=ini).cases[0]
+    co = Coefficients()
+    for ch, v in named.run(co).items():
+        np.testing.assert_array_equal(v, right.run(co)[ch])
+    with pytest.raises(config.CalibrationError, match="--kinematics-file nothing.ini: no such"):
+        config.spec_for_run([BUMBLEBEE], kinematics_file="nothing.ini")
+    means = {}
+    for side in ("left", "right"):  # the mirror image: the lateral force changes sign
+        out = tmp_path / side
+        args = ["predict", "--run", str(BUMBLEBEE), "--side", side, "--out", str(out)]
+        assert main([*args, "--no-figures"]) == 0
+        d = pd.read_csv(out / "timeseries.csv")
+        means[side] = d[["F_global_x+ [-]", "F_global_y+ [-]", "F_global_z+ [-]"]].mean().values
+    np.testing.assert_allclose(means["left"], means["right"] * [1, -1, 1], atol=1e-9)
+    assert abs(means["left"][1]) > 1e-3
 
 
 def calib_config():

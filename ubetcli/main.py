@@ -51,14 +51,19 @@ def _surrogate(args):
     print(f"wrote {args.out} and {args.out}.json")
 
 
-def _run_as_case(folder, cycle, wing_file=None):
+def _run_options(args, keys=("wing_file", "kinematics_file", "side")):
+    """The run-folder options given on the command line (keywords of ubet.io.runs.run_case)."""
+    return {k: getattr(args, k) for k in keys if getattr(args, k, None) is not None}
+
+
+def _run_as_case(folder, cycle, options):
     """A solver's run folder as a rigid-wing case of its logged wingbeat (non-dimensional)."""
     from ubet.errors import CFDDataError
     from ubet.io.runs import run_case
     from ubet.rigid import RigidCase
 
     try:
-        ref = run_case(folder, cycle=cycle, grid="start", wing_file=wing_file)
+        ref = run_case(folder, cycle=cycle, grid="start", **options)
     except CFDDataError as err:
         raise UBETError(str(err)) from None
     for note in ref.notes:
@@ -99,9 +104,13 @@ def _predict(args):
             f"{args.case} is a folder; give a case file (TOML), or --run "
             f"{args.case} if it is a WABBIT/FLUSI run folder"
         )
-    if args.wing_file and not args.run:
-        raise UBETError("--wing-file gives the planform of a --run folder; a case file has its own")
-    case = _run_as_case(args.run, args.cycle, args.wing_file) if args.run else load_case(args.case)
+    given = _run_options(args)
+    if given and not args.run:
+        raise UBETError(
+            f"--{next(iter(given)).replace('_', '-')} applies to a --run folder; a case file "
+            "has its own wing and kinematics"
+        )
+    case = _run_as_case(args.run, args.cycle, given) if args.run else load_case(args.case)
     rigid = isinstance(case, RigidCase)
     if rigid and args.surrogate and not args.run:
         raise UBETError(
@@ -135,7 +144,7 @@ def _predict(args):
         if rigid:  # a run folder: every channel the surrogate corrects, calibrated UBET
             from ubet.io.runs import run_case
 
-            ref = run_case(args.run, cycle=case.cycle, grid="start", wing_file=args.wing_file)
+            ref = run_case(args.run, cycle=case.cycle, grid="start", **given)
             fixed, info = corrected_run(ref, surrogate)
             base_label = "ubet calibrated (induced velocity off)"
         else:  # every channel of the hover result, corrected where the surrogate can
@@ -239,8 +248,12 @@ def _predict_posterior(posterior, target_path, out, args):
         [Path(out) / n for n in ("prediction.csv", "prediction.json", "prediction.png")],
         args.overwrite,
     )
-    if getattr(args, "wing_file", None) and not Path(target_path).is_dir():
-        raise UBETError(f"--wing-file gives the planform of a run folder; {target_path} is not one")
+    given = _run_options(args)
+    if given and not Path(target_path).is_dir():
+        raise UBETError(
+            f"--{next(iter(given)).replace('_', '-')} applies to a run folder; "
+            f"{target_path} is not one"
+        )
     idata = predict.load_posterior(p)  # cheap: before reading or simulating the target
     surrogate = None
     if getattr(args, "surrogate", None):
@@ -249,9 +262,7 @@ def _predict_posterior(posterior, target_path, out, args):
         except ImportError as err:  # pragma: no cover - depends on the install
             raise UBETError(f"--surrogate needs torch (pip install torch==2.13.0): {err}") from None
         surrogate = ResidualSurrogate.load(args.surrogate)
-    target = predict.load_target(
-        target_path, channels=args.channels, cycle=args.cycle, wing_file=args.wing_file
-    )
+    target = predict.load_target(target_path, channels=args.channels, cycle=args.cycle, **given)
     print(
         f"predicting {target.name} ({', '.join(target.channels)}) from {posterior} ...", flush=True
     )
@@ -289,10 +300,12 @@ def _calibrate(args):
             "give a configuration file or --run RUN_FOLDER (one of them), or "
             "--predict CASE_OR_RUN --posterior FILE"
         )
-    if args.wing_file and args.config:
+    given = _run_options(args)
+    if given and args.config:
+        k = next(iter(given))
         raise UBETError(
-            "--wing-file applies to --run folders; in a configuration give wing_file = FILE "
-            "in the run's [[case]]"
+            f"--{k.replace('_', '-')} applies to --run folders; in a configuration give "
+            f"{k} = ... in the run's [[case]]"
         )
     if args.sampler is not None:  # a bad name or a missing library fails before any case
         from calib.compat import require_sampler
@@ -302,9 +315,7 @@ def _calibrate(args):
     if say:
         say("reading the cases and building their unit responses")
     if args.run:
-        spec = config.spec_for_run(
-            args.run, channels=args.channels, cycle=args.cycle, wing_file=args.wing_file
-        )
+        spec = config.spec_for_run(args.run, channels=args.channels, cycle=args.cycle, **given)
     else:
         spec = config.load_config(args.config)
     if args.sampler is not None:
@@ -374,7 +385,9 @@ def _validate(args):
     elif not source.is_dir():
         raise UBETError(f"{source} does not exist (give a prediction folder or a posterior.nc)")
     pred = read_prediction(source)
-    reference, units, notes = reference_at(args.against, pred, args.wing_file)
+    reference, units, notes = reference_at(
+        args.against, pred, **_run_options(args, ("wing_file", "kinematics_file"))
+    )
     scores = score_prediction(pred, reference)
     write_scores(scores, pred, reference, units, notes, out, overwrite=args.overwrite)
     for ch, s in scores.items():
@@ -462,13 +475,25 @@ def _add_sweep_parser(sub):
     p.set_defaults(func=_sweep)
 
 
-def _wing_option(p, of):
+def _run_option_flags(p, of, side=True):
+    """--wing-file, --kinematics-file (and --side): a run folder's overrides."""
     p.add_argument(
         "--wing-file",
         metavar="FILE",
         help=f"the planform of {of}, in place of the one its PARAMS.ini names: a WABBIT "
         "wing-shape ini or an outline CSV with columns r, x_le, x_te in units of R",
     )
+    p.add_argument(
+        "--kinematics-file",
+        metavar="FILE",
+        help=f"the kinematics ini of {of}, in place of the one its PARAMS.ini names",
+    )
+    if side:
+        p.add_argument(
+            "--side",
+            choices=("right", "left"),
+            help=f"which wing of {of} (forces_<side>wing.t; default right)",
+        )
 
 
 def build_parser():
@@ -526,7 +551,7 @@ def build_parser():
         "wing of a WABBIT/FLUSI run folder (non-dimensional, rho = R = f = 1)",
     )
     p.add_argument("--cycle", type=int, help="wingbeat of --run (default: the last whole one)")
-    _wing_option(p, "--run")
+    _run_option_flags(p, "--run")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--surrogate",
@@ -600,7 +625,7 @@ def build_parser():
         help="predict this case file (hover or rigid-wing TOML) or run folder from --posterior",
     )
     p.add_argument("--posterior", metavar="FILE", help="posterior.nc of an earlier calibration")
-    _wing_option(p, "every --run folder (or of the --predict run folder)")
+    _run_option_flags(p, "every --run folder (or of the --predict run folder)")
     p.add_argument(
         "--surrogate",
         metavar="FILE",
@@ -633,7 +658,7 @@ def build_parser():
         help="channels when predicting from a posterior (default Fx Fy Fz)",
     )
     p.add_argument("--cycle", type=int, help="wingbeat of the run to score (posterior input)")
-    _wing_option(p, "the --against run folder")
+    _run_option_flags(p, "the --against run folder", side=False)
     p.add_argument(
         "--surrogate",
         metavar="FILE",

@@ -54,10 +54,10 @@ def read_prediction(folder) -> dict:
     return out
 
 
-def reference_at(against, pred: dict, wing_file=None) -> tuple[dict, dict, list]:
+def reference_at(against, pred: dict, **files) -> tuple[dict, dict, list]:
     """Reference channels at the prediction's times from a run folder or a CSV; returns
-    (values, units, notes). ``wing_file``: a run folder's planform, where PARAMS.ini's is
-    missing."""
+    (values, units, notes). ``files``: a run folder's ``wing_file`` and ``kinematics_file``
+    in place of those its PARAMS.ini names (the wing is the prediction's side)."""
     against = Path(against)
     meta = pred["meta"]
     chans = meta["channels"]
@@ -77,9 +77,7 @@ def reference_at(against, pred: dict, wing_file=None) -> tuple[dict, dict, list]
             raise UBETError("the prediction's times are not on a wingbeat grid t = k + i/n")
         side = meta.get("target", {}).get("side", "right")
         try:
-            ref = run_case(
-                against, cycle=cycle, n_time=t.size, grid=grid, side=side, wing_file=wing_file
-            )
+            ref = run_case(against, cycle=cycle, n_time=t.size, grid=grid, side=side, **files)
         except CFDDataError as err:
             raise UBETError(str(err)) from None
         if np.max(np.abs(ref.t - t)) > 1e-9:
