@@ -1093,8 +1093,9 @@ def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry
             return read_wing_shape_ini(path).to_geometry()
         except CFDDataError as err:
             raise CFDDataError(
-                f"{path}: not a WABBIT wing-shape ini ({err}); give the planform "
-                "with wing_file = <wing-shape ini or outline CSV>"
+                f"{path}: not a WABBIT wing-shape ini ({err}); give the planform with "
+                "--wing-file FILE (wing_file = FILE in a configuration): a wing-shape ini or "
+                "an outline CSV with columns r, x_le, x_te in units of R"
             ) from None
     outline = folder / f"{Path(shape).stem}_outline_digitized.csv"
     if outline.is_file():
