@@ -5,6 +5,7 @@ moving to the new stack changes this one file."""
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,14 @@ __all__ = [
 # PyTensor's graph rewrite local_greedy_distributor is super-linear on large gradients
 # (PITFALLS.md); our graphs are small, but keep the known-good setting.
 os.environ.setdefault("PYTENSOR_FLAGS", "optimizer_excluding=local_greedy_distributor")
+
+# pip's PyTensor finds no BLAS to link and warns, at its first compile, that operations "will
+# be severely degraded". The calibration's log density has no BLAS operation (its ops are
+# elementwise sums: BENCHMARKS.md, "BLAS"), so for this package the warning is noise: that one
+# message is silenced, nothing else.
+warnings.filterwarnings(
+    "ignore", message="PyTensor could not link to a BLAS installation", category=UserWarning
+)
 
 import arviz as az  # noqa: E402
 import pymc as pm  # noqa: E402

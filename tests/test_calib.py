@@ -767,3 +767,20 @@ def test_rigid_run_is_simulate_rigid_totals():
             np.testing.assert_array_equal(out[ch], want[ch], err_msg=ch)
     for ch in channels:
         np.testing.assert_array_equal(got[0][ch], got[2][ch])
+
+
+def test_only_pytensors_blas_link_warning_is_silenced():
+    """pip's PyTensor warns that it could not link a BLAS; our log density has no BLAS op
+    (BENCHMARKS.md), so calib silences that message and no other."""
+    import subprocess
+    import sys
+
+    code = (
+        "import warnings, calib.compat\n"
+        "warnings.warn('PyTensor could not link to a BLAS installation. x', UserWarning)\n"
+        "warnings.warn('another PyTensor warning', UserWarning)\n"
+    )
+    err = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stderr
+    assert "could not link" not in err and "another PyTensor warning" in err
