@@ -27,7 +27,9 @@ def test_there_are_enough_uvlm_cases_for_a_held_out_split():
     assert len(UVLM) >= 6
 
 
-@pytest.mark.parametrize("name", ["calibration/housefly.toml", "surrogate/wabbit.toml"])
+@pytest.mark.parametrize(
+    "name", ["calibration/housefly.toml", "calibration/robofly.toml", "surrogate/wabbit.toml"]
+)
 def test_bundled_configurations_parse(name):
     if not REFDATA.is_dir():
         pytest.skip(f"reference data not found at {REFDATA}: needs ../shared/refdata")
@@ -37,7 +39,9 @@ def test_bundled_configurations_parse(name):
         from calib.config import load_config
 
         spec = load_config(path)
-        assert spec.cases[0].observed["Fz"].size == 200
+        want = ["F_vertical"] if "robofly" in name else ["Fx", "Fy", "Fz"]
+        assert list(spec.cases[0].observed) == want
+        assert all(v.size == 200 for v in spec.cases[0].observed.values())
     else:
         from surrogates.train import residual_cases_from_config
 
