@@ -217,11 +217,16 @@ def training_runs_from_config(path, read_posterior=None):
         "channels": tuple(f"{c}_plus" for c in sur.channels),
         "posterior": None,
     }
+    with_own = [i + 1 for i, t in enumerate(cfg.case) if t.posterior is not None]
+    if sur.posterior is None and with_own:  # the coefficients predictions are made with
+        raise SurrogateError(
+            f"{path}: [[case]] #{with_own[0]} has a posterior of its own: [surrogate] needs "
+            "posterior = ... too, the calibration whose predictions the surrogate corrects"
+        )
     read = {}  # each posterior file read once: path -> [mean, draw, ...]
 
     def coefficients(name, where):
-        if name is None:
-            return [None]
+        """(the file, [mean, draw, ...]) of a posterior named in the configuration."""
         post = Path(name) if Path(name).is_absolute() else base / name
         if post not in read:
             if read_posterior is None:
@@ -232,24 +237,21 @@ def training_runs_from_config(path, read_posterior=None):
                 )
             mean, draws = read_posterior(post, sur.draws, sur.seed)
             read[post] = [mean, *draws]
-        return read[post]
+        return post, read[post]
 
-    cos = coefficients(sur.posterior, "[surrogate]")
+    cos = [None]
     if sur.posterior is not None:
-        opts["posterior"] = str(next(iter(read)))
+        post, cos = coefficients(sur.posterior, "[surrogate]")
+        opts["posterior"] = str(post)
     opts["coefficients"] = cos[0]
-    own = [i + 1 for i, t in enumerate(cfg.case) if t.posterior is not None]
-    if sur.posterior is None and own:  # the coefficients predictions are made with
-        raise SurrogateError(
-            f"{path}: [[case]] #{own[0]} has a posterior of its own: [surrogate] needs "
-            "posterior = ... too, the calibration whose predictions the surrogate corrects"
-        )
     runs, own = [], {}
     for i, t in enumerate(cfg.case):
-        mine = cos if t.posterior is None else coefficients(t.posterior, f"[[case]] #{i + 1}")
+        mine = cos
+        if t.posterior is not None:
+            post, mine = coefficients(t.posterior, f"[[case]] #{i + 1}")
         runs.append(_case(t, mine, opts, base))
         if t.posterior is not None:
-            own[runs[-1][0].name] = str(next(k for k, v in read.items() if v is mine))
+            own[runs[-1][0].name] = str(post)
     opts["case_posteriors"] = own
     return runs, opts
 
