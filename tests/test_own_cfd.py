@@ -153,6 +153,11 @@ def test_wingbeat_zero_has_the_impulse_of_the_start_from_rest(refdata):
             "pointer file.*nothing_here.ini.*does not exist",
         ),
         (lambda d: (d / "forces_rightwing.t").unlink(), {}, "no forces_rightwing.t"),
+        (
+            lambda d: (d / "forces_rightwing.t").unlink(),
+            {},
+            "it has forces_leftwing.t: for the left wing give --side left",
+        ),
         (lambda d: (d / "PARAMS.ini").unlink(), {}, "no PARAMS.ini"),
         (lambda d: None, {"cycle": 5}, "wingbeat 5 is not covered by the logs"),
         (lambda d: None, {"side": "left"}, "no forces_leftwing.t"),

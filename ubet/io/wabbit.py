@@ -1341,8 +1341,8 @@ def read_run(
         if not path.is_file():
             other = "left" if side == "right" else "right"
             hint = (
-                f"; it has {name.replace(side, other)}: for the {other} wing set "
-                f'side = "{other}" in the case table of a calibration configuration'
+                f"; it has {name.replace(side, other)}: for the {other} wing give --side "
+                f'{other} (side = "{other}" in a configuration\'s [[case]])'
                 if key == "forces" and (folder / name.replace(side, other)).is_file()
                 else ""
             )
