@@ -467,6 +467,126 @@ def test_wing_shape_ini_errors(tmp_path):
         read_wing_shape_ini(path).to_geometry()
 
 
+def _linear_ini(path, shape, n=721, extra=""):
+    """A ``type=linear`` wing ini of ``n`` points (theta_i, R_i) of a polar shape on 0..2 pi."""
+    th = np.linspace(0.0, 2 * np.pi, n)
+    row = " ".join
+    path.write_text(
+        "[Wing]\ntype=linear;\n"
+        f"theta_i=(/{row(f'{v:.15g}' for v in th)}/)\n"
+        f"R_i=(/{row(f'{v:.15g}' for v in shape.radius(th))}/)\n"
+        f"x0w={shape.x0!r}\ny0w={shape.y0!r}\n{extra}"
+    )
+    return path
+
+
+def test_a_linear_wing_shape_is_the_polar_shape_through_its_points(refdata, tmp_path):
+    """WABBIT's ``type=linear``: R(theta) joined linearly between (theta_i, R_i) about (x0w,
+    y0w). Sampled from the bumblebee's Fourier shape, it gives that shape's planform (to the
+    error of the chords of 720 segments), also as the planform of a run folder."""
+    fourier = read_wing_shape_ini(refdata / BUMBLEBEE / "bumblebee_wing_shape.ini")
+    linear = read_wing_shape_ini(_linear_ini(tmp_path / "wing.ini", fourier))
+    assert linear.table is not None
+    th = np.linspace(0, 2 * np.pi, 5000)
+    np.testing.assert_allclose(linear.radius(th), fourier.radius(th), atol=2e-4)
+    assert linear.area == pytest.approx(fourier.area, rel=2e-4)
+    a, b = linear.to_geometry(), fourier.to_geometry()
+    assert a.span == pytest.approx(b.span, abs=1e-5)
+    assert a.area == pytest.approx(b.area, rel=1e-3)
+    np.testing.assert_allclose(a.chord, b.chord, atol=2e-3)
+    np.testing.assert_allclose(a.feather_axis_offset, b.feather_axis_offset, atol=2e-3)
+    # a run folder whose PARAMS.ini names a linear wing shape reads it
+    folder = tmp_path / "run"
+    folder.mkdir()
+    for f in (refdata / BUMBLEBEE).iterdir():
+        (folder / f.name).symlink_to(f)
+    (folder / "bumblebee_wing_shape.ini").unlink()
+    _linear_ini(folder / "bumblebee_wing_shape.ini", fourier)
+    run = read_run(folder)
+    assert run.wing.area == pytest.approx(b.area, rel=1e-3)
+
+
+def test_a_linear_wing_shape_continues_its_end_segments(tmp_path):
+    """As WABBIT fills its radius table: beyond the first and last point the end segments go
+    on (no wrap-around); theta_i must increase."""
+    path = tmp_path / "w.ini"
+    path.write_text("[Wing]\ntype=linear\ntheta_i=(/1 2 3 4 5/)\nR_i=(/0.2 0.3 0.3 0.3 0.4/)\n")
+    shape = read_wing_shape_ini(path)
+    np.testing.assert_allclose(shape.radius([0.5, 1.5, 5.5, 6.0]), [0.15, 0.25, 0.45, 0.5])
+    assert (shape.x0, shape.y0) == (0.0, 0.0)  # WABBIT's defaults
+    path.write_text("[Wing]\ntype=linear\ntheta_i=(/1 3 2/)\nR_i=(/0.2 0.3 0.3/)\n")
+    with pytest.raises(CFDDataError, match="theta_i must increase strictly"):
+        read_wing_shape_ini(path)
+    path.write_text("[Wing]\ntype=linear\ntheta_i=(/1 2 3/)\nR_i=(/0.2 0.3/)\n")
+    with pytest.raises(CFDDataError, match="rows of equal length"):
+        read_wing_shape_ini(path)
+
+
+def test_a_fourierY_blade_has_the_chord_of_its_odd_modes(tmp_path):
+    """WABBIT's ``type=fourierY`` (a bristled wing's membrane): at y_w, phi = arccos(1 - 2
+    y_w / L), the leading edge at S(phi), the trailing edge at S(2 pi - phi). With one sine
+    mode b1 the chord is 4 b1 sqrt(s (1 - s)), s = y_w / L: an ellipse of area pi b1 L / 2;
+    the cosine mode a1 shifts both edges by a1 cos(phi)."""
+    path = tmp_path / "blade.ini"
+    path.write_text(
+        "[Wing]\ntype=fourierY\na0_wings=0.02\nai_wings=(/0.05 0/)\nbi_wings=(/0.1 0/)\n"
+        "y0w=0.8\nbristles=yes\nbristles_coords=(/0 0.1 -0.3 0.2 0.004/)\n"
+    )
+    shape = read_wing_shape_ini(path)
+    assert shape.kind == "fourierY" and shape.notes  # the bristles left out, and said so
+    y = np.array([0.1, 0.4, 0.7])
+    phi = np.arccos(1 - 2 * y / 0.8)
+    lead, trail = shape.edges(y)
+    np.testing.assert_allclose(lead, 0.01 + 0.05 * np.cos(phi) + 0.1 * np.sin(phi))
+    np.testing.assert_allclose(trail, 0.01 + 0.05 * np.cos(phi) - 0.1 * np.sin(phi))
+    np.testing.assert_allclose(lead - trail, 0.4 * np.sqrt(y / 0.8 * (1 - y / 0.8)))
+    assert shape.area == pytest.approx(np.pi * 0.1 * 0.8 / 2, rel=1e-5)
+    wing = shape.to_geometry(n_stations=401)
+    assert wing.span == pytest.approx(0.8)
+    assert wing.area == pytest.approx(np.pi * 0.1 * 0.8 / 2, rel=2e-3)
+    r = np.asarray(wing.r_over_R)
+    np.testing.assert_allclose(wing.feather_axis_offset, shape.edges(r * 0.8)[0])
+    big = shape.to_geometry(span_scale=0.01)  # R in metres scales every length
+    assert big.area == pytest.approx(shape.to_geometry().area * 1e-4, rel=1e-12)
+
+
+def test_a_kleemeier_blade_is_a_rectangle_about_the_span_axis(tmp_path):
+    path = tmp_path / "k.ini"
+    path.write_text("[Wing]\ntype=kleemeier\nB_membrane=0.1\nL_membrane=0.7\n")
+    wing = read_wing_shape_ini(path).to_geometry()
+    assert wing.span == pytest.approx(0.7)
+    assert wing.area == pytest.approx(0.07, rel=1e-12)
+    np.testing.assert_allclose(wing.chord, 0.1)
+    np.testing.assert_allclose(wing.feather_axis_offset, 0.05)  # the span axis mid-chord
+    path.write_text("[Wing]\ntype=kleemeier\n")  # WABBIT's defaults: 8.6/130 by 100/130
+    assert read_wing_shape_ini(path).area == pytest.approx(8.6 / 130 * 100 / 130, rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        ("type=xy-points\n", "wing shape type 'xy-points' is not read \\(read are fourier, "),
+        (
+            "type=fourier\nai_wings=(/0.1/)\nbi_wings=(/0/)\na0_wings=0.6\ndamaged=yes\n",
+            "damaged = yes: a damage mask cuts the planform.*outline CSV",
+        ),
+        (
+            "type=fourierY\nai_wings=(/0.1/)\nbi_wings=(/0.1/)\ny0w=0.8\n"
+            "bristles=.true.\nbristles_simplex=.true.\n",
+            "bristles_simplex = yes: membrane is spanned between the bristles",
+        ),
+        ("type=fourierY\nai_wings=(/0.1/)\nbi_wings=(/0.1/)\n", "y0w is the blade length"),
+        ("type=kleemeier\nB_membrane=-1\n", "B_membrane must be a number > 0"),
+        ("type=fourierY\nai_wings=(/0/)\nbi_wings=(/-0.1/)\ny0w=0.8\n", "no membrane"),
+    ],
+)
+def test_a_wing_shape_it_cannot_read_whole_is_refused(tmp_path, body, match):
+    path = tmp_path / "w.ini"
+    path.write_text("[Wing]\n" + body)
+    with pytest.raises(CFDDataError, match=match):
+        read_wing_shape_ini(path).to_geometry()
+
+
 def test_none_motion_holds_the_wing_at_45_deg():
     a, p, th = WingAngles.none().evaluate(np.linspace(0, 1, 5))
     np.testing.assert_allclose(np.degrees(a), 45.0)

@@ -23,11 +23,15 @@ Angle conventions (checked against the solver's own ``kinematics.t``, see the te
 * The stroke-plane angle ``eta0``, the body attitude ``yawpitchroll_0`` and the pivots enter
   only the frame transformations, not the three angles; they are kept in :class:`RunSetup`.
 
-Wing planform (``WingShape=from_file::X.ini`` with ``type=fourier``): polar radius
-R(theta) = a0/2 + sum_i ai cos(i theta) + bi sin(i theta) about (x0w, y0w) in the wing frame,
-with theta = atan2(y_w - y0w, x_w - x0w) + pi in [0, 2 pi) (WABBIT ``Radius_Fourier``); y_w runs
-along the span from the pivot (the wing-frame origin), x_w along the chord toward the leading
-edge.
+Wing planform (``WingShape=from_file::X.ini``, :func:`read_wing_shape_ini`; WABBIT
+``wings_geometry.f90``): ``type=fourier``, the polar radius R(theta) = a0/2 + sum_i ai cos(i
+theta) + bi sin(i theta) about (x0w, y0w) in the wing frame, with theta = atan2(y_w - y0w, x_w -
+x0w) + pi in [0, 2 pi) (WABBIT ``Radius_Fourier``); ``type=linear``, the same radius joined
+linearly between points (theta_i, R_i); ``type=fourierY`` and ``kleemeier``, the membrane of a
+bristled wing by its edges along the span (:class:`BladeShape`; the bristles left out). y_w
+runs along the span from the pivot (the wing-frame origin), x_w along the chord toward the
+leading edge. WABBIT's built-in shapes (``WingShape=drosophila`` etc.) are not read: give
+their planform as a file (``--wing-file``).
 
 FLUSI run folders (read from FLUSI's source, pseudospectators/FLUSI)
 --------------------------------------------------------------------
@@ -71,6 +75,8 @@ __all__ = [
     "WingAngles",
     "read_kinematics_ini",
     "WingShape",
+    "BladeShape",
+    "WING_SHAPE_TYPES",
     "read_wing_shape_ini",
     "WabbitRun",
     "read_run",
@@ -218,8 +224,8 @@ def _get(ini, section, key, kind, default=..., where=""):
     if kind == "bool":
         if isinstance(v, float):
             return v != 0
-        if isinstance(v, str) and v.lower() in ("yes", "true", "no", "false"):
-            return v.lower() in ("yes", "true")
+        if isinstance(v, str) and v.lower() in ("yes", "true", ".true.", "no", "false", ".false."):
+            return v.lower() in ("yes", "true", ".true.")
         raise CFDDataError(f"{name} must be yes/no or 1/0, got {v!r}")
     if kind == "vector":
         arr = np.atleast_1d(np.asarray(v, dtype=float)) if not isinstance(v, str) else None
@@ -859,12 +865,16 @@ def read_kinematics_ini(path) -> WingAngles:
 # ---------------------------------------------------------------------------- wing shape
 @dataclass(frozen=True)
 class WingShape:
-    """Polar-Fourier planform of a FLUSI/WABBIT wing ini (lengths in R, wing frame).
+    """Polar planform of a FLUSI/WABBIT wing ini (lengths in R, wing frame): ``type=fourier``
+    or ``type=linear``.
 
-    Contour: x_w = x0 + R(theta) cos(theta - pi), y_w = y0 + R(theta) sin(theta - pi),
-    R(theta) = a0/2 + sum_i ai cos(i theta) + bi sin(i theta), theta in [0, 2 pi) (WABBIT's
-    angle is atan2 about the centre plus pi). y_w is spanwise from the pivot, x_w chordwise
-    toward the leading edge.
+    Contour: x_w = x0 + R(theta) cos(theta - pi), y_w = y0 + R(theta) sin(theta - pi), theta in
+    [0, 2 pi) (WABBIT's angle is atan2 about the centre plus pi). ``fourier``: R(theta) = a0/2 +
+    sum_i ai cos(i theta) + bi sin(i theta). ``linear`` (``table`` = (theta_i, R_i), theta_i
+    ascending, in rad): R linear between the points, and beyond the first and last point the
+    end segments continued (as WABBIT fills its radius table; it does not wrap around, so a
+    table should span 0 to 2 pi). y_w is spanwise from the pivot, x_w chordwise toward the
+    leading edge. ``notes``: what of the file the planform leaves out (bristles).
     """
 
     a0: float
@@ -872,9 +882,19 @@ class WingShape:
     bi: tuple[float, ...]
     x0: float
     y0: float
+    table: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+    notes: tuple[str, ...] = ()
 
     def radius(self, theta):
         theta = np.asarray(theta, dtype=float)
+        if self.table is not None:
+            th, rr = (np.asarray(v, dtype=float) for v in self.table)
+            r = np.interp(theta, th, rr)
+            lo, hi = theta < th[0], theta > th[-1]
+            r = np.where(lo, rr[0] + (theta - th[0]) * (rr[1] - rr[0]) / (th[1] - th[0]), r)
+            return np.where(
+                hi, rr[-1] + (theta - th[-1]) * (rr[-1] - rr[-2]) / (th[-1] - th[-2]), r
+            )
         i = np.arange(1, len(self.ai) + 1)
         return (
             self.a0 / 2
@@ -888,14 +908,19 @@ class WingShape:
         r = self.radius(theta)
         if np.any(r <= 0):
             raise CFDDataError(
-                "the polar wing shape has R(theta) <= 0 somewhere; the Fourier "
-                "coefficients do not describe a star-shaped wing"
+                "the polar wing shape has R(theta) <= 0 somewhere; its "
+                f"{'points' if self.table is not None else 'Fourier coefficients'} do not "
+                "describe a star-shaped wing"
             )
         return self.x0 - r * np.cos(theta), self.y0 - r * np.sin(theta)
 
     @property
     def area(self) -> float:
-        """Exact area (1/2) int R^2 dtheta = pi [(a0/2)^2 + (1/2) sum (ai^2 + bi^2)] [R^2]."""
+        """Area [R^2]: exactly (1/2) int R^2 dtheta = pi [(a0/2)^2 + (1/2) sum (ai^2 + bi^2)]
+        for ``fourier``; of the fine contour polygon for ``linear``."""
+        if self.table is not None:
+            x, y = self.contour(65536)
+            return float(0.5 * abs(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)))
         return float(
             np.pi * ((self.a0 / 2) ** 2 + 0.5 * np.sum(np.square(self.ai) + np.square(self.bi)))
         )
@@ -916,13 +941,12 @@ class WingShape:
         Any part of the contour behind the pivot (y_w < 0) is left out. ``span_scale`` is R
         [m] (1 for non-dimensional runs).
         """
-        if isinstance(n_stations, bool) or not isinstance(n_stations, int) or n_stations < 3:
-            raise CFDDataError(f"n_stations must be an integer >= 3, got {n_stations!r}")
+        _check_stations(n_stations)
         x, y = self.contour()
         y_min, y_max = float(y.min()), float(y.max())
         if y_max <= 0:
             raise CFDDataError("the wing shape lies entirely at y_w <= 0 (behind the pivot)")
-        s = 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, n_stations)))[1:]
+        s = _cosine_stations(n_stations)[1:]
         ys = max(y_min, 0.0) + (y_max - max(y_min, 0.0)) * s
         xe, ye = np.roll(x, -1), np.roll(y, -1)
         lead, trail = [], []
@@ -944,12 +968,80 @@ class WingShape:
         return WingGeometry.from_outlines(R, r, x_le * span_scale, x_te * span_scale)
 
 
-def read_wing_shape_ini(path) -> WingShape:
-    """A FLUSI/WABBIT wing ini with ``[Wing] type=fourier`` -> :class:`WingShape`."""
-    ini, where = _ini_with(path, "Wing")
-    kind = _get(ini, "Wing", "type", "str", where=where).lower()
-    if kind != "fourier":
-        raise CFDDataError(f"{where}only type=fourier wing shapes are read, got {kind!r}")
+@dataclass(frozen=True)
+class BladeShape:
+    """Planform of a FLUSI/WABBIT wing ini given by its edges along the span (lengths in R,
+    wing frame, x_w toward the leading edge): the membrane of a bristled wing.
+
+    ``type=fourierY`` (WABBIT ``draw_blade_fourier``): the membrane spans 0 < y_w < L (L =
+    ``y0w``); at y_w, with phi = arccos(1 - 2 y_w / L) and S(phi) = a0/2 + sum_i ai cos(i phi)
+    + bi sin(i phi), the leading edge is at x_w = S(phi) and the trailing edge at
+    S(2 pi - phi), so the chord is 2 sum_i bi sin(i phi) (no membrane where that is negative).
+    ``type=kleemeier``: the rectangle |x_w| <= B/2, 0 <= y_w <= L. The bristles (thin rods, not
+    membrane) are left out, as ``notes`` says.
+    """
+
+    kind: str  # "fourierY" or "kleemeier"
+    length: float  # L [R]
+    a0: float = 0.0
+    ai: tuple[float, ...] = ()
+    bi: tuple[float, ...] = ()
+    width: float = 0.0  # B [R] (kleemeier)
+    notes: tuple[str, ...] = ()
+
+    def edges(self, y):
+        """x_w of the leading and trailing edges at span positions ``y`` in [0, L]."""
+        y = np.asarray(y, dtype=float)
+        if self.kind == "kleemeier":
+            half = 0.5 * self.width + 0.0 * y
+            return half, -half
+        phi = np.arccos(np.clip(1.0 - 2.0 * y / self.length, -1.0, 1.0))
+        i = np.arange(1, len(self.ai) + 1)
+        even = self.a0 / 2 + np.cos(np.multiply.outer(phi, i)) @ np.asarray(self.ai)
+        odd = np.sin(np.multiply.outer(phi, i)) @ np.asarray(self.bi)
+        lead, trail = even + odd, even - odd
+        gap = lead < trail  # no membrane there: both edges at the middle
+        mid = 0.5 * (lead + trail)
+        return np.where(gap, mid, lead), np.where(gap, mid, trail)
+
+    @property
+    def area(self) -> float:
+        """Membrane area [R^2] (midpoint rule on 20000 strips)."""
+        y = (np.arange(20000) + 0.5) / 20000 * self.length
+        lead, trail = self.edges(y)
+        return float(np.sum(lead - trail) * self.length / 20000)
+
+    def to_geometry(self, n_stations: int = 201, span_scale: float = 1.0) -> WingGeometry:
+        """Chord table for ubet on cosine-spaced stations from the pivot to y_w = L (the span),
+        x measured from the feather axis (x_w = 0) toward the trailing edge (as
+        :meth:`WingShape.to_geometry`); ``span_scale`` is R [m]."""
+        _check_stations(n_stations)
+        r = _cosine_stations(n_stations)
+        lead, trail = self.edges(r * self.length)
+        if not np.any(lead - trail > 0):
+            raise CFDDataError(
+                f"the {self.kind} wing shape has no membrane (chord <= 0 everywhere)"
+            )
+        s = self.length * span_scale
+        return WingGeometry.from_outlines(s, r, -lead * span_scale, -trail * span_scale)
+
+
+def _check_stations(n_stations):
+    if isinstance(n_stations, bool) or not isinstance(n_stations, int) or n_stations < 3:
+        raise CFDDataError(f"n_stations must be an integer >= 3, got {n_stations!r}")
+
+
+def _cosine_stations(n):
+    """``n`` stations on [0, 1], cosine-spaced (denser at both ends)."""
+    return 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, n)))
+
+
+#: ``[Wing] type`` values of a WABBIT wing ini that :func:`read_wing_shape_ini` reads
+WING_SHAPE_TYPES = ("fourier", "linear", "fourierY", "kleemeier")
+
+
+def _series(ini, where):
+    """a0_wings (default 0, as WABBIT), ai_wings and bi_wings of a Fourier wing shape."""
     ai = _get(ini, "Wing", "ai_wings", "vector", where=where)
     bi = _get(ini, "Wing", "bi_wings", "vector", where=where)
     if ai.size != bi.size:
@@ -957,10 +1049,71 @@ def read_wing_shape_ini(path) -> WingShape:
     n = _get(ini, "Wing", "nfft_wings", "int", ai.size, where)
     if n != ai.size:
         raise CFDDataError(f"{where}nfft_wings = {n} but {ai.size} coefficients are given")
-    vals = [_get(ini, "Wing", k, "float", where=where) for k in ("a0_wings", "x0w", "y0w")]
-    if not np.all(np.isfinite(np.r_[ai, bi, vals])):
+    a0 = _get(ini, "Wing", "a0_wings", "float", 0.0, where)
+    return a0, ai, bi
+
+
+def read_wing_shape_ini(path) -> WingShape | BladeShape:
+    """A FLUSI/WABBIT wing ini (``[Wing] type=`` one of :data:`WING_SHAPE_TYPES`, keys as WABBIT
+    reads them: ``wings_geometry.f90`` ``Setup_Wing_from_inifile``) -> :class:`WingShape`
+    (``fourier``, ``linear``) or :class:`BladeShape` (``fourierY``, ``kleemeier``). A wing
+    whose planform the file does not fully give (a damage mask, membrane spanned between
+    bristles, WABBIT's ``xy-points``) is refused with what to give instead."""
+    ini, where = _ini_with(path, "Wing")
+    kind = _get(ini, "Wing", "type", "str", where=where)
+    known = {k.lower(): k for k in WING_SHAPE_TYPES}
+    if kind.lower() not in known:
+        raise CFDDataError(
+            f"{where}wing shape type {kind!r} is not read (read are "
+            f"{', '.join(WING_SHAPE_TYPES)}); give the planform as an outline CSV with "
+            "columns r, x_le, x_te in units of R"
+        )
+    kind = known[kind.lower()]
+    for key, what in (
+        ("damaged", "a damage mask cuts the planform"),
+        ("bristles_simplex", "membrane is spanned between the bristles"),
+    ):
+        if _get(ini, "Wing", key, "bool", False, where):
+            raise CFDDataError(
+                f"{where}{key} = yes: {what}, which is not read; give the planform as an "
+                "outline CSV with columns r, x_le, x_te in units of R"
+            )
+    notes: tuple[str, ...] = ()
+    if _get(ini, "Wing", "bristles", "bool", False, where):
+        notes = ("the bristles of the wing (bristles = yes) are left out of the planform",)
+    x0 = _get(ini, "Wing", "x0w", "float", 0.0, where)
+    y0 = _get(ini, "Wing", "y0w", "float", 0.0, where)
+    if kind == "kleemeier":
+        width = _get(ini, "Wing", "B_membrane", "float", 8.6 / 130, where)
+        length = _get(ini, "Wing", "L_membrane", "float", 100 / 130, where)
+        for name, v in (("B_membrane", width), ("L_membrane", length)):
+            if not (np.isfinite(v) and v > 0):
+                raise CFDDataError(f"{where}Wing::{name} must be a number > 0, got {v!r}")
+        return BladeShape(kind, length, width=width, notes=notes)
+    if kind == "linear":
+        th = _get(ini, "Wing", "theta_i", "vector", where=where)
+        rr = _get(ini, "Wing", "R_i", "vector", where=where)
+        if th.ndim != 1 or th.shape != rr.shape or th.size < 2:
+            raise CFDDataError(
+                f"{where}theta_i and R_i must be rows of equal length >= 2; got "
+                f"{th.size} and {rr.size} values"
+            )
+        if not np.all(np.isfinite(np.r_[th, rr, x0, y0])):
+            raise CFDDataError(f"{where}theta_i, R_i, x0w and y0w must be finite")
+        if np.any(np.diff(th) <= 0):
+            raise CFDDataError(f"{where}theta_i must increase strictly (radians, 0 to 2 pi)")
+        return WingShape(0.0, (), (), x0, y0, (tuple(th.tolist()), tuple(rr.tolist())), notes)
+    a0, ai, bi = _series(ini, where)
+    if not np.all(np.isfinite(np.r_[ai, bi, a0, x0, y0])):
         raise CFDDataError(f"{where}wing shape coefficients must be finite")
-    return WingShape(vals[0], tuple(ai.tolist()), tuple(bi.tolist()), vals[1], vals[2])
+    if kind == "fourierY":
+        if not y0 > 0:
+            raise CFDDataError(
+                f"{where}Wing::y0w is the blade length of a fourierY wing and must be > 0, "
+                f"got {y0!r}"
+            )
+        return BladeShape(kind, y0, a0, tuple(ai.tolist()), tuple(bi.tolist()), notes=notes)
+    return WingShape(a0, tuple(ai.tolist()), tuple(bi.tolist()), x0, y0, notes=notes)
 
 
 # ---------------------------------------------------------------------------- run folder
@@ -1065,6 +1218,13 @@ def _angles_for(folder: Path, motion: str, name: str | None, override, files, no
         raise CFDDataError(f"{path}: not a FLUSI/WABBIT kinematics ini ({err})") from None
 
 
+def _shape_geometry(path: Path, notes: list) -> WingGeometry:
+    """The planform of the wing-shape ini at ``path``, with its notes (bristles left out)."""
+    shape = read_wing_shape_ini(path)
+    notes.extend(f"{path.name}: {n}" for n in shape.notes)
+    return shape.to_geometry()
+
+
 def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry | None:
     """The planform: ``override`` (a wing-shape ini or an outline CSV), else the wing-shape ini
     PARAMS.ini names, else its digitised outline table ``<stem>_outline_digitized.csv``."""
@@ -1076,7 +1236,7 @@ def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry
         if path.suffix.lower() == ".csv":
             return read_outline_csv(path)
         try:
-            return read_wing_shape_ini(path).to_geometry()
+            return _shape_geometry(path, notes)
         except CFDDataError as err:
             raise CFDDataError(
                 f"{path}: not a WABBIT wing-shape ini ({err}); give a wing-shape "
@@ -1090,7 +1250,7 @@ def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry
     if path is not None:
         files.append(str(path))
         try:
-            return read_wing_shape_ini(path).to_geometry()
+            return _shape_geometry(path, notes)
         except CFDDataError as err:
             raise CFDDataError(
                 f"{path}: not a WABBIT wing-shape ini ({err}); give the planform with "
