@@ -26,7 +26,8 @@ cycle = 1                # optional wingbeat (reference cases have a default)
 name = "my_run"
 run = "path/to/run"      # everything below is optional
 cycle = 1                # wingbeat [k, k+1); default: the last whole one in the logs
-side = "right"           # which wing's forces_<side>wing.t / moments_<side>wing.t
+side = "right"           # which wing's forces_<side>wing.t / moments_<side>wing.t (default
+                         # right, or left where PARAMS.ini has only the left wing)
 kinematics = "auto"      # "ini", "log" (the logged angles) or "auto" (the ini where it
                          # reproduces the log to 0.1 deg, else the log)
 kinematics_file = "kinematics_compens.ini"   # instead of the one PARAMS.ini names

@@ -587,6 +587,32 @@ def test_a_wing_shape_it_cannot_read_whole_is_refused(tmp_path, body, match):
         read_wing_shape_ini(path).to_geometry()
 
 
+def test_a_run_of_the_left_wing_alone_is_read_as_the_left_wing(refdata, tmp_path):
+    """PARAMS.ini with RightWing=no, LeftWing=yes: the left wing by default (said in the
+    notes), as --side left gives it; --side right says where the logs are."""
+    from ubet.io.runs import run_case
+
+    folder = tmp_path / "left"
+    folder.mkdir()
+    for f in (refdata / BUMBLEBEE).iterdir():
+        if f.name not in ("PARAMS.ini", "forces_rightwing.t", "moments_rightwing.t"):
+            (folder / f.name).symlink_to(f)
+    params = (refdata / BUMBLEBEE / "PARAMS.ini").read_text()
+    assert "RightWing=yes;" in params
+    (folder / "PARAMS.ini").write_text(params.replace("RightWing=yes;", "RightWing=no;"))
+    run = read_run(folder)
+    assert run.side == "left"
+    assert "PARAMS.ini: RightWing=no, LeftWing=yes; the left wing" in run.provenance["notes"]
+    both = read_run(refdata / BUMBLEBEE, side="left")
+    np.testing.assert_array_equal(run.forces.channel("Fz"), both.forces.channel("Fz"))
+    case = run_case(folder, cycle=2)
+    given = run_case(refdata / BUMBLEBEE, cycle=2, side="left")
+    assert case.provenance["side"] == "left"
+    np.testing.assert_allclose(case.reference["Fy"], given.reference["Fy"])
+    with pytest.raises(CFDDataError, match="no forces_rightwing.t.*give --side left"):
+        read_run(folder, side="right")
+
+
 def test_none_motion_holds_the_wing_at_45_deg():
     a, p, th = WingAngles.none().evaluate(np.linspace(0, 1, 5))
     np.testing.assert_allclose(np.degrees(a), 45.0)

@@ -492,7 +492,8 @@ def _run_option_flags(p, of, side=True):
         p.add_argument(
             "--side",
             choices=("right", "left"),
-            help=f"which wing of {of} (forces_<side>wing.t; default right)",
+            help=f"which wing of {of} (forces_<side>wing.t; default right, or left where its "
+            "PARAMS.ini has only the left wing)",
         )
 
 

@@ -117,7 +117,7 @@ def run_case(
     folder,
     name=None,
     cycle=None,
-    side="right",
+    side=None,
     kinematics="auto",
     kinematics_file=None,
     wing_file=None,
@@ -127,7 +127,8 @@ def run_case(
     notes=(),
     start_duration=START_DURATION,
 ) -> ReferenceCase:
-    """A WABBIT/FLUSI run folder as a :class:`ReferenceCase` of one wing (``side``).
+    """A WABBIT/FLUSI run folder as a :class:`ReferenceCase` of one wing (``side``; None: the
+    right wing, or the only one PARAMS.ini has, as in :func:`ubet.io.wabbit.read_run`).
 
     ``cycle``: the wingbeat [k, k+1) compared (default: the last whole one the logs cover);
     ``grid`` "start" (t = k + i/n_time, the accuracy comparison's grid), "mid"
@@ -153,6 +154,7 @@ def run_case(
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 4 <= v <= 100000:
             raise CFDDataError(f"{what} must be a whole number from 4 to 100000, got {v!r}")
     run = read_run(folder, kinematics_file, wing_file=wing_file, side=side)
+    side = run.side
     if run.wing is None:  # the notes that say why (the others, e.g. restarts, are noise here)
         said = "; ".join(n for n in run.provenance["notes"] if "planform" in n) or "none found"
         raise CFDDataError(

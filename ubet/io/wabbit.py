@@ -1442,7 +1442,11 @@ def _flusi_loads(
 
 
 def read_run(
-    folder, kinematics_file=None, restarts: str = "supersede", wing_file=None, side: str = "right"
+    folder,
+    kinematics_file=None,
+    restarts: str = "supersede",
+    wing_file=None,
+    side: str | None = None,
 ) -> WabbitRun:
     """Read a WABBIT or FLUSI run folder (PARAMS.ini, kinematics and wing inis, ``.t`` logs).
 
@@ -1457,13 +1461,14 @@ def read_run(
     ``WingShape=from_file::X.ini``, else (X missing or empty) ``X_outline_digitized.csv``, else
     None. ``restarts`` is passed to :func:`read_t_file` (default: resolve solver restarts and
     repeated rows, the last written value kept); trailing spike rows are dropped. ``side``
-    chooses the wing whose force and moment logs are read (a WABBIT folder without
+    chooses the wing whose force and moment logs are read (None: the right wing, or the left
+    where PARAMS.ini has only the left, ``RightWing=no``, said in the notes; a WABBIT folder without
     ``moments_<side>wing.t`` gives the forces only: ``moments`` None, said in the notes). Every
     substitution is recorded in
     ``provenance["notes"]``, the solver and the force log's layout in ``provenance["solver"]``
     and ``provenance["layout"]``.
     """
-    if side not in ("right", "left"):
+    if side not in ("right", "left", None):
         raise CFDDataError(f"side must be 'right' or 'left', got {side!r}")
     folder = Path(folder)
     if not folder.is_dir():
@@ -1476,6 +1481,10 @@ def read_run(
     solver = _solver(folder)
     setup = read_params(params, solver)
     files, notes = [str(params)], list(setup.notes)
+    if side is None:
+        side = "left" if setup.left_wing and not setup.right_wing else "right"
+        if side == "left":
+            notes.append("PARAMS.ini: RightWing=no, LeftWing=yes; the left wing")
     right = _angles_for(
         folder, setup.motion_right, setup.kinematics_file_right, kinematics_file, files, notes
     )
