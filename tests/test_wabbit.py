@@ -613,6 +613,64 @@ def test_a_run_of_the_left_wing_alone_is_read_as_the_left_wing(refdata, tmp_path
         read_run(folder, side="right")
 
 
+def test_the_wing_shapes_of_each_wing_are_read_as_current_wabbit_names_them(refdata, tmp_path):
+    """WABBIT's current insect module names a shape per wing (WingShapeR, WingShapeL; the
+    older WingShape of both is refused there): each side reads its own, and WingShapeR /
+    WingShapeL win over an older WingShape where both are given."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    for f in (refdata / BUMBLEBEE).iterdir():
+        if f.name != "PARAMS.ini":
+            (folder / f.name).symlink_to(f)
+    fourier = read_wing_shape_ini(refdata / BUMBLEBEE / "bumblebee_wing_shape.ini")
+    _linear_ini(folder / "left.ini", fourier, n=37)  # a coarse copy: another area
+    params = (refdata / BUMBLEBEE / "PARAMS.ini").read_text()
+    old = "WingShape=from_file::bumblebee_wing_shape.ini;"
+    assert old in params
+    (folder / "PARAMS.ini").write_text(
+        params.replace(
+            old,
+            "WingShapeR=from_file::bumblebee_wing_shape.ini;\nWingShapeL=from_file::left.ini;",
+        )
+    )
+    right, left = read_run(folder), read_run(folder, side="left")
+    reference = read_run(refdata / BUMBLEBEE)
+    assert right.wing.area == pytest.approx(reference.wing.area, rel=1e-12)
+    coarse = read_wing_shape_ini(folder / "left.ini").to_geometry().area
+    assert left.wing.area == pytest.approx(coarse, rel=1e-12)
+    assert abs(coarse - right.wing.area) > 1e-4
+    assert any(f.endswith("left.ini") for f in left.provenance["files"])
+    (folder / "PARAMS.ini").write_text(
+        params.replace(old, old + "\nWingShapeR=from_file::left.ini;")
+    )
+    assert read_run(folder).wing.area == pytest.approx(coarse, rel=1e-12)
+    assert read_run(folder, side="left").wing.area == pytest.approx(reference.wing.area)
+
+
+def test_a_parameter_file_of_another_name_is_found_by_its_sections(refdata, tmp_path):
+    """Runs name their main ini as they like (PARAMS_diptera.ini, ...): without a PARAMS.ini
+    the one .ini with [Insects] and [Time] is the parameter file, said in the notes; two
+    such files, or none, are an error naming them."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    for f in (refdata / HOUSEFLY).iterdir():
+        (folder / ("PARAMS_musca.ini" if f.name == "PARAMS.ini" else f.name)).symlink_to(f)
+    run, reference = read_run(folder), read_run(refdata / HOUSEFLY)
+    assert run.setup == reference.setup
+    assert run.provenance["files"][0].endswith("PARAMS_musca.ini")
+    assert any("parameter file PARAMS_musca.ini" in n for n in run.provenance["notes"])
+    np.testing.assert_array_equal(run.forces.channel("Fz"), reference.forces.channel("Fz"))
+    (folder / "PARAMS_copy.ini").symlink_to(refdata / HOUSEFLY / "PARAMS.ini")
+    with pytest.raises(CFDDataError, match="2 .ini files have.*PARAMS_copy.ini, PARAMS_musca.ini"):
+        read_run(folder)
+    (folder / "PARAMS_copy.ini").unlink()
+    (folder / "PARAMS_musca.ini").unlink()
+    with pytest.raises(
+        CFDDataError, match="no PARAMS.ini, nor another .ini with the \\[Insects\\]"
+    ):
+        read_run(folder)
+
+
 def test_none_motion_holds_the_wing_at_45_deg():
     a, p, th = WingAngles.none().evaluate(np.linspace(0, 1, 5))
     np.testing.assert_allclose(np.degrees(a), 45.0)

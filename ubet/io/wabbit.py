@@ -71,6 +71,7 @@ __all__ = [
     "read_t_file",
     "RunSetup",
     "read_params",
+    "params_file",
     "PeriodicHermite",
     "WingAngles",
     "read_kinematics_ini",
@@ -572,7 +573,7 @@ class RunSetup:
     motion_left: str
     kinematics_file_right: str | None
     kinematics_file_left: str | None
-    wing_shape: str
+    wing_shape: str  # the right wing's (WingShapeR, else WingShape)
     wing_thickness: float | None
     read_from_files: bool
     restart_time: float | None
@@ -580,6 +581,7 @@ class RunSetup:
     solver: str = "WABBIT"
     moment_origin: tuple[float, float, float] | None = None
     notes: tuple[str, ...] = ()
+    wing_shape_left: str | None = None  # WingShapeL, else WingShape (None: as the right)
 
     @property
     def yawpitchroll_0(self) -> np.ndarray:
@@ -591,10 +593,16 @@ class RunSetup:
         """Stroke-plane angle [rad]."""
         return float(np.radians(self.eta0_deg))
 
-    @property
-    def wing_shape_file(self) -> str | None:
-        """File named by ``WingShape=from_file::NAME`` (None for built-in shapes)."""
-        return _motion_file(self.wing_shape, None)
+    def shape_of(self, side: str = "right") -> str:
+        """The ``WingShape`` setting of one wing: WABBIT's ``WingShapeR`` / ``WingShapeL``
+        (its current insect module requires them), else the older ``WingShape`` of both."""
+        if side == "left" and self.wing_shape_left is not None:
+            return self.wing_shape_left
+        return self.wing_shape
+
+    def wing_shape_file(self, side: str = "right") -> str | None:
+        """File named by ``WingShape[R|L]=from_file::NAME`` (None for built-in shapes)."""
+        return _motion_file(self.shape_of(side), None)
 
 
 def _vec3(ini, key, where, default=None):
@@ -688,6 +696,7 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
         }
         pivots = (None, None)
         body_motion = _get(ini, "Insects", "BodyMotion", "str", "tethered", where)
+    both = _get(ini, "Insects", "WingShape", "str", "none", where)
     return RunSetup(
         **flow,
         solver=solver,
@@ -703,7 +712,8 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
         motion_left=motion_l,
         kinematics_file_right=_motion_file(motion_r, infile),
         kinematics_file_left=_motion_file(motion_l, infile),
-        wing_shape=_get(ini, "Insects", "WingShape", "str", "none", where),
+        wing_shape=_get(ini, "Insects", "WingShapeR", "str", both, where),
+        wing_shape_left=_get(ini, "Insects", "WingShapeL", "str", both, where),
         wing_thickness=_get(ini, "Insects", "WingThickness", "float", None, where),
     )
 
@@ -1172,16 +1182,51 @@ def _usable(path: Path, folder: Path, what: str, notes: list) -> Path | None:
     return path
 
 
+def params_file(folder, notes: list | None = None) -> Path:
+    """The parameter file of a run folder: ``PARAMS.ini``, else the one ``.ini`` there with the
+    ``[Insects]`` and ``[Time]`` sections of a WABBIT or FLUSI parameter file (runs name it as
+    they like, e.g. ``PARAMS_diptera.ini``; WABBIT's own tools find it by its sections too),
+    said in ``notes``."""
+    folder = Path(folder)
+    params = folder / "PARAMS.ini"
+    if params.is_file():
+        return params
+    found = []
+    for p in sorted(folder.glob("*.ini")):
+        try:
+            sections = read_ini(p, duplicate_keys="first")
+        except CFDDataError:
+            continue
+        if "Insects" in sections and "Time" in sections:
+            found.append(p)
+    if len(found) == 1:
+        if notes is not None:
+            notes.append(f"parameter file {found[0].name} (no PARAMS.ini; its [Insects], [Time])")
+        return found[0]
+    if not found:
+        raise CFDDataError(
+            f"{folder}: no PARAMS.ini, nor another .ini with the [Insects] and [Time] sections "
+            "of a WABBIT or FLUSI parameter file; not a WABBIT or FLUSI run folder"
+        )
+    raise CFDDataError(
+        f"{folder}: no PARAMS.ini, and {len(found)} .ini files have the [Insects] and [Time] "
+        f"sections of a parameter file ({', '.join(p.name for p in found)}); which one the run "
+        "used is not known: a folder holding that one alone (or a link to it named PARAMS.ini) "
+        "is read"
+    )
+
+
 def _kinematics_ini(folder: Path, name: str, notes) -> Path | None:
     path = _usable(folder / name, folder, "kinematics file", notes)
     if path is not None:
         return path
     cands = []
     for p in sorted(folder.glob("*.ini")):
-        if p.name == "PARAMS.ini" or p.name == name:
+        if p.name in ("PARAMS.ini", name):
             continue
         try:
-            if "kinematics" in read_ini(p, duplicate_keys="first"):
+            sections = read_ini(p, duplicate_keys="first")
+            if "kinematics" in sections and "Insects" not in sections:  # not a parameter file
                 cands.append(p)
         except CFDDataError:
             continue
@@ -1225,9 +1270,10 @@ def _shape_geometry(path: Path, notes: list) -> WingGeometry:
     return shape.to_geometry()
 
 
-def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry | None:
-    """The planform: ``override`` (a wing-shape ini or an outline CSV), else the wing-shape ini
-    PARAMS.ini names, else its digitised outline table ``<stem>_outline_digitized.csv``."""
+def _wing(folder: Path, setup: RunSetup, side, override, files, notes) -> WingGeometry | None:
+    """The planform of the ``side`` wing: ``override`` (a wing-shape ini or an outline CSV),
+    else the wing-shape ini PARAMS.ini names, else its digitised outline table
+    ``<stem>_outline_digitized.csv``."""
     if override is not None:
         path = _usable(Path(override), folder, "wing file", notes)
         if path is None:
@@ -1242,9 +1288,9 @@ def _wing(folder: Path, setup: RunSetup, override, files, notes) -> WingGeometry
                 f"{path}: not a WABBIT wing-shape ini ({err}); give a wing-shape "
                 "ini or an outline CSV"
             ) from None
-    shape = setup.wing_shape_file
+    shape = setup.wing_shape_file(side)
     if shape is None:
-        notes.append(f"built-in wing shape {setup.wing_shape!r} is not read; no planform")
+        notes.append(f"built-in wing shape {setup.shape_of(side)!r} is not read; no planform")
         return None
     path = _usable(folder / shape, folder, "wing shape file", notes)
     if path is not None:
@@ -1475,12 +1521,11 @@ def read_run(
         raise CFDDataError(
             f"{folder}: not a folder (a WABBIT or FLUSI run folder has PARAMS.ini and the .t logs)"
         )
-    params = folder / "PARAMS.ini"
-    if not params.is_file():
-        raise CFDDataError(f"{folder}: no PARAMS.ini; not a WABBIT or FLUSI run folder")
+    found: list[str] = []
+    params = params_file(folder, found)
     solver = _solver(folder)
     setup = read_params(params, solver)
-    files, notes = [str(params)], list(setup.notes)
+    files, notes = [str(params)], found + list(setup.notes)
     if side is None:
         side = "left" if setup.left_wing and not setup.right_wing else "right"
         if side == "left":
@@ -1491,7 +1536,7 @@ def read_run(
     left = _angles_for(
         folder, setup.motion_left, setup.kinematics_file_left, kinematics_file, files, notes
     )
-    wing = _wing(folder, setup, wing_file, files, notes)
+    wing = _wing(folder, setup, side, wing_file, files, notes)
     names = (
         {"forces": f"forces_{side}wing.t", "moments": f"moments_{side}wing.t"}
         if solver == "WABBIT"
