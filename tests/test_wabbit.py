@@ -671,6 +671,89 @@ def test_a_parameter_file_of_another_name_is_found_by_its_sections(refdata, tmp_
         read_run(folder)
 
 
+def _as_current_wabbit(src, dest, insects=1):
+    """The run folder ``src`` as WABBIT's per-insect version writes it (statistics_ACM.f90,
+    insects.f90): per-wing logs with an insect-number column, one row per insect and time;
+    kinematics.t with 43 values per insect under a header whose names are cut to 15
+    characters; PARAMS.ini with [Insect1] and a shape per wing (WingShapeR, WingShapeL)."""
+    dest.mkdir()
+    for f in src.iterdir():
+        if not f.name.endswith(".t") and f.name != "PARAMS.ini":
+            (dest / f.name).symlink_to(f)
+    for name in ("forces_rightwing.t", "moments_rightwing.t", "forces_leftwing.t"):
+        lines = [ln for ln in (src / name).read_text().splitlines() if ln.strip()]
+        out = []
+        for ln in lines:
+            for i in range(1, insects + 1):  # another insect's rows: its numbers doubled
+                cells = ln.split()
+                if i > 1:
+                    cells = [cells[0]] + [f"{2 * float(c):.8E}" for c in cells[1:]]
+                out.append(" ".join(cells) + f"  {float(i):.8E}")
+        (dest / name).write_text("\n".join(out) + "\n")
+    rows = [ln.split() for ln in (src / "kinematics.t").read_text().splitlines()[1:] if ln.strip()]
+    names = [f"insect{i:02d}:{k}"[:15] for i in range(1, insects + 1) for k in range(43)]
+    body = [" ".join(r + ["0.0"] * 18 + (r[1:] + ["0.0"] * 18) * (insects - 1)) for r in rows]
+    head = "%" + " ".join(f"{n:>15s}" for n in ["time"] + names)
+    (dest / "kinematics.t").write_text(head + "\n" + "\n".join(body) + "\n")
+    params = (src / "PARAMS.ini").read_text()
+    old = "WingShape=from_file::bumblebee_wing_shape.ini;"
+    params = params.replace("[Insects]", "[Insect1]").replace(
+        old, old.replace("WingShape", "WingShapeR") + "\n" + old.replace("WingShape", "WingShapeL")
+    )
+    (dest / "PARAMS.ini").write_text(params)
+    return dest
+
+
+@pytest.mark.parametrize("insects", [1, 2])
+def test_a_run_of_current_wabbit_reads_as_the_same_run(refdata, tmp_path, insects):
+    """The bumblebee run rewritten in the layout of WABBIT's per-insect version (an insect
+    column in the per-wing logs, 43 kinematics values per insect, [Insect1], WingShapeR/L)
+    gives the same reference and model as the run itself; of two insects, insect 1's."""
+    from ubet.io.runs import run_case
+
+    folder = _as_current_wabbit(refdata / BUMBLEBEE, tmp_path / "run", insects)
+    run, reference = read_run(folder), read_run(refdata / BUMBLEBEE)
+    for log in ("forces", "moments", "kinematics"):
+        a, b = getattr(run, log), getattr(reference, log)
+        np.testing.assert_array_equal(a.time, b.time)
+        for ch in b.channels:
+            np.testing.assert_array_equal(a.channel(ch), b.channel(ch), err_msg=f"{log} {ch}")
+    notes = " ".join(run.provenance["notes"])
+    assert "[Insect1] read" in notes and "insect number" in notes
+    assert "per-insect layout" in notes
+    assert run.setup.shape_of("left") == "from_file::bumblebee_wing_shape.ini"
+    new, old = run_case(folder, cycle=2), run_case(refdata / BUMBLEBEE, cycle=2)
+    for ch in ("Fx", "Fz", "Mx", "P"):
+        np.testing.assert_array_equal(new.reference[ch], old.reference[ch])
+    co = old.setup["motion"]  # the same motion rebuilt from the same files
+    assert new.setup["motion"] == co
+
+
+def test_units_deg_and_rad_of_current_wabbit_kinematics(tmp_path):
+    body = "[kinematics]\ntype=fourier\nnfft_phi=1\na0_phi=0\nai_phi=(/30/)\nbi_phi=(/0/)\n"
+    angles = {}
+    for units in ("degree", "deg", "rad"):
+        path = tmp_path / f"k_{units}.ini"
+        value = "0.5235987755982988" if units == "rad" else "30"
+        path.write_text(body.replace("(/30/)", f"(/{value}/)") + f"units={units}\n")
+        angles[units] = read_kinematics_ini(path).evaluate(np.array([0.0, 0.3]))[1]
+    np.testing.assert_allclose(angles["deg"], angles["degree"])
+    np.testing.assert_allclose(angles["rad"], angles["degree"])
+
+
+def test_defaults_wabbit_takes_where_params_omits_a_key_are_said(refdata, tmp_path):
+    text = (refdata / HOUSEFLY / "PARAMS.ini").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith(("u_mean_set", "x_pivot_r"))]
+    path = tmp_path / "PARAMS.ini"
+    path.write_text("\n".join(lines) + "\n")
+    s = read_params(path)
+    assert "b_body=0.2;" in text  # the pivot's default is (0, -b_body, 0)
+    assert s.u_mean == (0.0, 0.0, 0.0) and s.x_pivot_r == (0.0, -0.2, 0.0)
+    notes = " ".join(s.notes)
+    assert "no [ACM-new] u_mean_set: still air taken" in notes
+    assert "no x_pivot_r; the solver's default [0.0, -0.2, 0.0]" in notes
+
+
 def test_none_motion_holds_the_wing_at_45_deg():
     a, p, th = WingAngles.none().evaluate(np.linspace(0, 1, 5))
     np.testing.assert_allclose(np.degrees(a), 45.0)

@@ -11,9 +11,10 @@ Angle conventions (checked against the solver's own ``kinematics.t``, see the te
 * ``type=fourier``: Q(t) = a0/2 + sum_i ai cos(2 pi i t) + bi sin(2 pi i t) (note a0/2).
 * ``type=hermite``: ``ai_*`` are values and ``bi_*`` time derivatives at n equidistant nodes
   t_j = j/n, j = 0..n-1 (1 excluded), joined by cubic Hermite polynomials, periodic in t.
-* ``units=degree`` (default) or ``radiant``; ``convention=flusi`` (default) or ``sisc``, which
-  negates theta. The angles are then those of the solver; no further sign change is applied,
-  and both wings take the same angles from the same file (the bumblebee run logs
+* ``units=degree`` (default; ``deg``) or ``radiant`` (``radian``, ``rad``);
+  ``convention=flusi`` (default) or ``sisc``, which negates theta. The angles are then those
+  of the solver; no further sign change is applied, and both wings take the same angles from
+  the same file (the bumblebee run logs
   ``alpha_l = alpha_r`` etc.; the mirror image is made in the solver's rotation matrices).
 * The time derivatives fit the solver's logged wing-frame angular velocity omega as
   |omega|^2 = alpha'^2 + phi'^2 + theta'^2 - 2 alpha' phi' sin(theta) (tests).
@@ -275,6 +276,13 @@ _KINEMATICS_T = (
     "theta_r",
     *(f"rot_{k}_{s}_w_{c}" for k in ("rel", "dt") for s in "lr" for c in "xyz"),
 )
+#: WABBIT's kinematics.t since its second wing pair and several insects: per insect these 43
+#: values (the 25 above, then the second pair's), ``insects.f90`` ``Write_insect_data``
+_KINEMATICS_T_PAIRS = (
+    *_KINEMATICS_T,
+    *(f"{a}_{s}2" for s in "lr" for a in ("alpha", "phi", "theta")),
+    *(f"rot_{k}_{s}2_w_{c}" for k in ("rel", "dt") for s in "lr" for c in "xyz"),
+)
 _LAYOUTS = {
     # file stem prefix: (column names after t, unit (one, or per channel), frame); the first
     # matching prefix wins, so "forces_part" (FLUSI) comes before "forces" (WABBIT)
@@ -295,6 +303,9 @@ _LAYOUTS = {
 MOMENT_CHANNELS = ("Mx", "My", "Mz", "P", "M_xi")
 #: column counts (with the time) a file of each layout may have when it has no header
 _LAYOUT_COLUMNS = {"forces_part": (13, 15), "moments": (4, 7), "kinematics": (26,)}
+#: a per-wing log of a WABBIT that numbers its insects: one column more, the insect number
+#: (``statistics_ACM.f90``: ``(/time, force_color(:,color), dble(i_insect)/)``)
+_INSECT_COLUMN = {"forces": 5, "moments": 8}
 _LAYOUT_NOTES = {
     "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
     "Mz_iw: WABBIT's second moment triple ('iwmoment'), reference point and frame "
@@ -319,6 +330,7 @@ _FORTRAN_EXP = re.compile(r"(?<=[0-9.])([+-]\d{3})$")
 
 
 def _kinematics_unit(name: str) -> str | None:
+    name = re.sub(r"^insect\d+:", "", name)  # another insect's column (per-insect layout)
     if name.startswith("xc_"):
         return "R"
     if name.startswith("rot_rel_"):
@@ -382,6 +394,52 @@ def _check_last_row(rows, path):
             )
 
 
+def _first_insect(data, path, notes):
+    """Which rows are insect 1's (a boolean mask) in a per-wing log whose last column numbers
+    the insects (WABBIT writes one row per insect and time step)."""
+    ids = data[:, -1]
+    if not np.all((ids == np.round(ids)) & (ids >= 1)):
+        raise CFDDataError(
+            f"{path}: {data.shape[1]} columns, and the last is not an insect number "
+            "(whole numbers >= 1); not a WABBIT per-wing log"
+        )
+    found = sorted({int(i) for i in ids})
+    keep = ids == found[0]
+    notes.append(
+        f"the last column is WABBIT's insect number ({', '.join(map(str, found))}); "
+        + ("insect 1 alone" if len(found) == 1 else f"the rows of insect {found[0]} are read")
+    )
+    return keep
+
+
+def _insects_layout(header, n_cols) -> bool:
+    """A kinematics.t of WABBIT's per-insect layout (43 values per insect): a header naming
+    ``insect01:...`` columns, or a headerless file of 1 + 43 k columns."""
+    if header is not None:
+        return re.search(r"\binsect\d+:", header) is not None
+    return n_cols > 26 and (n_cols - 1) % 43 == 0
+
+
+def _kinematics_of_insects(n_cols, path, notes):
+    """The column names of a per-insect kinematics.t: insect 1's by their old names, the
+    others' prefixed ``insectNN:``. Its header is not used: the solver writes each name in 15
+    characters, which cuts them (``insect01:psi (r``)."""
+    if (n_cols - 1) % 43:
+        raise CFDDataError(
+            f"{path}: {n_cols} columns; WABBIT's per-insect kinematics.t has the time and 43 "
+            "values per insect"
+        )
+    n = (n_cols - 1) // 43
+    notes.append(
+        f"kinematics.t of WABBIT's per-insect layout ({n} insect{'s' * (n > 1)}, 43 columns "
+        "each, the second wing pair's included), read by position"
+        + ("; insect 1 is the one modelled" if n > 1 else "")
+    )
+    return list(_KINEMATICS_T_PAIRS) + [
+        f"insect{i:02d}:{c}" for i in range(2, n + 1) for c in _KINEMATICS_T_PAIRS
+    ]
+
+
 def read_t_file(
     path,
     names=None,
@@ -404,6 +462,12 @@ def read_t_file(
     ``restarts="supersede"``: then the rows a restart overwrites are dropped (the restarted
     run's rows are kept) and of repeated times the last row written is kept, each recorded in
     ``provenance["trimmed"]``.
+
+    WABBIT's per-insect layout (several insects in one run) is read for insect 1, said in
+    ``provenance["read_as"]``: per-wing logs with a last column numbering the insects (5
+    columns for forces, 8 for moments; one row per insect and time) and a kinematics.t of 43
+    values per insect (the 25 above, then the second wing pair's), read by position (its
+    header cuts each name to 15 characters).
     """
     path = Path(path)
     if not path.is_file():
@@ -442,8 +506,16 @@ def read_t_file(
     _check_last_row(rows, path)
     stem = path.stem.lower()
     layout = next((v for k, v in _LAYOUTS.items() if stem.startswith(k)), None)
+    key = next((k for k, v in _LAYOUTS.items() if v is layout), None)
+    notes: list[str] = []
+    read_as: list[str] = []  # how a per-insect layout was read (in provenance["read_as"])
+    if names is None and header is None and n_cols == _INSECT_COLUMN.get(key or "", 0):
+        keep = _first_insect(data, path, read_as)
+        data, n_cols = data[keep, :-1], n_cols - 1
+        rows = [r for r, k in zip(rows, keep) if k]
+    if names is None and key == "kinematics" and _insects_layout(header, n_cols):
+        names, header = _kinematics_of_insects(n_cols, path, read_as), None
     head_units = [None] * n_cols
-    notes = []
     if names is None and header is not None:
         hn, hu = _header(header)
         if len(hn) != n_cols:
@@ -461,7 +533,7 @@ def read_t_file(
             names_ = ", ".join(_FLUSI_HEADER[h] for h in renamed)
             notes.append(f"FLUSI header names read as {names_} ({', '.join(renamed)})")
     elif names is None and layout is not None:
-        key = next(k for k, v in _LAYOUTS.items() if v is layout)
+        assert key is not None
         allowed = _LAYOUT_COLUMNS.get(key, tuple(range(2, len(layout[0]) + 2)))
         if n_cols not in allowed:
             raise CFDDataError(
@@ -522,6 +594,8 @@ def read_t_file(
         "units": "non-dimensional: rho = R = f = 1",
         "trimmed": notes_trim,
     }
+    if read_as:
+        prov["read_as"] = read_as
     note_key = next((k for k in _LAYOUT_NOTES if stem.startswith(k)), None)
     if note_key and n_cols == (15 if note_key == "forces_part" else 7):
         notes.append(_LAYOUT_NOTES[note_key])
@@ -663,19 +737,39 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
     field files after the time times 10^6), None for a start from the initial condition.
     Both solvers read the same ``[Insects]`` keys (their shared insect module); FLUSI keeps the
     end time, viscosity and mean flow in ``[Time] Tmax``, ``[ReynoldsNumber] nu`` and
-    ``[MeanFlow]``, and its torque origin in ``[Geometry] x0, y0, z0``; its defaults for the
-    pivots ((0, -/+ b_body, 0), b_body = 0.1) and ``BodyMotion`` ("yes") are FLUSI's.
+    ``[MeanFlow]``, and its torque origin in ``[Geometry] x0, y0, z0``; its ``BodyMotion``
+    default ("yes") is FLUSI's. Both default the pivots to (0, -/+ b_body, 0), b_body = 0.1.
+    A WABBIT file of several insects (``[Insect1]``, ``[Insect2]``, ... in place of
+    ``[Insects]``) is read for insect 1. Defaults taken where a key that matters is missing
+    (pivots, WABBIT's mean flow) are said in ``notes``.
     """
     if solver not in ("WABBIT", "FLUSI"):
         raise CFDDataError(f"solver must be 'WABBIT' or 'FLUSI', got {solver!r}")
-    ini, where = _ini_with(path, "Insects")
+    ini = read_ini(path)
+    where = f"{path}: "
+    notes: list[str] = []
+    if "Insects" not in ini and "Insect1" in ini:
+        ini["Insects"] = ini["Insect1"]
+        more = sorted(k for k in ini if re.fullmatch(r"Insect\d+", k) and k != "Insect1")
+        notes.append(
+            "PARAMS.ini: [Insect1] read (insect 1)"
+            + (f"; {', '.join(more)} not modelled" if more else "")
+        )
+    if "Insects" not in ini:
+        raise CFDDataError(f"{where}no [Insects] section; sections are {', '.join(ini)}")
     infile = _get(ini, "Insects", "infile", "str", None, where)
     motion_r = _get(ini, "Insects", "FlappingMotion_right", "str", "none", where)
     motion_l = _get(ini, "Insects", "FlappingMotion_left", "str", "none", where)
+    b = _get(ini, "Insects", "b_body", "float", 0.1, where)
+    pivots = (np.array([0.0, -b, 0.0]), np.array([0.0, b, 0.0]))
+    for side, pivot in zip("rl", pivots):
+        missing = _get(ini, "Insects", f"x_pivot_{side}", "vector", None, where) is None
+        if missing and solver == "WABBIT":
+            notes.append(
+                f"PARAMS.ini gives no x_pivot_{side}; the solver's default {pivot.tolist()}"
+            )
     if solver == "FLUSI":
         flow = _flusi_flow(ini, where)
-        b = _get(ini, "Insects", "b_body", "float", 0.1, where)
-        pivots: tuple[Any, Any] = (np.array([0.0, -b, 0.0]), np.array([0.0, b, 0.0]))
         body_motion = _get(ini, "Insects", "BodyMotion", "str", "yes", where)
     else:
         read_files = bool(_get(ini, "Physics", "read_from_files", "float", 0.0, where))
@@ -684,7 +778,13 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
         m = re.search(r"_(\d{6,})\.h5", files)
         if read_files and m:
             restart = int(m.group(1)) / 1e6
-        u = _get(ini, "ACM-new", "u_mean_set", "vector", np.zeros(3), where)
+        u = _get(ini, "ACM-new", "u_mean_set", "vector", None, where)
+        if u is None:
+            u = np.zeros(3)
+            notes.append(
+                "PARAMS.ini gives no [ACM-new] u_mean_set: still air taken (WABBIT's default "
+                "is (1, 0, 0), imposed where its sponge or mean-flow forcing is on)"
+            )
         if u.size != 3:
             raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
         flow = {
@@ -694,9 +794,9 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
             "read_from_files": read_files,
             "restart_time": restart,
         }
-        pivots = (None, None)
         body_motion = _get(ini, "Insects", "BodyMotion", "str", "tethered", where)
     both = _get(ini, "Insects", "WingShape", "str", "none", where)
+    flow["notes"] = tuple(notes) + tuple(flow.get("notes", ()))
     return RunSetup(
         **flow,
         solver=solver,
@@ -835,11 +935,11 @@ def read_kinematics_ini(path) -> WingAngles:
     conv = _get(ini, "kinematics", "convention", "str", "flusi", where).lower()
     if kind not in ("fourier", "hermite"):
         raise CFDDataError(f"{where}kinematics::type must be fourier or hermite, got {kind!r}")
-    if units not in ("degree", "radiant", "radian"):
+    if units not in ("degree", "deg", "radiant", "radian", "rad"):
         raise CFDDataError(f"{where}kinematics::units must be degree or radiant, got {units!r}")
     if conv not in ("flusi", "sisc", "siam-sisc"):
         raise CFDDataError(f"{where}kinematics::convention must be flusi or sisc, got {conv!r}")
-    scale = np.pi / 180 if units == "degree" else 1.0
+    scale = np.pi / 180 if units in ("degree", "deg") else 1.0
     series: dict[str, Any] = {}
     for q in ("alpha", "phi", "theta"):
         n = _get(ini, "kinematics", f"nfft_{q}", "int", 0, where)
@@ -1197,7 +1297,7 @@ def params_file(folder, notes: list | None = None) -> Path:
             sections = read_ini(p, duplicate_keys="first")
         except CFDDataError:
             continue
-        if "Insects" in sections and "Time" in sections:
+        if ("Insects" in sections or "Insect1" in sections) and "Time" in sections:
             found.append(p)
     if len(found) == 1:
         if notes is not None:
@@ -1368,7 +1468,7 @@ def _read_log(
     hist = read_t_file(
         path, restarts=restarts, provenance={"run": str(folder), "params": str(params)}
     )
-    keys = ("notes", "trimmed") if layout_notes else ("trimmed",)
+    keys = ("notes", "read_as", "trimmed") if layout_notes else ("read_as", "trimmed")
     notes.extend(f"{path.name}: {n}" for k in keys for n in hist.provenance.get(k, []))
     return drop_end_spikes(hist, path, notes)
 
