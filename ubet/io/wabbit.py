@@ -308,8 +308,8 @@ _LAYOUT_COLUMNS = {"forces_part": (13, 15), "moments": (4, 7), "kinematics": (26
 _INSECT_COLUMN = {"forces": 5, "moments": 8}
 _LAYOUT_NOTES = {
     "moments": "Mx, My, Mz: global frame, the moment QSM-insects compares with; Mx_iw, My_iw, "
-    "Mz_iw: WABBIT's second moment triple ('iwmoment'), reference point and frame "
-    "not documented",
+    "Mz_iw: WABBIT's second moment triple ('iwmoment'), the wing's inertial moment about "
+    "its hinge in the global frame (insects.f90 inert_power), not an aerodynamic load",
     "forces_part": "FLUSI forces_part<colour>.t (drag.f90 cal_drag): Force, Force_unst, Torque, "
     "Torque_unst (global frame), then aerodynamic and inertial power; for a wing "
     "colour the torque is about (x0, y0, z0) of [Geometry] plus the pivot's "
@@ -454,9 +454,10 @@ def read_t_file(
     ``names`` (the columns after the time), else from a header line starting with ``%`` (as in
     ``kinematics.t``; ``psi (rad)`` gives channel ``psi``, ``eta_stroke`` is renamed ``eta``),
     else from the file name: ``forces*.t`` -> Fx, Fy, Fz; ``moments*.t`` -> Mx, My, Mz and, in
-    the per-wing files, Mx_iw, My_iw, Mz_iw (the solver's second moment triple, whose reference
-    point is not documented); ``meanflow.t`` -> ux, uy, uz. ``units`` (one string, or a mapping)
-    overrides the non-dimensional units chosen from the layout.
+    the per-wing files, Mx_iw, My_iw, Mz_iw (the solver's second moment triple, ``iwmoment``:
+    the wing's inertial moment about its hinge, global frame); ``meanflow.t`` -> ux, uy, uz.
+    ``units`` (one string, or a mapping) overrides the non-dimensional units chosen from the
+    layout.
 
     A time that goes back (a run resumed from an earlier backup) or repeats is an error unless
     ``restarts="supersede"``: then the rows a restart overwrites are dropped (the restarted
