@@ -152,7 +152,7 @@ def test_forces_and_moments_layouts(tmp_path):
     m = np.column_stack([forces_rows(), forces_rows()[:, 1:]])
     mw = read_t_file(write_t(tmp_path / "moments_rightwing.t", m))
     assert list(mw.channels) == ["Mx", "My", "Mz", "Mx_iw", "My_iw", "Mz_iw"]
-    assert "not documented" in mw.provenance["notes"][0]
+    assert "inertial moment about its hinge" in mw.provenance["notes"][0]
     assert list(read_t_file(write_t(tmp_path / "moments.t", forces_rows())).channels) == [
         "Mx",
         "My",
