@@ -748,10 +748,23 @@ def test_defaults_wabbit_takes_where_params_omits_a_key_are_said(refdata, tmp_pa
     path.write_text("\n".join(lines) + "\n")
     s = read_params(path)
     assert "b_body=0.2;" in text  # the pivot's default is (0, -b_body, 0)
-    assert s.u_mean == (0.0, 0.0, 0.0) and s.x_pivot_r == (0.0, -0.2, 0.0)
-    notes = " ".join(s.notes)
-    assert "no [ACM-new] u_mean_set: still air taken" in notes
-    assert "no x_pivot_r; the solver's default [0.0, -0.2, 0.0]" in notes
+    assert s.x_pivot_r == (0.0, -0.2, 0.0)
+    assert "no x_pivot_r; the solver's default [0.0, -0.2, 0.0]" in " ".join(s.notes)
+    # WABBIT's default mean flow (1, 0, 0) acts through the sponge (on in this run) and the
+    # meanflow initial condition; with neither it is still air
+    assert s.u_mean == (1.0, 0.0, 0.0)
+    assert "(1, 0, 0), imposed by its sponge and its initial condition" in " ".join(s.notes)
+    lines = [
+        "use_sponge=0;"
+        if ln.startswith("use_sponge")
+        else "inicond=zero;"
+        if ln.startswith("inicond=")
+        else ln
+        for ln in lines
+    ]
+    path.write_text("\n".join(lines) + "\n")
+    s = read_params(path)
+    assert s.u_mean == (0.0, 0.0, 0.0) and "still air" in " ".join(s.notes)
 
 
 def test_none_motion_holds_the_wing_at_45_deg():

@@ -780,11 +780,31 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
         if read_files and m:
             restart = int(m.group(1)) / 1e6
         u = _get(ini, "ACM-new", "u_mean_set", "vector", None, where)
-        if u is None:
-            u = np.zeros(3)
+        if u is None:  # WABBIT's default (1, 0, 0) acts through these (module_ACM, rhs_ACM)
+            imposed = [
+                what
+                for what, on in (
+                    ("its sponge", _get(ini, "Sponge", "use_sponge", "bool", False, where)),
+                    (
+                        "its mean-flow forcing",
+                        _get(ini, "ACM-new", "forcing", "bool", False, where),
+                    ),
+                    (
+                        "its initial condition inicond=meanflow",
+                        _get(ini, "ACM-new", "inicond", "str", "", where).lower() == "meanflow",
+                    ),
+                )
+                if on
+            ]
+            u = np.array([1.0, 0.0, 0.0]) if imposed else np.zeros(3)
             notes.append(
-                "PARAMS.ini gives no [ACM-new] u_mean_set: still air taken (WABBIT's default "
-                "is (1, 0, 0), imposed where its sponge or mean-flow forcing is on)"
+                "PARAMS.ini gives no [ACM-new] u_mean_set: "
+                + (
+                    f"WABBIT's default (1, 0, 0), imposed by {' and '.join(imposed)}"
+                    if imposed
+                    else "still air (WABBIT's default (1, 0, 0) acts only through a sponge, "
+                    "mean-flow forcing or inicond=meanflow, none of them on here)"
+                )
             )
         if u.size != 3:
             raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
