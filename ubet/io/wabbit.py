@@ -407,7 +407,11 @@ def _first_insect(data, path, notes):
     keep = ids == found[0]
     notes.append(
         f"the last column is WABBIT's insect number ({', '.join(map(str, found))}); "
-        + ("insect 1 alone" if len(found) == 1 else f"the rows of insect {found[0]} are read")
+        + (
+            f"insect {found[0]} alone"
+            if len(found) == 1
+            else f"the rows of insect {found[0]} are read"
+        )
     )
     return keep
 
