@@ -743,13 +743,16 @@ def test_units_deg_and_rad_of_current_wabbit_kinematics(tmp_path):
 
 def test_defaults_wabbit_takes_where_params_omits_a_key_are_said(refdata, tmp_path):
     text = (refdata / HOUSEFLY / "PARAMS.ini").read_text()
-    lines = [ln for ln in text.splitlines() if not ln.startswith(("u_mean_set", "x_pivot_r"))]
+    lines = [
+        ln for ln in text.splitlines() if not ln.startswith(("u_mean_set", "x_pivot_r", "nu="))
+    ]
     path = tmp_path / "PARAMS.ini"
     path.write_text("\n".join(lines) + "\n")
     s = read_params(path)
     assert "b_body=0.2;" in text  # the pivot's default is (0, -b_body, 0)
     assert s.x_pivot_r == (0.0, -0.2, 0.0)
     assert "no x_pivot_r; the solver's default [0.0, -0.2, 0.0]" in " ".join(s.notes)
+    assert s.nu == 0.1 and "no [ACM-new] nu: WABBIT's default 0.1" in " ".join(s.notes)
     # WABBIT's default mean flow (1, 0, 0) acts through the sponge (on in this run) and the
     # meanflow initial condition; with neither it is still air
     assert s.u_mean == (1.0, 0.0, 0.0)

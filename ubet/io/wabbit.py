@@ -812,6 +812,9 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
             )
         if u.size != 3:
             raise CFDDataError(f"{where}ACM-new::u_mean_set must have 3 values, got {u.tolist()}")
+        if _get(ini, "ACM-new", "nu", "float", None, where) is None:
+            ini.setdefault("ACM-new", {})["nu"] = 0.1  # WABBIT's default (module_ACM.f90)
+            notes.append("PARAMS.ini gives no [ACM-new] nu: WABBIT's default 0.1 R^2 f")
         flow = {
             "time_max": _get(ini, "Time", "time_max", "float", where=where),
             "nu": _get(ini, "ACM-new", "nu", "float", None, where),
