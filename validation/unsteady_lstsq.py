@@ -16,7 +16,11 @@ t = 0 (the runs start from rest), evaluated on the wingbeats 0..fitted joined. T
 * ``grouped``: the circulatory terms delayed by a fraction ``a`` (Wagner-like: ``(1 - a) x + a
   lag(x)``), ``a_t`` for the translational force (the curves' terms and the skin friction) and
   ``a_r`` for the rotational ones (rotational force and drag); the added mass (a potential-flow
-  force, instantaneous) not delayed; the same number of columns as the library.
+  force, instantaneous) not delayed; the same number of columns as the library;
+* ``fractions``: each reversal term delayed by its own fraction a in [0, 1] (a physical delay,
+  the weight of the term shared by its prompt and delayed parts): fitted per insect by bounded
+  least squares (the fractions printed), or fixed at :data:`SHARED`, the rounded fractions both
+  insects' fits give at tau = 0.03 T (then no parameter more than the library).
 
     python validation/unsteady_lstsq.py [--refdata ../shared/refdata]
 
@@ -81,11 +85,24 @@ REVERSAL = (
 )
 
 
-def design(names, joined, kind, tau, a_t=0.0, a_r=0.0):
+#: delay fractions of the reversal terms that both insects' bounded fits give at tau = 0.03 T
+#: (rounded; the other reversal terms 0)
+SHARED = {"rotational_drag": 0.4, "added_mass_tangential": 1.0, "added_mass_pitch_chordwise": 0.7}
+
+
+def design(names, joined, kind, tau, a_t=0.0, a_r=0.0, fractions=None):
     """Columns ``{label: {channel: joined samples}}`` of one design (``kind`` "per-term",
-    "reversal" or "grouped", as in the module's docstring)."""
+    "reversal", "grouped" or "fractions", the last with ``fractions`` {term: a}, as in the
+    module's docstring)."""
     out = {}
     for n in names:
+        if kind == "fractions":
+            a = fractions.get(n, 0.0)
+            out[n] = {
+                ch: (1 - a) * joined[n][ch] + a * lag(joined[n][ch], tau) if a else joined[n][ch]
+                for ch in CHANNELS
+            }
+            continue
         if kind in ("per-term", "reversal"):
             out[n] = joined[n]
             if kind == "per-term" or n in REVERSAL:
@@ -123,6 +140,55 @@ def fit_and_score(cases, cols, insect, weights=None):
     return out
 
 
+def fit_fractions(cases, names, joined, insect, tau):
+    """Bounded least squares of the library with each reversal term delayed by its own fraction
+    in [0, 1] (starts 0, 0.2, 0.5, 0.8; the best kept): (NRMSE fitted, other), {term: a}."""
+    from scipy.optimize import least_squares
+
+    k = FIT[insect]
+    window = slice(k * N, (k + 1) * N)
+    obs = cases[k].observed
+    rms = {ch: np.sqrt(np.mean(obs[ch] ** 2)) for ch in CHANNELS}
+    rev = [n for n in names if n in REVERSAL]
+    lagged = {n: {ch: lag(joined[n][ch], tau) for ch in CHANNELS} for n in rev}
+
+    def model(x, w):
+        a = dict(zip(rev, x[len(names) :]))
+        return {
+            ch: sum(
+                xi * ((1 - a[n]) * joined[n][ch][w] + a[n] * lagged[n][ch][w])
+                if n in a
+                else xi * joined[n][ch][w]
+                for n, xi in zip(names, x)
+            )
+            for ch in CHANNELS
+        }
+
+    def residual(x):
+        mu = model(x, window)
+        return np.concatenate([(mu[ch] - obs[ch]) / rms[ch] for ch in CHANNELS])
+
+    A = np.concatenate(
+        [np.stack([joined[n][ch][window] for n in names], 1) / rms[ch] for ch in CHANNELS]
+    )
+    b = np.concatenate([obs[ch] / rms[ch] for ch in CHANNELS])
+    direct = np.linalg.lstsq(A, b, rcond=None)[0]
+    lo = np.r_[np.full(len(names), -np.inf), np.zeros(len(rev))]
+    hi = np.r_[np.full(len(names), np.inf), np.ones(len(rev))]
+    best = min(
+        (
+            least_squares(residual, np.r_[direct, np.full(len(rev), a0)], bounds=(lo, hi))
+            for a0 in (0.0, 0.2, 0.5, 0.8)
+        ),
+        key=lambda r: r.cost,
+    )
+    scores = []
+    for j in (k, OTHER[insect]):
+        m = metrics(model(best.x, slice(j * N, (j + 1) * N)), cases[j].observed)
+        scores.append(np.array([m[ch]["nrmse"] for ch in CHANNELS]))
+    return scores, dict(zip(rev, best.x[len(names) :].tolist()))
+
+
 def fmt(v):
     return " / ".join(f"{x:.3f}" for x in v)
 
@@ -156,10 +222,26 @@ def main():
         (0.02, 0.05), ((0.25, 0.0), (0.0, 0.25), (0.25, 0.25), (0.5, 0.5))
     ):
         row(f"Wagner-like: a_t = {a_t}, a_r = {a_r}", "grouped", tau, a_t=a_t, a_r=a_r)
+    found = {}
+    for tau in (0.01, 0.03, 0.05):
+        cells = []
+        for insect, (cases, names, joined) in data.items():
+            scores, found[(tau, insect)] = fit_fractions(cases, names, joined, insect, tau)
+            cells += [fmt(v) for v in scores]
+        print(
+            f"| delay fractions in [0, 1], fitted per insect | {tau} | " + " | ".join(cells) + " |"
+        )
+    for tau in (0.02, 0.03, 0.05):
+        row(
+            "delay fractions fixed, both insects alike (SHARED)", "fractions", tau, fractions=SHARED
+        )
     print("\nweights of the reversal terms (direct, lagged), tau = 0.03 T:")
     for insect in data:
         w = weights[("reversal", 0.03, insect)]
         print(f"  {insect}: " + ", ".join(f"{n} {w[n]:+.2f} {w[n + '~']:+.2f}" for n in REVERSAL))
+    print("\nfitted delay fractions of the reversal terms:")
+    for (tau, insect), a in found.items():
+        print(f"  tau {tau} {insect}: " + ", ".join(f"{n} {v:.2f}" for n, v in a.items()))
 
 
 if __name__ == "__main__":
