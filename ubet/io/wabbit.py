@@ -201,11 +201,14 @@ def read_ini(path, duplicate_keys: str = "error") -> dict[str, dict]:
     return sections
 
 
-def _ini_with(path, section: str) -> tuple[dict[str, dict], str]:
+def _ini_with(path, section: str, fallback: str | None = None) -> tuple[dict[str, dict], str]:
     """The solver ini at ``path`` (:func:`read_ini`) and the prefix ``"PATH: "`` of its
-    messages; a CFDDataError unless it has ``[section]``."""
+    messages; a CFDDataError unless it has ``[section]`` (or ``[fallback]``, then read as
+    ``[section]``: the same dict)."""
     ini = read_ini(path)
     where = f"{path}: "
+    if section not in ini and fallback in ini:
+        ini[section] = ini[fallback]
     if section not in ini:
         raise CFDDataError(f"{where}no [{section}] section; sections are {', '.join(ini)}")
     return ini, where
@@ -750,18 +753,14 @@ def read_params(path, solver: str = "WABBIT") -> RunSetup:
     """
     if solver not in ("WABBIT", "FLUSI"):
         raise CFDDataError(f"solver must be 'WABBIT' or 'FLUSI', got {solver!r}")
-    ini = read_ini(path)
-    where = f"{path}: "
+    ini, where = _ini_with(path, "Insects", fallback="Insect1")
     notes: list[str] = []
-    if "Insects" not in ini and "Insect1" in ini:
-        ini["Insects"] = ini["Insect1"]
+    if ini["Insects"] is ini.get("Insect1"):
         more = sorted(k for k in ini if re.fullmatch(r"Insect\d+", k) and k != "Insect1")
         notes.append(
             "PARAMS.ini: [Insect1] read (insect 1)"
             + (f"; {', '.join(more)} not modelled" if more else "")
         )
-    if "Insects" not in ini:
-        raise CFDDataError(f"{where}no [Insects] section; sections are {', '.join(ini)}")
     infile = _get(ini, "Insects", "infile", "str", None, where)
     motion_r = _get(ini, "Insects", "FlappingMotion_right", "str", "none", where)
     motion_l = _get(ini, "Insects", "FlappingMotion_left", "str", "none", where)
