@@ -1309,6 +1309,20 @@ def _usable(path: Path, folder: Path, what: str, notes: list) -> Path | None:
     return path
 
 
+def _inis(folder: Path, keep):
+    """The ``.ini`` files of ``folder`` (sorted) whose sections satisfy ``keep(sections)``; an
+    ini that does not parse is skipped."""
+    found = []
+    for p in sorted(folder.glob("*.ini")):
+        try:
+            sections = read_ini(p, duplicate_keys="first")
+        except CFDDataError:
+            continue
+        if keep(sections):
+            found.append(p)
+    return found
+
+
 def params_file(folder, notes: list | None = None) -> Path:
     """The parameter file of a run folder: ``PARAMS.ini``, else the one ``.ini`` there with the
     ``[Insects]`` and ``[Time]`` sections of a WABBIT or FLUSI parameter file (runs name it as
@@ -1318,14 +1332,7 @@ def params_file(folder, notes: list | None = None) -> Path:
     params = folder / "PARAMS.ini"
     if params.is_file():
         return params
-    found = []
-    for p in sorted(folder.glob("*.ini")):
-        try:
-            sections = read_ini(p, duplicate_keys="first")
-        except CFDDataError:
-            continue
-        if ("Insects" in sections or "Insect1" in sections) and "Time" in sections:
-            found.append(p)
+    found = _inis(folder, lambda s: ("Insects" in s or "Insect1" in s) and "Time" in s)
     if len(found) == 1:
         if notes is not None:
             notes.append(f"parameter file {found[0].name} (no PARAMS.ini; its [Insects], [Time])")
@@ -1347,16 +1354,12 @@ def _kinematics_ini(folder: Path, name: str, notes) -> Path | None:
     path = _usable(folder / name, folder, "kinematics file", notes)
     if path is not None:
         return path
-    cands = []
-    for p in sorted(folder.glob("*.ini")):
-        if p.name in ("PARAMS.ini", name):
-            continue
-        try:
-            sections = read_ini(p, duplicate_keys="first")
-            if "kinematics" in sections and "Insects" not in sections:  # not a parameter file
-                cands.append(p)
-        except CFDDataError:
-            continue
+    # a kinematics ini other than the one named; not a parameter file
+    cands = [
+        p
+        for p in _inis(folder, lambda s: "kinematics" in s and "Insects" not in s)
+        if p.name != name
+    ]
     if len(cands) != 1:
         raise CFDDataError(
             f"{folder}: PARAMS.ini names kinematics file {name!r}, which is missing or empty, "
