@@ -513,8 +513,8 @@ def read_t_file(
                 ) from None
     _check_last_row(rows, path)
     stem = path.stem.lower()
-    layout = next((v for k, v in _LAYOUTS.items() if stem.startswith(k)), None)
-    key = next((k for k, v in _LAYOUTS.items() if v is layout), None)
+    key = next((k for k in _LAYOUTS if stem.startswith(k)), None)
+    layout = _LAYOUTS.get(key) if key else None
     notes: list[str] = []
     read_as: list[str] = []  # how a per-insect layout was read (in provenance["read_as"])
     if names is None and header is None and n_cols == _INSECT_COLUMN.get(key or "", 0):
