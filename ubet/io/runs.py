@@ -25,7 +25,7 @@ from ..errors import CFDDataError, UBETError, check_keys, within
 from ..kinematics import LoggedSeries
 from ..rigid import angular_velocity, prepare_rigid, rigid_loads, stroke_plane_loads
 from ..sections import START_DURATION
-from .wabbit import MOMENT_CHANNELS, angle_errors_deg, read_run, wing_motion
+from .wabbit import MOMENT_CHANNELS, WING_FILE_HINT, angle_errors_deg, read_run, wing_motion
 
 __all__ = [
     "ReferenceCase",
@@ -158,9 +158,7 @@ def run_case(
     if run.wing is None:  # the notes that say why (the others, e.g. restarts, are noise here)
         said = "; ".join(n for n in run.provenance["notes"] if "planform" in n) or "none found"
         raise CFDDataError(
-            f"{folder}: no planform could be read ({said}); give it with --wing-file FILE "
-            "(wing_file = FILE in a configuration): a WABBIT wing-shape ini or an outline CSV "
-            "with columns r, x_le, x_te in units of R"
+            f"{folder}: no planform could be read ({said}); give it with {WING_FILE_HINT}"
         )
     notes = tuple(notes) + tuple(run.provenance["notes"])
     cycle, t, grid = _grid(run.forces.time, cycle, n_time, grid, folder)

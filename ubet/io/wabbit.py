@@ -1173,6 +1173,14 @@ def _cosine_stations(n):
     return 0.5 * (1 - np.cos(np.pi * np.linspace(0, 1, n)))
 
 
+#: the planform file that can stand in for one the reader cannot use (``--wing-file``)
+OUTLINE_CSV = "an outline CSV with columns r, x_le, x_te in units of R"
+#: how to give it, in the messages of a folder without a usable planform
+WING_FILE_HINT = (
+    "--wing-file FILE (wing_file = FILE in a configuration): a WABBIT wing-shape ini or "
+    + OUTLINE_CSV
+)
+
 #: ``[Wing] type`` values of a WABBIT wing ini that :func:`read_wing_shape_ini` reads
 WING_SHAPE_TYPES = ("fourier", "linear", "fourierY", "kleemeier")
 
@@ -1202,8 +1210,7 @@ def read_wing_shape_ini(path) -> WingShape | BladeShape:
     if kind.lower() not in known:
         raise CFDDataError(
             f"{where}wing shape type {kind!r} is not read (read are "
-            f"{', '.join(WING_SHAPE_TYPES)}); give the planform as an outline CSV with "
-            "columns r, x_le, x_te in units of R"
+            f"{', '.join(WING_SHAPE_TYPES)}); give the planform as {OUTLINE_CSV}"
         )
     kind = known[kind.lower()]
     for key, what in (
@@ -1212,8 +1219,8 @@ def read_wing_shape_ini(path) -> WingShape | BladeShape:
     ):
         if _get(ini, "Wing", key, "bool", False, where):
             raise CFDDataError(
-                f"{where}{key} = yes: {what}, which is not read; give the planform as an "
-                "outline CSV with columns r, x_le, x_te in units of R"
+                f"{where}{key} = yes: {what}, which is not read; give the planform as "
+                + OUTLINE_CSV
             )
     notes: tuple[str, ...] = ()
     if _get(ini, "Wing", "bristles", "bool", False, where):
@@ -1430,8 +1437,7 @@ def _wing(folder: Path, setup: RunSetup, side, override, files, notes) -> WingGe
         except CFDDataError as err:
             raise CFDDataError(
                 f"{path}: not a WABBIT wing-shape ini ({err}); give the planform with "
-                "--wing-file FILE (wing_file = FILE in a configuration): a wing-shape ini or "
-                "an outline CSV with columns r, x_le, x_te in units of R"
+                + WING_FILE_HINT
             ) from None
     outline = folder / f"{Path(shape).stem}_outline_digitized.csv"
     if outline.is_file():
