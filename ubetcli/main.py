@@ -51,6 +51,11 @@ def _surrogate(args):
     print(f"wrote {args.out} and {args.out}.json")
 
 
+def _flag(key):
+    """The command-line flag of an option key: ``wing_file`` -> ``--wing-file``."""
+    return "--" + key.replace("_", "-")
+
+
 def _run_options(args, keys=("wing_file", "kinematics_file", "side")):
     """The run-folder options given on the command line (keywords of ubet.io.runs.run_case)."""
     return {k: getattr(args, k) for k in keys if getattr(args, k, None) is not None}
@@ -107,7 +112,7 @@ def _predict(args):
     given = _run_options(args)
     if given and not args.run:
         raise UBETError(
-            f"--{next(iter(given)).replace('_', '-')} applies to a --run folder; a case file "
+            f"{_flag(next(iter(given)))} applies to a --run folder; a case file "
             "has its own wing and kinematics"
         )
     case = _run_as_case(args.run, args.cycle, given) if args.run else load_case(args.case)
@@ -251,8 +256,7 @@ def _predict_posterior(posterior, target_path, out, args):
     given = _run_options(args)
     if given and not Path(target_path).is_dir():
         raise UBETError(
-            f"--{next(iter(given)).replace('_', '-')} applies to a run folder; "
-            f"{target_path} is not one"
+            f"{_flag(next(iter(given)))} applies to a run folder; {target_path} is not one"
         )
     idata = predict.load_posterior(p)  # cheap: before reading or simulating the target
     surrogate = None
@@ -304,7 +308,7 @@ def _calibrate(args):
     if given and args.config:
         k = next(iter(given))
         raise UBETError(
-            f"--{k.replace('_', '-')} applies to --run folders; in a configuration give "
+            f"{_flag(k)} applies to --run folders; in a configuration give "
             f"{k} = ... in the run's [[case]]"
         )
     if args.sampler is not None:  # a bad name or a missing library fails before any case
