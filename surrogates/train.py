@@ -246,12 +246,12 @@ def training_runs_from_config(path, read_posterior=None):
     opts["coefficients"] = cos[0]
     runs, own = [], {}
     for i, t in enumerate(cfg.case):
-        mine = cos
-        if t.posterior is not None:
-            post, mine = coefficients(t.posterior, f"[[case]] #{i + 1}")
+        if t.posterior is None:
+            runs.append(_case(t, cos, opts, base))
+            continue
+        post, mine = coefficients(t.posterior, f"[[case]] #{i + 1}")
         runs.append(_case(t, mine, opts, base))
-        if t.posterior is not None:
-            own[runs[-1][0].name] = str(post)
+        own[runs[-1][0].name] = str(post)
     opts["case_posteriors"] = own
     return runs, opts
 
