@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import xarray as xr
 
-from ubet.coefficients import Coefficients
+from ubet.coefficients import DELAY_FIELDS, Coefficients
 from ubet.errors import CoefficientError, UBETError
 
 from . import likelihood as lik
@@ -149,8 +149,18 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
             Term("drag_cos2", dict(cd1=1.0, cd_rate=2.0, cd_shift_deg=0.0), "drag_amplitude", xt),
         ]
     split = "added_mass_pitch" in terms
+    # a delayed term's second response is the term fully delayed (its "centre of pressure" the
+    # delayed fraction, :data:`calib.priors.DELAYS`)
+    delay = {term: field for field, term in DELAY_FIELDS.items()}
     library = (
-        [Term("rotational_drag", dict(rotational_drag=1.0), "rotational_drag", None)]
+        [
+            Term(
+                "rotational_drag",
+                dict(rotational_drag=1.0, delay_rotational_drag=0.0),
+                "rotational_drag",
+                delay["rotational_drag"],
+            )
+        ]
         if "rotational_drag" in terms
         else []
     )
@@ -167,18 +177,18 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
         library.append(
             Term(
                 "added_mass_tangential",
-                dict(added_mass_tangential=1.0),
+                dict(added_mass_tangential=1.0, delay_added_mass_tangential=0.0),
                 "added_mass_tangential",
-                None,
+                delay["added_mass_tangential"],
             )
         )
     if "added_mass_pitch_chordwise" in terms:
         library.append(
             Term(
                 "added_mass_pitch_chordwise",
-                dict(added_mass_pitch_chordwise=1.0),
+                dict(added_mass_pitch_chordwise=1.0, delay_added_mass_pitch_chordwise=0.0),
                 "added_mass_pitch_chordwise",
-                None,
+                delay["added_mass_pitch_chordwise"],
             )
         )
     if "spanwise_drag" in terms:
@@ -384,6 +394,7 @@ def to_coefficients(params, family) -> Coefficients:
         x_cp_translational=p["x_cp_translational"],
         x_cp_rotational=p["x_cp_rotational"],
         x_cp_added_mass=p["x_cp_added_mass"],
+        **{field: p.get(field, 0.0) for field in DELAY_FIELDS},
     )
     if family == "fourier":
         return Coefficients(

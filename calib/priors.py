@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ubet.coefficients import DELAY_FIELDS, Coefficients
 from ubet.errors import UBETError, check_keys
 
 __all__ = [
@@ -321,6 +322,21 @@ LIBRARY = {
         "CFD of insect wings; centred between, sd covers both",
     ),
 }
+#: The delayed fraction of the reversal terms that have a delay (:data:`ubet.coefficients.DELAY_FIELDS`,
+#: the lag of ``delay_time``): centred on the forward model's defaults, the fractions the
+#: least-squares fits of the WABBIT housefly and bumblebee agreed on (0.44 / 0.35, 1.00 / 1.00,
+#: 0.69 / 0.72; VALIDATION.md section 7, "Unsteady lags"), sd 0.2: a run may move them by
+#: about the two insects' spread and more, but not freely (free lag weights were curve
+#: fitting there). Each enters as its term's second response, like a centre of pressure.
+DELAYS = {
+    field: Prior(
+        "truncated_normal",
+        {"mu": getattr(Coefficients(), field), "sigma": 0.2, "lower": 0.0, "upper": 1.0},
+        f"delayed fraction of {term}'s loads (lag of {Coefficients().delay_time:g} wingbeats); "
+        "centred on the fraction fitted to two WABBIT runs",
+    )
+    for field, term in DELAY_FIELDS.items()
+}
 #: which library term each parameter switches on
 LIBRARY_TERMS = {
     "rotational_drag": "rotational_drag",
@@ -358,7 +374,7 @@ def fourier_prior_means() -> dict[str, float]:
     """Dickinson et al.'s curves projected (least squares over 0-90 deg) onto the flexible
     basis: the centre of the flexible family's prior."""
     from ubet.backend import NUMPY
-    from ubet.coefficients import Coefficients, lift_drag
+    from ubet.coefficients import lift_drag
 
     a = np.radians(np.linspace(0.0, 90.0, 181))
     cl, cd, _, _ = lift_drag(a, *Coefficients().lift_drag_params(), xp=NUMPY)
@@ -425,7 +441,7 @@ def spline_prior_means(n) -> dict[str, float]:
     from scipy.optimize import nnls
 
     from ubet.backend import NUMPY
-    from ubet.coefficients import Coefficients, lift_drag, spline_curves
+    from ubet.coefficients import lift_drag, spline_curves
 
     a = np.radians(np.linspace(0.0, 90.0, 181))
     cl, cd, _, _ = lift_drag(a, *Coefficients().lift_drag_params(), xp=NUMPY)
@@ -512,6 +528,7 @@ def default_priors(family: str = "fourier", terms=tuple(LIBRARY_TERMS)) -> dict[
         **_FAMILY[family],
         **_COMMON,
         **{LIBRARY_TERMS[t]: LIBRARY[LIBRARY_TERMS[t]] for t in terms},
+        **{f: DELAYS[f] for f, term in DELAY_FIELDS.items() if term in terms},
     }
 
 

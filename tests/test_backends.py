@@ -26,6 +26,7 @@ FREE = [
         "spanwise_drag",
         "cl_spline",
         "cd_spline",
+        "delay_time",
     )
 ]
 

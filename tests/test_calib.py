@@ -440,6 +440,9 @@ def test_flexible_family_and_term_library_are_the_physics():
         "spanwise_outflow": 0.15,
         "skin_friction": 0.7,
         "added_mass_pitch_chordwise": 0.4,
+        "delay_rotational_drag": 0.3,
+        "delay_added_mass_tangential": 0.8,
+        "delay_added_mass_pitch_chordwise": 0.5,
     }
     forward = WingAngleMotion(
         FourierSeries(0.0, [1.0], [0.1]),
@@ -708,6 +711,9 @@ def test_mean_graph_is_the_mean_model():
         "spanwise_outflow": 0.15,
         "skin_friction": 0.7,
         "added_mass_pitch_chordwise": 0.4,
+        "delay_rotational_drag": 0.3,
+        "delay_added_mass_tangential": 0.8,
+        "delay_added_mass_pitch_chordwise": 0.5,
     }
     sym = {k: pt.dscalar(k) for k in p}
     graph = mean_graph(responses, sym, "fourier", pt)

@@ -125,8 +125,12 @@ def test_a_folder_without_moments_gives_the_forces(refdata, tmp_path):
 def test_wingbeat_zero_has_the_impulse_of_the_start_from_rest(refdata):
     """The run starts from rest at t = 0: wingbeat 0's model holds the added-mass impulse of
     the wing's velocities then over the first start_duration (0.01) wingbeats, said in the
-    notes; start_duration = 0 leaves it out; from t = 0.01 on the loads are the same."""
-    co = Coefficients(added_mass_tangential=0.2, added_mass_pitch_factor=0.8)
+    notes; start_duration = 0 leaves it out; from t = 0.01 on the loads are the same (without
+    the delay of the tangential added mass, whose lag starts from rest too: see
+    tests/test_delays.py)."""
+    co = Coefficients(
+        added_mass_tangential=0.2, added_mass_pitch_factor=0.8, delay_added_mass_tangential=0.0
+    )
     ref, bare = run_case(HOUSEFLY, cycle=0), run_case(HOUSEFLY, cycle=0, start_duration=0)
     assert any("start from rest at t = 0" in n for n in ref.notes)
     assert not any("start from rest" in n for n in bare.notes)

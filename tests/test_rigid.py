@@ -317,7 +317,7 @@ def test_prepared_sections_give_the_same_simulation(kind):
             2.0,
             {"twist": _twist},
         )
-        t = np.linspace(0.0, 0.5, 61)
+        t = np.arange(61) / (61 * f)
     t_given = t.copy()
     sections = prepare_rigid(motion, wing, f, t=t, n_span=14, **kw)
     sk_before = {

@@ -163,6 +163,9 @@ def _spline_params():
         "spanwise_outflow": 0.15,
         "skin_friction": 0.7,
         "added_mass_pitch_chordwise": 0.4,
+        "delay_rotational_drag": 0.3,
+        "delay_added_mass_tangential": 0.8,
+        "delay_added_mass_pitch_chordwise": 0.5,
     }
     return p
 
@@ -372,8 +375,8 @@ def test_posterior_curves_are_the_forward_model_curves():
         if p.dist == "lognormal":
             draws[name] = np.exp(rng.normal(p.params["mu"], p.params["sigma"], (2, 5)))
             continue
-        lo = p.params.get("lower", -np.inf)
-        draws[name] = np.maximum(rng.normal(p.params.get("mu", 0.5), 0.3, (2, 5)), lo)
+        lo, hi = p.params.get("lower", -np.inf), p.params.get("upper", np.inf)
+        draws[name] = np.clip(rng.normal(p.params.get("mu", 0.5), 0.3, (2, 5)), lo, hi)
     post = xr.Dataset({k: (("chain", "draw"), v) for k, v in draws.items()})
 
     class Data:

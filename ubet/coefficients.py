@@ -21,6 +21,8 @@ __all__ = [
     "pitching_coefficient",
     "rotational_coefficient",
     "LIFT_DRAG_FIELDS",
+    "DELAY_FIELDS",
+    "NO_TERMS",
     "is_zero",
     "lift_drag_off",
     "spline_curves",
@@ -55,6 +57,35 @@ HARMONICS = (2, 4, 6, 8)
 #: the fields holding the weights of the spline curves (tuples), after LIFT_DRAG_FIELDS in
 #: :meth:`Coefficients.lift_drag_params`
 SPLINE_FIELDS = ("cl_spline", "cd_spline")
+#: the delayed fraction of each term that may be delayed: ``delay_<term>`` -> ``<term>``
+#: (:func:`ubet.sections.delayed_part`)
+DELAY_FIELDS = {
+    "delay_rotational_drag": "rotational_drag",
+    "delay_added_mass_tangential": "added_mass_tangential",
+    "delay_added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
+}
+#: every force and moment term off (with one term put back: that term alone)
+NO_TERMS = dict(
+    cl0=0.0,
+    cl1=0.0,
+    cd0=0.0,
+    cd1=0.0,
+    **{f"c{k}_h{n}": 0.0 for k in "ld" for n in HARMONICS},
+    cl_spline=(),
+    cd_spline=(),
+    cm_a=0.0,
+    cm_b=0.0,
+    c_rot=0.0,
+    c_rot_omega=0.0,
+    added_mass_factor=0.0,
+    added_mass_pitch_factor=0.0,
+    added_mass_tangential=0.0,
+    added_mass_pitch_chordwise=0.0,
+    rotational_drag=0.0,
+    spanwise_drag=0.0,
+    spanwise_outflow=0.0,
+    skin_friction=0.0,
+)
 
 
 @dataclass(frozen=True)
@@ -95,6 +126,15 @@ class Coefficients:
     whose velocity through the air gives the translational force's dynamic pressure and angle
     of attack, pitching included (0.75: the three-quarter chord of thin-airfoil theory,
     :func:`ubet.forces.chord_point_motion`); None the feather axis, the paper's model.
+
+    Delays (:func:`ubet.sections.delayed_part`): a fraction ``delay_<term>`` in [0, 1] of the
+    loads of the rotational drag, the tangential added mass and the chordwise added mass of
+    pitching comes through a causal first-order lag of time constant ``delay_time``
+    [wingbeats], the rest at once: ``(1 - a) L(t) + a lag(L)(t)``. They act only where their
+    term is on (each term is 0 by default, so the paper's model has no delay). Their defaults
+    are the fractions the least-squares fits of the WABBIT bumblebee and housefly runs agreed
+    on at a lag of 0.03 wingbeats (VALIDATION.md section 7, "Unsteady lags"); 0 switches a
+    delay off.
     """
 
     cl0: float = 0.225
@@ -132,6 +172,10 @@ class Coefficients:
     x_cp_rotational: float = 0.5
     x_cp_added_mass: float = 0.5
     x_velocity_translational: float | None = None
+    delay_time: float = 0.03
+    delay_rotational_drag: float = 0.4
+    delay_added_mass_tangential: float = 1.0
+    delay_added_mass_pitch_chordwise: float = 0.7
 
     def __post_init__(self):
         self._check_spline()
@@ -164,6 +208,24 @@ class Coefficients:
                     f"{name} is a fraction of the chord from the leading edge and must lie in "
                     f"[0, 1]; got {v!r}"
                 )
+        for name in DELAY_FIELDS:
+            v = getattr(self, name)
+            if not is_backend_value(v) and not 0.0 <= v <= 1.0:
+                raise CoefficientError(
+                    f"{name} is the delayed fraction of its term's loads and must lie in "
+                    f"[0, 1]; got {v!r}"
+                )
+        if is_backend_value(self.delay_time):
+            raise CoefficientError(
+                "delay_time must be a number (its lag is built once on the time grid); the "
+                "delay fractions may be backend values"
+            )
+        if not 0.0 < self.delay_time <= 1.0:
+            raise CoefficientError(
+                "delay_time is the time constant of the delays' lag in wingbeats and must lie "
+                f"in (0, 1] (the delays of the reversal forces measured 0.01-0.05); got "
+                f"{self.delay_time!r}"
+            )
         if not is_backend_value(self.added_mass_factor) and self.added_mass_factor < 0:
             raise CoefficientError(
                 f"added_mass_factor must be >= 0 (1 is the paper's cylinder); got "

@@ -48,6 +48,7 @@ from .sections import (
     START_DURATION,
     Twist,
     hover_twist,
+    lag_matrix,
     motion_loads,
     section_kinematics,
     started_from_rest,
@@ -268,6 +269,11 @@ class RigidSections:
         """No free stream: the default of ``induced_velocity`` (Eq. (1)-(2) on)."""
         return bool(np.all(self.free_stream_body == 0))
 
+    def lag(self, tau):
+        """The lag of the delays (:func:`ubet.sections.lag_matrix`) on these times, with the
+        start from rest."""
+        return lag_matrix(self.t, self.frequency, tau, self.start)
+
     def check(
         self,
         motion,
@@ -400,6 +406,12 @@ class RigidBatch:
     def still_air(self) -> bool:
         return bool(np.all(self.free_stream_body == 0))
 
+    def lag(self, tau):
+        """The lag of the delays (:func:`ubet.sections.lag_matrix`) on the cases' grid (each
+        its wingbeat, of the same n_time: one matrix for all)."""
+        first = self.cases[0]
+        return lag_matrix(first.times(), first.frequency, tau)
+
     def cycle_means(self, channels, coefficients=None, induced_velocity=None) -> dict:
         """``{channel: (n_cases,)}``: cycle means of the total loads (:func:`rigid_channel`).
         ``coefficients``, ``induced_velocity``: default the cases' (the same for all)."""
@@ -511,6 +523,7 @@ def _rigid_loads(sections, rho, coefficients, induced_velocity, total_only=False
         sk=sections.sk,
         total_only=total_only,
         viscosity=sections.viscosity,
+        lag=sections.lag,
     )
 
     def stacked(key, vector=True):

@@ -23,6 +23,7 @@ converged roots by rounding only).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,8 +31,8 @@ import numpy as np
 
 from . import forces
 from .backend import namespace
-from .coefficients import Coefficients, is_zero, lift_drag_off
-from .errors import CoefficientError
+from .coefficients import DELAY_FIELDS, NO_TERMS, Coefficients, is_zero, lift_drag_off
+from .errors import CoefficientError, UBETError
 from .frames import dot, rows, span_loads
 
 __all__ = [
@@ -44,9 +45,18 @@ __all__ = [
     "section_loads",
     "motion_loads",
     "motion_max",
+    "periodic_lag",
+    "lag_matrix",
+    "delayed_part",
 ]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
+#: the component of each term that may be delayed (:data:`ubet.coefficients.DELAY_FIELDS`)
+DELAYED_COMPONENT = {
+    "rotational_drag": "rotational",
+    "added_mass_tangential": "added_mass",
+    "added_mass_pitch_chordwise": "added_mass",
+}
 #: time [wingbeats] over which a start from rest delivers its added-mass impulse
 #: (:func:`started_from_rest`): in an incompressible fluid a delta at the start; a solver spreads
 #: it over a few of its steps (WABBIT's housefly run: half of the excess impulse within 0.003 T,
@@ -205,6 +215,91 @@ def started_from_rest(sk, sk0, chord, x_f, since_start, duration):
     return out
 
 
+@functools.lru_cache(maxsize=32)
+def periodic_lag(n: int, tau: float) -> np.ndarray:
+    """The causal first-order lag ``y' = (x - y) / tau`` over a periodic signal of ``n`` evenly
+    spaced samples per period, ``tau`` in periods, as the matrix ``L`` (n, n) with ``y = L x``:
+    the steady periodic response of the signal's trigonometric interpolant, each Fourier
+    harmonic m multiplied by ``1 / (1 + 2 pi i m tau)``. It keeps the cycle mean (the columns
+    sum to 1). Read-only (cached)."""
+    m = np.arange(n // 2 + 1)
+    gain = 1.0 / (1.0 + 2j * np.pi * m * tau)
+    L = np.fft.irfft(gain[:, None] * np.fft.rfft(np.eye(n), axis=0), n, axis=0)
+    L.flags.writeable = False
+    return L
+
+
+def lag_matrix(t, frequency, tau, start=None) -> np.ndarray:
+    """The lag of :func:`periodic_lag` (time constant ``tau`` [wingbeats]) on the time grid
+    ``t`` [s] of a motion of ``frequency`` [Hz], which must be evenly spaced over whole
+    wingbeats (the grids of :class:`ubet.rigid.RigidCase`, a run's wingbeat window, the hover
+    wingbeat). ``start`` [s]: the motion started from rest then (a CFD run's t = 0), and the lag
+    holds nothing before it: after the start it is the periodic response minus the free
+    response ``exp(-(t - start) / tau) y(start)`` that makes it zero at the start (exact for
+    the periodic part of the loads; samples before the start keep the periodic lag). A grid
+    the lag cannot be taken on is a :class:`UBETError`."""
+    t = np.asarray(t, dtype=float)
+    n = t.size
+    step = np.diff(t)
+    spanned = n * step[0] * frequency if n > 1 else 0.0
+    k = round(spanned)
+    if n < 8 or k < 1 or abs(spanned - k) > 1e-6 or np.ptp(step) > 1e-9 * abs(step[0]):
+        raise UBETError(
+            "the delays of the reversal forces (coefficients delay_*) need a time grid of evenly "
+            f"spaced samples over whole wingbeats; this one has {n} samples over "
+            f"{spanned:.4g} wingbeats"
+            + ("" if n < 2 or np.ptp(step) <= 1e-9 * abs(step[0]) else ", unevenly spaced")
+            + ": use such a grid, or set the delay fractions to 0"
+        )
+    L = periodic_lag(n, float(tau) / k)
+    if start is None:
+        return L
+    since = (t - start) * frequency  # wingbeats
+    free = np.where(since >= 0.0, np.exp(-np.maximum(since, 0.0) / tau), 0.0)
+    if free.max() < 1e-16:
+        return L
+    # the trigonometric interpolant at the start: y(start) = e . y
+    phase = (start - t[0]) / (n * step[0]) - np.arange(n) / n
+    m = np.arange(1, (n + 1) // 2)
+    e = (1.0 + 2.0 * np.cos(2 * np.pi * np.outer(phase, m)).sum(axis=1)) / n
+    if n % 2 == 0:
+        e = e + np.cos(np.pi * n * phase) / n
+    return L - np.outer(free, e @ L)
+
+
+def _lagged(x, L, xp):
+    """``x`` (..., n_t) through the lag matrix ``L`` along its last axis, on any backend."""
+    if xp.name == "torch":
+        import torch
+
+        return x @ torch.as_tensor(L.T, dtype=x.dtype)
+    return x @ L.T
+
+
+def delayed_part(loads, lag, a, rotation, xp):
+    """What the delay of a fraction ``a`` adds to a term's span-integrated ``loads``
+    (:func:`ubet.frames.span_loads`: "F", "M" body-frame triples, "M_xi", "P" over time):
+    ``a (lag(L) - L)`` of each, ``lag`` the matrix of :func:`lag_matrix`. The force and moment
+    are delayed in the body frame (a fixed frame, so a delayed force keeps the direction it had
+    when it arose), the moment about the span axis and the power as they are; the wing-frame
+    force "F_wing" is the delayed body-frame force in the wing axes of each instant (the rows
+    ``rotation``)."""
+    out = {}
+    for key in ("F", "M", "M_xi", "P"):
+        v = loads[key]
+        out[key] = (
+            tuple(a * (_lagged(c, lag, xp) - c) for c in v)
+            if isinstance(v, tuple)
+            else a * (_lagged(v, lag, xp) - v)
+        )
+
+    def over_time(x):  # the rows of many motions are (n_motions, 1, n_t)
+        return x[..., 0, :] if getattr(x, "ndim", 0) == 3 else x
+
+    out["F_wing"] = tuple(dot(out["F"], tuple(over_time(x) for x in row)) for row in rotation)
+    return out
+
+
 def add(a, b):
     """``a + b`` where either may be None (a term whose coefficients are exactly 0.0, which
     :func:`section_loads` skips)."""
@@ -315,6 +410,7 @@ def motion_loads(
     sk=None,
     total_only: bool = False,
     viscosity=None,
+    lag=None,
 ):
     """The whole model for one rigid motion: :func:`section_kinematics` -> :func:`section_loads`
     -> :func:`ubet.frames.span_loads`, on any backend.
@@ -329,6 +425,10 @@ def motion_loads(
     component ``"total"`` (the same sum to rounding, a third of the integration's work).
     ``viscosity``: the fluid's kinematic viscosity [m^2/s], which the skin friction needs
     (:func:`ubet.forces.skin_friction`; None: not known, and ``co.skin_friction`` must be 0).
+    ``lag``: ``tau -> (n_t, n_t)`` matrix, the lag of :func:`lag_matrix` on this motion's time
+    grid, for the delays of the reversal forces (:data:`ubet.coefficients.DELAY_FIELDS`:
+    each delayed term is computed alone once more and :func:`delayed_part` of it added to its
+    component); None: the motion gives no grid, and those delays must be off.
     """
     if sk is None:
         sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
@@ -351,24 +451,28 @@ def motion_loads(
         )
         n_span = el.chord.shape[-1]
         mean_chord = xp.sum(el.chord, axis=-1)[..., None, None] / n_span
-    terms = section_loads(
-        sk["theta"],
-        sk["sin"],
-        sk["cos"],
-        1.0,
-        sk["v_t"],
-        sk["pitch_rate"],
-        sk["a_n_axis"],
-        k,
-        c,
-        x_f,
-        rho,
-        co,
-        speed_ratio=ratio,
-        mean_chord=mean_chord,
-        a_n_pitch=sk["a_n_pitch"],
-        a_t=sk["a_t"],
-    )
+
+    def sections_of(co, k):
+        return section_loads(
+            sk["theta"],
+            sk["sin"],
+            sk["cos"],
+            1.0,
+            sk["v_t"],
+            sk["pitch_rate"],
+            sk["a_n_axis"],
+            k,
+            c,
+            x_f,
+            rho,
+            co,
+            speed_ratio=ratio,
+            mean_chord=mean_chord,
+            a_n_pitch=sk["a_n_pitch"],
+            a_t=sk["a_t"],
+        )
+
+    terms = sections_of(co, k)
     spanwise = None
     if not is_zero(co.skin_friction):
         if viscosity is None:
@@ -396,10 +500,33 @@ def motion_loads(
     components: tuple[str, ...] = COMPONENTS
     if total_only:
         totals = [None, None, None]
-        for c in COMPONENTS:
-            totals = [add(a, b) for a, b in zip(totals, terms[c])]
+        for comp in COMPONENTS:
+            totals = [add(a, b) for a, b in zip(totals, terms[comp])]
         terms = {"total": tuple(totals)}
         components = ("total",)
     like = sk["theta"]
-    terms = {c: tuple(filled(v, like) for v in terms[c]) for c in components}
-    return span_loads(terms, sk, el.dr, components, spanwise), sk
+    terms = {comp: tuple(filled(v, like) for v in terms[comp]) for comp in components}
+    out = span_loads(terms, sk, el.dr, components, spanwise)
+    delays = [
+        (getattr(co, field), term)
+        for field, term in DELAY_FIELDS.items()
+        if not is_zero(getattr(co, field)) and not is_zero(getattr(co, term))
+    ]
+    if delays and lag is None:
+        raise CoefficientError(
+            "the delays of the reversal forces (coefficients delay_*) need the motion's time "
+            "grid, which this call does not give; set them to 0"
+        )
+    for a, term in delays:
+        comp = DELAYED_COMPONENT[term]
+        alone = sections_of(co.replace(**{**NO_TERMS, term: getattr(co, term)}), None)[comp]
+        part = span_loads({comp: tuple(filled(v, like) for v in alone)}, sk, el.dr, (comp,))
+        extra = delayed_part(part[comp], lag(float(co.delay_time)), a, sk["rotation"], xp)
+        into = out[components[0] if total_only else comp]
+        for key, v in extra.items():
+            into[key] = (
+                tuple(p + q for p, q in zip(into[key], v))
+                if isinstance(v, tuple)
+                else into[key] + v
+            )
+    return out, sk

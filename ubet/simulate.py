@@ -30,7 +30,14 @@ from .frames import (
 )
 from .geometry import SpanElements, WingGeometry
 from .kinematics import Kinematics, KinematicState
-from .sections import COMPONENTS, hover_twist, motion_loads, section_kinematics, section_loads
+from .sections import (
+    COMPONENTS,
+    hover_twist,
+    motion_loads,
+    periodic_lag,
+    section_kinematics,
+    section_loads,
+)
 
 __all__ = [
     "HoverSections",
@@ -197,6 +204,8 @@ def wing_loads(
         sk=sk,
         total_only=total_only,
         viscosity=viscosity,
+        # the hover state is one wingbeat of evenly spaced samples (t = i / (n_t f))
+        lag=lambda tau: periodic_lag(state.psi.shape[-1], tau),
     )
     out = {}
     for name in loads:
