@@ -322,8 +322,8 @@ LIBRARY = {
         "CFD of insect wings; centred between, sd covers both",
     ),
 }
-#: The delayed fraction of the reversal terms that have a delay (:data:`ubet.coefficients.DELAY_FIELDS`,
-#: the lag of ``delay_time``): centred on the forward model's defaults, the fractions the
+#: The delayed fraction of each reversal term that has a delay
+#: (:data:`ubet.coefficients.DELAY_FIELDS`, the lag of ``delay_time``): centred on the forward model's defaults, the fractions the
 #: least-squares fits of the WABBIT housefly and bumblebee agreed on (0.44 / 0.35, 1.00 / 1.00,
 #: 0.69 / 0.72; VALIDATION.md section 7, "Unsteady lags"), sd 0.2: a run may move them by
 #: about the two insects' spread and more, but not freely (free lag weights were curve
