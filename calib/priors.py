@@ -323,11 +323,12 @@ LIBRARY = {
     ),
 }
 #: The delayed fraction of each reversal term that has a delay
-#: (:data:`ubet.coefficients.DELAY_FIELDS`, the lag of ``delay_time``): centred on the forward model's defaults, the fractions the
-#: least-squares fits of the WABBIT housefly and bumblebee agreed on (0.44 / 0.35, 1.00 / 1.00,
-#: 0.69 / 0.72; VALIDATION.md section 7, "Unsteady lags"), sd 0.2: a run may move them by
-#: about the two insects' spread and more, but not freely (free lag weights were curve
-#: fitting there). Each enters as its term's second response, like a centre of pressure.
+#: (:data:`ubet.coefficients.DELAY_FIELDS`, the lag of ``delay_time``), centred on the forward
+#: model's defaults: the fractions the least-squares fits of the WABBIT housefly and bumblebee
+#: agreed on (0.44 / 0.35, 1.00 / 1.00, 0.69 / 0.72; VALIDATION.md section 7, "Unsteady
+#: lags"). The sd 0.2 lets a run move them by about the two insects' spread and more, but not
+#: freely (free lag weights were curve fitting there). Each enters as its term's second
+#: response, as a centre of pressure does.
 DELAYS = {
     field: Prior(
         "truncated_normal",
