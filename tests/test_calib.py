@@ -577,8 +577,8 @@ def test_periodic_discrepancy_has_zero_cycle_mean():
 
 @pytest.mark.slow
 def test_parameter_recovery_coverage_flexible_family_and_term_library():
-    """6 seeded replicates of the default model (flexible curves and every library term) on a
-    hover case, truths drawn from the priors (C_D > 0 kept), i.i.d. noise of 5% of each
+    """6 seeded replicates of the default model (flexible curves and every library term, the
+    delayed fractions of the three delayed terms with them) on a hover case, truths drawn from the priors (C_D > 0 kept), i.i.d. noise of 5% of each
     channel's sd, fitted with the i.i.d. likelihood: the 94% intervals of the identified
     parameters cover the truth in about 94% of them (pooled over replicates and parameters;
     each parameter alone against gross failure). 6 replicates, not 10: this posterior's trees
@@ -633,6 +633,9 @@ def test_parameter_recovery_coverage_flexible_family_and_term_library():
         "added_mass_pitch_factor",
         "added_mass_tangential",
         "added_mass_pitch_chordwise",
+        "delay_rotational_drag",
+        "delay_added_mass_tangential",
+        "delay_added_mass_pitch_chordwise",
         "cl_h2",
         "cd_h0",
     } <= set(names)

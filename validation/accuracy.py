@@ -8,7 +8,7 @@ value kept) and linearly interpolated; NRMSE = RMS(model - CFD) / RMS(CFD); mean
 
     python validation/accuracy.py [--refdata ../shared/refdata] [--out validation/out]
         [--draws 1000] [--compare] [--moments] [--hold-means 0.02] [--insects bumblebee]
-        [--family spline]
+        [--family spline] [--delays fitted|fixed|off]
 
 (from a checkout other than the one installed in the environment, put it first on the path,
 ``PYTHONPATH=. python validation/accuracy.py``: the script's folder, not the checkout, is on
@@ -42,6 +42,7 @@ from calib.model import (
     predict,
 )
 from calib.priors import FAMILIES, LIBRARY_TERMS
+from ubet.coefficients import DELAY_FIELDS, Coefficients
 from ubet.io.refcases import DEFAULT_REFDATA, bumblebee, housefly
 from ubet.io.scores import band_scores, metrics
 
@@ -112,10 +113,30 @@ def score(idata, spec, fitted, target, seed=0):
     return out
 
 
-def calibrate(insect, refdata, family, terms, likelihood, draws, seed, hold_means=None):
+#: ``--delays``: the delayed fractions of the reversal terms fitted (their default priors),
+#: fixed at the forward model's defaults, or off (fixed at 0)
+DELAY_CHOICES = ("fitted", "fixed", "off")
+
+
+def delay_priors(choice):
+    """The priors that ``--delays choice`` overrides (None: the defaults)."""
+    if choice == "fitted":
+        return None
+    return {f: 0.0 if choice == "off" else getattr(Coefficients(), f) for f in DELAY_FIELDS}
+
+
+def calibrate(
+    insect, refdata, family, terms, likelihood, draws, seed, hold_means=None, priors=None
+):
     fitted = case(insect, FIT[insect], refdata, family, terms, hold_means=hold_means)
     spec = CalibrationSpec(
-        (fitted,), family=family, likelihood=likelihood, terms=terms, draws=draws, tune=draws
+        (fitted,),
+        family=family,
+        likelihood=likelihood,
+        terms=terms,
+        draws=draws,
+        tune=draws,
+        priors=priors,
     )
     t0 = time.perf_counter()
     idata = fit(spec, random_seed=seed, progressbar=False)
@@ -154,6 +175,13 @@ def main():
         help="coefficient-curve family of the default and --moments fits",
     )
     parser.add_argument(
+        "--delays",
+        choices=DELAY_CHOICES,
+        default="fitted",
+        help="the delayed fractions of the reversal terms in the default fits: fitted (the "
+        "default priors), fixed at the forward model's defaults, or off",
+    )
+    parser.add_argument(
         "--moments",
         action="store_true",
         help="also calibrate on forces and moments about the pivot, and score "
@@ -172,6 +200,7 @@ def main():
         "hold_means": args.hold_means,
         "family": args.family,
         "draws": args.draws,
+        "delays": args.delays,
     }
     fits = {}
     for insect in args.insects:
@@ -184,6 +213,7 @@ def main():
             args.draws,
             args.seed,
             args.hold_means,
+            delay_priors(args.delays),
         )
         fits[insect] = (spec, idata, fitted)
         r = {
