@@ -578,10 +578,11 @@ def test_periodic_discrepancy_has_zero_cycle_mean():
 @pytest.mark.slow
 def test_parameter_recovery_coverage_flexible_family_and_term_library():
     """6 seeded replicates of the default model (flexible curves and every library term, the
-    delayed fractions of the three delayed terms with them) on a hover case, truths drawn from the priors (C_D > 0 kept), i.i.d. noise of 5% of each
-    channel's sd, fitted with the i.i.d. likelihood: the 94% intervals of the identified
-    parameters cover the truth in about 94% of them (pooled over replicates and parameters;
-    each parameter alone against gross failure). 6 replicates, not 10: this posterior's trees
+    delayed fractions of the three delayed terms with them) on a hover case, truths drawn
+    from the priors (C_D > 0 kept), i.i.d. noise of 5% of each channel's sd, fitted with the
+    i.i.d. likelihood: the 94% intervals of the identified parameters cover the truth in
+    about 94% of them (pooled over replicates and parameters; each parameter alone against
+    gross failure). 6 replicates, not 10: this posterior's trees
     stay deep (about 90 leapfrog steps per draw even after 1000 tuning steps, 150-700 after
     the 150 used here), so each replicate costs 40-80 s."""
 
