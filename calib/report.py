@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ubet.coefficients import DELAY_FIELDS  # noqa: E402
 from ubet.io.scores import band_scores, metrics  # noqa: E402
 
 from .model import (  # noqa: E402
@@ -61,6 +62,7 @@ def literature_params(family):
         spanwise_drag=0.0,
         spanwise_outflow=0.0,
         skin_friction=0.0,
+        **{field: 0.0 for field in DELAY_FIELDS},
     )
     if family == "fourier":
         from .priors import fourier_prior_means
