@@ -1,4 +1,4 @@
-"""The delays of the reversal forces (ubet.sections.lag_matrix, delayed_part; the coefficients
+"""The delays of the reversal forces (ubet.sections.time_lag, delayed_part; the coefficients
 delay_*): the lag against closed forms, the delayed model against the undelayed one lagged
 by hand, and the errors of a grid or value it cannot take."""
 
@@ -13,7 +13,7 @@ from ubet import Coefficients
 from ubet.coefficients import DELAY_FIELDS, NO_TERMS
 from ubet.errors import CoefficientError, UBETError
 from ubet.rigid import simulate_rigid
-from ubet.sections import lag_matrix, periodic_lag
+from ubet.sections import periodic_lag, time_lag
 
 TERMS = dict(rotational_drag=2.1, added_mass_tangential=0.7, added_mass_pitch_chordwise=0.6)
 NO_DELAY = {field: 0.0 for field in DELAY_FIELDS}
@@ -29,8 +29,9 @@ def test_the_periodic_lag_of_a_harmonic_is_its_first_order_response(n):
         gain = 1.0 / (1.0 + 2j * np.pi * m * tau)
         x = np.exp(2j * np.pi * m * t)
         for part in (np.real, np.imag):
-            np.testing.assert_allclose(L @ part(x), part(gain * x), atol=1e-13)
-    np.testing.assert_allclose(L.sum(axis=0), 1.0, atol=1e-13)
+            np.testing.assert_allclose(L(part(x)), part(gain * x), atol=1e-13)
+            np.testing.assert_allclose(L.matrix @ part(x), part(gain * x), atol=1e-13)
+    np.testing.assert_allclose(L.matrix.sum(axis=0), 1.0, atol=1e-13)
 
 
 def _from_rest(t, x_of, tau, start=0.0, n=100_000):
@@ -56,9 +57,10 @@ def test_the_lag_after_a_start_from_rest_is_zero_at_the_start(grid):
         def x_of(s):
             return 1.0 + np.cos(2 * np.pi * f * s) + 0.4 * np.sin(6 * np.pi * f * s)
 
-        got = lag_matrix(t, f, tau, start=0.0) @ x_of(t)
+        lag = time_lag(t, f, tau, start=0.0)
         want = _from_rest(t, x_of, tau / f)
-        np.testing.assert_allclose(got, want, atol=1e-7)
+        np.testing.assert_allclose(lag(x_of(t)), want, atol=1e-7)
+        np.testing.assert_allclose(lag.matrix @ x_of(t), want, atol=1e-7)
 
 
 def _simulate(co, t, f=2.0):
@@ -82,7 +84,7 @@ def test_a_delayed_term_is_its_undelayed_loads_partly_lagged(n_beats):
     )
     co = Coefficients(**TERMS, **fractions, delay_time=0.04)
     on, off = _simulate(co, t), _simulate(co.replace(**NO_DELAY), t)
-    L = lag_matrix(t, f, 0.04)
+    L = time_lag(t, f, 0.04).matrix
     want = {v: off[v].values.copy() for v in ("F_global", "M_global", "M_xi", "P_aero")}
     for field, term in DELAY_FIELDS.items():
         alone = _simulate(co.replace(**{**NO_TERMS, **NO_DELAY, term: TERMS[term]}), t)
@@ -127,7 +129,7 @@ def test_a_grid_the_lag_cannot_take_is_a_clear_error():
     assert np.all(np.isfinite(_simulate(Coefficients(**TERMS, **NO_DELAY), t)["F_global"]))
     uneven = np.sort(np.r_[np.arange(59) / 120.0, 0.4999])
     with pytest.raises(UBETError, match="unevenly spaced"):
-        lag_matrix(uneven, 2.0, 0.03)
+        time_lag(uneven, 2.0, 0.03)
 
 
 @pytest.mark.parametrize(

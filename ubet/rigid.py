@@ -48,10 +48,10 @@ from .sections import (
     START_DURATION,
     Twist,
     hover_twist,
-    lag_matrix,
     motion_loads,
     section_kinematics,
     started_from_rest,
+    time_lag,
 )
 from .simulate import Conditions, Discretisation, per_case_viscosity
 
@@ -270,9 +270,9 @@ class RigidSections:
         return bool(np.all(self.free_stream_body == 0))
 
     def lag(self, tau):
-        """The lag of the delays (:func:`ubet.sections.lag_matrix`) on these times, with the
+        """The lag of the delays (:func:`ubet.sections.time_lag`) on these times, with the
         start from rest."""
-        return lag_matrix(self.t, self.frequency, tau, self.start)
+        return time_lag(self.t, self.frequency, tau, self.start)
 
     def check(
         self,
@@ -407,10 +407,10 @@ class RigidBatch:
         return bool(np.all(self.free_stream_body == 0))
 
     def lag(self, tau):
-        """The lag of the delays (:func:`ubet.sections.lag_matrix`) on the cases' grid (each
+        """The lag of the delays (:func:`ubet.sections.time_lag`) on the cases' grid (each
         its wingbeat, of the same n_time: one matrix for all)."""
         first = self.cases[0]
-        return lag_matrix(first.times(), first.frequency, tau)
+        return time_lag(first.times(), first.frequency, tau)
 
     def cycle_means(self, channels, coefficients=None, induced_velocity=None) -> dict:
         """``{channel: (n_cases,)}``: cycle means of the total loads (:func:`rigid_channel`).

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from . import forces
-from .backend import namespace
+from .backend import NUMPY, namespace
 from .coefficients import DELAY_FIELDS, NO_TERMS, Coefficients, is_zero, lift_drag_off
 from .errors import CoefficientError, UBETError
 from .frames import dot, rows, span_loads
@@ -45,8 +45,9 @@ __all__ = [
     "section_loads",
     "motion_loads",
     "motion_max",
+    "Lag",
     "periodic_lag",
-    "lag_matrix",
+    "time_lag",
     "delayed_part",
 ]
 
@@ -215,88 +216,112 @@ def started_from_rest(sk, sk0, chord, x_f, since_start, duration):
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class Lag:
+    """The causal first-order lag ``y' = (x - y) / tau`` on an evenly spaced time grid of whole
+    periods (:func:`periodic_lag`, :func:`time_lag`): the steady periodic response of the
+    samples' trigonometric interpolant, each Fourier harmonic m of the grid's span multiplied
+    by ``gain[m]`` = 1 / (1 + 2 pi i m tau); after a start from rest, minus the free response
+    ``free * y(start)`` that makes it zero then, with ``y(start) = at_start . y``. Called on an
+    array (..., n) it lags the last axis (FFT on NumPy and torch, the matrix on PyTensor)."""
+
+    gain: np.ndarray
+    n: int
+    free: np.ndarray | None = None
+    at_start: np.ndarray | None = None
+
+    def __call__(self, x, xp=None):
+        xp = xp or namespace(x)
+        if xp.name == "pytensor":
+            return x @ self.matrix.T
+        if xp.name == "torch":
+            import torch
+
+            gain = torch.as_tensor(self.gain)
+            y = torch.fft.irfft(torch.fft.rfft(x, dim=-1) * gain, self.n, dim=-1)
+            if self.free is None:
+                return y
+            free, e = (torch.as_tensor(v, dtype=x.dtype) for v in (self.free, self.at_start))
+            return y - free * (y @ e)[..., None]
+        y = np.fft.irfft(np.fft.rfft(x, axis=-1) * self.gain, self.n, axis=-1)
+        if self.free is None:
+            return y
+        return y - self.free * (y @ self.at_start)[..., None]
+
+    @functools.cached_property
+    def matrix(self) -> np.ndarray:
+        """The lag as the matrix ``L`` (n, n), ``y = L x``."""
+        return self(np.eye(self.n), NUMPY).T
+
+
 @functools.lru_cache(maxsize=32)
-def periodic_lag(n: int, tau: float) -> np.ndarray:
-    """The causal first-order lag ``y' = (x - y) / tau`` over a periodic signal of ``n`` evenly
-    spaced samples per period, ``tau`` in periods, as the matrix ``L`` (n, n) with ``y = L x``:
-    the steady periodic response of the signal's trigonometric interpolant, each Fourier
-    harmonic m multiplied by ``1 / (1 + 2 pi i m tau)``. It keeps the cycle mean (the columns
-    sum to 1). Read-only (cached)."""
+def periodic_lag(n: int, tau: float) -> Lag:
+    """The lag of time constant ``tau`` [periods] over a periodic signal of ``n`` evenly spaced
+    samples per period (:class:`Lag`). It keeps the cycle mean (gain 1 at m = 0)."""
     m = np.arange(n // 2 + 1)
     gain = 1.0 / (1.0 + 2j * np.pi * m * tau)
-    L = np.fft.irfft(gain[:, None] * np.fft.rfft(np.eye(n), axis=0), n, axis=0)
-    L.flags.writeable = False
-    return L
+    gain.flags.writeable = False
+    return Lag(gain, n)
 
 
-def lag_matrix(t, frequency, tau, start=None) -> np.ndarray:
-    """The lag of :func:`periodic_lag` (time constant ``tau`` [wingbeats]) on the time grid
-    ``t`` [s] of a motion of ``frequency`` [Hz], which must be evenly spaced over whole
-    wingbeats (the grids of :class:`ubet.rigid.RigidCase`, a run's wingbeat window, the hover
-    wingbeat). ``start`` [s]: the motion started from rest then (a CFD run's t = 0), and the lag
-    holds nothing before it: after the start it is the periodic response minus the free
-    response ``exp(-(t - start) / tau) y(start)`` that makes it zero at the start (exact for
-    the periodic part of the loads; samples before the start keep the periodic lag). A grid
-    the lag cannot be taken on is a :class:`UBETError`."""
+def time_lag(t, frequency, tau, start=None) -> Lag:
+    """The lag of time constant ``tau`` [wingbeats] (:class:`Lag`) on the time grid ``t`` [s]
+    of a motion of ``frequency`` [Hz], which must be evenly spaced over whole wingbeats (the
+    grids of :class:`ubet.rigid.RigidCase`, a run's wingbeat window, the hover wingbeat).
+    ``start`` [s]: the motion started from rest then (a CFD run's t = 0), and the lag holds
+    nothing before it: after the start it is the periodic response minus the free response
+    ``exp(-(t - start) / tau) y(start)`` that makes it zero at the start (exact for the
+    periodic part of the loads; samples before the start keep the periodic lag). A grid the
+    lag cannot be taken on is a :class:`UBETError`."""
     t = np.asarray(t, dtype=float)
     n = t.size
     step = np.diff(t)
     spanned = n * step[0] * frequency if n > 1 else 0.0
     k = round(spanned)
-    if n < 8 or k < 1 or abs(spanned - k) > 1e-6 or np.ptp(step) > 1e-9 * abs(step[0]):
+    uneven = n > 1 and np.ptp(step) > 1e-9 * abs(step[0])
+    if n < 8 or k < 1 or abs(spanned - k) > 1e-6 or uneven:
         raise UBETError(
             "the delays of the reversal forces (coefficients delay_*) need a time grid of evenly "
             f"spaced samples over whole wingbeats; this one has {n} samples over "
             f"{spanned:.4g} wingbeats"
-            + ("" if n < 2 or np.ptp(step) <= 1e-9 * abs(step[0]) else ", unevenly spaced")
+            + (", unevenly spaced" if uneven else "")
             + ": use such a grid, or set the delay fractions to 0"
         )
-    L = periodic_lag(n, float(tau) / k)
+    lag = periodic_lag(n, float(tau) / k)
     if start is None:
-        return L
+        return lag
     since = (t - start) * frequency  # wingbeats
     free = np.where(since >= 0.0, np.exp(-np.maximum(since, 0.0) / tau), 0.0)
     if free.max() < 1e-16:
-        return L
+        return lag
     # the trigonometric interpolant at the start: y(start) = e . y
     phase = (start - t[0]) / (n * step[0]) - np.arange(n) / n
     m = np.arange(1, (n + 1) // 2)
     e = (1.0 + 2.0 * np.cos(2 * np.pi * np.outer(phase, m)).sum(axis=1)) / n
     if n % 2 == 0:
         e = e + np.cos(np.pi * n * phase) / n
-    return L - np.outer(free, e @ L)
+    return Lag(lag.gain, n, free, e)
 
 
-def _lagged(x, L, xp):
-    """``x`` (..., n_t) through the lag matrix ``L`` along its last axis, on any backend."""
-    if xp.name == "torch":
-        import torch
-
-        return x @ torch.as_tensor(L.T, dtype=x.dtype)
-    return x @ L.T
-
-
-def delayed_part(loads, lag, a, rotation, xp):
-    """What the delay of a fraction ``a`` adds to a term's span-integrated ``loads``
-    (:func:`ubet.frames.span_loads`: "F", "M" body-frame triples, "M_xi", "P" over time):
-    ``a (lag(L) - L)`` of each, ``lag`` the matrix of :func:`lag_matrix`. The force and moment
-    are delayed in the body frame (a fixed frame, so a delayed force keeps the direction it had
-    when it arose), the moment about the span axis and the power as they are; the wing-frame
-    force "F_wing" is the delayed body-frame force in the wing axes of each instant (the rows
+def delayed_part(loads, lag: Lag, rotation, xp):
+    """What a delay adds to span-integrated ``loads`` (:func:`ubet.frames.span_loads`: "F",
+    "M" body-frame triples, "M_xi", "P" over time) that hold each delayed term times its
+    delayed fraction: ``lag(L) - L`` of each (:class:`Lag`). The force and moment are delayed
+    in the body frame (a fixed frame, so a delayed force keeps the direction it had when it
+    arose), the moment about the span axis and the power as they are; the wing-frame force
+    "F_wing" is the delayed body-frame force in the wing axes of each instant (the rows
     ``rotation``)."""
-    out = {}
-    for key in ("F", "M", "M_xi", "P"):
-        v = loads[key]
-        out[key] = (
-            tuple(a * (_lagged(c, lag, xp) - c) for c in v)
-            if isinstance(v, tuple)
-            else a * (_lagged(v, lag, xp) - v)
-        )
+    keys = [("F", 0), ("F", 1), ("F", 2), ("M", 0), ("M", 1), ("M", 2), ("M_xi", None)]
+    keys.append(("P", None))
+    parts = [loads[k] if i is None else loads[k][i] for k, i in keys]
+    x = xp.stack([p + 0.0 * parts[0] for p in parts], axis=0)  # one FFT for all
+    d = lag(x, xp) - x
+    out = {"F": (d[0], d[1], d[2]), "M": (d[3], d[4], d[5]), "M_xi": d[6], "P": d[7]}
 
-    def over_time(x):  # the rows of many motions are (n_motions, 1, n_t)
-        return x[..., 0, :] if getattr(x, "ndim", 0) == 3 else x
+    def over_time(v):  # the rows of many motions are (n_motions, 1, n_t)
+        return v[..., 0, :] if getattr(v, "ndim", 0) == 3 else v
 
-    out["F_wing"] = tuple(dot(out["F"], tuple(over_time(x) for x in row)) for row in rotation)
+    out["F_wing"] = tuple(dot(out["F"], tuple(over_time(v) for v in row)) for row in rotation)
     return out
 
 
@@ -425,10 +450,11 @@ def motion_loads(
     component ``"total"`` (the same sum to rounding, a third of the integration's work).
     ``viscosity``: the fluid's kinematic viscosity [m^2/s], which the skin friction needs
     (:func:`ubet.forces.skin_friction`; None: not known, and ``co.skin_friction`` must be 0).
-    ``lag``: ``tau -> (n_t, n_t)`` matrix, the lag of :func:`lag_matrix` on this motion's time
-    grid, for the delays of the reversal forces (:data:`ubet.coefficients.DELAY_FIELDS`:
-    each delayed term is computed alone once more and :func:`delayed_part` of it added to its
-    component); None: the motion gives no grid, and those delays must be off.
+    ``lag``: ``tau -> Lag``, the lag of :func:`time_lag` on this motion's time grid, for the
+    delays of the reversal forces (:data:`ubet.coefficients.DELAY_FIELDS`:
+    the delayed terms are computed once more, alone and times their fractions, and
+    :func:`delayed_part` of them added to their components); None: the motion gives no grid,
+    and those delays must be off.
     """
     if sk is None:
         sk = section_kinematics(M, dM, ddM, el.r, el.chord, el.x_f, u_inf_body, twist)
@@ -507,26 +533,35 @@ def motion_loads(
     like = sk["theta"]
     terms = {comp: tuple(filled(v, like) for v in terms[comp]) for comp in components}
     out = span_loads(terms, sk, el.dr, components, spanwise)
-    delays = [
-        (getattr(co, field), term)
+    # the delayed terms alone, each times its delayed fraction (each is linear in its
+    # coefficient, so one call gives all), then the lag of what they add per component
+    delayed = {
+        term: getattr(co, field) * getattr(co, term)
         for field, term in DELAY_FIELDS.items()
         if not is_zero(getattr(co, field)) and not is_zero(getattr(co, term))
-    ]
-    if delays and lag is None:
+    }
+    if delayed and lag is None:
         raise CoefficientError(
             "the delays of the reversal forces (coefficients delay_*) need the motion's time "
             "grid, which this call does not give; set them to 0"
         )
-    for a, term in delays:
-        comp = DELAYED_COMPONENT[term]
-        alone = sections_of(co.replace(**{**NO_TERMS, term: getattr(co, term)}), None)[comp]
-        part = span_loads({comp: tuple(filled(v, like) for v in alone)}, sk, el.dr, (comp,))
-        extra = delayed_part(part[comp], lag(float(co.delay_time)), a, sk["rotation"], xp)
-        into = out[components[0] if total_only else comp]
-        for key, v in extra.items():
-            into[key] = (
-                tuple(p + q for p, q in zip(into[key], v))
-                if isinstance(v, tuple)
-                else into[key] + v
-            )
+    if delayed:
+        alone = sections_of(co.replace(**{**NO_TERMS, **delayed}), None)
+        comps = tuple(dict.fromkeys(DELAYED_COMPONENT[term] for term in delayed))
+        part = span_loads(
+            {comp: tuple(filled(v, like) for v in alone[comp]) for comp in comps},
+            sk,
+            el.dr,
+            comps,
+        )
+        time_lag_ = lag(float(co.delay_time))
+        for comp in comps:
+            extra = delayed_part(part[comp], time_lag_, sk["rotation"], xp)
+            into = out[components[0] if total_only else comp]
+            for key, v in extra.items():
+                into[key] = (
+                    tuple(p + q for p, q in zip(into[key], v))
+                    if isinstance(v, tuple)
+                    else into[key] + v
+                )
     return out, sk
