@@ -51,6 +51,10 @@ mu = 3.0
 sigma = 1.0
 lower = 0.0
 upper = 10.0
+
+[priors.delay_rotational_drag]   # the delayed fraction of a delayed term (also
+fixed = 0.0                      # delay_added_mass_tangential, delay_added_mass_pitch_chordwise):
+                                 # fitted by default, prior sd 0.2 about 0.4 / 1.0 / 0.7; 0: none
 ```
 Paths are relative to the configuration file. The keys, their types and defaults are the fields
 of :class:`ConfigFile`, :class:`CalibrationTable` and :class:`CaseTable`, read by
