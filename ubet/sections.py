@@ -237,7 +237,7 @@ class Lag:
         if xp.name == "torch":
             import torch
 
-            gain = torch.as_tensor(self.gain)
+            gain = torch.tensor(self.gain)  # a copy: the cached gain is read-only
             y = torch.fft.irfft(torch.fft.rfft(x, dim=-1) * gain, self.n, dim=-1)
             if self.free is None:
                 return y
