@@ -25,8 +25,10 @@ t = 0 (the runs start from rest), evaluated on the wingbeats 0..fitted joined. T
     python validation/unsteady_lstsq.py [--refdata ../shared/refdata]
 
 Prints the NRMSE Fx / Fy / Fz per design, and the fitted weights of the reversal terms and
-of their lagged copies. Deterministic; about 10 s. A study, not part of the
-model (VALIDATION.md section 7, "Unsteady lags").
+of their lagged copies. Deterministic; about 10 s. A study (VALIDATION.md section 7,
+"Unsteady lags"); the fixed fractions it found are the forward model's delays since session 14
+(section 7, "The delays in the model"), whose lag is periodic over the fitted wingbeat where
+this one runs from rest at t = 0.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from accuracy import CHANNELS, FIT, OTHER, case  # noqa: E402  (same folder)
 from term_library_lstsq import columns  # noqa: E402
 
 from calib.priors import LIBRARY_TERMS
+from ubet.coefficients import DELAY_FIELDS, Coefficients
 from ubet.io.refcases import DEFAULT_REFDATA
 from ubet.io.scores import metrics
 
@@ -86,8 +89,9 @@ REVERSAL = (
 
 
 #: delay fractions of the reversal terms that both insects' bounded fits give at tau = 0.03 T
-#: (rounded; the other reversal terms 0)
-SHARED = {"rotational_drag": 0.4, "added_mass_tangential": 1.0, "added_mass_pitch_chordwise": 0.7}
+#: (rounded; the other reversal terms 0): since session 14 the forward model's defaults
+#: (:data:`ubet.coefficients.DELAY_FIELDS`), read from there
+SHARED = {term: getattr(Coefficients(), field) for field, term in DELAY_FIELDS.items()}
 
 
 def design(names, joined, kind, tau, a_t=0.0, a_r=0.0, fractions=None):
