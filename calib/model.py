@@ -435,6 +435,10 @@ def posterior_params(idata, priors=None) -> dict:
 
     if priors is None:
         priors = json.loads(idata.attrs["priors"])
+        # a posterior from before the delays (session 14) was fitted without them
+        for fraction, term in DELAY_FIELDS.items():
+            if term in priors and fraction not in priors:
+                priors[fraction] = 0.0
     return {
         name: (posterior_draws(idata, name) if isinstance(p, (Prior, dict)) else float(p))
         for name, p in priors.items()

@@ -170,3 +170,32 @@ def test_the_delays_on_torch_equal_numpy_and_have_gradients():
             )
     (got["rotational"]["F_zeta"] ** 2).sum().backward()
     assert a.grad is not None and torch.isfinite(a.grad) and a.grad != 0
+
+
+def test_a_posterior_saved_before_the_delays_predicts_without_them():
+    """A posterior whose saved priors hold a delayed term but not its fraction (fitted before
+    the delays) is read with that fraction fixed at 0, the model it was fitted with: its
+    coefficients have no delay, and its predictions are those of the undelayed model."""
+    import json
+    import types
+
+    import xarray as xr
+
+    from calib.model import posterior_mean_coefficients, posterior_params
+    from calib.priors import default_priors
+
+    priors = {
+        k: (v if isinstance(v, float) else {"dist": v.dist, **v.params})
+        for k, v in default_priors("fourier").items()
+        if k not in DELAY_FIELDS
+    }
+    means = {k: v if isinstance(v, float) else v.get("mu", 0.5) for k, v in priors.items()}
+    post = xr.Dataset({k: (("chain", "draw"), np.full((1, 2), v)) for k, v in means.items()})
+    old = types.SimpleNamespace(
+        posterior=post, attrs={"priors": json.dumps(priors), "family": "fourier"}
+    )
+    params = posterior_params(old)
+    assert {params[f] for f in DELAY_FIELDS} == {0.0}
+    co = posterior_mean_coefficients(old)
+    assert all(getattr(co, f) == 0.0 for f in DELAY_FIELDS)
+    assert co.rotational_drag == pytest.approx(means["rotational_drag"])
