@@ -408,7 +408,7 @@ class RigidBatch:
 
     def lag(self, tau):
         """The lag of the delays (:func:`ubet.sections.time_lag`) on the cases' grid (each
-        its wingbeat, of the same n_time: one matrix for all)."""
+        its wingbeat, of the same n_time: one lag for all)."""
         first = self.cases[0]
         return time_lag(first.times(), first.frequency, tau)
 
