@@ -8,7 +8,7 @@ value kept) and linearly interpolated; NRMSE = RMS(model - CFD) / RMS(CFD); mean
 
     python validation/accuracy.py [--refdata ../shared/refdata] [--out validation/out]
         [--draws 1000] [--compare] [--moments] [--hold-means 0.02] [--insects bumblebee]
-        [--family spline] [--delays fitted|fixed|off]
+        [--family spline] [--delays fitted|fixed|off] [--delay-time 0.03]
 
 (from a checkout other than the one installed in the environment, put it first on the path,
 ``PYTHONPATH=. python validation/accuracy.py``: the script's folder, not the checkout, is on
@@ -76,7 +76,8 @@ def case(
     means = None if hold_means is None else lik.cycle_mean_observations(observed, hold_means)
 
     def run(co):
-        out = ref.model(co.replace(**settings) if settings else co, induced_velocity=False)
+        fixed = {**SETTINGS, **(settings or {})}
+        out = ref.model(co.replace(**fixed) if fixed else co, induced_velocity=False)
         return {c: out[c] for c in channels}
 
     return CalibrationCase.from_run(
@@ -113,6 +114,9 @@ def score(idata, spec, fitted, target, seed=0):
     return out
 
 
+#: coefficient fields fixed in every case's runs (``--delay-time``), beside a case's own
+#: ``settings``
+SETTINGS: dict = {}
 #: ``--delays``: the delayed fractions of the reversal terms fitted (their default priors),
 #: fixed at the forward model's defaults, or off (fixed at 0)
 DELAY_CHOICES = ("fitted", "fixed", "off")
@@ -182,12 +186,22 @@ def main():
         "default priors), fixed at the forward model's defaults, or off",
     )
     parser.add_argument(
+        "--delay-time",
+        type=float,
+        default=None,
+        metavar="TAU",
+        help="the delays' time constant in wingbeats in every run (default: the forward "
+        "model's, 0.03)",
+    )
+    parser.add_argument(
         "--moments",
         action="store_true",
         help="also calibrate on forces and moments about the pivot, and score "
         "moments, aerodynamic power and the feather moment",
     )
     args = parser.parse_args()
+    if args.delay_time is not None:
+        SETTINGS["delay_time"] = args.delay_time
     if args.hold_means == 0:
         args.hold_means = None
     out = Path(args.out)
@@ -201,6 +215,7 @@ def main():
         "family": args.family,
         "draws": args.draws,
         "delays": args.delays,
+        "delay_time": args.delay_time,
     }
     fits = {}
     for insect in args.insects:
