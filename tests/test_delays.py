@@ -68,13 +68,14 @@ def _simulate(co, t, f=2.0):
     return simulate_rigid(_forward_motion(), wing, f, coefficients=co, t=t, n_span=14, twist=_twist)
 
 
-@pytest.mark.parametrize("n_beats", [1, 2])
-def test_a_delayed_term_is_its_undelayed_loads_partly_lagged(n_beats):
+@pytest.mark.parametrize("n_beats, x_point", [(1, None), (2, None), (1, 0.75)])
+def test_a_delayed_term_is_its_undelayed_loads_partly_lagged(n_beats, x_point):
     """On a forward-flight motion with twist and free stream: the model with the three delays
     equals the undelayed model plus a (lag(L_k) - L_k) of each delayed term k alone (the lag
     applied by hand to its outputs), in the global force and moment, the moment about the span
     and the power, total and per component; the wing-frame force is the same vector as the
-    body-frame one; the cycle means are those of the undelayed model."""
+    body-frame one; the cycle means are those of the undelayed model. Also with the
+    translational force on the three-quarter chord's velocity (``x_point``)."""
     f, n = 2.0, 120
     t = np.arange(n * n_beats) / (n * f)
     fractions = dict(
@@ -82,7 +83,7 @@ def test_a_delayed_term_is_its_undelayed_loads_partly_lagged(n_beats):
         delay_added_mass_tangential=1.0,
         delay_added_mass_pitch_chordwise=0.7,
     )
-    co = Coefficients(**TERMS, **fractions, delay_time=0.04)
+    co = Coefficients(**TERMS, **fractions, delay_time=0.04, x_velocity_translational=x_point)
     on, off = _simulate(co, t), _simulate(co.replace(**NO_DELAY), t)
     L = time_lag(t, f, 0.04).matrix
     want = {v: off[v].values.copy() for v in ("F_global", "M_global", "M_xi", "P_aero")}

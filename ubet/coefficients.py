@@ -64,7 +64,8 @@ DELAY_FIELDS = {
     "delay_added_mass_tangential": "added_mass_tangential",
     "delay_added_mass_pitch_chordwise": "added_mass_pitch_chordwise",
 }
-#: every force and moment term off (with one term put back: that term alone)
+#: every force and moment term off (with one term put back: that term alone), the
+#: translational force's point back on the feather axis, where its zero coefficients skip it
 NO_TERMS = dict(
     cl0=0.0,
     cl1=0.0,
@@ -85,6 +86,7 @@ NO_TERMS = dict(
     spanwise_drag=0.0,
     spanwise_outflow=0.0,
     skin_friction=0.0,
+    x_velocity_translational=None,
 )
 
 

@@ -52,12 +52,6 @@ __all__ = [
 ]
 
 COMPONENTS = ("translational", "rotational", "added_mass")
-#: the component of each term that may be delayed (:data:`ubet.coefficients.DELAY_FIELDS`)
-DELAYED_COMPONENT = {
-    "rotational_drag": "rotational",
-    "added_mass_tangential": "added_mass",
-    "added_mass_pitch_chordwise": "added_mass",
-}
 #: time [wingbeats] over which a start from rest delivers its added-mass impulse
 #: (:func:`started_from_rest`): in an incompressible fluid a delta at the start; a solver spreads
 #: it over a few of its steps (WABBIT's housefly run: half of the excess impulse within 0.003 T,
@@ -547,7 +541,8 @@ def motion_loads(
         )
     if delayed:
         alone = sections_of(co.replace(**{**NO_TERMS, **delayed}), None)
-        comps = tuple(dict.fromkeys(DELAYED_COMPONENT[term] for term in delayed))
+        # the components that hold them: those section_loads did not skip
+        comps = tuple(c for c in COMPONENTS if any(v is not None for v in alone[c]))
         part = span_loads(
             {comp: tuple(filled(v, like) for v in alone[comp]) for comp in comps},
             sk,
