@@ -150,20 +150,13 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
         ]
     split = "added_mass_pitch" in terms
     # a delayed term's second response is the term fully delayed (its "centre of pressure" the
-    # delayed fraction, :data:`calib.priors.DELAYS`)
+    # delayed fraction, :data:`calib.priors.DELAYS`); its name, coefficient and multiplier agree
     delay = {term: field for field, term in DELAY_FIELDS.items()}
-    library = (
-        [
-            Term(
-                "rotational_drag",
-                dict(rotational_drag=1.0, delay_rotational_drag=0.0),
-                "rotational_drag",
-                delay["rotational_drag"],
-            )
-        ]
-        if "rotational_drag" in terms
-        else []
-    )
+
+    def delayed(name):
+        return Term(name, {name: 1.0, delay[name]: 0.0}, name, delay[name])
+
+    library = [delayed("rotational_drag")] if "rotational_drag" in terms else []
     if split:
         library.append(
             Term(
@@ -173,24 +166,9 @@ def terms_for(family: str, terms=tuple(LIBRARY_TERMS)) -> list[Term]:
                 xa,
             )
         )
-    if "added_mass_tangential" in terms:
-        library.append(
-            Term(
-                "added_mass_tangential",
-                dict(added_mass_tangential=1.0, delay_added_mass_tangential=0.0),
-                "added_mass_tangential",
-                delay["added_mass_tangential"],
-            )
-        )
-    if "added_mass_pitch_chordwise" in terms:
-        library.append(
-            Term(
-                "added_mass_pitch_chordwise",
-                dict(added_mass_pitch_chordwise=1.0, delay_added_mass_pitch_chordwise=0.0),
-                "added_mass_pitch_chordwise",
-                delay["added_mass_pitch_chordwise"],
-            )
-        )
+    for name in ("added_mass_tangential", "added_mass_pitch_chordwise"):
+        if name in terms:
+            library.append(delayed(name))
     if "spanwise_drag" in terms:
         library.append(Term("spanwise_drag", dict(spanwise_drag=1.0), "spanwise_drag", None))
     if "spanwise_outflow" in terms:
