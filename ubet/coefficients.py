@@ -198,25 +198,23 @@ class Coefficients:
                     "(the paper's are of order 1)"
                 )
             object.__setattr__(self, f.name, v)
-        for name in (
-            "x_cp_translational",
-            "x_cp_rotational",
-            "x_cp_added_mass",
-            "x_velocity_translational",
-        ):
+        of_chord = "a fraction of the chord from the leading edge"
+        fractions = {
+            **dict.fromkeys(
+                (
+                    "x_cp_translational",
+                    "x_cp_rotational",
+                    "x_cp_added_mass",
+                    "x_velocity_translational",
+                ),
+                of_chord,
+            ),
+            **dict.fromkeys(DELAY_FIELDS, "the delayed fraction of its term's loads"),
+        }
+        for name, what in fractions.items():
             v = getattr(self, name)
             if v is not None and not is_backend_value(v) and not 0.0 <= v <= 1.0:
-                raise CoefficientError(
-                    f"{name} is a fraction of the chord from the leading edge and must lie in "
-                    f"[0, 1]; got {v!r}"
-                )
-        for name in DELAY_FIELDS:
-            v = getattr(self, name)
-            if not is_backend_value(v) and not 0.0 <= v <= 1.0:
-                raise CoefficientError(
-                    f"{name} is the delayed fraction of its term's loads and must lie in "
-                    f"[0, 1]; got {v!r}"
-                )
+                raise CoefficientError(f"{name} is {what} and must lie in [0, 1]; got {v!r}")
         if is_backend_value(self.delay_time):
             raise CoefficientError(
                 "delay_time must be a number (its lag is built once on the time grid); the "
