@@ -345,6 +345,17 @@ class CalibrationSpec:
                     f"{', '.join(priors)}"
                 )
             priors[k] = v
+        # a centre of pressure and a delayed fraction (a term's second response) lie in [0, 1]
+        for name in {t.cp for t in terms_for(self.family, self.terms) if t.cp}:
+            p = priors[name]
+            lo, hi = p.support() if isinstance(p, Prior) else (p, p)
+            if not 0.0 <= lo <= hi <= 1.0:
+                raise PriorError(
+                    f"the prior of {name} takes values in [{lo:g}, {hi:g}]; {name} is a "
+                    "fraction (of the chord, or of its term's loads delayed) and its prior "
+                    "must lie within [0, 1] (a truncated_normal with lower and upper in it, a "
+                    "beta, a uniform, or a fixed value)"
+                )
         object.__setattr__(self, "priors", priors)
 
     @property

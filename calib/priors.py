@@ -87,6 +87,17 @@ class Prior:
             )
         object.__setattr__(self, "params", vals)
 
+    def support(self) -> tuple[float, float]:
+        """The interval the distribution's values lie in."""
+        p = self.params
+        if self.dist in ("truncated_normal", "uniform"):
+            return p["lower"], p["upper"]
+        if self.dist in ("lognormal", "halfnormal"):
+            return 0.0, np.inf
+        if self.dist == "beta":
+            return 0.0, 1.0
+        return -np.inf, np.inf
+
     def mean(self) -> float:
         p = self.params
         if self.dist in ("normal",):

@@ -118,6 +118,45 @@ def test_invalid_priors(spec, match):
         Prior(*spec)
 
 
+@pytest.mark.parametrize(
+    "name, prior",
+    [
+        ("delay_rotational_drag", 2.0),
+        ("delay_added_mass_tangential", ("truncated_normal", (0.5, 0.2, 0.0, 3.0))),
+        ("x_cp_rotational", ("normal", (0.5, 0.2))),
+        ("x_cp_added_mass", ("lognormal", (-1.0, 0.3))),
+    ],
+)
+def test_a_fraction_whose_prior_leaves_zero_to_one_is_refused(name, prior):
+    """A delayed fraction and a centre of pressure are fractions (a term's second response):
+    a prior that puts values outside [0, 1] would extrapolate the unit responses, so the spec
+    refuses it in one message; a beta, a uniform inside, or a fixed value inside pass."""
+    from calib.priors import LIBRARY_TERMS
+
+    run = rigid_case_run()
+    terms = tuple(LIBRARY_TERMS)
+    truth = {
+        k: v if isinstance(v, float) else v.mean() for k, v in default_priors("fourier").items()
+    }
+    case = synthetic_case(
+        "c", run, T, truth, "fourier", 0.05, 0.0, np.random.default_rng(0), terms=terms
+    )
+    if isinstance(prior, tuple):
+        dist, values = prior
+        keys = {"truncated_normal": ("mu", "sigma", "lower", "upper")}.get(dist, ("mu", "sigma"))
+        prior = Prior(dist, dict(zip(keys, values)))
+    with pytest.raises(
+        PriorError, match=f"the prior of {name} takes values in .*within \\[0, 1\\]"
+    ):
+        CalibrationSpec((case,), terms=terms, priors={name: prior})
+    for fine in (
+        0.3,
+        Prior("beta", {"alpha": 2.0, "beta": 3.0}),
+        Prior("uniform", {"lower": 0.1, "upper": 0.9}),
+    ):
+        CalibrationSpec((case,), terms=terms, priors={name: fine})
+
+
 def test_prior_overrides_from_toml():
     p = priors_from_toml(
         {"lift_scale": {"dist": "normal", "mu": 0.8, "sigma": 0.1}, "cm_a": {"fixed": 1.0}},
